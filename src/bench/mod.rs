@@ -1,0 +1,71 @@
+//! The continual-RL benchmarks of the paper (section 2.1): line following (LF), pushing
+//! objects (PO) and robot pursuit (RP), four tasks each, behind the [`Env`] trait.
+//!
+//! An env owns its simulated world (`crate::sim`) and is deterministic given the generator
+//! passed to [`Env::reset`]. Observations are `f32` in [0, 1], laid out height × width ×
+//! channels (HWC), row-major, and every value is a multiple of 1/255 (an 8-bit camera), so
+//! storing an observation as `u8` (replay buffers, babbling data) is lossless.
+
+mod error;
+
+pub use error::BenchError;
+
+use crate::rng::StageRng;
+
+/// The shape of an observation: height × width × channels, stored HWC row-major.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct ObsShape {
+    /// Rows.
+    pub height: usize,
+    /// Columns.
+    pub width: usize,
+    /// Channels per pixel (3 for RGB).
+    pub channels: usize,
+}
+
+impl ObsShape {
+    /// Number of `f32` values in one observation.
+    pub fn len(&self) -> usize {
+        self.height * self.width * self.channels
+    }
+
+    /// True when the shape holds no value (never for a real benchmark).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// What one env step returns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step {
+    /// The observation after the action (HWC, values in [0, 1]).
+    pub obs: Vec<f32>,
+    /// The reward r_t of the paper for this step.
+    pub reward: f32,
+    /// The episode ended by the benchmark's rules (line lost, cube touched, …): no bootstrap.
+    pub terminal: bool,
+    /// The episode was cut by a step limit that is not part of the task's terminal rules
+    /// (e.g. LF's 25000-step training cap): bootstrapping from `obs` stays valid.
+    pub truncated: bool,
+}
+
+/// A continual-RL benchmark: a simulated world with a current task.
+///
+/// Tasks are indexed from 0 (`set_task(0)` is the paper's task 1, e.g. PO1).
+pub trait Env: Send {
+    /// Starts a new episode of the current task; spawn jitter and every later random event
+    /// of the episode are drawn from `rng`. Returns the first observation.
+    fn reset(&mut self, rng: &mut StageRng) -> Vec<f32>;
+    /// Applies discrete action `action` for one control period (1/15 s of simulated time).
+    fn step(&mut self, action: usize) -> Result<Step, BenchError>;
+    /// Switches to task `task` (0-based); takes effect at the next `reset`.
+    fn set_task(&mut self, task: usize) -> Result<(), BenchError>;
+    /// The observation shape.
+    fn obs_shape(&self) -> ObsShape;
+    /// Number of discrete actions.
+    fn n_actions(&self) -> usize;
+    /// Number of tasks (4 for every benchmark of the paper).
+    fn n_tasks(&self) -> usize {
+        4
+    }
+}

@@ -1,0 +1,88 @@
+//! The learners of the paper (sections 2.2-2.3) behind the [`Agent`] trait: DQN/DDQN with
+//! experience replay (ER) and prioritized replay (PER), sequential fine-tuning (SFT), and
+//! ARL (an SGD-trained GMM generator with a linear readout solver, adiabatic replay and
+//! wake/sleep phases).
+
+use crate::rng::StageRng;
+use std::path::Path;
+
+/// One transition (o_t, a_t, r_t, o_{t+1}, done) as the protocol hands it to an agent.
+#[derive(Debug, Clone, Copy)]
+pub struct Transition<'a> {
+    /// Observation before the action.
+    pub obs: &'a [f32],
+    /// The action taken.
+    pub action: usize,
+    /// The reward received.
+    pub reward: f32,
+    /// Observation after the action.
+    pub next_obs: &'a [f32],
+    /// True when `next_obs` is terminal (no bootstrapping from it).
+    pub terminal: bool,
+}
+
+/// What one call of [`Agent::observe`] reports for the training log (fixed metric names:
+/// `loss`, `td_abs`, `sigma`); `None` where the agent did not learn or has no such value.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LearnStats {
+    /// Training loss of the update made at this step.
+    pub loss: Option<f32>,
+    /// |TD error| of the observed transition under the current model.
+    pub td_abs: Option<f32>,
+    /// ARL: the generator's current adaptation radius σ.
+    pub sigma: Option<f32>,
+}
+
+/// A learning agent: acts, learns online from each transition, saves and loads itself.
+pub trait Agent: Send {
+    /// Chooses an action for `obs`: uniformly random with probability `epsilon`, else greedy.
+    fn act(&mut self, obs: &[f32], epsilon: f32, rng: &mut StageRng) -> usize;
+    /// Learns from one transition (the agent decides what to store and when to update).
+    fn observe(&mut self, t: &Transition<'_>, rng: &mut StageRng) -> Result<LearnStats, LearnError>;
+    /// Initialises the agent from the babbling phase's random-policy transitions (ARL: the
+    /// generator and solver); methods without babbling ignore them.
+    fn babble(&mut self, _data: &[Transition<'_>], _rng: &mut StageRng) -> Result<(), LearnError> {
+        Ok(())
+    }
+    /// Told at a task onset, only for methods the protocol informs (never ARL).
+    fn on_task_start(&mut self, _task: usize) {}
+    /// The greedy action (no exploration) for `obs`.
+    fn greedy(&mut self, obs: &[f32]) -> usize;
+    /// Writes everything needed to continue bit-exactly into directory `dir`.
+    fn save(&self, dir: &Path) -> Result<(), LearnError>;
+    /// Bytes of memory the agent holds (weights, optimiser state, buffers).
+    fn memory_bytes(&self) -> usize;
+}
+
+/// Errors of the learners: invalid parameters, diverged training, unreadable checkpoints.
+#[derive(Debug, thiserror::Error)]
+pub enum LearnError {
+    /// A parameter outside its valid range.
+    #[error("invalid parameter `{name}` = {value}: {expected}")]
+    InvalidParam {
+        /// The parameter's name as in the YAML/paper.
+        name: &'static str,
+        /// The value given.
+        value: String,
+        /// The valid range or choices.
+        expected: String,
+    },
+    /// Training produced a NaN or infinite value.
+    #[error("training diverged at step {step}: {what} is {value}")]
+    Diverged {
+        /// The agent's step counter when it happened.
+        step: u64,
+        /// What became non-finite (e.g. "TD loss").
+        what: &'static str,
+        /// The value (NaN or inf).
+        value: f32,
+    },
+    /// A checkpoint could not be read or written.
+    #[error("checkpoint {path}: {message}")]
+    Checkpoint {
+        /// The file or directory.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+}

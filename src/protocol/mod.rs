@@ -1,0 +1,61 @@
+//! One continual-RL run: babbling, training task by task, greedy evaluation after each task,
+//! and the measures P[m][n], P and F of the paper (section 2.4).
+//!
+//! The seam to the pipeline engine is [`StageRunner`]: the engine knows stage kinds, keys and
+//! the cache; the runner knows what a stage computes. Parameters cross the seam as a
+//! [`ParamMap`] (name → JSON value) so the engine can hash, diff and print them without
+//! knowing the typed configs of `bench` and `learn`.
+
+use crate::rng::StageRng;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Any error a stage raises, carried through the engine with its source chain intact.
+pub type StageError = Box<dyn std::error::Error + Send + Sync>;
+
+/// Parameters by name, as written in a pipeline (after grid expansion).
+pub type ParamMap = BTreeMap<String, serde_json::Value>;
+
+/// The computing stage kinds of design.md (reports are the engine's own kind).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StageKind {
+    /// Transitions of a random policy (simulator output).
+    Babble,
+    /// The agent after the babbling phase (or fresh, for methods without babbling).
+    Init,
+    /// The agent after training task k, with its training log.
+    Train,
+    /// Per-episode returns of the greedy policy of a trained agent on one task.
+    Eval,
+}
+
+/// One input of a stage: the kind of the input stage and the directory of its outputs.
+#[derive(Debug, Clone)]
+pub struct StageInput {
+    /// The input stage's kind.
+    pub kind: StageKind,
+    /// Its published output directory in the cache.
+    pub dir: PathBuf,
+}
+
+/// What a stage kind computes, as the pipeline engine calls it.
+pub trait StageRunner: Sync {
+    /// Checks a method's parameters (`kind` is e.g. `arl`, `ddqn`) and fills in defaults, so
+    /// the stage key sees every value; errors name the parameter and its valid range.
+    fn resolve_method(&self, kind: &str, params: &ParamMap) -> Result<ParamMap, StageError>;
+    /// The same for a benchmark (`lf`, `po`, `rp`) and its parameters.
+    fn resolve_benchmark(&self, name: &str, params: &ParamMap) -> Result<ParamMap, StageError>;
+    /// Source path prefixes (see `crate::fingerprint::component`) of the code a stage runs.
+    fn code_components(&self, kind: StageKind, method_kind: Option<&str>) -> Vec<&'static str>;
+    /// Computes one stage: reads `inputs`, writes its outputs into `out_dir` (an empty
+    /// temporary directory the engine publishes afterwards), drawing randomness from `rng`.
+    fn run(
+        &self,
+        kind: StageKind,
+        params: &ParamMap,
+        inputs: &[StageInput],
+        out_dir: &Path,
+        rng: &mut StageRng,
+    ) -> Result<(), StageError>;
+}
