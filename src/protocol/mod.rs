@@ -6,6 +6,10 @@
 //! [`ParamMap`] (name → JSON value) so the engine can hash, diff and print them without
 //! knowing the typed configs of `bench` and `learn`.
 
+mod measures;
+
+pub use measures::PerformanceMatrix;
+
 use crate::rng::StageRng;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
