@@ -7,8 +7,10 @@
 //! knowing the typed configs of `bench` and `learn`.
 
 mod measures;
+mod transitions;
 
 pub use measures::PerformanceMatrix;
+pub use transitions::{TransitionFileError, TransitionLog, dequantise, quantise};
 
 use crate::rng::StageRng;
 use std::collections::BTreeMap;
