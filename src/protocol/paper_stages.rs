@@ -1,0 +1,292 @@
+//! [`PaperStages`]: the stage runner of the paper's benchmarks (lf, po, rp) and methods
+//! (dqn, ddqn, sft, arl). Each stage kind is one function of `run.rs`; this file only maps
+//! the engine's parameter maps to typed configs and writes the outputs.
+//!
+//! Outputs of each stage kind (file names are the contract with reports):
+//!
+//! | kind   | files |
+//! |--------|-------|
+//! | babble | `transitions.safetensors.zst` (see [`TransitionLog`]) |
+//! | init   | `agent/` (the agent's checkpoint), `centroids.safetensors` (ARL) |
+//! | train  | `agent/`, `train_log.csv`, `episodes.csv`, `summary.json`, `centroids.safetensors` and `top_td.safetensors` (ARL) |
+//! | eval   | `returns.json` ([`EvalSummary`]), `episodes.csv` |
+
+use super::run::{self, EpisodeRecord, mean_return};
+use super::{ParamMap, ProtocolError, StageError, StageInput, StageKind, StageRunner, TransitionLog};
+use crate::bench::{BenchConfig, BenchmarkId, make_env};
+use crate::learn::{self, Agent, MethodConfig, Transition};
+use crate::rng::StageRng;
+use safetensors::{Dtype, tensor::TensorView};
+use serde::Deserialize;
+use serde_json::Value;
+use std::path::Path;
+
+/// The runner of the paper's benchmarks and methods.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PaperStages;
+
+/// Parameters every stage of a chain carries.
+#[derive(Debug, Deserialize)]
+struct Common {
+    benchmark: BenchmarkId,
+    bench: Value,
+    #[allow(dead_code)] // part of the key (seeds differ), the rng already depends on it
+    seed: u64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BabbleParams {
+    #[serde(flatten)]
+    common: Common,
+    steps: usize,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct InitParams {
+    #[serde(flatten)]
+    common: Common,
+    method_kind: String,
+    method: Value,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TrainParams {
+    #[serde(flatten)]
+    common: Common,
+    method_kind: String,
+    method: Value,
+    task: usize,
+    tasks: usize,
+    task_steps: usize,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EvalParams {
+    #[serde(flatten)]
+    common: Common,
+    task: usize,
+    episodes: usize,
+}
+
+/// What an eval stage writes to `returns.json`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EvalSummary {
+    /// The evaluated task m (1-based).
+    pub task: usize,
+    /// Mean undiscounted return over the episodes: the cell P[m][n].
+    pub mean_return: f64,
+    /// Every episode.
+    pub episodes: Vec<EpisodeRecord>,
+}
+
+/// What a train stage writes to `summary.json`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TrainSummary {
+    /// The trained task (1-based).
+    pub task: usize,
+    /// Env steps of the task.
+    pub steps: usize,
+    /// Episodes that ended during the task.
+    pub episodes: usize,
+    /// Their mean return (`None` when none ended).
+    pub mean_return: Option<f64>,
+    /// `memory_bytes()` of the agent after the task.
+    pub memory_bytes: usize,
+}
+
+fn params_of<T: serde::de::DeserializeOwned>(kind: StageKind, params: &ParamMap) -> Result<T, ProtocolError> {
+    let map: serde_json::Map<String, Value> = params.clone().into_iter().collect();
+    serde_json::from_value(Value::Object(map))
+        .map_err(|e| ProtocolError::Params(format!("{kind:?} stage: {e}")))
+}
+
+fn object(v: &Value, what: &str) -> Result<serde_json::Map<String, Value>, ProtocolError> {
+    match v {
+        Value::Object(m) => Ok(m.clone()),
+        Value::Null => Ok(serde_json::Map::new()),
+        other => Err(ProtocolError::Params(format!("`{what}` must be a mapping, got {other}"))),
+    }
+}
+
+fn bench_config(common: &Common) -> Result<BenchConfig, ProtocolError> {
+    let cfg: BenchConfig = serde_json::from_value(Value::Object(object(&common.bench, "bench")?))
+        .map_err(|e| ProtocolError::Params(format!("bench: {e}")))?;
+    let cfg = cfg.resolved(common.benchmark);
+    cfg.check()?;
+    Ok(cfg)
+}
+
+fn method_config(kind: &str, method: &Value) -> Result<MethodConfig, ProtocolError> {
+    Ok(MethodConfig::from_parts(kind, &object(method, "method")?)?)
+}
+
+fn input<'a>(inputs: &'a [StageInput], kind: StageKind, of: &str) -> Result<&'a Path, ProtocolError> {
+    inputs
+        .iter()
+        .find(|i| i.kind == kind)
+        .map(|i| i.dir.as_path())
+        .ok_or_else(|| ProtocolError::MissingInput(format!("{of} needs a {kind:?} input")))
+}
+
+fn write(path: &Path, bytes: impl AsRef<[u8]>) -> Result<(), ProtocolError> {
+    std::fs::write(path, bytes).map_err(|e| ProtocolError::io(path, e))
+}
+
+fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), ProtocolError> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| ProtocolError::Params(e.to_string()))?;
+    write(path, text)
+}
+
+/// Writes images (each `len` f32 values) as one f32 tensor `images` [n, len] in safetensors.
+fn write_images(path: &Path, images: &[Vec<f32>]) -> Result<(), ProtocolError> {
+    let len = images.first().map_or(0, Vec::len);
+    let bytes: Vec<u8> = images.iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
+    let view = TensorView::new(Dtype::F32, vec![images.len(), len], &bytes)
+        .map_err(|e| ProtocolError::Params(format!("{}: {e}", path.display())))?;
+    let data = safetensors::serialize([("images", view)], None)
+        .map_err(|e| ProtocolError::Params(format!("{}: {e}", path.display())))?;
+    write(path, data)
+}
+
+fn save_agent(agent: &dyn Agent, out_dir: &Path, with_top_td: bool) -> Result<(), ProtocolError> {
+    let dir = out_dir.join("agent");
+    std::fs::create_dir_all(&dir).map_err(|e| ProtocolError::io(&dir, e))?;
+    agent.save(&dir)?;
+    if let Some(c) = agent.centroids() {
+        write_images(&out_dir.join("centroids.safetensors"), &c)?;
+    }
+    if with_top_td && let Some(t) = agent.top_td_observations().filter(|t| !t.is_empty()) {
+        write_images(&out_dir.join("top_td.safetensors"), &t)?;
+    }
+    Ok(())
+}
+
+fn babble(p: BabbleParams, out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
+    let mut env = make_env(p.common.benchmark, &bench_config(&p.common)?)?;
+    env.set_task(0)?;
+    let log = run::babble(env.as_mut(), p.steps, rng)?;
+    log.save(&out_dir.join("transitions.safetensors.zst"))?;
+    Ok(())
+}
+
+fn init(p: InitParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
+    let env = make_env(p.common.benchmark, &bench_config(&p.common)?)?;
+    let method = method_config(&p.method_kind, &p.method)?;
+    let mut agent = learn::make_agent(&method, env.obs_shape().len(), env.n_actions(), rng)?;
+    if method.babble_steps().is_some() {
+        let path = input(inputs, StageKind::Babble, "init")?.join("transitions.safetensors.zst");
+        let log = TransitionLog::load(&path)?;
+        let (obs, next) = log.dequantised();
+        let l = log.obs_len;
+        let batch: Vec<Transition<'_>> = (0..log.len())
+            .map(|i| Transition {
+                obs: &obs[i * l..(i + 1) * l],
+                action: log.actions[i] as usize,
+                reward: log.rewards[i],
+                next_obs: &next[i * l..(i + 1) * l],
+                terminal: log.terminals[i] != 0,
+            })
+            .collect();
+        agent.babble(&batch, rng)?;
+    }
+    save_agent(agent.as_ref(), out_dir, false)
+}
+
+fn train(p: TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
+    if p.task == 0 || p.task > p.tasks {
+        return Err(ProtocolError::Params(format!("train: task {} outside 1..={}", p.task, p.tasks)));
+    }
+    let mut env = make_env(p.common.benchmark, &bench_config(&p.common)?)?;
+    let method = method_config(&p.method_kind, &p.method)?;
+    let parent = inputs
+        .iter()
+        .find(|i| matches!(i.kind, StageKind::Init | StageKind::Train))
+        .ok_or_else(|| ProtocolError::MissingInput("train needs its parent agent (init or train)".into()))?;
+    let mut agent = learn::load_agent(&parent.dir.join("agent"))?;
+    let log = run::train_task(env.as_mut(), agent.as_mut(), &method, p.task - 1, p.task_steps, rng)?;
+    write(&out_dir.join("train_log.csv"), log.to_csv())?;
+    write(&out_dir.join("episodes.csv"), run::episodes_csv(&log.episodes))?;
+    let summary = TrainSummary {
+        task: p.task,
+        steps: p.task_steps,
+        episodes: log.episodes.len(),
+        mean_return: mean_return(&log.episodes),
+        memory_bytes: agent.memory_bytes(),
+    };
+    write_json(&out_dir.join("summary.json"), &summary)?;
+    save_agent(agent.as_ref(), out_dir, true)
+}
+
+fn eval(p: EvalParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
+    let mut env = make_env(p.common.benchmark, &bench_config(&p.common)?)?;
+    if p.task == 0 || p.task > env.n_tasks() {
+        return Err(ProtocolError::Params(format!("eval: task {} outside 1..={}", p.task, env.n_tasks())));
+    }
+    let mut agent = learn::load_agent(&input(inputs, StageKind::Train, "eval")?.join("agent"))?;
+    let max_steps = p.common.benchmark.eval_max_steps();
+    let episodes = run::evaluate(env.as_mut(), agent.as_mut(), p.task - 1, p.episodes, max_steps, rng)?;
+    write(&out_dir.join("episodes.csv"), run::episodes_csv(&episodes))?;
+    let summary = EvalSummary { task: p.task, mean_return: mean_return(&episodes).unwrap_or(f64::NAN), episodes };
+    write_json(&out_dir.join("returns.json"), &summary)
+}
+
+fn to_param_map(map: serde_json::Map<String, Value>) -> ParamMap {
+    map.into_iter().collect()
+}
+
+impl StageRunner for PaperStages {
+    fn resolve_method(&self, kind: &str, params: &ParamMap) -> Result<ParamMap, StageError> {
+        let map: serde_json::Map<String, Value> = params.clone().into_iter().collect();
+        Ok(to_param_map(MethodConfig::from_parts(kind, &map)?.to_params()))
+    }
+
+    fn resolve_benchmark(&self, name: &str, params: &ParamMap) -> Result<ParamMap, StageError> {
+        let id: BenchmarkId = name.parse()?;
+        let map: serde_json::Map<String, Value> = params.clone().into_iter().collect();
+        let cfg: BenchConfig = serde_json::from_value(Value::Object(map))
+            .map_err(|e| ProtocolError::Params(format!("benchmark {id} parameters: {e}")))?;
+        let cfg = cfg.resolved(id);
+        cfg.check()?;
+        match serde_json::to_value(&cfg)? {
+            Value::Object(m) => Ok(to_param_map(m)),
+            _ => Err("benchmark config did not serialize to a mapping".into()),
+        }
+    }
+
+    fn babble_steps(&self, method_kind: &str, method_params: &ParamMap) -> Option<usize> {
+        let map: serde_json::Map<String, Value> = method_params.clone().into_iter().collect();
+        MethodConfig::from_parts(method_kind, &map).ok()?.babble_steps()
+    }
+
+    fn code_components(&self, kind: StageKind, method_kind: Option<&str>) -> Vec<&'static str> {
+        let mut parts = vec!["src/sim", "src/bench", "src/protocol", "src/rng.rs"];
+        if kind != StageKind::Babble {
+            match method_kind.and_then(|k| MethodConfig::from_parts(k, &serde_json::Map::new()).ok()) {
+                Some(m) => parts.extend(m.code_components()),
+                None => parts.push("src/learn"),
+            }
+        }
+        parts
+    }
+
+    fn run(
+        &self,
+        kind: StageKind,
+        params: &ParamMap,
+        inputs: &[StageInput],
+        out_dir: &Path,
+        rng: &mut StageRng,
+    ) -> Result<(), StageError> {
+        match kind {
+            StageKind::Babble => babble(params_of(kind, params)?, out_dir, rng)?,
+            StageKind::Init => init(params_of(kind, params)?, inputs, out_dir, rng)?,
+            StageKind::Train => train(params_of(kind, params)?, inputs, out_dir, rng)?,
+            StageKind::Eval => eval(params_of(kind, params)?, inputs, out_dir, rng)?,
+        }
+        Ok(())
+    }
+}
