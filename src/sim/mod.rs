@@ -1,2 +1,20 @@
 //! The simulated world: rapier3d physics, the differential-drive robot, the camera and its
 //! renderers (`RayCaster` on the CPU; a wgpu renderer behind the `gpu` feature later).
+//!
+//! Coordinates: rapier's world is y-up. Everything the benchmarks see is planar: a point
+//! `(x, y)` on the ground is the world point `(x, 0, -y)`, and a yaw `θ` is a rotation about
+//! +y, so the robot's heading is `(cos θ, sin θ)` in the plane and a positive yaw rate turns
+//! left (counter-clockwise seen from above). Conversion to rapier's glam types happens only
+//! inside [`World`] and [`RayCaster`].
+
+mod camera;
+mod ground;
+mod render;
+mod robot;
+mod world;
+
+pub use camera::{Camera, CameraMount};
+pub use ground::{Ground, Rgb};
+pub use render::{quantise, ImageRequest, RayCaster, Renderer};
+pub use robot::{DiffDrive, Pose2};
+pub use world::{ObjectId, ObjectShape, ObjectSpec, ObjectState, World, WorldStep};

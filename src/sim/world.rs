@@ -1,0 +1,304 @@
+//! The physical world: a rapier3d scene with the ground, the robot and a few objects.
+//!
+//! The robot is a dynamic body whose planar velocity is set from the wheel speeds at every
+//! physics sub-step (its height and tilt are locked), so it is stopped by massive objects and
+//! pushes light ones. Objects are dynamic (cubes resting on the ground under gravity, with a
+//! given mass) or kinematic (the RP runner, moved by a velocity the benchmark sets).
+//! "Touching" is a physics contact between the robot's collider and an object's.
+
+use super::ground::{Ground, Rgb};
+use super::robot::{DiffDrive, Pose2};
+use rapier3d::prelude::*;
+
+/// Index of an object in its [`World`] (in insertion order).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ObjectId(pub usize);
+
+/// The shape of an object; all stand upright on the ground.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum ObjectShape {
+    /// A cube of the given side (m).
+    Cube {
+        /// Side length.
+        size: f32,
+    },
+    /// A vertical capsule.
+    Capsule {
+        /// Radius of the caps and the shaft.
+        radius: f32,
+        /// Half length of the shaft (without the caps).
+        half_height: f32,
+    },
+    /// A sphere.
+    Sphere {
+        /// Radius.
+        radius: f32,
+    },
+    /// A vertical cylinder.
+    Cylinder {
+        /// Radius.
+        radius: f32,
+        /// Half height.
+        half_height: f32,
+    },
+}
+
+impl ObjectShape {
+    /// Height of the shape's centre when it stands on the ground.
+    pub fn rest_height(&self) -> f32 {
+        match *self {
+            ObjectShape::Cube { size } => size * 0.5,
+            ObjectShape::Capsule { radius, half_height } => radius + half_height,
+            ObjectShape::Sphere { radius } => radius,
+            ObjectShape::Cylinder { half_height, .. } => half_height,
+        }
+    }
+
+    /// Radius of the shape's footprint seen from above (half side for a cube).
+    pub fn footprint_radius(&self) -> f32 {
+        match *self {
+            ObjectShape::Cube { size } => size * 0.5,
+            ObjectShape::Capsule { radius, .. }
+            | ObjectShape::Sphere { radius }
+            | ObjectShape::Cylinder { radius, .. } => radius,
+        }
+    }
+
+    fn collider(&self) -> ColliderBuilder {
+        match *self {
+            ObjectShape::Cube { size } => ColliderBuilder::cuboid(size * 0.5, size * 0.5, size * 0.5),
+            ObjectShape::Capsule { radius, half_height } => ColliderBuilder::capsule_y(half_height, radius),
+            ObjectShape::Sphere { radius } => ColliderBuilder::ball(radius),
+            ObjectShape::Cylinder { radius, half_height } => ColliderBuilder::cylinder(half_height, radius),
+        }
+    }
+}
+
+/// What to put into the world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObjectSpec {
+    /// Shape and size.
+    pub shape: ObjectShape,
+    /// Surface colour.
+    pub color: Rgb,
+    /// Mass (kg) of a dynamic object; ignored for a kinematic one.
+    pub mass: f32,
+    /// Where it stands.
+    pub pose: Pose2,
+    /// True: moved only by the velocity the benchmark sets (never pushed).
+    pub kinematic: bool,
+}
+
+/// An object's current state, as the benchmarks, policies and maps read it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ObjectState {
+    /// Shape and size.
+    pub shape: ObjectShape,
+    /// Surface colour.
+    pub color: Rgb,
+    /// Mass (kg).
+    pub mass: f32,
+    /// Planar position and yaw.
+    pub pose: Pose2,
+    /// Height of its centre above the ground (m).
+    pub height: f32,
+}
+
+/// What happened during one [`World::step`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct WorldStep {
+    /// For each object: did the robot touch it at any physics sub-step?
+    pub touched: Vec<bool>,
+}
+
+struct Object {
+    spec: ObjectSpec,
+    body: RigidBodyHandle,
+}
+
+/// The physical world of one env: rapier sets, the robot and the objects.
+pub struct World {
+    pub(crate) phys: PhysicsWorld,
+    pub(crate) ground: Ground,
+    drive: DiffDrive,
+    robot_body: RigidBodyHandle,
+    pub(crate) robot_collider: ColliderHandle,
+    pub(crate) ground_collider: ColliderHandle,
+    objects: Vec<Object>,
+    object_colliders: Vec<ColliderHandle>,
+    substeps: u32,
+}
+
+/// The user data of colliders that are not objects.
+pub(crate) const NOT_AN_OBJECT: u128 = u128::MAX;
+
+fn world_pos(p: &Pose2, height: f32) -> Vector {
+    Vector::new(p.x, height, -p.y)
+}
+
+impl World {
+    /// A world with `ground`, the robot at `robot` and no objects yet; each [`World::step`]
+    /// runs `substeps` physics steps.
+    pub fn new(ground: Ground, drive: DiffDrive, robot: Pose2, substeps: u32) -> Self {
+        let mut phys = PhysicsWorld::new();
+        let (_, ground_collider) = phys.insert(
+            RigidBodyBuilder::fixed().translation(Vector::new(0.0, -0.05, 0.0)),
+            ColliderBuilder::cuboid(20.0, 0.05, 20.0).friction(0.6).user_data(NOT_AN_OBJECT),
+        );
+        let (robot_body, robot_collider) = phys.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(world_pos(&robot, drive.body_centre_height))
+                .rotation(Vector::new(0.0, robot.yaw, 0.0))
+                .locked_axes(
+                    LockedAxes::TRANSLATION_LOCKED_Y
+                        | LockedAxes::ROTATION_LOCKED_X
+                        | LockedAxes::ROTATION_LOCKED_Z,
+                )
+                .gravity_scale(0.0)
+                .can_sleep(false),
+            ColliderBuilder::cylinder(drive.body_half_height, drive.body_radius)
+                .mass(drive.mass)
+                .friction(0.3)
+                .user_data(NOT_AN_OBJECT),
+        );
+        World {
+            phys,
+            ground,
+            drive,
+            robot_body,
+            robot_collider,
+            ground_collider,
+            objects: Vec::new(),
+            object_colliders: Vec::new(),
+            substeps: substeps.max(1),
+        }
+    }
+
+    /// Adds an object; returns its id.
+    pub fn add_object(&mut self, spec: ObjectSpec) -> ObjectId {
+        let id = self.objects.len();
+        let h = spec.shape.rest_height();
+        let builder = if spec.kinematic {
+            RigidBodyBuilder::kinematic_velocity_based()
+        } else {
+            RigidBodyBuilder::dynamic().can_sleep(false)
+        };
+        let (body, collider) = self.phys.insert(
+            builder.translation(world_pos(&spec.pose, h)).rotation(Vector::new(0.0, spec.pose.yaw, 0.0)),
+            spec.shape.collider().mass(spec.mass.max(1e-4)).friction(0.6).user_data(id as u128),
+        );
+        self.objects.push(Object { spec, body });
+        self.object_colliders.push(collider);
+        ObjectId(id)
+    }
+
+    /// Brings contacts and the scene-query structure up to date without moving anything
+    /// (call after building a world, before the first render).
+    pub fn refresh(&mut self) {
+        self.phys.detect_collisions(&(), &());
+    }
+
+    /// Drives the robot with wheel speeds `(v_left, v_right)` (m/s) for `dt` seconds of
+    /// simulated time, in `substeps` physics steps.
+    pub fn step(&mut self, v_left: f32, v_right: f32, dt: f32) -> WorldStep {
+        let (v, w) = self.drive.twist(v_left, v_right);
+        self.phys.integration_parameters.dt = dt / self.substeps as f32;
+        let mut touched = vec![false; self.objects.len()];
+        for _ in 0..self.substeps {
+            let body = &mut self.phys.bodies[self.robot_body];
+            let yaw = yaw_of(body.rotation());
+            body.set_linvel(Vector::new(v * yaw.cos(), 0.0, -v * yaw.sin()), true);
+            body.set_angvel(Vector::new(0.0, w, 0.0), true);
+            self.phys.step();
+            for (i, c) in self.object_colliders.iter().enumerate() {
+                if let Some(pair) = self.phys.narrow_phase.contact_pair(self.robot_collider, *c)
+                    && pair.has_any_active_contact()
+                {
+                    touched[i] = true;
+                }
+            }
+        }
+        WorldStep { touched }
+    }
+
+    /// The robot's planar pose.
+    pub fn robot_pose(&self) -> Pose2 {
+        pose_of(&self.phys.bodies[self.robot_body])
+    }
+
+    /// The drive geometry.
+    pub fn drive(&self) -> &DiffDrive {
+        &self.drive
+    }
+
+    /// The ground texture.
+    pub fn ground(&self) -> &Ground {
+        &self.ground
+    }
+
+    /// Number of objects.
+    pub fn n_objects(&self) -> usize {
+        self.objects.len()
+    }
+
+    /// The current state of object `id`.
+    pub fn object(&self, id: ObjectId) -> ObjectState {
+        let o = &self.objects[id.0];
+        let body = &self.phys.bodies[o.body];
+        ObjectState {
+            shape: o.spec.shape,
+            color: o.spec.color,
+            mass: o.spec.mass,
+            pose: pose_of(body),
+            height: body.translation().y,
+        }
+    }
+
+    /// Every object's state, in id order.
+    pub fn objects(&self) -> Vec<ObjectState> {
+        (0..self.objects.len()).map(|i| self.object(ObjectId(i))).collect()
+    }
+
+    /// Sets the planar velocity (m/s) of a kinematic object (the RP runner).
+    pub fn set_object_velocity(&mut self, id: ObjectId, vx: f32, vy: f32) {
+        let body = &mut self.phys.bodies[self.objects[id.0].body];
+        body.set_linvel(Vector::new(vx, 0.0, -vy), true);
+    }
+
+    /// Colour of the object a collider's user data names.
+    pub(crate) fn object_color(&self, user_data: u128) -> Option<Rgb> {
+        self.objects.get(usize::try_from(user_data).ok()?).map(|o| o.spec.color)
+    }
+}
+
+fn yaw_of(r: &Rotation) -> f32 {
+    // heading of local +x after the rotation, in planar coordinates
+    let f = *r * Vector::X;
+    (-f.z).atan2(f.x)
+}
+
+fn pose_of(body: &RigidBody) -> Pose2 {
+    let t = body.translation();
+    Pose2 { x: t.x, y: -t.z, yaw: yaw_of(body.rotation()) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn straight_and_turning_motion_follow_the_drive() {
+        let ground = Ground::Plain { color: [0.5; 3] };
+        let mut w = World::new(ground, DiffDrive::default(), Pose2::default(), 4);
+        w.refresh();
+        for _ in 0..15 {
+            w.step(0.2, 0.2, 1.0 / 15.0);
+        }
+        let p = w.robot_pose();
+        assert!((p.x - 0.2).abs() < 2e-3 && p.y.abs() < 1e-4, "{p:?}");
+        let mut w = World::new(ground, DiffDrive::default(), Pose2::default(), 4);
+        w.step(-0.045, 0.045, 1.0);
+        // ω = 0.09 / 0.09 = 1 rad/s for 1 s, turning left
+        assert!((w.robot_pose().yaw - 1.0).abs() < 1e-3, "{:?}", w.robot_pose());
+    }
+}
