@@ -6,11 +6,70 @@
 //! channels (HWC), row-major, and every value is a multiple of 1/255 (an 8-bit camera), so
 //! storing an observation as `u8` (replay buffers, babbling data) is lossless.
 
+mod config;
 mod error;
+mod id;
+mod line_following;
+mod policy;
+mod pushing_objects;
+mod robot_pursuit;
+mod scene;
+pub mod vision;
 
+pub use config::BenchConfig;
 pub use error::BenchError;
+pub use id::BenchmarkId;
+pub use line_following::LineFollowing;
+pub use policy::{rollout, Episode, Policy, RandomPolicy, ScriptedPolicy};
+pub use pushing_objects::PushingObjects;
+pub use robot_pursuit::RobotPursuit;
+pub use scene::Scene;
 
 use crate::rng::StageRng;
+use crate::sim::CameraMount;
+
+/// Simulated seconds of one env step (control and observation at 15 Hz).
+pub const CONTROL_DT: f32 = 1.0 / 15.0;
+
+/// Builds the env of benchmark `id` with parameters `cfg` (benchmark defaults filled in by
+/// [`BenchConfig::resolved`], then checked).
+pub fn make_env(id: BenchmarkId, cfg: &BenchConfig) -> Result<Box<dyn Env>, BenchError> {
+    let cfg = cfg.resolved(id);
+    cfg.check()?;
+    Ok(match id {
+        BenchmarkId::Lf => Box::new(LineFollowing::new(&cfg)?),
+        BenchmarkId::Po => Box::new(PushingObjects::new(&cfg)?),
+        BenchmarkId::Rp => Box::new(RobotPursuit::new(&cfg)?),
+    })
+}
+
+/// The camera mount of a resolved config.
+pub(crate) fn camera_mount(cfg: &BenchConfig) -> CameraMount {
+    CameraMount {
+        forward: cfg.camera_forward,
+        height: cfg.camera_height,
+        pitch: cfg.camera_pitch_deg.unwrap_or(0.0).to_radians(),
+        fov: cfg.fov_deg.to_radians(),
+    }
+}
+
+/// Checks a 0-based task index against `n_tasks`.
+pub(crate) fn check_task(benchmark: &'static str, task: usize, n_tasks: usize) -> Result<(), BenchError> {
+    if task < n_tasks {
+        Ok(())
+    } else {
+        Err(BenchError::TaskOutOfRange { benchmark, task: task + 1, n_tasks })
+    }
+}
+
+/// Checks an action index against `n_actions`.
+pub(crate) fn check_action(benchmark: &'static str, action: usize, n_actions: usize) -> Result<(), BenchError> {
+    if action < n_actions {
+        Ok(())
+    } else {
+        Err(BenchError::ActionOutOfRange { benchmark, action, n_actions })
+    }
+}
 
 /// The shape of an observation: height × width × channels, stored HWC row-major.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -67,5 +126,15 @@ pub trait Env: Send {
     /// Number of tasks (4 for every benchmark of the paper).
     fn n_tasks(&self) -> usize {
         4
+    }
+    /// The privileged state of the world (robot and object poses), for maps and scripted
+    /// controllers; `None` for an env that does not expose it.
+    fn scene(&self) -> Option<Scene> {
+        None
+    }
+    /// The full camera image (`camera_size`² pixels, HWC, quantised) of the current state,
+    /// for people to look at (`arlpipe sim`); `None` for an env without a camera.
+    fn camera_image(&self) -> Option<(usize, usize, Vec<f32>)> {
+        None
     }
 }

@@ -4,7 +4,8 @@
 //! physics sub-step (its height and tilt are locked), so it is stopped by massive objects and
 //! pushes light ones. Objects are dynamic (cubes resting on the ground under gravity, with a
 //! given mass) or kinematic (the RP runner, moved by a velocity the benchmark sets).
-//! "Touching" is a physics contact between the robot's collider and an object's.
+//! "Touching" is the robot's collider coming within `TOUCH_DISTANCE` of an object's, measured
+//! with parry's exact shape distance after every physics sub-step.
 
 use super::ground::{Ground, Rgb};
 use super::robot::{DiffDrive, Pose2};
@@ -114,6 +115,8 @@ pub struct WorldStep {
 struct Object {
     spec: ObjectSpec,
     body: RigidBodyHandle,
+    /// Planar velocity of a kinematic object (m/s).
+    velocity: (f32, f32),
 }
 
 /// The physical world of one env: rapier sets, the robot and the objects.
@@ -128,6 +131,9 @@ pub struct World {
     object_colliders: Vec<ColliderHandle>,
     substeps: u32,
 }
+
+/// The robot touches an object when their shapes are closer than this (m).
+pub const TOUCH_DISTANCE: f32 = 1e-3;
 
 /// The user data of colliders that are not objects.
 pub(crate) const NOT_AN_OBJECT: u128 = u128::MAX;
@@ -179,7 +185,7 @@ impl World {
         let id = self.objects.len();
         let h = spec.shape.rest_height();
         let builder = if spec.kinematic {
-            RigidBodyBuilder::kinematic_velocity_based()
+            RigidBodyBuilder::kinematic_position_based()
         } else {
             RigidBodyBuilder::dynamic().can_sleep(false)
         };
@@ -187,7 +193,7 @@ impl World {
             builder.translation(world_pos(&spec.pose, h)).rotation(Vector::new(0.0, spec.pose.yaw, 0.0)),
             spec.shape.collider().mass(spec.mass.max(1e-4)).friction(0.6).user_data(id as u128),
         );
-        self.objects.push(Object { spec, body });
+        self.objects.push(Object { spec, body, velocity: (0.0, 0.0) });
         self.object_colliders.push(collider);
         ObjectId(id)
     }
@@ -195,7 +201,10 @@ impl World {
     /// Brings contacts and the scene-query structure up to date without moving anything
     /// (call after building a world, before the first render).
     pub fn refresh(&mut self) {
-        self.phys.detect_collisions(&(), &());
+        // A physics step of negligible length: rapier's collision-only update leaves the
+        // solver's contact state inconsistent (pushed cubes then behave as fixed).
+        self.phys.integration_parameters.dt = 1e-6;
+        self.phys.step();
     }
 
     /// Drives the robot with wheel speeds `(v_left, v_right)` (m/s) for `dt` seconds of
@@ -209,10 +218,20 @@ impl World {
             let yaw = yaw_of(body.rotation());
             body.set_linvel(Vector::new(v * yaw.cos(), 0.0, -v * yaw.sin()), true);
             body.set_angvel(Vector::new(0.0, w, 0.0), true);
+            let h = self.phys.integration_parameters.dt;
+            for o in self.objects.iter().filter(|o| o.spec.kinematic) {
+                let body = &mut self.phys.bodies[o.body];
+                let t = body.translation() + Vector::new(o.velocity.0 * h, 0.0, -o.velocity.1 * h);
+                body.set_next_kinematic_translation(t);
+            }
             self.phys.step();
+            let robot = &self.phys.colliders[self.robot_collider];
             for (i, c) in self.object_colliders.iter().enumerate() {
-                if let Some(pair) = self.phys.narrow_phase.contact_pair(self.robot_collider, *c)
-                    && pair.has_any_active_contact()
+                let obj = &self.phys.colliders[*c];
+                // Exact distance of the two shapes (rapier's contact manifolds are recycled
+                // between steps, so their distances can be stale).
+                if let Ok(d) = rapier3d::parry::query::distance(robot.position(), robot.shape(), obj.position(), obj.shape())
+                    && d.distance <= TOUCH_DISTANCE
                 {
                     touched[i] = true;
                 }
@@ -261,8 +280,7 @@ impl World {
 
     /// Sets the planar velocity (m/s) of a kinematic object (the RP runner).
     pub fn set_object_velocity(&mut self, id: ObjectId, vx: f32, vy: f32) {
-        let body = &mut self.phys.bodies[self.objects[id.0].body];
-        body.set_linvel(Vector::new(vx, 0.0, -vy), true);
+        self.objects[id.0].velocity = (vx, vy);
     }
 
     /// Colour of the object a collider's user data names.
@@ -300,5 +318,24 @@ mod tests {
         w.step(-0.045, 0.045, 1.0);
         // ω = 0.09 / 0.09 = 1 rad/s for 1 s, turning left
         assert!((w.robot_pose().yaw - 1.0).abs() < 1e-3, "{:?}", w.robot_pose());
+    }
+
+    #[test]
+    fn kinematic_objects_move_with_their_velocity() {
+        let ground = Ground::Plain { color: [0.5; 3] };
+        let mut w = World::new(ground, DiffDrive::default(), Pose2::default(), 4);
+        let spec = ObjectSpec {
+            shape: ObjectShape::Sphere { radius: 0.05 },
+            color: [1.0, 0.0, 0.0],
+            mass: 1.0,
+            pose: Pose2::new(1.0, 0.0, 0.0),
+            kinematic: true,
+        };
+        let id = w.add_object(spec);
+        w.set_object_velocity(id, 0.0, 0.3);
+        w.refresh();
+        w.step(0.0, 0.0, 1.0);
+        let p = w.object(id).pose;
+        assert!((p.y - 0.3).abs() < 1e-3 && (p.x - 1.0).abs() < 1e-4, "{p:?}");
     }
 }

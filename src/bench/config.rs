@@ -1,0 +1,230 @@
+//! The parameters of the benchmarks: one struct for all three, with per-benchmark defaults.
+//!
+//! Parameters whose default depends on the benchmark (`speed_scale`, `camera_pitch_deg`,
+//! `spawn_tilt_deg`, `yaw_jitter_deg`) are `Option`s: absent means "the benchmark's default".
+//! [`BenchConfig::resolved`] fills them in, so the resolved config serializes every value a
+//! stage key needs. Parameters of one benchmark are ignored by the others.
+
+use super::{BenchError, BenchmarkId};
+
+/// Every parameter of the benchmarks (spec-notes "Robot and world", "Line following",
+/// "Pushing objects", "Robot pursuit").
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BenchConfig {
+    /// Factor on the paper's wheel-speed tables (m/s). Default: LF 1.0, PO 0.2, RP 0.2
+    /// (calibrated so the scripted controllers solve every task).
+    pub speed_scale: Option<f32>,
+    /// PO/RP: s, the number of rays per pixel side when rendering the 20×20 observation
+    /// directly (s = 5 is exactly the 100×100 image area-downsampled).
+    pub supersample: usize,
+    /// Side of the camera image in pixels (LF observes its middle 4 rows; `arlpipe sim`
+    /// writes frames of this size).
+    pub camera_size: usize,
+    /// PO/RP: side of the observation in pixels (the paper's 20).
+    pub obs_size: usize,
+    /// Horizontal aperture of the camera (degrees).
+    pub fov_deg: f32,
+    /// Height of the camera above the ground (m).
+    pub camera_height: f32,
+    /// Distance of the camera ahead of the robot's centre (m).
+    pub camera_forward: f32,
+    /// Camera pitch below the horizon (degrees). Default: LF 25, PO/RP 0 (level).
+    pub camera_pitch_deg: Option<f32>,
+    /// Physics sub-steps per control step of 1/15 s.
+    pub substeps: u32,
+    /// Spawn yaw tilt away from the target (degrees, random sign). Default: LF 0, PO/RP 15.
+    pub spawn_tilt_deg: Option<f32>,
+    /// Uniform spawn yaw jitter ± this (degrees). Default: LF 8, PO/RP 3.
+    pub yaw_jitter_deg: Option<f32>,
+    /// LF: radius of the circle line (m).
+    pub track_radius: f32,
+    /// LF: width of the line (m).
+    pub line_width: f32,
+    /// LF: gray value below which a pixel counts as the black line.
+    pub black_threshold: f32,
+    /// LF: training episodes are truncated after this many steps (the paper's 25000).
+    pub max_episode_steps: usize,
+    /// PO/RP: saturation above which a pixel belongs to the object.
+    pub saturation_threshold: f32,
+    /// PO/RP: fewer object pixels than this means the object is out of sight.
+    pub min_object_pixels: usize,
+    /// PO: side of the cube (m).
+    pub cube_size: f32,
+    /// PO: distance from the robot's centre to the cube's centre at spawn (m).
+    pub cube_distance: f32,
+    /// PO: relative uniform jitter of `cube_distance` at spawn (0.1 = ±10 %).
+    pub cube_distance_jitter: f32,
+    /// PO: mass of the "massless" cubes (kg): light enough to be pushed away freely.
+    pub light_mass: f32,
+    /// PO: mass of the massive cubes (kg): the robot cannot move them.
+    pub heavy_mass: f32,
+    /// RP: half the side of the square arena, to the outer edge of its border (m).
+    pub arena_half_size: f32,
+    /// RP: width of the black border line (m).
+    pub border_width: f32,
+    /// RP: distance from the arena's centre to the robot at spawn (m).
+    pub start_distance: f32,
+    /// RP: size of the runner (side of the cube, diameter of the other shapes) (m).
+    pub runner_size: f32,
+    /// RP: the runner's speed as a fraction of the robot's forward speed.
+    pub runner_speed_ratio: f32,
+    /// RP: at the boundary the runner heads back to the centre turned by a uniform random
+    /// angle of at most this (degrees).
+    pub runner_turn_deg: f32,
+}
+
+impl Default for BenchConfig {
+    fn default() -> Self {
+        BenchConfig {
+            speed_scale: None,
+            supersample: 2,
+            camera_size: 100,
+            obs_size: 20,
+            fov_deg: 50.0,
+            camera_height: 0.05,
+            camera_forward: 0.04,
+            camera_pitch_deg: None,
+            substeps: 4,
+            spawn_tilt_deg: None,
+            yaw_jitter_deg: None,
+            track_radius: 0.6,
+            line_width: 0.02,
+            black_threshold: 0.1,
+            max_episode_steps: 25_000,
+            saturation_threshold: 0.3,
+            min_object_pixels: 5,
+            cube_size: 0.08,
+            cube_distance: 0.3,
+            cube_distance_jitter: 0.1,
+            light_mass: 0.02,
+            heavy_mass: 20.0,
+            arena_half_size: 0.6,
+            border_width: 0.03,
+            start_distance: 0.45,
+            runner_size: 0.1,
+            runner_speed_ratio: 0.7,
+            runner_turn_deg: 60.0,
+        }
+    }
+}
+
+fn invalid(name: &'static str, value: impl ToString, expected: &str) -> BenchError {
+    BenchError::InvalidParam { name, value: value.to_string(), expected: expected.to_string() }
+}
+
+fn positive(name: &'static str, v: f32) -> Result<(), BenchError> {
+    if v.is_finite() && v > 0.0 { Ok(()) } else { Err(invalid(name, v, "must be a finite number > 0")) }
+}
+
+fn in_range(name: &'static str, v: f32, lo: f32, hi: f32) -> Result<(), BenchError> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(invalid(name, v, &format!("must lie in [{lo}, {hi}]")))
+    }
+}
+
+fn count(name: &'static str, v: usize, lo: usize, hi: usize) -> Result<(), BenchError> {
+    if (lo..=hi).contains(&v) { Ok(()) } else { Err(invalid(name, v, &format!("must lie in {lo}..={hi}"))) }
+}
+
+impl BenchConfig {
+    /// The config with every benchmark-dependent default of `id` filled in.
+    pub fn resolved(&self, id: BenchmarkId) -> BenchConfig {
+        let (scale, pitch, tilt, jitter) = match id {
+            BenchmarkId::Lf => (1.0, 25.0, 0.0, 8.0),
+            BenchmarkId::Po => (0.2, 0.0, 15.0, 3.0),
+            BenchmarkId::Rp => (0.2, 0.0, 15.0, 3.0),
+        };
+        BenchConfig {
+            speed_scale: Some(self.speed_scale.unwrap_or(scale)),
+            camera_pitch_deg: Some(self.camera_pitch_deg.unwrap_or(pitch)),
+            spawn_tilt_deg: Some(self.spawn_tilt_deg.unwrap_or(tilt)),
+            yaw_jitter_deg: Some(self.yaw_jitter_deg.unwrap_or(jitter)),
+            ..self.clone()
+        }
+    }
+
+    /// Rejects every invalid value with an error naming the parameter, the value and the
+    /// valid range.
+    pub fn check(&self) -> Result<(), BenchError> {
+        if let Some(s) = self.speed_scale {
+            positive("speed_scale", s)?;
+        }
+        count("supersample", self.supersample, 1, 16)?;
+        count("camera_size", self.camera_size, 4, 4096)?;
+        count("obs_size", self.obs_size, 2, 1024)?;
+        in_range("fov_deg", self.fov_deg, 1.0, 170.0)?;
+        in_range("camera_height", self.camera_height, 0.001, 1.0)?;
+        in_range("camera_forward", self.camera_forward, 0.0, 0.2)?;
+        if let Some(p) = self.camera_pitch_deg {
+            in_range("camera_pitch_deg", p, -60.0, 89.0)?;
+        }
+        count("substeps", self.substeps as usize, 1, 100)?;
+        if let Some(t) = self.spawn_tilt_deg {
+            in_range("spawn_tilt_deg", t, 0.0, 90.0)?;
+        }
+        if let Some(j) = self.yaw_jitter_deg {
+            in_range("yaw_jitter_deg", j, 0.0, 90.0)?;
+        }
+        positive("track_radius", self.track_radius)?;
+        if !(self.line_width.is_finite() && self.line_width > 0.0 && self.line_width < self.track_radius) {
+            return Err(invalid("line_width", self.line_width, "must be > 0 and below track_radius"));
+        }
+        in_range("black_threshold", self.black_threshold, 0.0, 1.0)?;
+        count("max_episode_steps", self.max_episode_steps, 1, usize::MAX)?;
+        in_range("saturation_threshold", self.saturation_threshold, 0.0, 1.0)?;
+        count("min_object_pixels", self.min_object_pixels, 0, self.obs_size * self.obs_size)?;
+        positive("cube_size", self.cube_size)?;
+        positive("cube_distance", self.cube_distance)?;
+        in_range("cube_distance_jitter", self.cube_distance_jitter, 0.0, 0.9)?;
+        positive("light_mass", self.light_mass)?;
+        positive("heavy_mass", self.heavy_mass)?;
+        positive("arena_half_size", self.arena_half_size)?;
+        if !(self.border_width.is_finite() && self.border_width > 0.0 && self.border_width < self.arena_half_size) {
+            return Err(invalid("border_width", self.border_width, "must be > 0 and below arena_half_size"));
+        }
+        if !(self.start_distance.is_finite() && self.start_distance >= 0.0 && self.start_distance < self.arena_half_size) {
+            return Err(invalid("start_distance", self.start_distance, "must be >= 0 and below arena_half_size"));
+        }
+        positive("runner_size", self.runner_size)?;
+        in_range("runner_speed_ratio", self.runner_speed_ratio, 0.0, 10.0)?;
+        in_range("runner_turn_deg", self.runner_turn_deg, 0.0, 180.0)?;
+        Ok(())
+    }
+
+    /// The resolved speed scale (call on a [`BenchConfig::resolved`] config).
+    pub(crate) fn scale(&self) -> f32 {
+        self.speed_scale.unwrap_or(1.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resolved_defaults_differ_per_benchmark_and_serialize_fully() {
+        let c = BenchConfig::default();
+        assert_eq!(c.resolved(BenchmarkId::Lf).speed_scale, Some(1.0));
+        assert_eq!(c.resolved(BenchmarkId::Po).camera_pitch_deg, Some(0.0));
+        let json = serde_json::to_value(c.resolved(BenchmarkId::Rp)).unwrap();
+        assert!(json.as_object().unwrap().values().all(|v| !v.is_null()));
+        let back: BenchConfig = serde_json::from_value(json).unwrap();
+        assert_eq!(back, c.resolved(BenchmarkId::Rp));
+        assert_eq!(c.resolved(BenchmarkId::Po).resolved(BenchmarkId::Po), c.resolved(BenchmarkId::Po));
+    }
+
+    #[test]
+    fn invalid_values_name_the_parameter_and_unknown_keys_are_errors() {
+        let e = BenchConfig { speed_scale: Some(-1.0), ..Default::default() }.check().unwrap_err();
+        assert!(e.to_string().contains("speed_scale") && e.to_string().contains("-1"), "{e}");
+        let e = BenchConfig { camera_size: 0, ..Default::default() }.check().unwrap_err();
+        assert!(e.to_string().contains("camera_size"), "{e}");
+        let e = BenchConfig { supersample: 0, ..Default::default() }.check().unwrap_err();
+        assert!(e.to_string().contains("supersample"), "{e}");
+        assert!(serde_json::from_str::<BenchConfig>(r#"{"speed_scal": 1.0}"#).is_err());
+        assert!(BenchConfig::default().check().is_ok());
+    }
+}

@@ -1,0 +1,162 @@
+//! Line following (LF, paper 2.1.1): keep the left edge of a black circle line centred in
+//! the camera image while driving along it. Tasks LF1..LF4: red, green, blue, yellow ground.
+//!
+//! - Spawn: on the line (radius `track_radius`), tangent to it heading counter-clockwise, at
+//!   one of two spawn points (angle 0 or π) chosen at random, yaw jittered by
+//!   ±`yaw_jitter_deg`.
+//! - Observation: the middle 4 rows of the `camera_size`² image (camera pitched down); the
+//!   last 3 such slices stacked along the row axis, oldest first → 12 × W × 3 (the first
+//!   slice of an episode is repeated).
+//! - Reward: d = column of the first black pixel (gray < `black_threshold`) from the left,
+//!   averaged over the 4 rows that show the line; r = 1 − |d − W/2| / (W/2). No black pixel:
+//!   r = −1 and terminal. Episodes are truncated after `max_episode_steps`.
+//! - Actions (v_L, v_R) × `speed_scale`: (0.05, 0.35) (0.15, 0.25) (0.2, 0.2) (0.25, 0.15)
+//!   (0.35, 0.05): hard left, left, straight, right, hard right.
+
+use super::{check_action, check_task, camera_mount, vision, BenchConfig, BenchError, Env, ObsShape, Scene, Step, CONTROL_DT};
+use crate::rng::StageRng;
+use crate::sim::{Camera, CameraMount, DiffDrive, Ground, ImageRequest, Pose2, RayCaster, Renderer, Rgb, World};
+use rand::Rng;
+
+/// The paper's LF wheel-speed table (m/s, before `speed_scale`).
+pub const LF_ACTIONS: [(f32, f32); 5] = [(0.05, 0.35), (0.15, 0.25), (0.2, 0.2), (0.25, 0.15), (0.35, 0.05)];
+
+/// Ground colours of LF1..LF4: red, green, blue, yellow.
+pub const LF_GROUNDS: [Rgb; 4] = [[0.80, 0.15, 0.12], [0.15, 0.65, 0.20], [0.15, 0.25, 0.80], [0.85, 0.80, 0.15]];
+
+/// The line-following env.
+pub struct LineFollowing {
+    cfg: BenchConfig,
+    task: usize,
+    world: World,
+    mount: CameraMount,
+    renderer: RayCaster,
+    /// The last three 4-row slices, oldest first.
+    slices: [Vec<f32>; 3],
+    steps: usize,
+}
+
+impl LineFollowing {
+    /// An LF env for a resolved and checked config (see [`super::make_env`]), on task 0.
+    pub fn new(cfg: &BenchConfig) -> Result<Self, BenchError> {
+        let mut env = LineFollowing {
+            cfg: cfg.clone(),
+            task: 0,
+            world: Self::build(cfg, 0, Pose2::new(cfg.track_radius, 0.0, std::f32::consts::FRAC_PI_2)),
+            mount: camera_mount(cfg),
+            renderer: RayCaster::default(),
+            slices: Default::default(),
+            steps: 0,
+        };
+        env.start();
+        Ok(env)
+    }
+
+    fn build(cfg: &BenchConfig, task: usize, pose: Pose2) -> World {
+        let ground = Ground::CircleLine { color: LF_GROUNDS[task], radius: cfg.track_radius, width: cfg.line_width };
+        let mut w = World::new(ground, DiffDrive::default(), pose, cfg.substeps);
+        w.refresh();
+        w
+    }
+
+    /// Places the robot at `pose` (privileged; tests use it to construct states) and starts
+    /// a new episode from there. Returns the first observation.
+    pub fn reset_to(&mut self, pose: Pose2) -> Vec<f32> {
+        self.world = Self::build(&self.cfg, self.task, pose);
+        self.start()
+    }
+
+    fn start(&mut self) -> Vec<f32> {
+        self.steps = 0;
+        let s = self.slice();
+        self.slices = [s.clone(), s.clone(), s];
+        self.obs()
+    }
+
+    fn slice(&self) -> Vec<f32> {
+        let n = self.cfg.camera_size;
+        let cam = Camera::on_robot(self.world.robot_pose(), &self.mount);
+        let req = ImageRequest { width: n, height: n, rows: n / 2 - 2..n / 2 + 2, supersample: 1 };
+        let mut out = Vec::new();
+        self.renderer.render(&self.world, &cam, &req, &mut out);
+        out
+    }
+
+    fn obs(&self) -> Vec<f32> {
+        self.slices.concat()
+    }
+
+    /// The reward and terminal flag of a 4-row slice.
+    fn reward(&self, slice: &[f32]) -> (f32, bool) {
+        let w = self.cfg.camera_size;
+        match vision::left_edge(slice, w, self.cfg.black_threshold) {
+            Some(d) => (vision::line_reward(d, w), false),
+            None => (-1.0, true),
+        }
+    }
+}
+
+impl Env for LineFollowing {
+    fn reset(&mut self, rng: &mut StageRng) -> Vec<f32> {
+        let phi = if rng.random_bool(0.5) { 0.0 } else { std::f32::consts::PI };
+        let j = self.cfg.yaw_jitter_deg.unwrap_or(0.0).to_radians();
+        let tilt = self.cfg.spawn_tilt_deg.unwrap_or(0.0).to_radians();
+        let sign = if tilt > 0.0 && rng.random_bool(0.5) { -1.0 } else { 1.0 };
+        let jitter = if j > 0.0 { rng.random_range(-j..=j) } else { 0.0 };
+        let r = self.cfg.track_radius;
+        let yaw = phi + std::f32::consts::FRAC_PI_2 + sign * tilt + jitter;
+        self.reset_to(Pose2::new(r * phi.cos(), r * phi.sin(), yaw))
+    }
+
+    fn step(&mut self, action: usize) -> Result<Step, BenchError> {
+        check_action("lf", action, LF_ACTIONS.len())?;
+        let (l, r) = LF_ACTIONS[action];
+        let k = self.cfg.scale();
+        self.world.step(l * k, r * k, CONTROL_DT);
+        self.steps += 1;
+        let s = self.slice();
+        let (reward, terminal) = self.reward(&s);
+        self.slices.rotate_left(1);
+        self.slices[2] = s;
+        let truncated = !terminal && self.steps >= self.cfg.max_episode_steps;
+        Ok(Step { obs: self.obs(), reward, terminal, truncated })
+    }
+
+    fn set_task(&mut self, task: usize) -> Result<(), BenchError> {
+        check_task("lf", task, 4)?;
+        self.task = task;
+        Ok(())
+    }
+
+    fn obs_shape(&self) -> ObsShape {
+        ObsShape { height: 12, width: self.cfg.camera_size, channels: 3 }
+    }
+
+    fn n_actions(&self) -> usize {
+        LF_ACTIONS.len()
+    }
+
+    fn scene(&self) -> Option<Scene> {
+        let k = self.cfg.scale();
+        let d = self.world.drive();
+        Some(Scene {
+            robot: self.world.robot_pose(),
+            robot_radius: d.body_radius,
+            objects: Vec::new(),
+            object_velocities: Vec::new(),
+            ground: *self.world.ground(),
+            touch_bonus: 0.0,
+            forward_step: 0.2 * k * CONTROL_DT,
+            turn_step: d.twist(0.05 * k, 0.35 * k).1 * CONTROL_DT,
+            steps: self.steps,
+        })
+    }
+
+    fn camera_image(&self) -> Option<(usize, usize, Vec<f32>)> {
+        let n = self.cfg.camera_size;
+        let cam = Camera::on_robot(self.world.robot_pose(), &self.mount);
+        let mut out = Vec::new();
+        self.renderer.render(&self.world, &cam, &ImageRequest { width: n, height: n, rows: 0..n, supersample: 1 }, &mut out);
+        Some((n, n, out))
+    }
+}

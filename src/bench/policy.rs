@@ -1,0 +1,177 @@
+//! Non-learning policies: a random one (the babbling phase, the "not trivial" baseline) and a
+//! hand-written scripted controller per benchmark (the "solvable" proof), plus [`rollout`].
+
+use super::{vision, BenchError, BenchmarkId, Env, Scene, CONTROL_DT};
+use crate::rng::StageRng;
+use crate::sim::Pose2;
+use rand::Rng;
+
+/// Something that picks an action from what the env shows.
+pub trait Policy {
+    /// The action for observation `obs` of `env` (a scripted policy may read
+    /// [`Env::scene`], the privileged state; a random one draws from `rng`).
+    fn act(&mut self, env: &dyn Env, obs: &[f32], rng: &mut StageRng) -> usize;
+}
+
+/// Uniformly random actions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RandomPolicy {
+    /// Number of actions to draw from.
+    pub n_actions: usize,
+}
+
+impl RandomPolicy {
+    /// A uniform policy over `n_actions` actions (at least 1).
+    pub fn new(n_actions: usize) -> Self {
+        RandomPolicy { n_actions: n_actions.max(1) }
+    }
+
+    /// Draws an action.
+    pub fn sample(&self, rng: &mut StageRng) -> usize {
+        rng.random_range(0..self.n_actions)
+    }
+}
+
+impl Policy for RandomPolicy {
+    fn act(&mut self, _env: &dyn Env, _obs: &[f32], rng: &mut StageRng) -> usize {
+        self.sample(rng)
+    }
+}
+
+/// The hand-written controller of a benchmark.
+///
+/// - LF reads only the observation: the left line edge of the newest slice, and steers by
+///   thresholds on its offset from the image centre.
+/// - PO reads the privileged scene: it turns towards the cube when its bearing exceeds half a
+///   turning step, else drives forward; for a heavy cube (negative touch bonus) it stops as
+///   soon as one more forward step could touch it.
+/// - RP reads the scene too: it aims at where the runner will be when reached (its position
+///   plus its velocity times the time to cover the distance) the same way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ScriptedPolicy {
+    /// The benchmark it drives.
+    pub benchmark: BenchmarkId,
+}
+
+impl ScriptedPolicy {
+    /// The scripted controller of `benchmark`.
+    pub fn new(benchmark: BenchmarkId) -> Self {
+        ScriptedPolicy { benchmark }
+    }
+
+    fn line_following(obs: &[f32], width: usize) -> usize {
+        let slice = &obs[obs.len() - 4 * width * 3..];
+        let Some(d) = vision::left_edge(slice, width, 0.1) else { return 2 };
+        let e = (d - width as f32 * 0.5) / width as f32;
+        match e {
+            e if e < -0.15 => 0,
+            e if e < -0.03 => 1,
+            e if e <= 0.03 => 2,
+            e if e <= 0.15 => 3,
+            _ => 4,
+        }
+    }
+
+    /// Steers towards ground point `(x, y)`: left (2), right (1) or forward (3).
+    fn steer(robot: &Pose2, x: f32, y: f32, turn_step: f32) -> usize {
+        let b = robot.bearing_to(x, y);
+        if b > 0.5 * turn_step {
+            2
+        } else if b < -0.5 * turn_step {
+            1
+        } else {
+            3
+        }
+    }
+
+    fn pushing(s: &Scene) -> usize {
+        let Some(cube) = s.objects.first() else { return 0 };
+        let (dx, dy) = (cube.pose.x - s.robot.x, cube.pose.y - s.robot.y);
+        let gap = (dx * dx + dy * dy).sqrt() - s.robot_radius - cube.shape.footprint_radius();
+        if s.touch_bonus < 0.0 && gap < 1.5 * s.forward_step {
+            return 0;
+        }
+        Self::steer(&s.robot, cube.pose.x, cube.pose.y, s.turn_step)
+    }
+
+    fn pursuit(s: &Scene) -> usize {
+        let (Some(r), Some(v)) = (s.objects.first(), s.object_velocities.first()) else { return 3 };
+        let (dx, dy) = (r.pose.x - s.robot.x, r.pose.y - s.robot.y);
+        let speed = s.forward_step / CONTROL_DT;
+        let tau = LEAD * (dx * dx + dy * dy).sqrt() / speed.max(1e-6);
+        if s.robot.bearing_to(r.pose.x, r.pose.y).abs() > KEEP_IN_VIEW {
+            return Self::steer(&s.robot, r.pose.x, r.pose.y, s.turn_step);
+        }
+        Self::steer(&s.robot, r.pose.x + v.0 * tau, r.pose.y + v.1 * tau, s.turn_step)
+    }
+}
+
+impl Policy for ScriptedPolicy {
+    fn act(&mut self, env: &dyn Env, obs: &[f32], _rng: &mut StageRng) -> usize {
+        match self.benchmark {
+            BenchmarkId::Lf => Self::line_following(obs, env.obs_shape().width),
+            BenchmarkId::Po => env.scene().map_or(3, |s| Self::pushing(&s)),
+            BenchmarkId::Rp => env.scene().map_or(3, |s| Self::pursuit(&s)),
+        }
+    }
+}
+
+/// RP: fraction of the time to reach the runner by which the scripted controller leads it.
+const LEAD: f32 = 0.5;
+/// RP: beyond this bearing (radians) the scripted controller turns straight at the runner to
+/// keep it in sight (the camera sees ±25°).
+const KEEP_IN_VIEW: f32 = 0.2;
+
+/// One episode as [`rollout`] records it.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Episode {
+    /// The actions taken.
+    pub actions: Vec<usize>,
+    /// The reward of each step.
+    pub rewards: Vec<f32>,
+    /// The robot's pose before the first step and after each step (when the env exposes
+    /// its scene).
+    pub poses: Vec<Pose2>,
+    /// Did the episode end by a terminal state (rather than the step cap)?
+    pub terminal: bool,
+}
+
+impl Episode {
+    /// The undiscounted return.
+    pub fn total(&self) -> f32 {
+        self.rewards.iter().sum()
+    }
+}
+
+/// Runs one episode of `env`'s current task with `policy`, at most `max_steps` steps (and
+/// until a terminal or truncation); `on_step` sees every observation (the first one too).
+pub fn rollout(
+    env: &mut dyn Env,
+    policy: &mut dyn Policy,
+    rng: &mut StageRng,
+    max_steps: usize,
+    mut on_step: impl FnMut(&dyn Env, &[f32], Option<f32>),
+) -> Result<Episode, BenchError> {
+    let mut ep = Episode::default();
+    let mut obs = env.reset(rng);
+    on_step(&*env, &obs, None);
+    if let Some(s) = env.scene() {
+        ep.poses.push(s.robot);
+    }
+    for _ in 0..max_steps {
+        let a = policy.act(&*env, &obs, rng);
+        let step = env.step(a)?;
+        ep.actions.push(a);
+        ep.rewards.push(step.reward);
+        obs = step.obs;
+        on_step(&*env, &obs, Some(step.reward));
+        if let Some(s) = env.scene() {
+            ep.poses.push(s.robot);
+        }
+        if step.terminal || step.truncated {
+            ep.terminal = step.terminal;
+            break;
+        }
+    }
+    Ok(ep)
+}

@@ -1,0 +1,169 @@
+//! Pushing objects (PO, paper 2.1.2): approach a cube; push it if it is light, stop in front
+//! of it if it is heavy. Tasks PO1..PO4: red 20 kg, blue light, green light, yellow 20 kg.
+//!
+//! - Spawn: robot at the origin, the cube `cube_distance` (± `cube_distance_jitter`) ahead;
+//!   the robot's yaw tilted ±`spawn_tilt_deg` away from it (random sign) plus a uniform
+//!   jitter of ±`yaw_jitter_deg`.
+//! - Observation: `obs_size`² × 3 rendered directly with `supersample`² rays per pixel
+//!   (level camera).
+//! - Reward r = A + B. Object pixels: saturation > `saturation_threshold`; μx their mean
+//!   column; A = 1 − |μx − W/2| / (W/2) (0 when none is seen), and 0.1·A for the stop action.
+//!   Terminals, first that applies: touching the cube B = +10 (light) or −10 (heavy); fewer
+//!   than `min_object_pixels` object pixels B = −1; 30 actions B = 0.
+//! - Actions (v_L, v_R) × `speed_scale`: stop (0, 0), right (2, 0.4), left (0.4, 2),
+//!   forward (1.2, 1.2).
+
+use super::{check_action, check_task, camera_mount, vision, BenchConfig, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
+use crate::rng::StageRng;
+use crate::sim::{Camera, CameraMount, DiffDrive, Ground, ImageRequest, ObjectId, ObjectShape, ObjectSpec, Pose2, RayCaster, Renderer, Rgb, World};
+use rand::Rng;
+
+/// The paper's PO/RP wheel-speed table (m/s, before `speed_scale`): stop, right, left, forward.
+pub const PO_ACTIONS: [(f32, f32); 4] = [(0.0, 0.0), (2.0, 0.4), (0.4, 2.0), (1.2, 1.2)];
+
+/// Index of the stop action.
+pub const STOP: usize = 0;
+
+/// Cube colours of PO1..PO4: red, blue, green, yellow.
+pub const PO_COLORS: [Rgb; 4] = [[0.85, 0.12, 0.10], [0.12, 0.20, 0.85], [0.12, 0.75, 0.15], [0.85, 0.80, 0.10]];
+
+/// Which PO tasks have a heavy cube: PO1 and PO4.
+pub const PO_HEAVY: [bool; 4] = [true, false, false, true];
+
+/// The gray, unsaturated ground of PO and RP.
+pub const GRAY_GROUND: Rgb = [0.55, 0.55, 0.55];
+
+/// The pushing-objects env.
+pub struct PushingObjects {
+    cfg: BenchConfig,
+    task: usize,
+    world: World,
+    mount: CameraMount,
+    renderer: RayCaster,
+    steps: usize,
+}
+
+impl PushingObjects {
+    /// A PO env for a resolved and checked config (see [`super::make_env`]), on task 0.
+    pub fn new(cfg: &BenchConfig) -> Result<Self, BenchError> {
+        let mut env = PushingObjects {
+            cfg: cfg.clone(),
+            task: 0,
+            world: World::new(Ground::Plain { color: GRAY_GROUND }, DiffDrive::default(), Pose2::default(), 1),
+            mount: camera_mount(cfg),
+            renderer: RayCaster::default(),
+            steps: 0,
+        };
+        env.reset_to(Pose2::default(), cfg.cube_distance);
+        Ok(env)
+    }
+
+    /// Starts an episode with the robot at `robot` and the cube `distance` ahead along +x
+    /// of the origin (privileged; tests use it to construct states). Returns the first
+    /// observation.
+    pub fn reset_to(&mut self, robot: Pose2, distance: f32) -> Vec<f32> {
+        let mut w = World::new(Ground::Plain { color: GRAY_GROUND }, DiffDrive::default(), robot, self.cfg.substeps);
+        let mass = if PO_HEAVY[self.task] { self.cfg.heavy_mass } else { self.cfg.light_mass };
+        w.add_object(ObjectSpec {
+            shape: ObjectShape::Cube { size: self.cfg.cube_size },
+            color: PO_COLORS[self.task],
+            mass,
+            pose: Pose2::new(distance, 0.0, 0.0),
+            kinematic: false,
+        });
+        w.refresh();
+        self.world = w;
+        self.steps = 0;
+        self.render()
+    }
+
+    /// The cube's current state.
+    pub fn cube(&self) -> crate::sim::ObjectState {
+        self.world.object(ObjectId(0))
+    }
+
+    fn render(&self) -> Vec<f32> {
+        let n = self.cfg.obs_size;
+        let cam = Camera::on_robot(self.world.robot_pose(), &self.mount);
+        let req = ImageRequest { width: n, height: n, rows: 0..n, supersample: self.cfg.supersample };
+        let mut out = Vec::new();
+        self.renderer.render(&self.world, &cam, &req, &mut out);
+        out
+    }
+
+    fn touch_bonus(&self) -> f32 {
+        if PO_HEAVY[self.task] { -10.0 } else { 10.0 }
+    }
+}
+
+impl Env for PushingObjects {
+    fn reset(&mut self, rng: &mut StageRng) -> Vec<f32> {
+        let tilt = self.cfg.spawn_tilt_deg.unwrap_or(0.0).to_radians();
+        let j = self.cfg.yaw_jitter_deg.unwrap_or(0.0).to_radians();
+        let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+        let jitter = if j > 0.0 { rng.random_range(-j..=j) } else { 0.0 };
+        let dj = self.cfg.cube_distance_jitter;
+        let scale = if dj > 0.0 { 1.0 + rng.random_range(-dj..=dj) } else { 1.0 };
+        self.reset_to(Pose2::new(0.0, 0.0, sign * tilt + jitter), self.cfg.cube_distance * scale)
+    }
+
+    fn step(&mut self, action: usize) -> Result<Step, BenchError> {
+        check_action("po", action, PO_ACTIONS.len())?;
+        let (l, r) = PO_ACTIONS[action];
+        let k = self.cfg.scale();
+        let contact = self.world.step(l * k, r * k, CONTROL_DT);
+        self.steps += 1;
+        let obs = self.render();
+        let (count, mu) = vision::object_pixels(&obs, self.cfg.obs_size, self.cfg.saturation_threshold);
+        let a = vision::approach_term(count, mu, self.cfg.obs_size);
+        let a = if action == STOP { 0.1 * a } else { a };
+        let (b, terminal) = if contact.touched[0] {
+            (self.touch_bonus(), true)
+        } else if count < self.cfg.min_object_pixels {
+            (-1.0, true)
+        } else if self.steps >= BenchmarkId::Po.eval_max_steps() {
+            (0.0, true)
+        } else {
+            (0.0, false)
+        };
+        Ok(Step { obs, reward: a + b, terminal, truncated: false })
+    }
+
+    fn set_task(&mut self, task: usize) -> Result<(), BenchError> {
+        check_task("po", task, 4)?;
+        self.task = task;
+        Ok(())
+    }
+
+    fn obs_shape(&self) -> ObsShape {
+        ObsShape { height: self.cfg.obs_size, width: self.cfg.obs_size, channels: 3 }
+    }
+
+    fn n_actions(&self) -> usize {
+        PO_ACTIONS.len()
+    }
+
+    fn scene(&self) -> Option<Scene> {
+        let k = self.cfg.scale();
+        let d = self.world.drive();
+        Some(Scene {
+            robot: self.world.robot_pose(),
+            robot_radius: d.body_radius,
+            objects: self.world.objects(),
+            object_velocities: vec![(0.0, 0.0)],
+            ground: *self.world.ground(),
+            touch_bonus: self.touch_bonus(),
+            forward_step: 1.2 * k * CONTROL_DT,
+            turn_step: d.twist(0.4 * k, 2.0 * k).1 * CONTROL_DT,
+            steps: self.steps,
+        })
+    }
+
+    fn camera_image(&self) -> Option<(usize, usize, Vec<f32>)> {
+        let n = self.cfg.camera_size;
+        let cam = Camera::on_robot(self.world.robot_pose(), &self.mount);
+        let mut out = Vec::new();
+        self.renderer.render(&self.world, &cam, &ImageRequest { width: n, height: n, rows: 0..n, supersample: 1 }, &mut out);
+        Some((n, n, out))
+    }
+}

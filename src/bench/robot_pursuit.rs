@@ -1,0 +1,203 @@
+//! Robot pursuit (RP, paper 2.1.3): catch a runner that moves inside a square arena without
+//! leaving the arena. Tasks RP1..RP4: red cube, green capsule, blue sphere, yellow cylinder.
+//!
+//! - Arena: a gray square of half side `arena_half_size` with a black border line of width
+//!   `border_width` inside its edge. The runner starts at the centre heading in a uniform
+//!   random direction at `runner_speed_ratio` × the robot's forward speed; when it reaches
+//!   the border it heads back towards the centre, turned by a uniform random angle of at
+//!   most ±`runner_turn_deg`.
+//! - Spawn: the robot at `start_distance` left of the centre, facing it, tilted
+//!   ±`spawn_tilt_deg` (random sign) plus a jitter of ±`yaw_jitter_deg`.
+//! - Observation, A and actions as in PO. Terminals, first that applies: touching the runner
+//!   B = +10; the robot's body touching the border line (leaving the arena) B = −1; fewer
+//!   than `min_object_pixels` object pixels B = −1; 80 actions without a catch B = −10.
+
+use super::pushing_objects::{GRAY_GROUND, PO_ACTIONS, STOP};
+use super::{check_action, check_task, camera_mount, vision, BenchConfig, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
+use crate::rng::StageRng;
+use crate::sim::{Camera, CameraMount, DiffDrive, Ground, ImageRequest, ObjectId, ObjectShape, ObjectSpec, Pose2, RayCaster, Renderer, Rgb, World};
+use rand::Rng;
+
+/// Runner colours of RP1..RP4: red, green, blue, yellow.
+pub const RP_COLORS: [Rgb; 4] = [[0.85, 0.12, 0.10], [0.12, 0.75, 0.15], [0.12, 0.20, 0.85], [0.85, 0.80, 0.10]];
+
+/// The robot-pursuit env.
+pub struct RobotPursuit {
+    cfg: BenchConfig,
+    task: usize,
+    world: World,
+    mount: CameraMount,
+    renderer: RayCaster,
+    steps: usize,
+    runner_vel: (f32, f32),
+    /// Random angles of the runner's turns, drawn at reset (the env keeps no generator).
+    turn_rng: StageRng,
+}
+
+impl RobotPursuit {
+    /// An RP env for a resolved and checked config (see [`super::make_env`]), on task 0.
+    pub fn new(cfg: &BenchConfig) -> Result<Self, BenchError> {
+        let mut env = RobotPursuit {
+            cfg: cfg.clone(),
+            task: 0,
+            world: World::new(Ground::Plain { color: GRAY_GROUND }, DiffDrive::default(), Pose2::default(), 1),
+            mount: camera_mount(cfg),
+            renderer: RayCaster::default(),
+            steps: 0,
+            runner_vel: (0.0, 0.0),
+            turn_rng: crate::rng::rng_from_seed(0),
+        };
+        env.reset_to(Pose2::new(-cfg.start_distance, 0.0, 0.0), Pose2::default(), 0);
+        Ok(env)
+    }
+
+    /// The runner's shape in task `task`.
+    fn shape(&self) -> ObjectShape {
+        let s = self.cfg.runner_size;
+        match self.task {
+            0 => ObjectShape::Cube { size: s },
+            1 => ObjectShape::Capsule { radius: s * 0.4, half_height: s * 0.3 },
+            2 => ObjectShape::Sphere { radius: s * 0.5 },
+            _ => ObjectShape::Cylinder { radius: s * 0.45, half_height: s * 0.5 },
+        }
+    }
+
+    fn runner_speed(&self) -> f32 {
+        1.2 * self.cfg.scale() * self.cfg.runner_speed_ratio
+    }
+
+    /// Starts an episode with the robot at `robot`, the runner at `runner` heading along its
+    /// yaw, and the runner's later turns drawn from a generator seeded by `turn_seed`
+    /// (privileged; tests use it to construct states). Returns the first observation.
+    pub fn reset_to(&mut self, robot: Pose2, runner: Pose2, turn_seed: u64) -> Vec<f32> {
+        let ground = Ground::Arena { color: GRAY_GROUND, half_size: self.cfg.arena_half_size, border: self.cfg.border_width };
+        let mut w = World::new(ground, DiffDrive::default(), robot, self.cfg.substeps);
+        let id = w.add_object(ObjectSpec {
+            shape: self.shape(),
+            color: RP_COLORS[self.task],
+            mass: 1.0,
+            pose: Pose2::new(runner.x, runner.y, 0.0),
+            kinematic: true,
+        });
+        let v = self.runner_speed();
+        self.runner_vel = (v * runner.yaw.cos(), v * runner.yaw.sin());
+        w.set_object_velocity(id, self.runner_vel.0, self.runner_vel.1);
+        w.refresh();
+        self.world = w;
+        self.turn_rng = crate::rng::rng_from_seed(turn_seed);
+        self.steps = 0;
+        self.render()
+    }
+
+    /// The runner's current state.
+    pub fn runner(&self) -> crate::sim::ObjectState {
+        self.world.object(ObjectId(0))
+    }
+
+    fn render(&self) -> Vec<f32> {
+        let n = self.cfg.obs_size;
+        let cam = Camera::on_robot(self.world.robot_pose(), &self.mount);
+        let req = ImageRequest { width: n, height: n, rows: 0..n, supersample: self.cfg.supersample };
+        let mut out = Vec::new();
+        self.renderer.render(&self.world, &cam, &req, &mut out);
+        out
+    }
+
+    /// Turns the runner back towards the centre when it reaches the border moving outwards.
+    fn steer_runner(&mut self) {
+        let p = self.world.object(ObjectId(0)).pose;
+        let limit = self.cfg.arena_half_size - self.cfg.border_width - self.shape().footprint_radius();
+        let (vx, vy) = self.runner_vel;
+        let out_x = p.x.abs() >= limit && p.x * vx > 0.0;
+        let out_y = p.y.abs() >= limit && p.y * vy > 0.0;
+        if out_x || out_y {
+            let max = self.cfg.runner_turn_deg.to_radians();
+            let turn = if max > 0.0 { self.turn_rng.random_range(-max..=max) } else { 0.0 };
+            let heading = (-p.y).atan2(-p.x) + turn;
+            let v = self.runner_speed();
+            self.runner_vel = (v * heading.cos(), v * heading.sin());
+            self.world.set_object_velocity(ObjectId(0), self.runner_vel.0, self.runner_vel.1);
+        }
+    }
+
+    /// True when the robot's body touches the border line (has left the arena).
+    fn left_arena(&self) -> bool {
+        let p = self.world.robot_pose();
+        let r = self.world.drive().body_radius;
+        p.x.abs().max(p.y.abs()) + r >= self.cfg.arena_half_size - self.cfg.border_width
+    }
+}
+
+impl Env for RobotPursuit {
+    fn reset(&mut self, rng: &mut StageRng) -> Vec<f32> {
+        let tilt = self.cfg.spawn_tilt_deg.unwrap_or(0.0).to_radians();
+        let j = self.cfg.yaw_jitter_deg.unwrap_or(0.0).to_radians();
+        let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+        let jitter = if j > 0.0 { rng.random_range(-j..=j) } else { 0.0 };
+        let heading = rng.random_range(0.0..std::f32::consts::TAU);
+        let turn_seed: u64 = rng.random();
+        let robot = Pose2::new(-self.cfg.start_distance, 0.0, sign * tilt + jitter);
+        self.reset_to(robot, Pose2::new(0.0, 0.0, heading), turn_seed)
+    }
+
+    fn step(&mut self, action: usize) -> Result<Step, BenchError> {
+        check_action("rp", action, PO_ACTIONS.len())?;
+        let (l, r) = PO_ACTIONS[action];
+        let k = self.cfg.scale();
+        let contact = self.world.step(l * k, r * k, CONTROL_DT);
+        self.steer_runner();
+        self.steps += 1;
+        let obs = self.render();
+        let (count, mu) = vision::object_pixels(&obs, self.cfg.obs_size, self.cfg.saturation_threshold);
+        let a = vision::approach_term(count, mu, self.cfg.obs_size);
+        let a = if action == STOP { 0.1 * a } else { a };
+        let (b, terminal) = if contact.touched[0] {
+            (10.0, true)
+        } else if self.left_arena() || count < self.cfg.min_object_pixels {
+            (-1.0, true)
+        } else if self.steps >= BenchmarkId::Rp.eval_max_steps() {
+            (-10.0, true)
+        } else {
+            (0.0, false)
+        };
+        Ok(Step { obs, reward: a + b, terminal, truncated: false })
+    }
+
+    fn set_task(&mut self, task: usize) -> Result<(), BenchError> {
+        check_task("rp", task, 4)?;
+        self.task = task;
+        Ok(())
+    }
+
+    fn obs_shape(&self) -> ObsShape {
+        ObsShape { height: self.cfg.obs_size, width: self.cfg.obs_size, channels: 3 }
+    }
+
+    fn n_actions(&self) -> usize {
+        PO_ACTIONS.len()
+    }
+
+    fn scene(&self) -> Option<Scene> {
+        let k = self.cfg.scale();
+        let d = self.world.drive();
+        Some(Scene {
+            robot: self.world.robot_pose(),
+            robot_radius: d.body_radius,
+            objects: self.world.objects(),
+            object_velocities: vec![self.runner_vel],
+            ground: *self.world.ground(),
+            touch_bonus: 10.0,
+            forward_step: 1.2 * k * CONTROL_DT,
+            turn_step: d.twist(0.4 * k, 2.0 * k).1 * CONTROL_DT,
+            steps: self.steps,
+        })
+    }
+
+    fn camera_image(&self) -> Option<(usize, usize, Vec<f32>)> {
+        let n = self.cfg.camera_size;
+        let cam = Camera::on_robot(self.world.robot_pose(), &self.mount);
+        let mut out = Vec::new();
+        self.renderer.render(&self.world, &cam, &ImageRequest { width: n, height: n, rows: 0..n, supersample: 1 }, &mut out);
+        Some((n, n, out))
+    }
+}
