@@ -11,6 +11,7 @@ mod camera;
 mod ground;
 mod render;
 mod robot;
+mod shapes;
 mod world;
 
 pub use camera::{Camera, CameraMount};

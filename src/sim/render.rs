@@ -1,13 +1,17 @@
 //! Renderers: turn a camera view of a [`World`] into an RGB image.
 //!
-//! [`RayCaster`] casts one ray per sample through rapier's query pipeline
-//! (`cast_ray_and_get_normal` against the same colliders the physics uses) and intersects the
+//! [`RayCaster`] casts one ray per sample against the objects' colliders and intersects the
 //! ground plane analytically; shading is Lambert plus ambient under one directional light.
-//! A query pipeline is a borrowed view built per frame, so each thread rendering its own
-//! world has its own (rapier's `QueryPipeline` is not `Sync`).
+//! Objects are intersected by the closed forms of `sim::shapes` in each collider's frame, or
+//! (`closed_form = false`) by parry's `cast_ray_and_get_normal` through rapier's query
+//! pipeline, the reference the closed forms are tested against. A query pipeline is a
+//! borrowed view built per frame, so each thread rendering its own world has its own
+//! (rapier's `QueryPipeline` is not `Sync`). Rays that miss every object's bounding sphere
+//! skip both.
 
 use super::camera::Camera;
 use super::ground::Rgb;
+use super::shapes::cast_local;
 use super::world::World;
 use rapier3d::prelude::*;
 use std::ops::Range;
@@ -50,13 +54,17 @@ pub struct RayCaster {
     pub sky: Rgb,
     /// Farthest distance a ray looks (m).
     pub max_distance: f32,
+    /// Intersect objects with the closed forms of `sim::shapes` (default, several times
+    /// faster) instead of parry's `cast_ray_and_get_normal` through the query pipeline;
+    /// the two give the same images (tested).
+    pub closed_form: bool,
 }
 
 impl Default for RayCaster {
     fn default() -> Self {
         let l = [0.35f32, 1.0, 0.25];
         let n = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
-        RayCaster { light: [l[0] / n, l[1] / n, l[2] / n], ambient: 0.35, sky: [0.78, 0.80, 0.84], max_distance: 50.0 }
+        RayCaster { light: [l[0] / n, l[1] / n, l[2] / n], ambient: 0.35, sky: [0.78, 0.80, 0.84], max_distance: 50.0, closed_form: true }
     }
 }
 
@@ -68,15 +76,25 @@ impl RayCaster {
     }
 }
 
+/// Does the ray from `o` along unit `d` meet the sphere (`c`, `r`) ahead of its origin?
+#[inline]
+fn ray_meets_sphere(o: [f32; 3], d: [f32; 3], c: [f32; 3], r: f32) -> bool {
+    let oc = [c[0] - o[0], c[1] - o[1], c[2] - o[2]];
+    let tca = oc[0] * d[0] + oc[1] * d[1] + oc[2] * d[2];
+    let d2 = oc[0] * oc[0] + oc[1] * oc[1] + oc[2] * oc[2] - tca * tca;
+    d2 <= r * r && tca + r >= 0.0
+}
+
 impl Renderer for RayCaster {
     fn render(&self, world: &World, camera: &Camera, req: &ImageRequest, out: &mut Vec<f32>) {
         out.clear();
         out.reserve(req.rows.len() * req.width * 3);
         let phys = &world.phys;
-        let has_objects = world.n_objects() > 0;
-        let filter = QueryFilter::default()
-            .exclude_collider(world.robot_collider)
-            .exclude_collider(world.ground_collider);
+        let objects = world.render_objects();
+        // The query pipeline sees the objects only (not the ground, which is intersected
+        // analytically, nor the robot the camera sits in).
+        let by_parry = |_: ColliderHandle, co: &Collider| usize::try_from(co.user_data).is_ok_and(|i| i < objects.len());
+        let filter = QueryFilter::default().predicate(&by_parry);
         let query = phys.broad_phase.as_query_pipeline(
             phys.narrow_phase.query_dispatcher(),
             &phys.bodies,
@@ -98,27 +116,48 @@ impl Renderer for RayCaster {
                         let u = 2.0 * (j as f32 + (b as f32 + 0.5) / s as f32) / req.width as f32 - 1.0;
                         let d = camera.ray_dir(u, v, aspect);
                         let t_ground = if d[1] < 0.0 { -o[1] / d[1] } else { f32::INFINITY };
-                        let mut color = None;
-                        if has_objects {
-                            let ray = Ray::new(origin, Vector::new(d[0], d[1], d[2]));
-                            let max = t_ground.min(self.max_distance);
-                            if let Some((h, hit)) = query.cast_ray_and_get_normal(&ray, max, true)
-                                && let Some(c) = world.object_color(phys.colliders[h].user_data)
+                        let max = t_ground.min(self.max_distance);
+                        // nearest object hit: (distance, normal, colour)
+                        let mut hit: Option<(f32, [f32; 3], Rgb)> = None;
+                        let mut need_query = false;
+                        for obj in &objects {
+                            // rays that miss an object's bounding sphere cannot hit it
+                            if !ray_meets_sphere(o, d, obj.centre, obj.radius) {
+                                continue;
+                            }
+                            if !self.closed_form {
+                                need_query = true;
+                                continue;
+                            }
+                            let ol = obj.inv_rotation * Vector::new(o[0] - obj.centre[0], o[1] - obj.centre[1], o[2] - obj.centre[2]);
+                            let dl = obj.inv_rotation * Vector::new(d[0], d[1], d[2]);
+                            if let Some((t, n)) = cast_local(&obj.shape, ol.into(), dl.into())
+                                && t <= max
+                                && hit.is_none_or(|(tb, _, _)| t < tb)
                             {
-                                let k = self.shade([hit.normal.x, hit.normal.y, hit.normal.z]);
-                                color = Some([c[0] * k, c[1] * k, c[2] * k]);
+                                let n = obj.rotation * Vector::from(n);
+                                hit = Some((t, n.into(), obj.color));
                             }
                         }
-                        let c = color.unwrap_or_else(|| {
-                            if t_ground < self.max_distance {
-                                let px = o[0] + d[0] * t_ground;
-                                let pz = o[2] + d[2] * t_ground;
-                                let g = world.ground.color_at(px, -pz);
-                                [g[0] * ground_shade, g[1] * ground_shade, g[2] * ground_shade]
-                            } else {
-                                self.sky
+                        if need_query {
+                            let ray = Ray::new(origin, Vector::new(d[0], d[1], d[2]));
+                            if let Some((h, x)) = query.cast_ray_and_get_normal(&ray, max, true)
+                                && let Some(obj) = usize::try_from(phys.colliders[h].user_data).ok().and_then(|k| objects.get(k))
+                            {
+                                hit = Some((x.time_of_impact, [x.normal.x, x.normal.y, x.normal.z], obj.color));
                             }
-                        });
+                        }
+                        let c = if let Some((_, n, col)) = hit {
+                            let k = self.shade(n);
+                            [col[0] * k, col[1] * k, col[2] * k]
+                        } else if t_ground < self.max_distance {
+                            let px = o[0] + d[0] * t_ground;
+                            let pz = o[2] + d[2] * t_ground;
+                            let g = world.ground.color_at(px, -pz);
+                            [g[0] * ground_shade, g[1] * ground_shade, g[2] * ground_shade]
+                        } else {
+                            self.sky
+                        };
                         acc[0] += c[0];
                         acc[1] += c[1];
                         acc[2] += c[2];
@@ -128,6 +167,54 @@ impl Renderer for RayCaster {
                 out.push(quantise(acc[1] * inv));
                 out.push(quantise(acc[2] * inv));
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    use crate::sim::{CameraMount, DiffDrive, Ground, ObjectShape, ObjectSpec, Pose2, World};
+
+    fn scene(shape: ObjectShape, yaw: f32) -> World {
+        let ground = Ground::Arena { color: [0.55; 3], half_size: 0.6, border: 0.03 };
+        let mut w = World::new(ground, DiffDrive::default(), Pose2::new(-0.1, 0.0, 0.05), 1);
+        w.add_object(ObjectSpec { shape, color: [0.85, 0.8, 0.1], mass: 1.0, pose: Pose2::new(0.15, 0.02, yaw), kinematic: true });
+        w.refresh();
+        w
+    }
+
+    #[test]
+    fn closed_form_images_match_the_parry_query_pipeline() {
+        let mount = CameraMount { forward: 0.04, height: 0.05, pitch: 0.0, fov: 50f32.to_radians() };
+        let shapes = [
+            (ObjectShape::Cube { size: 0.08 }, 0.995),
+            (ObjectShape::Sphere { radius: 0.05 }, 0.995),
+            (ObjectShape::Capsule { radius: 0.04, half_height: 0.03 }, 0.995),
+            // parry's GJK cylinder cast is off by up to millimetres at the rims
+            (ObjectShape::Cylinder { radius: 0.045, half_height: 0.05 }, 0.97),
+        ];
+        for (shape, share) in shapes {
+            let w = scene(shape, 0.4);
+            let cam = Camera::on_robot(w.robot_pose(), &mount);
+            let req = ImageRequest { width: 20, height: 20, rows: 0..20, supersample: 2 };
+            let (mut fast, mut reference) = (Vec::new(), Vec::new());
+            RayCaster::default().render(&w, &cam, &req, &mut fast);
+            RayCaster { closed_form: false, ..RayCaster::default() }.render(&w, &cam, &req, &mut reference);
+            assert_eq!(fast.len(), 20 * 20 * 3);
+            let object = fast.iter().zip(&reference).filter(|(a, _)| **a > 0.7).count();
+            assert!(object > 30, "{shape:?}: the object is in view");
+            let same = fast.iter().zip(&reference).filter(|(a, b)| (*a - *b).abs() <= 1.5 / 255.0).count();
+            assert!(same as f32 >= share * fast.len() as f32, "{shape:?}: {same} of {} values agree", fast.len());
+        }
+    }
+
+    #[test]
+    fn quantised_values_are_multiples_of_1_over_255() {
+        for v in [0.0f32, 0.1234, 0.5, 0.999, 1.3, -0.2] {
+            let q = quantise(v);
+            assert!(((q * 255.0).round() - q * 255.0).abs() < 1e-4 && (0.0..=1.0).contains(&q));
         }
     }
 }

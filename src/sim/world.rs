@@ -65,6 +65,16 @@ impl ObjectShape {
         }
     }
 
+    /// Radius of a sphere around the shape's centre that contains it.
+    pub fn bounding_radius(&self) -> f32 {
+        match *self {
+            ObjectShape::Cube { size } => size * 0.5 * 3f32.sqrt(),
+            ObjectShape::Capsule { radius, half_height } => radius + half_height,
+            ObjectShape::Sphere { radius } => radius,
+            ObjectShape::Cylinder { radius, half_height } => (radius * radius + half_height * half_height).sqrt(),
+        }
+    }
+
     fn collider(&self) -> ColliderBuilder {
         match *self {
             ObjectShape::Cube { size } => ColliderBuilder::cuboid(size * 0.5, size * 0.5, size * 0.5),
@@ -112,6 +122,16 @@ pub struct WorldStep {
     pub touched: Vec<bool>,
 }
 
+/// An object as the renderer sees it (see [`World::render_objects`]).
+pub(crate) struct RenderObject {
+    pub(crate) centre: [f32; 3],
+    pub(crate) rotation: Rotation,
+    pub(crate) inv_rotation: Rotation,
+    pub(crate) radius: f32,
+    pub(crate) shape: ObjectShape,
+    pub(crate) color: Rgb,
+}
+
 struct Object {
     spec: ObjectSpec,
     body: RigidBodyHandle,
@@ -126,7 +146,6 @@ pub struct World {
     drive: DiffDrive,
     robot_body: RigidBodyHandle,
     pub(crate) robot_collider: ColliderHandle,
-    pub(crate) ground_collider: ColliderHandle,
     objects: Vec<Object>,
     object_colliders: Vec<ColliderHandle>,
     substeps: u32,
@@ -147,7 +166,7 @@ impl World {
     /// runs `substeps` physics steps.
     pub fn new(ground: Ground, drive: DiffDrive, robot: Pose2, substeps: u32) -> Self {
         let mut phys = PhysicsWorld::new();
-        let (_, ground_collider) = phys.insert(
+        phys.insert(
             RigidBodyBuilder::fixed().translation(Vector::new(0.0, -0.05, 0.0)),
             ColliderBuilder::cuboid(20.0, 0.05, 20.0).friction(0.6).user_data(NOT_AN_OBJECT),
         );
@@ -173,7 +192,6 @@ impl World {
             drive,
             robot_body,
             robot_collider,
-            ground_collider,
             objects: Vec::new(),
             object_colliders: Vec::new(),
             substeps: substeps.max(1),
@@ -283,9 +301,24 @@ impl World {
         self.objects[id.0].velocity = (vx, vy);
     }
 
-    /// Colour of the object a collider's user data names.
-    pub(crate) fn object_color(&self, user_data: u128) -> Option<Rgb> {
-        self.objects.get(usize::try_from(user_data).ok()?).map(|o| o.spec.color)
+    /// What the renderer needs of every object, in id order: pose, bounding radius, shape
+    /// and colour.
+    pub(crate) fn render_objects(&self) -> Vec<RenderObject> {
+        self.objects
+            .iter()
+            .map(|o| {
+                let pose = *self.phys.bodies[o.body].position();
+                let c = pose.translation;
+                RenderObject {
+                    centre: [c.x, c.y, c.z],
+                    inv_rotation: pose.rotation.inverse(),
+                    rotation: pose.rotation,
+                    radius: o.spec.shape.bounding_radius(),
+                    shape: o.spec.shape,
+                    color: o.spec.color,
+                }
+            })
+            .collect()
     }
 }
 
