@@ -85,6 +85,55 @@ fn ray_meets_sphere(o: [f32; 3], d: [f32; 3], c: [f32; 3], r: f32) -> bool {
     d2 <= r * r && tca + r >= 0.0
 }
 
+/// `Rᵀ v` for a row-major rotation `R` (world to local).
+#[inline]
+fn to_local(r: &[[f32; 3]; 3], v: [f32; 3]) -> [f32; 3] {
+    [
+        r[0][0] * v[0] + r[1][0] * v[1] + r[2][0] * v[2],
+        r[0][1] * v[0] + r[1][1] * v[1] + r[2][1] * v[2],
+        r[0][2] * v[0] + r[1][2] * v[1] + r[2][2] * v[2],
+    ]
+}
+
+/// `R v` for a row-major rotation `R` (local to world).
+#[inline]
+fn to_world(r: &[[f32; 3]; 3], v: [f32; 3]) -> [f32; 3] {
+    [
+        r[0][0] * v[0] + r[0][1] * v[1] + r[0][2] * v[2],
+        r[1][0] * v[0] + r[1][1] * v[1] + r[1][2] * v[2],
+        r[2][0] * v[0] + r[2][1] * v[1] + r[2][2] * v[2],
+    ]
+}
+
+/// The pixel rectangle (columns, rows; half-open) outside which no ray can meet the sphere
+/// (`c`, `r`): the sphere's bounding box in camera coordinates projected on the image, one
+/// pixel wider on every side. The whole image when the sphere reaches the camera plane.
+fn screen_rect(camera: &Camera, c: [f32; 3], r: f32, req: &ImageRequest) -> ([usize; 2], [usize; 2]) {
+    let full = ([0, req.width], [0, req.height]);
+    let p = [c[0] - camera.origin[0], c[1] - camera.origin[1], c[2] - camera.origin[2]];
+    let dot = |a: [f32; 3]| a[0] * p[0] + a[1] * p[1] + a[2] * p[2];
+    let (x, y, z) = (dot(camera.right), dot(camera.up), dot(camera.forward));
+    if z - r <= 1e-4 {
+        return full;
+    }
+    let bounds = |m: f32| {
+        let q = [(m - r) / (z - r), (m - r) / (z + r), (m + r) / (z - r), (m + r) / (z + r)];
+        (q.iter().copied().fold(f32::INFINITY, f32::min), q.iter().copied().fold(f32::NEG_INFINITY, f32::max))
+    };
+    let aspect = req.height as f32 / req.width as f32;
+    let (u0, u1) = bounds(x);
+    let (v0, v1) = bounds(y);
+    let t = camera.tan_half_fov;
+    let to_px = |u: f32, n: usize| ((u / t + 1.0) * 0.5 * n as f32).clamp(-1.0, n as f32 + 1.0);
+    let j0 = to_px(u0, req.width).floor() as isize - 1;
+    let j1 = to_px(u1, req.width).ceil() as isize + 1;
+    // image rows grow downwards: v = +1 is row 0
+    let i0 = (req.height as f32 - to_px(v1 / aspect, req.height)).floor() as isize - 1;
+    let i1 = (req.height as f32 - to_px(v0 / aspect, req.height)).ceil() as isize + 1;
+    let clamp = |a: isize, n: usize| a.clamp(0, n as isize) as usize;
+    ([clamp(j0, req.width), clamp(j1, req.width)], [clamp(i0, req.height), clamp(i1, req.height)])
+}
+
 impl Renderer for RayCaster {
     fn render(&self, world: &World, camera: &Camera, req: &ImageRequest, out: &mut Vec<f32>) {
         out.clear();
@@ -101,14 +150,26 @@ impl Renderer for RayCaster {
             &phys.colliders,
             filter,
         );
+        let o = camera.origin;
+        let origin = Vector::new(o[0], o[1], o[2]);
+        // per object and frame: the camera centre in the object's frame, and the pixels
+        // its rays can reach
+        let local_origin: Vec<[f32; 3]> = objects
+            .iter()
+            .map(|b| to_local(&b.rotation, [o[0] - b.centre[0], o[1] - b.centre[1], o[2] - b.centre[2]]))
+            .collect();
+        let rects: Vec<_> = objects.iter().map(|b| screen_rect(camera, b.centre, b.radius, req)).collect();
         let ground_shade = self.shade([0.0, 1.0, 0.0]);
         let s = req.supersample.max(1);
         let inv = 1.0 / (s * s) as f32;
         let aspect = req.height as f32 / req.width as f32;
-        let o = camera.origin;
-        let origin = Vector::new(o[0], o[1], o[2]);
+        let mut candidates: Vec<usize> = Vec::with_capacity(objects.len());
         for i in req.rows.clone() {
             for j in 0..req.width {
+                candidates.clear();
+                candidates.extend(
+                    rects.iter().enumerate().filter(|(_, (c, r))| (c[0]..c[1]).contains(&j) && (r[0]..r[1]).contains(&i)).map(|(k, _)| k),
+                );
                 let mut acc = [0.0f32; 3];
                 for a in 0..s {
                     let v = 1.0 - 2.0 * (i as f32 + (a as f32 + 0.5) / s as f32) / req.height as f32;
@@ -120,7 +181,8 @@ impl Renderer for RayCaster {
                         // nearest object hit: (distance, normal, colour)
                         let mut hit: Option<(f32, [f32; 3], Rgb)> = None;
                         let mut need_query = false;
-                        for obj in &objects {
+                        for &k in &candidates {
+                            let obj = &objects[k];
                             // rays that miss an object's bounding sphere cannot hit it
                             if !ray_meets_sphere(o, d, obj.centre, obj.radius) {
                                 continue;
@@ -129,14 +191,11 @@ impl Renderer for RayCaster {
                                 need_query = true;
                                 continue;
                             }
-                            let ol = obj.inv_rotation * Vector::new(o[0] - obj.centre[0], o[1] - obj.centre[1], o[2] - obj.centre[2]);
-                            let dl = obj.inv_rotation * Vector::new(d[0], d[1], d[2]);
-                            if let Some((t, n)) = cast_local(&obj.shape, ol.into(), dl.into())
+                            if let Some((t, n)) = cast_local(&obj.shape, local_origin[k], to_local(&obj.rotation, d))
                                 && t <= max
                                 && hit.is_none_or(|(tb, _, _)| t < tb)
                             {
-                                let n = obj.rotation * Vector::from(n);
-                                hit = Some((t, n.into(), obj.color));
+                                hit = Some((t, to_world(&obj.rotation, n), obj.color));
                             }
                         }
                         if need_query {
@@ -207,6 +266,30 @@ mod tests {
             assert!(object > 30, "{shape:?}: the object is in view");
             let same = fast.iter().zip(&reference).filter(|(a, b)| (*a - *b).abs() <= 1.5 / 255.0).count();
             assert!(same as f32 >= share * fast.len() as f32, "{shape:?}: {same} of {} values agree", fast.len());
+        }
+    }
+
+    #[test]
+    fn screen_rect_culling_loses_no_object_pixel() {
+        // every ray that meets the bounding sphere starts in a pixel of the rectangle
+        let mount = CameraMount { forward: 0.04, height: 0.05, pitch: 0.3, fov: 50f32.to_radians() };
+        for (x, y) in [(0.15, 0.02), (0.08, -0.06), (0.4, 0.2), (0.06, 0.0)] {
+            let cam = Camera::on_robot(Pose2::new(-0.02, 0.01, 0.2), &mount);
+            let c = [x, 0.05, -y];
+            let r = 0.06;
+            let req = ImageRequest { width: 20, height: 20, rows: 0..20, supersample: 4 };
+            let (cols, rows) = screen_rect(&cam, c, r, &req);
+            for i in 0..20 {
+                for j in 0..20 {
+                    for (a, b) in [(0.05, 0.05), (0.95, 0.05), (0.05, 0.95), (0.95, 0.95), (0.5, 0.5)] {
+                        let v = 1.0 - 2.0 * (i as f32 + a) / 20.0;
+                        let u = 2.0 * (j as f32 + b) / 20.0 - 1.0;
+                        if ray_meets_sphere(cam.origin, cam.ray_dir(u, v, 1.0), c, r) {
+                            assert!((cols[0]..cols[1]).contains(&j) && (rows[0]..rows[1]).contains(&i), "pixel {i},{j} outside {cols:?} {rows:?}");
+                        }
+                    }
+                }
+            }
         }
     }
 

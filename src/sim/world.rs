@@ -125,8 +125,8 @@ pub struct WorldStep {
 /// An object as the renderer sees it (see [`World::render_objects`]).
 pub(crate) struct RenderObject {
     pub(crate) centre: [f32; 3],
-    pub(crate) rotation: Rotation,
-    pub(crate) inv_rotation: Rotation,
+    /// Local-to-world rotation, row-major (its transpose maps world to local).
+    pub(crate) rotation: [[f32; 3]; 3],
     pub(crate) radius: f32,
     pub(crate) shape: ObjectShape,
     pub(crate) color: Rgb,
@@ -311,8 +311,11 @@ impl World {
                 let c = pose.translation;
                 RenderObject {
                     centre: [c.x, c.y, c.z],
-                    inv_rotation: pose.rotation.inverse(),
-                    rotation: pose.rotation,
+                    rotation: {
+                        let m = rapier3d::glamx::Mat3::from_quat(pose.rotation);
+                        let (x, y, z) = (m.x_axis, m.y_axis, m.z_axis);
+                        [[x.x, y.x, z.x], [x.y, y.y, z.y], [x.z, y.z, z.z]]
+                    },
                     radius: o.spec.shape.bounding_radius(),
                     shape: o.spec.shape,
                     color: o.spec.color,
