@@ -1,6 +1,18 @@
 //! `arlpipe sim`: run episodes of one benchmark task and write what the robot sees.
+//!
+//! For each episode `e` (1-based) it writes under `--out`:
+//! `ep{e}/camera_{t}.png` (the full camera image at step t; t = 0 is after reset),
+//! `ep{e}/obs_{t}.png` (the observation the agent gets, upscaled by whole pixels),
+//! `ep{e}.gif` (the camera frames, animated at 15 frames/s), `ep{e}_map.png` (top-down map
+//! with the trajectory), and one `rewards.csv` for all episodes.
 
 use super::{Failure, Global};
+use anyhow::Context as _;
+use arlpipe::bench::{make_env, rollout, top_down_map, BenchConfig, BenchError, BenchmarkId, Env, Policy, RandomPolicy, ScriptedPolicy};
+use arlpipe::rng::rng_from_seed;
+use std::fs;
+use std::io::{BufWriter, Write as _};
+use std::path::Path;
 
 /// Arguments of `arlpipe sim`.
 #[derive(Debug, clap::Args)]
@@ -8,9 +20,146 @@ pub struct SimArgs {
     /// Benchmark: lf, po or rp.
     #[arg(long)]
     pub benchmark: String,
+    /// Task, 1-based (1..=4).
+    #[arg(long, default_value_t = 1)]
+    pub task: usize,
+    /// Policy: scripted (the hand-written controller) or random.
+    #[arg(long, default_value = "scripted")]
+    pub policy: String,
+    /// Number of episodes.
+    #[arg(long, default_value_t = 1)]
+    pub episodes: usize,
+    /// Seed of the episodes' random numbers (spawns, runner turns, random actions).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Step cap per episode (default: the benchmark's evaluation cap, 30 or 80).
+    #[arg(long)]
+    pub max_steps: Option<usize>,
+    /// A benchmark parameter, `NAME=VALUE` (e.g. `supersample=5`, `speed_scale=0.3`);
+    /// repeatable. Names and ranges: see the README.
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    pub params: Vec<String>,
+    /// Output directory (created).
+    #[arg(long, default_value = "sim-out")]
+    pub out: std::path::PathBuf,
+    /// Side of the top-down map in pixels.
+    #[arg(long, default_value_t = 400)]
+    pub map_size: usize,
+}
+
+/// The config of `--param NAME=VALUE` pairs: each value is read as JSON (numbers, booleans)
+/// or else as a string, and unknown names or bad values are errors.
+fn config_of(params: &[String]) -> anyhow::Result<BenchConfig> {
+    let mut map = serde_json::Map::new();
+    for p in params {
+        let (k, v) = p.split_once('=').with_context(|| format!("--param `{p}` is not NAME=VALUE"))?;
+        let value = serde_json::from_str(v).unwrap_or_else(|_| serde_json::Value::String(v.to_string()));
+        map.insert(k.trim().to_string(), value);
+    }
+    serde_json::from_value(serde_json::Value::Object(map)).context("invalid --param")
+}
+
+fn write_png(path: &Path, width: usize, height: usize, rgb: &[u8]) -> anyhow::Result<()> {
+    let file = fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let mut enc = png::Encoder::new(BufWriter::new(file), width as u32, height as u32);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut w = enc.write_header()?;
+    w.write_image_data(rgb)?;
+    Ok(())
+}
+
+/// An observation (values multiples of 1/255) as bytes, each pixel repeated `k`×`k`.
+fn to_bytes(img: &[f32], width: usize, height: usize, k: usize) -> Vec<u8> {
+    let mut out = Vec::with_capacity(width * height * k * k * 3);
+    for i in 0..height * k {
+        for j in 0..width * k {
+            let p = ((i / k) * width + j / k) * 3;
+            out.extend(img[p..p + 3].iter().map(|v| (v * 255.0).round() as u8));
+        }
+    }
+    out
+}
+
+fn policy_of(name: &str, id: BenchmarkId, n_actions: usize) -> anyhow::Result<Box<dyn Policy>> {
+    match name {
+        "scripted" => Ok(Box::new(ScriptedPolicy::new(id))),
+        "random" => Ok(Box::new(RandomPolicy::new(n_actions))),
+        _ => anyhow::bail!("unknown policy `{name}` (valid: scripted, random)"),
+    }
 }
 
 /// Runs `arlpipe sim`.
-pub fn sim(_global: &Global, _args: SimArgs) -> Result<(), Failure> {
-    Err(Failure::usage(anyhow::anyhow!("`arlpipe sim` is not built yet (issue 2)")))
+pub fn sim(_global: &Global, args: SimArgs) -> Result<(), Failure> {
+    let id: BenchmarkId = args.benchmark.parse().map_err(Failure::usage)?;
+    let cfg = config_of(&args.params).map_err(Failure::usage)?;
+    let mut env = make_env(id, &cfg).map_err(Failure::usage)?;
+    let n_tasks = env.n_tasks();
+    if args.task == 0 || args.task > n_tasks {
+        return Err(Failure::usage(BenchError::TaskOutOfRange { benchmark: id.name(), task: args.task, n_tasks }));
+    }
+    env.set_task(args.task - 1).map_err(Failure::usage)?;
+    let mut policy = policy_of(&args.policy, id, env.n_actions()).map_err(Failure::usage)?;
+    if args.episodes == 0 {
+        return Err(Failure::usage(anyhow::anyhow!("--episodes must be at least 1")));
+    }
+    run(env.as_mut(), policy.as_mut(), id, &args).map_err(Failure::run)
+}
+
+fn run(env: &mut dyn Env, policy: &mut dyn Policy, id: BenchmarkId, args: &SimArgs) -> anyhow::Result<()> {
+    let out = &args.out;
+    fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut csv = BufWriter::new(fs::File::create(out.join("rewards.csv"))?);
+    writeln!(csv, "episode,step,action,reward,return,terminal,x,y,yaw")?;
+    let shape = env.obs_shape();
+    let k = 96usize.div_ceil(shape.height).max(1);
+    let mut rng = rng_from_seed(args.seed);
+    let max_steps = args.max_steps.unwrap_or(id.eval_max_steps());
+    for e in 1..=args.episodes {
+        let dir = out.join(format!("ep{e}"));
+        fs::create_dir_all(&dir)?;
+        let mut frames: Vec<(usize, usize, Vec<u8>)> = Vec::new();
+        let mut t = 0usize;
+        let mut io: anyhow::Result<()> = Ok(());
+        let ep = rollout(env, policy, &mut rng, max_steps, |env, obs, _| {
+            if io.is_err() {
+                return;
+            }
+            if let Some((w, h, img)) = env.camera_image() {
+                let bytes = to_bytes(&img, w, h, 1);
+                io = write_png(&dir.join(format!("camera_{t:03}.png")), w, h, &bytes);
+                frames.push((w, h, bytes));
+            }
+            if io.is_ok() {
+                io = write_png(&dir.join(format!("obs_{t:03}.png")), shape.width * k, shape.height * k, &to_bytes(obs, shape.width, shape.height, k));
+            }
+            t += 1;
+        })?;
+        io?;
+        let mut total = 0.0;
+        for (s, (a, r)) in ep.actions.iter().zip(&ep.rewards).enumerate() {
+            total += r;
+            let p = ep.poses.get(s + 1).copied().unwrap_or_default();
+            let last = s + 1 == ep.rewards.len() && ep.terminal;
+            writeln!(csv, "{e},{},{a},{r},{total},{},{:.4},{:.4},{:.4}", s + 1, last as u8, p.x, p.y, p.yaw)?;
+        }
+        if let Some((w, h, _)) = frames.first() {
+            let file = fs::File::create(out.join(format!("ep{e}.gif")))?;
+            let mut enc = gif::Encoder::new(BufWriter::new(file), *w as u16, *h as u16, &[])?;
+            enc.set_repeat(gif::Repeat::Infinite)?;
+            for (w, h, bytes) in &frames {
+                let mut frame = gif::Frame::from_rgb_speed(*w as u16, *h as u16, bytes, 10);
+                frame.delay = 7; // hundredths of a second: 15 frames/s
+                enc.write_frame(&frame)?;
+            }
+        }
+        if let Some(scene) = env.scene() {
+            let n = args.map_size;
+            write_png(&out.join(format!("ep{e}_map.png")), n, n, &top_down_map(&scene, &ep.poses, n))?;
+        }
+        println!("episode {e}: {} steps, return {:.3}{}", ep.rewards.len(), ep.total(), if ep.terminal { ", terminal" } else { "" });
+    }
+    csv.flush()?;
+    println!("wrote {}", out.display());
+    Ok(())
 }

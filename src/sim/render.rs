@@ -62,7 +62,7 @@ pub struct RayCaster {
 
 impl Default for RayCaster {
     fn default() -> Self {
-        let l = [0.35f32, 1.0, 0.25];
+        let l = [-0.4f32, 1.0, 0.3];
         let n = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
         RayCaster { light: [l[0] / n, l[1] / n, l[2] / n], ambient: 0.35, sky: [0.78, 0.80, 0.84], max_distance: 50.0, closed_form: true }
     }
