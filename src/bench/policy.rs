@@ -1,7 +1,7 @@
 //! Non-learning policies: a random one (the babbling phase, the "not trivial" baseline) and a
 //! hand-written scripted controller per benchmark (the "solvable" proof), plus [`rollout`].
 
-use super::{vision, BenchError, BenchmarkId, Env, Scene, CONTROL_DT};
+use super::{vision, BenchError, BenchmarkId, Env, Scene};
 use crate::rng::StageRng;
 use crate::sim::Pose2;
 use rand::Rng;
@@ -45,8 +45,8 @@ impl Policy for RandomPolicy {
 /// - PO reads the privileged scene: it turns towards the cube when its bearing exceeds half a
 ///   turning step, else drives forward; for a heavy cube (negative touch bonus) it stops as
 ///   soon as one more forward step could touch it.
-/// - RP reads the scene too: it aims at where the runner will be when reached (its position
-///   plus its velocity times the time to cover the distance) the same way.
+/// - RP reads the scene too and steers at the runner the same way (pure pursuit: leading
+///   the runner catches no more often and keeps it less centred).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ScriptedPolicy {
     /// The benchmark it drives.
@@ -95,14 +95,8 @@ impl ScriptedPolicy {
     }
 
     fn pursuit(s: &Scene) -> usize {
-        let (Some(r), Some(v)) = (s.objects.first(), s.object_velocities.first()) else { return 3 };
-        let (dx, dy) = (r.pose.x - s.robot.x, r.pose.y - s.robot.y);
-        let speed = s.forward_step / CONTROL_DT;
-        let tau = LEAD * (dx * dx + dy * dy).sqrt() / speed.max(1e-6);
-        if s.robot.bearing_to(r.pose.x, r.pose.y).abs() > KEEP_IN_VIEW {
-            return Self::steer(&s.robot, r.pose.x, r.pose.y, s.turn_step);
-        }
-        Self::steer(&s.robot, r.pose.x + v.0 * tau, r.pose.y + v.1 * tau, s.turn_step)
+        let Some(r) = s.objects.first() else { return 3 };
+        Self::steer(&s.robot, r.pose.x, r.pose.y, s.turn_step)
     }
 }
 
@@ -115,12 +109,6 @@ impl Policy for ScriptedPolicy {
         }
     }
 }
-
-/// RP: fraction of the time to reach the runner by which the scripted controller leads it.
-const LEAD: f32 = 0.5;
-/// RP: beyond this bearing (radians) the scripted controller turns straight at the runner to
-/// keep it in sight (the camera sees ±25°).
-const KEEP_IN_VIEW: f32 = 0.2;
 
 /// One episode as [`rollout`] records it.
 #[derive(Debug, Clone, PartialEq, Default)]

@@ -1,0 +1,215 @@
+//! Reward and terminal rules of LF, PO and RP on constructed states, observation shapes and
+//! the 8-bit quantisation, bit-exact replay, and errors for bad inputs.
+
+use arlpipe::bench::vision::{approach_term, object_pixels};
+use arlpipe::bench::{
+    make_env, BenchConfig, BenchError, BenchmarkId, Env, LineFollowing, PushingObjects, RandomPolicy, RobotPursuit,
+};
+use arlpipe::rng::rng_from_seed;
+use arlpipe::sim::Pose2;
+use std::f32::consts::FRAC_PI_2;
+
+fn resolved(id: BenchmarkId, cfg: BenchConfig) -> BenchConfig {
+    let c = cfg.resolved(id);
+    c.check().expect("valid config");
+    c
+}
+
+const FORWARD: usize = 3;
+const STOP: usize = 0;
+
+#[test]
+fn observation_shapes_are_lf_12x100x3_and_po_rp_20x20x3_with_8_bit_values() {
+    let mut rng = rng_from_seed(1);
+    for (id, (h, w)) in [(BenchmarkId::Lf, (12, 100)), (BenchmarkId::Po, (20, 20)), (BenchmarkId::Rp, (20, 20))] {
+        let mut env = make_env(id, &BenchConfig::default()).unwrap();
+        let shape = env.obs_shape();
+        assert_eq!((shape.height, shape.width, shape.channels), (h, w, 3), "{id}");
+        assert_eq!(env.n_actions(), id.n_actions());
+        let obs = env.reset(&mut rng);
+        let step = env.step(1).unwrap();
+        for o in [obs, step.obs] {
+            assert_eq!(o.len(), shape.len(), "{id}");
+            for v in o {
+                assert!((0.0..=1.0).contains(&v) && ((v * 255.0).round() - v * 255.0).abs() < 1e-3, "{id}: {v}");
+                assert_eq!(((v * 255.0).round() as u8) as f32 / 255.0, v, "{id}: u8 round trip of {v}");
+            }
+        }
+    }
+}
+
+#[test]
+fn lf_first_observation_repeats_the_first_slice_three_times() {
+    let mut env = make_env(BenchmarkId::Lf, &BenchConfig::default()).unwrap();
+    let obs = env.reset(&mut rng_from_seed(4));
+    let slice = 4 * 100 * 3;
+    assert_eq!(obs[..slice], obs[slice..2 * slice]);
+    assert_eq!(obs[..slice], obs[2 * slice..]);
+    let next = env.step(2).unwrap().obs;
+    assert_eq!(next[..slice], obs[..slice], "the oldest slice moves up");
+}
+
+#[test]
+fn lf_centred_line_edge_pays_about_1_and_a_lost_line_pays_minus_1_and_ends() {
+    // a nearly straight line: the robot straddles its left (inner) edge, heading along it
+    let cfg = resolved(BenchmarkId::Lf, BenchConfig { track_radius: 500.0, ..BenchConfig::default() });
+    let mut env = LineFollowing::new(&cfg).unwrap();
+    env.reset_to(Pose2::new(500.0 - cfg.line_width * 0.5, 0.0, FRAC_PI_2));
+    let step = env.step(2).unwrap();
+    assert!(!step.terminal && step.reward > 0.97 && step.reward <= 1.0, "{step:?}");
+    // at the centre of the circle the line is far out of view
+    let cfg = resolved(BenchmarkId::Lf, BenchConfig::default());
+    let mut env = LineFollowing::new(&cfg).unwrap();
+    env.reset_to(Pose2::new(0.0, 0.0, 0.0));
+    let step = env.step(2).unwrap();
+    assert!(step.terminal && !step.truncated);
+    assert_eq!(step.reward, -1.0);
+}
+
+#[test]
+fn lf_episodes_are_truncated_at_max_episode_steps() {
+    let cfg = resolved(BenchmarkId::Lf, BenchConfig { max_episode_steps: 3, track_radius: 500.0, ..BenchConfig::default() });
+    let mut env = LineFollowing::new(&cfg).unwrap();
+    env.reset_to(Pose2::new(500.0 - cfg.line_width * 0.5, 0.0, FRAC_PI_2));
+    let flags: Vec<bool> = (0..3).map(|_| env.step(2).unwrap().truncated).collect();
+    assert_eq!(flags, [false, false, true]);
+}
+
+/// PO: the robot at the origin facing the cube whose near face is half a forward step away.
+fn po_touch(task: usize) -> (f32, bool, f32) {
+    let cfg = resolved(BenchmarkId::Po, BenchConfig::default());
+    let mut env = PushingObjects::new(&cfg).unwrap();
+    env.set_task(task).unwrap();
+    let step_len = 1.2 * cfg.speed_scale.unwrap() / 15.0;
+    env.reset_to(Pose2::default(), 0.0475 + cfg.cube_size * 0.5 + 0.5 * step_len);
+    let before = env.cube().pose.x;
+    let step = env.step(FORWARD).unwrap();
+    (step.reward, step.terminal, env.cube().pose.x - before)
+}
+
+#[test]
+fn po_touching_a_light_cube_pays_10_and_moves_it_a_heavy_one_costs_10_and_stays() {
+    for light in [1, 2] {
+        let (r, terminal, moved) = po_touch(light);
+        assert!(terminal && r > 9.0 && r <= 11.0, "PO{}: r = {r}", light + 1);
+        assert!(moved > 2e-3, "PO{}: the light cube moved {moved} m", light + 1);
+    }
+    for heavy in [0, 3] {
+        let (r, terminal, moved) = po_touch(heavy);
+        assert!(terminal && (-10.0..=-9.0).contains(&r), "PO{}: r = {r}", heavy + 1);
+        assert!(moved.abs() < 5e-4, "PO{}: the heavy cube moved {moved} m", heavy + 1);
+    }
+}
+
+#[test]
+fn po_losing_sight_costs_1_stop_pays_a_tenth_of_a_and_30_actions_end_the_episode() {
+    let cfg = resolved(BenchmarkId::Po, BenchConfig::default());
+    let mut env = PushingObjects::new(&cfg).unwrap();
+    env.reset_to(Pose2::new(0.0, 0.0, std::f32::consts::PI), 0.3);
+    let step = env.step(FORWARD).unwrap();
+    assert!(step.terminal);
+    assert_eq!(step.reward, -1.0);
+    env.reset_to(Pose2::new(0.0, 0.0, 0.05), 0.6);
+    for t in 1..=30 {
+        let step = env.step(STOP).unwrap();
+        let (n, mu) = object_pixels(&step.obs, 20, cfg.saturation_threshold);
+        assert!(n >= 5);
+        assert!((step.reward - 0.1 * approach_term(n, mu, 20)).abs() < 1e-6, "stop earns 0.1 A");
+        assert_eq!(step.terminal, t == 30, "step {t}");
+    }
+}
+
+#[test]
+fn rp_catching_pays_10_leaving_the_arena_costs_1_and_80_actions_cost_10() {
+    let cfg = resolved(BenchmarkId::Rp, BenchConfig::default());
+    let mut env = RobotPursuit::new(&cfg).unwrap();
+    // the runner comes towards the robot, just ahead of it
+    env.reset_to(Pose2::new(-0.1, 0.0, 0.0), Pose2::new(0.0, 0.0, std::f32::consts::PI), 1);
+    let step = env.step(FORWARD).unwrap();
+    assert!(step.terminal && step.reward > 9.0, "{step:?}");
+    // one forward step carries the body onto the border line while the runner is in view
+    env.reset_to(Pose2::new(0.3, 0.515, FRAC_PI_2), Pose2::new(0.3, 0.75, FRAC_PI_2), 1);
+    let step = env.step(FORWARD).unwrap();
+    let (n, mu) = object_pixels(&step.obs, 20, cfg.saturation_threshold);
+    assert!(n >= cfg.min_object_pixels, "the runner is in sight ({n} pixels)");
+    assert!(step.terminal && (step.reward - (approach_term(n, mu, 20) - 1.0)).abs() < 1e-5, "{}", step.reward);
+    // a runner that stands still, watched for 80 actions
+    let cfg = resolved(BenchmarkId::Rp, BenchConfig { runner_speed_ratio: 0.0, ..BenchConfig::default() });
+    let mut env = RobotPursuit::new(&cfg).unwrap();
+    env.reset_to(Pose2::new(-0.45, 0.0, 0.0), Pose2::default(), 1);
+    for t in 1..=80 {
+        let step = env.step(STOP).unwrap();
+        assert_eq!(step.terminal, t == 80, "step {t}");
+        if t == 80 {
+            assert!((-10.0..-9.8).contains(&step.reward), "{}", step.reward);
+        } else {
+            assert!((0.0..=0.1).contains(&step.reward));
+        }
+    }
+}
+
+#[test]
+fn rp_runner_moves_and_stays_inside_the_arena() {
+    let cfg = resolved(BenchmarkId::Rp, BenchConfig::default());
+    let mut env = RobotPursuit::new(&cfg).unwrap();
+    env.reset_to(Pose2::new(-0.45, 0.0, 0.0), Pose2::new(0.0, 0.0, 0.7), 9);
+    let start = env.runner().pose;
+    for _ in 0..300 {
+        env.step(STOP).unwrap();
+        let p = env.runner().pose;
+        assert!(p.x.abs() < cfg.arena_half_size && p.y.abs() < cfg.arena_half_size, "{p:?}");
+    }
+    let end = env.runner().pose;
+    assert!((end.x - start.x).abs() + (end.y - start.y).abs() > 0.05);
+}
+
+/// Everything an episode produces, as bits.
+fn trajectory(id: BenchmarkId, task: usize, seed: u64) -> (Vec<u32>, Vec<u32>, Vec<u8>) {
+    let mut env = make_env(id, &BenchConfig::default()).unwrap();
+    env.set_task(task).unwrap();
+    let mut rng = rng_from_seed(seed);
+    let policy = RandomPolicy::new(env.n_actions());
+    let (mut obs_bits, mut rewards, mut flags) = (Vec::new(), Vec::new(), Vec::new());
+    let mut poses = Vec::new();
+    obs_bits.extend(env.reset(&mut rng).iter().map(|v| v.to_bits()));
+    for _ in 0..60 {
+        let step = env.step(policy.sample(&mut rng)).unwrap();
+        obs_bits.extend(step.obs.iter().map(|v| v.to_bits()));
+        rewards.push(step.reward.to_bits());
+        flags.push(step.terminal as u8);
+        let s = env.scene().unwrap();
+        poses.extend([s.robot.x.to_bits(), s.robot.y.to_bits(), s.robot.yaw.to_bits()]);
+        if step.terminal || step.truncated {
+            obs_bits.extend(env.reset(&mut rng).iter().map(|v| v.to_bits()));
+        }
+    }
+    rewards.extend(poses);
+    (obs_bits, rewards, flags)
+}
+
+#[test]
+fn same_seed_replays_bit_exactly_for_every_benchmark() {
+    for id in BenchmarkId::ALL {
+        let a = trajectory(id, 1, 11);
+        let b = trajectory(id, 1, 11);
+        assert!(a == b, "{id}: two runs with the same seed differ");
+        assert!(trajectory(id, 1, 12) != a, "{id}: another seed gives another trajectory");
+    }
+}
+
+#[test]
+fn bad_inputs_are_errors_that_name_the_valid_choices() {
+    let e = "gazebo".parse::<BenchmarkId>().unwrap_err().to_string();
+    assert!(e.contains("lf, po, rp"), "{e}");
+    let e = make_env(BenchmarkId::Po, &BenchConfig { speed_scale: Some(-0.5), ..BenchConfig::default() }).err().unwrap();
+    assert!(matches!(e, BenchError::InvalidParam { name: "speed_scale", .. }), "{e}");
+    let e = make_env(BenchmarkId::Lf, &BenchConfig { camera_size: 0, ..BenchConfig::default() }).err().unwrap();
+    assert!(e.to_string().contains("camera_size"), "{e}");
+    let mut env = make_env(BenchmarkId::Rp, &BenchConfig::default()).unwrap();
+    let e = env.set_task(4).unwrap_err().to_string();
+    assert!(e.contains("task 5") && e.contains("1..=4"), "{e}");
+    let e = env.step(4).unwrap_err().to_string();
+    assert!(e.contains("action 4") && e.contains("0..4"), "{e}");
+    let mut lf = make_env(BenchmarkId::Lf, &BenchConfig::default()).unwrap();
+    assert!(lf.step(5).is_err() && lf.step(4).is_ok());
+}
