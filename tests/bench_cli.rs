@@ -1,0 +1,53 @@
+//! `arlpipe sim` end to end: the files it writes, and exit code 2 with a clear message for
+//! bad input.
+
+use std::process::Command;
+
+fn arlpipe(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_arlpipe")).args(args).output().expect("arlpipe runs")
+}
+
+#[test]
+fn sim_writes_frames_observations_gif_csv_and_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("po2");
+    let o = arlpipe(&[
+        "sim", "--benchmark", "po", "--task", "2", "--policy", "scripted", "--episodes", "2", "--seed", "5",
+        "--max-steps", "4", "--out", out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for e in 1..=2 {
+        for f in [format!("ep{e}.gif"), format!("ep{e}_map.png"), format!("ep{e}/camera_000.png"), format!("ep{e}/obs_004.png")] {
+            assert!(out.join(&f).is_file(), "missing {f}");
+        }
+        let png = std::fs::read(out.join(format!("ep{e}/obs_000.png"))).unwrap();
+        assert_eq!(&png[1..4], b"PNG");
+    }
+    let csv = std::fs::read_to_string(out.join("rewards.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows[0], "episode,step,action,reward,return,terminal,x,y,yaw");
+    assert_eq!(rows.len(), 1 + 2 * 4, "4 steps per episode");
+    assert!(rows[1].starts_with("1,1,"));
+}
+
+#[test]
+fn sim_bad_input_exits_2_and_names_the_choices() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let cases: [(&[&str], &str); 5] = [
+        (&["sim", "--benchmark", "gazebo", "--out", out], "lf, po, rp"),
+        (&["sim", "--benchmark", "po", "--task", "5", "--out", out], "1..=4"),
+        (&["sim", "--benchmark", "po", "--task", "0", "--out", out], "1..=4"),
+        (&["sim", "--benchmark", "rp", "--param", "speed_scale=-1", "--out", out], "speed_scale"),
+        (&["sim", "--benchmark", "lf", "--policy", "clever", "--out", out], "scripted, random"),
+    ];
+    for (args, needle) in cases {
+        let o = arlpipe(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    let o = arlpipe(&["sim", "--benchmark", "lf", "--param", "camera_sise=100", "--out", out]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("camera_sise"));
+}
