@@ -3,6 +3,22 @@
 //! ARL (an SGD-trained GMM generator with a linear readout solver, adiabatic replay and
 //! wake/sleep phases).
 
+mod ar;
+mod arl;
+pub mod checkpoint;
+mod config;
+mod dqn;
+pub mod explore;
+mod gmm;
+pub mod nn;
+pub mod replay;
+
+pub use ar::{ArLearner, Readout};
+pub use arl::{ArlAgent, ArlConfig};
+pub use config::{MethodConfig, load_agent, make_agent};
+pub use dqn::{DqnAgent, DqnConfig, DqnVariant, ReplayKind, argmax};
+pub use gmm::{Annealer, Gmm};
+
 use crate::rng::StageRng;
 use std::path::Path;
 
@@ -52,6 +68,20 @@ pub trait Agent: Send {
     fn save(&self, dir: &Path) -> Result<(), LearnError>;
     /// Bytes of memory the agent holds (weights, optimiser state, buffers).
     fn memory_bytes(&self) -> usize;
+    /// The generator's K centroids as observation vectors (ARL; paper Fig. 6), in grid order.
+    fn centroids(&self) -> Option<Vec<Vec<f32>>> {
+        None
+    }
+    /// The observations of highest |TD error| of the last wake phase, highest first, at most
+    /// 64 (ARL; paper Fig. 7).
+    fn top_td_observations(&self) -> Option<Vec<Vec<f32>>> {
+        None
+    }
+}
+
+/// An [`LearnError::InvalidParam`] for parameter `name` with `value` and its valid range.
+pub(crate) fn invalid(name: &'static str, value: impl std::fmt::Display, expected: impl Into<String>) -> LearnError {
+    LearnError::InvalidParam { name, value: value.to_string(), expected: expected.into() }
 }
 
 /// Errors of the learners: invalid parameters, diverged training, unreadable checkpoints.
@@ -66,6 +96,20 @@ pub enum LearnError {
         value: String,
         /// The valid range or choices.
         expected: String,
+    },
+    /// A method kind that does not exist.
+    #[error("unknown method kind `{kind}`; valid kinds: dqn, ddqn, sft, arl")]
+    UnknownKind {
+        /// The kind given.
+        kind: String,
+    },
+    /// Parameters that do not parse for the kind (unknown name, wrong type).
+    #[error("parameters of `{kind}`: {message}")]
+    Params {
+        /// The method kind.
+        kind: String,
+        /// What is wrong, listing the valid parameter names where one is unknown.
+        message: String,
     },
     /// Training produced a NaN or infinite value.
     #[error("training diverged at step {step}: {what} is {value}")]

@@ -1,0 +1,141 @@
+//! The adiabatic-replay learner (Krawczyk & Gepperth 2024): a generator (the SGD GMM) and a
+//! solver (an affine readout Q = Γ·W + b on the generator's responsibilities Γ), trained on
+//! separate losses (the solver's gradient never reaches the GMM), and selective replay from a
+//! frozen copy.
+
+use super::gmm::{Gmm, GmmScratch};
+use super::nn::gemm;
+use crate::rng::StageRng;
+use rand_distr::{Distribution, StandardNormal};
+
+/// The solver: Q (B×A) = Γ (B×K) · W (K×A) + b; b stays at 0 (authors: not learned).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Readout {
+    /// Inputs K.
+    pub k: usize,
+    /// Actions A.
+    pub n_actions: usize,
+    /// Weights (K×A, row-major).
+    pub w: Vec<f32>,
+    /// Bias (A).
+    pub b: Vec<f32>,
+}
+
+impl Readout {
+    /// W from a normal of std 1/√K truncated at 2 std, b = 0.
+    pub fn new(k: usize, n_actions: usize, rng: &mut StageRng) -> Readout {
+        let std = 1.0 / (k as f32).sqrt();
+        let w = (0..k * n_actions)
+            .map(|_| loop {
+                let z: f32 = StandardNormal.sample(rng);
+                if z.abs() <= 2.0 {
+                    break z * std;
+                }
+            })
+            .collect();
+        Readout { k, n_actions, w, b: vec![0.0; n_actions] }
+    }
+
+    /// Q values (B×A) of responsibilities `resp` (B×K) into `q`.
+    pub fn forward(&self, resp: &[f32], b: usize, q: &mut Vec<f32>) {
+        q.resize(b * self.n_actions, 0.0);
+        for row in q.chunks_exact_mut(self.n_actions) {
+            row.copy_from_slice(&self.b);
+        }
+        gemm(b, self.k, self.n_actions, 1.0, resp, false, &self.w, false, 1.0, q);
+    }
+
+    /// The loss Σ_r w_r (Q_r,a_r − y_r)² of `b` rows and its gradient ∂/∂W into `grad` (K×A);
+    /// `dq` is scratch.
+    #[allow(clippy::too_many_arguments)]
+    pub fn loss_grad(&self, resp: &[f32], b: usize, actions: &[usize], targets: &[f32], weights: &[f32], dq: &mut Vec<f32>, grad: &mut Vec<f32>) -> f32 {
+        let na = self.n_actions;
+        let mut q = Vec::new();
+        self.forward(resp, b, &mut q);
+        dq.clear();
+        dq.resize(b * na, 0.0);
+        let mut loss = 0.0;
+        for r in 0..b {
+            let d = q[r * na + actions[r]] - targets[r];
+            loss += weights[r] * d * d;
+            dq[r * na + actions[r]] = 2.0 * weights[r] * d;
+        }
+        grad.resize(self.k * na, 0.0);
+        gemm(self.k, b, na, 1.0, resp, true, dq, false, 0.0, grad);
+        loss
+    }
+}
+
+/// Generator + solver.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArLearner {
+    /// The generator.
+    pub generator: Gmm,
+    /// The solver.
+    pub solver: Readout,
+}
+
+/// Scratch of an [`ArLearner`]'s batch computations.
+#[derive(Debug, Clone, Default)]
+pub struct ArScratch {
+    /// Generator scratch (its `scores` become responsibilities after [`ArLearner::q_values`]).
+    pub gmm: GmmScratch,
+    /// Q values of the last batch (B×A).
+    pub q: Vec<f32>,
+    best: Vec<usize>,
+}
+
+impl ArLearner {
+    /// Q values of `b` rows of `x` into `s.q`; the responsibilities stay in `s.gmm.scores`.
+    pub fn q_values(&self, x: &[f32], b: usize, s: &mut ArScratch) {
+        self.generator.log_scores(x, b, &mut s.gmm);
+        Gmm::softmax_rows(&mut s.gmm.scores[..b * self.generator.k], self.generator.k);
+        self.solver.forward(&s.gmm.scores, b, &mut s.q);
+    }
+
+    /// Q values of one observation into `q` (`scratch` holds the K responsibilities).
+    pub fn q_one(&self, x: &[f32], scratch: &mut Vec<f32>, q: &mut Vec<f32>) {
+        self.generator.log_scores_one(x, scratch);
+        Gmm::softmax_rows(scratch, self.generator.k);
+        self.solver.forward(scratch, 1, q);
+    }
+
+    /// Selective replay (this learner as the frozen L): for generated row i, query row
+    /// i mod B of `queries` (B×D) picks its best-matching component, jittered on the grid;
+    /// a sample of that component goes to `out_x` and L's Q value for the query's action to
+    /// `out_y` (pseudo-target), the action to `out_a`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn selective_sample(
+        &self,
+        queries: &[f32],
+        actions: &[usize],
+        b: usize,
+        n_gen: usize,
+        clip: bool,
+        rng: &mut StageRng,
+        s: &mut ArScratch,
+        out_x: &mut Vec<f32>,
+        out_a: &mut Vec<usize>,
+        out_y: &mut Vec<f32>,
+    ) {
+        let d = self.generator.dim;
+        out_x.resize(n_gen * d, 0.0);
+        out_a.clear();
+        out_y.clear();
+        if n_gen == 0 || b == 0 {
+            return;
+        }
+        self.generator.log_scores(queries, b, &mut s.gmm);
+        let mut best = std::mem::take(&mut s.best);
+        self.generator.best_components(b, &s.gmm, &mut best);
+        for i in 0..n_gen {
+            let c = self.generator.jitter(best[i % b], rng);
+            self.generator.sample(c, clip, rng, &mut out_x[i * d..(i + 1) * d]);
+            out_a.push(actions[i % b]);
+        }
+        s.best = best;
+        self.q_values(out_x, n_gen, s);
+        let na = self.solver.n_actions;
+        out_y.extend((0..n_gen).map(|i| s.q[i * na + out_a[i]]));
+    }
+}

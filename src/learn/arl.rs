@@ -1,0 +1,531 @@
+//! Adiabatic reinforcement learning (paper 2.3): an AR learner S acts ε-greedily on its Q
+//! values; wake phases of C steps store each transition with its |TD error| and train S's
+//! solver only, on buffer minibatches mixed with samples that the frozen long-term memory L
+//! generates; each sleep copies S to L, resets σ to σ0 and trains S's generator and solver on
+//! the top χ fraction of the buffer by |TD| mixed with L's samples until σ reaches its floor
+//! (or a step limit); then the buffer is cleared. ARL is never told task onsets.
+//!
+//! Babbling (`Agent::babble`) initialises S from random-policy transitions (σ annealed from
+//! `sigma_babble`), and L is this babbled model from the start.
+
+use super::ar::{ArLearner, ArScratch, Readout};
+use super::checkpoint::{self, Loaded, TensorSet};
+use super::gmm::{Annealer, Gmm, GmmGrad};
+use super::replay::{Store, decode};
+use super::{Agent, LearnError, LearnStats, Transition, argmax, invalid};
+use crate::rng::StageRng;
+use rand::Rng;
+use std::path::Path;
+
+/// Parameters of ARL (kind `arl`); defaults of spec-notes.md.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ArlConfig {
+    /// Number of GMM components K (a perfect square; paper: 324 = 18×18).
+    #[serde(rename = "K")]
+    pub k: usize,
+    /// Initial adaptation radius σ0 at each sleep phase (paper: 1).
+    pub sigma0: f32,
+    /// Wake-phase length C in env steps, also the buffer size (paper: 2500).
+    #[serde(rename = "C")]
+    pub c: usize,
+    /// Fraction χ of highest-|TD| transitions trained on in a sleep, in (0, 1] (paper: 0.1).
+    pub chi: f32,
+    /// Generated samples per real sample (paper: 2).
+    pub gen_ratio: f32,
+    /// Real samples per minibatch (paper: 64).
+    pub batch: usize,
+    /// Generator SGD rate ε (authors: 0.011).
+    pub gen_lr: f32,
+    /// Solver SGD rate (authors: 0.1).
+    pub solver_lr: f32,
+    /// Discount factor γ (paper: 0.8; the authors' code used 0.1).
+    pub gamma: f32,
+    /// Random-policy steps before the first task (paper: 10000).
+    pub babble_steps: usize,
+    /// σ at the start of babbling; null = 0.4·1.41·√K (authors).
+    pub sigma_babble: Option<f32>,
+    /// Most SGD steps of the babbling initialisation.
+    pub babble_max_steps: usize,
+    /// Most SGD steps of one sleep phase (authors: 2500).
+    pub sleep_max_steps: usize,
+    /// Floor of σ: a sleep ends when σ reaches it (0.01).
+    pub sigma_floor: f32,
+    /// Factor applied to σ and the generator rate at each stationary point (0.9).
+    pub sigma_factor: f32,
+    /// Steps per loop of the stationarity test (authors: 90).
+    pub anneal_window: usize,
+    /// Stationarity threshold δ (authors: 0.3).
+    pub anneal_delta: f32,
+    /// Floor of the annealed generator rate (authors: 0.01).
+    pub gen_lr_floor: f32,
+    /// Means start uniform in ±mu_init (authors: 0.01).
+    pub mu_init: f32,
+    /// Initial and largest square-root precision σ_kd (authors: √20).
+    pub prec_cap: f32,
+    /// Gradient scale of the means (authors: 1).
+    pub scale_mu: f32,
+    /// Gradient scale of the precisions (authors: 0.1).
+    pub scale_prec: f32,
+    /// Gradient scale of the mixing logits (authors: 0, π stays uniform).
+    pub scale_pi: f32,
+    /// Clip generated samples to [0, 1] (the authors did not).
+    pub clip_samples: bool,
+    /// ε at the start of the first wake phase.
+    pub eps_first: f32,
+    /// ε at the start of later wake phases.
+    pub eps_start: f32,
+    /// ε at the end of each wake phase.
+    pub eps_end: f32,
+}
+
+impl Default for ArlConfig {
+    fn default() -> ArlConfig {
+        ArlConfig {
+            k: 324,
+            sigma0: 1.0,
+            c: 2500,
+            chi: 0.1,
+            gen_ratio: 2.0,
+            batch: 64,
+            gen_lr: 0.011,
+            solver_lr: 0.1,
+            gamma: 0.8,
+            babble_steps: 10000,
+            sigma_babble: None,
+            babble_max_steps: 20000,
+            sleep_max_steps: 2500,
+            sigma_floor: 0.01,
+            sigma_factor: 0.9,
+            anneal_window: 90,
+            anneal_delta: 0.3,
+            gen_lr_floor: 0.01,
+            mu_init: 0.01,
+            prec_cap: 20f32.sqrt(),
+            scale_mu: 1.0,
+            scale_prec: 0.1,
+            scale_pi: 0.0,
+            clip_samples: false,
+            eps_first: 1.0,
+            eps_start: 0.5,
+            eps_end: 0.2,
+        }
+    }
+}
+
+impl ArlConfig {
+    /// Rejects every value outside its valid range, naming it.
+    pub fn check(&self) -> Result<(), LearnError> {
+        let pos = |name, v: f32| if v > 0.0 && v.is_finite() { Ok(()) } else { Err(invalid(name, v, "finite and > 0")) };
+        let nonneg = |name, v: f32| if v >= 0.0 && v.is_finite() { Ok(()) } else { Err(invalid(name, v, "finite and ≥ 0")) };
+        let unit = |name, v: f32| if (0.0..=1.0).contains(&v) { Ok(()) } else { Err(invalid(name, v, "in [0, 1]")) };
+        let count = |name, v: usize| if v >= 1 { Ok(()) } else { Err(invalid(name, v, "≥ 1")) };
+        let side = (self.k as f64).sqrt().round() as usize;
+        if self.k < 1 || side * side != self.k {
+            return Err(invalid("K", self.k, "a perfect square ≥ 1 (e.g. 324 = 18×18)"));
+        }
+        pos("sigma0", self.sigma0)?;
+        count("C", self.c)?;
+        if !(self.chi > 0.0 && self.chi <= 1.0) {
+            return Err(invalid("chi", self.chi, "in (0, 1]"));
+        }
+        nonneg("gen_ratio", self.gen_ratio)?;
+        count("batch", self.batch)?;
+        pos("gen_lr", self.gen_lr)?;
+        pos("solver_lr", self.solver_lr)?;
+        unit("gamma", self.gamma)?;
+        if let Some(s) = self.sigma_babble {
+            pos("sigma_babble", s)?;
+        }
+        pos("sigma_floor", self.sigma_floor)?;
+        if !(self.sigma_factor > 0.0 && self.sigma_factor < 1.0) {
+            return Err(invalid("sigma_factor", self.sigma_factor, "in (0, 1)"));
+        }
+        count("anneal_window", self.anneal_window)?;
+        pos("anneal_delta", self.anneal_delta)?;
+        pos("gen_lr_floor", self.gen_lr_floor)?;
+        nonneg("mu_init", self.mu_init)?;
+        pos("prec_cap", self.prec_cap)?;
+        nonneg("scale_mu", self.scale_mu)?;
+        nonneg("scale_prec", self.scale_prec)?;
+        nonneg("scale_pi", self.scale_pi)?;
+        unit("eps_first", self.eps_first)?;
+        unit("eps_start", self.eps_start)?;
+        unit("eps_end", self.eps_end)?;
+        Ok(())
+    }
+
+    fn generated(&self) -> usize {
+        (self.gen_ratio * self.batch as f32).round() as usize
+    }
+}
+
+/// Counters of an ARL checkpoint's JSON.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct Meta {
+    kind: String,
+    params: ArlConfig,
+    obs_len: usize,
+    n_actions: usize,
+    steps: u64,
+    sleeps: u64,
+    updates: u64,
+}
+
+/// Reused buffers of one minibatch.
+#[derive(Debug, Clone, Default)]
+struct Work {
+    idx: Vec<usize>,
+    x: Vec<f32>,
+    actions: Vec<usize>,
+    targets: Vec<f32>,
+    weights: Vec<f32>,
+    gx: Vec<f32>,
+    ga: Vec<usize>,
+    gy: Vec<f32>,
+    dq: Vec<f32>,
+    wgrad: Vec<f32>,
+    ggrad: GmmGrad,
+    one: (Vec<f32>, Vec<f32>),
+}
+
+/// The ARL agent.
+pub struct ArlAgent {
+    cfg: ArlConfig,
+    obs_len: usize,
+    n_actions: usize,
+    s: ArLearner,
+    l: ArLearner,
+    buf: Store,
+    td: Vec<f32>,
+    ann: Annealer,
+    steps: u64,
+    sleeps: u64,
+    updates: u64,
+    top_obs: Vec<u8>,
+    ss: ArScratch,
+    ls: ArScratch,
+    w: Work,
+}
+
+impl ArlAgent {
+    /// A fresh (un-babbled) agent; L starts as a copy of S.
+    pub fn new(cfg: &ArlConfig, obs_len: usize, n_actions: usize, rng: &mut StageRng) -> Result<ArlAgent, LearnError> {
+        cfg.check()?;
+        if obs_len == 0 || n_actions == 0 {
+            return Err(invalid("obs_len/n_actions", format!("{obs_len}/{n_actions}"), "both ≥ 1"));
+        }
+        let generator = Gmm::new(cfg.k, obs_len, cfg.mu_init, cfg.prec_cap, rng);
+        let solver = Readout::new(cfg.k, n_actions, rng);
+        let s = ArLearner { generator, solver };
+        let ann = Annealer {
+            sigma: cfg.sigma0,
+            lr: cfg.gen_lr,
+            sigma_floor: cfg.sigma_floor,
+            lr_floor: cfg.gen_lr_floor,
+            factor: cfg.sigma_factor,
+            window: cfg.anneal_window,
+            delta: cfg.anneal_delta,
+            loop_sum: 0.0,
+            loop_n: 0,
+            level: Vec::new(),
+        };
+        Ok(ArlAgent {
+            cfg: cfg.clone(),
+            obs_len,
+            n_actions,
+            l: s.clone(),
+            s,
+            buf: Store::new(cfg.c, obs_len),
+            td: Vec::new(),
+            ann,
+            steps: 0,
+            sleeps: 0,
+            updates: 0,
+            top_obs: Vec::new(),
+            ss: ArScratch::default(),
+            ls: ArScratch::default(),
+            w: Work::default(),
+        })
+    }
+
+    /// The short-term learner S (tests, reports).
+    pub fn learner(&self) -> &ArLearner {
+        &self.s
+    }
+
+    /// Sleep phases completed.
+    pub fn sleeps(&self) -> u64 {
+        self.sleeps
+    }
+
+    /// Floating-point operations of one wake training step (S on real, generated and next
+    /// rows; L on the queries and on the generated rows).
+    pub fn wake_step_flops(&self) -> u64 {
+        let (b, g) = (self.cfg.batch, self.cfg.generated());
+        let fwd = |rows: usize| 2 * 2 * (rows * self.obs_len * self.cfg.k) as u64;
+        fwd(2 * b + g) + fwd(b) + fwd(g)
+    }
+
+    /// One step on the transitions `self.w.idx` of `store`: the solver always (TD targets from
+    /// S, pseudo-targets from L for `with_gen`), the generator when `train_gen`. Returns
+    /// (solver loss, generator loss).
+    fn step(&mut self, store: &Store, with_gen: bool, train_gen: bool, rng: &mut StageRng) -> Result<(f32, f32), LearnError> {
+        let (d, na) = (self.obs_len, self.n_actions);
+        let b = self.w.idx.len();
+        let g = if with_gen { self.cfg.generated() } else { 0 };
+        let w = &mut self.w;
+        // Rows: b real o_t, then g generated, then b real o_{t+1}.
+        w.x.resize((2 * b + g) * d, 0.0);
+        w.actions.clear();
+        for (r, &i) in w.idx.iter().enumerate() {
+            store.decode_obs(i, false, &mut w.x[r * d..(r + 1) * d]);
+            store.decode_obs(i, true, &mut w.x[(b + g + r) * d..(b + g + r + 1) * d]);
+            w.actions.push(store.actions[i] as usize);
+        }
+        if g > 0 {
+            self.l.selective_sample(&w.x[..b * d], &w.actions, b, g, self.cfg.clip_samples, rng, &mut self.ls, &mut w.gx, &mut w.ga, &mut w.gy);
+            w.x[b * d..(b + g) * d].copy_from_slice(&w.gx);
+            w.actions.extend_from_slice(&w.ga);
+        }
+        self.s.q_values(&w.x, 2 * b + g, &mut self.ss);
+        w.targets.clear();
+        for (r, &i) in w.idx.iter().enumerate() {
+            let qn = &self.ss.q[(b + g + r) * na..(b + g + r + 1) * na];
+            let boot = qn[argmax(qn)];
+            w.targets.push(store.rewards[i] + self.cfg.gamma * (1.0 - store.terminal[i] as f32) * boot);
+        }
+        w.targets.extend_from_slice(&w.gy);
+        w.weights.clear();
+        w.weights.resize(b, 1.0 / b as f32);
+        w.weights.resize(b + g, 1.0 / g.max(1) as f32);
+        let loss = self.s.solver.loss_grad(&self.ss.gmm.scores, b + g, &w.actions, &w.targets, &w.weights, &mut w.dq, &mut w.wgrad);
+        if !loss.is_finite() {
+            return Err(LearnError::Diverged { step: self.steps, what: "solver loss", value: loss });
+        }
+        super::nn::sgd_step(&mut self.s.solver.w, &w.wgrad, self.cfg.solver_lr);
+        let mut gen_loss = 0.0;
+        if train_gen {
+            let ratio = if g > 0 { self.cfg.gen_ratio } else { 0.0 };
+            w.weights.clear();
+            w.weights.resize(b, 1.0 / ((ratio + 1.0) * b as f32));
+            w.weights.resize(b + g, ratio / ((ratio + 1.0) * g.max(1) as f32));
+            let scales = [self.cfg.scale_pi, self.cfg.scale_mu, self.cfg.scale_prec];
+            gen_loss = self.s.generator.sgd_step(&w.x, b + g, &w.weights, self.ann.sigma, self.ann.lr, scales, &mut self.ss.gmm, &mut w.ggrad);
+            if !gen_loss.is_finite() {
+                return Err(LearnError::Diverged { step: self.steps, what: "generator loss", value: gen_loss });
+            }
+        }
+        self.updates += 1;
+        Ok((loss, gen_loss))
+    }
+
+    /// Trains the generator (and solver) on `store` rows `pool` until σ reaches its floor or
+    /// `max_steps`, annealing from `sigma_start`.
+    fn anneal_phase(&mut self, store: &Store, pool: &[usize], with_gen: bool, sigma_start: f32, max_steps: usize, rng: &mut StageRng) -> Result<(), LearnError> {
+        self.ann.start(sigma_start, self.cfg.gen_lr);
+        for _ in 0..max_steps {
+            self.w.idx.clear();
+            for _ in 0..self.cfg.batch {
+                self.w.idx.push(pool[rng.random_range(0..pool.len())]);
+            }
+            let (_, gen_loss) = self.step(store, with_gen, true, rng)?;
+            self.ann.record(gen_loss);
+            if self.ann.done() {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    fn sleep(&mut self, rng: &mut StageRng) -> Result<(), LearnError> {
+        self.l = self.s.clone();
+        let mut order: Vec<usize> = (0..self.buf.len()).collect();
+        order.sort_by(|&a, &b| self.td[b].total_cmp(&self.td[a]).then(a.cmp(&b)));
+        let n = self.obs_len;
+        self.top_obs.clear();
+        for &i in order.iter().take(64) {
+            self.top_obs.extend_from_slice(&self.buf.obs[i * n..(i + 1) * n]);
+        }
+        let n_top = ((self.cfg.chi * order.len() as f32).floor() as usize).max(1);
+        let store = std::mem::replace(&mut self.buf, Store::new(0, 0));
+        let result = self.anneal_phase(&store, &order[..n_top], true, self.cfg.sigma0, self.cfg.sleep_max_steps, rng);
+        self.buf = store;
+        self.buf.clear();
+        self.td.clear();
+        self.sleeps += 1;
+        result
+    }
+
+    /// Restores an agent from the checkpoint directory `dir`.
+    pub fn load(dir: &Path) -> Result<ArlAgent, LearnError> {
+        let meta: Meta = checkpoint::read_meta(dir)?;
+        let mut rng = crate::rng::rng_from_seed(0);
+        let mut a = ArlAgent::new(&meta.params, meta.obs_len, meta.n_actions, &mut rng)?;
+        let wts = Loaded::read(&dir.join("weights.safetensors"), false)?;
+        let bad = |m: &str| checkpoint::invalid(dir, m);
+        for (name, learner) in [("S", &mut a.s), ("L", &mut a.l)] {
+            let g = &mut learner.generator;
+            g.logits = wts.f32(&format!("{name}.logits"))?;
+            g.mu = wts.f32(&format!("{name}.mu"))?;
+            g.prec = wts.f32(&format!("{name}.prec"))?;
+            learner.solver.w = wts.f32(&format!("{name}.W"))?;
+            learner.solver.b = wts.f32(&format!("{name}.b"))?;
+            let (k, dd) = (g.k, g.dim);
+            if g.logits.len() != k || g.mu.len() != k * dd || g.prec.len() != k * dd
+                || learner.solver.w.len() != k * meta.n_actions || learner.solver.b.len() != meta.n_actions
+            {
+                return Err(bad("learner tensors do not match the config"));
+            }
+            g.refresh();
+        }
+        let ann = wts.f64("annealer")?;
+        if ann.len() != 4 {
+            return Err(bad("annealer state has the wrong length"));
+        }
+        a.ann.sigma = ann[0] as f32;
+        a.ann.lr = ann[1] as f32;
+        a.ann.loop_sum = ann[2];
+        a.ann.loop_n = ann[3] as usize;
+        a.ann.level = wts.f64("annealer_level")?;
+        let buf = Loaded::read(&dir.join("buffer.safetensors.zst"), true)?;
+        a.buf.obs = buf.u8("obs")?;
+        a.buf.next_obs = buf.u8("next_obs")?;
+        a.buf.actions = buf.u32("actions")?;
+        a.buf.rewards = buf.f32("rewards")?;
+        a.buf.terminal = buf.u8("terminal")?;
+        a.td = buf.f32("td")?;
+        a.top_obs = buf.u8("top_obs")?;
+        let len = a.buf.actions.len();
+        if a.buf.obs.len() != len * meta.obs_len || a.buf.next_obs.len() != len * meta.obs_len
+            || a.buf.rewards.len() != len || a.buf.terminal.len() != len || a.td.len() != len || len > meta.params.c
+        {
+            return Err(bad("buffer columns have inconsistent lengths"));
+        }
+        a.steps = meta.steps;
+        a.sleeps = meta.sleeps;
+        a.updates = meta.updates;
+        Ok(a)
+    }
+}
+
+impl Agent for ArlAgent {
+    fn act(&mut self, obs: &[f32], epsilon: f32, rng: &mut StageRng) -> usize {
+        if rng.random::<f32>() < epsilon {
+            rng.random_range(0..self.n_actions)
+        } else {
+            self.greedy(obs)
+        }
+    }
+
+    fn observe(&mut self, t: &Transition<'_>, rng: &mut StageRng) -> Result<LearnStats, LearnError> {
+        if t.obs.len() != self.obs_len || t.next_obs.len() != self.obs_len || t.action >= self.n_actions {
+            return Err(invalid("transition", format!("obs {} / action {}", t.obs.len(), t.action),
+                format!("observations of {} values, actions < {}", self.obs_len, self.n_actions)));
+        }
+        let (s, q) = &mut self.w.one;
+        self.s.q_one(t.next_obs, s, q);
+        let boot = q[argmax(q)];
+        self.s.q_one(t.obs, s, q);
+        let td = t.reward + self.cfg.gamma * (1.0 - t.terminal as u8 as f32) * boot - q[t.action];
+        if !td.is_finite() {
+            return Err(LearnError::Diverged { step: self.steps, what: "TD error", value: td });
+        }
+        let slot = self.buf.len();
+        self.buf.put(slot, t);
+        self.td.push(td.abs());
+        self.steps += 1;
+        let mut loss = None;
+        if self.buf.len() >= self.cfg.batch {
+            let store = std::mem::replace(&mut self.buf, Store::new(0, 0));
+            self.w.idx.clear();
+            for _ in 0..self.cfg.batch {
+                self.w.idx.push(rng.random_range(0..store.len()));
+            }
+            let r = self.step(&store, true, false, rng);
+            self.buf = store;
+            loss = Some(r?.0);
+        }
+        if self.buf.len() >= self.cfg.c {
+            self.sleep(rng)?;
+        }
+        Ok(LearnStats { loss, td_abs: Some(td.abs()), sigma: Some(self.ann.sigma) })
+    }
+
+    fn babble(&mut self, data: &[Transition<'_>], rng: &mut StageRng) -> Result<(), LearnError> {
+        if data.is_empty() {
+            return Ok(());
+        }
+        let mut store = Store::new(data.len(), self.obs_len);
+        for (i, t) in data.iter().enumerate() {
+            if t.obs.len() != self.obs_len || t.next_obs.len() != self.obs_len || t.action >= self.n_actions {
+                return Err(invalid("babble transition", i, format!("observations of {} values, actions < {}", self.obs_len, self.n_actions)));
+            }
+            store.put(i, t);
+        }
+        let pool: Vec<usize> = (0..store.len()).collect();
+        let sigma = self.cfg.sigma_babble.unwrap_or(0.4 * 1.41 * (self.cfg.k as f32).sqrt());
+        self.anneal_phase(&store, &pool, false, sigma, self.cfg.babble_max_steps, rng)?;
+        self.l = self.s.clone();
+        Ok(())
+    }
+
+    fn greedy(&mut self, obs: &[f32]) -> usize {
+        let (s, q) = &mut self.w.one;
+        self.s.q_one(obs, s, q);
+        argmax(q)
+    }
+
+    fn save(&self, dir: &Path) -> Result<(), LearnError> {
+        let meta = Meta {
+            kind: "arl".into(),
+            params: self.cfg.clone(),
+            obs_len: self.obs_len,
+            n_actions: self.n_actions,
+            steps: self.steps,
+            sleeps: self.sleeps,
+            updates: self.updates,
+        };
+        checkpoint::write_meta(dir, &meta)?;
+        let mut w = TensorSet::default();
+        let (k, d, na) = (self.cfg.k, self.obs_len, self.n_actions);
+        for (name, l) in [("S", &self.s), ("L", &self.l)] {
+            w.f32(&format!("{name}.logits"), &[k], &l.generator.logits);
+            w.f32(&format!("{name}.mu"), &[k, d], &l.generator.mu);
+            w.f32(&format!("{name}.prec"), &[k, d], &l.generator.prec);
+            w.f32(&format!("{name}.W"), &[k, na], &l.solver.w);
+            w.f32(&format!("{name}.b"), &[na], &l.solver.b);
+        }
+        w.f64("annealer", &[self.ann.sigma as f64, self.ann.lr as f64, self.ann.loop_sum, self.ann.loop_n as f64]);
+        w.f64("annealer_level", &self.ann.level);
+        w.write(&dir.join("weights.safetensors"), false)?;
+        let len = self.buf.len();
+        let mut b = TensorSet::default();
+        b.u8("obs", &[len, d], &self.buf.obs);
+        b.u8("next_obs", &[len, d], &self.buf.next_obs);
+        b.u32("actions", &self.buf.actions);
+        b.f32("rewards", &[len], &self.buf.rewards);
+        b.u8("terminal", &[len], &self.buf.terminal);
+        b.f32("td", &[len], &self.td);
+        b.u8("top_obs", &[self.top_obs.len() / d.max(1), d], &self.top_obs);
+        b.write(&dir.join("buffer.safetensors.zst"), true)
+    }
+
+    fn memory_bytes(&self) -> usize {
+        let (k, d, na) = (self.cfg.k, self.obs_len, self.n_actions);
+        // Per learner: logits, μ, σ, derived σ², μσ², constants; W, b.
+        let learner = 4 * (k + 4 * k * d + k + k * na + na);
+        let rows = 2 * self.cfg.batch + self.cfg.generated();
+        let scratch = 4 * (2 * rows * d + 4 * rows * k + k * k + 4 * k * d);
+        2 * learner + self.buf.memory_bytes() + 4 * self.cfg.c + 64 * d + scratch
+    }
+
+    fn centroids(&self) -> Option<Vec<Vec<f32>>> {
+        Some(self.s.generator.centroids())
+    }
+
+    fn top_td_observations(&self) -> Option<Vec<Vec<f32>>> {
+        let d = self.obs_len;
+        Some(self.top_obs.chunks_exact(d).map(|r| r.iter().map(|&b| decode(b)).collect()).collect())
+    }
+}

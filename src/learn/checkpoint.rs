@@ -1,0 +1,127 @@
+//! Checkpoint files: named tensors in safetensors (optionally zstd-compressed, for replay
+//! buffers) next to a small JSON of hyper-parameters and counters. A Python user opens the
+//! tensors with `safetensors.numpy.load_file` (after `zstd -d` for `*.zst`).
+
+use super::LearnError;
+use safetensors::tensor::{Dtype, SafeTensors, TensorView};
+use std::path::Path;
+
+/// Name of the JSON file of a checkpoint (it says which kind of agent it is).
+pub const META_FILE: &str = "agent.json";
+
+fn err(path: &Path, message: impl std::fmt::Display) -> LearnError {
+    LearnError::Checkpoint { path: path.display().to_string(), message: message.to_string() }
+}
+
+/// Tensors collected for one file.
+#[derive(Debug, Default)]
+pub struct TensorSet {
+    entries: Vec<(String, Dtype, Vec<usize>, Vec<u8>)>,
+}
+
+impl TensorSet {
+    /// Adds an f32 tensor of `shape`.
+    pub fn f32(&mut self, name: &str, shape: &[usize], data: &[f32]) {
+        let bytes = data.iter().flat_map(|v| v.to_le_bytes()).collect();
+        self.entries.push((name.into(), Dtype::F32, shape.to_vec(), bytes));
+    }
+
+    /// Adds an f64 vector.
+    pub fn f64(&mut self, name: &str, data: &[f64]) {
+        let bytes = data.iter().flat_map(|v| v.to_le_bytes()).collect();
+        self.entries.push((name.into(), Dtype::F64, vec![data.len()], bytes));
+    }
+
+    /// Adds a u32 vector.
+    pub fn u32(&mut self, name: &str, data: &[u32]) {
+        let bytes = data.iter().flat_map(|v| v.to_le_bytes()).collect();
+        self.entries.push((name.into(), Dtype::U32, vec![data.len()], bytes));
+    }
+
+    /// Adds a u8 tensor of `shape`.
+    pub fn u8(&mut self, name: &str, shape: &[usize], data: &[u8]) {
+        self.entries.push((name.into(), Dtype::U8, shape.to_vec(), data.to_vec()));
+    }
+
+    /// Writes the set to `path`, zstd-compressed when `compress`.
+    pub fn write(&self, path: &Path, compress: bool) -> Result<(), LearnError> {
+        let views = self
+            .entries
+            .iter()
+            .map(|(n, d, s, b)| Ok((n.clone(), TensorView::new(*d, s.clone(), b).map_err(|e| err(path, e))?)))
+            .collect::<Result<Vec<_>, LearnError>>()?;
+        let bytes = safetensors::serialize(views, None).map_err(|e| err(path, e))?;
+        let bytes = if compress { zstd::encode_all(&bytes[..], 3).map_err(|e| err(path, e))? } else { bytes };
+        std::fs::write(path, bytes).map_err(|e| err(path, e))
+    }
+}
+
+/// A safetensors file read back into memory.
+#[derive(Debug)]
+pub struct Loaded {
+    path: std::path::PathBuf,
+    bytes: Vec<u8>,
+}
+
+impl Loaded {
+    /// Reads `path` (zstd-decompressing when `compressed`).
+    pub fn read(path: &Path, compressed: bool) -> Result<Loaded, LearnError> {
+        let raw = std::fs::read(path).map_err(|e| err(path, e))?;
+        let bytes = if compressed { zstd::decode_all(&raw[..]).map_err(|e| err(path, e))? } else { raw };
+        SafeTensors::deserialize(&bytes).map_err(|e| err(path, e))?;
+        Ok(Loaded { path: path.to_path_buf(), bytes })
+    }
+
+    fn raw(&self, name: &str, dtype: Dtype) -> Result<Vec<u8>, LearnError> {
+        let st = SafeTensors::deserialize(&self.bytes).map_err(|e| err(&self.path, e))?;
+        let t = st.tensor(name).map_err(|e| err(&self.path, format!("tensor `{name}`: {e}")))?;
+        if t.dtype() != dtype {
+            return Err(err(&self.path, format!("tensor `{name}` is {:?}, expected {dtype:?}", t.dtype())));
+        }
+        Ok(t.data().to_vec())
+    }
+
+    /// An f32 tensor, flattened.
+    pub fn f32(&self, name: &str) -> Result<Vec<f32>, LearnError> {
+        Ok(self.raw(name, Dtype::F32)?.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
+    }
+
+    /// An f64 vector.
+    pub fn f64(&self, name: &str) -> Result<Vec<f64>, LearnError> {
+        Ok(self
+            .raw(name, Dtype::F64)?
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
+            .collect())
+    }
+
+    /// A u32 vector.
+    pub fn u32(&self, name: &str) -> Result<Vec<u32>, LearnError> {
+        Ok(self.raw(name, Dtype::U32)?.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
+    }
+
+    /// A u8 tensor, flattened.
+    pub fn u8(&self, name: &str) -> Result<Vec<u8>, LearnError> {
+        self.raw(name, Dtype::U8)
+    }
+}
+
+/// Writes `meta` as pretty JSON to `dir/agent.json`, creating `dir`.
+pub fn write_meta<T: serde::Serialize>(dir: &Path, meta: &T) -> Result<(), LearnError> {
+    std::fs::create_dir_all(dir).map_err(|e| err(dir, e))?;
+    let path = dir.join(META_FILE);
+    let text = serde_json::to_string_pretty(meta).map_err(|e| err(&path, e))?;
+    std::fs::write(&path, text).map_err(|e| err(&path, e))
+}
+
+/// Reads `dir/agent.json` as `T`.
+pub fn read_meta<T: serde::de::DeserializeOwned>(dir: &Path) -> Result<T, LearnError> {
+    let path = dir.join(META_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| err(&path, e))?;
+    serde_json::from_str(&text).map_err(|e| err(&path, e))
+}
+
+/// A checkpoint error for `path` with `message` (for the agents' consistency checks).
+pub fn invalid(path: &Path, message: impl std::fmt::Display) -> LearnError {
+    err(path, message)
+}

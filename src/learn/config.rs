@@ -1,0 +1,153 @@
+//! The method configuration the protocol builds from a pipeline's `kind` and `params`, and the
+//! constructors of agents from it or from a checkpoint.
+
+use super::arl::{ArlAgent, ArlConfig};
+use super::dqn::{DqnAgent, DqnConfig, DqnVariant, ReplayKind};
+use super::{Agent, LearnError, explore, invalid};
+use crate::rng::StageRng;
+use serde_json::{Map, Value};
+use std::path::Path;
+
+/// A method's full configuration: its kind and every parameter, defaults filled in.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MethodConfig {
+    /// DQN without target network (kind `dqn`).
+    Dqn(DqnConfig),
+    /// Double DQN (kind `ddqn`), with ER or PER of M transitions.
+    Ddqn(DqnConfig),
+    /// Sequential fine-tuning (kind `sft`): double DQN, no buffer, lr / 10.
+    Sft(DqnConfig),
+    /// Adiabatic reinforcement learning (kind `arl`).
+    Arl(ArlConfig),
+}
+
+fn parse<T: serde::de::DeserializeOwned + serde::Serialize>(kind: &str, defaults: &T, params: &Map<String, Value>) -> Result<T, LearnError> {
+    let perr = |e: serde_json::Error| LearnError::Params { kind: kind.to_string(), message: e.to_string() };
+    let Value::Object(mut merged) = serde_json::to_value(defaults).map_err(perr)? else {
+        return Err(LearnError::Params { kind: kind.into(), message: "defaults are not a map".into() });
+    };
+    for (k, v) in params {
+        merged.insert(k.clone(), v.clone());
+    }
+    serde_json::from_value(Value::Object(merged)).map_err(perr)
+}
+
+impl MethodConfig {
+    /// Builds and checks the config of `kind` (`dqn`, `ddqn`, `sft`, `arl`) from `params`;
+    /// unknown kinds and parameters are errors naming the valid ones.
+    pub fn from_parts(kind: &str, params: &Map<String, Value>) -> Result<MethodConfig, LearnError> {
+        let cfg = match kind {
+            "dqn" => MethodConfig::Dqn(parse(kind, &DqnConfig::default(), params)?),
+            "ddqn" => MethodConfig::Ddqn(parse(kind, &DqnConfig::default(), params)?),
+            "sft" => MethodConfig::Sft(parse(kind, &DqnConfig::sft_default(), params)?),
+            "arl" => MethodConfig::Arl(parse(kind, &ArlConfig::default(), params)?),
+            _ => return Err(LearnError::UnknownKind { kind: kind.to_string() }),
+        };
+        cfg.check()?;
+        Ok(cfg)
+    }
+
+    /// Every parameter with defaults filled in (what the pipeline hashes).
+    pub fn to_params(&self) -> Map<String, Value> {
+        let v = match self {
+            MethodConfig::Dqn(c) | MethodConfig::Ddqn(c) | MethodConfig::Sft(c) => serde_json::to_value(c),
+            MethodConfig::Arl(c) => serde_json::to_value(c),
+        };
+        match v {
+            Ok(Value::Object(m)) => m,
+            _ => Map::new(),
+        }
+    }
+
+    /// The method kind: `dqn`, `ddqn`, `sft` or `arl`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            MethodConfig::Dqn(_) => "dqn",
+            MethodConfig::Ddqn(_) => "ddqn",
+            MethodConfig::Sft(_) => "sft",
+            MethodConfig::Arl(_) => "arl",
+        }
+    }
+
+    /// Rejects invalid values, naming the parameter and its valid range.
+    pub fn check(&self) -> Result<(), LearnError> {
+        match self {
+            MethodConfig::Dqn(c) | MethodConfig::Ddqn(c) => c.check(),
+            MethodConfig::Sft(c) => {
+                c.check()?;
+                if c.replay != ReplayKind::None {
+                    return Err(invalid("replay", format!("{:?}", c.replay).to_lowercase(), "none for sft (use ddqn for a buffer)"));
+                }
+                Ok(())
+            }
+            MethodConfig::Arl(c) => c.check(),
+        }
+    }
+
+    /// Steps of random-policy babbling before the first task (ARL only).
+    pub fn babble_steps(&self) -> Option<usize> {
+        match self {
+            MethodConfig::Arl(c) => Some(c.babble_steps),
+            _ => None,
+        }
+    }
+
+    /// Whether the protocol tells the agent where tasks start (false for ARL).
+    pub fn informed_of_task_onsets(&self) -> bool {
+        !matches!(self, MethodConfig::Arl(_))
+    }
+
+    /// ε of ε-greedy at step `step_in_task` of task `task` (0-based) of `task_steps` steps.
+    ///
+    /// Baselines: linear from `eps_first` (task 0) or `eps_later` to `eps_end` over each task.
+    /// ARL: the same shape over each of its own wake phases of C steps, computed from the
+    /// global step count alone (see `explore`), so it never uses where a task starts.
+    pub fn epsilon(&self, task: usize, step_in_task: usize, task_steps: usize) -> f32 {
+        match self {
+            MethodConfig::Dqn(c) | MethodConfig::Ddqn(c) | MethodConfig::Sft(c) => {
+                explore::per_task(c.eps_first, c.eps_later, c.eps_end, task, step_in_task, task_steps)
+            }
+            MethodConfig::Arl(c) => {
+                let step = task * task_steps + step_in_task;
+                explore::per_cycle(c.eps_first, c.eps_start, c.eps_end, c.c, step)
+            }
+        }
+    }
+
+    /// The source path prefixes whose fingerprint this method's stages depend on.
+    pub fn code_components(&self) -> Vec<&'static str> {
+        let mut v = vec!["src/rng.rs", "src/learn/mod.rs", "src/learn/config.rs", "src/learn/checkpoint.rs",
+            "src/learn/nn.rs", "src/learn/replay.rs", "src/learn/explore.rs"];
+        match self {
+            MethodConfig::Arl(_) => v.extend(["src/learn/gmm.rs", "src/learn/ar.rs", "src/learn/arl.rs", "src/learn/dqn.rs"]),
+            _ => v.push("src/learn/dqn.rs"),
+        }
+        v
+    }
+}
+
+/// A fresh agent of `cfg` for observations of `obs_len` values and `n_actions` actions.
+pub fn make_agent(cfg: &MethodConfig, obs_len: usize, n_actions: usize, rng: &mut StageRng) -> Result<Box<dyn Agent>, LearnError> {
+    cfg.check()?;
+    Ok(match cfg {
+        MethodConfig::Dqn(c) => Box::new(DqnAgent::new(DqnVariant::Dqn, c, obs_len, n_actions, rng)?),
+        MethodConfig::Ddqn(c) => Box::new(DqnAgent::new(DqnVariant::Ddqn, c, obs_len, n_actions, rng)?),
+        MethodConfig::Sft(c) => Box::new(DqnAgent::new(DqnVariant::Sft, c, obs_len, n_actions, rng)?),
+        MethodConfig::Arl(c) => Box::new(ArlAgent::new(c, obs_len, n_actions, rng)?),
+    })
+}
+
+#[derive(serde::Deserialize)]
+struct KindOnly {
+    kind: String,
+}
+
+/// Restores the agent saved in `dir` (its `agent.json` says which kind).
+pub fn load_agent(dir: &Path) -> Result<Box<dyn Agent>, LearnError> {
+    let meta: KindOnly = super::checkpoint::read_meta(dir)?;
+    match meta.kind.as_str() {
+        "dqn" | "ddqn" | "sft" => Ok(Box::new(DqnAgent::load(dir)?)),
+        "arl" => Ok(Box::new(ArlAgent::load(dir)?)),
+        other => Err(super::checkpoint::invalid(dir, format!("unknown agent kind `{other}`"))),
+    }
+}

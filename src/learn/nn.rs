@@ -1,0 +1,373 @@
+//! Dense networks with hand-derived gradients: a multi-layer perceptron (ReLU hidden layers,
+//! linear output), MSE and Huber losses, Adam and plain SGD.
+//!
+//! Matrices are row-major `f32` slices. Every product goes through [`gemm`], a thin wrapper
+//! of `matrixmultiply::sgemm` that expresses transposed operands by strides, so the
+//! backward pass runs at the speed of the forward one (nalgebra's `tr_mul`/`gemm_tr` run
+//! about 10× slower here). A [`Workspace`] holds the activations and deltas of one batch and
+//! grows only when a larger batch comes, so a training step allocates nothing.
+
+use crate::rng::StageRng;
+use rand::Rng;
+
+/// C (m×n) ← alpha·op(A)·op(B) + beta·C for row-major slices; `ta`/`tb` say that A is stored
+/// as k×m (B as n×k) and is used transposed.
+///
+/// Panics (a programming error, never user input) when a slice is shorter than its shape.
+#[allow(clippy::too_many_arguments)]
+pub fn gemm(
+    m: usize,
+    k: usize,
+    n: usize,
+    alpha: f32,
+    a: &[f32],
+    ta: bool,
+    b: &[f32],
+    tb: bool,
+    beta: f32,
+    c: &mut [f32],
+) {
+    assert!(a.len() >= m * k && b.len() >= k * n && c.len() >= m * n, "gemm: slice too short");
+    if m == 0 || n == 0 {
+        return;
+    }
+    let (rsa, csa) = if ta { (1, m as isize) } else { (k as isize, 1) };
+    let (rsb, csb) = if tb { (1, k as isize) } else { (n as isize, 1) };
+    // SAFETY: the lengths were checked above against the strides chosen for the shapes.
+    unsafe {
+        matrixmultiply::sgemm(
+            m, k, n, alpha, a.as_ptr(), rsa, csa, b.as_ptr(), rsb, csb, beta, c.as_mut_ptr(),
+            n as isize, 1,
+        );
+    }
+}
+
+/// The loss applied to the difference between prediction and target.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Loss {
+    /// ½·d² (gradient d).
+    Mse,
+    /// Huber with threshold 1: ½·d² for |d| ≤ 1, |d| − ½ beyond (gradient clipped to ±1).
+    Huber,
+}
+
+impl Loss {
+    /// The loss of difference `d` = prediction − target and its derivative with respect to d.
+    pub fn value_grad(self, d: f32) -> (f32, f32) {
+        match self {
+            Loss::Mse => (0.5 * d * d, d),
+            Loss::Huber => {
+                if d.abs() <= 1.0 {
+                    (0.5 * d * d, d)
+                } else {
+                    (d.abs() - 0.5, d.signum())
+                }
+            }
+        }
+    }
+}
+
+/// A multi-layer perceptron: `sizes[0]` inputs, ReLU hidden layers, a linear output layer.
+///
+/// All weights and biases live in one flat vector (`params`), layer by layer (W as in×out
+/// row-major, then b), so optimisers and checkpoints treat the network as one tensor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mlp {
+    sizes: Vec<usize>,
+    /// The flat parameters, layer by layer: W (in×out, row-major) then b (out).
+    pub params: Vec<f32>,
+    offsets: Vec<usize>,
+}
+
+/// Activations and deltas of one batch, reused from step to step.
+#[derive(Debug, Clone, Default)]
+pub struct Workspace {
+    acts: Vec<Vec<f32>>,
+    delta: Vec<f32>,
+    delta_prev: Vec<f32>,
+}
+
+impl Mlp {
+    /// A network of layer widths `sizes` (inputs first, outputs last), initialised like
+    /// PyTorch's `Linear`: W and b uniform in ±1/√fan_in.
+    pub fn new(sizes: &[usize], rng: &mut StageRng) -> Mlp {
+        let mut offsets = Vec::with_capacity(sizes.len());
+        let mut total = 0;
+        for l in 0..sizes.len() - 1 {
+            offsets.push(total);
+            total += sizes[l] * sizes[l + 1] + sizes[l + 1];
+        }
+        offsets.push(total);
+        let mut params = Vec::with_capacity(total);
+        for l in 0..sizes.len() - 1 {
+            let bound = 1.0 / (sizes[l] as f32).sqrt();
+            for _ in 0..sizes[l] * sizes[l + 1] + sizes[l + 1] {
+                params.push(rng.random_range(-bound..bound));
+            }
+        }
+        Mlp { sizes: sizes.to_vec(), params, offsets }
+    }
+
+    /// Rebuilds a network from its widths and flat parameters (checkpoints); None when the
+    /// parameter count does not match the widths.
+    pub fn from_params(sizes: &[usize], params: Vec<f32>) -> Option<Mlp> {
+        let mut offsets = Vec::with_capacity(sizes.len());
+        let mut total = 0;
+        for l in 0..sizes.len().saturating_sub(1) {
+            offsets.push(total);
+            total += sizes[l] * sizes[l + 1] + sizes[l + 1];
+        }
+        offsets.push(total);
+        (sizes.len() >= 2 && params.len() == total).then(|| Mlp { sizes: sizes.to_vec(), params, offsets })
+    }
+
+    /// The layer widths, inputs first.
+    pub fn sizes(&self) -> &[usize] {
+        &self.sizes
+    }
+
+    /// Number of outputs.
+    pub fn n_out(&self) -> usize {
+        *self.sizes.last().unwrap_or(&0)
+    }
+
+    fn layer(&self, l: usize) -> (&[f32], &[f32]) {
+        let (i, o) = (self.sizes[l], self.sizes[l + 1]);
+        let w = &self.params[self.offsets[l]..self.offsets[l] + i * o];
+        let b = &self.params[self.offsets[l] + i * o..self.offsets[l + 1]];
+        (w, b)
+    }
+
+    /// Floating-point operations of one forward pass of `batch` rows (2 per multiply-add).
+    pub fn forward_flops(&self, batch: usize) -> u64 {
+        self.sizes.windows(2).map(|w| 2 * (batch * w[0] * w[1]) as u64).sum()
+    }
+
+    /// Forward pass of `batch` rows of `x` (batch × inputs); returns the outputs
+    /// (batch × outputs), kept in `ws` for [`Mlp::backward`].
+    pub fn forward<'w>(&self, x: &[f32], batch: usize, ws: &'w mut Workspace) -> &'w [f32] {
+        let n_layers = self.sizes.len() - 1;
+        ws.acts.resize_with(n_layers, Vec::new);
+        for l in 0..n_layers {
+            let (i, o) = (self.sizes[l], self.sizes[l + 1]);
+            let (w, b) = self.layer(l);
+            let (before, rest) = ws.acts.split_at_mut(l);
+            let out = &mut rest[0];
+            if out.len() < batch * o {
+                out.resize(batch * o, 0.0);
+            }
+            for row in out[..batch * o].chunks_exact_mut(o) {
+                row.copy_from_slice(b);
+            }
+            let input: &[f32] = if l == 0 { x } else { &before[l - 1][..batch * i] };
+            gemm(batch, i, o, 1.0, input, false, w, false, 1.0, out);
+            if l + 1 < n_layers {
+                for v in &mut out[..batch * o] {
+                    *v = v.max(0.0);
+                }
+            }
+        }
+        &ws.acts[n_layers - 1][..batch * self.n_out()]
+    }
+
+    /// Forward pass of one row without a workspace (acting): a vector-matrix product that
+    /// streams each weight row once instead of packing the matrix as gemm would.
+    pub fn forward_one(&self, x: &[f32], scratch: &mut Vec<f32>, out: &mut Vec<f32>) {
+        let n_layers = self.sizes.len() - 1;
+        out.clear();
+        out.extend_from_slice(x);
+        for l in 0..n_layers {
+            let o = self.sizes[l + 1];
+            let (w, b) = self.layer(l);
+            scratch.clear();
+            scratch.extend_from_slice(b);
+            for (xi, wrow) in out.iter().zip(w.chunks_exact(o)) {
+                if *xi != 0.0 {
+                    for (y, wv) in scratch.iter_mut().zip(wrow) {
+                        *y += xi * wv;
+                    }
+                }
+            }
+            if l + 1 < n_layers {
+                for v in scratch.iter_mut() {
+                    *v = v.max(0.0);
+                }
+            }
+            std::mem::swap(scratch, out);
+        }
+    }
+
+    /// Backward pass for the first `batch` rows of the last [`Mlp::forward`] (which may have
+    /// had more rows), given the loss gradient `dout` (batch × outputs) and the same input
+    /// rows `x`; writes the parameter gradient into `grad` (same layout as `params`).
+    pub fn backward(&self, x: &[f32], batch: usize, dout: &[f32], ws: &mut Workspace, grad: &mut [f32]) {
+        let n_layers = self.sizes.len() - 1;
+        let Workspace { acts, delta, delta_prev } = ws;
+        delta.clear();
+        delta.extend_from_slice(&dout[..batch * self.n_out()]);
+        for l in (0..n_layers).rev() {
+            let (i, o) = (self.sizes[l], self.sizes[l + 1]);
+            let (gw, gb) = grad[self.offsets[l]..self.offsets[l + 1]].split_at_mut(i * o);
+            let input: &[f32] = if l == 0 { x } else { &acts[l - 1][..batch * i] };
+            gemm(i, batch, o, 1.0, input, true, delta, false, 0.0, gw);
+            gb.fill(0.0);
+            for row in delta[..batch * o].chunks_exact(o) {
+                for (g, d) in gb.iter_mut().zip(row) {
+                    *g += d;
+                }
+            }
+            if l > 0 {
+                let (w, _) = self.layer(l);
+                delta_prev.resize(batch * i, 0.0);
+                gemm(batch, o, i, 1.0, delta, false, w, true, 0.0, delta_prev);
+                for (d, a) in delta_prev.iter_mut().zip(&acts[l - 1][..batch * i]) {
+                    if *a <= 0.0 {
+                        *d = 0.0;
+                    }
+                }
+                std::mem::swap(delta, delta_prev);
+            }
+        }
+    }
+}
+
+/// Adam (Kingma & Ba) over one flat parameter vector.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Adam {
+    /// Learning rate.
+    pub lr: f32,
+    /// Decay of the first moment.
+    pub beta1: f32,
+    /// Decay of the second moment.
+    pub beta2: f32,
+    /// Added to √v.
+    pub eps: f32,
+    /// Steps taken (for the bias correction).
+    pub t: u64,
+    /// First moments.
+    pub m: Vec<f32>,
+    /// Second moments.
+    pub v: Vec<f32>,
+}
+
+impl Adam {
+    /// Adam with PyTorch's defaults (β1 0.9, β2 0.999, ε 1e-8) for `n` parameters.
+    pub fn new(lr: f32, n: usize) -> Adam {
+        Adam { lr, beta1: 0.9, beta2: 0.999, eps: 1e-8, t: 0, m: vec![0.0; n], v: vec![0.0; n] }
+    }
+
+    /// One update of `params` with gradient `grad`.
+    pub fn step(&mut self, params: &mut [f32], grad: &[f32]) {
+        self.t += 1;
+        let t = self.t.min(i32::MAX as u64) as i32;
+        let bc1 = 1.0 - self.beta1.powi(t);
+        let bc2 = 1.0 - self.beta2.powi(t);
+        let step = self.lr / bc1;
+        let inv_bc2 = 1.0 / bc2;
+        let (b1, b2, eps) = (self.beta1, self.beta2, self.eps);
+        for (((p, g), m), v) in params.iter_mut().zip(grad).zip(&mut self.m).zip(&mut self.v) {
+            *m = b1 * *m + (1.0 - b1) * g;
+            *v = b2 * *v + (1.0 - b2) * g * g;
+            *p -= step * *m / ((*v * inv_bc2).sqrt() + eps);
+        }
+    }
+}
+
+/// Plain SGD: p ← p − lr·g.
+pub fn sgd_step(params: &mut [f32], grad: &[f32], lr: f32) {
+    for (p, g) in params.iter_mut().zip(grad) {
+        *p -= lr * g;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::rng_from_seed;
+
+    fn loss_of(net: &Mlp, x: &[f32], batch: usize, target: &[f32], loss: Loss) -> f64 {
+        let mut ws = Workspace::default();
+        let y = net.forward(x, batch, &mut ws);
+        y.iter().zip(target).map(|(a, t)| loss.value_grad(a - t).0 as f64).sum()
+    }
+
+    /// Central finite differences against the analytic gradient of every parameter of every
+    /// layer, for both losses.
+    #[test]
+    fn backward_matches_finite_differences_for_every_layer() {
+        let mut rng = rng_from_seed(3);
+        for loss in [Loss::Mse, Loss::Huber] {
+            let net = Mlp::new(&[5, 7, 6, 3], &mut rng);
+            let batch = 4;
+            let x: Vec<f32> = (0..batch * 5).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let target: Vec<f32> = (0..batch * 3).map(|_| rng.random_range(-2.0..2.0)).collect();
+            let mut ws = Workspace::default();
+            let y = net.forward(&x, batch, &mut ws).to_vec();
+            let dout: Vec<f32> = y.iter().zip(&target).map(|(a, t)| loss.value_grad(a - t).1).collect();
+            let mut grad = vec![0.0; net.params.len()];
+            net.backward(&x, batch, &dout, &mut ws, &mut grad);
+            let h = 1e-3;
+            let mut worst: f64 = 0.0;
+            for p in 0..net.params.len() {
+                let mut plus = net.clone();
+                plus.params[p] += h;
+                let mut minus = net.clone();
+                minus.params[p] -= h;
+                let numeric = (loss_of(&plus, &x, batch, &target, loss) - loss_of(&minus, &x, batch, &target, loss))
+                    / (2.0 * h as f64);
+                let err = (numeric - grad[p] as f64).abs() / (1e-2 + numeric.abs().max(grad[p].abs() as f64));
+                worst = worst.max(err);
+            }
+            assert!(worst < 2e-2, "{loss:?}: worst relative gradient error {worst}");
+        }
+    }
+
+    #[test]
+    fn forward_one_equals_batched_forward() {
+        let mut rng = rng_from_seed(4);
+        let net = Mlp::new(&[9, 16, 4], &mut rng);
+        let x: Vec<f32> = (0..3 * 9).map(|_| rng.random_range(0.0..1.0)).collect();
+        let mut ws = Workspace::default();
+        let batched = net.forward(&x, 3, &mut ws).to_vec();
+        let (mut s, mut out) = (Vec::new(), Vec::new());
+        for r in 0..3 {
+            net.forward_one(&x[r * 9..(r + 1) * 9], &mut s, &mut out);
+            for (a, b) in out.iter().zip(&batched[r * 4..(r + 1) * 4]) {
+                assert!((a - b).abs() < 1e-5, "{a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn gemm_transposes_by_strides() {
+        // A = [[1,2],[3,4]] (2×2), B = [[5,6],[7,8]].
+        let a = [1.0, 2.0, 3.0, 4.0];
+        let b = [5.0, 6.0, 7.0, 8.0];
+        let mut c = [0.0; 4];
+        gemm(2, 2, 2, 1.0, &a, true, &b, false, 0.0, &mut c);
+        assert_eq!(c, [26.0, 30.0, 38.0, 44.0]); // Aᵀ·B
+        gemm(2, 2, 2, 1.0, &a, false, &b, true, 0.0, &mut c);
+        assert_eq!(c, [17.0, 23.0, 39.0, 53.0]); // A·Bᵀ
+    }
+
+    #[test]
+    fn adam_fits_a_linear_map() {
+        let mut rng = rng_from_seed(5);
+        let net0 = Mlp::new(&[2, 1], &mut rng);
+        let mut net = net0.clone();
+        let mut opt = Adam::new(0.05, net.params.len());
+        let mut ws = Workspace::default();
+        let mut grad = vec![0.0; net.params.len()];
+        let x = [0.0, 1.0, 1.0, 0.0, 1.0, 1.0, 0.5, 0.2];
+        let t: Vec<f32> = x.chunks(2).map(|p| 2.0 * p[0] - p[1] + 0.5).collect();
+        for _ in 0..2000 {
+            let y = net.forward(&x, 4, &mut ws).to_vec();
+            let d: Vec<f32> = y.iter().zip(&t).map(|(a, b)| a - b).collect();
+            net.backward(&x, 4, &d, &mut ws, &mut grad);
+            opt.step(&mut net.params, &grad);
+        }
+        assert!(loss_of(&net, &x, 4, &t, Loss::Mse) < 1e-4);
+        assert!(loss_of(&net0, &x, 4, &t, Loss::Mse) > 0.1);
+    }
+}
