@@ -139,3 +139,59 @@ impl ArLearner {
         out_y.extend((0..n_gen).map(|i| s.q[i * na + out_a[i]]));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::rng_from_seed;
+    use rand::Rng;
+
+    #[test]
+    fn readout_gradient_matches_finite_differences() {
+        let mut rng = rng_from_seed(12);
+        let ro = Readout::new(6, 3, &mut rng);
+        let b = 4;
+        let resp: Vec<f32> = (0..b * 6).map(|_| rng.random_range(0.0..1.0)).collect();
+        let actions = [0, 2, 1, 2];
+        let targets = [0.5, -1.0, 2.0, 0.1];
+        let weights = [0.25, 0.25, 0.5, 0.5];
+        let (mut dq, mut grad) = (Vec::new(), Vec::new());
+        ro.loss_grad(&resp, b, &actions, &targets, &weights, &mut dq, &mut grad);
+        let h = 1e-3;
+        for i in 0..ro.w.len() {
+            let f = |d: f32| {
+                let mut r = ro.clone();
+                r.w[i] += d;
+                r.loss_grad(&resp, b, &actions, &targets, &weights, &mut Vec::new(), &mut Vec::new()) as f64
+            };
+            let n = (f(h) - f(-h)) / (2.0 * h as f64);
+            assert!((n - grad[i] as f64).abs() < 1e-2 * (1.0 + n.abs()), "W[{i}]: {n} vs {}", grad[i]);
+        }
+    }
+
+    #[test]
+    fn selective_samples_come_from_jittered_neighbours_of_the_query_component() {
+        let mut rng = rng_from_seed(13);
+        // 5×5 grid; component (r, c) sits at the point (r, c).
+        let mut g = Gmm::new(25, 2, 0.0, 10.0, &mut rng);
+        for k in 0..25 {
+            g.mu[2 * k] = (k / 5) as f32;
+            g.mu[2 * k + 1] = (k % 5) as f32;
+        }
+        g.prec.fill(5.0);
+        g.refresh();
+        let l = ArLearner { solver: Readout::new(25, 2, &mut rng), generator: g };
+        let q = [2.0f32, 2.0];
+        let n = 2000;
+        let (mut x, mut a, mut y) = (Vec::new(), Vec::new(), Vec::new());
+        l.selective_sample(&q, &[1], 1, n, false, &mut rng, &mut ArScratch::default(), &mut x, &mut a, &mut y);
+        let comp = |s: &[f32]| (s[0].round() as i64, s[1].round() as i64);
+        let own = x.chunks(2).filter(|s| comp(s) == (2, 2)).count() as f64 / n as f64;
+        let near = x.chunks(2).filter(|s| (comp(s).0 - 2).abs() <= 1 && (comp(s).1 - 2).abs() <= 1).count() as f64 / n as f64;
+        // round(N(0,1)) = 0 with p = 0.383, |.| ≤ 1 with p = 0.866, independently per axis.
+        assert!((own - 0.383 * 0.383).abs() < 0.03, "own component {own}");
+        assert!((near - 0.866 * 0.866).abs() < 0.04, "neighbourhood {near}");
+        assert!(a.iter().all(|&ai| ai == 1));
+        assert_eq!(y.len(), n);
+    }
+}

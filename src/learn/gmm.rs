@@ -320,11 +320,96 @@ impl Annealer {
         }
         let (l0, l1, l) = (self.level[0], self.level[n / 2], self.level[n - 1]);
         let stationary = l0 - l1 <= 0.0 || (l1 - l) / (l0 - l1) < self.delta as f64;
-        if stationary {
-            self.sigma = (self.sigma * self.factor).max(self.sigma_floor);
-            self.lr = (self.lr * self.factor).max(self.lr_floor);
-            self.level.clear();
+        if !stationary || self.done() {
+            return false;
         }
-        stationary
+        self.sigma = (self.sigma * self.factor).max(self.sigma_floor);
+        self.lr = (self.lr * self.factor).max(self.lr_floor);
+        self.level.clear();
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::rng_from_seed;
+
+    /// Finite differences of the smoothed max-component loss against ∂π, ∂μ and ∂σ.
+    #[test]
+    fn loss_gradient_matches_finite_differences() {
+        let mut rng = rng_from_seed(11);
+        let mut g = Gmm::new(4, 3, 0.5, 3.0, &mut rng);
+        for p in &mut g.prec {
+            *p = rng.random_range(0.8..2.0);
+        }
+        for l in &mut g.logits {
+            *l = rng.random_range(-0.5..0.5);
+        }
+        g.refresh();
+        let b = 5;
+        let x: Vec<f32> = (0..b * 3).map(|_| rng.random_range(0.0..1.0)).collect();
+        let w: Vec<f32> = (0..b).map(|i| 0.1 + 0.05 * i as f32).collect();
+        let sigma = 0.7;
+        let mut s = GmmScratch::default();
+        let mut grad = GmmGrad::default();
+        g.loss(&x, b, &w, sigma, &mut s, Some(&mut grad));
+        let h = 1e-3f32;
+        let num = |which: usize, i: usize| {
+            let f = |delta: f32| {
+                let mut gg = g.clone();
+                match which {
+                    0 => gg.logits[i] += delta,
+                    1 => gg.mu[i] += delta,
+                    _ => gg.prec[i] += delta,
+                }
+                gg.refresh();
+                gg.loss(&x, b, &w, sigma, &mut GmmScratch::default(), None) as f64
+            };
+            (f(h) - f(-h)) / (2.0 * h as f64)
+        };
+        let check = |name: &str, analytic: &[f32], which: usize| {
+            for (i, &a) in analytic.iter().enumerate() {
+                let n = num(which, i);
+                let err = (n - a as f64).abs() / (1e-2 + n.abs().max(a.abs() as f64));
+                assert!(err < 3e-2, "{name}[{i}]: numeric {n}, analytic {a}");
+            }
+        };
+        check("logits", &grad.logits, 0);
+        check("mu", &grad.mu, 1);
+        check("prec", &grad.prec, 2);
+    }
+
+    #[test]
+    fn smoothing_rows_sum_to_one_and_wrap_on_the_torus() {
+        let mut rng = rng_from_seed(1);
+        let g = Gmm::new(9, 2, 0.01, 4.0, &mut rng);
+        let mut m = Vec::new();
+        g.smoothing(1.0, &mut m);
+        for row in m.chunks(9) {
+            assert!((row.iter().sum::<f32>() - 1.0).abs() < 1e-5);
+        }
+        // Component 0 (row 0, col 0) neighbours component 2 (col 2) through the wrap.
+        assert!((m[2] - m[1]).abs() < 1e-6);
+        g.smoothing(0.01, &mut m);
+        assert!((m[0] - 1.0).abs() < 1e-6, "a tiny radius leaves each component alone");
+    }
+
+    #[test]
+    fn annealer_shrinks_sigma_on_a_flat_loss_and_stops_at_the_floor() {
+        let mut a = Annealer { sigma: 1.0, lr: 0.011, sigma_floor: 0.5, lr_floor: 0.01, factor: 0.9, window: 2,
+            delta: 0.3, loop_sum: 0.0, loop_n: 0, level: vec![] };
+        a.start(1.0, 0.011);
+        let mut shrinks = 0;
+        for _ in 0..200 {
+            shrinks += a.record(1.0) as usize;
+        }
+        assert!(a.done());
+        assert_eq!(shrinks, 7, "1.0·0.9^7 < 0.5 ≤ 0.9^6");
+        // A steadily falling loss is not stationary.
+        a.start(1.0, 0.011);
+        for i in 0..40 {
+            assert!(!a.record(100.0 - i as f32));
+        }
     }
 }

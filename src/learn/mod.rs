@@ -17,7 +17,8 @@ pub use ar::{ArLearner, Readout};
 pub use arl::{ArlAgent, ArlConfig};
 pub use config::{MethodConfig, load_agent, make_agent};
 pub use dqn::{DqnAgent, DqnConfig, DqnVariant, ReplayKind, argmax};
-pub use gmm::{Annealer, Gmm};
+pub use gmm::{Annealer, Gmm, GmmGrad, GmmScratch};
+pub use ar::ArScratch;
 
 use crate::rng::StageRng;
 use std::path::Path;
