@@ -1,0 +1,237 @@
+//! The learners on small problems made here: the GMM recovers the means of a separated
+//! mixture, DQN/DDQN learn a chain MDP and ARL a contextual bandit to near-optimal greedy
+//! return, and bad parameters and diverged training are errors.
+
+use arlpipe::learn::{Agent, Annealer, ArlAgent, ArlConfig, Gmm, GmmGrad, GmmScratch, LearnError, MethodConfig, Transition, make_agent};
+use arlpipe::rng::{StageRng, rng_from_seed};
+use rand::Rng;
+use serde_json::{Map, Value, json};
+
+fn params(v: Value) -> Map<String, Value> {
+    v.as_object().cloned().unwrap_or_default()
+}
+
+fn one_hot(i: usize, n: usize) -> Vec<f32> {
+    (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect()
+}
+
+#[test]
+fn gmm_recovers_the_means_of_a_separated_mixture() {
+    let mut rng = rng_from_seed(21);
+    let centres = [[0.2f32, 0.2], [0.2, 0.8], [0.8, 0.2], [0.8, 0.8]];
+    let mut g = Gmm::new(9, 2, 0.01, 20f32.sqrt(), &mut rng);
+    let mut ann = Annealer {
+        sigma: 1.5,
+        lr: 0.05,
+        sigma_floor: 0.01,
+        lr_floor: 0.01,
+        factor: 0.9,
+        window: 20,
+        delta: 0.3,
+        loop_sum: 0.0,
+        loop_n: 0,
+        level: vec![],
+    };
+    ann.start(1.5, 0.05);
+    let (b, mut s, mut grad) = (32, GmmScratch::default(), GmmGrad::default());
+    let w = vec![1.0 / b as f32; b];
+    let mut x = vec![0.0f32; b * 2];
+    for _ in 0..20000 {
+        for r in 0..b {
+            let c = centres[rng.random_range(0..4)];
+            x[2 * r] = c[0] + rng.random_range(-0.05..0.05);
+            x[2 * r + 1] = c[1] + rng.random_range(-0.05..0.05);
+        }
+        let loss = g.sgd_step(&x, b, &w, ann.sigma, ann.lr, [0.0, 1.0, 0.1], &mut s, &mut grad);
+        ann.record(loss);
+        if ann.done() {
+            break;
+        }
+    }
+    assert!(ann.done(), "σ annealed to its floor");
+    for c in centres {
+        let best = g
+            .centroids()
+            .iter()
+            .map(|m| ((m[0] - c[0]).powi(2) + (m[1] - c[1]).powi(2)).sqrt())
+            .fold(f32::MAX, f32::min);
+        assert!(best < 0.05, "no centroid within 0.05 of {c:?} (nearest {best}); centroids {:?}", g.centroids());
+    }
+}
+
+/// Chain of 5 states (one-hot), actions left/right, +1 and terminal on reaching state 4,
+/// episodes capped at 12 steps. Optimal greedy return: 1.
+fn chain_step(s: usize, a: usize) -> (usize, f32, bool) {
+    let n = if a == 1 { (s + 1).min(4) } else { s.saturating_sub(1) };
+    (n, if n == 4 { 1.0 } else { 0.0 }, n == 4)
+}
+
+fn greedy_chain_return(agent: &mut dyn Agent) -> f32 {
+    let mut s = 0;
+    for _ in 0..12 {
+        let (n, r, done) = chain_step(s, agent.greedy(&one_hot(s, 5)));
+        if done {
+            return r;
+        }
+        s = n;
+    }
+    0.0
+}
+
+fn train_chain(agent: &mut dyn Agent, steps: usize, rng: &mut StageRng) -> Result<(), LearnError> {
+    let (mut s, mut t) = (0, 0);
+    for i in 0..steps {
+        let eps = 1.0 - 0.8 * i as f32 / steps as f32;
+        let obs = one_hot(s, 5);
+        let a = agent.act(&obs, eps, rng);
+        let (n, r, done) = chain_step(s, a);
+        let next = one_hot(n, 5);
+        agent.observe(&Transition { obs: &obs, action: a, reward: r, next_obs: &next, terminal: done }, rng)?;
+        t += 1;
+        (s, t) = if done || t >= 12 { (0, 0) } else { (n, t) };
+    }
+    Ok(())
+}
+
+#[test]
+fn dqn_and_ddqn_learn_a_chain_to_the_optimal_greedy_return() {
+    for (kind, replay) in [("dqn", "er"), ("ddqn", "per"), ("ddqn", "er")] {
+        let p = params(json!({"hidden": [32], "M": 500, "replay": replay}));
+        let cfg = MethodConfig::from_parts(kind, &p).unwrap();
+        let mut rng = rng_from_seed(22);
+        let mut agent = make_agent(&cfg, 5, 2, &mut rng).unwrap();
+        train_chain(agent.as_mut(), 1500, &mut rng).unwrap();
+        assert_eq!(greedy_chain_return(agent.as_mut()), 1.0, "{kind}+{replay}");
+    }
+}
+
+/// Contextual bandit: 4 one-hot contexts, 3 actions, reward 1 when action = context mod 3,
+/// every step terminal. Optimal greedy return: 1.
+#[test]
+fn arl_learns_a_contextual_bandit_to_near_optimal_greedy_return() {
+    let p = params(json!({
+        "K": 9, "C": 200, "batch": 16, "babble_steps": 300, "babble_max_steps": 1500, "sleep_max_steps": 300,
+        "anneal_window": 20, "sigma_babble": 2.0
+    }));
+    let cfg = MethodConfig::from_parts("arl", &p).unwrap();
+    assert_eq!(cfg.babble_steps(), Some(300));
+    let mut rng = rng_from_seed(23);
+    let mut agent = make_agent(&cfg, 4, 3, &mut rng).unwrap();
+    let reward = |c: usize, a: usize| if a == c % 3 { 1.0 } else { 0.0 };
+    let ctx: Vec<Vec<f32>> = (0..4).map(|c| one_hot(c, 4)).collect();
+    let data: Vec<(usize, usize)> = (0..300).map(|_| (rng.random_range(0..4), rng.random_range(0..3))).collect();
+    let babble: Vec<Transition<'_>> = data
+        .iter()
+        .map(|&(c, a)| Transition { obs: &ctx[c], action: a, reward: reward(c, a), next_obs: &ctx[c], terminal: true })
+        .collect();
+    agent.babble(&babble, &mut rng).unwrap();
+    for step in 0..1000 {
+        let c = rng.random_range(0..4);
+        let a = agent.act(&ctx[c], cfg.epsilon(0, step, 1000), &mut rng);
+        let t = Transition { obs: &ctx[c], action: a, reward: reward(c, a), next_obs: &ctx[c], terminal: true };
+        agent.observe(&t, &mut rng).unwrap();
+    }
+    let ret: f32 = (0..4).map(|c| reward(c, agent.greedy(&ctx[c]))).sum::<f32>() / 4.0;
+    assert_eq!(ret, 1.0, "greedy return over the 4 contexts");
+    assert_eq!(agent.centroids().map(|c| c.len()), Some(9));
+    let top = agent.top_td_observations().unwrap();
+    assert!(!top.is_empty() && top.len() <= 64 && top[0].len() == 4);
+}
+
+fn err_name(e: LearnError) -> String {
+    match e {
+        LearnError::InvalidParam { name, .. } => name.to_string(),
+        other => format!("{other}"),
+    }
+}
+
+#[test]
+fn bad_parameters_are_errors_naming_the_parameter() {
+    let bad = |kind: &str, v: Value| err_name(MethodConfig::from_parts(kind, &params(v)).unwrap_err());
+    assert_eq!(bad("arl", json!({"K": 10})), "K");
+    assert_eq!(bad("arl", json!({"chi": 0.0})), "chi");
+    assert_eq!(bad("arl", json!({"chi": 1.5})), "chi");
+    assert_eq!(bad("arl", json!({"batch": 0})), "batch");
+    assert_eq!(bad("ddqn", json!({"batch": 0})), "batch");
+    assert_eq!(bad("ddqn", json!({"gamma": 1.5})), "gamma");
+    assert_eq!(bad("sft", json!({"replay": "er"})), "replay");
+    let unknown = bad("ddqn", json!({"Mm": 5}));
+    assert!(unknown.contains("unknown field `Mm`") && unknown.contains("`M`"), "{unknown}");
+    let typed = bad("arl", json!({"C": "many"}));
+    assert!(typed.contains("invalid type"), "{typed}");
+    let kind = format!("{}", MethodConfig::from_parts("ppo", &Map::new()).unwrap_err());
+    assert!(kind.contains("ppo") && kind.contains("ddqn"), "{kind}");
+}
+
+#[test]
+fn to_params_fills_every_default_and_rebuilds_the_same_config() {
+    for kind in ["dqn", "ddqn", "sft", "arl"] {
+        let cfg = MethodConfig::from_parts(kind, &Map::new()).unwrap();
+        assert_eq!(cfg.kind(), kind);
+        let p = cfg.to_params();
+        assert!(p.contains_key(if kind == "arl" { "K" } else { "M" }));
+        assert_eq!(MethodConfig::from_parts(kind, &p).unwrap(), cfg);
+        assert_eq!(cfg.informed_of_task_onsets(), kind != "arl");
+        assert!(cfg.code_components().contains(&"src/learn/nn.rs"));
+    }
+    let sft = MethodConfig::from_parts("sft", &Map::new()).unwrap().to_params();
+    assert_eq!(sft["lr"].as_f64().map(|v| v as f32), Some(1e-4), "SFT: lr / 10");
+}
+
+#[test]
+fn arl_epsilon_depends_only_on_the_global_step_and_baselines_reset_per_task() {
+    let arl = MethodConfig::from_parts("arl", &Map::new()).unwrap();
+    assert_eq!(arl.epsilon(1, 0, 5000), arl.epsilon(0, 5000, 10000));
+    assert_eq!(arl.epsilon(0, 0, 5000), 1.0);
+    let ddqn = MethodConfig::from_parts("ddqn", &Map::new()).unwrap();
+    assert_eq!(ddqn.epsilon(0, 0, 5000), 1.0);
+    assert_eq!(ddqn.epsilon(1, 0, 5000), 0.5);
+    assert!((ddqn.epsilon(1, 4999, 5000) - 0.2).abs() < 1e-6);
+}
+
+#[test]
+fn nan_or_infinite_loss_is_a_diverged_error_naming_the_step() {
+    let obs = [0.5f32; 3];
+    let cases = [("ddqn", json!({"batch": 2, "warmup": 2, "hidden": [4]})), ("arl", json!({"batch": 2, "K": 4, "C": 10}))];
+    for (kind, p) in cases {
+        let cfg = MethodConfig::from_parts(kind, &params(p)).unwrap();
+        let mut rng = rng_from_seed(24);
+        let mut agent = make_agent(&cfg, 3, 2, &mut rng).unwrap();
+        let mut result = Ok(Default::default());
+        for _ in 0..4 {
+            let t = Transition { obs: &obs, action: 0, reward: f32::NAN, next_obs: &obs, terminal: false };
+            result = agent.observe(&t, &mut rng);
+            if result.is_err() {
+                break;
+            }
+        }
+        match result {
+            Err(LearnError::Diverged { step, value, .. }) => assert!(!value.is_finite() && step <= 4, "{kind}"),
+            other => panic!("{kind}: expected Diverged, got {other:?}"),
+        }
+    }
+    // An exploding learning rate: the loss overflows and training stops with an error.
+    let p = params(json!({"lr": 1e30, "batch": 2, "warmup": 2, "hidden": [4], "loss": "mse"}));
+    let cfg = MethodConfig::from_parts("dqn", &p).unwrap();
+    let mut rng = rng_from_seed(25);
+    let mut agent = make_agent(&cfg, 3, 2, &mut rng).unwrap();
+    let diverged = (0..50).any(|i| {
+        let r = if i % 2 == 0 { 1e3 } else { -1e3 };
+        let t = Transition { obs: &obs, action: i % 2, reward: r, next_obs: &obs, terminal: false };
+        matches!(agent.observe(&t, &mut rng), Err(LearnError::Diverged { .. }))
+    });
+    assert!(diverged);
+}
+
+#[test]
+fn arl_sleeps_every_c_steps_without_being_told_task_onsets() {
+    let cfg = ArlConfig { k: 4, c: 20, batch: 4, sleep_max_steps: 5, ..Default::default() };
+    let mut rng = rng_from_seed(26);
+    let mut agent = ArlAgent::new(&cfg, 3, 2, &mut rng).unwrap();
+    let obs = [0.2f32, 0.4, 0.6];
+    for i in 0..60 {
+        let t = Transition { obs: &obs, action: i % 2, reward: 0.5, next_obs: &obs, terminal: false };
+        agent.observe(&t, &mut rng).unwrap();
+    }
+    assert_eq!(agent.sleeps(), 3);
+}
