@@ -1,0 +1,95 @@
+//! save → load → continue gives the same bytes as an uninterrupted run, for every agent kind
+//! (weights, optimiser state, buffers, PER priorities, the ARL annealer and wake buffer).
+
+use arlpipe::learn::{Agent, MethodConfig, Transition, load_agent, make_agent};
+use arlpipe::rng::{StageRng, rng_from_seed};
+use rand::Rng;
+use serde_json::{Value, json};
+use std::path::Path;
+
+const OBS: usize = 6;
+
+/// A toy environment: observations are random multiples of 1/255, rewards depend on the
+/// action and the first value.
+fn run(agent: &mut dyn Agent, steps: usize, env: &mut StageRng, rng: &mut StageRng, trace: &mut Vec<u32>) {
+    let mut obs: Vec<f32> = (0..OBS).map(|_| env.random_range(0..=255u8) as f32 / 255.0).collect();
+    for i in 0..steps {
+        let a = agent.act(&obs, 0.3, rng);
+        let next: Vec<f32> = (0..OBS).map(|_| env.random_range(0..=255u8) as f32 / 255.0).collect();
+        let r = if a == 0 { obs[0] } else { 0.5 - obs[0] };
+        let t = Transition { obs: &obs, action: a, reward: r, next_obs: &next, terminal: i % 7 == 6 };
+        let stats = agent.observe(&t, rng).unwrap();
+        trace.push(a as u32);
+        trace.push(stats.loss.map_or(0, f32::to_bits));
+        trace.push(stats.td_abs.map_or(0, f32::to_bits));
+        obs = next;
+    }
+}
+
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            (p.file_name().unwrap().to_string_lossy().to_string(), std::fs::read(&p).unwrap())
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+fn check_kind(kind: &str, p: Value, before: usize, after: usize) {
+    let cfg = MethodConfig::from_parts(kind, p.as_object().unwrap()).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let (mid, end_a, end_b) = (tmp.path().join("mid"), tmp.path().join("a"), tmp.path().join("b"));
+    let (mut env, mut rng) = (rng_from_seed(31), rng_from_seed(32));
+    let mut agent = make_agent(&cfg, OBS, 3, &mut rng).unwrap();
+    if let Some(n) = cfg.babble_steps() {
+        let data: Vec<(Vec<f32>, usize)> = (0..n)
+            .map(|_| ((0..OBS).map(|_| env.random_range(0..=255u8) as f32 / 255.0).collect(), env.random_range(0..3)))
+            .collect();
+        let ts: Vec<Transition<'_>> =
+            data.iter().map(|(o, a)| Transition { obs: o, action: *a, reward: o[0], next_obs: o, terminal: false }).collect();
+        agent.babble(&ts, &mut rng).unwrap();
+    }
+    let mut trace = Vec::new();
+    run(agent.as_mut(), before, &mut env, &mut rng, &mut trace);
+    agent.save(&mid).unwrap();
+    let (mut env2, mut rng2) = (env.clone(), rng.clone());
+    let mut tail_a = Vec::new();
+    run(agent.as_mut(), after, &mut env, &mut rng, &mut tail_a);
+    agent.save(&end_a).unwrap();
+
+    let mut loaded = load_agent(&mid).unwrap();
+    assert_eq!(loaded.memory_bytes(), agent.memory_bytes(), "{kind}");
+    let mut tail_b = Vec::new();
+    run(loaded.as_mut(), after, &mut env2, &mut rng2, &mut tail_b);
+    loaded.save(&end_b).unwrap();
+    assert_eq!(tail_a, tail_b, "{kind}: actions, losses and TD errors after the reload");
+    assert!(tail_a.chunks(3).any(|c| c[1] != 0), "{kind}: the continuation trained");
+    assert_eq!(files(&end_a), files(&end_b), "{kind}: checkpoint bytes after continuing");
+}
+
+#[test]
+fn dqn_with_per_continues_bit_exactly_after_reload() {
+    check_kind("dqn", json!({"hidden": [8, 8], "replay": "per", "M": 30, "batch": 4, "warmup": 4}), 40, 40);
+}
+
+#[test]
+fn ddqn_with_reservoir_er_continues_bit_exactly_after_reload() {
+    let p = json!({"hidden": [8], "replay": "er", "insertion": "reservoir", "M": 25, "batch": 4, "warmup": 4, "target_sync": 7});
+    check_kind("ddqn", p, 40, 40);
+}
+
+#[test]
+fn sft_continues_bit_exactly_after_reload() {
+    check_kind("sft", json!({"hidden": [8], "batch": 4, "warmup": 4}), 20, 20);
+}
+
+#[test]
+fn arl_continues_bit_exactly_after_reload_mid_wake_and_across_a_sleep() {
+    let p = json!({"K": 4, "C": 30, "batch": 4, "babble_steps": 40, "babble_max_steps": 60, "sleep_max_steps": 50,
+                   "anneal_window": 5, "sigma_babble": 1.5});
+    // Saved 15 steps into the second wake phase; the continuation crosses the second sleep.
+    check_kind("arl", p, 45, 40);
+}
