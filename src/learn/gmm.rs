@@ -119,6 +119,10 @@ impl Gmm {
             }
             for v in row.iter_mut() {
                 *v /= z;
+                // Subnormal responsibilities would slow every later product ~100×.
+                if *v < super::nn::TINY {
+                    *v = 0.0;
+                }
             }
         }
     }
@@ -139,6 +143,9 @@ impl Gmm {
             }
             for v in row.iter_mut() {
                 *v /= z;
+                if *v < super::nn::TINY {
+                    *v = 0.0;
+                }
             }
         }
     }

@@ -232,6 +232,9 @@ impl Mlp {
     }
 }
 
+/// Values below this are flushed to zero where they would otherwise decay into subnormals.
+pub const TINY: f32 = 1e-30;
+
 /// Adam (Kingma & Ba) over one flat parameter vector.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Adam {
@@ -267,8 +270,13 @@ impl Adam {
         let inv_bc2 = 1.0 / bc2;
         let (b1, b2, eps) = (self.beta1, self.beta2, self.eps);
         for (((p, g), m), v) in params.iter_mut().zip(grad).zip(&mut self.m).zip(&mut self.v) {
-            *m = b1 * *m + (1.0 - b1) * g;
-            *v = b2 * *v + (1.0 - b2) * g * g;
+            let mn = b1 * *m + (1.0 - b1) * g;
+            let vn = b2 * *v + (1.0 - b2) * g * g;
+            // Moments of parameters whose gradient stays 0 decay geometrically into the
+            // subnormal range, where every operation on them costs ~100× (a whole step ran
+            // 10× slower): flush them to zero. Their update is < 1e-20 either way.
+            *m = if mn.abs() < TINY { 0.0 } else { mn };
+            *v = if vn < TINY { 0.0 } else { vn };
             *p -= step * *m / ((*v * inv_bc2).sqrt() + eps);
         }
     }

@@ -1,0 +1,76 @@
+//! One training step of the learners, single thread: a double-DQN step (batch 32, 3×256) on
+//! the LF (12×100×3) and PO/RP (20×20×3) observation sizes, an ARL wake step (K = 324,
+//! batch 64, 128 generated samples from L) and an ARL sleep generator step on 192 rows.
+//! Throughput is reported in FLOP (criterion's "elements"), so `Gelem/s` reads GFLOP/s.
+
+use arlpipe::learn::{Agent, ArlAgent, ArlConfig, DqnAgent, DqnConfig, DqnVariant, Gmm, GmmGrad, GmmScratch, Transition};
+use arlpipe::rng::{StageRng, rng_from_seed};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use rand::Rng;
+use std::hint::black_box;
+
+fn random_obs(n: usize, rng: &mut StageRng) -> Vec<f32> {
+    (0..n).map(|_| rng.random_range(0..=255u8) as f32 / 255.0).collect()
+}
+
+fn bench_dqn(c: &mut Criterion) {
+    let mut group = c.benchmark_group("ddqn_step");
+    group.sample_size(20).measurement_time(std::time::Duration::from_secs(4));
+    for (name, obs_len, n_actions) in [("po_20x20x3", 1200, 4), ("lf_12x100x3", 3600, 5)] {
+        let mut rng = rng_from_seed(1);
+        let cfg = DqnConfig { m: 1000, ..DqnConfig::default() };
+        let mut agent = DqnAgent::new(DqnVariant::Ddqn, &cfg, obs_len, n_actions, &mut rng).unwrap();
+        let pool: Vec<Vec<f32>> = (0..64).map(|_| random_obs(obs_len, &mut rng)).collect();
+        for i in 0..1000 {
+            let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 1) % 64], terminal: false };
+            agent.observe(&t, &mut rng).unwrap();
+        }
+        group.throughput(Throughput::Elements(agent.step_flops()));
+        let mut i = 0;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                i += 1;
+                let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 3) % 64], terminal: false };
+                black_box(agent.observe(&t, &mut rng).unwrap())
+            })
+        });
+    }
+    group.finish();
+}
+
+fn bench_arl(c: &mut Criterion) {
+    let mut group = c.benchmark_group("arl");
+    group.sample_size(20).measurement_time(std::time::Duration::from_secs(4));
+    let (obs_len, n_actions) = (1200, 4);
+    let mut rng = rng_from_seed(2);
+    // C large so the benchmark stays in one wake phase.
+    let cfg = ArlConfig { c: 1_000_000, ..ArlConfig::default() };
+    let mut agent = ArlAgent::new(&cfg, obs_len, n_actions, &mut rng).unwrap();
+    let pool: Vec<Vec<f32>> = (0..64).map(|_| random_obs(obs_len, &mut rng)).collect();
+    for i in 0..200 {
+        let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 1) % 64], terminal: false };
+        agent.observe(&t, &mut rng).unwrap();
+    }
+    group.throughput(Throughput::Elements(agent.wake_step_flops()));
+    let mut i = 0;
+    group.bench_function("wake_step_po_k324_b64_gen128", |b| {
+        b.iter(|| {
+            i += 1;
+            let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 5) % 64], terminal: false };
+            black_box(agent.observe(&t, &mut rng).unwrap())
+        })
+    });
+    let mut g = Gmm::new(324, obs_len, 0.01, 20f32.sqrt(), &mut rng);
+    let rows = 192;
+    let x: Vec<f32> = (0..rows).flat_map(|r| pool[r % 64].clone()).collect();
+    let w = vec![1.0 / rows as f32; rows];
+    let (mut s, mut grad) = (GmmScratch::default(), GmmGrad::default());
+    group.throughput(Throughput::Elements(g.step_flops(rows)));
+    group.bench_function("sleep_generator_step_po_k324_rows192", |b| {
+        b.iter(|| black_box(g.sgd_step(&x, rows, &w, 1.0, 0.011, [0.0, 1.0, 0.1], &mut s, &mut grad)))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_dqn, bench_arl);
+criterion_main!(benches);
