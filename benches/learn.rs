@@ -9,6 +9,24 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::Rng;
 use std::hint::black_box;
 
+/// Nanoseconds this thread has spent on a CPU (Linux `schedstat`), or None elsewhere. Under
+/// load (other processes sharing the cores) wall time overstates a step's cost; on-CPU time
+/// does not count the time the thread waited for a core.
+fn thread_cpu_ns() -> Option<u64> {
+    std::fs::read_to_string("/proc/thread-self/schedstat").ok()?.split_whitespace().next()?.parse().ok()
+}
+
+/// Runs `step` `n` times and prints its on-CPU time per call and the GFLOP/s that gives.
+fn report_cpu_time(name: &str, flops: u64, n: u32, mut step: impl FnMut()) {
+    let Some(t0) = thread_cpu_ns() else { return };
+    for _ in 0..n {
+        step();
+    }
+    let Some(t1) = thread_cpu_ns() else { return };
+    let per = (t1 - t0) as f64 / n as f64;
+    eprintln!("{name}: {:.3} ms on-CPU per step, {:.1} GFLOP/s ({:.1} MFLOP per step)", per / 1e6, flops as f64 / per, flops as f64 / 1e6);
+}
+
 fn random_obs(n: usize, rng: &mut StageRng) -> Vec<f32> {
     (0..n).map(|_| rng.random_range(0..=255u8) as f32 / 255.0).collect()
 }
@@ -27,6 +45,11 @@ fn bench_dqn(c: &mut Criterion) {
         }
         group.throughput(Throughput::Elements(agent.step_flops()));
         let mut i = 0;
+        report_cpu_time(&format!("ddqn_step/{name}"), agent.step_flops(), 100, || {
+            i += 1;
+            let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 3) % 64], terminal: false };
+            black_box(agent.observe(&t, &mut rng).unwrap());
+        });
         group.bench_function(name, |b| {
             b.iter(|| {
                 i += 1;
@@ -53,6 +76,11 @@ fn bench_arl(c: &mut Criterion) {
     }
     group.throughput(Throughput::Elements(agent.wake_step_flops()));
     let mut i = 0;
+    report_cpu_time("arl/wake_step_po_k324_b64_gen128", agent.wake_step_flops(), 50, || {
+        i += 1;
+        let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 5) % 64], terminal: false };
+        black_box(agent.observe(&t, &mut rng).unwrap());
+    });
     group.bench_function("wake_step_po_k324_b64_gen128", |b| {
         b.iter(|| {
             i += 1;
@@ -66,6 +94,9 @@ fn bench_arl(c: &mut Criterion) {
     let w = vec![1.0 / rows as f32; rows];
     let (mut s, mut grad) = (GmmScratch::default(), GmmGrad::default());
     group.throughput(Throughput::Elements(g.step_flops(rows)));
+    report_cpu_time("arl/sleep_generator_step_po_k324_rows192", g.step_flops(rows), 50, || {
+        black_box(g.sgd_step(&x, rows, &w, 1.0, 0.011, [0.0, 1.0, 0.1], &mut s, &mut grad));
+    });
     group.bench_function("sleep_generator_step_po_k324_rows192", |b| {
         b.iter(|| black_box(g.sgd_step(&x, rows, &w, 1.0, 0.011, [0.0, 1.0, 0.1], &mut s, &mut grad)))
     });
