@@ -389,10 +389,10 @@ impl Agent for DqnAgent {
         self.steps += 1;
         self.steps_since_onset += 1;
         let loss = if self.ready() { Some(self.train_step(rng)?) } else { None };
-        if let Some(target) = &mut self.target {
-            if self.steps % self.cfg.target_sync as u64 == 0 {
-                target.params.copy_from_slice(&self.online.params);
-            }
+        if let Some(target) = &mut self.target
+            && self.steps.is_multiple_of(self.cfg.target_sync as u64)
+        {
+            target.params.copy_from_slice(&self.online.params);
         }
         Ok(LearnStats { loss, td_abs: None, sigma: None })
     }
