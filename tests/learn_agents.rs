@@ -100,6 +100,7 @@ fn dqn_and_ddqn_learn_a_chain_to_the_optimal_greedy_return() {
         let cfg = MethodConfig::from_parts(kind, &p).unwrap();
         let mut rng = rng_from_seed(22);
         let mut agent = make_agent(&cfg, 5, 2, &mut rng).unwrap();
+        assert_eq!(greedy_chain_return(agent.as_mut()), 0.0, "{kind}+{replay}: the untrained agent fails");
         train_chain(agent.as_mut(), 1500, &mut rng).unwrap();
         assert_eq!(greedy_chain_return(agent.as_mut()), 1.0, "{kind}+{replay}");
     }
@@ -124,6 +125,8 @@ fn arl_learns_a_contextual_bandit_to_near_optimal_greedy_return() {
         .iter()
         .map(|&(c, a)| Transition { obs: &ctx[c], action: a, reward: reward(c, a), next_obs: &ctx[c], terminal: true })
         .collect();
+    let greedy_return = |agent: &mut Box<dyn Agent>| (0..4).map(|c| reward(c, agent.greedy(&ctx[c]))).sum::<f32>() / 4.0;
+    assert!(greedy_return(&mut agent) < 1.0, "the untrained agent is not already optimal");
     agent.babble(&babble, &mut rng).unwrap();
     for step in 0..1000 {
         let c = rng.random_range(0..4);
@@ -131,8 +134,7 @@ fn arl_learns_a_contextual_bandit_to_near_optimal_greedy_return() {
         let t = Transition { obs: &ctx[c], action: a, reward: reward(c, a), next_obs: &ctx[c], terminal: true };
         agent.observe(&t, &mut rng).unwrap();
     }
-    let ret: f32 = (0..4).map(|c| reward(c, agent.greedy(&ctx[c]))).sum::<f32>() / 4.0;
-    assert_eq!(ret, 1.0, "greedy return over the 4 contexts");
+    assert_eq!(greedy_return(&mut agent), 1.0, "greedy return over the 4 contexts");
     assert_eq!(agent.centroids().map(|c| c.len()), Some(9));
     let top = agent.top_td_observations().unwrap();
     assert!(!top.is_empty() && top.len() <= 64 && top[0].len() == 4);

@@ -78,19 +78,25 @@ pub struct ArLearner {
 /// Scratch of an [`ArLearner`]'s batch computations.
 #[derive(Debug, Clone, Default)]
 pub struct ArScratch {
-    /// Generator scratch (its `scores` become responsibilities after [`ArLearner::q_values`]).
+    /// Generator scratch (its `scores` keep the raw log-scores of the last batch).
     pub gmm: GmmScratch,
+    /// Responsibilities of the last batch (B×K).
+    pub resp: Vec<f32>,
     /// Q values of the last batch (B×A).
     pub q: Vec<f32>,
     best: Vec<usize>,
 }
 
 impl ArLearner {
-    /// Q values of `b` rows of `x` into `s.q`; the responsibilities stay in `s.gmm.scores`.
+    /// Q values of `b` rows of `x` into `s.q`; the log-scores stay in `s.gmm.scores`, the
+    /// responsibilities in `s.resp`.
     pub fn q_values(&self, x: &[f32], b: usize, s: &mut ArScratch) {
+        let k = self.generator.k;
         self.generator.log_scores(x, b, &mut s.gmm);
-        Gmm::softmax_rows(&mut s.gmm.scores[..b * self.generator.k], self.generator.k);
-        self.solver.forward(&s.gmm.scores, b, &mut s.q);
+        s.resp.clear();
+        s.resp.extend_from_slice(&s.gmm.scores[..b * k]);
+        Gmm::softmax_rows(&mut s.resp, k);
+        self.solver.forward(&s.resp, b, &mut s.q);
     }
 
     /// Q values of one observation into `q` (`scratch` holds the K responsibilities).

@@ -299,7 +299,7 @@ impl ArlAgent {
         w.weights.clear();
         w.weights.resize(b, 1.0 / b as f32);
         w.weights.resize(b + g, 1.0 / g.max(1) as f32);
-        let loss = self.s.solver.loss_grad(&self.ss.gmm.scores, b + g, &w.actions, &w.targets, &w.weights, &mut w.dq, &mut w.wgrad);
+        let loss = self.s.solver.loss_grad(&self.ss.resp, b + g, &w.actions, &w.targets, &w.weights, &mut w.dq, &mut w.wgrad);
         if !loss.is_finite() {
             return Err(LearnError::Diverged { step: self.steps, what: "solver loss", value: loss });
         }
@@ -311,7 +311,7 @@ impl ArlAgent {
             w.weights.resize(b, 1.0 / ((ratio + 1.0) * b as f32));
             w.weights.resize(b + g, ratio / ((ratio + 1.0) * g.max(1) as f32));
             let scales = [self.cfg.scale_pi, self.cfg.scale_mu, self.cfg.scale_prec];
-            gen_loss = self.s.generator.sgd_step(&w.x, b + g, &w.weights, self.ann.sigma, self.ann.lr, scales, &mut self.ss.gmm, &mut w.ggrad);
+            gen_loss = self.s.generator.sgd_step_from_scores(&w.x, b + g, &w.weights, self.ann.sigma, self.ann.lr, scales, &mut self.ss.gmm, &mut w.ggrad);
             if !gen_loss.is_finite() {
                 return Err(LearnError::Diverged { step: self.steps, what: "generator loss", value: gen_loss });
             }

@@ -153,14 +153,22 @@ impl Gmm {
     /// The smoothed loss −Σ_b w_b max_k Σ_j g_kj log s_j(x_b) of `b` rows with row weights `w`
     /// and, when `grad` is given, its gradient (∂π, ∂μ, ∂σ) written there.
     pub fn loss(&self, x: &[f32], b: usize, w: &[f32], sigma: f32, s: &mut GmmScratch, grad: Option<&mut GmmGrad>) -> f32 {
-        let (d, k) = (self.dim, self.k);
         self.log_scores(x, b, s);
+        self.loss_from_scores(x, b, w, sigma, s, grad)
+    }
+
+    /// [`Gmm::loss`] where `s` already holds the log-scores (and squares) of at least the
+    /// first `b` rows of `x` under the current parameters (the solver's forward pass made
+    /// them), so they are not computed twice.
+    pub fn loss_from_scores(&self, x: &[f32], b: usize, w: &[f32], sigma: f32, s: &mut GmmScratch, grad: Option<&mut GmmGrad>) -> f32 {
+        let (d, k) = (self.dim, self.k);
+        assert!(s.scores.len() >= b * k && s.x2.len() >= b * d, "loss_from_scores: scores of {b} rows missing");
         if s.g.len() != k * k || s.g_sigma != sigma {
             self.smoothing(sigma, &mut s.g);
             s.g_sigma = sigma;
         }
         s.smooth.resize(b * k, 0.0);
-        gemm(b, k, k, 1.0, &s.scores, false, &s.g, true, 0.0, &mut s.smooth);
+        gemm(b, k, k, 1.0, &s.scores[..b * k], false, &s.g, true, 0.0, &mut s.smooth);
         s.ds.clear();
         s.ds.resize(b * k, 0.0);
         let mut loss = 0.0f32;
@@ -200,7 +208,14 @@ impl Gmm {
     /// [1e-3, prec_cap]), π by lr·pi_scale. Returns the loss before the step.
     #[allow(clippy::too_many_arguments)]
     pub fn sgd_step(&mut self, x: &[f32], b: usize, w: &[f32], sigma: f32, lr: f32, scales: [f32; 3], s: &mut GmmScratch, grad: &mut GmmGrad) -> f32 {
-        let loss = self.loss(x, b, w, sigma, s, Some(grad));
+        self.log_scores(x, b, s);
+        self.sgd_step_from_scores(x, b, w, sigma, lr, scales, s, grad)
+    }
+
+    /// [`Gmm::sgd_step`] on log-scores already in `s` (see [`Gmm::loss_from_scores`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn sgd_step_from_scores(&mut self, x: &[f32], b: usize, w: &[f32], sigma: f32, lr: f32, scales: [f32; 3], s: &mut GmmScratch, grad: &mut GmmGrad) -> f32 {
+        let loss = self.loss_from_scores(x, b, w, sigma, s, Some(grad));
         let [pi_s, mu_s, prec_s] = scales;
         for (p, g) in self.logits.iter_mut().zip(&grad.logits) {
             *p -= lr * pi_s * g;
