@@ -1,44 +1,86 @@
 //! The pipeline verbs: `run`, `plan`, `why`, `show`, `gc`, `worker`, `status`.
 
 use super::{Failure, Global};
-use std::path::PathBuf;
+use anyhow::anyhow;
+use arlpipe::pipeline::exec::{Executor, Job, LocalExecutor, Outcome, compute_stage};
+use arlpipe::pipeline::{
+    CacheIndex, Fingerprints, Graph, NodeKind, Pipeline, PipelineError, PlanOptions, Registry, StageState, Store,
+    classify, default_registry, leases, matches_run_id,
+};
+use std::collections::BTreeSet;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 /// Arguments of `arlpipe run`.
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
     /// The pipeline file.
     pub file: PathBuf,
+    /// Stages computed at once (default: the number of cores).
+    #[arg(long, short)]
+    pub jobs: Option<usize>,
+    /// Recompute the stages matching this pattern even when cached (run id, glob such as
+    /// `toy/*/train2*`, or key prefix); may be repeated.
+    #[arg(long)]
+    pub force: Vec<String>,
+    /// After a failed stage, keep running the stages that do not depend on it.
+    #[arg(long)]
+    pub keep_going: bool,
+    /// Seconds without heartbeat after which another process's lease is presumed dead.
+    #[arg(long, default_value_t = 30)]
+    pub lease_ttl: u64,
+    /// Trust cached entries without re-checking their digests (faster on huge caches;
+    /// a corrupt entry is then only found when a stage reads it).
+    #[arg(long)]
+    pub no_verify: bool,
 }
 /// Arguments of `arlpipe plan`.
 #[derive(Debug, clap::Args)]
 pub struct PlanArgs {
     /// The pipeline file.
     pub file: PathBuf,
+    /// Print the plan as JSON (one object per stage).
+    #[arg(long)]
+    pub json: bool,
 }
 /// Arguments of `arlpipe why`.
 #[derive(Debug, clap::Args)]
 pub struct WhyArgs {
-    /// The stage (key prefix or run id).
+    /// The pipeline file.
+    pub file: PathBuf,
+    /// The stage (run id, glob or key prefix); it must name exactly one stage.
     pub stage: String,
 }
 /// Arguments of `arlpipe show`.
 #[derive(Debug, clap::Args)]
 pub struct ShowArgs {
-    /// The stage (key prefix or run id).
+    /// The stage (key prefix, run id or glob over run ids) among the cached ones.
     pub stage: String,
+    /// Print the manifest as stored (JSON).
+    #[arg(long)]
+    pub json: bool,
 }
 /// Arguments of `arlpipe gc`.
 #[derive(Debug, clap::Args)]
 pub struct GcArgs {
-    /// Pipelines whose stages are kept.
+    /// Pipelines whose stages are kept (besides the keys listed in `CACHE/pins/*.txt`).
     pub files: Vec<PathBuf>,
+    /// List what would be removed, removing nothing.
+    #[arg(long)]
+    pub dry_run: bool,
 }
 /// Arguments of `arlpipe worker`.
 #[derive(Debug, clap::Args)]
 pub struct WorkerArgs {
-    /// The stage key to run.
+    /// The pipeline file.
+    pub file: PathBuf,
+    /// The stage to compute (run id, glob or key prefix; exactly one stage).
     #[arg(long)]
     pub stage: String,
+    /// Seconds without heartbeat after which another process's lease is presumed dead.
+    #[arg(long, default_value_t = 30)]
+    pub lease_ttl: u64,
 }
 /// Arguments of `arlpipe status`.
 #[derive(Debug, clap::Args)]
@@ -47,35 +89,320 @@ pub struct StatusArgs {
     pub file: PathBuf,
 }
 
-fn not_built(verb: &str) -> Result<(), Failure> {
-    Err(Failure::usage(anyhow::anyhow!("`arlpipe {verb}` is not built yet (issue 4)")))
+fn fail(e: PipelineError) -> Failure {
+    if e.is_usage() { Failure::usage(e) } else { Failure::run(e) }
+}
+
+/// Reads a pipeline and expands it with the binary's runners.
+fn load(file: &Path, registry: &Registry) -> Result<Graph, Failure> {
+    let p = Pipeline::load(file).map_err(fail)?;
+    Graph::build(&p, registry, &Fingerprints::from_env()).map_err(fail)
+}
+
+fn open(g: &Global) -> Result<Store, Failure> {
+    Store::open(&g.cache).map_err(fail)
+}
+
+/// The one stage `pattern` names, or a usage error listing the candidates.
+fn one_stage(graph: &Graph, pattern: &str) -> Result<usize, Failure> {
+    let found = graph.find(pattern);
+    match found.len() {
+        1 => Ok(found[0]),
+        0 => Err(fail(PipelineError::NoSuchStage(format!("no stage of pipeline `{}` matches `{pattern}`", graph.name)))),
+        n => {
+            let some: Vec<&str> = found.iter().take(5).map(|&i| graph.stages[i].run_id.as_str()).collect();
+            Err(fail(PipelineError::NoSuchStage(format!("`{pattern}` matches {n} stages ({}, …): name one", some.join(", ")))))
+        }
+    }
+}
+
+fn out() -> std::io::BufWriter<std::io::StdoutLock<'static>> {
+    std::io::BufWriter::new(std::io::stdout().lock())
 }
 
 /// Runs `arlpipe run`.
-pub fn run(_g: &Global, _a: RunArgs) -> Result<(), Failure> {
-    not_built("run")
+pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
+    let registry = default_registry();
+    let graph = load(&a.file, &registry)?;
+    let store = open(g)?;
+    store.clean_stale_temps();
+    let mut force = BTreeSet::new();
+    for pattern in &a.force {
+        let found: Vec<usize> = graph.find(pattern).into_iter().filter(|&i| graph.stages[i].node != NodeKind::Report).collect();
+        if found.is_empty() {
+            return Err(fail(PipelineError::NoSuchStage(format!("--force `{pattern}` matches no stage of pipeline `{}`", graph.name))));
+        }
+        force.extend(found);
+    }
+    let ttl = Duration::from_secs(a.lease_ttl.max(1));
+    let states = classify(&graph, &store, &PlanOptions { verify: !a.no_verify, reasons: false, force: force.clone(), lease_ttl: ttl });
+    let todo: Vec<usize> =
+        (0..states.len()).filter(|&i| matches!(states[i], StageState::ToRun(_) | StageState::Running(_))).collect();
+    let cached = states.iter().filter(|s| **s == StageState::Cached).count();
+    let reports: Vec<usize> = (0..states.len()).filter(|&i| states[i] == StageState::Report).collect();
+    for &i in &todo {
+        if let StageState::ToRun(r) = &states[i] {
+            for reason in r.iter().filter(|r| matches!(r, arlpipe::pipeline::StaleReason::Corrupt { .. })) {
+                eprintln!("warning: {}: {reason}; recomputing", graph.stages[i].run_id);
+            }
+        }
+    }
+    let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
+    println!(
+        "pipeline {}: {} stages: {cached} cached, {} to run ({jobs} jobs)",
+        graph.name,
+        states.len() - reports.len(),
+        todo.len()
+    );
+    let executor = LocalExecutor { jobs, keep_going: a.keep_going, progress: true };
+    let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
+    let report = executor.execute(&job).map_err(fail)?;
+    let computed = report.count(|o| matches!(o, Outcome::Computed(_)));
+    let by_other = report.count(|o| *o == Outcome::ByOther);
+    let skipped = report.count(|o| *o == Outcome::Skipped);
+    let mut failures = Vec::new();
+    for (p, o) in report.outcomes.iter().enumerate() {
+        if let Outcome::Failed(msg) = o {
+            eprintln!("failed: {}: {msg}", graph.stages[todo[p]].run_id);
+            failures.push(msg.clone());
+        }
+    }
+    println!(
+        "computed {computed}, published by another run {by_other}, failed {}, not run {skipped} ({:.2} s)",
+        failures.len(),
+        report.seconds
+    );
+    if !reports.is_empty() {
+        let names: Vec<&str> = reports.iter().map(|&i| graph.stages[i].run_id.as_str()).collect();
+        println!("report stages (rendered by `arlpipe report`, issue 5): {}", names.join(", "));
+    }
+    match failures.first() {
+        None if skipped == 0 => Ok(()),
+        None => Err(Failure::run(anyhow!("{skipped} stages did not run"))),
+        Some(first) => Err(Failure::run(anyhow!(
+            "{} stage(s) failed, {skipped} not run; first: {first}",
+            failures.len()
+        ))),
+    }
 }
+
 /// Runs `arlpipe plan`.
-pub fn plan(_g: &Global, _a: PlanArgs) -> Result<(), Failure> {
-    not_built("plan")
+pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
+    let registry = default_registry();
+    let graph = load(&a.file, &registry)?;
+    let store = open(g)?;
+    let opts = PlanOptions { verify: false, reasons: true, force: BTreeSet::new(), lease_ttl: Duration::from_secs(30) };
+    let states = classify(&graph, &store, &opts);
+    let mut w = out();
+    let io = |e: std::io::Error| Failure::run(anyhow!("cannot write the plan: {e}"));
+    if a.json {
+        let rows: Vec<serde_json::Value> = graph
+            .stages
+            .iter()
+            .zip(&states)
+            .map(|(s, st)| {
+                let (reasons, text): (Vec<serde_json::Value>, Vec<String>) = match st {
+                    StageState::ToRun(r) => (r.iter().map(|x| serde_json::to_value(x).unwrap_or_default()).collect(), r.iter().map(|x| x.to_string()).collect()),
+                    StageState::Running(info) => (vec![serde_json::to_value(info).unwrap_or_default()], vec![format!("running on {} (pid {})", info.host, info.pid)]),
+                    _ => (vec![], vec![]),
+                };
+                serde_json::json!({"run_id": s.run_id, "key": s.key.hex(), "kind": s.node.name(), "state": st.label(), "reasons": reasons, "why": text})
+            })
+            .collect();
+        serde_json::to_writer_pretty(&mut w, &rows).map_err(|e| Failure::run(anyhow!("{e}")))?;
+        writeln!(w).map_err(io)?;
+        return w.flush().map_err(io);
+    }
+    let mut counts = std::collections::BTreeMap::<&str, usize>::new();
+    for (s, st) in graph.stages.iter().zip(&states) {
+        *counts.entry(st.label()).or_default() += 1;
+        let why = match st {
+            StageState::ToRun(r) => r.iter().map(|x| x.to_string()).collect::<Vec<_>>().join("; "),
+            StageState::Running(info) => format!("on {} (pid {})", info.host, info.pid),
+            _ => String::new(),
+        };
+        writeln!(w, "{:<8} {:<6} {}{}{}", st.label(), s.node.name(), s.run_id, if why.is_empty() { "" } else { "  " }, why).map_err(io)?;
+    }
+    let summary: Vec<String> = counts.iter().map(|(k, n)| format!("{n} {k}")).collect();
+    writeln!(w, "{} stages: {}", graph.stages.len(), summary.join(", ")).map_err(io)?;
+    w.flush().map_err(io)
 }
+
 /// Runs `arlpipe why`.
-pub fn why(_g: &Global, _a: WhyArgs) -> Result<(), Failure> {
-    not_built("why")
+pub fn why(g: &Global, a: WhyArgs) -> Result<(), Failure> {
+    let registry = default_registry();
+    let graph = load(&a.file, &registry)?;
+    let store = open(g)?;
+    let i = one_stage(&graph, &a.stage)?;
+    let s = &graph.stages[i];
+    if s.node != NodeKind::Report {
+        match store.verify(&s.key) {
+            Ok(_) => {
+                println!("{}: cached (key {}), nothing to run", s.run_id, s.key.hex());
+                return Ok(());
+            }
+            Err(detail) if store.object_dir(&s.key).exists() => {
+                println!("{}: to run: cached entry corrupt ({detail})", s.run_id);
+                return Ok(());
+            }
+            Err(_) => {}
+        }
+    }
+    let index = CacheIndex::load(&store);
+    let (closest, reasons) = index.explain(&s.slot, &s.record);
+    match closest {
+        None => println!("{}: to run: new (no cached {} stage at {})", s.run_id, s.node.name(), s.slot),
+        Some(m) => {
+            println!("{}: to run; closest cached: {} (key {})", s.run_id, m.run_id, &m.key[..8]);
+            for r in reasons {
+                println!("  - {r}");
+            }
+        }
+    }
+    Ok(())
 }
+
 /// Runs `arlpipe show`.
-pub fn show(_g: &Global, _a: ShowArgs) -> Result<(), Failure> {
-    not_built("show")
+pub fn show(g: &Global, a: ShowArgs) -> Result<(), Failure> {
+    let store = open(g)?;
+    let is_hex = a.stage.len() >= 4 && a.stage.chars().all(|c| c.is_ascii_hexdigit());
+    let found: Vec<_> = store
+        .manifests()
+        .into_iter()
+        .filter(|m| (is_hex && m.key.starts_with(&a.stage.to_ascii_lowercase())) || matches_run_id(&a.stage, &m.run_id))
+        .collect();
+    let m = match found.len() {
+        1 => &found[0],
+        0 => return Err(fail(PipelineError::NoSuchStage(format!("no cached stage matches `{}`", a.stage)))),
+        n => {
+            let some: Vec<&str> = found.iter().take(5).map(|m| m.run_id.as_str()).collect();
+            return Err(fail(PipelineError::NoSuchStage(format!("`{}` matches {n} cached stages ({}, …): name one", a.stage, some.join(", ")))));
+        }
+    };
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(m).unwrap_or_default());
+        return Ok(());
+    }
+    let key = arlpipe::pipeline::StageKey::from_hex(&m.key).ok_or_else(|| Failure::run(anyhow!("bad key in manifest")))?;
+    println!("run id   {}", m.run_id);
+    println!("key      {}", m.key);
+    println!("kind     {}", m.record.kind);
+    println!("dir      {}", store.object_dir(&key).display());
+    println!("computed {:.3} s on {} (pid {}), arlpipe {}", m.timing.seconds, m.host, m.pid, m.version);
+    println!("digests  {}", match store.verify(&key) { Ok(_) => "ok".to_string(), Err(e) => format!("CORRUPT: {e}") });
+    println!("params   {}", serde_json::to_string(&m.record.params).unwrap_or_default());
+    for i in &m.record.inputs {
+        println!("input    {} {}", i.kind, i.key);
+    }
+    for (c, f) in &m.record.code {
+        println!("code     {c} {}", &f[..f.len().min(16)]);
+    }
+    for o in &m.outputs {
+        println!("output   {} ({} bytes, blake3 {})", o.path, o.bytes, &o.blake3[..16]);
+    }
+    Ok(())
 }
+
 /// Runs `arlpipe gc`.
-pub fn gc(_g: &Global, _a: GcArgs) -> Result<(), Failure> {
-    not_built("gc")
+pub fn gc(g: &Global, a: GcArgs) -> Result<(), Failure> {
+    let store = open(g)?;
+    let registry = default_registry();
+    let mut keep: BTreeSet<_> = store.pinned().into_iter().collect();
+    if a.files.is_empty() && keep.is_empty() {
+        return Err(Failure::usage(anyhow!("name the pipelines whose stages to keep (or pin keys in {}/pins/)", g.cache.display())));
+    }
+    for f in &a.files {
+        keep.extend(load(f, &registry)?.stages.iter().map(|s| s.key));
+    }
+    let (mut removed, mut bytes) = (0usize, 0u64);
+    for key in store.keys() {
+        if keep.contains(&key) {
+            continue;
+        }
+        let dir = store.object_dir(&key);
+        bytes += dir_size(&dir);
+        removed += 1;
+        if a.dry_run {
+            let id = store.manifest(&key).ok().flatten().map(|m| m.run_id).unwrap_or_else(|| key.hex());
+            println!("would remove {id}");
+        } else {
+            store.quarantine(&key).map_err(fail)?;
+        }
+    }
+    if !a.dry_run {
+        store.clean_stale_temps();
+    }
+    let verb = if a.dry_run { "would remove" } else { "removed" };
+    println!("{verb} {removed} entries ({bytes} bytes); kept {} keys", keep.len());
+    Ok(())
 }
-/// Runs `arlpipe worker`.
-pub fn worker(_g: &Global, _a: WorkerArgs) -> Result<(), Failure> {
-    not_built("worker")
+
+fn dir_size(dir: &Path) -> u64 {
+    std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| if e.path().is_dir() { dir_size(&e.path()) } else { e.metadata().map(|m| m.len()).unwrap_or(0) })
+        .sum()
 }
-/// Runs `arlpipe status`.
-pub fn status(_g: &Global, _a: StatusArgs) -> Result<(), Failure> {
-    not_built("status")
+
+/// Runs `arlpipe worker`: computes one stage whose inputs are cached (what a cluster job runs).
+pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
+    let registry = default_registry();
+    let graph = load(&a.file, &registry)?;
+    let store = open(g)?;
+    let i = one_stage(&graph, &a.stage)?;
+    let s = &graph.stages[i];
+    for &j in &s.inputs {
+        if store.verify(&graph.stages[j].key).is_err() {
+            return Err(fail(PipelineError::InputMissing { run_id: s.run_id.clone(), input: graph.stages[j].run_id.clone() }));
+        }
+    }
+    let ttl = Duration::from_secs(a.lease_ttl.max(1));
+    let lease = loop {
+        if store.verify(&s.key).is_ok() {
+            println!("{}: cached", s.run_id);
+            return Ok(());
+        }
+        match leases::acquire(&store.lease_dir(), &s.key, ttl) {
+            Ok(arlpipe::pipeline::Acquire::Got(l)) => break l,
+            Ok(arlpipe::pipeline::Acquire::Held(_)) => std::thread::sleep(Duration::from_millis(200)),
+            Err(e) => return Err(fail(PipelineError::io("take lease of", store.lease_dir(), e))),
+        }
+    };
+    if store.verify(&s.key).is_ok() {
+        println!("{}: cached", s.run_id);
+        return Ok(());
+    }
+    let todo = [i];
+    let force = BTreeSet::new();
+    let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
+    let seconds = compute_stage(&job, i, false).map_err(fail)?;
+    drop(lease);
+    println!("{}: computed in {seconds:.3} s", s.run_id);
+    Ok(())
+}
+
+/// Runs `arlpipe status`: per stage kind, how many stages are cached, running or missing.
+pub fn status(g: &Global, a: StatusArgs) -> Result<(), Failure> {
+    let registry = default_registry();
+    let graph = load(&a.file, &registry)?;
+    let store = open(g)?;
+    let opts = PlanOptions { verify: false, reasons: false, force: BTreeSet::new(), lease_ttl: Duration::from_secs(30) };
+    let states = classify(&graph, &store, &opts);
+    let mut rows = std::collections::BTreeMap::<&str, [usize; 3]>::new();
+    for (s, st) in graph.stages.iter().zip(&states) {
+        let r = rows.entry(s.node.name()).or_default();
+        match st {
+            StageState::Cached => r[0] += 1,
+            StageState::Running(_) => r[1] += 1,
+            _ => r[2] += 1,
+        }
+    }
+    println!("pipeline {} ({} stages)", graph.name, graph.stages.len());
+    println!("{:<8} {:>8} {:>8} {:>8}", "kind", "cached", "running", "missing");
+    for (k, r) in rows {
+        println!("{k:<8} {:>8} {:>8} {:>8}", r[0], r[1], r[2]);
+    }
+    Ok(())
 }

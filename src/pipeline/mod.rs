@@ -1,2 +1,35 @@
 //! The pipeline engine: YAML specs with grids (`spec`), the stage DAG (`graph`), blake3 stage
-//! keys (`key`), the content-addressed cache (`store`) and executors (`exec`).
+//! keys (`key`), the content-addressed cache (`store`, with per-key `lease`s), what a run
+//! would do (`plan`) and executors (`exec`).
+//!
+//! ```text
+//! Pipeline::load(file) → Graph::build(pipeline, registry, fingerprints)
+//!   → plan::classify(graph, store)   cached / to run (StaleReason) / running
+//!   → Executor::execute(job)         computes the stages to run, publishing each
+//! ```
+
+mod error;
+pub mod exec;
+mod graph;
+mod key;
+mod lease;
+mod plan;
+mod registry;
+mod spec;
+mod store;
+mod toy;
+
+pub use error::PipelineError;
+pub use graph::{Graph, NodeKind, Stage, matches_run_id};
+pub use key::{FINGERPRINT_OVERRIDE_ENV, Fingerprints, InputRef, KEY_FORMAT, KeyRecord, StageKey, StaleReason, compare};
+pub use lease::{Acquire, Lease, LeaseInfo};
+pub use plan::{CacheIndex, PlanOptions, StageState, classify};
+pub use registry::{Registry, default_registry};
+pub use spec::{Defaults, Loc, MethodPoint, Pipeline, REPORT_AXES, REPORT_KINDS, ReportInput, ReportSpec, show_value};
+pub use store::{DISK_FULL_ENV, Manifest, OutputDigest, Presence, Store, Timing};
+pub use toy::{TOY_LOG_ENV, ToyRunner};
+
+/// Lease operations for executors outside this module (cluster workers).
+pub mod leases {
+    pub use super::lease::{acquire, holder, lease_path, touch};
+}

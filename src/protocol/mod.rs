@@ -46,7 +46,13 @@ pub trait StageRunner: Sync {
     fn resolve_method(&self, kind: &str, params: &ParamMap) -> Result<ParamMap, StageError>;
     /// The same for a benchmark (`lf`, `po`, `rp`) and its parameters.
     fn resolve_benchmark(&self, name: &str, params: &ParamMap) -> Result<ParamMap, StageError>;
-    /// Source path prefixes (see `crate::fingerprint::component`) of the code a stage runs.
+    /// Babbling steps of a method (resolved parameters), or `None` when the method does not
+    /// babble; the engine then gives its `init` stage no `babble` input. Default: no babbling.
+    fn babble_steps(&self, _method_kind: &str, _method_params: &ParamMap) -> Option<usize> {
+        None
+    }
+    /// Source path prefixes (see `crate::fingerprint::component`) of the code a stage runs;
+    /// `method_kind` is the method of the chain the stage belongs to (`None` for babble).
     fn code_components(&self, kind: StageKind, method_kind: Option<&str>) -> Vec<&'static str>;
     /// Computes one stage: reads `inputs`, writes its outputs into `out_dir` (an empty
     /// temporary directory the engine publishes afterwards), drawing randomness from `rng`.

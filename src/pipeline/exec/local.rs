@@ -1,0 +1,252 @@
+//! The local executor: runs ready stages on `jobs` threads (one stage per core), in graph
+//! order among the ready ones, taking each stage's lease first so that another `arlpipe run`
+//! on the same cache never computes it too; a stage whose lease another live process holds
+//! waits until that process publishes it (or dies, and the lease goes stale).
+
+use super::{Executor, Job, Outcome, RunReport, compute_stage};
+use crate::pipeline::graph::NodeKind;
+use crate::pipeline::lease::{self, Acquire};
+use crate::pipeline::PipelineError;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::collections::{BTreeMap, HashMap, VecDeque};
+use std::sync::{Condvar, Mutex};
+use std::time::{Duration, Instant};
+
+/// Runs stages on this machine.
+#[derive(Debug, Clone)]
+pub struct LocalExecutor {
+    /// Stages computed at once (≥ 1).
+    pub jobs: usize,
+    /// Keep running independent stages after a failure (else stop starting new ones).
+    pub keep_going: bool,
+    /// Draw a progress bar on stderr (only shown on a terminal).
+    pub progress: bool,
+}
+
+/// The scheduler's state, behind one mutex.
+struct Sched {
+    /// Stage (graph index) → position in `job.todo`.
+    pos: HashMap<usize, usize>,
+    /// Unfinished inputs of each todo stage.
+    pending: Vec<usize>,
+    outcomes: Vec<Option<Outcome>>,
+    ready: VecDeque<usize>,
+    /// Waiting for another process's lease.
+    waiting: Vec<usize>,
+    /// Stages being computed here (graph index), for the heartbeat.
+    running: Vec<usize>,
+    resolved: usize,
+    abort: bool,
+    /// Seconds of computed stages by kind, for the ETA.
+    durations: BTreeMap<&'static str, (f64, usize)>,
+}
+
+impl Sched {
+    fn finish(&mut self, job: &Job<'_>, dependents: &[Vec<usize>], i: usize, outcome: Outcome) {
+        let p = self.pos[&i];
+        if self.outcomes[p].is_some() {
+            return;
+        }
+        let ok = matches!(outcome, Outcome::Computed(_) | Outcome::ByOther);
+        if let Outcome::Computed(s) = outcome {
+            let e = self.durations.entry(job.graph.stages[i].node.name()).or_insert((0.0, 0));
+            e.0 += s;
+            e.1 += 1;
+        }
+        self.outcomes[p] = Some(outcome);
+        self.resolved += 1;
+        for &d in &dependents[i] {
+            let Some(&dp) = self.pos.get(&d) else { continue };
+            if ok {
+                self.pending[dp] -= 1;
+                if self.pending[dp] == 0 && self.outcomes[dp].is_none() {
+                    self.ready.push_back(d);
+                }
+            } else {
+                self.finish(job, dependents, d, Outcome::Skipped);
+            }
+        }
+    }
+
+    fn eta(&self, job: &Job<'_>, jobs: usize) -> Option<f64> {
+        let (total_s, total_n) = self.durations.values().fold((0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        if total_n == 0 {
+            return None;
+        }
+        let mut left = 0.0;
+        for (p, &i) in job.todo.iter().enumerate() {
+            if self.outcomes[p].is_none() {
+                let kind = job.graph.stages[i].node.name();
+                left += self.durations.get(kind).map(|(s, n)| s / *n as f64).unwrap_or(total_s / total_n as f64);
+            }
+        }
+        Some(left / jobs as f64)
+    }
+
+    fn message(&self, job: &Job<'_>, jobs: usize) -> String {
+        let mut per: BTreeMap<&str, (usize, usize)> = BTreeMap::new();
+        for (p, &i) in job.todo.iter().enumerate() {
+            let e = per.entry(job.graph.stages[i].node.name()).or_default();
+            e.1 += 1;
+            if self.outcomes[p].is_some() {
+                e.0 += 1;
+            }
+        }
+        let mut parts: Vec<String> = per.iter().map(|(k, (d, n))| format!("{k} {d}/{n}")).collect();
+        let failed = self.outcomes.iter().filter(|o| matches!(o, Some(Outcome::Failed(_)))).count();
+        parts.push(format!("running {}", self.running.len()));
+        parts.push(format!("queued {}", self.ready.len()));
+        if !self.waiting.is_empty() {
+            parts.push(format!("waiting for other runs {}", self.waiting.len()));
+        }
+        if failed > 0 {
+            parts.push(format!("failed {failed}"));
+        }
+        if let Some(eta) = self.eta(job, jobs) {
+            parts.push(format!("eta {eta:.0}s"));
+        }
+        parts.join(" · ")
+    }
+}
+
+fn lock(m: &Mutex<Sched>) -> std::sync::MutexGuard<'_, Sched> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+enum Attempt {
+    Done(Outcome),
+    Held,
+}
+
+impl LocalExecutor {
+    fn attempt(job: &Job<'_>, i: usize) -> Attempt {
+        let stage = &job.graph.stages[i];
+        let lease = match lease::acquire(&job.store.lease_dir(), &stage.key, job.lease_ttl) {
+            Ok(Acquire::Got(l)) => l,
+            Ok(Acquire::Held(_)) => return Attempt::Held,
+            Err(e) => return Attempt::Done(Outcome::Failed(PipelineError::io("take lease of", job.store.lease_dir(), e).to_string())),
+        };
+        let replace = job.force.contains(&i);
+        // Another run may have published it between our plan and our lease.
+        if !replace && job.store.verify(&stage.key).is_ok() {
+            return Attempt::Done(Outcome::ByOther);
+        }
+        let outcome = match compute_stage(job, i, replace) {
+            Ok(s) => Outcome::Computed(s),
+            Err(e) => Outcome::Failed(e.to_string()),
+        };
+        drop(lease);
+        Attempt::Done(outcome)
+    }
+}
+
+impl Executor for LocalExecutor {
+    fn execute(&self, job: &Job<'_>) -> Result<RunReport, PipelineError> {
+        let clock = Instant::now();
+        let jobs = self.jobs.max(1);
+        let dependents = job.graph.dependents();
+        let pos: HashMap<usize, usize> = job.todo.iter().enumerate().map(|(p, &i)| (i, p)).collect();
+        let pending: Vec<usize> =
+            job.todo.iter().map(|&i| job.graph.stages[i].inputs.iter().filter(|j| pos.contains_key(j)).count()).collect();
+        let ready: VecDeque<usize> = job.todo.iter().zip(&pending).filter(|(_, n)| **n == 0).map(|(&i, _)| i).collect();
+        let n = job.todo.len();
+        let shared = (
+            Mutex::new(Sched {
+                pos,
+                pending,
+                outcomes: vec![None; n],
+                ready,
+                waiting: Vec::new(),
+                running: Vec::new(),
+                resolved: 0,
+                abort: false,
+                durations: BTreeMap::new(),
+            }),
+            Condvar::new(),
+        );
+        let bar = if self.progress && n > 0 {
+            let b = ProgressBar::with_draw_target(Some(n as u64), ProgressDrawTarget::stderr());
+            b.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+            b
+        } else {
+            ProgressBar::hidden()
+        };
+        std::thread::scope(|scope| {
+            for _ in 0..jobs.min(n.max(1)) {
+                scope.spawn(|| {
+                    loop {
+                        let i = {
+                            let mut s = lock(&shared.0);
+                            loop {
+                                if s.resolved == n || s.abort {
+                                    return;
+                                }
+                                if let Some(i) = s.ready.pop_front() {
+                                    s.running.push(i);
+                                    break i;
+                                }
+                                s = shared.1.wait_timeout(s, Duration::from_millis(200)).map(|r| r.0).unwrap_or_else(|p| p.into_inner().0);
+                            }
+                        };
+                        let attempt = Self::attempt(job, i);
+                        let mut s = lock(&shared.0);
+                        s.running.retain(|&r| r != i);
+                        match attempt {
+                            Attempt::Held => s.waiting.push(i),
+                            Attempt::Done(o) => {
+                                let failed = matches!(o, Outcome::Failed(_));
+                                s.finish(job, &dependents, i, o);
+                                if failed && !self.keep_going {
+                                    s.abort = true;
+                                }
+                            }
+                        }
+                        shared.1.notify_all();
+                    }
+                });
+            }
+            // The main thread: heartbeats, polls stages other processes compute, progress.
+            let mut last_beat = Instant::now();
+            let mut last_draw = Instant::now() - Duration::from_secs(1);
+            loop {
+                let mut s = lock(&shared.0);
+                if s.resolved == n || (s.abort && s.running.is_empty()) {
+                    s.abort = true;
+                    shared.1.notify_all();
+                    break;
+                }
+                s = shared.1.wait_timeout(s, Duration::from_millis(50)).map(|r| r.0).unwrap_or_else(|p| p.into_inner().0);
+                if !s.waiting.is_empty() {
+                    let waiting = std::mem::take(&mut s.waiting);
+                    for i in waiting {
+                        let key = &job.graph.stages[i].key;
+                        if job.store.verify(key).is_ok() && !job.force.contains(&i) {
+                            s.finish(job, &dependents, i, Outcome::ByOther);
+                        } else if lease::holder(&job.store.lease_dir(), key, job.lease_ttl).is_none() {
+                            s.ready.push_back(i);
+                        } else {
+                            s.waiting.push(i);
+                        }
+                    }
+                    shared.1.notify_all();
+                }
+                if last_beat.elapsed() > job.lease_ttl / 4 {
+                    for &i in &s.running {
+                        lease::touch(&lease::lease_path(&job.store.lease_dir(), &job.graph.stages[i].key));
+                    }
+                    last_beat = Instant::now();
+                }
+                if !bar.is_hidden() && last_draw.elapsed() > Duration::from_millis(100) {
+                    bar.set_position(s.resolved as u64);
+                    bar.set_message(s.message(job, jobs));
+                    last_draw = Instant::now();
+                }
+            }
+        });
+        bar.finish_and_clear();
+        let s = shared.0.into_inner().unwrap_or_else(|p| p.into_inner());
+        let outcomes = s.outcomes.into_iter().map(|o| o.unwrap_or(Outcome::Skipped)).collect();
+        debug_assert!(job.todo.iter().all(|&i| job.graph.stages[i].node != NodeKind::Report));
+        Ok(RunReport { outcomes, seconds: clock.elapsed().as_secs_f64() })
+    }
+}

@@ -1,0 +1,114 @@
+//! Executors: what computes the stages a plan marks "to run". [`Executor`] is the seam: the
+//! local one ([`LocalExecutor`]) runs stages on this machine's cores; a Slurm one
+//! (`exec/slurm.rs`, later) submits `arlpipe worker` jobs. Both publish through
+//! [`compute_stage`], so every stage's outputs, manifest and rng are the same wherever it ran.
+
+mod local;
+
+pub use local::LocalExecutor;
+
+use super::graph::{Graph, NodeKind};
+use super::registry::Registry;
+use super::store::{Manifest, Store, Timing, host_name, now_ms};
+use super::PipelineError;
+use crate::protocol::{StageInput, StageKind};
+use std::collections::BTreeSet;
+use std::time::Duration;
+
+/// The work handed to an executor.
+#[derive(Debug, Clone, Copy)]
+pub struct Job<'a> {
+    /// The pipeline's stages.
+    pub graph: &'a Graph,
+    /// The cache.
+    pub store: &'a Store,
+    /// The runners.
+    pub registry: &'a Registry,
+    /// Stages to compute (compute stages only), in graph order.
+    pub todo: &'a [usize],
+    /// Stages to compute even when a valid entry exists (`--force`); theirs is replaced.
+    pub force: &'a BTreeSet<usize>,
+    /// Lease time-to-live: a holder silent for longer is presumed dead.
+    pub lease_ttl: Duration,
+}
+
+/// How a stage of the job ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// Computed and published by this process, in this many seconds.
+    Computed(f64),
+    /// Published by another process while this one waited for its lease.
+    ByOther,
+    /// Its computation or publication failed (message); not cached.
+    Failed(String),
+    /// Not run: an input failed, or the run stopped (fail-fast) before it started.
+    Skipped,
+}
+
+/// What an executor reports: one outcome per stage of `Job::todo`, in the same order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunReport {
+    /// Outcomes, parallel to `Job::todo`.
+    pub outcomes: Vec<Outcome>,
+    /// Wall-clock seconds of the whole execution.
+    pub seconds: f64,
+}
+
+impl RunReport {
+    /// Number of outcomes matching `f`.
+    pub fn count(&self, f: impl Fn(&Outcome) -> bool) -> usize {
+        self.outcomes.iter().filter(|o| f(o)).count()
+    }
+}
+
+/// Runs the stages of a job.
+pub trait Executor {
+    /// Computes every stage of `job.todo` whose inputs can be had, publishing each into the
+    /// store; returns the outcome of each. `Err` only when the executor itself cannot work.
+    fn execute(&self, job: &Job<'_>) -> Result<RunReport, PipelineError>;
+}
+
+/// Computes stage `i` of `job.graph` into a staging dir and publishes it: the stage's rng is
+/// seeded by its key, its inputs are their published directories. The caller holds the lease.
+pub fn compute_stage(job: &Job<'_>, i: usize, replace: bool) -> Result<f64, PipelineError> {
+    let stage = &job.graph.stages[i];
+    let NodeKind::Compute(kind) = stage.node else {
+        return Err(PipelineError::NoSuchStage(format!("{} is a report stage (rendered by `arlpipe report`)", stage.run_id)));
+    };
+    let runner_index = stage.runner.ok_or_else(|| PipelineError::NoSuchStage(format!("{} has no runner", stage.run_id)))?;
+    let inputs: Vec<StageInput> = stage
+        .inputs
+        .iter()
+        .map(|&j| {
+            let s = &job.graph.stages[j];
+            let kind = match s.node {
+                NodeKind::Compute(k) => k,
+                NodeKind::Report => StageKind::Eval,
+            };
+            StageInput { kind, dir: job.store.object_dir(&s.key) }
+        })
+        .collect();
+    let staging = job.store.staging(&stage.key)?;
+    let started = now_ms();
+    let clock = std::time::Instant::now();
+    let mut rng = crate::rng::rng_from_key(&stage.key.0);
+    let result = job.registry.get(runner_index).run(kind, &stage.record.params, &inputs, &staging, &mut rng);
+    let seconds = clock.elapsed().as_secs_f64();
+    if let Err(source) = result {
+        let _ = std::fs::remove_dir_all(&staging);
+        return Err(PipelineError::StageFailed { run_id: stage.run_id.clone(), source });
+    }
+    let manifest = Manifest {
+        key: stage.key.hex(),
+        run_id: stage.run_id.clone(),
+        slot: stage.slot.clone(),
+        record: stage.record.clone(),
+        outputs: Vec::new(),
+        timing: Timing { started_unix_ms: started, seconds },
+        host: host_name(),
+        pid: std::process::id(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+    };
+    job.store.publish(&stage.key, &staging, manifest, replace)?;
+    Ok(seconds)
+}

@@ -1,0 +1,313 @@
+//! The stage DAG of a pipeline: for every benchmark × seed × method grid point the chain
+//! `babble → init → train 1 → … → train N`, `eval(train n, task m)` for every m ≤ n, and the
+//! report stages. Stages with equal keys are one node, so grid points that agree on
+//! benchmark, seed and babbling share those stages.
+
+use super::key::{Fingerprints, InputRef, KEY_FORMAT, KeyRecord, StageKey};
+use super::registry::Registry;
+use super::spec::{Loc, Pipeline, ReportInput};
+use super::PipelineError;
+use crate::protocol::{ParamMap, StageKind};
+use serde_json::{Value, json};
+use std::collections::{BTreeMap, HashMap};
+
+/// What a node of the DAG computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum NodeKind {
+    /// A stage computed by a `StageRunner`.
+    Compute(StageKind),
+    /// A report stage (rendered by `crate::report`).
+    Report,
+}
+
+impl NodeKind {
+    /// `babble`, `init`, `train`, `eval` or `report`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            NodeKind::Compute(StageKind::Babble) => "babble",
+            NodeKind::Compute(StageKind::Init) => "init",
+            NodeKind::Compute(StageKind::Train) => "train",
+            NodeKind::Compute(StageKind::Eval) => "eval",
+            NodeKind::Report => "report",
+        }
+    }
+}
+
+/// One node of the DAG.
+#[derive(Debug, Clone)]
+pub struct Stage {
+    /// What it computes.
+    pub node: NodeKind,
+    /// Its key.
+    pub key: StageKey,
+    /// What the key was computed from (its `params` are what the runner receives).
+    pub record: KeyRecord,
+    /// Human-readable id: `toy/seed1/sum[lr=0.2]/train3@1a2b3c4d`.
+    pub run_id: String,
+    /// Its place without grid values (`train/toy/seed1/sum/3`), to find the closest cached
+    /// stage when explaining a miss.
+    pub slot: String,
+    /// Indices of its input stages, in order.
+    pub inputs: Vec<usize>,
+    /// Index of its runner in the registry (`None` for reports).
+    pub runner: Option<usize>,
+    /// The method kind of its chain (`None` for babble and reports).
+    pub method_kind: Option<String>,
+}
+
+/// A pipeline expanded into stages, inputs before the stages that read them.
+#[derive(Debug, Clone)]
+pub struct Graph {
+    /// The pipeline's name.
+    pub name: String,
+    /// Every stage, in an order where inputs come first.
+    pub stages: Vec<Stage>,
+    by_key: HashMap<StageKey, usize>,
+}
+
+struct Builder<'a> {
+    fp: &'a Fingerprints,
+    graph: Graph,
+}
+
+impl Builder<'_> {
+    #[allow(clippy::too_many_arguments)]
+    fn add(
+        &mut self,
+        node: NodeKind,
+        params: ParamMap,
+        inputs: Vec<usize>,
+        code: &[&str],
+        path: String,
+        slot: String,
+        runner: Option<usize>,
+        method_kind: Option<String>,
+    ) -> usize {
+        let record = KeyRecord {
+            format: KEY_FORMAT,
+            kind: node.name().to_string(),
+            params,
+            inputs: inputs
+                .iter()
+                .map(|&i| InputRef { kind: self.graph.stages[i].node.name().to_string(), key: self.graph.stages[i].key.hex() })
+                .collect(),
+            code: self.fp.code_map(code),
+        };
+        let key = record.key();
+        if let Some(&i) = self.graph.by_key.get(&key) {
+            return i;
+        }
+        let run_id = format!("{path}@{}", key.short());
+        let i = self.graph.stages.len();
+        self.graph.stages.push(Stage { node, key, record, run_id, slot, inputs, runner, method_kind });
+        self.graph.by_key.insert(key, i);
+        i
+    }
+}
+
+fn spec_err(p: &Pipeline, at: Loc, message: String) -> PipelineError {
+    PipelineError::Spec { file: p.file.clone(), line: at.line, column: at.column, message }
+}
+
+impl Graph {
+    /// Expands `p` into its stages, resolving every benchmark and method through the
+    /// registry's runners (errors point at the pipeline line that names them).
+    pub fn build(p: &Pipeline, registry: &Registry, fp: &Fingerprints) -> Result<Graph, PipelineError> {
+        let mut b = Builder { fp, graph: Graph { name: p.name.clone(), stages: Vec::new(), by_key: HashMap::new() } };
+        let d = &p.defaults;
+        // Eval stages per method name, for the reports.
+        let mut evals_of: BTreeMap<String, Vec<usize>> = BTreeMap::new();
+        for (bench_name, bench_at) in &p.benchmarks {
+            let ri = registry.lookup(bench_name).map_err(|m| spec_err(p, *bench_at, m))?;
+            let runner = registry.get(ri);
+            let (raw_bench, at) = p.bench_params.get(bench_name).cloned().unwrap_or((ParamMap::new(), *bench_at));
+            let bench = runner
+                .resolve_benchmark(bench_name, &raw_bench)
+                .map_err(|e| spec_err(p, at, format!("benchmark `{bench_name}`: {e}")))?;
+            let bench_v = Value::Object(bench.into_iter().collect());
+            let mut methods = Vec::new();
+            for mp in &p.methods {
+                let resolved = runner
+                    .resolve_method(&mp.kind, &mp.params)
+                    .map_err(|e| spec_err(p, mp.at, format!("method `{}` on benchmark `{bench_name}`: {e}", mp.label)))?;
+                let mut steps = runner.babble_steps(&mp.kind, &resolved);
+                if steps.is_some() && !mp.params.contains_key("babble_steps") {
+                    steps = d.babble_steps.or(steps);
+                }
+                methods.push((mp, Value::Object(resolved.into_iter().collect()), steps));
+            }
+            for &seed in &p.seeds {
+                let base = format!("{bench_name}/seed{seed}");
+                for (mp, method_v, babble_steps) in &methods {
+                    let mut inputs = Vec::new();
+                    if let Some(steps) = babble_steps {
+                        let params = map(json!({"benchmark": bench_name, "bench": bench_v, "seed": seed, "steps": steps}));
+                        let code = runner.code_components(StageKind::Babble, None);
+                        inputs.push(b.add(
+                            NodeKind::Compute(StageKind::Babble),
+                            params,
+                            vec![],
+                            &code,
+                            format!("{base}/babble{steps}"),
+                            format!("babble/{bench_name}/{seed}"),
+                            Some(ri),
+                            None,
+                        ));
+                    }
+                    let mk = Some(mp.kind.clone());
+                    let chain = format!("{base}/{}", mp.label);
+                    let common = json!({"benchmark": bench_name, "bench": bench_v, "seed": seed, "method_kind": mp.kind, "method": method_v});
+                    let code = runner.code_components(StageKind::Init, Some(&mp.kind));
+                    let mut parent = b.add(
+                        NodeKind::Compute(StageKind::Init),
+                        map(common.clone()),
+                        inputs,
+                        &code,
+                        format!("{chain}/init"),
+                        format!("init/{bench_name}/{seed}/{}", mp.method),
+                        Some(ri),
+                        mk.clone(),
+                    );
+                    let train_code = runner.code_components(StageKind::Train, Some(&mp.kind));
+                    let eval_code = runner.code_components(StageKind::Eval, Some(&mp.kind));
+                    for task in 1..=d.tasks {
+                        let mut params = map(common.clone());
+                        params.insert("task".into(), json!(task));
+                        params.insert("tasks".into(), json!(d.tasks));
+                        params.insert("task_steps".into(), json!(d.task_steps));
+                        parent = b.add(
+                            NodeKind::Compute(StageKind::Train),
+                            params,
+                            vec![parent],
+                            &train_code,
+                            format!("{chain}/train{task}"),
+                            format!("train/{bench_name}/{seed}/{}/{task}", mp.method),
+                            Some(ri),
+                            mk.clone(),
+                        );
+                        for m in 1..=task {
+                            let params = map(json!({"benchmark": bench_name, "bench": bench_v, "seed": seed, "task": m, "episodes": d.eval_episodes}));
+                            let e = b.add(
+                                NodeKind::Compute(StageKind::Eval),
+                                params,
+                                vec![parent],
+                                &eval_code,
+                                format!("{chain}/train{task}/eval{m}"),
+                                format!("eval/{bench_name}/{seed}/{}/{task}/{m}", mp.method),
+                                Some(ri),
+                                mk.clone(),
+                            );
+                            evals_of.entry(mp.method.clone()).or_default().push(e);
+                        }
+                    }
+                }
+            }
+        }
+        let mut report_index: BTreeMap<String, usize> = BTreeMap::new();
+        for r in &p.reports {
+            let mut inputs = Vec::new();
+            for input in &r.inputs {
+                match input {
+                    ReportInput::Method(m) => inputs.extend(evals_of.get(m).into_iter().flatten().copied()),
+                    ReportInput::Report(n) => inputs.push(report_index[n]),
+                }
+            }
+            let mut params = r.params.clone();
+            params.insert("kind".into(), json!(r.kind));
+            params.insert("name".into(), json!(r.name));
+            let i = b.add(
+                NodeKind::Report,
+                params,
+                inputs,
+                &["src/report"],
+                format!("report/{}", r.name),
+                format!("report/{}", r.name),
+                None,
+                None,
+            );
+            report_index.insert(r.name.clone(), i);
+        }
+        Ok(b.graph)
+    }
+
+    /// The stage of `key`, if it is part of this graph.
+    pub fn index_of(&self, key: &StageKey) -> Option<usize> {
+        self.by_key.get(key).copied()
+    }
+
+    /// Stages matching `pattern`: a key prefix (≥ 4 hex digits), a run id with or without its
+    /// `@hash` suffix, or a glob over run ids (`*` any text, `?` one character).
+    pub fn find(&self, pattern: &str) -> Vec<usize> {
+        let is_hex = pattern.len() >= 4 && pattern.chars().all(|c| c.is_ascii_hexdigit());
+        (0..self.stages.len())
+            .filter(|&i| {
+                let s = &self.stages[i];
+                (is_hex && s.key.hex().starts_with(&pattern.to_ascii_lowercase())) || matches_run_id(pattern, &s.run_id)
+            })
+            .collect()
+    }
+
+    /// For every stage, the stages that read it.
+    pub fn dependents(&self) -> Vec<Vec<usize>> {
+        let mut out = vec![Vec::new(); self.stages.len()];
+        for (i, s) in self.stages.iter().enumerate() {
+            for &j in &s.inputs {
+                out[j].push(i);
+            }
+        }
+        out
+    }
+}
+
+/// Whether `pattern` names `run_id`: exactly, without the `@hash` suffix, or as a glob.
+pub fn matches_run_id(pattern: &str, run_id: &str) -> bool {
+    if pattern == run_id || run_id.split('@').next() == Some(pattern) {
+        return true;
+    }
+    (pattern.contains('*') || pattern.contains('?')) && glob(pattern.as_bytes(), run_id.as_bytes())
+}
+
+fn glob(p: &[u8], s: &[u8]) -> bool {
+    // Iterative wildcard matching with backtracking to the last `*`.
+    let (mut pi, mut si, mut star, mut mark) = (0, 0, None, 0);
+    while si < s.len() {
+        if pi < p.len() && (p[pi] == b'?' || p[pi] == s[si]) {
+            pi += 1;
+            si += 1;
+        } else if pi < p.len() && p[pi] == b'*' {
+            star = Some(pi);
+            mark = si;
+            pi += 1;
+        } else if let Some(st) = star {
+            pi = st + 1;
+            mark += 1;
+            si = mark;
+        } else {
+            return false;
+        }
+    }
+    while pi < p.len() && p[pi] == b'*' {
+        pi += 1;
+    }
+    pi == p.len()
+}
+
+fn map(v: Value) -> ParamMap {
+    match v {
+        Value::Object(o) => o.into_iter().collect(),
+        _ => ParamMap::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn glob_matches_like_a_shell() {
+        assert!(glob(b"toy/*/train2*", b"toy/seed1/sum/train2@abcd"));
+        assert!(!glob(b"toy/*/train3*", b"toy/seed1/sum/train2@abcd"));
+        assert!(glob(b"t?y*", b"toy"));
+        assert!(matches_run_id("toy/seed1/babble16", "toy/seed1/babble16@0123abcd"));
+    }
+}

@@ -1,0 +1,399 @@
+//! Stage keys: what decides that a cached stage output is still the right one.
+//!
+//! A [`StageKey`] is blake3 over the canonical encoding of a [`KeyRecord`]. The record is
+//! written into every cache entry's `manifest.json`, so the key can be re-derived from it
+//! (a test checks the round trip) and [`compare`] can explain a cache miss field by field.
+//! The key decides freshness; `compare` only explains it (cargo's fingerprint habit).
+//!
+//! | input | in the key | why |
+//! |---|---|---|
+//! | `format` ([`KEY_FORMAT`]) | yes | bumped by hand when the key encoding or a stage's output layout changes |
+//! | stage kind (`babble`, `init`, `train`, `eval`, `report`) | yes | different computations |
+//! | resolved parameters (defaults filled in by the runner) | yes | a default that changes re-runs the stage, and `why` can name it |
+//! | floats | by their f64 bits | `0.1` and `0.1000000001` differ; no text formatting is involved |
+//! | keys of the input stages, in order | yes | a changed upstream stage changes every stage below it |
+//! | code fingerprints of the stage's components (`crate::fingerprint`) | yes, one per path prefix | editing `src/learn/arl.rs` re-runs ARL stages only |
+//! | `ARLPIPE_FINGERPRINT_OVERRIDE` (`prefix=value,…`) | replaces those fingerprints | tests fake a code change without editing sources |
+//! | pipeline name, method name, grid label, run id | **no** | renaming a method must not re-run it; equal stages of two pipelines share one entry |
+//! | file paths, mtimes, host, time, thread count, executor | **no** | a key names what is computed, not where or when |
+//! | the engine's own source (`src/pipeline`) | **no** | scheduling does not change results; bump `format` when it would |
+//!
+//! Integers and floats are distinct in the encoding (`2` ≠ `2.0`): runners resolve parameters
+//! into their typed configs and back, so a value always has one form.
+
+use crate::protocol::ParamMap;
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::fmt;
+
+/// Version of the key encoding and of the stage output layout; part of every key.
+pub const KEY_FORMAT: u32 = 1;
+
+/// Environment variable that replaces code fingerprints: `src/learn/arl.rs=x,src/sim=y`.
+pub const FINGERPRINT_OVERRIDE_ENV: &str = "ARLPIPE_FINGERPRINT_OVERRIDE";
+
+/// The identity of a stage's result: 32 bytes of blake3, shown as 64 hex digits.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct StageKey(pub [u8; 32]);
+
+impl StageKey {
+    /// The 64 hex digits.
+    pub fn hex(&self) -> String {
+        blake3::Hash::from_bytes(self.0).to_hex().to_string()
+    }
+    /// The first 8 hex digits, for run ids and messages.
+    pub fn short(&self) -> String {
+        self.hex()[..8].to_string()
+    }
+    /// Parses 64 hex digits.
+    pub fn from_hex(s: &str) -> Option<StageKey> {
+        blake3::Hash::from_hex(s).ok().map(|h| StageKey(*h.as_bytes()))
+    }
+}
+
+impl fmt::Debug for StageKey {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "StageKey({})", self.short())
+    }
+}
+
+impl fmt::Display for StageKey {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.hex())
+    }
+}
+
+/// One input of a stage as its key sees it.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct InputRef {
+    /// The input stage's kind.
+    pub kind: String,
+    /// The input stage's key (hex).
+    pub key: String,
+}
+
+/// Everything a stage key is computed from (the table at the top of this module).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct KeyRecord {
+    /// [`KEY_FORMAT`] when the record was made.
+    pub format: u32,
+    /// Stage kind: `babble`, `init`, `train`, `eval` or `report`.
+    pub kind: String,
+    /// Resolved parameters.
+    pub params: ParamMap,
+    /// Input stages, in the order the stage receives them.
+    pub inputs: Vec<InputRef>,
+    /// Code component (a source path prefix) → fingerprint.
+    pub code: BTreeMap<String, String>,
+}
+
+impl KeyRecord {
+    /// The key: blake3 of the canonical encoding.
+    pub fn key(&self) -> StageKey {
+        let mut h = blake3::Hasher::new();
+        h.update(b"arlpipe-stage-key\0");
+        h.update(&self.format.to_le_bytes());
+        put_str(&mut h, &self.kind);
+        put_map(&mut h, &self.params);
+        h.update(&(self.inputs.len() as u64).to_le_bytes());
+        for i in &self.inputs {
+            put_str(&mut h, &i.kind);
+            put_str(&mut h, &i.key);
+        }
+        h.update(&(self.code.len() as u64).to_le_bytes());
+        for (c, f) in &self.code {
+            put_str(&mut h, c);
+            put_str(&mut h, f);
+        }
+        StageKey(*h.finalize().as_bytes())
+    }
+}
+
+fn put_str(h: &mut blake3::Hasher, s: &str) {
+    h.update(&(s.len() as u64).to_le_bytes());
+    h.update(s.as_bytes());
+}
+
+fn put_map(h: &mut blake3::Hasher, m: &ParamMap) {
+    h.update(b"o");
+    h.update(&(m.len() as u64).to_le_bytes());
+    for (k, v) in m {
+        put_str(h, k);
+        put_value(h, v);
+    }
+}
+
+/// Canonical, self-delimiting encoding of a JSON value: a type tag, lengths before contents,
+/// object keys in sorted order, integers as i64/u64 and floats by their f64 bits.
+fn put_value(h: &mut blake3::Hasher, v: &Value) {
+    match v {
+        Value::Null => {
+            h.update(b"n");
+        }
+        Value::Bool(b) => {
+            h.update(if *b { b"t" } else { b"f" });
+        }
+        Value::Number(n) => {
+            if let Some(i) = n.as_i64() {
+                h.update(b"i");
+                h.update(&i.to_le_bytes());
+            } else if let Some(u) = n.as_u64() {
+                h.update(b"u");
+                h.update(&u.to_le_bytes());
+            } else {
+                h.update(b"d");
+                h.update(&n.as_f64().unwrap_or(f64::NAN).to_bits().to_le_bytes());
+            }
+        }
+        Value::String(s) => {
+            h.update(b"s");
+            put_str(h, s);
+        }
+        Value::Array(a) => {
+            h.update(b"a");
+            h.update(&(a.len() as u64).to_le_bytes());
+            for x in a {
+                put_value(h, x);
+            }
+        }
+        Value::Object(o) => {
+            h.update(b"o");
+            h.update(&(o.len() as u64).to_le_bytes());
+            let mut keys: Vec<&String> = o.keys().collect();
+            keys.sort();
+            for k in keys {
+                put_str(h, k);
+                put_value(h, &o[k]);
+            }
+        }
+    }
+}
+
+/// Code fingerprints by component, with the override of [`FINGERPRINT_OVERRIDE_ENV`] applied
+/// and each component computed once.
+#[derive(Debug, Default)]
+pub struct Fingerprints {
+    overrides: BTreeMap<String, String>,
+    memo: std::sync::Mutex<BTreeMap<String, String>>,
+}
+
+impl Fingerprints {
+    /// Fingerprints of this build, with the overrides of the environment.
+    pub fn from_env() -> Fingerprints {
+        let mut overrides = BTreeMap::new();
+        if let Ok(s) = std::env::var(FINGERPRINT_OVERRIDE_ENV) {
+            for part in s.split(',').filter(|p| !p.is_empty()) {
+                if let Some((k, v)) = part.split_once('=') {
+                    overrides.insert(k.trim().to_string(), v.trim().to_string());
+                }
+            }
+        }
+        Fingerprints { overrides, memo: Default::default() }
+    }
+
+    /// The fingerprint of component `prefix` (a source path prefix).
+    pub fn get(&self, prefix: &str) -> String {
+        if let Some(v) = self.overrides.get(prefix) {
+            return format!("override:{v}");
+        }
+        let mut memo = self.memo.lock().unwrap_or_else(|p| p.into_inner());
+        memo.entry(prefix.to_string()).or_insert_with(|| crate::fingerprint::component(&[prefix])).clone()
+    }
+
+    /// The code map of a key record for these components.
+    pub fn code_map(&self, prefixes: &[&str]) -> BTreeMap<String, String> {
+        prefixes.iter().map(|p| (p.to_string(), self.get(p))).collect()
+    }
+}
+
+/// Why a stage is not taken from the cache: one human sentence each (cargo's `DirtyReason`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(tag = "reason", rename_all = "snake_case")]
+pub enum StaleReason {
+    /// No cached stage of this kind and place exists.
+    New,
+    /// A parameter differs from the closest cached stage (`path` like `method.chi`).
+    ParamChanged {
+        /// Dotted path of the parameter.
+        path: String,
+        /// Its value in the cached stage (`None`: absent there).
+        old: Option<Value>,
+        /// Its value now (`None`: absent now).
+        new: Option<Value>,
+    },
+    /// The fingerprint of a code component differs.
+    CodeChanged {
+        /// The component (a source path prefix, e.g. `src/learn/arl.rs`).
+        component: String,
+    },
+    /// An input stage's key differs (something upstream changed).
+    InputChanged {
+        /// The input's kind.
+        kind: String,
+        /// Short key of the cached stage's input.
+        old: String,
+        /// Short key of the input now.
+        new: String,
+    },
+    /// The key format changed ([`KEY_FORMAT`]).
+    FormatChanged {
+        /// The cached record's format.
+        old: u32,
+        /// The current format.
+        new: u32,
+    },
+    /// The cached entry failed its digest check and is recomputed.
+    Corrupt {
+        /// What did not match.
+        detail: String,
+    },
+    /// `--force` named it.
+    Forced,
+}
+
+fn show_opt(v: &Option<Value>) -> String {
+    match v {
+        None => "(absent)".into(),
+        Some(v) => super::spec::show_value(v),
+    }
+}
+
+impl fmt::Display for StaleReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StaleReason::New => f.write_str("new"),
+            StaleReason::ParamChanged { path, old, new } => {
+                write!(f, "params changed: {path} {} → {}", show_opt(old), show_opt(new))
+            }
+            StaleReason::CodeChanged { component } => write!(f, "code of {component} changed"),
+            StaleReason::InputChanged { kind, old, new } => write!(f, "input changed: {kind} {old} → {new}"),
+            StaleReason::FormatChanged { old, new } => write!(f, "key format changed: {old} → {new}"),
+            StaleReason::Corrupt { detail } => write!(f, "cached entry corrupt ({detail})"),
+            StaleReason::Forced => f.write_str("forced"),
+        }
+    }
+}
+
+/// Every difference between a cached record `old` and the record `new`, code first, then
+/// parameters (leaf by leaf), then inputs. Empty when the two have the same key.
+pub fn compare(old: &KeyRecord, new: &KeyRecord) -> Vec<StaleReason> {
+    let mut out = Vec::new();
+    if old.format != new.format {
+        out.push(StaleReason::FormatChanged { old: old.format, new: new.format });
+    }
+    let comps: std::collections::BTreeSet<&String> = old.code.keys().chain(new.code.keys()).collect();
+    for c in comps {
+        if old.code.get(c) != new.code.get(c) {
+            out.push(StaleReason::CodeChanged { component: c.clone() });
+        }
+    }
+    let old_p = Value::Object(old.params.clone().into_iter().collect());
+    let new_p = Value::Object(new.params.clone().into_iter().collect());
+    diff_values("", Some(&old_p), Some(&new_p), &mut out);
+    let n = old.inputs.len().max(new.inputs.len());
+    for i in 0..n {
+        let (o, nw) = (old.inputs.get(i), new.inputs.get(i));
+        if o != nw {
+            let kind = nw.or(o).map(|x| x.kind.clone()).unwrap_or_default();
+            let short = |x: Option<&InputRef>| x.map(|x| x.key.chars().take(8).collect()).unwrap_or_else(|| "(none)".into());
+            out.push(StaleReason::InputChanged { kind, old: short(o), new: short(nw) });
+        }
+    }
+    out
+}
+
+fn diff_values(path: &str, old: Option<&Value>, new: Option<&Value>, out: &mut Vec<StaleReason>) {
+    match (old, new) {
+        (Some(Value::Object(a)), Some(Value::Object(b))) => {
+            let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+            for k in keys {
+                let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                diff_values(&p, a.get(k), b.get(k), out);
+            }
+        }
+        (a, b) if !same_value(a, b) => out.push(StaleReason::ParamChanged {
+            path: path.to_string(),
+            old: a.cloned(),
+            new: b.cloned(),
+        }),
+        _ => {}
+    }
+}
+
+/// Equality as the key sees it (floats by bits, integers and floats distinct).
+fn same_value(a: Option<&Value>, b: Option<&Value>) -> bool {
+    match (a, b) {
+        (Some(x), Some(y)) => {
+            let enc = |v: &Value| {
+                let mut h = blake3::Hasher::new();
+                put_value(&mut h, v);
+                h.finalize()
+            };
+            enc(x) == enc(y)
+        }
+        (None, None) => true,
+        _ => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn record(chi: Value) -> KeyRecord {
+        let mut params = ParamMap::new();
+        params.insert("method".into(), json!({"chi": chi, "K": 324}));
+        params.insert("seed".into(), json!(1));
+        KeyRecord {
+            format: KEY_FORMAT,
+            kind: "train".into(),
+            params,
+            inputs: vec![InputRef { kind: "init".into(), key: "ab".repeat(32) }],
+            code: [("src/learn/arl.rs".to_string(), "f1".to_string())].into_iter().collect(),
+        }
+    }
+
+    #[test]
+    fn record_round_trips_through_json_to_the_same_key() {
+        let r = record(json!(0.1));
+        let text = serde_json::to_string_pretty(&r).unwrap();
+        let back: KeyRecord = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, r);
+        assert_eq!(back.key(), r.key());
+        assert_eq!(StageKey::from_hex(&r.key().hex()), Some(r.key()));
+    }
+
+    #[test]
+    fn every_key_input_changes_the_key() {
+        let base = record(json!(0.1));
+        let k = base.key();
+        assert_ne!(record(json!(0.2)).key(), k);
+        assert_ne!(record(json!(1)).key(), record(json!(1.0)).key(), "int and float are distinct");
+        let mut r = base.clone();
+        r.kind = "eval".into();
+        assert_ne!(r.key(), k);
+        let mut r = base.clone();
+        r.inputs[0].key = "cd".repeat(32);
+        assert_ne!(r.key(), k);
+        let mut r = base.clone();
+        r.code.insert("src/learn/arl.rs".into(), "f2".into());
+        assert_ne!(r.key(), k);
+        let mut r = base.clone();
+        r.format += 1;
+        assert_ne!(r.key(), k);
+    }
+
+    #[test]
+    fn compare_names_each_changed_field() {
+        let old = record(json!(0.1));
+        let mut new = record(json!(0.2));
+        new.code.insert("src/learn/arl.rs".into(), "f2".into());
+        let reasons = compare(&old, &new);
+        assert_eq!(reasons.len(), 2);
+        assert_eq!(reasons[0].to_string(), "code of src/learn/arl.rs changed");
+        assert_eq!(reasons[1].to_string(), "params changed: method.chi 0.1 → 0.2");
+        assert!(compare(&old, &old).is_empty());
+    }
+}

@@ -1,0 +1,175 @@
+//! Per-key leases: the promise "I am computing this key", so two `arlpipe run`s (or cluster
+//! jobs) on one cache never compute a stage twice.
+//!
+//! A lease is the file `leases/<key>.lease`, created exclusively (`O_EXCL`), holding the
+//! holder's host, pid, Slurm job id and start time. Its mtime is the heartbeat: the holder
+//! touches it while it computes. A lease is stale, and may be taken over, when its holder is a
+//! process of this host that no longer runs, or its heartbeat is older than the time-to-live.
+//! Taking over renames the stale file away first, so of two processes that both saw it stale
+//! exactly one wins; a winner that finds it renamed a fresh lease puts it back.
+
+use super::key::StageKey;
+use super::store::{host_name, now_ms, pid_alive};
+use std::fs::OpenOptions;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, SystemTime};
+
+/// Who holds a lease.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct LeaseInfo {
+    /// Host name of the holder.
+    pub host: String,
+    /// Process id of the holder.
+    pub pid: u32,
+    /// Slurm job id of the holder, if any.
+    pub job_id: Option<String>,
+    /// When it was taken, ms since the Unix epoch.
+    pub started_unix_ms: u64,
+}
+
+/// What trying to take a lease found.
+#[derive(Debug)]
+pub enum Acquire {
+    /// The lease is ours until dropped.
+    Got(Lease),
+    /// Another live holder has it.
+    Held(Option<LeaseInfo>),
+}
+
+/// A held lease; dropping it releases it.
+#[derive(Debug)]
+pub struct Lease {
+    path: PathBuf,
+}
+
+impl Lease {
+    /// Touches the lease file (the heartbeat).
+    pub fn heartbeat(&self) {
+        touch(&self.path);
+    }
+    /// The lease file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for Lease {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// Touches `path` (sets its mtime to now).
+pub fn touch(path: &Path) {
+    if let Ok(f) = OpenOptions::new().append(true).open(path) {
+        let _ = f.set_modified(SystemTime::now());
+    }
+}
+
+/// The lease file of `key` in `dir`.
+pub fn lease_path(dir: &Path, key: &StageKey) -> PathBuf {
+    dir.join(format!("{}.lease", key.hex()))
+}
+
+fn read_info(path: &Path) -> Option<LeaseInfo> {
+    serde_json::from_slice(&std::fs::read(path).ok()?).ok()
+}
+
+/// Whether the lease at `path` is stale under `ttl` (its holder is gone or silent).
+/// A lease that vanished counts as stale (free).
+pub fn is_stale(path: &Path, ttl: Duration) -> bool {
+    let Ok(meta) = std::fs::metadata(path) else { return true };
+    if let Some(info) = read_info(path) {
+        if info.host == host_name() && !pid_alive(info.pid) {
+            return true;
+        }
+    }
+    let age = meta.modified().ok().and_then(|m| SystemTime::now().duration_since(m).ok()).unwrap_or_default();
+    age > ttl
+}
+
+/// Who holds the lease of `key`, if it is held and not stale.
+pub fn holder(dir: &Path, key: &StageKey, ttl: Duration) -> Option<LeaseInfo> {
+    let path = lease_path(dir, key);
+    if !path.exists() || is_stale(&path, ttl) {
+        return None;
+    }
+    Some(read_info(&path).unwrap_or(LeaseInfo { host: "?".into(), pid: 0, job_id: None, started_unix_ms: 0 }))
+}
+
+/// Tries to take the lease of `key`, taking over a stale one.
+pub fn acquire(dir: &Path, key: &StageKey, ttl: Duration) -> std::io::Result<Acquire> {
+    let path = lease_path(dir, key);
+    for _ in 0..3 {
+        match OpenOptions::new().write(true).create_new(true).open(&path) {
+            Ok(mut f) => {
+                let info = LeaseInfo {
+                    host: host_name(),
+                    pid: std::process::id(),
+                    job_id: std::env::var("SLURM_JOB_ID").ok(),
+                    started_unix_ms: now_ms(),
+                };
+                f.write_all(&serde_json::to_vec(&info).unwrap_or_default())?;
+                return Ok(Acquire::Got(Lease { path }));
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                if !is_stale(&path, ttl) {
+                    return Ok(Acquire::Held(read_info(&path)));
+                }
+                let aside = dir.join(format!("{}.stale.{}", key.hex(), std::process::id()));
+                if std::fs::rename(&path, &aside).is_ok() {
+                    if is_stale(&aside, ttl) {
+                        let _ = std::fs::remove_file(&aside);
+                    } else {
+                        // We moved a lease someone took in the meantime: put it back.
+                        let _ = std::fs::hard_link(&aside, &path);
+                        let _ = std::fs::remove_file(&aside);
+                        return Ok(Acquire::Held(read_info(&path)));
+                    }
+                }
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(Acquire::Held(read_info(&path)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn second_acquire_is_refused_until_the_first_is_dropped() {
+        let dir = tempfile::tempdir().unwrap();
+        let key = StageKey([3; 32]);
+        let ttl = Duration::from_secs(30);
+        let first = acquire(dir.path(), &key, ttl).unwrap();
+        assert!(matches!(first, Acquire::Got(_)));
+        assert!(matches!(acquire(dir.path(), &key, ttl).unwrap(), Acquire::Held(Some(_))));
+        assert!(holder(dir.path(), &key, ttl).is_some());
+        drop(first);
+        assert!(holder(dir.path(), &key, ttl).is_none());
+        assert!(matches!(acquire(dir.path(), &key, ttl).unwrap(), Acquire::Got(_)));
+    }
+
+    #[test]
+    fn lease_of_a_dead_process_or_silent_holder_is_taken_over() {
+        let dir = tempfile::tempdir().unwrap();
+        let key = StageKey([4; 32]);
+        let path = lease_path(dir.path(), &key);
+        // A pid that cannot be running (beyond pid_max).
+        let dead = LeaseInfo { host: host_name(), pid: 4_194_305, job_id: None, started_unix_ms: 0 };
+        std::fs::write(&path, serde_json::to_vec(&dead).unwrap()).unwrap();
+        assert!(matches!(acquire(dir.path(), &key, Duration::from_secs(3600)).unwrap(), Acquire::Got(_)));
+        // A live holder on another host, silent for longer than the ttl.
+        let key2 = StageKey([5; 32]);
+        let path2 = lease_path(dir.path(), &key2);
+        let other = LeaseInfo { host: "elsewhere".into(), pid: 1, job_id: None, started_unix_ms: 0 };
+        std::fs::write(&path2, serde_json::to_vec(&other).unwrap()).unwrap();
+        assert!(matches!(acquire(dir.path(), &key2, Duration::from_secs(3600)).unwrap(), Acquire::Held(_)));
+        let old = SystemTime::now() - Duration::from_secs(120);
+        std::fs::OpenOptions::new().append(true).open(&path2).unwrap().set_modified(old).unwrap();
+        assert!(matches!(acquire(dir.path(), &key2, Duration::from_secs(60)).unwrap(), Acquire::Got(_)));
+    }
+}

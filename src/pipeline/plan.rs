@@ -1,0 +1,122 @@
+//! What a run would do: each stage cached, to run (with its [`StaleReason`]s), running
+//! elsewhere (a live lease), or a report; and the field-by-field explanation of a miss
+//! against the closest cached stage.
+
+use super::graph::{Graph, NodeKind};
+use super::key::{KeyRecord, StaleReason, compare};
+use super::lease::{self, LeaseInfo};
+use super::store::{Manifest, Presence, Store};
+use std::collections::{BTreeSet, HashMap};
+use std::time::Duration;
+
+/// The state of one stage before a run.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StageState {
+    /// Published in the cache.
+    Cached,
+    /// Must be computed, for these reasons (empty when reasons were not asked for).
+    ToRun(Vec<StaleReason>),
+    /// Another process holds its lease.
+    Running(LeaseInfo),
+    /// A report stage (rendered by `arlpipe report`, issue 5).
+    Report,
+}
+
+impl StageState {
+    /// `cached`, `to run`, `running` or `report`.
+    pub fn label(&self) -> &'static str {
+        match self {
+            StageState::Cached => "cached",
+            StageState::ToRun(_) => "to run",
+            StageState::Running(_) => "running",
+            StageState::Report => "report",
+        }
+    }
+}
+
+/// How [`classify`] looks at the cache.
+#[derive(Debug, Clone)]
+pub struct PlanOptions {
+    /// Check every cached entry's digests (a corrupt one is to run); else only its presence.
+    pub verify: bool,
+    /// Compute the reasons of stages to run (reads every manifest of the cache).
+    pub reasons: bool,
+    /// Stages to run even when cached.
+    pub force: BTreeSet<usize>,
+    /// Lease time-to-live.
+    pub lease_ttl: Duration,
+}
+
+/// The state of every stage of `graph` in `store`.
+pub fn classify(graph: &Graph, store: &Store, opts: &PlanOptions) -> Vec<StageState> {
+    use rayon::prelude::*;
+    let mut states: Vec<StageState> = graph
+        .stages
+        .par_iter()
+        .enumerate()
+        .map(|(i, s)| {
+            if s.node == NodeKind::Report {
+                return StageState::Report;
+            }
+            if opts.force.contains(&i) {
+                return StageState::ToRun(vec![StaleReason::Forced]);
+            }
+            match store.presence(&s.key) {
+                Presence::Present if !opts.verify => StageState::Cached,
+                Presence::Present => match store.verify(&s.key) {
+                    Ok(_) => StageState::Cached,
+                    Err(detail) => StageState::ToRun(vec![StaleReason::Corrupt { detail }]),
+                },
+                Presence::Missing => match lease::holder(&store.lease_dir(), &s.key, opts.lease_ttl) {
+                    Some(info) => StageState::Running(info),
+                    None => StageState::ToRun(Vec::new()),
+                },
+            }
+        })
+        .collect();
+    if opts.reasons {
+        let missing: Vec<usize> =
+            (0..states.len()).filter(|&i| matches!(&states[i], StageState::ToRun(r) if r.is_empty())).collect();
+        if !missing.is_empty() {
+            let index = CacheIndex::load(store);
+            for i in missing {
+                states[i] = StageState::ToRun(index.explain(&graph.stages[i].slot, &graph.stages[i].record).1);
+            }
+        }
+    }
+    states
+}
+
+/// The key records of a cache, by slot, to find the closest cached stage of a missing one.
+#[derive(Debug, Default)]
+pub struct CacheIndex {
+    by_slot: HashMap<String, Vec<Manifest>>,
+}
+
+impl CacheIndex {
+    /// Reads every manifest of `store`.
+    pub fn load(store: &Store) -> CacheIndex {
+        let mut by_slot: HashMap<String, Vec<Manifest>> = HashMap::new();
+        for m in store.manifests() {
+            by_slot.entry(m.slot.clone()).or_default().push(m);
+        }
+        CacheIndex { by_slot }
+    }
+
+    /// The cached stage at `slot` whose record differs least from `record`, and the
+    /// differences (`[New]` when the slot has no cached stage).
+    pub fn explain(&self, slot: &str, record: &KeyRecord) -> (Option<&Manifest>, Vec<StaleReason>) {
+        let best = self
+            .by_slot
+            .get(slot)
+            .into_iter()
+            .flatten()
+            .map(|m| (compare(&m.record, record), m))
+            .filter(|(d, _)| !d.is_empty())
+            .min_by_key(|(d, m)| (d.len(), m.key.clone()));
+        match best {
+            Some((d, m)) => (Some(m), d),
+            None => (None, vec![StaleReason::New]),
+        }
+    }
+}

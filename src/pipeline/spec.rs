@@ -1,0 +1,512 @@
+//! Pipeline files: the YAML a user writes, read in two phases (ripgrep's habit): serde parses
+//! it into raw types that keep every value's line and column ([`serde_saphyr::Spanned`]),
+//! then [`Pipeline::parse`] checks it into a [`Pipeline`] with grids expanded, so every later
+//! error can still point at the line that caused it.
+//!
+//! ```yaml
+//! name: ablation-chi
+//! benchmarks: [po]
+//! seeds: [1, 2]
+//! defaults: {tasks: 4, task_steps: 5000, eval_episodes: 25}
+//! bench: {po: {supersample: 2}}
+//! methods:
+//!   arl:
+//!     kind: arl
+//!     params: {chi: 0.1}
+//!     grid: {chi: [0.1, 0.2], C: [1000, 2500]}
+//!     zip: [[chi, C]]            # optional: these axes advance together
+//!     exclude: [{chi: 0.2, C: 1000}]
+//! reports:
+//!   - {kind: pnm_table, group_by: [benchmark, chi]}
+//! ```
+//!
+//! serde-saphyr is the YAML crate: maintained, pure Rust, and it reports line and column for
+//! syntax, type and unknown-field errors (serde_yaml is deprecated).
+
+use super::PipelineError;
+use crate::protocol::ParamMap;
+use serde::Deserialize;
+use serde_json::Value;
+use serde_saphyr::Spanned;
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+/// Report kinds a pipeline may name (rendered by `crate::report`, issue 5).
+pub const REPORT_KINDS: &[&str] = &["pnm_table", "summary_table", "curves", "centroids", "td_samples"];
+
+/// Axes every report may group by besides the methods' parameter names.
+pub const REPORT_AXES: &[&str] = &["benchmark", "seed", "method", "task"];
+
+/// A position in the pipeline file (1-based; 0 when unknown).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Loc {
+    /// Line.
+    pub line: u64,
+    /// Column.
+    pub column: u64,
+}
+
+impl<T> From<&Spanned<T>> for Loc {
+    fn from(s: &Spanned<T>) -> Self {
+        Loc { line: s.referenced.line(), column: s.referenced.column() }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPipeline {
+    name: Spanned<String>,
+    benchmarks: Spanned<Vec<Spanned<String>>>,
+    seeds: Spanned<Vec<Spanned<u64>>>,
+    #[serde(default)]
+    defaults: Option<Spanned<RawDefaults>>,
+    #[serde(default)]
+    bench: BTreeMap<String, Spanned<BTreeMap<String, Value>>>,
+    methods: Spanned<BTreeMap<String, Spanned<RawMethod>>>,
+    #[serde(default)]
+    reports: Vec<Spanned<BTreeMap<String, Spanned<Value>>>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawDefaults {
+    tasks: Option<Spanned<u64>>,
+    task_steps: Option<Spanned<u64>>,
+    eval_episodes: Option<Spanned<u64>>,
+    babble_steps: Option<Spanned<u64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMethod {
+    kind: Spanned<String>,
+    #[serde(default)]
+    params: BTreeMap<String, Value>,
+    #[serde(default)]
+    grid: BTreeMap<String, Spanned<Vec<Value>>>,
+    #[serde(default)]
+    zip: Vec<Spanned<Vec<String>>>,
+    #[serde(default)]
+    exclude: Vec<Spanned<BTreeMap<String, Value>>>,
+}
+
+/// The run protocol's sizes shared by every method of a pipeline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Defaults {
+    /// Number of tasks N, trained one after the other (1..=64; default 4).
+    pub tasks: usize,
+    /// Environment steps T per task (≥ 1; default 5000).
+    pub task_steps: usize,
+    /// Greedy evaluation episodes E per (trained task, evaluated task) (≥ 1; default 25).
+    pub eval_episodes: usize,
+    /// Babbling steps for methods that babble and do not set `babble_steps` themselves.
+    pub babble_steps: Option<usize>,
+}
+
+/// One point of a method's grid: a method name, its kind and its (unresolved) parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodPoint {
+    /// The method's name in the pipeline (`arl`).
+    pub method: String,
+    /// The name with the grid values of this point (`arl[chi=0.2]`), for run ids.
+    pub label: String,
+    /// The method kind the runner knows (`arl`, `ddqn`, `toy_sum`).
+    pub kind: String,
+    /// `params` merged with this point's grid values.
+    pub params: ParamMap,
+    /// This point's grid values alone.
+    pub grid: ParamMap,
+    /// Where the method is defined.
+    pub at: Loc,
+}
+
+/// What a report reads: the evaluations of a method, or another report's output.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ReportInput {
+    /// Every eval stage of the method of this name (all its grid points).
+    Method(String),
+    /// The report of this name.
+    Report(String),
+}
+
+/// A report stage as declared; `crate::report` renders it (issue 5).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportSpec {
+    /// Unique name (default: its kind).
+    pub name: String,
+    /// One of [`REPORT_KINDS`].
+    pub kind: String,
+    /// Every other key of the entry (`group_by`, `layout`, …), for the renderer.
+    pub params: ParamMap,
+    /// What it reads (default: every method).
+    pub inputs: Vec<ReportInput>,
+    /// Where it is declared.
+    pub at: Loc,
+}
+
+/// A checked pipeline: grids expanded, every name and size validated; reports ordered so a
+/// report comes after the reports it reads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pipeline {
+    /// The file it was read from, as the user named it (for error messages).
+    pub file: String,
+    /// The pipeline's name.
+    pub name: String,
+    /// Benchmarks with where each is named (a runner checks the name at plan time).
+    pub benchmarks: Vec<(String, Loc)>,
+    /// Seeds, each an independent repetition of every run.
+    pub seeds: Vec<u64>,
+    /// Protocol sizes.
+    pub defaults: Defaults,
+    /// Per-benchmark parameters (`bench: {po: {supersample: 2}}`), with where each is given.
+    pub bench_params: BTreeMap<String, (ParamMap, Loc)>,
+    /// Every method grid point, in method-name order.
+    pub methods: Vec<MethodPoint>,
+    /// Reports in dependency order.
+    pub reports: Vec<ReportSpec>,
+}
+
+fn spec_err(file: &str, at: Loc, message: impl Into<String>) -> PipelineError {
+    PipelineError::Spec { file: file.to_string(), line: at.line, column: at.column, message: message.into() }
+}
+
+/// Compact JSON of a value for labels and messages (`0.2`, `"fifo"`, `[1,2]`).
+pub fn show_value(v: &Value) -> String {
+    serde_json::to_string(v).unwrap_or_else(|_| "?".into())
+}
+
+fn values_equal(a: &Value, b: &Value) -> bool {
+    match (a.as_f64(), b.as_f64()) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+impl Pipeline {
+    /// Reads and checks the pipeline file at `path`.
+    pub fn load(path: &Path) -> Result<Pipeline, PipelineError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| PipelineError::ReadSpec { path: path.to_path_buf(), source })?;
+        Pipeline::parse(&path.display().to_string(), &text)
+    }
+
+    /// Parses and checks pipeline `text`; `file` names it in errors.
+    pub fn parse(file: &str, text: &str) -> Result<Pipeline, PipelineError> {
+        let raw: RawPipeline = serde_saphyr::from_str(text).map_err(|e| {
+            let at = e.location().map(|l| Loc { line: l.line(), column: l.column() }).unwrap_or_default();
+            let msg = e.without_snippet().to_string();
+            spec_err(file, at, first_line_without_location(&msg))
+        })?;
+        let err = |at: Loc, m: String| spec_err(file, at, m);
+
+        let name = raw.name.value.clone();
+        if name.trim().is_empty() {
+            return Err(err((&raw.name).into(), "`name` must not be empty".into()));
+        }
+        let mut benchmarks = Vec::new();
+        if raw.benchmarks.value.is_empty() {
+            return Err(err((&raw.benchmarks).into(), "`benchmarks` must list at least one benchmark".into()));
+        }
+        for b in &raw.benchmarks.value {
+            if benchmarks.iter().any(|(n, _)| n == &b.value) {
+                return Err(err(b.into(), format!("benchmark `{}` is listed twice", b.value)));
+            }
+            benchmarks.push((b.value.clone(), Loc::from(b)));
+        }
+        let mut seeds = Vec::new();
+        if raw.seeds.value.is_empty() {
+            return Err(err((&raw.seeds).into(), "`seeds` must list at least one seed".into()));
+        }
+        for s in &raw.seeds.value {
+            if seeds.contains(&s.value) {
+                return Err(err(s.into(), format!("seed {} is listed twice", s.value)));
+            }
+            seeds.push(s.value);
+        }
+        let defaults = check_defaults(file, raw.defaults.as_ref())?;
+        let mut bench_params = BTreeMap::new();
+        for (b, params) in &raw.bench {
+            if !benchmarks.iter().any(|(n, _)| n == b) {
+                let valid: Vec<&str> = benchmarks.iter().map(|(n, _)| n.as_str()).collect();
+                return Err(err(
+                    params.into(),
+                    format!("`bench.{b}` names a benchmark the pipeline does not run (valid: {})", valid.join(", ")),
+                ));
+            }
+            bench_params.insert(b.clone(), (params.value.clone().into_iter().collect(), Loc::from(params)));
+        }
+        if raw.methods.value.is_empty() {
+            return Err(err((&raw.methods).into(), "`methods` must define at least one method".into()));
+        }
+        let mut methods = Vec::new();
+        for (mname, m) in &raw.methods.value {
+            methods.extend(expand_method(file, mname, m)?);
+        }
+        let method_names: BTreeSet<String> = raw.methods.value.keys().cloned().collect();
+        let mut axes: BTreeSet<String> = REPORT_AXES.iter().map(|s| s.to_string()).collect();
+        for m in &methods {
+            axes.extend(m.params.keys().cloned());
+        }
+        let reports = check_reports(file, &raw.reports, &method_names, &axes)?;
+        Ok(Pipeline { file: file.to_string(), name, benchmarks, seeds, defaults, bench_params, methods, reports })
+    }
+}
+
+/// serde-saphyr's plain message ends with " at line L column C"; the location is printed
+/// in front instead, so the message stays one line.
+fn first_line_without_location(msg: &str) -> String {
+    let line = msg.lines().next().unwrap_or("invalid YAML").trim();
+    match line.rfind(" at line ") {
+        Some(i) => line[..i].to_string(),
+        None => line.to_string(),
+    }
+}
+
+fn check_defaults(file: &str, raw: Option<&Spanned<RawDefaults>>) -> Result<Defaults, PipelineError> {
+    let none = RawDefaults::default();
+    let d = raw.map(|s| &s.value).unwrap_or(&none);
+    let get = |f: &Option<Spanned<u64>>, name: &str, default: u64, min: u64, max: u64| match f {
+        None => Ok(default as usize),
+        Some(v) if v.value >= min && v.value <= max => Ok(v.value as usize),
+        Some(v) => Err(spec_err(
+            file,
+            v.into(),
+            format!("`defaults.{name}` = {} is out of range (valid: {min}..={max})", v.value),
+        )),
+    };
+    Ok(Defaults {
+        tasks: get(&d.tasks, "tasks", 4, 1, 64)?,
+        task_steps: get(&d.task_steps, "task_steps", 5000, 1, u32::MAX as u64)?,
+        eval_episodes: get(&d.eval_episodes, "eval_episodes", 25, 1, 1_000_000)?,
+        babble_steps: match &d.babble_steps {
+            None => None,
+            Some(_) => Some(get(&d.babble_steps, "babble_steps", 0, 1, u32::MAX as u64)?),
+        },
+    })
+}
+
+/// Expands one method's grid: the product of its axes, where each `zip` group of axes
+/// advances together as one axis, minus the `exclude`d points.
+fn expand_method(file: &str, name: &str, m: &Spanned<RawMethod>) -> Result<Vec<MethodPoint>, PipelineError> {
+    let raw = &m.value;
+    let at = Loc::from(m);
+    let err = |at: Loc, msg: String| spec_err(file, at, format!("method `{name}`: {msg}"));
+    if raw.kind.value.trim().is_empty() {
+        return Err(err((&raw.kind).into(), "`kind` must not be empty".into()));
+    }
+    for (axis, values) in &raw.grid {
+        if values.value.is_empty() {
+            return Err(err(values.into(), format!("grid axis `{axis}` is empty (give at least one value)")));
+        }
+    }
+    // Dimensions: a zip group (several axes of one length) or a lone axis.
+    let mut zipped: BTreeMap<&str, usize> = BTreeMap::new();
+    let mut dims: Vec<Vec<&str>> = Vec::new();
+    for (gi, group) in raw.zip.iter().enumerate() {
+        let gat = Loc::from(group);
+        if group.value.len() < 2 {
+            return Err(err(gat, "a `zip` group names at least two grid axes".into()));
+        }
+        let mut len = None;
+        for axis in &group.value {
+            let Some(values) = raw.grid.get(axis) else {
+                let valid: Vec<&str> = raw.grid.keys().map(String::as_str).collect();
+                return Err(err(gat, format!("`zip` names `{axis}`, which is not a grid axis (valid: {})", valid.join(", "))));
+            };
+            if zipped.insert(axis, gi).is_some() {
+                return Err(err(gat, format!("grid axis `{axis}` is in two `zip` groups")));
+            }
+            match len {
+                None => len = Some(values.value.len()),
+                Some(l) if l != values.value.len() => {
+                    return Err(err(gat, format!("zipped axes must have equal lengths: `{axis}` has {}, the group's first has {l}", values.value.len())));
+                }
+                _ => {}
+            }
+        }
+        dims.push(group.value.iter().map(String::as_str).collect());
+    }
+    for axis in raw.grid.keys() {
+        if !zipped.contains_key(axis.as_str()) {
+            dims.push(vec![axis.as_str()]);
+        }
+    }
+    dims.sort();
+    let mut points: Vec<ParamMap> = vec![ParamMap::new()];
+    for dim in &dims {
+        let len = raw.grid[dim[0]].value.len();
+        let mut next = Vec::with_capacity(points.len() * len);
+        for p in &points {
+            for i in 0..len {
+                let mut q = p.clone();
+                for axis in dim {
+                    q.insert(axis.to_string(), raw.grid[*axis].value[i].clone());
+                }
+                next.push(q);
+            }
+        }
+        points = next;
+    }
+    for ex in &raw.exclude {
+        for axis in ex.value.keys() {
+            if !raw.grid.contains_key(axis) {
+                let valid: Vec<&str> = raw.grid.keys().map(String::as_str).collect();
+                return Err(err(ex.into(), format!("`exclude` names `{axis}`, which is not a grid axis (valid: {})", valid.join(", "))));
+            }
+        }
+        points.retain(|p| !ex.value.iter().all(|(k, v)| p.get(k).is_some_and(|pv| values_equal(pv, v))));
+    }
+    if points.is_empty() {
+        return Err(err(at, "`exclude` removes every grid point: the grid is empty".into()));
+    }
+    Ok(points
+        .into_iter()
+        .map(|grid| {
+            let mut params: ParamMap = raw.params.clone().into_iter().collect();
+            params.extend(grid.clone());
+            let label = if grid.is_empty() {
+                name.to_string()
+            } else {
+                let parts: Vec<String> = grid.iter().map(|(k, v)| format!("{k}={}", show_value(v))).collect();
+                format!("{name}[{}]", parts.join(","))
+            };
+            MethodPoint { method: name.to_string(), label, kind: raw.kind.value.clone(), params, grid, at }
+        })
+        .collect())
+}
+
+fn check_reports(
+    file: &str,
+    raw: &[Spanned<BTreeMap<String, Spanned<Value>>>],
+    methods: &BTreeSet<String>,
+    axes: &BTreeSet<String>,
+) -> Result<Vec<ReportSpec>, PipelineError> {
+    let mut specs: Vec<ReportSpec> = Vec::new();
+    let mut raw_inputs: Vec<Vec<(String, Loc)>> = Vec::new();
+    for entry in raw {
+        let at = Loc::from(entry);
+        let e = |at: Loc, m: String| spec_err(file, at, format!("report: {m}"));
+        let kind = match entry.value.get("kind") {
+            None => return Err(e(at, format!("missing `kind` (valid: {})", REPORT_KINDS.join(", ")))),
+            Some(k) => match k.value.as_str() {
+                Some(s) if REPORT_KINDS.contains(&s) => s.to_string(),
+                _ => {
+                    return Err(e(k.into(), format!("unknown kind {} (valid: {})", show_value(&k.value), REPORT_KINDS.join(", "))));
+                }
+            },
+        };
+        let name = match entry.value.get("name") {
+            None => kind.clone(),
+            Some(n) => match n.value.as_str() {
+                Some(s) if !s.is_empty() => s.to_string(),
+                _ => return Err(e(n.into(), "`name` must be a non-empty string".into())),
+            },
+        };
+        if specs.iter().any(|s| s.name == name) {
+            return Err(e(at, format!("two reports are named `{name}` (give each a distinct `name`)")));
+        }
+        let mut inputs = Vec::new();
+        if let Some(list) = entry.value.get("inputs") {
+            let Some(items) = list.value.as_array() else {
+                return Err(e(list.into(), "`inputs` must be a list of method or report names".into()));
+            };
+            for item in items {
+                let Some(s) = item.as_str() else {
+                    return Err(e(list.into(), format!("`inputs` entry {} is not a name", show_value(item))));
+                };
+                inputs.push((s.to_string(), Loc::from(list)));
+            }
+        }
+        if let Some(g) = entry.value.get("group_by") {
+            let Some(items) = g.value.as_array() else {
+                return Err(e(g.into(), "`group_by` must be a list of axes".into()));
+            };
+            for item in items {
+                match item.as_str() {
+                    Some(s) if axes.contains(s) => {}
+                    _ => {
+                        let valid: Vec<&str> = axes.iter().map(String::as_str).collect();
+                        return Err(e(g.into(), format!("`group_by` axis {} is unknown (valid: {})", show_value(item), valid.join(", "))));
+                    }
+                }
+            }
+        }
+        let params: ParamMap = entry
+            .value
+            .iter()
+            .filter(|(k, _)| !matches!(k.as_str(), "kind" | "name" | "inputs"))
+            .map(|(k, v)| (k.clone(), v.value.clone()))
+            .collect();
+        specs.push(ReportSpec { name, kind, params, inputs: Vec::new(), at });
+        raw_inputs.push(inputs);
+    }
+    // Resolve names: a method name first, then a report name.
+    for (i, inputs) in raw_inputs.iter().enumerate() {
+        let mut resolved = Vec::new();
+        for (n, at) in inputs {
+            if methods.contains(n) {
+                resolved.push(ReportInput::Method(n.clone()));
+            } else if specs.iter().any(|s| &s.name == n) {
+                resolved.push(ReportInput::Report(n.clone()));
+            } else {
+                let mut valid: Vec<&str> = methods.iter().map(String::as_str).collect();
+                valid.extend(specs.iter().map(|s| s.name.as_str()));
+                return Err(spec_err(
+                    file,
+                    *at,
+                    format!("report `{}`: input `{n}` is neither a method nor a report (valid: {})", specs[i].name, valid.join(", ")),
+                ));
+            }
+        }
+        if resolved.is_empty() {
+            resolved = methods.iter().map(|m| ReportInput::Method(m.clone())).collect();
+        }
+        specs[i].inputs = resolved;
+    }
+    order_reports(file, specs)
+}
+
+/// Orders reports so each comes after the reports it reads; a cycle is an error naming it.
+fn order_reports(file: &str, specs: Vec<ReportSpec>) -> Result<Vec<ReportSpec>, PipelineError> {
+    let index: BTreeMap<&str, usize> = specs.iter().enumerate().map(|(i, s)| (s.name.as_str(), i)).collect();
+    // 0 = unvisited, 1 = on the stack, 2 = done.
+    let mut state = vec![0u8; specs.len()];
+    let mut order = Vec::new();
+    fn visit(
+        i: usize,
+        specs: &[ReportSpec],
+        index: &BTreeMap<&str, usize>,
+        state: &mut [u8],
+        stack: &mut Vec<usize>,
+        order: &mut Vec<usize>,
+    ) -> Result<(), Vec<usize>> {
+        if state[i] == 2 {
+            return Ok(());
+        }
+        if state[i] == 1 {
+            let from = stack.iter().position(|&s| s == i).unwrap_or(0);
+            let mut cycle = stack[from..].to_vec();
+            cycle.push(i);
+            return Err(cycle);
+        }
+        state[i] = 1;
+        stack.push(i);
+        for input in &specs[i].inputs {
+            if let ReportInput::Report(n) = input {
+                visit(index[n.as_str()], specs, index, state, stack, order)?;
+            }
+        }
+        stack.pop();
+        state[i] = 2;
+        order.push(i);
+        Ok(())
+    }
+    for i in 0..specs.len() {
+        if let Err(cycle) = visit(i, &specs, &index, &mut state, &mut Vec::new(), &mut order) {
+            let names: Vec<&str> = cycle.iter().map(|&c| specs[c].name.as_str()).collect();
+            return Err(spec_err(file, specs[cycle[0]].at, format!("reports form a cycle: {}", names.join(" → "))));
+        }
+    }
+    let mut slots: Vec<Option<ReportSpec>> = specs.into_iter().map(Some).collect();
+    Ok(order.into_iter().filter_map(|i| slots[i].take()).collect())
+}

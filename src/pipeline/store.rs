@@ -1,0 +1,354 @@
+//! The content-addressed cache (design.md, "Keys and the cache").
+//!
+//! ```text
+//! cache/
+//!   objects/ab/abcdef…/     one published stage: its output files + manifest.json
+//!   tmp/<key>.<host>.<pid>.<n>/   a stage being computed (same file system, renamed into place)
+//!   leases/<key>.lease      who computes a key right now (see `lease.rs`)
+//!   trash/                  corrupt entries moved aside before they are recomputed
+//!   pins/*.txt              keys (one per line) `arlpipe gc` keeps besides the pipelines named
+//! ```
+//!
+//! A stage writes into a fresh temp dir; the engine then hashes every output, writes
+//! `manifest.json` last and renames the whole directory into `objects/` in one step, so a
+//! crash at any moment leaves either no entry or a complete one. Reading an entry checks the
+//! blake3 digest of every output against the manifest ([`Store::verify`]); a mismatch is
+//! reported and the entry recomputed. Writes are not fsync'ed: the design protects against a
+//! killed process, not against a power cut.
+
+use super::key::{KeyRecord, StageKey};
+use super::PipelineError;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Digest of one output file of a stage.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct OutputDigest {
+    /// Path relative to the entry, `/`-separated.
+    pub path: String,
+    /// Size in bytes.
+    pub bytes: u64,
+    /// blake3 of the content, hex.
+    pub blake3: String,
+}
+
+/// When and how long a stage ran.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Timing {
+    /// Start, milliseconds since the Unix epoch.
+    pub started_unix_ms: u64,
+    /// Wall-clock seconds of the computation (without publishing).
+    pub seconds: f64,
+}
+
+/// The `manifest.json` of a cache entry: what was computed, from what, by whom.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    /// The stage key (hex); equals `record.key()`.
+    pub key: String,
+    /// Human-readable run id when it was computed (not part of the key).
+    pub run_id: String,
+    /// Where the stage sits (kind, benchmark, seed, method, task), to find the closest
+    /// cached stage when explaining a miss (not part of the key).
+    pub slot: String,
+    /// Everything the key was computed from.
+    pub record: KeyRecord,
+    /// Every output file with its digest, in path order.
+    pub outputs: Vec<OutputDigest>,
+    /// Timing of the computation.
+    pub timing: Timing,
+    /// Host that computed it.
+    pub host: String,
+    /// Process id that computed it.
+    pub pid: u32,
+    /// arlpipe version that computed it.
+    pub version: String,
+}
+
+/// The state of one key in the store, as a cheap look-up sees it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Presence {
+    /// A published entry (not yet verified).
+    Present,
+    /// Nothing published.
+    Missing,
+}
+
+/// The cache rooted at one directory.
+#[derive(Debug, Clone)]
+pub struct Store {
+    root: PathBuf,
+}
+
+static NONCE: AtomicU64 = AtomicU64::new(0);
+
+/// This machine's host name (for leases, temp dirs and manifests).
+pub fn host_name() -> String {
+    static HOST: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    HOST.get_or_init(read_host_name).clone()
+}
+
+fn read_host_name() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .or_else(|_| std::fs::read_to_string("/etc/hostname"))
+        .map(|s| s.trim().to_string())
+        .ok()
+        .filter(|s| !s.is_empty())
+        .or_else(|| std::env::var("HOSTNAME").ok())
+        .unwrap_or_else(|| "localhost".into())
+}
+
+/// True when process `pid` runs on this host (Linux `/proc`; elsewhere assumed alive, so
+/// only the heartbeat timeout frees its leases).
+pub fn pid_alive(pid: u32) -> bool {
+    if !Path::new("/proc/self").exists() {
+        return true;
+    }
+    Path::new(&format!("/proc/{pid}")).exists()
+}
+
+/// Milliseconds since the Unix epoch.
+pub fn now_ms() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_millis() as u64)
+        .unwrap_or(0)
+}
+
+impl Store {
+    /// Opens (creating if needed) the cache at `root` and checks that it is writable.
+    pub fn open(root: &Path) -> Result<Store, PipelineError> {
+        let unusable = |source| PipelineError::CacheUnusable { path: root.to_path_buf(), source };
+        for sub in ["objects", "tmp", "leases", "trash"] {
+            std::fs::create_dir_all(root.join(sub)).map_err(unusable)?;
+        }
+        let probe = root.join("tmp").join(format!(".probe.{}.{}", std::process::id(), NONCE.fetch_add(1, Ordering::Relaxed)));
+        std::fs::write(&probe, b"ok").map_err(unusable)?;
+        let _ = std::fs::remove_file(&probe);
+        Ok(Store { root: root.to_path_buf() })
+    }
+
+    /// The cache root.
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    /// Where the entry of `key` is (or would be) published.
+    pub fn object_dir(&self, key: &StageKey) -> PathBuf {
+        let hex = key.hex();
+        self.root.join("objects").join(&hex[..2]).join(hex)
+    }
+
+    /// The directory of lease files.
+    pub fn lease_dir(&self) -> PathBuf {
+        self.root.join("leases")
+    }
+
+    /// Whether an entry is published (its manifest exists); no digest check.
+    pub fn presence(&self, key: &StageKey) -> Presence {
+        if self.object_dir(key).join("manifest.json").is_file() { Presence::Present } else { Presence::Missing }
+    }
+
+    /// Reads the manifest of `key`, if published.
+    pub fn manifest(&self, key: &StageKey) -> Result<Option<Manifest>, String> {
+        read_manifest(&self.object_dir(key).join("manifest.json"))
+    }
+
+    /// Checks a published entry: the manifest parses, names this key, re-hashes to it, and
+    /// every output file has its recorded size and digest. `Err` says what is wrong.
+    pub fn verify(&self, key: &StageKey) -> Result<Manifest, String> {
+        let dir = self.object_dir(key);
+        let m = self.manifest(key)?.ok_or_else(|| "manifest.json missing".to_string())?;
+        if m.key != key.hex() || m.record.key() != *key {
+            return Err("manifest does not match its key".into());
+        }
+        for o in &m.outputs {
+            let p = dir.join(&o.path);
+            let bytes = std::fs::read(&p).map_err(|e| format!("{}: {e}", o.path))?;
+            if bytes.len() as u64 != o.bytes {
+                return Err(format!("{}: {} bytes, manifest says {}", o.path, bytes.len(), o.bytes));
+            }
+            if blake3::hash(&bytes).to_hex().as_str() != o.blake3 {
+                return Err(format!("{}: digest mismatch", o.path));
+            }
+        }
+        Ok(m)
+    }
+
+    /// A fresh, empty temp directory for computing `key`, on the cache's file system.
+    pub fn staging(&self, key: &StageKey) -> Result<PathBuf, PipelineError> {
+        let dir = self.root.join("tmp").join(format!(
+            "{}.{}.{}.{}",
+            key.hex(),
+            host_name(),
+            std::process::id(),
+            NONCE.fetch_add(1, Ordering::Relaxed)
+        ));
+        std::fs::create_dir_all(&dir).map_err(|e| PipelineError::io("create", &dir, e))?;
+        Ok(dir)
+    }
+
+    /// Publishes `staging` as the entry of `key`: hashes its files, writes `manifest.json`
+    /// last and renames the directory into place. An existing entry is replaced only when
+    /// `replace` is set or it fails verification; otherwise the staging dir is dropped
+    /// (another process published the same key first). On error nothing is left behind.
+    pub fn publish(&self, key: &StageKey, staging: &Path, mut manifest: Manifest, replace: bool) -> Result<(), PipelineError> {
+        let result = (|| {
+            manifest.outputs = digest_tree(staging)?;
+            manifest.key = key.hex();
+            let text = serde_json::to_vec_pretty(&manifest).map_err(|e| PipelineError::io("encode", staging, e.into()))?;
+            if let Ok(flag) = std::env::var(DISK_FULL_ENV) {
+                if flag == "1" {
+                    return Err(PipelineError::io(
+                        "write",
+                        staging.join("manifest.json"),
+                        std::io::Error::new(std::io::ErrorKind::StorageFull, "No space left on device (simulated)"),
+                    ));
+                }
+            }
+            let mpath = staging.join("manifest.json");
+            std::fs::write(&mpath, text).map_err(|e| PipelineError::io("write", &mpath, e))?;
+            let dest = self.object_dir(key);
+            let parent = dest.parent().unwrap_or(&self.root);
+            std::fs::create_dir_all(parent).map_err(|e| PipelineError::io("create", parent, e))?;
+            if dest.exists() {
+                if !replace && self.verify(key).is_ok() {
+                    let _ = std::fs::remove_dir_all(staging);
+                    return Ok(());
+                }
+                self.quarantine(key)?;
+            }
+            match std::fs::rename(staging, &dest) {
+                Ok(()) => Ok(()),
+                // Someone published between our check and the rename: theirs is as good.
+                Err(_) if self.verify(key).is_ok() => {
+                    let _ = std::fs::remove_dir_all(staging);
+                    Ok(())
+                }
+                Err(e) => Err(PipelineError::io("rename", staging, e)),
+            }
+        })();
+        if result.is_err() {
+            let _ = std::fs::remove_dir_all(staging);
+        }
+        result
+    }
+
+    /// Moves the entry of `key` out of `objects/` into `trash/` (a corrupt or replaced entry).
+    pub fn quarantine(&self, key: &StageKey) -> Result<(), PipelineError> {
+        let dir = self.object_dir(key);
+        let to = self.root.join("trash").join(format!("{}.{}.{}", key.hex(), std::process::id(), NONCE.fetch_add(1, Ordering::Relaxed)));
+        match std::fs::rename(&dir, &to) {
+            Ok(()) => {
+                let _ = std::fs::remove_dir_all(&to);
+                Ok(())
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+            Err(e) => Err(PipelineError::io("move aside", &dir, e)),
+        }
+    }
+
+    /// Removes temp dirs and trash left by processes of this host that no longer run
+    /// (a killed `arlpipe run`). Returns how many were removed.
+    pub fn clean_stale_temps(&self) -> usize {
+        let host = host_name();
+        let mut removed = 0;
+        for sub in ["tmp", "trash"] {
+            let Ok(entries) = std::fs::read_dir(self.root.join(sub)) else { continue };
+            for e in entries.flatten() {
+                let name = e.file_name().to_string_lossy().to_string();
+                let parts: Vec<&str> = name.split('.').collect();
+                let dead = match sub {
+                    // <key>.<host>.<pid>.<n>; host names may contain dots.
+                    "tmp" if parts.len() >= 4 => {
+                        let pid = parts[parts.len() - 2].parse::<u32>().ok();
+                        let h = parts[1..parts.len() - 2].join(".");
+                        h == host && pid.is_some_and(|p| !pid_alive(p))
+                    }
+                    "trash" if parts.len() == 3 => parts[1].parse::<u32>().is_ok_and(|p| !pid_alive(p)),
+                    _ => false,
+                };
+                if dead {
+                    let _ = std::fs::remove_dir_all(e.path());
+                    removed += 1;
+                }
+            }
+        }
+        removed
+    }
+
+    /// Every published entry's key (by directory name), in key order.
+    pub fn keys(&self) -> Vec<StageKey> {
+        let mut out = Vec::new();
+        let Ok(prefixes) = std::fs::read_dir(self.root.join("objects")) else { return out };
+        for p in prefixes.flatten() {
+            let Ok(entries) = std::fs::read_dir(p.path()) else { continue };
+            for e in entries.flatten() {
+                if let Some(k) = StageKey::from_hex(&e.file_name().to_string_lossy()) {
+                    out.push(k);
+                }
+            }
+        }
+        out.sort();
+        out
+    }
+
+    /// Every readable manifest of the store (unreadable ones are skipped), in key order.
+    pub fn manifests(&self) -> Vec<Manifest> {
+        use rayon::prelude::*;
+        let keys = self.keys();
+        keys.par_iter().filter_map(|k| self.manifest(k).ok().flatten()).collect()
+    }
+
+    /// Keys listed in `pins/*.txt` (one hex key per line; `#` starts a comment).
+    pub fn pinned(&self) -> Vec<StageKey> {
+        let mut out = Vec::new();
+        let Ok(entries) = std::fs::read_dir(self.root.join("pins")) else { return out };
+        for e in entries.flatten() {
+            if let Ok(text) = std::fs::read_to_string(e.path()) {
+                out.extend(text.lines().filter_map(|l| StageKey::from_hex(l.split('#').next().unwrap_or("").trim())));
+            }
+        }
+        out
+    }
+}
+
+/// Environment variable that makes publishing fail as on a full disk (`1`), for tests of
+/// the "nothing half-written" guarantee on machines where a small file system cannot be
+/// mounted.
+pub const DISK_FULL_ENV: &str = "ARLPIPE_TEST_DISK_FULL";
+
+fn read_manifest(path: &Path) -> Result<Option<Manifest>, String> {
+    match std::fs::read(path) {
+        Ok(bytes) => serde_json::from_slice(&bytes).map(Some).map_err(|e| format!("manifest.json unreadable: {e}")),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(format!("manifest.json: {e}")),
+    }
+}
+
+/// Digests of every file under `dir` (relative `/` paths, sorted).
+fn digest_tree(dir: &Path) -> Result<Vec<OutputDigest>, PipelineError> {
+    let mut files = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let entries = std::fs::read_dir(&d).map_err(|e| PipelineError::io("list", &d, e))?;
+        for e in entries {
+            let e = e.map_err(|e| PipelineError::io("list", &d, e))?;
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                files.push(p);
+            }
+        }
+    }
+    let mut out = Vec::with_capacity(files.len());
+    for p in files {
+        let bytes = std::fs::read(&p).map_err(|e| PipelineError::io("read", &p, e))?;
+        let rel = p.strip_prefix(dir).unwrap_or(&p).to_string_lossy().replace('\\', "/");
+        out.push(OutputDigest { path: rel, bytes: bytes.len() as u64, blake3: blake3::hash(&bytes).to_hex().to_string() });
+    }
+    out.sort_by(|a, b| a.path.cmp(&b.path));
+    Ok(out)
+}

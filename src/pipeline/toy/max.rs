@@ -1,0 +1,11 @@
+//! The toy learner `toy_max`: no babbling; keeps the largest `lr · task · draw` seen.
+
+/// The agent value before any task.
+pub fn init() -> f64 {
+    0.0
+}
+
+/// The agent value after training task `task` on `draws`.
+pub fn train(value: f64, lr: f64, task: usize, draws: &[f64]) -> f64 {
+    draws.iter().fold(value, |v, d| v.max(lr * task as f64 * d))
+}

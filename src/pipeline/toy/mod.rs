@@ -1,0 +1,195 @@
+//! `toy`: a cheap, deterministic benchmark with two toy learners, so the engine can be run
+//! and tested end to end without the simulator (every stage takes microseconds).
+//!
+//! - `babble` writes `babble.json`: `steps` uniform draws from the stage rng (and, with
+//!   `pad_bytes`, a zero-filled `pad.bin` of that size).
+//! - `init` writes `agent.json`: `toy_sum` starts from the mean of its babbling draws times
+//!   `lr`; `toy_max` from 0.
+//! - `train` reads its parent's `agent.json`, draws `task_steps` numbers, updates the value
+//!   (`sum.rs`, `max.rs`) and writes `agent.json` and `log.json`.
+//! - `eval` writes `returns.json`: `episodes` returns `value · task + noise`.
+//!
+//! Benchmark parameters: `work_ms` (sleep in every stage, for kill and concurrency tests),
+//! `fail_task` (the train stage of this task fails; 0 = none), `pad_bytes`.
+//! When the environment variable [`TOY_LOG_ENV`] names a file, every computed stage appends
+//! one line `<kind> <key>` to it, so tests can count executions across processes.
+
+mod max;
+mod sum;
+
+use crate::protocol::{ParamMap, StageError, StageInput, StageKind, StageRunner};
+use crate::rng::StageRng;
+use rand::Rng;
+use serde_json::{Value, json};
+use std::io::Write;
+use std::path::Path;
+
+/// Environment variable naming the file toy stages append their executions to.
+pub const TOY_LOG_ENV: &str = "ARLPIPE_TOY_LOG";
+
+/// The toy stage runner (benchmark `toy`, methods `toy_sum` and `toy_max`).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ToyRunner;
+
+const METHODS: &[&str] = &["toy_sum", "toy_max"];
+
+fn bad(name: &str, value: &Value, expected: &str) -> StageError {
+    format!("invalid parameter `{name}` = {}: {expected}", super::spec::show_value(value)).into()
+}
+
+/// Checks `params` against `(name, default, min, max, integer)` rows; returns them filled.
+fn resolve(what: &str, params: &ParamMap, rows: &[(&str, f64, f64, f64, bool)]) -> Result<ParamMap, StageError> {
+    for k in params.keys() {
+        if !rows.iter().any(|r| r.0 == k) {
+            let valid: Vec<&str> = rows.iter().map(|r| r.0).collect();
+            return Err(format!("unknown parameter `{k}` of {what} (valid: {})", valid.join(", ")).into());
+        }
+    }
+    let mut out = ParamMap::new();
+    for &(name, default, min, max, integer) in rows {
+        let v = params.get(name).cloned().unwrap_or_else(|| if integer { json!(default as u64) } else { json!(default) });
+        let range = format!("expected {} in {min}..={max}", if integer { "an integer" } else { "a number" });
+        let x = v.as_f64().ok_or_else(|| bad(name, &v, &range))?;
+        if !(min..=max).contains(&x) || (integer && v.as_u64().is_none()) {
+            return Err(bad(name, &v, &range));
+        }
+        out.insert(name.to_string(), if integer { json!(x as u64) } else { json!(x) });
+    }
+    Ok(out)
+}
+
+fn get_f64(p: &ParamMap, path: &[&str]) -> Result<f64, StageError> {
+    let mut v: Option<&Value> = p.get(path[0]);
+    for k in &path[1..] {
+        v = v.and_then(|x| x.get(k));
+    }
+    v.and_then(Value::as_f64).ok_or_else(|| format!("toy: parameter `{}` missing", path.join(".")).into())
+}
+
+fn read_json(dir: &Path, file: &str) -> Result<Value, StageError> {
+    let p = dir.join(file);
+    let bytes = std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+    Ok(serde_json::from_slice(&bytes)?)
+}
+
+fn write_json(dir: &Path, file: &str, v: &Value) -> Result<(), StageError> {
+    std::fs::write(dir.join(file), serde_json::to_vec(v)?)?;
+    Ok(())
+}
+
+fn draws(rng: &mut StageRng, n: usize) -> Vec<f64> {
+    (0..n).map(|_| rng.random::<f64>()).collect()
+}
+
+fn log_execution(kind: StageKind, out_dir: &Path) {
+    let Ok(path) = std::env::var(TOY_LOG_ENV) else { return };
+    let name = out_dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    let key: String = name.chars().take(64).collect();
+    if let Ok(mut f) = std::fs::OpenOptions::new().create(true).append(true).open(path) {
+        let _ = f.write_all(format!("{kind:?} {key}\n").to_lowercase().as_bytes());
+    }
+}
+
+impl StageRunner for ToyRunner {
+    fn resolve_method(&self, kind: &str, params: &ParamMap) -> Result<ParamMap, StageError> {
+        match kind {
+            "toy_sum" => resolve("method toy_sum", params, &[("lr", 0.1, 0.0, 10.0, false), ("babble_steps", 16.0, 1.0, 1e7, true)]),
+            "toy_max" => resolve("method toy_max", params, &[("lr", 0.5, 0.0, 10.0, false)]),
+            _ => Err(format!("unknown method kind `{kind}` for benchmark toy (valid: {})", METHODS.join(", ")).into()),
+        }
+    }
+
+    fn resolve_benchmark(&self, name: &str, params: &ParamMap) -> Result<ParamMap, StageError> {
+        if name != "toy" {
+            return Err(format!("unknown benchmark `{name}` (valid: toy)").into());
+        }
+        resolve(
+            "benchmark toy",
+            params,
+            &[("work_ms", 0.0, 0.0, 60_000.0, true), ("fail_task", 0.0, 0.0, 64.0, true), ("pad_bytes", 0.0, 0.0, 1e9, true)],
+        )
+    }
+
+    fn babble_steps(&self, method_kind: &str, method_params: &ParamMap) -> Option<usize> {
+        match method_kind {
+            "toy_sum" => method_params.get("babble_steps").and_then(Value::as_u64).map(|n| n as usize),
+            _ => None,
+        }
+    }
+
+    fn code_components(&self, kind: StageKind, method_kind: Option<&str>) -> Vec<&'static str> {
+        let bench = "src/pipeline/toy/mod.rs";
+        match (kind, method_kind) {
+            (StageKind::Babble, _) | (_, None) => vec![bench],
+            (_, Some("toy_max")) => vec![bench, "src/pipeline/toy/max.rs"],
+            (_, Some(_)) => vec![bench, "src/pipeline/toy/sum.rs"],
+        }
+    }
+
+    fn run(
+        &self,
+        kind: StageKind,
+        params: &ParamMap,
+        inputs: &[StageInput],
+        out_dir: &Path,
+        rng: &mut StageRng,
+    ) -> Result<(), StageError> {
+        let work_ms = get_f64(params, &["bench", "work_ms"])? as u64;
+        if work_ms > 0 {
+            std::thread::sleep(std::time::Duration::from_millis(work_ms));
+        }
+        let input = |k: StageKind| {
+            inputs.iter().find(|i| i.kind == k).map(|i| i.dir.clone()).ok_or_else(|| -> StageError { format!("toy {kind:?}: no {k:?} input").into() })
+        };
+        let method_kind = params.get("method_kind").and_then(Value::as_str).unwrap_or("");
+        match kind {
+            StageKind::Babble => {
+                let steps = get_f64(params, &["steps"])? as usize;
+                write_json(out_dir, "babble.json", &json!({ "x": draws(rng, steps) }))?;
+                let pad = get_f64(params, &["bench", "pad_bytes"])? as usize;
+                if pad > 0 {
+                    std::fs::write(out_dir.join("pad.bin"), vec![0u8; pad])?;
+                }
+            }
+            StageKind::Init => {
+                let lr = get_f64(params, &["method", "lr"])?;
+                let value = match method_kind {
+                    "toy_sum" => {
+                        let data = read_json(&input(StageKind::Babble)?, "babble.json")?;
+                        let x: Vec<f64> = serde_json::from_value(data["x"].clone())?;
+                        sum::init(lr, &x)
+                    }
+                    _ => max::init(),
+                };
+                write_json(out_dir, "agent.json", &json!({ "method_kind": method_kind, "value": value, "trained": 0 }))?;
+            }
+            StageKind::Train => {
+                let task = get_f64(params, &["task"])? as usize;
+                if get_f64(params, &["bench", "fail_task"])? as usize == task {
+                    return Err(format!("toy: training task {task} fails (bench param fail_task = {task})").into());
+                }
+                let lr = get_f64(params, &["method", "lr"])?;
+                let steps = get_f64(params, &["task_steps"])? as usize;
+                let parent = read_json(&input(if task == 1 { StageKind::Init } else { StageKind::Train })?, "agent.json")?;
+                let old = parent["value"].as_f64().ok_or("toy: parent agent has no value")?;
+                let d = draws(rng, steps);
+                let value = match method_kind {
+                    "toy_sum" => sum::train(old, lr, task, &d),
+                    _ => max::train(old, lr, task, &d),
+                };
+                write_json(out_dir, "agent.json", &json!({ "method_kind": method_kind, "value": value, "trained": task }))?;
+                write_json(out_dir, "log.json", &json!({ "task": task, "steps": steps, "value_before": old, "value": value }))?;
+            }
+            StageKind::Eval => {
+                let task = get_f64(params, &["task"])?;
+                let episodes = get_f64(params, &["episodes"])? as usize;
+                let agent = read_json(&input(StageKind::Train)?, "agent.json")?;
+                let value = agent["value"].as_f64().ok_or("toy: agent has no value")?;
+                let returns: Vec<f64> = (0..episodes).map(|_| value * task + 0.01 * rng.random::<f64>()).collect();
+                write_json(out_dir, "returns.json", &json!({ "task": task, "returns": returns }))?;
+            }
+        }
+        log_execution(kind, out_dir);
+        Ok(())
+    }
+}
