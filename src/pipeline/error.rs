@@ -8,12 +8,12 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum PipelineError {
     /// A pipeline file that cannot be read.
-    #[error("cannot read pipeline {path}: {source}")]
+    #[error("cannot read pipeline {path}: {cause}")]
     ReadSpec {
         /// The file.
         path: PathBuf,
         /// The I/O error.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// A bad value in a pipeline file (syntax, unknown key, wrong type, out of range).
     #[error("{file}:{line}:{column}: {message}")]
@@ -28,30 +28,30 @@ pub enum PipelineError {
         message: String,
     },
     /// The cache directory cannot be created or written.
-    #[error("cache directory {path} is not usable: {source}")]
+    #[error("cache directory {path} is not usable: {cause}")]
     CacheUnusable {
         /// The cache root.
         path: PathBuf,
         /// The I/O error.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// A file operation on the cache failed (full disk, permissions, …).
-    #[error("cannot {op} {path}: {source}")]
+    #[error("cannot {op} {path}: {cause}")]
     Io {
         /// What was being done ("write", "rename", …).
         op: &'static str,
         /// The file or directory.
         path: PathBuf,
         /// The I/O error.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// A stage's computation failed; it was not cached.
-    #[error("stage {run_id} failed: {source}")]
+    #[error("stage {run_id} failed: {cause}")]
     StageFailed {
         /// The failed stage's run id.
         run_id: String,
         /// The runner's error.
-        source: StageError,
+        cause: StageError,
     },
     /// A stage pattern (`--force`, `why`, `show`, `worker`) that names no stage, or several
     /// where one is needed.
@@ -82,6 +82,6 @@ impl PipelineError {
 
     /// An I/O error on `path` while doing `op`.
     pub fn io(op: &'static str, path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        PipelineError::Io { op, path: path.into(), source }
+        PipelineError::Io { op, path: path.into(), cause: source }
     }
 }

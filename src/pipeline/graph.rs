@@ -261,10 +261,12 @@ impl Graph {
 
 /// Whether `pattern` names `run_id`: exactly, without the `@hash` suffix, or as a glob.
 pub fn matches_run_id(pattern: &str, run_id: &str) -> bool {
-    if pattern == run_id || run_id.split('@').next() == Some(pattern) {
+    let base = run_id.split('@').next().unwrap_or(run_id);
+    if pattern == run_id || pattern == base {
         return true;
     }
-    (pattern.contains('*') || pattern.contains('?')) && glob(pattern.as_bytes(), run_id.as_bytes())
+    (pattern.contains('*') || pattern.contains('?'))
+        && (glob(pattern.as_bytes(), run_id.as_bytes()) || glob(pattern.as_bytes(), base.as_bytes()))
 }
 
 fn glob(p: &[u8], s: &[u8]) -> bool {
@@ -309,5 +311,7 @@ mod tests {
         assert!(!glob(b"toy/*/train3*", b"toy/seed1/sum/train2@abcd"));
         assert!(glob(b"t?y*", b"toy"));
         assert!(matches_run_id("toy/seed1/babble16", "toy/seed1/babble16@0123abcd"));
+        assert!(matches_run_id("toy/*/train2", "toy/seed1/sum/train2@0123abcd"));
+        assert!(!matches_run_id("toy/*/train2", "toy/seed1/sum/train2/eval1@0123abcd"));
     }
 }

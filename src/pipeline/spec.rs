@@ -186,7 +186,7 @@ impl Pipeline {
     /// Reads and checks the pipeline file at `path`.
     pub fn load(path: &Path) -> Result<Pipeline, PipelineError> {
         let text = std::fs::read_to_string(path)
-            .map_err(|source| PipelineError::ReadSpec { path: path.to_path_buf(), source })?;
+            .map_err(|source| PipelineError::ReadSpec { path: path.to_path_buf(), cause: source })?;
         Pipeline::parse(&path.display().to_string(), &text)
     }
 

@@ -119,7 +119,7 @@ pub fn now_ms() -> u64 {
 impl Store {
     /// Opens (creating if needed) the cache at `root` and checks that it is writable.
     pub fn open(root: &Path) -> Result<Store, PipelineError> {
-        let unusable = |source| PipelineError::CacheUnusable { path: root.to_path_buf(), source };
+        let unusable = |cause| PipelineError::CacheUnusable { path: root.to_path_buf(), cause };
         for sub in ["objects", "tmp", "leases", "trash"] {
             std::fs::create_dir_all(root.join(sub)).map_err(unusable)?;
         }

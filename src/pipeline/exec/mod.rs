@@ -96,7 +96,7 @@ pub fn compute_stage(job: &Job<'_>, i: usize, replace: bool) -> Result<f64, Pipe
     let seconds = clock.elapsed().as_secs_f64();
     if let Err(source) = result {
         let _ = std::fs::remove_dir_all(&staging);
-        return Err(PipelineError::StageFailed { run_id: stage.run_id.clone(), source });
+        return Err(PipelineError::StageFailed { run_id: stage.run_id.clone(), cause: source });
     }
     let manifest = Manifest {
         key: stage.key.hex(),

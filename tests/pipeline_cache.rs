@@ -1,0 +1,184 @@
+//! End to end through the binary on a temp cache with the toy benchmark: what is cached,
+//! what re-runs after an edit, corruption, `--force`, failures, `why`, `show` and `gc`.
+
+mod common;
+
+use common::*;
+
+#[test]
+fn second_run_of_an_unchanged_pipeline_runs_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let log = dir.path().join("log");
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0));
+    let env = [("ARLPIPE_TOY_LOG", log.to_str().unwrap())];
+    let first = arlpipe(&cache, &["run", &file], &env);
+    assert_eq!(first.code, 0, "{}", first.stderr);
+    assert_eq!(log_lines(&log).len(), TOY_STAGES);
+    assert!(first.stdout.contains(&format!("computed {TOY_STAGES},")), "{}", first.stdout);
+    let second = arlpipe(&cache, &["run", &file], &env);
+    assert_eq!(second.code, 0, "{}", second.stderr);
+    assert!(second.stdout.contains(&format!("{TOY_STAGES} cached, 0 to run")), "{}", second.stdout);
+    assert_eq!(log_lines(&log).len(), TOY_STAGES, "the second run executed stages");
+    let plan = plan_json(&cache, &file, &[]);
+    assert!(plan.iter().all(|r| r["state"] == "cached" || r["state"] == "report"));
+}
+
+#[test]
+fn one_grid_value_changed_runs_only_the_stages_that_depend_on_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let log = dir.path().join("log");
+    let env = [("ARLPIPE_TOY_LOG", log.to_str().unwrap())];
+    let a = write(dir.path(), "a.yaml", &toy_yaml("0.2", 0));
+    assert_eq!(arlpipe(&cache, &["run", &a], &env).code, 0);
+    let b = write(dir.path(), "b.yaml", &toy_yaml("0.3", 0));
+    let plan = plan_json(&cache, &b, &[]);
+    let to_run: Vec<&serde_json::Value> = plan.iter().filter(|r| r["state"] == "to run").collect();
+    // The lr = 0.3 point: per seed 1 init + 3 train + 6 eval; babbling and the others are shared.
+    assert_eq!(to_run.len(), 20);
+    assert!(to_run.iter().all(|r| r["run_id"].as_str().unwrap().contains("sum[lr=0.3]")));
+    let init = to_run.iter().find(|r| r["kind"] == "init").unwrap();
+    assert_eq!(init["why"][0], "params changed: method.lr 0.2 → 0.3");
+    let before = log_lines(&log).len();
+    let run = arlpipe(&cache, &["run", &b], &env);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let ran: Vec<String> = log_lines(&log)[before..].iter().map(|l| l.split(' ').nth(1).unwrap().to_string()).collect();
+    let mut expected: Vec<String> = to_run.iter().map(|r| r["key"].as_str().unwrap().to_string()).collect();
+    let mut got = ran.clone();
+    expected.sort();
+    got.sort();
+    assert_eq!(got, expected);
+}
+
+#[test]
+fn a_learner_fingerprint_change_reruns_that_learners_stages_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let log = dir.path().join("log");
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0));
+    let env = [("ARLPIPE_TOY_LOG", log.to_str().unwrap())];
+    assert_eq!(arlpipe(&cache, &["run", &file], &env).code, 0);
+    let changed = [("ARLPIPE_TOY_LOG", log.to_str().unwrap()), ("ARLPIPE_FINGERPRINT_OVERRIDE", "src/pipeline/toy/max.rs=edited")];
+    let plan = plan_json(&cache, &file, &changed);
+    let to_run: Vec<&serde_json::Value> = plan.iter().filter(|r| r["state"] == "to run").collect();
+    assert_eq!(to_run.len(), 20, "2 seeds × (init + 3 train + 6 eval) of `max`");
+    for r in &to_run {
+        assert!(r["run_id"].as_str().unwrap().contains("/max/"), "{r}");
+        assert!(r["why"].as_array().unwrap().iter().any(|w| w == "code of src/pipeline/toy/max.rs changed"), "{r}");
+    }
+    let before = log_lines(&log).len();
+    assert_eq!(arlpipe(&cache, &["run", &file], &changed).code, 0);
+    assert_eq!(log_lines(&log).len() - before, 20);
+    // Back to the real code: the old entries are still there, nothing runs.
+    let again = arlpipe(&cache, &["run", &file], &env);
+    assert!(again.stdout.contains("0 to run"), "{}", again.stdout);
+}
+
+#[test]
+fn a_flipped_byte_in_a_cached_object_is_detected_and_recomputed() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0));
+    assert_eq!(arlpipe(&cache, &["run", &file], &[]).code, 0);
+    let plan = plan_json(&cache, &file, &[]);
+    let row = plan.iter().find(|r| r["run_id"].as_str().unwrap().starts_with("toy/seed2/max/train3/eval2@")).unwrap();
+    let key = row["key"].as_str().unwrap();
+    let path = cache.join("objects").join(&key[..2]).join(key).join("returns.json");
+    let original = std::fs::read(&path).unwrap();
+    let mut bytes = original.clone();
+    bytes[10] ^= 0x01;
+    std::fs::write(&path, &bytes).unwrap();
+    let show = arlpipe(&cache, &["show", key], &[]);
+    assert!(show.stdout.contains("CORRUPT: returns.json: digest mismatch"), "{}", show.stdout);
+    let run = arlpipe(&cache, &["run", &file], &[]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(run.stderr.contains("cached entry corrupt (returns.json: digest mismatch); recomputing"), "{}", run.stderr);
+    assert!(run.stdout.contains("computed 1,"), "{}", run.stdout);
+    assert_eq!(std::fs::read(&path).unwrap(), original, "recomputed bytes differ from the first computation");
+    assert!(arlpipe(&cache, &["run", &file], &[]).stdout.contains("0 to run"));
+}
+
+#[test]
+fn force_recomputes_the_matching_stages_with_identical_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let log = dir.path().join("log");
+    let env = [("ARLPIPE_TOY_LOG", log.to_str().unwrap())];
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0));
+    assert_eq!(arlpipe(&cache, &["run", &file], &env).code, 0);
+    let before = published(&cache);
+    let run = arlpipe(&cache, &["run", &file, "--force", "toy/*/train2"], &env);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert_eq!(log_lines(&log).len(), TOY_STAGES + 6, "3 chains × 2 seeds");
+    assert_eq!(published(&cache), before);
+    let none = arlpipe(&cache, &["run", &file, "--force", "nothing/like/this"], &env);
+    assert_eq!(none.code, 2);
+    assert!(none.stderr.contains("--force `nothing/like/this` matches no stage"), "{}", none.stderr);
+}
+
+#[test]
+fn a_failed_stage_is_not_cached_and_exits_1_and_keep_going_runs_the_rest() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0).replace("work_ms: 0", "work_ms: 0, fail_task: 2"));
+    let run = arlpipe(&cache, &["run", &file, "--keep-going", "--jobs", "2"], &[]);
+    assert_eq!(run.code, 1);
+    assert!(run.stderr.contains("toy: training task 2 fails"), "{}", run.stderr);
+    let plan = plan_json(&cache, &file, &[]);
+    let cached = |pat: &str| plan.iter().filter(|r| r["run_id"].as_str().unwrap().contains(pat) && r["state"] == "cached").count();
+    // Everything before task 2 ran (babble 2, init 6, train1 6, eval 6); train2 and below did not.
+    assert_eq!(plan.iter().filter(|r| r["state"] == "cached").count(), 20);
+    assert_eq!(cached("/train1"), 12);
+    assert_eq!(cached("/train2"), 0);
+    assert!(temp_entries(&cache).is_empty());
+    // Fail-fast: stops starting new stages after the first failure; still exit 1.
+    let cache2 = dir.path().join("cache2");
+    let run = arlpipe(&cache2, &["run", &file, "--jobs", "1"], &[]);
+    assert_eq!(run.code, 1);
+    let cached2 = plan_json(&cache2, &file, &[]).iter().filter(|r| r["state"] == "cached").count();
+    assert!(cached2 < 20, "fail-fast ran {cached2} stages");
+}
+
+#[test]
+fn why_names_the_changed_field_and_show_prints_the_manifest() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let a = write(dir.path(), "a.yaml", &toy_yaml("0.2", 0));
+    assert_eq!(arlpipe(&cache, &["run", &a], &[]).code, 0);
+    let cached = arlpipe(&cache, &["why", &a, "toy/seed1/sum[lr=0.2]/train1"], &[]);
+    assert_eq!(cached.code, 0);
+    assert!(cached.stdout.contains("cached (key"), "{}", cached.stdout);
+    let b = write(dir.path(), "b.yaml", &toy_yaml("0.25", 0));
+    let why = arlpipe(&cache, &["why", &b, "toy/seed1/sum[lr=0.25]/train1"], &[]);
+    assert_eq!(why.code, 0, "{}", why.stderr);
+    assert!(why.stdout.contains("closest cached: toy/seed1/sum[lr=0.2]/train1@"), "{}", why.stdout);
+    assert!(why.stdout.contains("  - params changed: method.lr 0.2 → 0.25"), "{}", why.stdout);
+    assert!(why.stdout.contains("  - input changed: init "), "{}", why.stdout);
+    let ambiguous = arlpipe(&cache, &["why", &b, "toy/*/init"], &[]);
+    assert_eq!(ambiguous.code, 2);
+    let show = arlpipe(&cache, &["show", "toy/seed1/babble20"], &[]);
+    assert_eq!(show.code, 0, "{}", show.stderr);
+    assert!(show.stdout.contains("digests  ok") && show.stdout.contains("output   babble.json"), "{}", show.stdout);
+    let status = arlpipe(&cache, &["status", &a], &[]);
+    assert!(status.stdout.contains("train          18        0        0"), "{}", status.stdout);
+}
+
+#[test]
+fn gc_keeps_what_the_named_pipelines_reach_and_dry_run_removes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let a = write(dir.path(), "a.yaml", &toy_yaml("0.2", 0));
+    let b = write(dir.path(), "b.yaml", &toy_yaml("0.3", 0));
+    assert_eq!(arlpipe(&cache, &["run", &a], &[]).code, 0);
+    assert_eq!(arlpipe(&cache, &["run", &b], &[]).code, 0);
+    assert_eq!(published(&cache).len(), TOY_STAGES + 20);
+    let dry = arlpipe(&cache, &["gc", &b, "--dry-run"], &[]);
+    assert!(dry.stdout.contains("would remove 20 entries"), "{}", dry.stdout);
+    assert_eq!(published(&cache).len(), TOY_STAGES + 20);
+    let gc = arlpipe(&cache, &["gc", &b], &[]);
+    assert!(gc.stdout.contains("removed 20 entries"), "{}", gc.stdout);
+    assert!(arlpipe(&cache, &["run", &b], &[]).stdout.contains("0 to run"));
+    assert!(arlpipe(&cache, &["plan", &a], &[]).stdout.contains("20 to run"));
+    assert_eq!(arlpipe(&cache, &["gc"], &[]).code, 2, "gc without pipelines or pins would remove everything");
+}
