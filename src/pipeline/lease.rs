@@ -12,6 +12,9 @@ use super::key::StageKey;
 use super::store::{host_name, now_ms, pid_alive};
 use std::fs::OpenOptions;
 use std::io::Write;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+static NONCE: AtomicU64 = AtomicU64::new(0);
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime};
 
@@ -101,38 +104,46 @@ pub fn holder(dir: &Path, key: &StageKey, ttl: Duration) -> Option<LeaseInfo> {
 /// Tries to take the lease of `key`, taking over a stale one.
 pub fn acquire(dir: &Path, key: &StageKey, ttl: Duration) -> std::io::Result<Acquire> {
     let path = lease_path(dir, key);
-    for _ in 0..3 {
-        match OpenOptions::new().write(true).create_new(true).open(&path) {
-            Ok(mut f) => {
-                let info = LeaseInfo {
-                    host: host_name(),
-                    pid: std::process::id(),
-                    job_id: std::env::var("SLURM_JOB_ID").ok(),
-                    started_unix_ms: now_ms(),
-                };
-                f.write_all(&serde_json::to_vec(&info).unwrap_or_default())?;
-                return Ok(Acquire::Got(Lease { path }));
-            }
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                if !is_stale(&path, ttl) {
-                    return Ok(Acquire::Held(read_info(&path)));
-                }
-                let aside = dir.join(format!("{}.stale.{}", key.hex(), std::process::id()));
-                if std::fs::rename(&path, &aside).is_ok() {
-                    if is_stale(&aside, ttl) {
-                        let _ = std::fs::remove_file(&aside);
-                    } else {
-                        // We moved a lease someone took in the meantime: put it back.
-                        let _ = std::fs::hard_link(&aside, &path);
-                        let _ = std::fs::remove_file(&aside);
+    let info = LeaseInfo {
+        host: host_name(),
+        pid: std::process::id(),
+        job_id: std::env::var("SLURM_JOB_ID").ok(),
+        started_unix_ms: now_ms(),
+    };
+    // The lease appears with its content in one step (a hard link of a finished file), so
+    // no reader, and no process killed half-way, ever sees an empty lease.
+    let tmp = dir.join(format!(".{}.{}.{}.tmp", key.hex(), std::process::id(), NONCE.fetch_add(1, Ordering::Relaxed)));
+    {
+        let mut f = OpenOptions::new().write(true).create_new(true).open(&tmp)?;
+        f.write_all(&serde_json::to_vec(&info).unwrap_or_default())?;
+    }
+    let result = (|| {
+        for _ in 0..3 {
+            match std::fs::hard_link(&tmp, &path) {
+                Ok(()) => return Ok(Acquire::Got(Lease { path: path.clone() })),
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    if !is_stale(&path, ttl) {
                         return Ok(Acquire::Held(read_info(&path)));
                     }
+                    let aside = dir.join(format!(".{}.stale.{}.tmp", key.hex(), std::process::id()));
+                    if std::fs::rename(&path, &aside).is_ok() {
+                        if is_stale(&aside, ttl) {
+                            let _ = std::fs::remove_file(&aside);
+                        } else {
+                            // We moved a lease someone took in the meantime: put it back.
+                            let _ = std::fs::hard_link(&aside, &path);
+                            let _ = std::fs::remove_file(&aside);
+                            return Ok(Acquire::Held(read_info(&path)));
+                        }
+                    }
                 }
+                Err(e) => return Err(e),
             }
-            Err(e) => return Err(e),
         }
-    }
-    Ok(Acquire::Held(read_info(&path)))
+        Ok(Acquire::Held(read_info(&path)))
+    })();
+    let _ = std::fs::remove_file(&tmp);
+    result
 }
 
 #[cfg(test)]

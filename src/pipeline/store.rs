@@ -249,12 +249,12 @@ impl Store {
         }
     }
 
-    /// Removes temp dirs and trash left by processes of this host that no longer run
+    /// Removes temp dirs, trash and leases left by processes of this host that no longer run
     /// (a killed `arlpipe run`). Returns how many were removed.
     pub fn clean_stale_temps(&self) -> usize {
         let host = host_name();
         let mut removed = 0;
-        for sub in ["tmp", "trash"] {
+        for sub in ["tmp", "trash", "leases"] {
             let Ok(entries) = std::fs::read_dir(self.root.join(sub)) else { continue };
             for e in entries.flatten() {
                 let name = e.file_name().to_string_lossy().to_string();
@@ -267,10 +267,20 @@ impl Store {
                         h == host && pid.is_some_and(|p| !pid_alive(p))
                     }
                     "trash" if parts.len() == 3 => parts[1].parse::<u32>().is_ok_and(|p| !pid_alive(p)),
+                    // .<key>.<pid>.<n>.tmp and .<key>.stale.<pid>.tmp: half-made leases.
+                    "leases" if name.starts_with('.') && parts.len() == 5 => {
+                        parts[2].parse::<u32>().or_else(|_| parts[3].parse::<u32>()).is_ok_and(|p| !pid_alive(p))
+                    }
+                    // A lease whose holder on this host is gone.
+                    "leases" if name.ends_with(".lease") => std::fs::read(e.path())
+                        .ok()
+                        .and_then(|b| serde_json::from_slice::<super::lease::LeaseInfo>(&b).ok())
+                        .is_some_and(|i| i.host == host && !pid_alive(i.pid)),
                     _ => false,
                 };
                 if dead {
                     let _ = std::fs::remove_dir_all(e.path());
+                    let _ = std::fs::remove_file(e.path());
                     removed += 1;
                 }
             }

@@ -1,0 +1,67 @@
+//! Crash safety and concurrency, end to end through the binary: `kill -9` of a run at random
+//! moments followed by a new run gives the results of an uninterrupted run with no corrupt
+//! entry, and two runs on one cache compute each stage exactly once.
+
+mod common;
+
+use common::*;
+use rand::{Rng, SeedableRng};
+use std::collections::BTreeSet;
+use std::time::Duration;
+
+#[test]
+fn kill_9_at_random_moments_then_a_new_run_matches_an_uninterrupted_run() {
+    let dir = tempfile::tempdir().unwrap();
+    // ~62 stages of 8 ms on 2 jobs: an uninterrupted run takes ~0.3 s.
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 8));
+    let reference = dir.path().join("reference");
+    assert_eq!(arlpipe(&reference, &["run", &file], &[]).code, 0);
+    let expected = published(&reference);
+    assert_eq!(expected.len(), TOY_STAGES);
+
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+    for round in 0..3 {
+        let cache = dir.path().join(format!("killed{round}"));
+        // Kill it several times at random moments, each time resuming the same cache.
+        for _ in 0..3 {
+            let mut child = command(&cache, &["run", &file, "--jobs", "2"], &[]).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
+            std::thread::sleep(Duration::from_millis(rng.random_range(5..200)));
+            child.kill().unwrap(); // SIGKILL on Unix
+            child.wait().unwrap();
+        }
+        let resumed = arlpipe(&cache, &["run", &file, "--jobs", "2"], &[]);
+        assert_eq!(resumed.code, 0, "{}", resumed.stderr);
+        assert!(!resumed.stderr.contains("corrupt"), "a killed run left a corrupt entry: {}", resumed.stderr);
+        assert_eq!(published(&cache), expected, "round {round}: results differ from the uninterrupted run");
+        assert!(temp_entries(&cache).is_empty(), "temp dirs of killed runs are left: {:?}", temp_entries(&cache));
+        let leases: Vec<_> = std::fs::read_dir(cache.join("leases")).unwrap().collect();
+        assert!(leases.is_empty(), "leases are left behind");
+    }
+}
+
+#[test]
+fn two_concurrent_runs_on_one_cache_execute_each_stage_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let log = dir.path().join("log");
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 5));
+    let env = [("ARLPIPE_TOY_LOG", log.to_str().unwrap())];
+    let spawn = || command(&cache, &["run", &file, "--jobs", "2"], &env).output();
+    let (a, b) = std::thread::scope(|s| {
+        let a = s.spawn(spawn);
+        let b = s.spawn(spawn);
+        (a.join().unwrap().unwrap(), b.join().unwrap().unwrap())
+    });
+    assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
+    assert!(b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
+    let lines = log_lines(&log);
+    let keys: BTreeSet<&str> = lines.iter().map(|l| l.split(' ').nth(1).unwrap()).collect();
+    assert_eq!(keys.len(), TOY_STAGES, "some stage was not computed");
+    assert_eq!(lines.len(), TOY_STAGES, "some stage was computed twice");
+    let by_other = |o: &std::process::Output| String::from_utf8_lossy(&o.stdout).to_string();
+    // Both runs report every stage as theirs or the other's, and none failed.
+    for o in [&a, &b] {
+        assert!(by_other(o).contains("failed 0, not run 0"), "{}", by_other(o));
+    }
+    assert_eq!(published(&cache).len(), TOY_STAGES);
+}
