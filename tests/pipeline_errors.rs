@@ -1,0 +1,145 @@
+//! Bad input through the binary: each a clear one-line error with its location, exit code 2
+//! for usage errors and 1 for run failures, nothing half-written left in the cache.
+
+mod common;
+
+use common::*;
+
+const GOOD_HEAD: &str = "name: x\nbenchmarks: [toy]\nseeds: [1]\n";
+
+/// Runs `plan` on `text` and returns the exit code and the first stderr line.
+fn plan_error(text: &str) -> (i32, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "bad.yaml", text);
+    let o = arlpipe(&dir.path().join("cache"), &["plan", &file], &[]);
+    let lines: Vec<&str> = o.stderr.lines().collect();
+    assert_eq!(lines.len(), 1, "not a one-line error: {}", o.stderr);
+    (o.code, lines[0].replace(&file, "bad.yaml"))
+}
+
+#[test]
+fn malformed_yaml_is_a_usage_error_with_line_and_column() {
+    let (code, msg) = plan_error("name: x\nbenchmarks: [toy\nseeds: [1]\n");
+    assert_eq!(code, 2);
+    assert!(msg.starts_with("error: bad.yaml:3:"), "{msg}");
+}
+
+#[test]
+fn unknown_keys_name_the_key_its_place_and_the_valid_keys() {
+    let (code, msg) = plan_error(&format!("{GOOD_HEAD}methods: {{a: {{kind: toy_sum}}}}\ncolour: red\n"));
+    assert_eq!(code, 2);
+    assert!(msg.starts_with("error: bad.yaml:5:1: unknown field `colour`"), "{msg}");
+    assert!(msg.contains("`benchmarks`"), "{msg}");
+    let (_, msg) = plan_error(&format!("{GOOD_HEAD}methods:\n  a:\n    kind: toy_sum\n    parms: {{lr: 1}}\n"));
+    assert!(msg.starts_with("error: bad.yaml:7:5: unknown field `parms`"), "{msg}");
+}
+
+#[test]
+fn wrong_types_are_located() {
+    let (code, msg) = plan_error("name: x\nbenchmarks: [toy]\nseeds: [one]\nmethods: {a: {kind: toy_sum}}\n");
+    assert_eq!(code, 2);
+    assert!(msg.starts_with("error: bad.yaml:3:9:"), "{msg}");
+    let (_, msg) = plan_error(&format!("{GOOD_HEAD}defaults: {{tasks: many}}\nmethods: {{a: {{kind: toy_sum}}}}\n"));
+    assert!(msg.starts_with("error: bad.yaml:4:19:"), "{msg}");
+}
+
+#[test]
+fn an_empty_grid_axis_or_a_grid_emptied_by_exclude_is_an_error() {
+    let (code, msg) = plan_error(&format!("{GOOD_HEAD}methods:\n  a:\n    kind: toy_sum\n    grid: {{lr: []}}\n"));
+    assert_eq!(code, 2);
+    assert_eq!(msg, "error: bad.yaml:7:16: method `a`: grid axis `lr` is empty (give at least one value)");
+    let (_, msg) = plan_error(&format!("{GOOD_HEAD}methods:\n  a:\n    kind: toy_sum\n    grid: {{lr: [0.1]}}\n    exclude: [{{lr: 0.1}}]\n"));
+    assert!(msg.contains("method `a`: `exclude` removes every grid point"), "{msg}");
+}
+
+#[test]
+fn unknown_method_kind_or_benchmark_lists_the_valid_choices() {
+    let (code, msg) = plan_error(&format!("{GOOD_HEAD}methods:\n  a:\n    kind: toy_nope\n"));
+    assert_eq!(code, 2);
+    assert!(msg.starts_with("error: bad.yaml:6:5: method `a` on benchmark `toy`: unknown method kind `toy_nope`"), "{msg}");
+    assert!(msg.contains("(valid: toy_sum, toy_max)"), "{msg}");
+    let (code, msg) = plan_error("name: x\nbenchmarks: [toy, lf2]\nseeds: [1]\nmethods: {a: {kind: toy_sum}}\n");
+    assert_eq!(code, 2);
+    assert!(msg.starts_with("error: bad.yaml:2:19: unknown benchmark `lf2` (valid: toy"), "{msg}");
+    let (_, msg) = plan_error(&format!("{GOOD_HEAD}methods:\n  a:\n    kind: toy_sum\n    params: {{lr: 99}}\n"));
+    assert!(msg.contains("invalid parameter `lr` = 99: expected a number in 0..=10"), "{msg}");
+    let (_, msg) = plan_error(&format!("{GOOD_HEAD}defaults: {{tasks: 0}}\nmethods: {{a: {{kind: toy_sum}}}}\n"));
+    assert!(msg.ends_with("`defaults.tasks` = 0 is out of range (valid: 1..=64)"), "{msg}");
+}
+
+#[test]
+fn a_report_cycle_or_a_missing_report_input_is_an_error() {
+    let methods = "methods:\n  a:\n    kind: toy_sum\n";
+    let (code, msg) = plan_error(&format!(
+        "{GOOD_HEAD}{methods}reports:\n  - {{kind: curves, name: r1, inputs: [r2]}}\n  - {{kind: curves, name: r2, inputs: [r1]}}\n"
+    ));
+    assert_eq!(code, 2);
+    assert_eq!(msg, "error: bad.yaml:8:5: reports form a cycle: r1 → r2 → r1");
+    let (code, msg) = plan_error(&format!("{GOOD_HEAD}{methods}reports:\n  - {{kind: curves, inputs: [zzz]}}\n"));
+    assert_eq!(code, 2);
+    assert!(msg.contains("input `zzz` is neither a method nor a report (valid: a, curves)"), "{msg}");
+    let (_, msg) = plan_error(&format!("{GOOD_HEAD}{methods}reports:\n  - {{kind: pie}}\n"));
+    assert!(msg.contains("unknown kind \"pie\" (valid: pnm_table, summary_table, curves"), "{msg}");
+    let grid = "methods:\n  a:\n    kind: toy_sum\n    grid: {lr: [0.1]}\n";
+    let (_, msg) = plan_error(&format!("{GOOD_HEAD}{grid}reports:\n  - {{kind: curves, group_by: [colour]}}\n"));
+    assert!(msg.contains("`group_by` axis \"colour\" is unknown (valid: benchmark, lr, method, seed, task)"), "{msg}");
+}
+
+#[test]
+fn a_missing_pipeline_file_or_an_unwritable_cache_is_a_usage_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = arlpipe(&dir.path().join("cache"), &["plan", "/nonexistent/p.yaml"], &[]);
+    assert_eq!(o.code, 2);
+    assert_eq!(o.stderr.trim(), "error: cannot read pipeline /nonexistent/p.yaml: No such file or directory (os error 2)");
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0));
+    // A cache path below a regular file cannot be created, even by root.
+    let blocker = dir.path().join("blocker");
+    std::fs::write(&blocker, b"").unwrap();
+    let o = arlpipe(&blocker.join("cache"), &["run", &file], &[]);
+    assert_eq!(o.code, 2);
+    assert!(o.stderr.trim().ends_with("is not usable: Not a directory (os error 20)"), "{}", o.stderr);
+    assert_eq!(o.stderr.lines().count(), 1);
+}
+
+#[test]
+fn a_full_disk_fails_the_run_with_exit_1_and_leaves_nothing_half_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0));
+    // Simulated: publishing fails as on a full disk.
+    let cache = dir.path().join("cache");
+    let o = arlpipe(&cache, &["run", &file], &[("ARLPIPE_TEST_DISK_FULL", "1")]);
+    assert_eq!(o.code, 1);
+    assert!(o.stderr.contains("No space left on device"), "{}", o.stderr);
+    assert!(published(&cache).is_empty());
+    assert!(temp_entries(&cache).is_empty(), "{:?}", temp_entries(&cache));
+    // Real, where this process may mount a small tmpfs (root on Linux).
+    let mnt = dir.path().join("small");
+    std::fs::create_dir(&mnt).unwrap();
+    let mounted = std::process::Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=1m", "tmpfs"])
+        .arg(&mnt)
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !mounted {
+        eprintln!("note: cannot mount a tmpfs here; only the simulated full disk was checked");
+        return;
+    }
+    let big = write(dir.path(), "big.yaml", &toy_yaml("0.2", 0).replace("work_ms: 0", "work_ms: 0, pad_bytes: 2000000"));
+    let cache = mnt.join("cache");
+    let o = arlpipe(&cache, &["run", &big, "--keep-going"], &[]);
+    let plan = arlpipe(&cache, &["plan", &big, "--json"], &[]);
+    let temps = temp_entries(&cache);
+    let _ = std::process::Command::new("umount").arg(&mnt).status();
+    assert_eq!(o.code, 1, "{}", o.stdout);
+    assert!(o.stderr.contains("No space left on device"), "{}", o.stderr);
+    assert!(temps.is_empty(), "{temps:?}");
+    // The 2 MB babbles cannot fit in 1 MB: they and everything below them are not cached;
+    // the `max` chains, which do not babble, are complete.
+    let rows: Vec<serde_json::Value> = serde_json::from_str(&plan.stdout).unwrap();
+    for r in rows.iter().filter(|r| r["kind"] != "report") {
+        let id = r["run_id"].as_str().unwrap();
+        let expect = if id.contains("/max/") { "cached" } else { "to run" };
+        assert_eq!(r["state"], expect, "{id}");
+    }
+}
