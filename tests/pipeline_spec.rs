@@ -1,0 +1,123 @@
+//! Pipeline files and the stage graph through the library: grid expansion (product, `zip`,
+//! `exclude`), shared prefixes, stage counts, the shipped pipelines, and the manifest format.
+
+use arlpipe::pipeline::{Fingerprints, Graph, NodeKind, Pipeline, default_registry};
+use serde_json::json;
+
+const HEAD: &str = "name: t\nbenchmarks: [toy]\nseeds: [1, 2]\ndefaults: {tasks: 2, task_steps: 5, eval_episodes: 2}\n";
+
+fn parse(methods: &str) -> Pipeline {
+    Pipeline::parse("t.yaml", &format!("{HEAD}methods:\n{methods}")).unwrap()
+}
+
+fn labels(p: &Pipeline) -> Vec<String> {
+    p.methods.iter().map(|m| m.label.clone()).collect()
+}
+
+#[test]
+fn grid_axes_expand_to_their_product() {
+    let p = parse("  s:\n    kind: toy_sum\n    params: {lr: 0.5}\n    grid: {lr: [0.1, 0.2], babble_steps: [8, 16, 32]}\n");
+    assert_eq!(p.methods.len(), 6);
+    assert_eq!(labels(&p)[0], "s[babble_steps=8,lr=0.1]");
+    assert_eq!(p.methods[5].params["lr"], json!(0.2), "grid values override params");
+    assert_eq!(p.methods[5].params["babble_steps"], json!(32));
+}
+
+#[test]
+fn zipped_axes_advance_together_and_exclude_removes_points() {
+    let p = parse(
+        "  s:\n    kind: toy_sum\n    grid: {lr: [0.1, 0.2, 0.3], babble_steps: [8, 16, 32]}\n    zip: [[lr, babble_steps]]\n    exclude: [{lr: 0.2}]\n",
+    );
+    assert_eq!(labels(&p), vec!["s[babble_steps=8,lr=0.1]", "s[babble_steps=32,lr=0.3]"]);
+    let err = Pipeline::parse(
+        "t.yaml",
+        &format!("{HEAD}methods:\n  s:\n    kind: toy_sum\n    grid: {{lr: [0.1, 0.2], babble_steps: [8]}}\n    zip: [[lr, babble_steps]]\n"),
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("zipped axes must have equal lengths"), "{err}");
+    let err = Pipeline::parse("t.yaml", &format!("{HEAD}methods:\n  s:\n    kind: toy_sum\n    grid: {{lr: [0.1]}}\n    exclude: [{{chi: 1}}]\n"))
+        .unwrap_err();
+    assert_eq!(err.to_string(), "t.yaml:9:15: method `s`: `exclude` names `chi`, which is not a grid axis (valid: lr)");
+}
+
+#[test]
+fn grid_points_share_babbling_and_each_chain_has_init_trains_and_evals() {
+    let p = parse("  s:\n    kind: toy_sum\n    grid: {lr: [0.1, 0.2, 0.3]}\n  m:\n    kind: toy_max\n");
+    let g = Graph::build(&p, &default_registry(), &Fingerprints::default()).unwrap();
+    let count = |k: &str| g.stages.iter().filter(|s| s.node.name() == k).count();
+    // 2 seeds; babbling once per seed shared by the 3 `s` points; `m` does not babble.
+    assert_eq!(count("babble"), 2);
+    assert_eq!(count("init"), 2 * 4);
+    assert_eq!(count("train"), 2 * 4 * 2);
+    assert_eq!(count("eval"), 2 * 4 * 3, "eval(train n, task m) for m ≤ n, n ≤ 2");
+    for s in &g.stages {
+        for &i in &s.inputs {
+            assert!(i < g.index_of(&s.key).unwrap(), "inputs come first");
+        }
+    }
+    let m_init = g.stages.iter().find(|s| s.run_id.starts_with("toy/seed1/m/init@")).unwrap();
+    assert!(m_init.inputs.is_empty());
+    let s_init = g.stages.iter().find(|s| s.run_id.starts_with("toy/seed1/s[lr=0.2]/init@")).unwrap();
+    assert_eq!(g.stages[s_init.inputs[0]].node, NodeKind::Compute(arlpipe::protocol::StageKind::Babble));
+    // Equal methods under two names are one chain (names are not part of keys).
+    let twice = parse("  a:\n    kind: toy_max\n  b:\n    kind: toy_max\n");
+    let g2 = Graph::build(&twice, &default_registry(), &Fingerprints::default()).unwrap();
+    assert_eq!(g2.stages.len(), 2 * (1 + 2 + 3));
+}
+
+#[test]
+fn defaults_babble_steps_applies_to_methods_that_babble_and_do_not_set_it() {
+    let text = "name: t\nbenchmarks: [toy]\nseeds: [1]\ndefaults: {tasks: 1, babble_steps: 99}\nmethods:\n  a:\n    kind: toy_sum\n  b:\n    kind: toy_sum\n    params: {babble_steps: 7, lr: 0.2}\n";
+    let g = Graph::build(&Pipeline::parse("t.yaml", text).unwrap(), &default_registry(), &Fingerprints::default()).unwrap();
+    let mut steps: Vec<u64> =
+        g.stages.iter().filter(|s| s.node.name() == "babble").map(|s| s.record.params["steps"].as_u64().unwrap()).collect();
+    steps.sort();
+    assert_eq!(steps, vec![7, 99]);
+}
+
+#[test]
+fn shipped_pipelines_parse_and_toy_builds() {
+    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/pipelines")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "yaml") {
+            Pipeline::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
+    let toy = Pipeline::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/pipelines/toy.yaml"))).unwrap();
+    let g = Graph::build(&toy, &default_registry(), &Fingerprints::default()).unwrap();
+    assert_eq!(g.stages.iter().filter(|s| s.node == NodeKind::Report).count(), toy.reports.len());
+}
+
+#[test]
+fn manifest_round_trips_and_its_record_rehashes_to_its_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let p = parse("  m:\n    kind: toy_max\n");
+    let registry = default_registry();
+    let g = Graph::build(&p, &registry, &Fingerprints::default()).unwrap();
+    let store = arlpipe::pipeline::Store::open(&cache).unwrap();
+    let todo: Vec<usize> = (0..g.stages.len()).collect();
+    let force = Default::default();
+    let job = arlpipe::pipeline::exec::Job {
+        graph: &g,
+        store: &store,
+        registry: &registry,
+        todo: &todo,
+        force: &force,
+        lease_ttl: std::time::Duration::from_secs(30),
+    };
+    for i in 0..g.stages.len() {
+        arlpipe::pipeline::exec::compute_stage(&job, i, false).unwrap();
+    }
+    for s in &g.stages {
+        let text = std::fs::read_to_string(store.object_dir(&s.key).join("manifest.json")).unwrap();
+        let m: arlpipe::pipeline::Manifest = serde_json::from_str(&text).unwrap();
+        assert_eq!(m.record.key(), s.key);
+        assert_eq!(m.key, s.key.hex());
+        assert_eq!(serde_json::to_string_pretty(&m).unwrap(), text, "the manifest is written exactly as serialized");
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let fields: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+        assert_eq!(fields, ["host", "key", "outputs", "pid", "record", "run_id", "slot", "timing", "version"]);
+        assert_eq!(store.verify(&s.key).unwrap(), m);
+    }
+}
