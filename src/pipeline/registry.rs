@@ -2,7 +2,7 @@
 //! benchmark name happens here and nowhere else ([`default_registry`]).
 
 use super::toy::ToyRunner;
-use crate::protocol::StageRunner;
+use crate::protocol::{PaperStages, StageRunner};
 
 /// Stage runners by the benchmark names each serves.
 pub struct Registry {
@@ -52,9 +52,8 @@ impl Registry {
     }
 }
 
-/// The runners of the `arlpipe` binary: `toy` (the engine's own cheap test benchmark).
-/// The paper's benchmarks (lf, po, rp) are served by `protocol::PaperStages` once it exists:
-/// add it here with `.with(&["lf", "po", "rp"], Box::new(PaperStages::default()))`.
+/// The runners of the `arlpipe` binary: the paper's benchmarks (lf, po, rp) computed by
+/// [`PaperStages`], and `toy`, the engine's own cheap test benchmark.
 pub fn default_registry() -> Registry {
-    Registry::new().with(&["toy"], Box::new(ToyRunner))
+    Registry::new().with(&["lf", "po", "rp"], Box::new(PaperStages)).with(&["toy"], Box::new(ToyRunner))
 }

@@ -6,10 +6,15 @@
 //! [`ParamMap`] (name → JSON value) so the engine can hash, diff and print them without
 //! knowing the typed configs of `bench` and `learn`.
 
+mod error;
 mod measures;
+mod paper_stages;
+pub mod run;
 mod transitions;
 
+pub use error::ProtocolError;
 pub use measures::PerformanceMatrix;
+pub use paper_stages::{EvalSummary, PaperStages, TrainSummary};
 pub use transitions::{TransitionFileError, TransitionLog, dequantise, quantise};
 
 use crate::rng::StageRng;
