@@ -76,13 +76,16 @@ impl RayCaster {
     }
 }
 
-/// Does the ray from `o` along unit `d` meet the sphere (`c`, `r`) ahead of its origin?
+/// Does the ray from `o` along `d` (not necessarily unit; `n2` = |d|²) meet the sphere
+/// (`c`, `r`) ahead of its origin? Written without square roots.
 #[inline]
-fn ray_meets_sphere(o: [f32; 3], d: [f32; 3], c: [f32; 3], r: f32) -> bool {
+fn ray_meets_sphere(o: [f32; 3], d: [f32; 3], n2: f32, c: [f32; 3], r: f32) -> bool {
     let oc = [c[0] - o[0], c[1] - o[1], c[2] - o[2]];
     let tca = oc[0] * d[0] + oc[1] * d[1] + oc[2] * d[2];
-    let d2 = oc[0] * oc[0] + oc[1] * oc[1] + oc[2] * oc[2] - tca * tca;
-    d2 <= r * r && tca + r >= 0.0
+    let oc2 = oc[0] * oc[0] + oc[1] * oc[1] + oc[2] * oc[2];
+    let r2n = r * r * n2;
+    // distance² of the centre from the line ≤ r², and the sphere not wholly behind
+    oc2 * n2 - tca * tca <= r2n && (tca >= 0.0 || tca * tca <= r2n)
 }
 
 /// `Rᵀ v` for a row-major rotation `R` (world to local).
@@ -163,6 +166,13 @@ impl Renderer for RayCaster {
         let s = req.supersample.max(1);
         let inv = 1.0 / (s * s) as f32;
         let aspect = req.height as f32 / req.width as f32;
+        // per frame: the image-plane offsets of every sample column and row
+        let t = camera.tan_half_fov;
+        let col_offsets: Vec<f32> = (0..req.width * s)
+            .map(|q| (2.0 * (q / s) as f32 + 2.0 * ((q % s) as f32 + 0.5) / s as f32) / req.width as f32 - 1.0)
+            .map(|u| u * t)
+            .collect();
+        let max2 = self.max_distance * self.max_distance;
         let mut candidates: Vec<usize> = Vec::with_capacity(objects.len());
         for i in req.rows.clone() {
             for j in 0..req.width {
@@ -173,43 +183,45 @@ impl Renderer for RayCaster {
                 let mut acc = [0.0f32; 3];
                 for a in 0..s {
                     let v = 1.0 - 2.0 * (i as f32 + (a as f32 + 0.5) / s as f32) / req.height as f32;
-                    for b in 0..s {
-                        let u = 2.0 * (j as f32 + (b as f32 + 0.5) / s as f32) / req.width as f32 - 1.0;
-                        let d = camera.ray_dir(u, v, aspect);
+                    let bv = v * t * aspect;
+                    let f = camera.forward;
+                    let base = [f[0] + bv * camera.up[0], f[1] + bv * camera.up[1], f[2] + bv * camera.up[2]];
+                    for &au in &col_offsets[j * s..(j + 1) * s] {
+                        // the ray direction, not normalised: the ground needs no unit length
+                        let d = [base[0] + au * camera.right[0], base[1] + au * camera.right[1], base[2] + au * camera.right[2]];
+                        let n2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
                         let t_ground = if d[1] < 0.0 { -o[1] / d[1] } else { f32::INFINITY };
-                        let max = t_ground.min(self.max_distance);
+                        let ground = t_ground * t_ground * n2 < max2;
                         // nearest object hit: (distance, normal, colour)
                         let mut hit: Option<(f32, [f32; 3], Rgb)> = None;
-                        let mut need_query = false;
-                        for &k in &candidates {
-                            let obj = &objects[k];
-                            // rays that miss an object's bounding sphere cannot hit it
-                            if !ray_meets_sphere(o, d, obj.centre, obj.radius) {
-                                continue;
-                            }
-                            if !self.closed_form {
-                                need_query = true;
-                                continue;
-                            }
-                            if let Some((t, n)) = cast_local(&obj.shape, local_origin[k], to_local(&obj.rotation, d))
-                                && t <= max
-                                && hit.is_none_or(|(tb, _, _)| t < tb)
-                            {
-                                hit = Some((t, to_world(&obj.rotation, n), obj.color));
-                            }
-                        }
-                        if need_query {
-                            let ray = Ray::new(origin, Vector::new(d[0], d[1], d[2]));
-                            if let Some((h, x)) = query.cast_ray_and_get_normal(&ray, max, true)
-                                && let Some(obj) = usize::try_from(phys.colliders[h].user_data).ok().and_then(|k| objects.get(k))
-                            {
-                                hit = Some((x.time_of_impact, [x.normal.x, x.normal.y, x.normal.z], obj.color));
+                        if candidates.iter().any(|&k| ray_meets_sphere(o, d, n2, objects[k].centre, objects[k].radius)) {
+                            let n = n2.sqrt();
+                            let inv_n = 1.0 / n;
+                            let du = [d[0] * inv_n, d[1] * inv_n, d[2] * inv_n];
+                            let max = if ground { t_ground * n } else { self.max_distance };
+                            if self.closed_form {
+                                for &k in &candidates {
+                                    let obj = &objects[k];
+                                    if let Some((t, nrm)) = cast_local(&obj.shape, local_origin[k], to_local(&obj.rotation, du))
+                                        && t <= max
+                                        && hit.is_none_or(|(tb, _, _)| t < tb)
+                                    {
+                                        hit = Some((t, to_world(&obj.rotation, nrm), obj.color));
+                                    }
+                                }
+                            } else {
+                                let ray = Ray::new(origin, Vector::new(du[0], du[1], du[2]));
+                                if let Some((h, x)) = query.cast_ray_and_get_normal(&ray, max, true)
+                                    && let Some(obj) = usize::try_from(phys.colliders[h].user_data).ok().and_then(|k| objects.get(k))
+                                {
+                                    hit = Some((x.time_of_impact, [x.normal.x, x.normal.y, x.normal.z], obj.color));
+                                }
                             }
                         }
                         let c = if let Some((_, n, col)) = hit {
                             let k = self.shade(n);
                             [col[0] * k, col[1] * k, col[2] * k]
-                        } else if t_ground < self.max_distance {
+                        } else if ground {
                             let px = o[0] + d[0] * t_ground;
                             let pz = o[2] + d[2] * t_ground;
                             let g = world.ground.color_at(px, -pz);
@@ -284,7 +296,7 @@ mod tests {
                     for (a, b) in [(0.05, 0.05), (0.95, 0.05), (0.05, 0.95), (0.95, 0.95), (0.5, 0.5)] {
                         let v = 1.0 - 2.0 * (i as f32 + a) / 20.0;
                         let u = 2.0 * (j as f32 + b) / 20.0 - 1.0;
-                        if ray_meets_sphere(cam.origin, cam.ray_dir(u, v, 1.0), c, r) {
+                        if ray_meets_sphere(cam.origin, cam.ray_dir(u, v, 1.0), 1.0, c, r) {
                             assert!((cols[0]..cols[1]).contains(&j) && (rows[0]..rows[1]).contains(&i), "pixel {i},{j} outside {cols:?} {rows:?}");
                         }
                     }

@@ -154,6 +154,12 @@ pub struct World {
 /// The robot touches an object when their shapes are closer than this (m).
 pub const TOUCH_DISTANCE: f32 = 1e-3;
 
+/// Collision group of the ground. The robot's body floats (its height is locked) and never
+/// meets the ground, so the two are kept from forming a contact pair the solver would work on.
+const GROUND: Group = Group::GROUP_1;
+/// Collision group of the robot.
+const ROBOT: Group = Group::GROUP_2;
+
 /// The user data of colliders that are not objects.
 pub(crate) const NOT_AN_OBJECT: u128 = u128::MAX;
 
@@ -168,7 +174,10 @@ impl World {
         let mut phys = PhysicsWorld::new();
         phys.insert(
             RigidBodyBuilder::fixed().translation(Vector::new(0.0, -0.05, 0.0)),
-            ColliderBuilder::cuboid(20.0, 0.05, 20.0).friction(0.6).user_data(NOT_AN_OBJECT),
+            ColliderBuilder::cuboid(20.0, 0.05, 20.0)
+                .friction(0.6)
+                .collision_groups(InteractionGroups::new(GROUND, Group::ALL ^ ROBOT, InteractionTestMode::And))
+                .user_data(NOT_AN_OBJECT),
         );
         let (robot_body, robot_collider) = phys.insert(
             RigidBodyBuilder::dynamic()
@@ -184,6 +193,7 @@ impl World {
             ColliderBuilder::cylinder(drive.body_half_height, drive.body_radius)
                 .mass(drive.mass)
                 .friction(0.3)
+                .collision_groups(InteractionGroups::new(ROBOT, Group::ALL ^ GROUND, InteractionTestMode::And))
                 .user_data(NOT_AN_OBJECT),
         );
         World {
