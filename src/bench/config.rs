@@ -35,7 +35,7 @@ pub struct BenchConfig {
     pub substeps: u32,
     /// Spawn yaw tilt away from the target (degrees, random sign). Default: LF 0, PO/RP 15.
     pub spawn_tilt_deg: Option<f32>,
-    /// Uniform spawn yaw jitter ± this (degrees). Default: LF 8, PO/RP 3.
+    /// Uniform spawn yaw jitter ± this (degrees). Default: LF 15, PO/RP 3.
     pub yaw_jitter_deg: Option<f32>,
     /// LF: radius of the circle line (m).
     pub track_radius: f32,
@@ -133,7 +133,7 @@ impl BenchConfig {
     /// The config with every benchmark-dependent default of `id` filled in.
     pub fn resolved(&self, id: BenchmarkId) -> BenchConfig {
         let (scale, pitch, tilt, jitter) = match id {
-            BenchmarkId::Lf => (1.0, 25.0, 0.0, 8.0),
+            BenchmarkId::Lf => (1.0, 25.0, 0.0, 15.0),
             BenchmarkId::Po => (0.2, 0.0, 15.0, 3.0),
             BenchmarkId::Rp => (0.2, 0.0, 15.0, 3.0),
         };
