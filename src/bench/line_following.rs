@@ -13,7 +13,7 @@
 //! - Actions (v_L, v_R) × `speed_scale`: (0.05, 0.35) (0.15, 0.25) (0.2, 0.2) (0.25, 0.15)
 //!   (0.35, 0.05): hard left, left, straight, right, hard right.
 
-use super::{check_action, check_task, camera_mount, vision, BenchConfig, BenchError, Env, ObsShape, Scene, Step, CONTROL_DT};
+use super::{check_action, check_task, camera_mount, vision, BenchConfig, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
 use crate::rng::StageRng;
 use crate::sim::{Camera, CameraMount, DiffDrive, Ground, ImageRequest, Pose2, RayCaster, Renderer, Rgb, World};
 use rand::Rng;
@@ -37,8 +37,11 @@ pub struct LineFollowing {
 }
 
 impl LineFollowing {
-    /// An LF env for a resolved and checked config (see [`super::make_env`]), on task 0.
+    /// An LF env on task 0; `cfg` is resolved for this benchmark and checked first
+    /// (see [`BenchConfig::resolved`]).
     pub fn new(cfg: &BenchConfig) -> Result<Self, BenchError> {
+        let cfg = &cfg.resolved(BenchmarkId::Lf);
+        cfg.check()?;
         let mut env = LineFollowing {
             cfg: cfg.clone(),
             task: 0,

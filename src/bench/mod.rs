@@ -36,12 +36,10 @@ pub const CONTROL_DT: f32 = 1.0 / 15.0;
 /// Builds the env of benchmark `id` with parameters `cfg` (benchmark defaults filled in by
 /// [`BenchConfig::resolved`], then checked).
 pub fn make_env(id: BenchmarkId, cfg: &BenchConfig) -> Result<Box<dyn Env>, BenchError> {
-    let cfg = cfg.resolved(id);
-    cfg.check()?;
     Ok(match id {
-        BenchmarkId::Lf => Box::new(LineFollowing::new(&cfg)?),
-        BenchmarkId::Po => Box::new(PushingObjects::new(&cfg)?),
-        BenchmarkId::Rp => Box::new(RobotPursuit::new(&cfg)?),
+        BenchmarkId::Lf => Box::new(LineFollowing::new(cfg)?),
+        BenchmarkId::Po => Box::new(PushingObjects::new(cfg)?),
+        BenchmarkId::Rp => Box::new(RobotPursuit::new(cfg)?),
     })
 }
 

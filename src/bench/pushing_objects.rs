@@ -44,8 +44,11 @@ pub struct PushingObjects {
 }
 
 impl PushingObjects {
-    /// A PO env for a resolved and checked config (see [`super::make_env`]), on task 0.
+    /// A PO env on task 0; `cfg` is resolved for this benchmark and checked first
+    /// (see [`BenchConfig::resolved`]).
     pub fn new(cfg: &BenchConfig) -> Result<Self, BenchError> {
+        let cfg = &cfg.resolved(BenchmarkId::Po);
+        cfg.check()?;
         let mut env = PushingObjects {
             cfg: cfg.clone(),
             task: 0,

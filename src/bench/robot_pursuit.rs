@@ -35,8 +35,11 @@ pub struct RobotPursuit {
 }
 
 impl RobotPursuit {
-    /// An RP env for a resolved and checked config (see [`super::make_env`]), on task 0.
+    /// An RP env on task 0; `cfg` is resolved for this benchmark and checked first
+    /// (see [`BenchConfig::resolved`]).
     pub fn new(cfg: &BenchConfig) -> Result<Self, BenchError> {
+        let cfg = &cfg.resolved(BenchmarkId::Rp);
+        cfg.check()?;
         let mut env = RobotPursuit {
             cfg: cfg.clone(),
             task: 0,
