@@ -94,3 +94,28 @@ pub fn top_down_map(scene: &Scene, trajectory: &[Pose2], size: usize) -> Vec<u8>
     }
     img
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::{make_env, BenchConfig, BenchmarkId};
+    use crate::rng::rng_from_seed;
+
+    #[test]
+    fn map_shows_the_object_colour_and_the_trajectory() {
+        let mut env = make_env(BenchmarkId::Po, &BenchConfig::default()).unwrap();
+        env.set_task(1).unwrap();
+        env.reset(&mut rng_from_seed(2));
+        let mut poses = vec![env.scene().unwrap().robot];
+        for _ in 0..5 {
+            env.step(3).unwrap();
+            poses.push(env.scene().unwrap().robot);
+        }
+        let scene = env.scene().unwrap();
+        let img = top_down_map(&scene, &poses, 120);
+        assert_eq!(img.len(), 120 * 120 * 3);
+        let c = scene.objects[0].color.map(|v| (v * 255.0).round() as u8);
+        assert!(img.chunks(3).any(|p| p == c), "the cube is drawn");
+        assert!(img.chunks(3).filter(|p| *p == [255, 255, 255]).count() > 20, "the trajectory is drawn");
+    }
+}

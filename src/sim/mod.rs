@@ -6,6 +6,11 @@
 //! +y, so the robot's heading is `(cos θ, sin θ)` in the plane and a positive yaw rate turns
 //! left (counter-clockwise seen from above). Conversion to rapier's glam types happens only
 //! inside [`World`] and [`RayCaster`].
+//!
+//! Files: `robot.rs` (drive geometry, planar poses), `world.rs` (the rapier scene, objects,
+//! touching), `camera.rs` (pinhole camera on the robot), `ground.rs` (procedural ground
+//! textures), `shapes.rs` (closed-form ray casts of the object shapes), `render.rs` (the
+//! [`Renderer`] trait and the CPU [`RayCaster`]).
 
 mod camera;
 mod ground;
