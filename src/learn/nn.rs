@@ -266,20 +266,46 @@ impl Adam {
         let t = self.t.min(i32::MAX as u64) as i32;
         let bc1 = 1.0 - self.beta1.powi(t);
         let bc2 = 1.0 - self.beta2.powi(t);
-        let step = self.lr / bc1;
-        let inv_bc2 = 1.0 / bc2;
-        let (b1, b2, eps) = (self.beta1, self.beta2, self.eps);
-        for (((p, g), m), v) in params.iter_mut().zip(grad).zip(&mut self.m).zip(&mut self.v) {
-            let mn = b1 * *m + (1.0 - b1) * g;
-            let vn = b2 * *v + (1.0 - b2) * g * g;
-            // Moments of parameters whose gradient stays 0 decay geometrically into the
-            // subnormal range, where every operation on them costs ~100× (a whole step ran
-            // 10× slower): flush them to zero. Their update is < 1e-20 either way.
-            *m = if mn.abs() < TINY { 0.0 } else { mn };
-            *v = if vn < TINY { 0.0 } else { vn };
-            *p -= step * *m / ((*v * inv_bc2).sqrt() + eps);
+        let k = AdamConsts { b1: self.beta1, b2: self.beta2, eps: self.eps, step: self.lr / bc1, inv_bc2: 1.0 / bc2 };
+        // The same element-wise IEEE operations on wider registers: bit-identical results,
+        // about twice as fast as the baseline x86-64 (SSE2) build of this loop.
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked above).
+            unsafe { adam_avx512(params, grad, &mut self.m, &mut self.v, k) };
+            return;
         }
+        adam_kernel(params, grad, &mut self.m, &mut self.v, k);
     }
+}
+
+#[derive(Clone, Copy)]
+struct AdamConsts {
+    b1: f32,
+    b2: f32,
+    eps: f32,
+    step: f32,
+    inv_bc2: f32,
+}
+
+#[inline(always)]
+fn adam_kernel(params: &mut [f32], grad: &[f32], m: &mut [f32], v: &mut [f32], k: AdamConsts) {
+    for (((p, g), m), v) in params.iter_mut().zip(grad).zip(m).zip(v) {
+        let mn = k.b1 * *m + (1.0 - k.b1) * g;
+        let vn = k.b2 * *v + (1.0 - k.b2) * g * g;
+        // Moments of parameters whose gradient stays 0 decay geometrically into the
+        // subnormal range, where every operation on them costs ~100× (a whole step ran
+        // 10× slower): flush them to zero. Their update is < 1e-20 either way.
+        *m = if mn.abs() < TINY { 0.0 } else { mn };
+        *v = if vn < TINY { 0.0 } else { vn };
+        *p -= k.step * *m / ((*v * k.inv_bc2).sqrt() + k.eps);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn adam_avx512(params: &mut [f32], grad: &[f32], m: &mut [f32], v: &mut [f32], k: AdamConsts) {
+    adam_kernel(params, grad, m, v, k)
 }
 
 /// Plain SGD: p ← p − lr·g.
