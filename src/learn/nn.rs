@@ -263,10 +263,7 @@ impl Adam {
     /// One update of `params` with gradient `grad`.
     pub fn step(&mut self, params: &mut [f32], grad: &[f32]) {
         self.t += 1;
-        let t = self.t.min(i32::MAX as u64) as i32;
-        let bc1 = 1.0 - self.beta1.powi(t);
-        let bc2 = 1.0 - self.beta2.powi(t);
-        let k = AdamConsts { b1: self.beta1, b2: self.beta2, eps: self.eps, step: self.lr / bc1, inv_bc2: 1.0 / bc2 };
+        let k = self.consts();
         // The same element-wise IEEE operations on wider registers: bit-identical results,
         // about twice as fast as the baseline x86-64 (SSE2) build of this loop.
         #[cfg(target_arch = "x86_64")]
@@ -276,6 +273,16 @@ impl Adam {
             return;
         }
         adam_kernel(params, grad, &mut self.m, &mut self.v, k);
+    }
+}
+
+impl Adam {
+    /// The constants of step `self.t` (bias corrections folded in).
+    fn consts(&self) -> AdamConsts {
+        let t = self.t.min(i32::MAX as u64) as i32;
+        let bc1 = 1.0 - self.beta1.powi(t);
+        let bc2 = 1.0 - self.beta2.powi(t);
+        AdamConsts { b1: self.beta1, b2: self.beta2, eps: self.eps, step: self.lr / bc1, inv_bc2: 1.0 / bc2 }
     }
 }
 
@@ -383,6 +390,29 @@ mod tests {
         assert_eq!(c, [26.0, 30.0, 38.0, 44.0]); // Aᵀ·B
         gemm(2, 2, 2, 1.0, &a, false, &b, true, 0.0, &mut c);
         assert_eq!(c, [17.0, 23.0, 39.0, 53.0]); // A·Bᵀ
+    }
+
+    #[test]
+    fn adam_wide_registers_give_the_same_bits_as_the_baseline_loop() {
+        let mut rng = rng_from_seed(6);
+        let n = 1003;
+        let mk = |rng: &mut StageRng, s: f32| (0..n).map(|_| rng.random_range(-s..s)).collect::<Vec<f32>>();
+        let (p0, g) = (mk(&mut rng, 1.0), mk(&mut rng, 1e-3));
+        let m0 = mk(&mut rng, 1e-3);
+        let v0: Vec<f32> = mk(&mut rng, 1e-6).iter().map(|x| x.abs()).collect();
+        let mut opt = Adam::new(1e-3, n);
+        opt.t = 1;
+        let k = opt.consts();
+        opt.t = 0;
+        let (mut p1, mut m1, mut v1) = (p0.clone(), m0.clone(), v0.clone());
+        adam_kernel(&mut p1, &g, &mut m1, &mut v1, k);
+        opt.m = m0;
+        opt.v = v0;
+        let mut p2 = p0.clone();
+        opt.step(&mut p2, &g); // t = 1: the same constants as `k`
+        assert_eq!(p1.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), p2.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+        assert_eq!(m1, opt.m);
+        assert_eq!(v1, opt.v);
     }
 
     #[test]
