@@ -93,3 +93,25 @@ fn arl_continues_bit_exactly_after_reload_mid_wake_and_across_a_sleep() {
     // Saved 15 steps into the second wake phase; the continuation crosses the second sleep.
     check_kind("arl", p, 45, 40);
 }
+
+#[test]
+fn missing_or_corrupt_checkpoints_are_errors_naming_the_file() {
+    use arlpipe::learn::LearnError;
+    let tmp = tempfile::tempdir().unwrap();
+    let msg = |dir: &Path| match load_agent(dir) {
+        Err(e @ LearnError::Checkpoint { .. }) => e.to_string(),
+        Err(other) => panic!("expected a checkpoint error, got {other}"),
+        Ok(_) => panic!("a broken checkpoint loaded"),
+    };
+    assert!(msg(tmp.path()).contains("agent.json"));
+    let cfg = MethodConfig::from_parts("ddqn", json!({"hidden": [4], "M": 10}).as_object().unwrap()).unwrap();
+    let agent = make_agent(&cfg, OBS, 2, &mut rng_from_seed(1)).unwrap();
+    agent.save(tmp.path()).unwrap();
+    std::fs::write(tmp.path().join("weights.safetensors"), b"not a safetensors file").unwrap();
+    assert!(msg(tmp.path()).contains("weights.safetensors"));
+    agent.save(tmp.path()).unwrap();
+    std::fs::write(tmp.path().join("buffer.safetensors.zst"), b"\x28\xb5\x2f\xfdgarbage").unwrap();
+    assert!(msg(tmp.path()).contains("buffer.safetensors.zst"));
+    std::fs::write(tmp.path().join("agent.json"), br#"{"kind": "ppo"}"#).unwrap();
+    assert!(msg(tmp.path()).contains("ppo"));
+}
