@@ -237,3 +237,43 @@ fn arl_sleeps_every_c_steps_without_being_told_task_onsets() {
     }
     assert_eq!(agent.sleeps(), 3);
 }
+
+/// Two tasks with disjoint contexts (one-hot over 8): babbling and task 1 see contexts 0-3,
+/// task 2 switches to contexts 4-7 without telling ARL. Its wake/sleep cycles must give the
+/// new inputs components of their own and learn their rewards.
+#[test]
+fn arl_learns_new_contexts_after_an_unannounced_task_switch() {
+    let p = params(json!({
+        "K": 16, "C": 200, "chi": 0.5, "batch": 16, "babble_steps": 300, "babble_max_steps": 1500,
+        "sleep_max_steps": 600, "anneal_window": 20, "sigma_babble": 2.0
+    }));
+    let cfg = MethodConfig::from_parts("arl", &p).unwrap();
+    let mut rng = rng_from_seed(24);
+    let mut agent = make_agent(&cfg, 8, 3, &mut rng).unwrap();
+    let ctx: Vec<Vec<f32>> = (0..8).map(|c| one_hot(c, 8)).collect();
+    let reward = |c: usize, a: usize| if a == c % 3 { 1.0 } else { 0.0 };
+    let greedy_return = |agent: &mut Box<dyn Agent>, first: usize| {
+        (first..first + 4).map(|c| reward(c, agent.greedy(&ctx[c]))).sum::<f32>() / 4.0
+    };
+    let data: Vec<(usize, usize)> = (0..300).map(|_| (rng.random_range(0..4), rng.random_range(0..3))).collect();
+    let babble: Vec<Transition<'_>> = data
+        .iter()
+        .map(|&(c, a)| Transition { obs: &ctx[c], action: a, reward: reward(c, a), next_obs: &ctx[c], terminal: true })
+        .collect();
+    agent.babble(&babble, &mut rng).unwrap();
+    let mut after = [0.0; 2];
+    for (task, slot) in after.iter_mut().enumerate() {
+        for step in 0..1000 {
+            let c = 4 * task + rng.random_range(0..4);
+            let a = agent.act(&ctx[c], cfg.epsilon(task, step, 1000), &mut rng);
+            let t = Transition { obs: &ctx[c], action: a, reward: reward(c, a), next_obs: &ctx[c], terminal: true };
+            agent.observe(&t, &mut rng).unwrap();
+            if task == 1 && step == 0 {
+                assert!(greedy_return(&mut agent, 4) <= 0.5, "the new contexts are not solved before training on them");
+            }
+        }
+        *slot = greedy_return(&mut agent, 4 * task);
+    }
+    assert_eq!(after[0], 1.0, "task 1 learned");
+    assert!(after[1] >= 0.75, "task 2 learned after the switch: {}", after[1]);
+}
