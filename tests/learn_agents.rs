@@ -174,7 +174,11 @@ fn to_params_fills_every_default_and_rebuilds_the_same_config() {
         assert!(p.contains_key(if kind == "arl" { "K" } else { "M" }));
         assert_eq!(MethodConfig::from_parts(kind, &p).unwrap(), cfg);
         assert_eq!(cfg.informed_of_task_onsets(), kind != "arl");
-        assert!(cfg.code_components().contains(&"src/learn/nn.rs"));
+        let code = cfg.code_components();
+        assert!(code.contains(&"src/learn/nn.rs"));
+        // Editing one learner re-runs only its own stages.
+        assert_eq!(code.contains(&"src/learn/arl.rs"), kind == "arl", "{kind}: {code:?}");
+        assert_eq!(code.contains(&"src/learn/dqn.rs"), kind != "arl", "{kind}: {code:?}");
     }
     let sft = MethodConfig::from_parts("sft", &Map::new()).unwrap().to_params();
     assert_eq!(sft["lr"].as_f64().map(|v| v as f32), Some(1e-4), "SFT: lr / 10");

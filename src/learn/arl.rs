@@ -283,6 +283,7 @@ impl ArlAgent {
             store.decode_obs(i, true, &mut w.x[(b + g + r) * d..(b + g + r + 1) * d]);
             w.actions.push(store.actions[i] as usize);
         }
+        w.gy.clear();
         if g > 0 {
             self.l.selective_sample(&w.x[..b * d], &w.actions, b, g, self.cfg.clip_samples, rng, &mut self.ls, &mut w.gx, &mut w.ga, &mut w.gy);
             w.x[b * d..(b + g) * d].copy_from_slice(&w.gx);

@@ -119,7 +119,7 @@ impl MethodConfig {
         let mut v = vec!["src/rng.rs", "src/learn/mod.rs", "src/learn/config.rs", "src/learn/checkpoint.rs",
             "src/learn/nn.rs", "src/learn/replay.rs", "src/learn/explore.rs"];
         match self {
-            MethodConfig::Arl(_) => v.extend(["src/learn/gmm.rs", "src/learn/ar.rs", "src/learn/arl.rs", "src/learn/dqn.rs"]),
+            MethodConfig::Arl(_) => v.extend(["src/learn/gmm.rs", "src/learn/ar.rs", "src/learn/arl.rs"]),
             _ => v.push("src/learn/dqn.rs"),
         }
         v

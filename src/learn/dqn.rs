@@ -8,7 +8,7 @@
 //! evaluates it; plain DQN bootstraps from max_a' of the online network itself.
 
 use super::checkpoint::{self, Loaded, TensorSet};
-use super::nn::{Adam, Loss, Mlp, Workspace};
+use super::nn::{Adam, Loss, Mlp, Workspace, argmax};
 use super::replay::{Batch, Insertion, PrioritizedReplay, ReplayBuffer, Store};
 use super::{Agent, LearnError, LearnStats, Transition, invalid};
 use crate::rng::StageRng;
@@ -351,17 +351,6 @@ impl DqnAgent {
         }
         Ok(agent)
     }
-}
-
-/// Index of the first largest value.
-pub fn argmax(v: &[f32]) -> usize {
-    let mut best = 0;
-    for (i, x) in v.iter().enumerate() {
-        if *x > v[best] {
-            best = i;
-        }
-    }
-    best
 }
 
 impl Agent for DqnAgent {

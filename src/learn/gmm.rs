@@ -58,6 +58,7 @@ impl Gmm {
     /// K components of dimension D: π uniform, μ ~ U(−mu_init, mu_init), σ_kd = prec_cap.
     pub fn new(k: usize, dim: usize, mu_init: f32, prec_cap: f32, rng: &mut StageRng) -> Gmm {
         let side = (k as f64).sqrt().round() as usize;
+        assert!(side * side == k && k > 0, "Gmm::new: K = {k} is not a perfect square (ArlConfig::check rejects it)");
         let mu = (0..k * dim).map(|_| if mu_init > 0.0 { rng.random_range(-mu_init..mu_init) } else { 0.0 }).collect();
         let mut g = Gmm { k, side, dim, logits: vec![0.0; k], mu, prec: vec![prec_cap; k * dim], prec_cap, p2: vec![], mp: vec![], cst: vec![] };
         g.refresh();
@@ -174,7 +175,7 @@ impl Gmm {
         let mut loss = 0.0f32;
         for r in 0..b {
             let row = &s.smooth[r * k..(r + 1) * k];
-            let best = super::dqn::argmax(row);
+            let best = super::nn::argmax(row);
             loss -= w[r] * row[best];
             for (dv, gv) in s.ds[r * k..(r + 1) * k].iter_mut().zip(&s.g[best * k..(best + 1) * k]) {
                 *dv = -w[r] * gv;
@@ -233,7 +234,7 @@ impl Gmm {
     /// Index of the component with the largest log-score in each row of `s.scores`.
     pub fn best_components(&self, b: usize, s: &GmmScratch, out: &mut Vec<usize>) {
         out.clear();
-        out.extend((0..b).map(|r| super::dqn::argmax(&s.scores[r * self.k..(r + 1) * self.k])));
+        out.extend((0..b).map(|r| super::nn::argmax(&s.scores[r * self.k..(r + 1) * self.k])));
     }
 
     /// Moves component `c` on the torus by round(N(0,1)) rows and columns (wrapping).

@@ -16,7 +16,8 @@ pub mod replay;
 pub use ar::{ArLearner, Readout};
 pub use arl::{ArlAgent, ArlConfig};
 pub use config::{MethodConfig, load_agent, make_agent};
-pub use dqn::{DqnAgent, DqnConfig, DqnVariant, ReplayKind, argmax};
+pub use dqn::{DqnAgent, DqnConfig, DqnVariant, ReplayKind};
+pub use nn::argmax;
 pub use gmm::{Annealer, Gmm, GmmGrad, GmmScratch};
 pub use ar::ArScratch;
 

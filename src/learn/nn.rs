@@ -42,6 +42,17 @@ pub fn gemm(
     }
 }
 
+/// Index of the first largest value (greedy actions, best-matching components).
+pub fn argmax(v: &[f32]) -> usize {
+    let mut best = 0;
+    for (i, x) in v.iter().enumerate() {
+        if *x > v[best] {
+            best = i;
+        }
+    }
+    best
+}
+
 /// The loss applied to the difference between prediction and target.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
