@@ -42,6 +42,17 @@ pub fn gemm(
     }
 }
 
+/// Index of the first largest value (greedy actions, best-matching components).
+pub fn argmax(v: &[f32]) -> usize {
+    let mut best = 0;
+    for (i, x) in v.iter().enumerate() {
+        if *x > v[best] {
+            best = i;
+        }
+    }
+    best
+}
+
 /// The loss applied to the difference between prediction and target.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -263,23 +274,56 @@ impl Adam {
     /// One update of `params` with gradient `grad`.
     pub fn step(&mut self, params: &mut [f32], grad: &[f32]) {
         self.t += 1;
+        let k = self.consts();
+        // The same element-wise IEEE operations on wider registers: bit-identical results,
+        // about twice as fast as the baseline x86-64 (SSE2) build of this loop.
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked above).
+            unsafe { adam_avx512(params, grad, &mut self.m, &mut self.v, k) };
+            return;
+        }
+        adam_kernel(params, grad, &mut self.m, &mut self.v, k);
+    }
+}
+
+impl Adam {
+    /// The constants of step `self.t` (bias corrections folded in).
+    fn consts(&self) -> AdamConsts {
         let t = self.t.min(i32::MAX as u64) as i32;
         let bc1 = 1.0 - self.beta1.powi(t);
         let bc2 = 1.0 - self.beta2.powi(t);
-        let step = self.lr / bc1;
-        let inv_bc2 = 1.0 / bc2;
-        let (b1, b2, eps) = (self.beta1, self.beta2, self.eps);
-        for (((p, g), m), v) in params.iter_mut().zip(grad).zip(&mut self.m).zip(&mut self.v) {
-            let mn = b1 * *m + (1.0 - b1) * g;
-            let vn = b2 * *v + (1.0 - b2) * g * g;
-            // Moments of parameters whose gradient stays 0 decay geometrically into the
-            // subnormal range, where every operation on them costs ~100× (a whole step ran
-            // 10× slower): flush them to zero. Their update is < 1e-20 either way.
-            *m = if mn.abs() < TINY { 0.0 } else { mn };
-            *v = if vn < TINY { 0.0 } else { vn };
-            *p -= step * *m / ((*v * inv_bc2).sqrt() + eps);
-        }
+        AdamConsts { b1: self.beta1, b2: self.beta2, eps: self.eps, step: self.lr / bc1, inv_bc2: 1.0 / bc2 }
     }
+}
+
+#[derive(Clone, Copy)]
+struct AdamConsts {
+    b1: f32,
+    b2: f32,
+    eps: f32,
+    step: f32,
+    inv_bc2: f32,
+}
+
+#[inline(always)]
+fn adam_kernel(params: &mut [f32], grad: &[f32], m: &mut [f32], v: &mut [f32], k: AdamConsts) {
+    for (((p, g), m), v) in params.iter_mut().zip(grad).zip(m).zip(v) {
+        let mn = k.b1 * *m + (1.0 - k.b1) * g;
+        let vn = k.b2 * *v + (1.0 - k.b2) * g * g;
+        // Moments of parameters whose gradient stays 0 decay geometrically into the
+        // subnormal range, where every operation on them costs ~100× (a whole step ran
+        // 10× slower): flush them to zero. Their update is < 1e-20 either way.
+        *m = if mn.abs() < TINY { 0.0 } else { mn };
+        *v = if vn < TINY { 0.0 } else { vn };
+        *p -= k.step * *m / ((*v * k.inv_bc2).sqrt() + k.eps);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn adam_avx512(params: &mut [f32], grad: &[f32], m: &mut [f32], v: &mut [f32], k: AdamConsts) {
+    adam_kernel(params, grad, m, v, k)
 }
 
 /// Plain SGD: p ← p − lr·g.
@@ -357,6 +401,29 @@ mod tests {
         assert_eq!(c, [26.0, 30.0, 38.0, 44.0]); // Aᵀ·B
         gemm(2, 2, 2, 1.0, &a, false, &b, true, 0.0, &mut c);
         assert_eq!(c, [17.0, 23.0, 39.0, 53.0]); // A·Bᵀ
+    }
+
+    #[test]
+    fn adam_wide_registers_give_the_same_bits_as_the_baseline_loop() {
+        let mut rng = rng_from_seed(6);
+        let n = 1003;
+        let mk = |rng: &mut StageRng, s: f32| (0..n).map(|_| rng.random_range(-s..s)).collect::<Vec<f32>>();
+        let (p0, g) = (mk(&mut rng, 1.0), mk(&mut rng, 1e-3));
+        let m0 = mk(&mut rng, 1e-3);
+        let v0: Vec<f32> = mk(&mut rng, 1e-6).iter().map(|x| x.abs()).collect();
+        let mut opt = Adam::new(1e-3, n);
+        opt.t = 1;
+        let k = opt.consts();
+        opt.t = 0;
+        let (mut p1, mut m1, mut v1) = (p0.clone(), m0.clone(), v0.clone());
+        adam_kernel(&mut p1, &g, &mut m1, &mut v1, k);
+        opt.m = m0;
+        opt.v = v0;
+        let mut p2 = p0.clone();
+        opt.step(&mut p2, &g); // t = 1: the same constants as `k`
+        assert_eq!(p1.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), p2.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+        assert_eq!(m1, opt.m);
+        assert_eq!(v1, opt.v);
     }
 
     #[test]
