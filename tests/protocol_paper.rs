@@ -1,0 +1,85 @@
+//! The paper's stage runner end to end through the binary: a tiny pushing-objects pipeline
+//! with a DDQN+ER baseline and a small ARL, run twice on separate caches.
+
+mod common;
+
+use common::*;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+const TINY: &str = "\
+name: tiny
+benchmarks: [po]
+seeds: [3]
+defaults: {tasks: 2, task_steps: 120, eval_episodes: 3}
+methods:
+  ddqn-er:
+    kind: ddqn
+    params: {replay: er, M: 200}
+  arl:
+    kind: arl
+    params: {K: 16, C: 60, babble_steps: 100, babble_max_steps: 200, sleep_max_steps: 40}
+";
+
+/// run id (without the hash) → bytes of every output file of that stage.
+fn outputs(cache: &Path) -> BTreeMap<String, Vec<(String, Vec<u8>)>> {
+    let mut out = BTreeMap::new();
+    for (key, _) in published(cache) {
+        let dir = cache.join("objects").join(&key[..2]).join(&key);
+        let manifest: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("manifest.json")).unwrap()).unwrap();
+        let run_id = manifest["run_id"].as_str().unwrap().split('@').next().unwrap().to_string();
+        let mut files = Vec::new();
+        let mut stack = vec![dir.clone()];
+        while let Some(d) = stack.pop() {
+            for e in std::fs::read_dir(&d).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else if p.file_name().unwrap() != "manifest.json" {
+                    files.push((p.strip_prefix(&dir).unwrap().display().to_string(), std::fs::read(&p).unwrap()));
+                }
+            }
+        }
+        files.sort();
+        out.insert(run_id, files);
+    }
+    out
+}
+
+#[test]
+fn tiny_paper_pipeline_evaluates_every_cell_and_is_byte_identical_across_caches() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "tiny.yaml", TINY);
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    for cache in [&a, &b] {
+        let run = arlpipe(cache, &["run", &file], &[]);
+        assert_eq!(run.code, 0, "stdout: {}\nstderr: {}", run.stdout, run.stderr);
+    }
+    let (oa, ob) = (outputs(&a), outputs(&b));
+    assert_eq!(oa.keys().collect::<Vec<_>>(), ob.keys().collect::<Vec<_>>());
+    for (id, files) in &oa {
+        assert_eq!(files, &ob[id], "stage {id} differs between two caches");
+    }
+    // Every cell P[m][n], m ≤ n ≤ 2, of both methods has a returns.json with a finite mean.
+    for method in ["ddqn-er", "arl"] {
+        for n in 1..=2 {
+            for m in 1..=n {
+                let id = format!("po/seed3/{method}/train{n}/eval{m}");
+                let files = oa.get(&id).unwrap_or_else(|| panic!("no stage {id}; have {:?}", oa.keys()));
+                let (_, bytes) = files.iter().find(|(f, _)| f == "returns.json").expect("returns.json");
+                let r: serde_json::Value = serde_json::from_slice(bytes).unwrap();
+                assert_eq!(r["task"], m);
+                assert_eq!(r["episodes"].as_array().unwrap().len(), 3);
+                assert!(r["mean_return"].as_f64().unwrap().is_finite());
+            }
+        }
+        let train = &oa[&format!("po/seed3/{method}/train2")];
+        for f in ["train_log.csv", "episodes.csv", "summary.json", "agent/agent.json"] {
+            assert!(train.iter().any(|(p, _)| p == f), "{method} train2 lacks {f}");
+        }
+    }
+    // ARL's figures' data: centroids after babbling and after each task, top-|TD| samples.
+    assert!(oa["po/seed3/arl/init"].iter().any(|(p, _)| p == "centroids.safetensors"));
+    assert!(oa["po/seed3/arl/train2"].iter().any(|(p, _)| p == "top_td.safetensors"));
+}
