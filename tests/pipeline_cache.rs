@@ -182,3 +182,36 @@ fn gc_keeps_what_the_named_pipelines_reach_and_dry_run_removes_nothing() {
     assert!(arlpipe(&cache, &["plan", &a], &[]).stdout.contains("20 to run"));
     assert_eq!(arlpipe(&cache, &["gc"], &[]).code, 2, "gc without pipelines or pins would remove everything");
 }
+
+#[test]
+fn worker_computes_one_stage_whose_inputs_are_cached() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0));
+    let early = arlpipe(&cache, &["worker", &file, "--stage", "toy/seed1/max/train1"], &[]);
+    assert_eq!(early.code, 1);
+    assert!(early.stderr.contains("its input toy/seed1/max/init@"), "{}", early.stderr);
+    let init = arlpipe(&cache, &["worker", &file, "--stage", "toy/seed1/max/init"], &[]);
+    assert!(init.code == 0 && init.stdout.contains("computed"), "{}", init.stderr);
+    let train = arlpipe(&cache, &["worker", &file, "--stage", "toy/seed1/max/train1"], &[]);
+    assert!(train.code == 0 && train.stdout.contains("computed"), "{}", train.stderr);
+    let again = arlpipe(&cache, &["worker", &file, "--stage", "toy/seed1/max/train1"], &[]);
+    assert!(again.stdout.contains(": cached"), "{}", again.stdout);
+    let run = arlpipe(&cache, &["run", &file], &[]);
+    assert!(run.stdout.contains("2 cached, 60 to run"), "{}", run.stdout);
+}
+
+#[test]
+fn gc_keeps_pinned_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let a = write(dir.path(), "a.yaml", &toy_yaml("0.2", 0));
+    assert_eq!(arlpipe(&cache, &["run", &a], &[]).code, 0);
+    let keys: Vec<String> = published(&cache).into_iter().map(|(k, _)| k).collect();
+    std::fs::create_dir_all(cache.join("pins")).unwrap();
+    std::fs::write(cache.join("pins/keep.txt"), format!("# kept\n{}\n{}\n", keys[0], keys[1])).unwrap();
+    let gc = arlpipe(&cache, &["gc"], &[]);
+    assert_eq!(gc.code, 0, "{}", gc.stderr);
+    let left: Vec<String> = published(&cache).into_iter().map(|(k, _)| k).collect();
+    assert_eq!(left, keys[..2].to_vec());
+}

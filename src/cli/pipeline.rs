@@ -31,7 +31,7 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 30)]
     pub lease_ttl: u64,
     /// Trust cached entries without re-checking their digests (faster on huge caches;
-    /// a corrupt entry is then only found when a stage reads it).
+    /// a corrupt entry then goes unnoticed by this run).
     #[arg(long)]
     pub no_verify: bool,
 }

@@ -83,10 +83,11 @@ fn read_info(path: &Path) -> Option<LeaseInfo> {
 /// A lease that vanished counts as stale (free).
 pub fn is_stale(path: &Path, ttl: Duration) -> bool {
     let Ok(meta) = std::fs::metadata(path) else { return true };
-    if let Some(info) = read_info(path) {
-        if info.host == host_name() && !pid_alive(info.pid) {
-            return true;
-        }
+    if let Some(info) = read_info(path)
+        && info.host == host_name()
+        && !pid_alive(info.pid)
+    {
+        return true;
     }
     let age = meta.modified().ok().and_then(|m| SystemTime::now().duration_since(m).ok()).unwrap_or_default();
     age > ttl

@@ -198,14 +198,12 @@ impl Store {
             manifest.outputs = digest_tree(staging)?;
             manifest.key = key.hex();
             let text = serde_json::to_vec_pretty(&manifest).map_err(|e| PipelineError::io("encode", staging, e.into()))?;
-            if let Ok(flag) = std::env::var(DISK_FULL_ENV) {
-                if flag == "1" {
-                    return Err(PipelineError::io(
-                        "write",
-                        staging.join("manifest.json"),
-                        std::io::Error::new(std::io::ErrorKind::StorageFull, "No space left on device (simulated)"),
-                    ));
-                }
+            if std::env::var(DISK_FULL_ENV).is_ok_and(|f| f == "1") {
+                return Err(PipelineError::io(
+                    "write",
+                    staging.join("manifest.json"),
+                    std::io::Error::new(std::io::ErrorKind::StorageFull, "No space left on device (simulated)"),
+                ));
             }
             let mpath = staging.join("manifest.json");
             std::fs::write(&mpath, text).map_err(|e| PipelineError::io("write", &mpath, e))?;

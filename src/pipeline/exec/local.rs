@@ -37,8 +37,31 @@ struct Sched {
     running: Vec<usize>,
     resolved: usize,
     abort: bool,
-    /// Seconds of computed stages by kind, for the ETA.
+    /// Seconds of computed stages by kind (this run's, and a sample of cached ones'), for
+    /// the ETA.
     durations: BTreeMap<&'static str, (f64, usize)>,
+    /// Compute stages of the graph that were cached before the run.
+    cached: usize,
+}
+
+/// Durations of up to 20 cached stages per kind, read from their manifests: the ETA's prior.
+fn past_durations(job: &Job<'_>) -> BTreeMap<&'static str, (f64, usize)> {
+    let todo: std::collections::HashSet<usize> = job.todo.iter().copied().collect();
+    let mut out: BTreeMap<&'static str, (f64, usize)> = BTreeMap::new();
+    for (i, s) in job.graph.stages.iter().enumerate() {
+        if s.node == NodeKind::Report || todo.contains(&i) {
+            continue;
+        }
+        let e = out.entry(s.node.name()).or_insert((0.0, 0));
+        if e.1 < 20
+            && let Ok(Some(m)) = job.store.manifest(&s.key)
+        {
+            e.0 += m.timing.seconds;
+            e.1 += 1;
+        }
+    }
+    out.retain(|_, (_, n)| *n > 0);
+    out
 }
 
 impl Sched {
@@ -92,7 +115,8 @@ impl Sched {
                 e.0 += 1;
             }
         }
-        let mut parts: Vec<String> = per.iter().map(|(k, (d, n))| format!("{k} {d}/{n}")).collect();
+        let mut parts = vec![format!("cached {}", self.cached)];
+        parts.extend(per.iter().map(|(k, (d, n))| format!("{k} {d}/{n}")));
         let failed = self.outcomes.iter().filter(|o| matches!(o, Some(Outcome::Failed(_)))).count();
         parts.push(format!("running {}", self.running.len()));
         parts.push(format!("queued {}", self.ready.len()));
@@ -103,7 +127,7 @@ impl Sched {
             parts.push(format!("failed {failed}"));
         }
         if let Some(eta) = self.eta(job, jobs) {
-            parts.push(format!("eta {eta:.0}s"));
+            parts.push(format!("eta {eta:.1} s"));
         }
         parts.join(" · ")
     }
@@ -150,6 +174,13 @@ impl Executor for LocalExecutor {
             job.todo.iter().map(|&i| job.graph.stages[i].inputs.iter().filter(|j| pos.contains_key(j)).count()).collect();
         let ready: VecDeque<usize> = job.todo.iter().zip(&pending).filter(|(_, n)| **n == 0).map(|(&i, _)| i).collect();
         let n = job.todo.len();
+        let bar = if self.progress && n > 0 {
+            let b = ProgressBar::with_draw_target(Some(n as u64), ProgressDrawTarget::stderr());
+            b.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+            b
+        } else {
+            ProgressBar::hidden()
+        };
         let shared = (
             Mutex::new(Sched {
                 pos,
@@ -160,17 +191,11 @@ impl Executor for LocalExecutor {
                 running: Vec::new(),
                 resolved: 0,
                 abort: false,
-                durations: BTreeMap::new(),
+                durations: if self.progress && !bar.is_hidden() { past_durations(job) } else { BTreeMap::new() },
+                cached: job.graph.stages.iter().filter(|s| s.node != NodeKind::Report).count() - n,
             }),
             Condvar::new(),
         );
-        let bar = if self.progress && n > 0 {
-            let b = ProgressBar::with_draw_target(Some(n as u64), ProgressDrawTarget::stderr());
-            b.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()));
-            b
-        } else {
-            ProgressBar::hidden()
-        };
         std::thread::scope(|scope| {
             for _ in 0..jobs.min(n.max(1)) {
                 scope.spawn(|| {
@@ -246,7 +271,6 @@ impl Executor for LocalExecutor {
         bar.finish_and_clear();
         let s = shared.0.into_inner().unwrap_or_else(|p| p.into_inner());
         let outcomes = s.outcomes.into_iter().map(|o| o.unwrap_or(Outcome::Skipped)).collect();
-        debug_assert!(job.todo.iter().all(|&i| job.graph.stages[i].node != NodeKind::Report));
         Ok(RunReport { outcomes, seconds: clock.elapsed().as_secs_f64() })
     }
 }
