@@ -215,3 +215,21 @@ fn gc_keeps_pinned_keys() {
     let left: Vec<String> = published(&cache).into_iter().map(|(k, _)| k).collect();
     assert_eq!(left, keys[..2].to_vec());
 }
+
+#[test]
+fn plan_shows_a_stage_whose_lease_a_live_process_holds_as_running() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0));
+    let plan = plan_json(&cache, &file, &[]);
+    let key = plan.iter().find(|r| r["kind"] == "babble").unwrap()["key"].as_str().unwrap().to_string();
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").map(|h| h.trim().to_string()).unwrap_or_default();
+    // This test process is alive: its lease is live.
+    let lease = serde_json::json!({"host": host, "pid": std::process::id(), "job_id": null, "started_unix_ms": 0});
+    std::fs::write(cache.join("leases").join(format!("{key}.lease")), lease.to_string()).unwrap();
+    let plan = plan_json(&cache, &file, &[]);
+    let row = plan.iter().find(|r| r["key"] == key.as_str()).unwrap();
+    assert_eq!(row["state"], "running", "{row}");
+    let status = arlpipe(&cache, &["status", &file], &[]);
+    assert!(status.stdout.contains("babble          0        1        1"), "{}", status.stdout);
+}

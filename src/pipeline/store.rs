@@ -258,6 +258,8 @@ impl Store {
                 let name = e.file_name().to_string_lossy().to_string();
                 let parts: Vec<&str> = name.split('.').collect();
                 let dead = match sub {
+                    // .probe.<pid>.<n>: the writability probe of `open`.
+                    "tmp" if name.starts_with(".probe.") => parts[2].parse::<u32>().is_ok_and(|p| !pid_alive(p)),
                     // <key>.<host>.<pid>.<n>; host names may contain dots.
                     "tmp" if parts.len() >= 4 => {
                         let pid = parts[parts.len() - 2].parse::<u32>().ok();
