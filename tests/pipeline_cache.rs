@@ -225,6 +225,7 @@ fn plan_shows_a_stage_whose_lease_a_live_process_holds_as_running() {
     let key = plan.iter().find(|r| r["kind"] == "babble").unwrap()["key"].as_str().unwrap().to_string();
     let host = std::fs::read_to_string("/proc/sys/kernel/hostname").map(|h| h.trim().to_string()).unwrap_or_default();
     // This test process is alive: its lease is live.
+    std::fs::create_dir_all(cache.join("leases")).unwrap();
     let lease = serde_json::json!({"host": host, "pid": std::process::id(), "job_id": null, "started_unix_ms": 0});
     std::fs::write(cache.join("leases").join(format!("{key}.lease")), lease.to_string()).unwrap();
     let plan = plan_json(&cache, &file, &[]);

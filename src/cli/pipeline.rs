@@ -103,6 +103,11 @@ fn open(g: &Global) -> Result<Store, Failure> {
     Store::open(&g.cache).map_err(fail)
 }
 
+/// The cache for verbs that only read it (a missing cache reads as empty, nothing is created).
+fn open_read(g: &Global) -> Store {
+    Store::read_only(&g.cache)
+}
+
 /// The one stage `pattern` names, or a usage error listing the candidates.
 fn one_stage(graph: &Graph, pattern: &str) -> Result<usize, Failure> {
     let found = graph.find(pattern);
@@ -163,8 +168,9 @@ pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
     let mut failures = Vec::new();
     for (p, o) in report.outcomes.iter().enumerate() {
         if let Outcome::Failed(msg) = o {
-            eprintln!("failed: {}: {msg}", graph.stages[todo[p]].run_id);
-            failures.push(msg.clone());
+            let line = format!("{}: {msg}", graph.stages[todo[p]].run_id);
+            eprintln!("failed: {line}");
+            failures.push(line);
         }
     }
     println!(
@@ -190,7 +196,7 @@ pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
 pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
     let registry = default_registry();
     let graph = load(&a.file, &registry)?;
-    let store = open(g)?;
+    let store = open_read(g);
     let opts = PlanOptions { verify: false, reasons: true, force: BTreeSet::new(), lease_ttl: Duration::from_secs(30) };
     let states = classify(&graph, &store, &opts);
     let mut w = out();
@@ -232,7 +238,7 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
 pub fn why(g: &Global, a: WhyArgs) -> Result<(), Failure> {
     let registry = default_registry();
     let graph = load(&a.file, &registry)?;
-    let store = open(g)?;
+    let store = open_read(g);
     let i = one_stage(&graph, &a.stage)?;
     let s = &graph.stages[i];
     if s.node != NodeKind::Report {
@@ -264,7 +270,7 @@ pub fn why(g: &Global, a: WhyArgs) -> Result<(), Failure> {
 
 /// Runs `arlpipe show`.
 pub fn show(g: &Global, a: ShowArgs) -> Result<(), Failure> {
-    let store = open(g)?;
+    let store = open_read(g);
     let is_hex = a.stage.len() >= 4 && a.stage.chars().all(|c| c.is_ascii_hexdigit());
     let found: Vec<_> = store
         .manifests()
@@ -377,8 +383,21 @@ pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
     let todo = [i];
     let force = BTreeSet::new();
     let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
-    let seconds = compute_stage(&job, i, false).map_err(fail)?;
+    // Heartbeat while computing, so other runs do not take the lease over as stale.
+    let done = std::sync::atomic::AtomicBool::new(false);
+    let result = std::thread::scope(|scope| {
+        scope.spawn(|| {
+            while !done.load(std::sync::atomic::Ordering::Relaxed) {
+                std::thread::sleep(Duration::from_millis(100).min(ttl / 4));
+                lease.heartbeat();
+            }
+        });
+        let r = compute_stage(&job, i, false);
+        done.store(true, std::sync::atomic::Ordering::Relaxed);
+        r
+    });
     drop(lease);
+    let seconds = result.map_err(fail)?;
     println!("{}: computed in {seconds:.3} s", s.run_id);
     Ok(())
 }
@@ -387,7 +406,7 @@ pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
 pub fn status(g: &Global, a: StatusArgs) -> Result<(), Failure> {
     let registry = default_registry();
     let graph = load(&a.file, &registry)?;
-    let store = open(g)?;
+    let store = open_read(g);
     let opts = PlanOptions { verify: false, reasons: false, force: BTreeSet::new(), lease_ttl: Duration::from_secs(30) };
     let states = classify(&graph, &store, &opts);
     let mut rows = std::collections::BTreeMap::<&str, [usize; 3]>::new();

@@ -129,6 +129,12 @@ impl Store {
         Ok(Store { root: root.to_path_buf() })
     }
 
+    /// The cache at `root` for reading only: nothing is created, a missing cache reads as
+    /// empty (`arlpipe plan`, `why`, `show`, `status`).
+    pub fn read_only(root: &Path) -> Store {
+        Store { root: root.to_path_buf() }
+    }
+
     /// The cache root.
     pub fn root(&self) -> &Path {
         &self.root

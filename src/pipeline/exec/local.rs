@@ -157,6 +157,8 @@ impl LocalExecutor {
         }
         let outcome = match compute_stage(job, i, replace) {
             Ok(s) => Outcome::Computed(s),
+            // The outcome belongs to the stage already: keep only what went wrong.
+            Err(PipelineError::StageFailed { cause, .. }) => Outcome::Failed(cause.to_string()),
             Err(e) => Outcome::Failed(e.to_string()),
         };
         drop(lease);
