@@ -61,6 +61,12 @@ fn unknown_method_kind_or_benchmark_lists_the_valid_choices() {
     let (code, msg) = plan_error("name: x\nbenchmarks: [toy, lf2]\nseeds: [1]\nmethods: {a: {kind: toy_sum}}\n");
     assert_eq!(code, 2);
     assert!(msg.starts_with("error: bad.yaml:2:19: unknown benchmark `lf2` (valid: toy"), "{msg}");
+    // `run` of a bad pipeline stops before it touches the cache.
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "bad.yaml", "name: x\nbenchmarks: [lf2]\nseeds: [1]\nmethods: {a: {kind: toy_sum}}\n");
+    let o = arlpipe(&dir.path().join("cache"), &["run", &file], &[]);
+    assert_eq!(o.code, 2);
+    assert!(!dir.path().join("cache").exists(), "a failed parse created the cache");
     let (_, msg) = plan_error(&format!("{GOOD_HEAD}methods:\n  a:\n    kind: toy_sum\n    params: {{lr: 99}}\n"));
     assert!(msg.contains("invalid parameter `lr` = 99: expected a number in 0..=10"), "{msg}");
     let (_, msg) = plan_error(&format!("{GOOD_HEAD}defaults: {{tasks: 0}}\nmethods: {{a: {{kind: toy_sum}}}}\n"));
@@ -127,7 +133,8 @@ fn a_full_disk_fails_the_run_with_exit_1_and_leaves_nothing_half_written() {
     }
     let big = write(dir.path(), "big.yaml", &toy_yaml("0.2", 0).replace("work_ms: 0", "work_ms: 0, pad_bytes: 2000000"));
     let cache = mnt.join("cache");
-    let o = arlpipe(&cache, &["run", &big, "--keep-going"], &[]);
+    // One job: the babble that fills the disk is cleaned up before the next stage writes.
+    let o = arlpipe(&cache, &["run", &big, "--keep-going", "--jobs", "1"], &[]);
     let plan = arlpipe(&cache, &["plan", &big, "--json"], &[]);
     let temps = temp_entries(&cache);
     let _ = std::process::Command::new("umount").arg(&mnt).status();
