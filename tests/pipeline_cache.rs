@@ -39,7 +39,9 @@ fn one_grid_value_changed_runs_only_the_stages_that_depend_on_it() {
     assert_eq!(to_run.len(), 20);
     assert!(to_run.iter().all(|r| r["run_id"].as_str().unwrap().contains("sum[lr=0.3]")));
     let init = to_run.iter().find(|r| r["kind"] == "init").unwrap();
-    assert_eq!(init["why"][0], "params changed: method.lr 0.2 → 0.3");
+    // The closest cached init is either other grid point (both differ in lr alone).
+    let why = init["why"][0].as_str().unwrap();
+    assert!(why == "params changed: method.lr 0.2 → 0.3" || why == "params changed: method.lr 0.1 → 0.3", "{why}");
     let before = log_lines(&log).len();
     let run = arlpipe(&cache, &["run", &b], &env);
     assert_eq!(run.code, 0, "{}", run.stderr);
@@ -149,8 +151,13 @@ fn why_names_the_changed_field_and_show_prints_the_manifest() {
     let cached = arlpipe(&cache, &["why", &a, "toy/seed1/sum[lr=0.2]/train1"], &[]);
     assert_eq!(cached.code, 0);
     assert!(cached.stdout.contains("cached (key"), "{}", cached.stdout);
+    // Only lr = 0.2 is changed to 0.25; lr = 0.1 and `max` stay. To make the closest
+    // cached stage unique, the pipeline `c` has one grid point, and only it was computed.
+    let c = write(dir.path(), "c.yaml", &toy_yaml("0.2", 0).replace("[0.1, 0.2]", "[0.2]"));
+    let cache_c = dir.path().join("cache_c");
+    assert_eq!(arlpipe(&cache_c, &["run", &c], &[]).code, 0);
     let b = write(dir.path(), "b.yaml", &toy_yaml("0.25", 0));
-    let why = arlpipe(&cache, &["why", &b, "toy/seed1/sum[lr=0.25]/train1"], &[]);
+    let why = arlpipe(&cache_c, &["why", &b, "toy/seed1/sum[lr=0.25]/train1"], &[]);
     assert_eq!(why.code, 0, "{}", why.stderr);
     assert!(why.stdout.contains("closest cached: toy/seed1/sum[lr=0.2]/train1@"), "{}", why.stdout);
     assert!(why.stdout.contains("  - params changed: method.lr 0.2 → 0.25"), "{}", why.stdout);
@@ -233,4 +240,16 @@ fn plan_shows_a_stage_whose_lease_a_live_process_holds_as_running() {
     assert_eq!(row["state"], "running", "{row}");
     let status = arlpipe(&cache, &["status", &file], &[]);
     assert!(status.stdout.contains("babble          0        1        1"), "{}", status.stdout);
+}
+
+#[test]
+fn a_panicking_stage_fails_the_run_instead_of_hanging_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0).replace("work_ms: 0", "work_ms: 0, panic_task: 3"));
+    let run = arlpipe(&cache, &["run", &file, "--keep-going"], &[]);
+    assert_eq!(run.code, 1);
+    assert!(run.stderr.contains("the stage panicked: toy: training task 3 panics"), "{}", run.stderr);
+    assert!(run.stdout.contains("failed 6, not run 18"), "{}", run.stdout);
+    assert!(temp_entries(&cache).is_empty());
 }

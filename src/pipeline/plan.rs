@@ -103,8 +103,8 @@ impl CacheIndex {
         CacheIndex { by_slot }
     }
 
-    /// The cached stage at `slot` whose record differs least from `record`, and the
-    /// differences (`[New]` when the slot has no cached stage).
+    /// The cached stage at `slot` whose record differs least from `record` (ties: the most
+    /// recently computed), and the differences (`[New]` when the slot has no cached stage).
     pub fn explain(&self, slot: &str, record: &KeyRecord) -> (Option<&Manifest>, Vec<StaleReason>) {
         let best = self
             .by_slot
@@ -113,7 +113,8 @@ impl CacheIndex {
             .flatten()
             .map(|m| (compare(&m.record, record), m))
             .filter(|(d, _)| !d.is_empty())
-            .min_by_key(|(d, m)| (d.len(), m.key.clone()));
+            // Fewest differences; among equals, the most recently computed (then by key).
+            .min_by_key(|(d, m)| (d.len(), std::cmp::Reverse(m.timing.started_unix_ms), m.key.clone()));
         match best {
             Some((d, m)) => (Some(m), d),
             None => (None, vec![StaleReason::New]),

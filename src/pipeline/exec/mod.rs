@@ -92,7 +92,19 @@ pub fn compute_stage(job: &Job<'_>, i: usize, replace: bool) -> Result<f64, Pipe
     let started = now_ms();
     let clock = std::time::Instant::now();
     let mut rng = crate::rng::rng_from_key(&stage.key.0);
-    let result = job.registry.get(runner_index).run(kind, &stage.record.params, &inputs, &staging, &mut rng);
+    let runner = job.registry.get(runner_index);
+    // A panicking stage is a failed stage, not a dead scheduler.
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        runner.run(kind, &stage.record.params, &inputs, &staging, &mut rng)
+    }))
+    .unwrap_or_else(|payload| {
+        let what = payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown payload".into());
+        Err(format!("the stage panicked: {what}").into())
+    });
     let seconds = clock.elapsed().as_secs_f64();
     if let Err(source) = result {
         let _ = std::fs::remove_dir_all(&staging);

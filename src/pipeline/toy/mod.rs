@@ -10,7 +10,8 @@
 //! - `eval` writes `returns.json`: `episodes` returns `value · task + noise`.
 //!
 //! Benchmark parameters: `work_ms` (sleep in every stage, for kill and concurrency tests),
-//! `fail_task` (the train stage of this task fails; 0 = none), `pad_bytes`.
+//! `fail_task` (the train stage of this task fails; 0 = none), `panic_task` (… panics),
+//! `pad_bytes`.
 //! When the environment variable [`TOY_LOG_ENV`] names a file, every computed stage appends
 //! one line `<kind> <key>` to it, so tests can count executions across processes.
 
@@ -106,7 +107,12 @@ impl StageRunner for ToyRunner {
         resolve(
             "benchmark toy",
             params,
-            &[("work_ms", 0.0, 0.0, 60_000.0, true), ("fail_task", 0.0, 0.0, 64.0, true), ("pad_bytes", 0.0, 0.0, 1e9, true)],
+            &[
+                ("work_ms", 0.0, 0.0, 60_000.0, true),
+                ("fail_task", 0.0, 0.0, 64.0, true),
+                ("panic_task", 0.0, 0.0, 64.0, true),
+                ("pad_bytes", 0.0, 0.0, 1e9, true),
+            ],
         )
     }
 
@@ -167,6 +173,9 @@ impl StageRunner for ToyRunner {
                 let task = get_f64(params, &["task"])? as usize;
                 if get_f64(params, &["bench", "fail_task"])? as usize == task {
                     return Err(format!("toy: training task {task} fails (bench param fail_task = {task})").into());
+                }
+                if get_f64(params, &["bench", "panic_task"])? as usize == task {
+                    panic!("toy: training task {task} panics (bench param panic_task = {task})");
                 }
                 let lr = get_f64(params, &["method", "lr"])?;
                 let steps = get_f64(params, &["task_steps"])? as usize;
