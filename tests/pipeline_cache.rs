@@ -253,3 +253,18 @@ fn a_panicking_stage_fails_the_run_instead_of_hanging_it() {
     assert!(run.stdout.contains("failed 6, not run 18"), "{}", run.stdout);
     assert!(temp_entries(&cache).is_empty());
 }
+
+#[test]
+fn renaming_a_method_reruns_nothing_and_why_still_finds_its_old_stages() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let a = write(dir.path(), "a.yaml", &toy_yaml("0.2", 0));
+    assert_eq!(arlpipe(&cache, &["run", &a], &[]).code, 0);
+    let renamed = write(dir.path(), "r.yaml", &toy_yaml("0.2", 0).replace("  max:\n", "  maxi:\n"));
+    let run = arlpipe(&cache, &["run", &renamed], &[]);
+    assert!(run.stdout.contains("0 to run"), "method names are not part of keys: {}", run.stdout);
+    let changed = write(dir.path(), "c.yaml", &toy_yaml("0.2", 0).replace("  max:\n    kind: toy_max\n", "  maxi:\n    kind: toy_max\n    params: {lr: 0.6}\n"));
+    let why = arlpipe(&cache, &["why", &changed, "toy/seed1/maxi/init"], &[]);
+    assert!(why.stdout.contains("closest cached: toy/seed1/max/init@"), "{}", why.stdout);
+    assert!(why.stdout.contains("  - params changed: method.lr 0.5 → 0.6"), "{}", why.stdout);
+}

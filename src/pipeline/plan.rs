@@ -90,31 +90,47 @@ pub fn classify(graph: &Graph, store: &Store, opts: &PlanOptions) -> Vec<StageSt
 /// The key records of a cache, by slot, to find the closest cached stage of a missing one.
 #[derive(Debug, Default)]
 pub struct CacheIndex {
-    by_slot: HashMap<String, Vec<Manifest>>,
+    manifests: Vec<Manifest>,
+    by_slot: HashMap<String, Vec<usize>>,
+    /// By slot without the method name (a renamed method still finds its old stages).
+    by_loose: HashMap<String, Vec<usize>>,
+}
+
+/// A slot (`train/toy/1/sum/2`) without its method segment (`train/toy/1/*/2`).
+fn loose(slot: &str) -> String {
+    let mut parts: Vec<&str> = slot.split('/').collect();
+    if parts.len() > 3 {
+        parts[3] = "*";
+    }
+    parts.join("/")
 }
 
 impl CacheIndex {
     /// Reads every manifest of `store`.
     pub fn load(store: &Store) -> CacheIndex {
-        let mut by_slot: HashMap<String, Vec<Manifest>> = HashMap::new();
-        for m in store.manifests() {
-            by_slot.entry(m.slot.clone()).or_default().push(m);
+        let manifests = store.manifests();
+        let (mut by_slot, mut by_loose) = (HashMap::<String, Vec<usize>>::new(), HashMap::<String, Vec<usize>>::new());
+        for (i, m) in manifests.iter().enumerate() {
+            by_slot.entry(m.slot.clone()).or_default().push(i);
+            by_loose.entry(loose(&m.slot)).or_default().push(i);
         }
-        CacheIndex { by_slot }
+        CacheIndex { manifests, by_slot, by_loose }
     }
 
     /// The cached stage at `slot` whose record differs least from `record` (ties: the most
-    /// recently computed), and the differences (`[New]` when the slot has no cached stage).
+    /// recently computed; none at `slot`: the same place under another method name), and the
+    /// differences (`[New]` when there is none).
     pub fn explain(&self, slot: &str, record: &KeyRecord) -> (Option<&Manifest>, Vec<StaleReason>) {
-        let best = self
-            .by_slot
-            .get(slot)
-            .into_iter()
-            .flatten()
-            .map(|m| (compare(&m.record, record), m))
-            .filter(|(d, _)| !d.is_empty())
-            // Fewest differences; among equals, the most recently computed (then by key).
-            .min_by_key(|(d, m)| (d.len(), std::cmp::Reverse(m.timing.started_unix_ms), m.key.clone()));
+        let closest = |candidates: Option<&Vec<usize>>| {
+            candidates
+                .into_iter()
+                .flatten()
+                .map(|&i| (compare(&self.manifests[i].record, record), &self.manifests[i]))
+                .filter(|(d, _)| !d.is_empty())
+                // Fewest differences; among equals, the most recently computed (then by key).
+                .min_by_key(|(d, m)| (d.len(), std::cmp::Reverse(m.timing.started_unix_ms), m.key.clone()))
+        };
+        let best = closest(self.by_slot.get(slot)).or_else(|| closest(self.by_loose.get(&loose(slot))));
         match best {
             Some((d, m)) => (Some(m), d),
             None => (None, vec![StaleReason::New]),
