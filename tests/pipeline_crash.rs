@@ -15,7 +15,8 @@ fn kill_9_at_random_moments_then_a_new_run_matches_an_uninterrupted_run() {
     // ~62 stages of 8 ms on 2 jobs: an uninterrupted run takes ~0.3 s.
     let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 8));
     let reference = dir.path().join("reference");
-    assert_eq!(arlpipe(&reference, &["run", &file], &[]).code, 0);
+    // One job here, two below: the results do not depend on the schedule either.
+    assert_eq!(arlpipe(&reference, &["run", &file, "--jobs", "1"], &[]).code, 0);
     let expected = published(&reference);
     assert_eq!(expected.len(), TOY_STAGES);
 
