@@ -121,3 +121,34 @@ fn manifest_round_trips_and_its_record_rehashes_to_its_key() {
         assert_eq!(store.verify(&s.key).unwrap(), m);
     }
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::test_runner::Config::with_cases(64))]
+    /// The grid is the product of its axes (a zip group counting as one axis), every point is
+    /// distinct, and each excluded value disappears.
+    #[test]
+    fn grid_size_is_the_product_of_its_axes(a in 1usize..4, b in 1usize..4, c in 1usize..4, zip_ab in proptest::bool::ANY, exclude in proptest::bool::ANY) {
+        let b = if zip_ab { a } else { b };
+        let vals = |n: usize, base: u64| (0..n).map(|i| (base + i as u64).to_string()).collect::<Vec<_>>().join(", ");
+        let mut m = format!("  s:\n    kind: toy_sum\n    grid: {{x: [{}], y: [{}], z: [{}]}}\n", vals(a, 10), vals(b, 20), vals(c, 30));
+        if zip_ab {
+            m.push_str("    zip: [[x, y]]\n");
+        }
+        let drop_one = exclude && c > 1;
+        if drop_one {
+            m.push_str("    exclude: [{z: 30}]\n");
+        }
+        let p = Pipeline::parse("t.yaml", &format!("{HEAD}methods:\n{m}")).unwrap();
+        let c_left = if drop_one { c - 1 } else { c };
+        let expected = if zip_ab { a * c_left } else { a * b * c_left };
+        proptest::prop_assert_eq!(p.methods.len(), expected);
+        let distinct: std::collections::BTreeSet<String> = labels(&p).into_iter().collect();
+        proptest::prop_assert_eq!(distinct.len(), expected);
+        if drop_one {
+            proptest::prop_assert!(p.methods.iter().all(|m| m.grid["z"] != json!(30)));
+        }
+        if zip_ab {
+            proptest::prop_assert!(p.methods.iter().all(|m| m.grid["y"].as_u64().unwrap() == m.grid["x"].as_u64().unwrap() + 10));
+        }
+    }
+}
