@@ -39,7 +39,9 @@ fn one_grid_value_changed_runs_only_the_stages_that_depend_on_it() {
     assert_eq!(to_run.len(), 20);
     assert!(to_run.iter().all(|r| r["run_id"].as_str().unwrap().contains("sum[lr=0.3]")));
     let init = to_run.iter().find(|r| r["kind"] == "init").unwrap();
-    assert_eq!(init["why"][0], "params changed: method.lr 0.2 → 0.3");
+    // The closest cached init is either other grid point (both differ in lr alone).
+    let why = init["why"][0].as_str().unwrap();
+    assert!(why == "params changed: method.lr 0.2 → 0.3" || why == "params changed: method.lr 0.1 → 0.3", "{why}");
     let before = log_lines(&log).len();
     let run = arlpipe(&cache, &["run", &b], &env);
     assert_eq!(run.code, 0, "{}", run.stderr);
@@ -149,8 +151,13 @@ fn why_names_the_changed_field_and_show_prints_the_manifest() {
     let cached = arlpipe(&cache, &["why", &a, "toy/seed1/sum[lr=0.2]/train1"], &[]);
     assert_eq!(cached.code, 0);
     assert!(cached.stdout.contains("cached (key"), "{}", cached.stdout);
+    // Only lr = 0.2 is changed to 0.25; lr = 0.1 and `max` stay. To make the closest
+    // cached stage unique, the pipeline `c` has one grid point, and only it was computed.
+    let c = write(dir.path(), "c.yaml", &toy_yaml("0.2", 0).replace("[0.1, 0.2]", "[0.2]"));
+    let cache_c = dir.path().join("cache_c");
+    assert_eq!(arlpipe(&cache_c, &["run", &c], &[]).code, 0);
     let b = write(dir.path(), "b.yaml", &toy_yaml("0.25", 0));
-    let why = arlpipe(&cache, &["why", &b, "toy/seed1/sum[lr=0.25]/train1"], &[]);
+    let why = arlpipe(&cache_c, &["why", &b, "toy/seed1/sum[lr=0.25]/train1"], &[]);
     assert_eq!(why.code, 0, "{}", why.stderr);
     assert!(why.stdout.contains("closest cached: toy/seed1/sum[lr=0.2]/train1@"), "{}", why.stdout);
     assert!(why.stdout.contains("  - params changed: method.lr 0.2 → 0.25"), "{}", why.stdout);
@@ -181,4 +188,83 @@ fn gc_keeps_what_the_named_pipelines_reach_and_dry_run_removes_nothing() {
     assert!(arlpipe(&cache, &["run", &b], &[]).stdout.contains("0 to run"));
     assert!(arlpipe(&cache, &["plan", &a], &[]).stdout.contains("20 to run"));
     assert_eq!(arlpipe(&cache, &["gc"], &[]).code, 2, "gc without pipelines or pins would remove everything");
+}
+
+#[test]
+fn worker_computes_one_stage_whose_inputs_are_cached() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0));
+    let early = arlpipe(&cache, &["worker", &file, "--stage", "toy/seed1/max/train1"], &[]);
+    assert_eq!(early.code, 1);
+    assert!(early.stderr.contains("its input toy/seed1/max/init@"), "{}", early.stderr);
+    let init = arlpipe(&cache, &["worker", &file, "--stage", "toy/seed1/max/init"], &[]);
+    assert!(init.code == 0 && init.stdout.contains("computed"), "{}", init.stderr);
+    let train = arlpipe(&cache, &["worker", &file, "--stage", "toy/seed1/max/train1"], &[]);
+    assert!(train.code == 0 && train.stdout.contains("computed"), "{}", train.stderr);
+    let again = arlpipe(&cache, &["worker", &file, "--stage", "toy/seed1/max/train1"], &[]);
+    assert!(again.stdout.contains(": cached"), "{}", again.stdout);
+    let run = arlpipe(&cache, &["run", &file], &[]);
+    assert!(run.stdout.contains("2 cached, 60 to run"), "{}", run.stdout);
+}
+
+#[test]
+fn gc_keeps_pinned_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let a = write(dir.path(), "a.yaml", &toy_yaml("0.2", 0));
+    assert_eq!(arlpipe(&cache, &["run", &a], &[]).code, 0);
+    let keys: Vec<String> = published(&cache).into_iter().map(|(k, _)| k).collect();
+    std::fs::create_dir_all(cache.join("pins")).unwrap();
+    std::fs::write(cache.join("pins/keep.txt"), format!("# kept\n{}\n{}\n", keys[0], keys[1])).unwrap();
+    let gc = arlpipe(&cache, &["gc"], &[]);
+    assert_eq!(gc.code, 0, "{}", gc.stderr);
+    let left: Vec<String> = published(&cache).into_iter().map(|(k, _)| k).collect();
+    assert_eq!(left, keys[..2].to_vec());
+}
+
+#[test]
+fn plan_shows_a_stage_whose_lease_a_live_process_holds_as_running() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0));
+    let plan = plan_json(&cache, &file, &[]);
+    let key = plan.iter().find(|r| r["kind"] == "babble").unwrap()["key"].as_str().unwrap().to_string();
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").map(|h| h.trim().to_string()).unwrap_or_default();
+    // This test process is alive: its lease is live.
+    std::fs::create_dir_all(cache.join("leases")).unwrap();
+    let lease = serde_json::json!({"host": host, "pid": std::process::id(), "job_id": null, "started_unix_ms": 0});
+    std::fs::write(cache.join("leases").join(format!("{key}.lease")), lease.to_string()).unwrap();
+    let plan = plan_json(&cache, &file, &[]);
+    let row = plan.iter().find(|r| r["key"] == key.as_str()).unwrap();
+    assert_eq!(row["state"], "running", "{row}");
+    let status = arlpipe(&cache, &["status", &file], &[]);
+    assert!(status.stdout.contains("babble          0        1        1"), "{}", status.stdout);
+}
+
+#[test]
+fn a_panicking_stage_fails_the_run_instead_of_hanging_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0).replace("work_ms: 0", "work_ms: 0, panic_task: 3"));
+    let run = arlpipe(&cache, &["run", &file, "--keep-going"], &[]);
+    assert_eq!(run.code, 1);
+    assert!(run.stderr.contains("the stage panicked: toy: training task 3 panics"), "{}", run.stderr);
+    assert!(run.stdout.contains("failed 6, not run 18"), "{}", run.stdout);
+    assert!(temp_entries(&cache).is_empty());
+}
+
+#[test]
+fn renaming_a_method_reruns_nothing_and_why_still_finds_its_old_stages() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let a = write(dir.path(), "a.yaml", &toy_yaml("0.2", 0));
+    assert_eq!(arlpipe(&cache, &["run", &a], &[]).code, 0);
+    let renamed = write(dir.path(), "r.yaml", &toy_yaml("0.2", 0).replace("  max:\n", "  maxi:\n"));
+    let run = arlpipe(&cache, &["run", &renamed], &[]);
+    assert!(run.stdout.contains("0 to run"), "method names are not part of keys: {}", run.stdout);
+    let changed = write(dir.path(), "c.yaml", &toy_yaml("0.2", 0).replace("  max:\n    kind: toy_max\n", "  maxi:\n    kind: toy_max\n    params: {lr: 0.6}\n"));
+    let why = arlpipe(&cache, &["why", &changed, "toy/seed1/maxi/init"], &[]);
+    assert!(why.stdout.contains("closest cached: toy/seed1/max/init@"), "{}", why.stdout);
+    assert!(why.stdout.contains("  - params changed: method.lr 0.5 → 0.6"), "{}", why.stdout);
 }

@@ -129,6 +129,12 @@ impl Store {
         Ok(Store { root: root.to_path_buf() })
     }
 
+    /// The cache at `root` for reading only: nothing is created, a missing cache reads as
+    /// empty (`arlpipe plan`, `why`, `show`, `status`).
+    pub fn read_only(root: &Path) -> Store {
+        Store { root: root.to_path_buf() }
+    }
+
     /// The cache root.
     pub fn root(&self) -> &Path {
         &self.root
@@ -198,14 +204,12 @@ impl Store {
             manifest.outputs = digest_tree(staging)?;
             manifest.key = key.hex();
             let text = serde_json::to_vec_pretty(&manifest).map_err(|e| PipelineError::io("encode", staging, e.into()))?;
-            if let Ok(flag) = std::env::var(DISK_FULL_ENV) {
-                if flag == "1" {
-                    return Err(PipelineError::io(
-                        "write",
-                        staging.join("manifest.json"),
-                        std::io::Error::new(std::io::ErrorKind::StorageFull, "No space left on device (simulated)"),
-                    ));
-                }
+            if std::env::var(DISK_FULL_ENV).is_ok_and(|f| f == "1") {
+                return Err(PipelineError::io(
+                    "write",
+                    staging.join("manifest.json"),
+                    std::io::Error::new(std::io::ErrorKind::StorageFull, "No space left on device (simulated)"),
+                ));
             }
             let mpath = staging.join("manifest.json");
             std::fs::write(&mpath, text).map_err(|e| PipelineError::io("write", &mpath, e))?;
@@ -260,6 +264,8 @@ impl Store {
                 let name = e.file_name().to_string_lossy().to_string();
                 let parts: Vec<&str> = name.split('.').collect();
                 let dead = match sub {
+                    // .probe.<pid>.<n>: the writability probe of `open`.
+                    "tmp" if name.starts_with(".probe.") => parts[2].parse::<u32>().is_ok_and(|p| !pid_alive(p)),
                     // <key>.<host>.<pid>.<n>; host names may contain dots.
                     "tmp" if parts.len() >= 4 => {
                         let pid = parts[parts.len() - 2].parse::<u32>().ok();
