@@ -1,6 +1,5 @@
 # design.md's example: ARL's replay fraction chi on the three benchmarks, 3 seeds.
 # A zip group ties the wake-phase length C to chi; exclude drops one combination.
-# Needs the paper's stage runner (protocol).
 name: ablation-chi
 benchmarks: [po, lf, rp]
 seeds: [1, 2, 3]

@@ -1,5 +1,7 @@
 # The quickstart job of the README: one benchmark (pushing objects), ARL against DDQN with
-# experience replay, 4 short tasks, one seed. Needs the paper's stage runner (protocol).
+# experience replay, 4 short tasks of 1000 steps, one seed. ARL is scaled down from the
+# paper's defaults (K = 324, C = 2500, 10000 babbling steps) so that the whole job takes
+# about a minute on 2 cores; pipelines/paper-main.yaml has the paper's settings.
 name: quickstart
 benchmarks: [po]
 seeds: [1]
@@ -9,7 +11,7 @@ bench:
 methods:
   arl:
     kind: arl
-    params: {K: 324, sigma0: 1.0, C: 500, chi: 0.1, gen_ratio: 2, babble_steps: 2000}
+    params: {K: 100, C: 500, chi: 0.2, babble_steps: 2000, babble_max_steps: 4000, sleep_max_steps: 1000}
   ddqn-er:
     kind: ddqn
     params: {replay: er, M: 5000}

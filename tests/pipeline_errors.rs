@@ -60,7 +60,8 @@ fn unknown_method_kind_or_benchmark_lists_the_valid_choices() {
     assert!(msg.contains("(valid: toy_sum, toy_max)"), "{msg}");
     let (code, msg) = plan_error("name: x\nbenchmarks: [toy, lf2]\nseeds: [1]\nmethods: {a: {kind: toy_sum}}\n");
     assert_eq!(code, 2);
-    assert!(msg.starts_with("error: bad.yaml:2:19: unknown benchmark `lf2` (valid: toy"), "{msg}");
+    assert!(msg.starts_with("error: bad.yaml:2:19: unknown benchmark `lf2` (valid: "), "{msg}");
+    assert!(msg.contains("po") && msg.contains("toy"), "{msg}");
     // `run` of a bad pipeline stops before it touches the cache.
     let dir = tempfile::tempdir().unwrap();
     let file = write(dir.path(), "bad.yaml", "name: x\nbenchmarks: [lf2]\nseeds: [1]\nmethods: {a: {kind: toy_sum}}\n");

@@ -1,5 +1,5 @@
 //! One continual-RL run: babbling, training task by task, greedy evaluation after each task,
-//! and the measures P[m][n], P and F of the paper (section 2.4).
+//! and the measures `P[m][n]`, P and F of the paper (section 2.4).
 //!
 //! The seam to the pipeline engine is [`StageRunner`]: the engine knows stage kinds, keys and
 //! the cache; the runner knows what a stage computes. Parameters cross the seam as a
