@@ -45,6 +45,14 @@ pub enum PipelineError {
         /// The I/O error.
         cause: std::io::Error,
     },
+    /// A cached stage's output could not be read into a report.
+    #[error("cannot read stage output {path}: {cause}")]
+    Output {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        cause: String,
+    },
     /// A stage's computation failed; it was not cached.
     #[error("stage {run_id} failed: {cause}")]
     StageFailed {

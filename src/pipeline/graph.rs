@@ -55,6 +55,27 @@ pub struct Stage {
     pub method_kind: Option<String>,
 }
 
+/// One run of the protocol: a benchmark × seed × method grid point and its stages, for
+/// gathering results into reports. (Stages are shared between chains where keys agree, so
+/// a stage index may appear in several chains.)
+#[derive(Debug, Clone)]
+pub struct Chain {
+    /// Benchmark name.
+    pub benchmark: String,
+    /// Seed.
+    pub seed: u64,
+    /// The method's name in the pipeline.
+    pub method: String,
+    /// This point's grid values alone.
+    pub grid: ParamMap,
+    /// The train stage of task n (1-based) at index n − 1.
+    pub trains: Vec<usize>,
+    /// (n, m, stage): the eval of task m after training task n.
+    pub evals: Vec<(usize, usize, usize)>,
+    /// The init stage.
+    pub init: usize,
+}
+
 /// A pipeline expanded into stages, inputs before the stages that read them.
 #[derive(Debug, Clone)]
 pub struct Graph {
@@ -62,6 +83,8 @@ pub struct Graph {
     pub name: String,
     /// Every stage, in an order where inputs come first.
     pub stages: Vec<Stage>,
+    /// Every protocol run of the pipeline, in benchmark, seed, method order.
+    pub chains: Vec<Chain>,
     by_key: HashMap<StageKey, usize>,
 }
 
@@ -113,7 +136,7 @@ impl Graph {
     /// Expands `p` into its stages, resolving every benchmark and method through the
     /// registry's runners (errors point at the pipeline line that names them).
     pub fn build(p: &Pipeline, registry: &Registry, fp: &Fingerprints) -> Result<Graph, PipelineError> {
-        let mut b = Builder { fp, graph: Graph { name: p.name.clone(), stages: Vec::new(), by_key: HashMap::new() } };
+        let mut b = Builder { fp, graph: Graph { name: p.name.clone(), stages: Vec::new(), chains: Vec::new(), by_key: HashMap::new() } };
         let d = &p.defaults;
         // Eval stages per method name, for the reports.
         let mut evals_of: BTreeMap<String, Vec<usize>> = BTreeMap::new();
@@ -168,6 +191,15 @@ impl Graph {
                         Some(ri),
                         mk.clone(),
                     );
+                    let mut chain_record = Chain {
+                        benchmark: bench_name.clone(),
+                        seed,
+                        method: mp.method.clone(),
+                        grid: mp.grid.clone(),
+                        trains: Vec::new(),
+                        evals: Vec::new(),
+                        init: parent,
+                    };
                     let train_code = runner.code_components(StageKind::Train, Some(&mp.kind));
                     let eval_code = runner.code_components(StageKind::Eval, Some(&mp.kind));
                     for task in 1..=d.tasks {
@@ -185,6 +217,7 @@ impl Graph {
                             Some(ri),
                             mk.clone(),
                         );
+                        chain_record.trains.push(parent);
                         for m in 1..=task {
                             let params = map(json!({"benchmark": bench_name, "bench": bench_v, "seed": seed, "task": m, "episodes": d.eval_episodes}));
                             let e = b.add(
@@ -198,8 +231,10 @@ impl Graph {
                                 mk.clone(),
                             );
                             evals_of.entry(mp.method.clone()).or_default().push(e);
+                            chain_record.evals.push((task, m, e));
                         }
                     }
+                    b.graph.chains.push(chain_record);
                 }
             }
         }

@@ -10,6 +10,7 @@
 
 mod error;
 pub mod exec;
+mod gather;
 mod graph;
 mod key;
 mod lease;
@@ -20,7 +21,8 @@ mod store;
 mod toy;
 
 pub use error::PipelineError;
-pub use graph::{Graph, NodeKind, Stage, matches_run_id};
+pub use gather::gather;
+pub use graph::{Chain, Graph, NodeKind, Stage, matches_run_id};
 pub use key::{FINGERPRINT_OVERRIDE_ENV, Fingerprints, InputRef, KEY_FORMAT, KeyRecord, StageKey, StaleReason, compare};
 pub use lease::{Acquire, Lease, LeaseInfo};
 pub use plan::{CacheIndex, PlanOptions, StageState, classify};

@@ -14,7 +14,7 @@ mod transitions;
 
 pub use error::ProtocolError;
 pub use measures::PerformanceMatrix;
-pub use paper_stages::{EvalSummary, PaperStages, TrainSummary};
+pub use paper_stages::{EvalSummary, PaperStages, TrainSummary, read_images};
 pub use transitions::{TransitionFileError, TransitionLog, dequantise, quantise};
 
 use crate::rng::StageRng;

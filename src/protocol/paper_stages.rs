@@ -7,13 +7,13 @@
 //! | kind   | files |
 //! |--------|-------|
 //! | babble | `transitions.safetensors.zst` (see [`TransitionLog`]) |
-//! | init   | `agent/` (the agent's checkpoint), `centroids.safetensors` (ARL) |
+//! | init   | `agent/` (the agent's checkpoint), `centroids.safetensors` (ARL; f32 `images` [K, h, w, c]) |
 //! | train  | `agent/`, `train_log.csv`, `episodes.csv`, `summary.json`, `centroids.safetensors` and `top_td.safetensors` (ARL) |
 //! | eval   | `returns.json` ([`EvalSummary`]), `episodes.csv` |
 
 use super::run::{self, EpisodeRecord, mean_return};
 use super::{ParamMap, ProtocolError, StageError, StageInput, StageKind, StageRunner, TransitionLog};
-use crate::bench::{BenchConfig, BenchmarkId, make_env};
+use crate::bench::{BenchConfig, BenchmarkId, ObsShape, make_env};
 use crate::learn::{self, Agent, MethodConfig, Transition};
 use crate::rng::StageRng;
 use safetensors::{Dtype, tensor::TensorView};
@@ -141,26 +141,45 @@ fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), Protoco
     write(path, text)
 }
 
-/// Writes images (each `len` f32 values) as one f32 tensor `images` [n, len] in safetensors.
-fn write_images(path: &Path, images: &[Vec<f32>]) -> Result<(), ProtocolError> {
-    let len = images.first().map_or(0, Vec::len);
+/// Writes observation-sized images as one f32 tensor `images` [n, height, width, channels]
+/// in safetensors (GMM centroids, top-|TD| samples).
+fn write_images(path: &Path, shape: ObsShape, images: &[Vec<f32>]) -> Result<(), ProtocolError> {
     let bytes: Vec<u8> = images.iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
-    let view = TensorView::new(Dtype::F32, vec![images.len(), len], &bytes)
+    let view = TensorView::new(Dtype::F32, vec![images.len(), shape.height, shape.width, shape.channels], &bytes)
         .map_err(|e| ProtocolError::Params(format!("{}: {e}", path.display())))?;
     let data = safetensors::serialize([("images", view)], None)
         .map_err(|e| ProtocolError::Params(format!("{}: {e}", path.display())))?;
     write(path, data)
 }
 
-fn save_agent(agent: &dyn Agent, out_dir: &Path, with_top_td: bool) -> Result<(), ProtocolError> {
+/// Reads images written by a stage (`centroids.safetensors`, `top_td.safetensors`): their
+/// shape and the images, each HWC in [0, 1].
+pub fn read_images(path: &Path) -> Result<(ObsShape, Vec<Vec<f32>>), ProtocolError> {
+    let bad = |m: String| ProtocolError::Params(format!("{}: {m}", path.display()));
+    let bytes = std::fs::read(path).map_err(|e| ProtocolError::io(path, e))?;
+    let st = safetensors::SafeTensors::deserialize(&bytes).map_err(|e| bad(e.to_string()))?;
+    let t = st.tensor("images").map_err(|e| bad(e.to_string()))?;
+    let &[n, height, width, channels] = t.shape() else {
+        return Err(bad(format!("`images` has shape {:?}, expected [n, h, w, c]", t.shape())));
+    };
+    if t.dtype() != Dtype::F32 {
+        return Err(bad(format!("`images` is {:?}, expected F32", t.dtype())));
+    }
+    let values: Vec<f32> = t.data().chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+    let len = height * width * channels;
+    let images = if len == 0 { vec![Vec::new(); n] } else { values.chunks(len).map(<[f32]>::to_vec).collect() };
+    Ok((ObsShape { height, width, channels }, images))
+}
+
+fn save_agent(agent: &dyn Agent, shape: ObsShape, out_dir: &Path, with_top_td: bool) -> Result<(), ProtocolError> {
     let dir = out_dir.join("agent");
     std::fs::create_dir_all(&dir).map_err(|e| ProtocolError::io(&dir, e))?;
     agent.save(&dir)?;
     if let Some(c) = agent.centroids() {
-        write_images(&out_dir.join("centroids.safetensors"), &c)?;
+        write_images(&out_dir.join("centroids.safetensors"), shape, &c)?;
     }
     if with_top_td && let Some(t) = agent.top_td_observations().filter(|t| !t.is_empty()) {
-        write_images(&out_dir.join("top_td.safetensors"), &t)?;
+        write_images(&out_dir.join("top_td.safetensors"), shape, &t)?;
     }
     Ok(())
 }
@@ -193,7 +212,7 @@ fn init(p: InitParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng
             .collect();
         agent.babble(&batch, rng)?;
     }
-    save_agent(agent.as_ref(), out_dir, false)
+    save_agent(agent.as_ref(), env.obs_shape(), out_dir, false)
 }
 
 fn train(p: TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
@@ -218,7 +237,7 @@ fn train(p: TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageR
         memory_bytes: agent.memory_bytes(),
     };
     write_json(&out_dir.join("summary.json"), &summary)?;
-    save_agent(agent.as_ref(), out_dir, true)
+    save_agent(agent.as_ref(), env.obs_shape(), out_dir, true)
 }
 
 fn eval(p: EvalParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {

@@ -1,0 +1,109 @@
+//! Gathers what a pipeline's cached stages wrote into the plain data model reports are
+//! rendered from (`crate::report::ReportInput`), so `report` never reads the cache itself.
+//!
+//! Only published stages are read; a stage that is not cached yet leaves its cell missing,
+//! which the report marks as missing (never as zero). File names are the protocol's (see
+//! `protocol::paper_stages`): `returns.json` of eval stages, `episodes.csv`, `summary.json`,
+//! `centroids.safetensors` and `top_td.safetensors` of init and train stages.
+
+use super::graph::{Chain, Graph};
+use super::store::{Presence, Store};
+use super::PipelineError;
+use crate::protocol::{EvalSummary, read_images};
+use crate::report::{EvalRecord, ImageGrid, ReportInput, TrainEpisode};
+use std::path::Path;
+
+fn gather_err(path: &Path, cause: impl std::fmt::Display) -> PipelineError {
+    PipelineError::Output { path: path.to_path_buf(), cause: cause.to_string() }
+}
+
+/// The published output directory of stage `i`, if it is cached.
+fn cached_dir(graph: &Graph, store: &Store, i: usize) -> Option<std::path::PathBuf> {
+    let key = &graph.stages[i].key;
+    (store.presence(key) == Presence::Present).then(|| store.object_dir(key))
+}
+
+fn images(chain: &Chain, path: &Path, label: String) -> Result<Option<ImageGrid>, PipelineError> {
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let (shape, images) = read_images(path).map_err(|e| gather_err(path, e))?;
+    Ok(Some(ImageGrid {
+        benchmark: chain.benchmark.clone(),
+        method: chain.method.clone(),
+        params: chain.grid.clone(),
+        seed: chain.seed,
+        label,
+        height: shape.height,
+        width: shape.width,
+        channels: shape.channels,
+        images,
+    }))
+}
+
+/// Reads `episodes.csv` (`episode,return,length,end_step,terminal`) of a train stage.
+fn train_episodes(chain: &Chain, task: usize, offset: u64, path: &Path, out: &mut Vec<TrainEpisode>) -> Result<(), PipelineError> {
+    let text = std::fs::read_to_string(path).map_err(|e| gather_err(path, e))?;
+    for (n, line) in text.lines().enumerate().skip(1) {
+        let cols: Vec<&str> = line.split(',').collect();
+        let parsed = (cols.get(1).and_then(|v| v.parse::<f64>().ok()), cols.get(3).and_then(|v| v.parse::<u64>().ok()));
+        let (Some(episode_return), Some(end_step)) = parsed else {
+            return Err(gather_err(path, format!("line {}: expected episode,return,length,end_step,terminal", n + 1)));
+        };
+        out.push(TrainEpisode {
+            benchmark: chain.benchmark.clone(),
+            method: chain.method.clone(),
+            params: chain.grid.clone(),
+            seed: chain.seed,
+            task,
+            end_step: offset + end_step + 1,
+            episode_return,
+        });
+    }
+    Ok(())
+}
+
+/// Everything the cached stages of `graph` hold for its reports.
+pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints: Vec<(String, String)>) -> Result<ReportInput, PipelineError> {
+    let mut input = ReportInput { pipeline_name: graph.name.clone(), pipeline_text, fingerprints, ..Default::default() };
+    for chain in &graph.chains {
+        for &(n, m, e) in &chain.evals {
+            let Some(dir) = cached_dir(graph, store, e) else { continue };
+            let path = dir.join("returns.json");
+            if !path.is_file() {
+                continue; // a runner without returns (the toy benchmark)
+            }
+            let bytes = std::fs::read(&path).map_err(|err| gather_err(&path, err))?;
+            let summary: EvalSummary = serde_json::from_slice(&bytes).map_err(|err| gather_err(&path, err))?;
+            input.evals.push(EvalRecord {
+                benchmark: chain.benchmark.clone(),
+                method: chain.method.clone(),
+                params: chain.grid.clone(),
+                seed: chain.seed,
+                trained_task: n,
+                eval_task: m,
+                mean_return: summary.mean_return,
+                episodes: summary.episodes.len(),
+                run_id: graph.stages[e].run_id.clone(),
+            });
+        }
+        if let Some(dir) = cached_dir(graph, store, chain.init) {
+            input.centroids.extend(images(chain, &dir.join("centroids.safetensors"), "after babbling".into())?);
+        }
+        let mut offset = 0u64;
+        for (t, &i) in chain.trains.iter().enumerate() {
+            let task = t + 1;
+            let task_steps = graph.stages[i].record.params.get("task_steps").and_then(|v| v.as_u64()).unwrap_or(0);
+            if let Some(dir) = cached_dir(graph, store, i) {
+                let episodes = dir.join("episodes.csv");
+                if episodes.is_file() {
+                    train_episodes(chain, task, offset, &episodes, &mut input.train_episodes)?;
+                }
+                input.centroids.extend(images(chain, &dir.join("centroids.safetensors"), format!("after task {task}"))?);
+                input.top_td.extend(images(chain, &dir.join("top_td.safetensors"), format!("wake phase of task {task}"))?);
+            }
+            offset += task_steps;
+        }
+    }
+    Ok(input)
+}
