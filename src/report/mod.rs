@@ -1,1 +1,275 @@
-//! Reports: the paper's tables (P_nm, P, F) and figures, read from the store only.
+//! Reports: the paper's tables (P[m][n], P and F) and figures, rendered from a plain data
+//! model the pipeline engine gathers from its store.
+//!
+//! `report` never reads the cache (design.md: data flows one way): the engine fills a
+//! [`ReportInput`] with eval records, training episodes and image grids and calls
+//! [`render`] with the pipeline's `reports:` entries ([`ReportSpec`]). Every entry writes its
+//! files into one output directory, and `report.pdf` collects them all together with the
+//! pipeline file, the code fingerprints and the run ids.
+//!
+//! | entry | files |
+//! |---|---|
+//! | `pnm_table` | `pnm-<key>.md`, `.csv`, `.tex` (Tables 1 and 3) |
+//! | `summary_table` | `summary.md`, `.csv`, `.tex` (Table 2) |
+//! | `curves` | `curves-<benchmark>.png`, `.svg` |
+//! | `heatmaps` | `heatmap-<benchmark>.png`, `.svg` |
+//! | `centroids` | `centroids-<benchmark>-<series>-seed<s>.png`, `.svg` (Fig. 6) |
+//! | `top_td` | `top-td-<benchmark>-<series>-seed<s>.png`, `.svg` (Fig. 7) |
+//!
+//! Means and stds are over seeds ([`aggregate`](self) with polars); missing cells print as
+//! `missing`, never as 0. An entry whose data is absent altogether (say, centroids of a
+//! pipeline without ARL, or a grid whose runs have not finished) is skipped with a note in
+//! the PDF; an entry that *names* a benchmark, method, parameter, metric or seed the data
+//! lacks is an error listing what exists.
+
+mod aggregate;
+mod curves;
+mod error;
+mod figure;
+mod heatmap;
+mod images;
+mod input;
+mod pdf;
+mod pnm;
+mod spec;
+mod summary;
+mod table;
+
+pub use error::ReportError;
+pub use input::{EvalRecord, ImageGrid, Params, ReportInput, TrainEpisode, param_text, series_label};
+pub use spec::{CurvesSpec, HeatmapsSpec, ImagesSpec, METRICS, PnmLayout, PnmTableSpec, ReportSpec, SummaryTableSpec};
+
+use aggregate::{Order, select};
+use error::list;
+use pdf::Part;
+use polars::prelude::{CsvWriter, DataFrame, SerWriter};
+use std::path::{Path, PathBuf};
+
+/// A file-name-safe form of `s`: runs of other characters than `A-Z a-z 0-9 . _ -` become `-`.
+pub fn slug(s: &str) -> String {
+    let mut out = String::new();
+    for c in s.chars() {
+        if c.is_ascii_alphanumeric() || c == '.' || c == '_' {
+            out.push(c);
+        } else if !out.ends_with('-') {
+            out.push('-');
+        }
+    }
+    let t = out.trim_matches('-');
+    if t.is_empty() { "x".to_string() } else { t.to_string() }
+}
+
+/// Renders every entry of `specs` from `input` into `out_dir`, plus `report.pdf`, and returns
+/// the paths written (the PDF last).
+///
+/// The directory is replaced as a whole: everything is written into a temporary sibling
+/// first and renamed into place at the end, so a failed render leaves the previous report
+/// untouched and a reader never sees half of a new one.
+pub fn render(specs: &[ReportSpec], input: &ReportInput, out_dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
+    // Everything that can be checked without data, before anything is written.
+    let mut names: Vec<(String, usize)> = Vec::new();
+    for (i, s) in specs.iter().enumerate() {
+        s.check(i)?;
+        let name = s.name();
+        if let Some((_, first)) = names.iter().find(|(n, _)| *n == name) {
+            return Err(ReportError::DuplicateName { first: *first, second: i, name });
+        }
+        names.push((name, i));
+    }
+
+    let parent = match out_dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&parent).map_err(|e| ReportError::io(&parent, e))?;
+    let leaf = out_dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "report".into());
+    let tmp = parent.join(format!(".{leaf}.tmp-{}", std::process::id()));
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp).map_err(|e| ReportError::io(&tmp, e))?;
+    }
+    std::fs::create_dir(&tmp).map_err(|e| ReportError::io(&tmp, e))?;
+    let result = render_into(specs, input, &tmp).and_then(|files| {
+        publish(&tmp, out_dir, &parent, &leaf)?;
+        Ok(files.into_iter().map(|f| out_dir.join(f)).collect())
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    result
+}
+
+/// Renames `tmp` to `out_dir`, moving an existing report aside first and removing it after.
+fn publish(tmp: &Path, out_dir: &Path, parent: &Path, leaf: &str) -> Result<(), ReportError> {
+    if out_dir.exists() {
+        let old = parent.join(format!(".{leaf}.old-{}", std::process::id()));
+        if old.exists() {
+            std::fs::remove_dir_all(&old).map_err(|e| ReportError::io(&old, e))?;
+        }
+        std::fs::rename(out_dir, &old).map_err(|e| ReportError::io(out_dir, e))?;
+        std::fs::rename(tmp, out_dir).map_err(|e| ReportError::io(out_dir, e))?;
+        std::fs::remove_dir_all(&old).map_err(|e| ReportError::io(&old, e))?;
+    } else {
+        std::fs::rename(tmp, out_dir).map_err(|e| ReportError::io(out_dir, e))?;
+    }
+    Ok(())
+}
+
+/// Writes the files of a table (`.md`, `.csv`, `.tex`) and returns their names.
+fn write_table(dir: &Path, stem: &str, table: &table::Table, frame: &mut DataFrame) -> Result<Vec<String>, ReportError> {
+    let md = format!("{stem}.md");
+    let tex = format!("{stem}.tex");
+    let csv = format!("{stem}.csv");
+    let write = |name: &str, text: String| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).map_err(|e| ReportError::io(&p, e))
+    };
+    write(&md, table.to_markdown())?;
+    write(&tex, table.to_latex())?;
+    let p = dir.join(&csv);
+    let mut file = std::fs::File::create(&p).map_err(|e| ReportError::io(&p, e))?;
+    CsvWriter::new(&mut file).include_header(true).finish(frame)?;
+    Ok(vec![md, csv, tex])
+}
+
+/// Renders into `dir` and returns the file names written, `report.pdf` last.
+fn render_into(specs: &[ReportSpec], input: &ReportInput, dir: &Path) -> Result<Vec<String>, ReportError> {
+    let order = Order::new(
+        input
+            .evals
+            .iter()
+            .map(|r| (r.benchmark.as_str(), r.method.as_str()))
+            .chain(input.train_episodes.iter().map(|e| (e.benchmark.as_str(), e.method.as_str())))
+            .chain(input.centroids.iter().chain(&input.top_td).map(|g| (g.benchmark.as_str(), g.method.as_str()))),
+    );
+    let mut files: Vec<String> = Vec::new();
+    let mut tables: Vec<table::Table> = Vec::new();
+    let mut figures: Vec<figure::Written> = Vec::new();
+    let mut notes: Vec<String> = Vec::new();
+    for (index, spec) in specs.iter().enumerate() {
+        let kind = spec.kind();
+        let name = spec.name();
+        let skipped = |what: &str| format!("entry {index} ({kind}): the data has no {what}; nothing rendered");
+        match spec {
+            ReportSpec::PnmTable(s) => {
+                let evals = select(&input.evals, &s.benchmarks, &s.methods, index, kind)?;
+                if evals.is_empty() {
+                    notes.push(skipped("evaluations"));
+                    continue;
+                }
+                let agg = aggregate::aggregate(&evals, &order)?;
+                let mut built = pnm::build(s, &agg, &order, index)?;
+                files.extend(write_table(dir, &name, &built.table, &mut built.frame)?);
+                tables.push(built.table);
+            }
+            ReportSpec::SummaryTable(s) => {
+                let evals = select(&input.evals, &s.benchmarks, &s.methods, index, kind)?;
+                if evals.is_empty() {
+                    notes.push(skipped("evaluations"));
+                    continue;
+                }
+                let agg = aggregate::aggregate(&evals, &order)?;
+                let mut built = summary::build(s, &agg, &order)?;
+                files.extend(write_table(dir, &name, &built.table, &mut built.frame)?);
+                tables.push(built.table);
+            }
+            ReportSpec::Heatmaps(s) => {
+                let evals = select(&input.evals, &s.benchmarks, &s.methods, index, kind)?;
+                if evals.is_empty() {
+                    notes.push(skipped("evaluations"));
+                    continue;
+                }
+                let agg = aggregate::aggregate(&evals, &order)?;
+                for w in heatmap::render(&agg, order.benchmarks(), dir, &name)? {
+                    files.extend(w.paths.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().to_string()));
+                    figures.push(w);
+                }
+            }
+            ReportSpec::Curves(s) => {
+                let eps = select(&input.train_episodes, &s.benchmarks, &s.methods, index, kind)?;
+                if eps.is_empty() {
+                    notes.push(skipped("training episodes"));
+                    continue;
+                }
+                for w in curves::render(&eps, s.bins, &order, dir, &name)? {
+                    files.extend(w.paths.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().to_string()));
+                    figures.push(w);
+                }
+            }
+            ReportSpec::Centroids(s) | ReportSpec::TopTd(s) => {
+                let (source, what) = match spec {
+                    ReportSpec::Centroids(_) => (&input.centroids, "GMM centroids"),
+                    _ => (&input.top_td, "highest-|TD| samples"),
+                };
+                let grids = select(source, &s.benchmarks, &s.methods, index, kind)?;
+                let mut seeds: Vec<u64> = grids.iter().map(|g| g.seed).collect();
+                seeds.sort_unstable();
+                seeds.dedup();
+                if let Some(missing) = s.seeds.iter().find(|x| !seeds.contains(x)) {
+                    return Err(ReportError::Unknown {
+                        index,
+                        kind,
+                        what: "seed",
+                        name: missing.to_string(),
+                        available: list(&seeds),
+                    });
+                }
+                let grids: Vec<&ImageGrid> =
+                    grids.into_iter().filter(|g| s.seeds.is_empty() || s.seeds.contains(&g.seed)).collect();
+                if grids.is_empty() {
+                    notes.push(skipped(what));
+                    continue;
+                }
+                for w in images::render(&grids, s, what, &order, dir, &name)? {
+                    files.extend(w.paths.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().to_string()));
+                    figures.push(w);
+                }
+            }
+        }
+    }
+
+    // The PDF: tables, figures, then what the numbers rest on.
+    let mut parts: Vec<Part> = tables.iter().map(Part::Table).collect();
+    parts.extend(figures.iter().map(Part::Figure));
+    parts.push(Part::Text {
+        title: format!("Pipeline file: {}", input.pipeline_name),
+        lines: input.pipeline_text.lines().map(str::to_string).collect(),
+    });
+    let width = input.fingerprints.iter().map(|(c, _)| c.chars().count()).max().unwrap_or(0);
+    parts.push(Part::Text {
+        title: "Code fingerprints (blake3 of the sources each component runs)".into(),
+        lines: input.fingerprints.iter().map(|(c, h)| format!("{c:<width$}  {h}")).collect(),
+    });
+    parts.push(Part::Text { title: "Runs behind the numbers (eval stage ids)".into(), lines: run_lines(input, &order) });
+    let pdf = pdf::assemble(&input.pipeline_name, &notes, &parts)?;
+    let p = dir.join("report.pdf");
+    std::fs::write(&p, pdf).map_err(|e| ReportError::io(&p, e))?;
+    files.push("report.pdf".into());
+    Ok(files)
+}
+
+/// One line per eval record, in report order: benchmark, series, seed, m, n, run id.
+fn run_lines(input: &ReportInput, order: &Order) -> Vec<String> {
+    let mut recs: Vec<&EvalRecord> = input.evals.iter().collect();
+    recs.sort_by(|a, b| {
+        let ka = aggregate::SeriesKey { benchmark: a.benchmark.clone(), method: a.method.clone(), params: a.params.clone() };
+        let kb = aggregate::SeriesKey { benchmark: b.benchmark.clone(), method: b.method.clone(), params: b.params.clone() };
+        order
+            .cmp(&ka, &kb)
+            .then(a.seed.cmp(&b.seed))
+            .then(a.trained_task.cmp(&b.trained_task))
+            .then(a.eval_task.cmp(&b.eval_task))
+    });
+    let labels: Vec<String> = recs.iter().map(|r| format!("{} {}", r.benchmark, series_label(&r.method, &r.params))).collect();
+    let width = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
+    let mut lines = vec![format!("{:<width$}  seed  P[m][n]  run id", "series")];
+    for (r, label) in recs.iter().zip(&labels) {
+        lines.push(format!(
+            "{label:<width$}  {:>4}  P[{}][{}]  {}",
+            r.seed, r.eval_task, r.trained_task, r.run_id
+        ));
+    }
+    if recs.is_empty() {
+        lines.push("(no evaluations)".into());
+    }
+    lines
+}

@@ -1,0 +1,338 @@
+//! From eval records to statistics over seeds.
+//!
+//! Each run (benchmark, method, params, seed) gets its own [`PerformanceMatrix`], from which
+//! its final performance P and forgetting F follow; cells and measures are then aggregated
+//! over the seeds of each series with polars (mean, sample std, n). A cell no seed has stays
+//! missing — never zero — and a measure of a run with a missing cell it needs is missing for
+//! that run, so it counts in no mean.
+//!
+//! The number of tasks N of a run is its `tasks` grid value where it has one, else the
+//! largest trained task of any record of its benchmark: a run that stopped early shows its
+//! later cells as missing rather than posing as a shorter run.
+
+use super::error::list;
+use super::input::{EvalRecord, Params, series_label};
+use super::ReportError;
+use crate::protocol::PerformanceMatrix;
+use polars::prelude::*;
+use std::cmp::Ordering;
+use std::collections::{BTreeMap, HashMap};
+
+/// Mean, sample standard deviation and count of a value over seeds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Stat {
+    /// Mean over the seeds that have the value.
+    pub mean: f64,
+    /// Sample standard deviation (ddof 1); `None` for a single seed.
+    pub std: Option<f64>,
+    /// How many seeds have the value.
+    pub n: usize,
+}
+
+/// One point of the grid: what tells series apart.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct SeriesKey {
+    /// Benchmark name.
+    pub benchmark: String,
+    /// Method name.
+    pub method: String,
+    /// Grid values.
+    pub params: Params,
+}
+
+impl SeriesKey {
+    /// `method (M=5000)`.
+    pub fn label(&self) -> String {
+        series_label(&self.method, &self.params)
+    }
+}
+
+/// Orders JSON values naturally: numbers by value, strings by text, the rest by their JSON.
+pub(crate) fn cmp_value(a: &serde_json::Value, b: &serde_json::Value) -> Ordering {
+    use serde_json::Value::*;
+    match (a, b) {
+        (Number(x), Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap_or(f64::NAN), y.as_f64().unwrap_or(f64::NAN));
+            x.total_cmp(&y)
+        }
+        (String(x), String(y)) => x.cmp(y),
+        _ => a.to_string().cmp(&b.to_string()),
+    }
+}
+
+/// Orders parameter maps key by key with [`cmp_value`].
+pub(crate) fn cmp_params(a: &Params, b: &Params) -> Ordering {
+    let mut ia = a.iter();
+    let mut ib = b.iter();
+    loop {
+        match (ia.next(), ib.next()) {
+            (None, None) => return Ordering::Equal,
+            (None, Some(_)) => return Ordering::Less,
+            (Some(_), None) => return Ordering::Greater,
+            (Some((ka, va)), Some((kb, vb))) => {
+                let o = ka.cmp(kb).then_with(|| cmp_value(va, vb));
+                if o != Ordering::Equal {
+                    return o;
+                }
+            }
+        }
+    }
+}
+
+/// First-appearance ranks of benchmarks and methods, so tables follow the pipeline's order.
+#[derive(Debug, Default, Clone)]
+pub(crate) struct Order {
+    benchmarks: Vec<String>,
+    methods: Vec<String>,
+}
+
+impl Order {
+    /// Ranks from the order names first appear in.
+    pub fn new<'a>(pairs: impl IntoIterator<Item = (&'a str, &'a str)>) -> Self {
+        let mut o = Order::default();
+        for (b, m) in pairs {
+            if !o.benchmarks.iter().any(|x| x == b) {
+                o.benchmarks.push(b.to_string());
+            }
+            if !o.methods.iter().any(|x| x == m) {
+                o.methods.push(m.to_string());
+            }
+        }
+        o
+    }
+
+    /// Benchmarks in order.
+    pub fn benchmarks(&self) -> &[String] {
+        &self.benchmarks
+    }
+
+    fn rank(list: &[String], name: &str) -> usize {
+        list.iter().position(|x| x == name).unwrap_or(usize::MAX)
+    }
+
+    /// Compares two series: benchmark rank, method rank, then params.
+    pub fn cmp(&self, a: &SeriesKey, b: &SeriesKey) -> Ordering {
+        Self::rank(&self.benchmarks, &a.benchmark)
+            .cmp(&Self::rank(&self.benchmarks, &b.benchmark))
+            .then_with(|| a.benchmark.cmp(&b.benchmark))
+            .then_with(|| Self::rank(&self.methods, &a.method).cmp(&Self::rank(&self.methods, &b.method)))
+            .then_with(|| a.method.cmp(&b.method))
+            .then_with(|| cmp_params(&a.params, &b.params))
+    }
+
+    /// Compares two method names by rank.
+    pub fn cmp_method(&self, a: &str, b: &str) -> Ordering {
+        Self::rank(&self.methods, a).cmp(&Self::rank(&self.methods, b)).then_with(|| a.cmp(b))
+    }
+
+    /// Compares two benchmark names by rank.
+    pub fn cmp_benchmark(&self, a: &str, b: &str) -> Ordering {
+        Self::rank(&self.benchmarks, a).cmp(&Self::rank(&self.benchmarks, b)).then_with(|| a.cmp(b))
+    }
+}
+
+/// Eval records aggregated over seeds, per series.
+#[derive(Debug, Clone)]
+pub(crate) struct Aggregate {
+    /// The series, in report order.
+    pub series: Vec<SeriesKey>,
+    /// Seeds of each series (sorted).
+    pub seeds: Vec<Vec<u64>>,
+    /// N of each series.
+    pub n_tasks: Vec<usize>,
+    /// Per (series, m, n), 1-based: the cell's statistics; absent where no seed has it.
+    pub cells: HashMap<(usize, usize, usize), Stat>,
+    /// Per (series, metric `P` or `F`): the measure's statistics over the runs that have it.
+    pub measures: HashMap<(usize, &'static str), Stat>,
+}
+
+/// Checks the records and aggregates them; `order` decides the order of the series.
+pub(crate) fn aggregate(evals: &[&EvalRecord], order: &Order) -> Result<Aggregate, ReportError> {
+    // Series, in order.
+    let mut series: Vec<SeriesKey> = Vec::new();
+    for r in evals {
+        let key = SeriesKey { benchmark: r.benchmark.clone(), method: r.method.clone(), params: r.params.clone() };
+        if !series.contains(&key) {
+            series.push(key);
+        }
+    }
+    series.sort_by(|a, b| order.cmp(a, b));
+    let index_of = |r: &EvalRecord| {
+        series.iter().position(|s| s.benchmark == r.benchmark && s.method == r.method && s.params == r.params)
+    };
+
+    // N per benchmark, then per series.
+    let mut n_bench: BTreeMap<&str, usize> = BTreeMap::new();
+    for r in evals {
+        if r.eval_task == 0 || r.eval_task > r.trained_task {
+            return Err(ReportError::Input(format!(
+                "{} {} seed {} (run {}): evaluated task m = {} after task n = {}: need 1 ≤ m ≤ n",
+                r.benchmark, series_label(&r.method, &r.params), r.seed, r.run_id, r.eval_task, r.trained_task
+            )));
+        }
+        if !r.mean_return.is_finite() {
+            return Err(ReportError::Input(format!(
+                "{} {} seed {} (run {}): mean return of P[{}][{}] is {}",
+                r.benchmark, series_label(&r.method, &r.params), r.seed, r.run_id, r.eval_task, r.trained_task, r.mean_return
+            )));
+        }
+        let e = n_bench.entry(r.benchmark.as_str()).or_insert(0);
+        *e = (*e).max(r.trained_task);
+    }
+    let n_tasks: Vec<usize> = series
+        .iter()
+        .map(|s| {
+            let from_grid = s.params.get("tasks").and_then(|v| v.as_u64()).map(|t| t as usize);
+            let seen = n_bench.get(s.benchmark.as_str()).copied().unwrap_or(0);
+            from_grid.unwrap_or(seen).max(1)
+        })
+        .collect();
+
+    // One matrix per run.
+    let mut runs: BTreeMap<(usize, u64), (PerformanceMatrix, HashMap<(usize, usize), &str>)> = BTreeMap::new();
+    for r in evals {
+        let s = index_of(r).ok_or_else(|| ReportError::Input("series lookup failed".into()))?;
+        let n = n_tasks[s];
+        if r.trained_task > n {
+            return Err(ReportError::Input(format!(
+                "{} {} seed {} (run {}): trained task n = {} but the grid says tasks = {n}",
+                r.benchmark, series[s].label(), r.seed, r.run_id, r.trained_task
+            )));
+        }
+        let (matrix, ids) = runs.entry((s, r.seed)).or_insert_with(|| (PerformanceMatrix::new(n), HashMap::new()));
+        if let Some(prev) = ids.insert((r.eval_task, r.trained_task), r.run_id.as_str()) {
+            return Err(ReportError::Input(format!(
+                "{} {} seed {}: P[{}][{}] is given twice (runs {prev} and {})",
+                r.benchmark, series[s].label(), r.seed, r.eval_task, r.trained_task, r.run_id
+            )));
+        }
+        matrix.set(r.eval_task - 1, r.trained_task - 1, r.mean_return);
+    }
+
+    let mut seeds = vec![Vec::new(); series.len()];
+    // Long tables: one row per present cell, one per present measure.
+    let (mut c_series, mut c_m, mut c_n, mut c_v) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut m_series, mut m_metric, mut m_v) = (Vec::new(), Vec::new(), Vec::new());
+    for (&(s, seed), (matrix, _)) in &runs {
+        seeds[s].push(seed);
+        let n = matrix.n_tasks();
+        for k in 0..n {
+            for m in 0..=k {
+                if let Some(v) = matrix.get(m, k) {
+                    c_series.push(s as u32);
+                    c_m.push(m as u32 + 1);
+                    c_n.push(k as u32 + 1);
+                    c_v.push(v);
+                }
+            }
+        }
+        for (code, value) in [(0u32, matrix.final_performance()), (1u32, matrix.forgetting())] {
+            if let Some(v) = value {
+                m_series.push(s as u32);
+                m_metric.push(code);
+                m_v.push(v);
+            }
+        }
+    }
+
+    let cell_df = df!("series" => c_series, "m" => c_m, "n" => c_n, "value" => c_v)?;
+    let mut cells = HashMap::new();
+    for (keys, stat) in group_stats(&cell_df, &["series", "m", "n"])? {
+        cells.insert((keys[0] as usize, keys[1] as usize, keys[2] as usize), stat);
+    }
+    let measure_df = df!("series" => m_series, "metric" => m_metric, "value" => m_v)?;
+    let mut measures = HashMap::new();
+    for (keys, stat) in group_stats(&measure_df, &["series", "metric"])? {
+        let metric = if keys[1] == 0 { "P" } else { "F" };
+        measures.insert((keys[0] as usize, metric), stat);
+    }
+    Ok(Aggregate { series, seeds, n_tasks, cells, measures })
+}
+
+/// Mean, std (ddof 1) and count of `value` per group of the u32 columns `by`.
+///
+/// The eager aggregations of polars are marked deprecated in favour of its lazy API; lazy
+/// costs minutes of build time and a cloud stack (spec-notes.md), and these three are all a
+/// report needs.
+#[allow(deprecated)]
+pub(crate) fn group_stats(df: &DataFrame, by: &[&str]) -> Result<Vec<(Vec<u32>, Stat)>, ReportError> {
+    if df.height() == 0 {
+        return Ok(Vec::new());
+    }
+    let groups = df.group_by_stable(by.iter().copied())?;
+    let groups = groups.select(["value"]);
+    let mean = groups.mean()?;
+    let std = groups.std(1)?;
+    let count = groups.count()?;
+    let mean_col = mean.column("value_mean")?.f64()?;
+    let std_col = std.column("value_agg_std")?.f64()?;
+    let count_col = count.column("value_count")?.cast(&DataType::UInt64)?;
+    let count_col = count_col.u64()?;
+    let key_cols: Vec<&UInt32Chunked> =
+        by.iter().map(|k| mean.column(k).and_then(|c| c.u32())).collect::<Result<_, _>>()?;
+    let mut out = Vec::with_capacity(mean.height());
+    for i in 0..mean.height() {
+        let keys: Option<Vec<u32>> = key_cols.iter().map(|c| c.get(i)).collect();
+        let (Some(keys), Some(m), Some(n)) = (keys, mean_col.get(i), count_col.get(i)) else {
+            return Err(ReportError::Input(format!("aggregation over {} lost a group key", by.join(", "))));
+        };
+        let n = n as usize;
+        let std = if n > 1 { std_col.get(i) } else { None };
+        out.push((keys, Stat { mean: m, std, n }));
+    }
+    Ok(out)
+}
+
+/// Records that belong to a benchmark and a method.
+pub(crate) trait Named {
+    /// (benchmark, method).
+    fn names(&self) -> (&str, &str);
+}
+
+impl Named for EvalRecord {
+    fn names(&self) -> (&str, &str) {
+        (&self.benchmark, &self.method)
+    }
+}
+
+impl Named for super::input::TrainEpisode {
+    fn names(&self) -> (&str, &str) {
+        (&self.benchmark, &self.method)
+    }
+}
+
+impl Named for super::input::ImageGrid {
+    fn names(&self) -> (&str, &str) {
+        (&self.benchmark, &self.method)
+    }
+}
+
+/// Keeps the records of the named benchmarks and methods (all where a list is empty);
+/// a name no record has is an error listing the names that exist.
+pub(crate) fn select<'a, T: Named>(
+    items: &'a [T],
+    benchmarks: &[String],
+    methods: &[String],
+    index: usize,
+    kind: &'static str,
+) -> Result<Vec<&'a T>, ReportError> {
+    let order = Order::new(items.iter().map(Named::names));
+    for b in benchmarks {
+        if !order.benchmarks.contains(b) {
+            return Err(ReportError::Unknown { index, kind, what: "benchmark", name: b.clone(), available: list(&order.benchmarks) });
+        }
+    }
+    for m in methods {
+        if !order.methods.contains(m) {
+            return Err(ReportError::Unknown { index, kind, what: "method", name: m.clone(), available: list(&order.methods) });
+        }
+    }
+    Ok(items
+        .iter()
+        .filter(|r| {
+            let (b, m) = r.names();
+            (benchmarks.is_empty() || benchmarks.iter().any(|x| x == b))
+                && (methods.is_empty() || methods.iter().any(|x| x == m))
+        })
+        .collect())
+}

@@ -1,0 +1,118 @@
+//! The plain data model a report is rendered from.
+//!
+//! `report` never reads the cache: the pipeline engine gathers what its stages wrote (eval
+//! returns, training logs, GMM centroids, top-|TD| samples) into a [`ReportInput`] and hands it
+//! to [`crate::report::render`]. Every type here is serde-serializable, so a gathered input can
+//! be saved next to a report and rendered again without the cache.
+//!
+//! A *series* is one (benchmark, method, params) point of a pipeline's grid; its *runs* are its
+//! seeds. Tasks are 1-based everywhere in this model, as printed in the paper.
+
+use std::collections::BTreeMap;
+
+/// Grid values of one point, by parameter name (e.g. `{"M": 5000}`).
+pub type Params = BTreeMap<String, serde_json::Value>;
+
+/// One cell of one run's matrix P[m][n]: the greedy policy after training task n, evaluated
+/// on task m.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EvalRecord {
+    /// Benchmark name as in the pipeline (`lf`, `po`, `rp`).
+    pub benchmark: String,
+    /// The method's name in the pipeline, e.g. `ddqn-er`.
+    pub method: String,
+    /// The grid values of this point, e.g. `{"M": 5000}` (empty for a method without a grid).
+    pub params: Params,
+    /// The run's seed.
+    pub seed: u64,
+    /// n: the task trained last before this evaluation (1-based).
+    pub trained_task: usize,
+    /// m: the task evaluated (1-based, m ≤ n).
+    pub eval_task: usize,
+    /// Mean undiscounted return over the evaluation episodes.
+    pub mean_return: f64,
+    /// Number of evaluation episodes behind `mean_return`.
+    pub episodes: usize,
+    /// The id (stage key) of the eval stage that produced this record.
+    pub run_id: String,
+}
+
+/// One training episode, for learning curves.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TrainEpisode {
+    /// Benchmark name as in the pipeline.
+    pub benchmark: String,
+    /// The method's name in the pipeline.
+    pub method: String,
+    /// The grid values of this point.
+    pub params: Params,
+    /// The run's seed.
+    pub seed: u64,
+    /// The task being trained (1-based).
+    pub task: usize,
+    /// The global env step (counted over all tasks of the run) at which the episode ended.
+    pub end_step: u64,
+    /// Undiscounted return of the episode.
+    pub episode_return: f64,
+}
+
+/// A set of images shown as one tiled grid: GMM centroids (paper Fig. 6) or the
+/// highest-|TD| samples of a wake phase (Fig. 7).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ImageGrid {
+    /// Benchmark name as in the pipeline.
+    pub benchmark: String,
+    /// The method's name in the pipeline.
+    pub method: String,
+    /// The grid values of this point.
+    pub params: Params,
+    /// The run's seed.
+    pub seed: u64,
+    /// What the grid shows, e.g. `after babbling`, `after task 2`.
+    pub label: String,
+    /// Image height in pixels.
+    pub height: usize,
+    /// Image width in pixels.
+    pub width: usize,
+    /// Channels per pixel: 1 (gray) or 3 (RGB).
+    pub channels: usize,
+    /// The images, each `height × width × channels` values in [0, 1], HWC, row-major.
+    pub images: Vec<Vec<f32>>,
+}
+
+/// Everything one report is rendered from.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ReportInput {
+    /// The pipeline's name (title of the report).
+    pub pipeline_name: String,
+    /// The pipeline file as written (quoted in the PDF).
+    pub pipeline_text: String,
+    /// Code fingerprints, (component, blake3 hex), quoted in the PDF.
+    pub fingerprints: Vec<(String, String)>,
+    /// Evaluation cells of every run.
+    pub evals: Vec<EvalRecord>,
+    /// Training episodes of every run.
+    pub train_episodes: Vec<TrainEpisode>,
+    /// GMM centroids (Fig. 6), in the order they are to be shown.
+    pub centroids: Vec<ImageGrid>,
+    /// Highest-|TD| samples (Fig. 7), in the order they are to be shown.
+    pub top_td: Vec<ImageGrid>,
+}
+
+/// A parameter value as printed in labels: strings without quotes, numbers as JSON writes them.
+pub fn param_text(value: &serde_json::Value) -> String {
+    match value {
+        serde_json::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// The label of a series: `method` alone, or `method (M=5000, chi=0.1)`.
+pub fn series_label(method: &str, params: &Params) -> String {
+    if params.is_empty() {
+        method.to_string()
+    } else {
+        let p: Vec<String> = params.iter().map(|(k, v)| format!("{k}={}", param_text(v))).collect();
+        format!("{method} ({})", p.join(", "))
+    }
+}

@@ -1,0 +1,275 @@
+//! The P[m][n] table of the paper's Tables 1 and 3.
+//!
+//! The last `group_by` key makes the boxes (one per value, N columns "after task n" each);
+//! the series that share everything else form a row block of N rows "evaluated task m".
+//! Blocks are grouped in sections by benchmark (unless the boxes are the benchmarks) and
+//! ordered by the other `group_by` keys. The best mean of each (benchmark, m, n) over the
+//! table's blocks and boxes is bold. Cells: `-` where m > n, `missing` where no seed has it.
+
+use super::aggregate::{Aggregate, Order, SeriesKey, cmp_params, cmp_value};
+use super::error::list;
+use super::input::{param_text, series_label};
+use super::spec::{PnmLayout, PnmTableSpec};
+use super::table::{Cell, Row, Table};
+use super::ReportError;
+use polars::prelude::*;
+use std::cmp::Ordering;
+use std::collections::{BTreeSet, HashMap};
+
+/// The value of `key` for a series: its benchmark, its method, or a parameter's text.
+fn key_value(s: &SeriesKey, key: &str) -> Option<String> {
+    match key {
+        "benchmark" => Some(s.benchmark.clone()),
+        "method" => Some(s.method.clone()),
+        p => s.params.get(p).map(param_text),
+    }
+}
+
+/// Compares two series by the value of `key` (benchmark/method by rank, params naturally).
+fn cmp_key(order: &Order, a: &SeriesKey, b: &SeriesKey, key: &str) -> Ordering {
+    match key {
+        "benchmark" => order.cmp_benchmark(&a.benchmark, &b.benchmark),
+        "method" => order.cmp_method(&a.method, &b.method),
+        p => match (a.params.get(p), b.params.get(p)) {
+            (Some(x), Some(y)) => cmp_value(x, y),
+            (x, y) => x.is_some().cmp(&y.is_some()),
+        },
+    }
+}
+
+/// What a row block shares: the series key with the box key taken out.
+fn block_key(s: &SeriesKey, box_key: &str) -> SeriesKey {
+    let mut k = s.clone();
+    match box_key {
+        "benchmark" => k.benchmark.clear(),
+        "method" => k.method.clear(),
+        p => {
+            k.params.remove(p);
+        }
+    }
+    k
+}
+
+/// A built P[m][n] table: the table itself and its tidy CSV frame.
+pub(crate) struct PnmTable {
+    /// Rows and columns as laid out.
+    pub table: Table,
+    /// One row per series and cell m ≤ n (missing cells with a null mean).
+    pub frame: DataFrame,
+}
+
+/// Builds the table of `spec` from the aggregate of its selected records.
+pub(crate) fn build(
+    spec: &PnmTableSpec,
+    agg: &Aggregate,
+    order: &Order,
+    index: usize,
+) -> Result<PnmTable, ReportError> {
+    let kind = "pnm_table";
+    // Every named key must exist somewhere.
+    let params: BTreeSet<&str> = agg.series.iter().flat_map(|s| s.params.keys().map(String::as_str)).collect();
+    for key in &spec.group_by {
+        if key != "benchmark" && key != "method" && !params.contains(key.as_str()) {
+            let available = list(["benchmark", "method"].into_iter().chain(params.iter().copied()));
+            return Err(ReportError::Unknown { index, kind, what: "parameter", name: key.clone(), available });
+        }
+    }
+    let box_key = spec.group_by.last().map(String::as_str).unwrap_or("method");
+    let series: Vec<usize> = (0..agg.series.len())
+        .filter(|&s| spec.group_by.iter().all(|k| key_value(&agg.series[s], k).is_some()))
+        .collect();
+    if series.is_empty() {
+        return Err(ReportError::Spec {
+            index,
+            kind,
+            message: format!("no series has all of group_by = [{}]", spec.group_by.join(", ")),
+        });
+    }
+    let expected = series.iter().map(|&s| agg.seeds[s].len()).max().unwrap_or(0);
+
+    // Boxes, in order.
+    let mut boxes: Vec<usize> = Vec::new(); // a representative series per box value
+    for &s in &series {
+        if !boxes.iter().any(|&b| key_value(&agg.series[b], box_key) == key_value(&agg.series[s], box_key)) {
+            boxes.push(s);
+        }
+    }
+    boxes.sort_by(|&a, &b| cmp_key(order, &agg.series[a], &agg.series[b], box_key));
+    let box_values: Vec<String> = boxes.iter().map(|&s| key_value(&agg.series[s], box_key).unwrap_or_default()).collect();
+    let box_label = |v: &str| match box_key {
+        "benchmark" | "method" => v.to_string(),
+        p => format!("{p}={v}"),
+    };
+
+    // Row blocks, in order: the other group_by keys first, then everything else.
+    let mut blocks: Vec<(SeriesKey, Vec<usize>)> = Vec::new();
+    for &s in &series {
+        let k = block_key(&agg.series[s], box_key);
+        match blocks.iter_mut().find(|(b, _)| *b == k) {
+            Some((_, members)) => members.push(s),
+            None => blocks.push((k, vec![s])),
+        }
+    }
+    let sort_keys: Vec<&str> = spec.group_by[..spec.group_by.len() - 1].iter().map(String::as_str).collect();
+    blocks.sort_by(|(a, _), (b, _)| {
+        let mut o = Ordering::Equal;
+        if box_key != "benchmark" {
+            o = order.cmp_benchmark(&a.benchmark, &b.benchmark);
+        }
+        for k in &sort_keys {
+            o = o.then_with(|| cmp_key(order, a, b, k));
+        }
+        o.then_with(|| order.cmp_method(&a.method, &b.method)).then_with(|| cmp_params(&a.params, &b.params))
+    });
+    let n_max = series.iter().map(|&s| agg.n_tasks[s]).max().unwrap_or(1);
+
+    // Cell contents per (block, box, m, n) before bolding.
+    let block_label = |k: &SeriesKey| {
+        let p: Vec<String> = k.params.iter().map(|(k, v)| format!("{k}={}", param_text(v))).collect();
+        match (box_key == "method", p.is_empty()) {
+            (true, true) => "all".to_string(),
+            (true, false) => p.join(", "),
+            (false, _) => series_label(&k.method, &k.params),
+        }
+    };
+    let member = |bi: usize, xi: usize| {
+        blocks[bi].1.iter().copied().find(|&s| key_value(&agg.series[s], box_key).as_deref() == Some(&box_values[xi]))
+    };
+    let cell = |bi: usize, xi: usize, m: usize, n: usize| -> Cell {
+        if m > n {
+            return Cell::Dash;
+        }
+        let Some(s) = member(bi, xi) else { return Cell::Missing };
+        if n > agg.n_tasks[s] {
+            return Cell::Empty;
+        }
+        match agg.cells.get(&(s, m, n)) {
+            Some(stat) => Cell::Value { stat: *stat, bold: false, of: expected },
+            None => Cell::Missing,
+        }
+    };
+    // Best mean per (benchmark, m, n).
+    let mut best: HashMap<(String, usize, usize), (f64, usize)> = HashMap::new();
+    for &s in &series {
+        for ((cs, m, n), stat) in agg.cells.iter().filter(|((cs, _, _), _)| *cs == s) {
+            let e = best.entry((agg.series[*cs].benchmark.clone(), *m, *n)).or_insert((f64::NEG_INFINITY, 0));
+            e.0 = e.0.max(stat.mean);
+            e.1 += 1;
+        }
+    }
+    let bench_of = |bi: usize, xi: usize| member(bi, xi).map(|s| agg.series[s].benchmark.clone());
+    let mark = |c: Cell, bench: Option<String>, m: usize, n: usize| match (c, bench) {
+        (Cell::Value { stat, of, .. }, Some(b)) => {
+            let bold = best.get(&(b, m, n)).is_some_and(|&(v, count)| count > 1 && stat.mean == v);
+            Cell::Value { stat, bold, of }
+        }
+        (c, _) => c,
+    };
+
+    let after: Vec<String> = (1..=n_max).map(|n| n.to_string()).collect();
+    let mut rows = Vec::new();
+    let mut section: Option<String> = None;
+    let (columns, groups, label_columns) = match spec.layout {
+        PnmLayout::Paper => {
+            let mut cols = vec!["series".to_string(), "m".to_string()];
+            let mut groups = Vec::new();
+            for v in &box_values {
+                cols.extend(after.iter().cloned());
+                groups.push((box_label(v), n_max));
+            }
+            (cols, groups, 2)
+        }
+        PnmLayout::Stacked => {
+            let mut cols = vec!["series".to_string(), box_key.to_string(), "m".to_string()];
+            cols.extend(after.iter().cloned());
+            (cols, vec![("after task n".to_string(), n_max)], 3)
+        }
+    };
+    for (bi, (key, _)) in blocks.iter().enumerate() {
+        if box_key != "benchmark" && section.as_deref() != Some(&key.benchmark) {
+            section = Some(key.benchmark.clone());
+            rows.push(Row::Section(key.benchmark.clone()));
+        } else if !rows.is_empty() {
+            rows.push(Row::Rule);
+        }
+        let label = block_label(key);
+        match spec.layout {
+            PnmLayout::Paper => {
+                for m in 1..=n_max {
+                    let mut cells = vec![Cell::Text(if m == 1 { label.clone() } else { String::new() }), Cell::Text(m.to_string())];
+                    for xi in 0..box_values.len() {
+                        for n in 1..=n_max {
+                            cells.push(mark(cell(bi, xi, m, n), bench_of(bi, xi), m, n));
+                        }
+                    }
+                    rows.push(Row::Cells(cells));
+                }
+            }
+            PnmLayout::Stacked => {
+                for (xi, v) in box_values.iter().enumerate() {
+                    if xi > 0 {
+                        rows.push(Row::Rule);
+                    }
+                    for m in 1..=n_max {
+                        let first = m == 1;
+                        let mut cells = vec![
+                            Cell::Text(if first && xi == 0 { label.clone() } else { String::new() }),
+                            Cell::Text(if first { v.clone() } else { String::new() }),
+                            Cell::Text(m.to_string()),
+                        ];
+                        for n in 1..=n_max {
+                            cells.push(mark(cell(bi, xi, m, n), bench_of(bi, xi), m, n));
+                        }
+                        rows.push(Row::Cells(cells));
+                    }
+                }
+            }
+        }
+    }
+    let title = format!(
+        "P[m][n]: return on task m (rows) after training task n (columns), one box per {}; mean ± std over seeds",
+        box_key
+    );
+    let table = Table { title, columns, groups, label_columns, rows };
+    let frame = tidy_frame(agg, &series, expected)?;
+    Ok(PnmTable { table, frame })
+}
+
+/// The tidy CSV frame of the cells of `series`: benchmark, method, one column per parameter,
+/// m, n, mean, std, seeds (how many contributed), of (how many a complete cell has).
+fn tidy_frame(agg: &Aggregate, series: &[usize], expected: usize) -> Result<DataFrame, ReportError> {
+    let params: BTreeSet<&str> = series.iter().flat_map(|&s| agg.series[s].params.keys().map(String::as_str)).collect();
+    let (mut bench, mut method, mut ms, mut ns, mut mean, mut std, mut seeds) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut pcols: Vec<Vec<Option<String>>> = vec![Vec::new(); params.len()];
+    for &s in series {
+        let key = &agg.series[s];
+        for n in 1..=agg.n_tasks[s] {
+            for m in 1..=n {
+                let stat = agg.cells.get(&(s, m, n));
+                bench.push(key.benchmark.clone());
+                method.push(key.method.clone());
+                for (col, p) in pcols.iter_mut().zip(&params) {
+                    col.push(key.params.get(*p).map(param_text));
+                }
+                ms.push(m as u32);
+                ns.push(n as u32);
+                mean.push(stat.map(|s| s.mean));
+                std.push(stat.and_then(|s| s.std));
+                seeds.push(stat.map_or(0, |s| s.n as u32));
+            }
+        }
+    }
+    let height = bench.len();
+    let mut cols = vec![Column::new("benchmark".into(), bench), Column::new("method".into(), method)];
+    for (col, p) in pcols.into_iter().zip(&params) {
+        cols.push(Column::new((*p).into(), col));
+    }
+    cols.push(Column::new("m".into(), ms));
+    cols.push(Column::new("n".into(), ns));
+    cols.push(Column::new("mean".into(), mean));
+    cols.push(Column::new("std".into(), std));
+    cols.push(Column::new("seeds".into(), seeds));
+    cols.push(Column::new("of".into(), vec![expected as u32; height]));
+    Ok(DataFrame::new(height, cols)?)
+}

@@ -1,0 +1,252 @@
+//! The `reports:` entries of a pipeline file: which tables and figures to render.
+//!
+//! ```yaml
+//! reports:
+//!   - {kind: pnm_table, group_by: [benchmark, chi], layout: paper}
+//!   - {kind: summary_table, metrics: [P, F]}
+//!   - {kind: curves}
+//!   - {kind: heatmaps}
+//!   - {kind: centroids}
+//!   - {kind: top_td}
+//! ```
+//!
+//! Every entry may restrict itself to some `benchmarks` and `methods` (empty: all) and may
+//! set the file `name` its outputs are written under. Names of benchmarks, methods,
+//! parameters and metrics are checked against the data at render time: a name the data lacks
+//! is an error that lists what exists.
+
+use super::ReportError;
+
+/// One entry of a pipeline's `reports:` list.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ReportSpec {
+    /// The paper's Table 1 / Table 3 layout: P[m][n] per benchmark, one box per value.
+    PnmTable(PnmTableSpec),
+    /// The paper's Table 2 layout: P and F per benchmark and method.
+    SummaryTable(SummaryTableSpec),
+    /// Learning curves: training return over env steps, a band over seeds, task boundaries.
+    Curves(CurvesSpec),
+    /// P[m][n] heat maps, one panel per method and grid point.
+    Heatmaps(HeatmapsSpec),
+    /// GMM centroids as image grids (paper Fig. 6).
+    Centroids(ImagesSpec),
+    /// The highest-|TD| samples of a wake phase as image grids (paper Fig. 7).
+    TopTd(ImagesSpec),
+}
+
+/// How the boxes of a P[m][n] table are arranged.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PnmLayout {
+    /// The paper's: boxes side by side, N columns each.
+    #[default]
+    Paper,
+    /// One box below the other (for many boxes): N columns in all.
+    Stacked,
+}
+
+/// A P[m][n] table (paper Tables 1 and 3).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PnmTableSpec {
+    /// File stem of the outputs (default `pnm-<last group_by key>`).
+    pub name: Option<String>,
+    /// Keys among `benchmark`, `method` and the grid's parameter names. The last key makes
+    /// the boxes (one per value); rows are grouped by the others, then by everything else
+    /// that tells series apart. Records lacking a named parameter are left out of the table.
+    pub group_by: Vec<String>,
+    /// Boxes side by side (`paper`) or stacked (`stacked`).
+    pub layout: PnmLayout,
+    /// Benchmarks to include (empty: all).
+    pub benchmarks: Vec<String>,
+    /// Methods to include, by their pipeline names (empty: all).
+    pub methods: Vec<String>,
+}
+
+impl Default for PnmTableSpec {
+    fn default() -> Self {
+        PnmTableSpec {
+            name: None,
+            group_by: vec!["benchmark".into(), "method".into()],
+            layout: PnmLayout::Paper,
+            benchmarks: Vec::new(),
+            methods: Vec::new(),
+        }
+    }
+}
+
+/// The metrics a summary table can show.
+pub const METRICS: [&str; 2] = ["P", "F"];
+
+/// A table of final performance P and forgetting F (paper Table 2).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SummaryTableSpec {
+    /// File stem of the outputs (default `summary`).
+    pub name: Option<String>,
+    /// Columns per benchmark, among `P` (final performance) and `F` (forgetting).
+    pub metrics: Vec<String>,
+    /// Benchmarks to include (empty: all).
+    pub benchmarks: Vec<String>,
+    /// Methods to include (empty: all).
+    pub methods: Vec<String>,
+}
+
+impl Default for SummaryTableSpec {
+    fn default() -> Self {
+        SummaryTableSpec {
+            name: None,
+            metrics: METRICS.iter().map(|m| m.to_string()).collect(),
+            benchmarks: Vec::new(),
+            methods: Vec::new(),
+        }
+    }
+}
+
+/// Learning curves, one figure per benchmark.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CurvesSpec {
+    /// File stem prefix (default `curves`; the benchmark is appended).
+    pub name: Option<String>,
+    /// Number of step bins the episodes are averaged in (2 ..= 10000).
+    pub bins: usize,
+    /// Benchmarks to include (empty: all).
+    pub benchmarks: Vec<String>,
+    /// Methods to include (empty: all).
+    pub methods: Vec<String>,
+}
+
+impl Default for CurvesSpec {
+    fn default() -> Self {
+        CurvesSpec { name: None, bins: 50, benchmarks: Vec::new(), methods: Vec::new() }
+    }
+}
+
+/// P[m][n] heat maps, one figure per benchmark.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HeatmapsSpec {
+    /// File stem prefix (default `heatmap`; the benchmark is appended).
+    pub name: Option<String>,
+    /// Benchmarks to include (empty: all).
+    pub benchmarks: Vec<String>,
+    /// Methods to include (empty: all).
+    pub methods: Vec<String>,
+}
+
+/// Image grids (centroids or top-|TD| samples), one figure per run.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ImagesSpec {
+    /// File stem prefix (default `centroids` / `top-td`; benchmark, series and seed appended).
+    pub name: Option<String>,
+    /// At most this many images per grid, the first ones (0: all).
+    pub max_images: usize,
+    /// Images per row of a grid (0: as square as possible).
+    pub columns: usize,
+    /// Seeds to include (empty: all).
+    pub seeds: Vec<u64>,
+    /// Benchmarks to include (empty: all).
+    pub benchmarks: Vec<String>,
+    /// Methods to include (empty: all).
+    pub methods: Vec<String>,
+}
+
+impl ReportSpec {
+    /// The entry's kind as written in YAML.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ReportSpec::PnmTable(_) => "pnm_table",
+            ReportSpec::SummaryTable(_) => "summary_table",
+            ReportSpec::Curves(_) => "curves",
+            ReportSpec::Heatmaps(_) => "heatmaps",
+            ReportSpec::Centroids(_) => "centroids",
+            ReportSpec::TopTd(_) => "top_td",
+        }
+    }
+
+    /// The file stem (or stem prefix) the entry writes under.
+    pub fn name(&self) -> String {
+        let (name, default) = match self {
+            ReportSpec::PnmTable(s) => {
+                (&s.name, format!("pnm-{}", s.group_by.last().map(String::as_str).unwrap_or("method")))
+            }
+            ReportSpec::SummaryTable(s) => (&s.name, "summary".to_string()),
+            ReportSpec::Curves(s) => (&s.name, "curves".to_string()),
+            ReportSpec::Heatmaps(s) => (&s.name, "heatmap".to_string()),
+            ReportSpec::Centroids(s) => (&s.name, "centroids".to_string()),
+            ReportSpec::TopTd(s) => (&s.name, "top-td".to_string()),
+        };
+        name.clone().unwrap_or_else(|| super::slug(&default))
+    }
+
+    /// Checks the values that need no data (`index` is the entry's position, for messages).
+    pub fn check(&self, index: usize) -> Result<(), ReportError> {
+        let kind = self.kind();
+        let err = |message: String| ReportError::Spec { index, kind, message };
+        let name = match self {
+            ReportSpec::PnmTable(s) => &s.name,
+            ReportSpec::SummaryTable(s) => &s.name,
+            ReportSpec::Curves(s) => &s.name,
+            ReportSpec::Heatmaps(s) => &s.name,
+            ReportSpec::Centroids(s) | ReportSpec::TopTd(s) => &s.name,
+        };
+        if let Some(n) = name {
+            let ok = !n.is_empty()
+                && n.len() <= 100
+                && n != "report"
+                && n.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.')
+                && !n.starts_with('.');
+            if !ok {
+                return Err(err(format!(
+                    "name = {n:?}: must be 1-100 characters of A-Z a-z 0-9 - _ . , not start with '.', and not be \"report\""
+                )));
+            }
+        }
+        match self {
+            ReportSpec::PnmTable(s) => {
+                if s.group_by.is_empty() {
+                    return Err(err("group_by = []: name at least one key (benchmark, method or a parameter)".into()));
+                }
+                for (i, k) in s.group_by.iter().enumerate() {
+                    if s.group_by[..i].contains(k) {
+                        return Err(err(format!("group_by names `{k}` twice")));
+                    }
+                }
+            }
+            ReportSpec::SummaryTable(s) => {
+                if s.metrics.is_empty() {
+                    return Err(err(format!("metrics = []: name at least one of {}", METRICS.join(", "))));
+                }
+                for (i, m) in s.metrics.iter().enumerate() {
+                    if !METRICS.contains(&m.as_str()) {
+                        return Err(ReportError::Unknown {
+                            index,
+                            kind,
+                            what: "metric",
+                            name: m.clone(),
+                            available: METRICS.join(", "),
+                        });
+                    }
+                    if s.metrics[..i].contains(m) {
+                        return Err(err(format!("metrics names `{m}` twice")));
+                    }
+                }
+            }
+            ReportSpec::Curves(s) => {
+                if !(2..=10_000).contains(&s.bins) {
+                    return Err(err(format!("bins = {}: must be in 2 ..= 10000", s.bins)));
+                }
+            }
+            ReportSpec::Heatmaps(_) => {}
+            ReportSpec::Centroids(s) | ReportSpec::TopTd(s) => {
+                if s.columns > 1000 {
+                    return Err(err(format!("columns = {}: must be in 0 ..= 1000 (0: square)", s.columns)));
+                }
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,287 @@
+//! A small table model and its Markdown, LaTeX and plain-text writers.
+//!
+//! The P[m][n] and summary tables are built as a [`Table`] once and written three ways, so
+//! the formats cannot disagree. Values print as `mean ± std` (two decimals; no `±` for a
+//! single seed) with `(n=k)` appended where fewer seeds than the series has contributed;
+//! the best value of a comparison group is bold; a cell no seed has prints `missing`; a cell
+//! outside the protocol's triangle (m > n) prints `-`.
+
+use super::aggregate::Stat;
+
+/// One cell of a table.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Cell {
+    /// A label.
+    Text(String),
+    /// A statistic over seeds; `of` is how many seeds a complete cell has.
+    Value {
+        /// The statistic.
+        stat: Stat,
+        /// Best of its comparison group.
+        bold: bool,
+        /// Seeds a complete cell would have.
+        of: usize,
+    },
+    /// Part of the protocol, but no seed has it.
+    Missing,
+    /// Not part of the protocol (m > n).
+    Dash,
+    /// Nothing to show.
+    Empty,
+}
+
+/// A row of a table.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Row {
+    /// A heading spanning the whole table (e.g. a benchmark).
+    Section(String),
+    /// Ordinary cells, one per column.
+    Cells(Vec<Cell>),
+    /// A horizontal rule between blocks.
+    Rule,
+}
+
+/// A table with an optional row of column groups over its value columns.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Table {
+    /// Caption.
+    pub title: String,
+    /// Headers of every column.
+    pub columns: Vec<String>,
+    /// Column groups over the columns after the label columns: (label, span).
+    pub groups: Vec<(String, usize)>,
+    /// How many leading columns are labels (left-aligned, not grouped).
+    pub label_columns: usize,
+    /// The body.
+    pub rows: Vec<Row>,
+}
+
+impl Cell {
+    /// The cell as plain text (no emphasis).
+    pub fn plain(&self) -> String {
+        match self {
+            Cell::Text(s) => s.clone(),
+            Cell::Value { stat, of, .. } => {
+                let mut s = format!("{:.2}", stat.mean);
+                if let Some(sd) = stat.std {
+                    s.push_str(&format!(" ± {sd:.2}"));
+                }
+                if stat.n < *of {
+                    s.push_str(&format!(" (n={})", stat.n));
+                }
+                s
+            }
+            Cell::Missing => "missing".into(),
+            Cell::Dash => "-".into(),
+            Cell::Empty => String::new(),
+        }
+    }
+
+    fn markdown(&self) -> String {
+        match self {
+            Cell::Value { bold: true, .. } => format!("**{}**", self.plain()),
+            Cell::Missing => "*missing*".into(),
+            other => other.plain().replace('|', "\\|"),
+        }
+    }
+
+    fn latex(&self) -> String {
+        match self {
+            Cell::Text(s) => latex_escape(s),
+            Cell::Value { stat, bold, of } => {
+                let mut s = format!("{:.2}", stat.mean);
+                if let Some(sd) = stat.std {
+                    s.push_str(&format!(" $\\pm$ {sd:.2}"));
+                }
+                if stat.n < *of {
+                    s.push_str(&format!(" ($n={}$)", stat.n));
+                }
+                if *bold { format!("\\textbf{{{s}}}") } else { s }
+            }
+            Cell::Missing => "\\textit{missing}".into(),
+            Cell::Dash => "-".into(),
+            Cell::Empty => String::new(),
+        }
+    }
+}
+
+/// Escapes LaTeX's special characters in text.
+pub(crate) fn latex_escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '\\' => out.push_str("\\textbackslash{}"),
+            '&' | '%' | '$' | '#' | '_' | '{' | '}' => {
+                out.push('\\');
+                out.push(c);
+            }
+            '~' => out.push_str("\\textasciitilde{}"),
+            '^' => out.push_str("\\textasciicircum{}"),
+            '±' => out.push_str("$\\pm$"),
+            '·' => out.push_str("$\\cdot$"),
+            '≤' => out.push_str("$\\le$"),
+            '|' => out.push_str("\\textbar{}"),
+            _ => out.push(c),
+        }
+    }
+    out
+}
+
+impl Table {
+    /// Header text of column `c`, prefixed by its group where the format has no spans.
+    fn flat_header(&self, c: usize) -> String {
+        if c < self.label_columns || self.groups.is_empty() {
+            return self.columns[c].clone();
+        }
+        let mut start = self.label_columns;
+        for (label, span) in &self.groups {
+            if c < start + span {
+                return format!("{label} · {}", self.columns[c]);
+            }
+            start += span;
+        }
+        self.columns[c].clone()
+    }
+
+    /// GitHub-flavoured Markdown: a caption line, one header row (groups folded into it).
+    pub fn to_markdown(&self) -> String {
+        let w = self.columns.len();
+        let mut s = format!("**{}**\n\n", self.title);
+        let header: Vec<String> = (0..w).map(|c| self.flat_header(c).replace('|', "\\|")).collect();
+        s.push_str(&format!("| {} |\n", header.join(" | ")));
+        let align: Vec<&str> = (0..w).map(|c| if c < self.label_columns { ":--" } else { "--:" }).collect();
+        s.push_str(&format!("|{}|\n", align.join("|")));
+        for row in &self.rows {
+            match row {
+                Row::Section(t) => {
+                    let mut cells = vec![format!("**{}**", t.replace('|', "\\|"))];
+                    cells.resize(w, String::new());
+                    s.push_str(&format!("| {} |\n", cells.join(" | ")));
+                }
+                Row::Cells(cells) => {
+                    let cells: Vec<String> = cells.iter().map(Cell::markdown).collect();
+                    s.push_str(&format!("| {} |\n", cells.join(" | ")));
+                }
+                Row::Rule => {}
+            }
+        }
+        s
+    }
+
+    /// A booktabs `table` environment (needs `\usepackage{booktabs,graphicx}`).
+    pub fn to_latex(&self) -> String {
+        let w = self.columns.len();
+        let mut s = String::from("% Needs \\usepackage{booktabs} and \\usepackage{graphicx}.\n");
+        s.push_str("\\begin{table}[ht]\n\\centering\n");
+        s.push_str(&format!("\\caption{{{}}}\n", latex_escape(&self.title)));
+        let wide = w > 8;
+        if wide {
+            s.push_str("\\resizebox{\\linewidth}{!}{%\n");
+        }
+        let spec: String = (0..w).map(|c| if c < self.label_columns { 'l' } else { 'r' }).collect();
+        s.push_str(&format!("\\begin{{tabular}}{{{spec}}}\n\\toprule\n"));
+        if !self.groups.is_empty() {
+            let mut cells = vec![String::new(); self.label_columns];
+            let mut rules = Vec::new();
+            let mut start = self.label_columns + 1;
+            for (label, span) in &self.groups {
+                cells.push(format!("\\multicolumn{{{span}}}{{c}}{{{}}}", latex_escape(label)));
+                rules.push(format!("\\cmidrule(lr){{{start}-{}}}", start + span - 1));
+                start += span;
+            }
+            s.push_str(&format!("{} \\\\\n{}\n", cells.join(" & "), rules.join(" ")));
+        }
+        let header: Vec<String> = self.columns.iter().map(|c| latex_escape(c)).collect();
+        s.push_str(&format!("{} \\\\\n\\midrule\n", header.join(" & ")));
+        let mut first = true;
+        for row in &self.rows {
+            match row {
+                Row::Section(t) => {
+                    if !first {
+                        s.push_str("\\midrule\n");
+                    }
+                    s.push_str(&format!("\\multicolumn{{{w}}}{{l}}{{\\textbf{{{}}}}} \\\\\n", latex_escape(t)));
+                }
+                Row::Cells(cells) => {
+                    let cells: Vec<String> = cells.iter().map(Cell::latex).collect();
+                    s.push_str(&format!("{} \\\\\n", cells.join(" & ")));
+                }
+                Row::Rule => s.push_str("\\addlinespace\n"),
+            }
+            first = false;
+        }
+        s.push_str("\\bottomrule\n\\end{tabular}\n");
+        if wide {
+            s.push_str("}\n");
+        }
+        s.push_str("\\end{table}\n");
+        s
+    }
+
+    /// Aligned plain text (for the PDF), one `String` per line; bold cells are marked `*`.
+    pub fn to_text_lines(&self) -> Vec<String> {
+        let w = self.columns.len();
+        let body: Vec<Option<Vec<String>>> = self
+            .rows
+            .iter()
+            .map(|r| match r {
+                Row::Cells(c) => Some(
+                    c.iter()
+                        .map(|c| match c {
+                            Cell::Value { bold: true, .. } => format!("{}*", c.plain()),
+                            _ => c.plain(),
+                        })
+                        .collect(),
+                ),
+                _ => None,
+            })
+            .collect();
+        let mut width: Vec<usize> = self.columns.iter().map(|c| c.chars().count()).collect();
+        for cells in body.iter().flatten() {
+            for (c, t) in cells.iter().enumerate().take(w) {
+                width[c] = width[c].max(t.chars().count());
+            }
+        }
+        // Widen columns so each group label fits over its span.
+        let mut start = self.label_columns;
+        for (label, span) in &self.groups {
+            let have: usize = width[start..start + span].iter().sum::<usize>() + 2 * (span - 1);
+            let need = label.chars().count();
+            if need > have {
+                width[start + span - 1] += need - have;
+            }
+            start += span;
+        }
+        let pad = |t: &str, c: usize| {
+            let n = width[c].saturating_sub(t.chars().count());
+            if c < self.label_columns { format!("{t}{}", " ".repeat(n)) } else { format!("{}{t}", " ".repeat(n)) }
+        };
+        let mut lines = Vec::new();
+        if !self.groups.is_empty() {
+            let mut line: String = (0..self.label_columns).map(|c| " ".repeat(width[c] + 2)).collect();
+            let mut start = self.label_columns;
+            for (label, span) in &self.groups {
+                let total: usize = width[start..start + span].iter().sum::<usize>() + 2 * (span - 1);
+                let n = total.saturating_sub(label.chars().count());
+                line.push_str(&format!("{}{label}{}  ", " ".repeat(n / 2), " ".repeat(n - n / 2)));
+                start += span;
+            }
+            lines.push(line.trim_end().to_string());
+        }
+        let header: Vec<String> = (0..w).map(|c| pad(&self.columns[c], c)).collect();
+        lines.push(header.join("  "));
+        let total: usize = width.iter().sum::<usize>() + 2 * w.saturating_sub(1);
+        lines.push("-".repeat(total));
+        for (row, cells) in self.rows.iter().zip(&body) {
+            match (row, cells) {
+                (Row::Section(t), _) => lines.push(format!("[{t}]")),
+                (_, Some(cells)) => {
+                    let cells: Vec<String> = cells.iter().enumerate().map(|(c, t)| pad(t, c)).collect();
+                    lines.push(cells.join("  ").trim_end().to_string());
+                }
+                _ => lines.push(String::new()),
+            }
+        }
+        lines
+    }
+}

@@ -1,0 +1,363 @@
+//! Reports rendered from a small synthetic `ReportInput`: every table cell and figure file is
+//! there, PNGs are real images of the expected size, LaTeX compiles (where pdflatex is
+//! installed), missing cells are marked missing, names the data lacks are errors naming what
+//! exists, and the same input gives the same bytes.
+
+use arlpipe::report::{
+    EvalRecord, ImageGrid, ImagesSpec, PnmLayout, PnmTableSpec, ReportError, ReportInput, ReportSpec, SummaryTableSpec,
+    TrainEpisode, render,
+};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+const N: usize = 3;
+const SEEDS: [u64; 2] = [1, 2];
+const BENCHES: [&str; 2] = ["po", "lf"];
+
+/// The synthetic grid: ddqn-er with M ∈ {1000, 5000} and arl without a grid.
+fn series() -> Vec<(&'static str, BTreeMap<String, serde_json::Value>)> {
+    let m = |v: u64| BTreeMap::from([("M".to_string(), serde_json::json!(v))]);
+    vec![("ddqn-er", m(1000)), ("ddqn-er", m(5000)), ("arl", BTreeMap::new())]
+}
+
+/// P[m][n] of one run, chosen so that tasks are forgotten (values fall along a row).
+fn value(bench: usize, series: usize, seed: u64, m: usize, n: usize) -> f64 {
+    10.0 * m as f64 - 2.0 * (n - m) as f64 + series as f64 * 1.5 + bench as f64 * 0.25 + seed as f64 * 0.5
+}
+
+fn input() -> ReportInput {
+    let mut evals = Vec::new();
+    let mut train = Vec::new();
+    for (b, bench) in BENCHES.iter().enumerate() {
+        for (s, (method, params)) in series().into_iter().enumerate() {
+            for seed in SEEDS {
+                for n in 1..=N {
+                    for m in 1..=n {
+                        evals.push(EvalRecord {
+                            benchmark: bench.to_string(),
+                            method: method.to_string(),
+                            params: params.clone(),
+                            seed,
+                            trained_task: n,
+                            eval_task: m,
+                            mean_return: value(b, s, seed, m, n),
+                            episodes: 25,
+                            run_id: format!("{bench}{s}{seed}{m}{n}{}", "0".repeat(59)),
+                        });
+                    }
+                    for e in 0..10u64 {
+                        train.push(TrainEpisode {
+                            benchmark: bench.to_string(),
+                            method: method.to_string(),
+                            params: params.clone(),
+                            seed,
+                            task: n,
+                            end_step: (n as u64 - 1) * 100 + (e + 1) * 10,
+                            episode_return: (e as f64) * 0.3 + s as f64 - seed as f64 * 0.2,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    let grid = |label: &str, count: usize, channels: usize, shade: f32| ImageGrid {
+        benchmark: "po".into(),
+        method: "arl".into(),
+        params: BTreeMap::new(),
+        seed: 1,
+        label: label.into(),
+        height: 4,
+        width: 5,
+        channels,
+        images: (0..count).map(|i| (0..4 * 5 * channels).map(|k| ((i + k) as f32 * shade) % 1.0).collect()).collect(),
+    };
+    ReportInput {
+        pipeline_name: "synthetic".into(),
+        pipeline_text: "name: synthetic\nbenchmarks: [po, lf]\n".into(),
+        fingerprints: vec![("report".into(), "ab".repeat(32))],
+        evals,
+        train_episodes: train,
+        centroids: vec![grid("after babbling", 9, 3, 0.07), grid("after task 1", 9, 3, 0.11)],
+        top_td: vec![grid("wake phase 1", 6, 1, 0.05)],
+    }
+}
+
+fn all_specs() -> Vec<ReportSpec> {
+    vec![
+        ReportSpec::PnmTable(PnmTableSpec { group_by: vec!["benchmark".into(), "M".into()], ..Default::default() }),
+        ReportSpec::PnmTable(PnmTableSpec {
+            name: Some("pnm-stacked".into()),
+            layout: PnmLayout::Stacked,
+            ..Default::default()
+        }),
+        ReportSpec::SummaryTable(SummaryTableSpec::default()),
+        ReportSpec::Curves(Default::default()),
+        ReportSpec::Heatmaps(Default::default()),
+        ReportSpec::Centroids(ImagesSpec::default()),
+        ReportSpec::TopTd(ImagesSpec::default()),
+    ]
+}
+
+fn mean_std(v: &[f64]) -> (f64, f64) {
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64;
+    (mean, var.sqrt())
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// (width, height, distinct colours) of a PNG.
+fn png_info(p: &Path) -> (u32, u32, usize) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(p).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let px = info.color_type.samples();
+    let mut colours: Vec<&[u8]> = buf[..info.buffer_size()].chunks(px).collect();
+    colours.sort_unstable();
+    colours.dedup();
+    (info.width, info.height, colours.len())
+}
+
+#[test]
+fn report_contains_every_table_cell_and_every_figure_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("synthetic");
+    let paths = render(&all_specs(), &input(), &out).unwrap();
+    for p in &paths {
+        assert!(p.is_file(), "{} was returned but not written", p.display());
+    }
+    let names: Vec<String> = paths.iter().map(|p| p.file_name().unwrap().to_string_lossy().to_string()).collect();
+    let mut expected: Vec<String> = vec![];
+    for stem in ["pnm-M", "pnm-stacked", "summary"] {
+        expected.extend(["md", "csv", "tex"].map(|e| format!("{stem}.{e}")));
+    }
+    for b in BENCHES {
+        for kind in ["curves", "heatmap"] {
+            expected.extend(["png", "svg"].map(|e| format!("{kind}-{b}.{e}")));
+        }
+    }
+    expected.extend(["png", "svg"].map(|e| format!("centroids-po-arl-seed1.{e}")));
+    expected.extend(["png", "svg"].map(|e| format!("top-td-po-arl-seed1.{e}")));
+    expected.push("report.pdf".into());
+    for e in &expected {
+        assert!(names.contains(e), "{e} missing from {names:?}");
+    }
+    assert_eq!(names.last().map(String::as_str), Some("report.pdf"));
+
+    // Every P[m][n] cell of the Table 1 layout (ddqn-er boxes by M), as mean ± std.
+    let md = read(&out.join("pnm-M.md"));
+    let csv = read(&out.join("pnm-M.csv"));
+    let stacked = read(&out.join("pnm-stacked.md"));
+    let tex = read(&out.join("pnm-M.tex"));
+    for (b, bench) in BENCHES.iter().enumerate() {
+        for (s, (method, params)) in series().into_iter().enumerate() {
+            for n in 1..=N {
+                for m in 1..=n {
+                    let v: Vec<f64> = SEEDS.iter().map(|&seed| value(b, s, seed, m, n)).collect();
+                    let (mean, sd) = mean_std(&v);
+                    let text = format!("{mean:.2} ± {sd:.2}");
+                    assert!(stacked.contains(&text), "{bench} {method} P[{m}][{n}] = {text} not in the stacked table");
+                    if let Some(mv) = params.get("M") {
+                        assert!(md.contains(&text), "{bench} {method} M={mv} P[{m}][{n}] = {text} not in pnm-M.md");
+                        assert!(tex.contains(&format!("{mean:.2} $\\pm$ {sd:.2}")), "{text} not in pnm-M.tex");
+                        let row = csv
+                            .lines()
+                            .find(|l| l.starts_with(&format!("{bench},{method},{mv},{m},{n},")))
+                            .unwrap_or_else(|| panic!("no CSV row for {bench} {method} M={mv} P[{m}][{n}]"));
+                        let got: f64 = row.split(',').nth(5).unwrap().parse().unwrap();
+                        assert!((got - mean).abs() < 1e-9, "CSV mean {got} ≠ {mean}");
+                        assert!(row.ends_with(",2,2"), "CSV row {row} should count 2 of 2 seeds");
+                    }
+                }
+            }
+        }
+    }
+    assert!(!md.contains("arl"), "arl has no M and must not be in a table grouped by M");
+    assert!(md.contains("| - |"), "cells with m > n print as -");
+
+    // Table 2: P and F of every series, computed here by hand from the definitions.
+    let summary = read(&out.join("summary.md"));
+    for (b, bench) in BENCHES.iter().enumerate() {
+        for (s, (method, _)) in series().into_iter().enumerate() {
+            let p: Vec<f64> = SEEDS
+                .iter()
+                .map(|&seed| (1..=N).map(|m| value(b, s, seed, m, N)).sum::<f64>() / N as f64)
+                .collect();
+            let f: Vec<f64> = SEEDS
+                .iter()
+                .map(|&seed| {
+                    (1..N)
+                        .map(|m| {
+                            let best = (m..N).map(|n| value(b, s, seed, m, n)).fold(f64::MIN, f64::max);
+                            best - value(b, s, seed, m, N)
+                        })
+                        .sum::<f64>()
+                        / (N - 1) as f64
+                })
+                .collect();
+            for (name, v) in [("P", p), ("F", f)] {
+                let (mean, sd) = mean_std(&v);
+                assert!(summary.contains(&format!("{mean:.2} ± {sd:.2}")), "{bench} {method} {name} {mean:.2} not in summary");
+            }
+        }
+    }
+    // Best P per benchmark is bold: arl has the highest values by construction.
+    assert!(summary.lines().any(|l| l.starts_with("| arl |") && l.contains("**")), "{summary}");
+
+    // Figures: PNGs of the expected size with real content; SVGs are SVG.
+    for b in BENCHES {
+        assert_eq!(png_info(&out.join(format!("curves-{b}.png"))).0, 1000);
+        let (w, h, colours) = png_info(&out.join(format!("curves-{b}.png")));
+        assert_eq!((w, h), (1000, 600));
+        assert!(colours > 20, "curves-{b}.png has only {colours} colours");
+        // Three panels in a 2×2 layout of 300-pixel panels under a 40-pixel title.
+        let (w, h, colours) = png_info(&out.join(format!("heatmap-{b}.png")));
+        assert_eq!((w, h), (600, 2 * 310 + 40));
+        assert!(colours > 20, "heatmap-{b}.png has only {colours} colours");
+        for kind in ["curves", "heatmap"] {
+            assert!(read(&out.join(format!("{kind}-{b}.svg"))).contains("<svg"));
+        }
+    }
+    let (w, h, colours) = png_info(&out.join("centroids-po-arl-seed1.png"));
+    assert!(w > 200 && h > 100, "centroids figure is {w}×{h}");
+    assert!(colours > 20, "centroids figure has only {colours} colours");
+    assert!(read(&out.join("centroids-po-arl-seed1.svg")).contains("data:image/png;base64"));
+    let pdf = std::fs::read(out.join("report.pdf")).unwrap();
+    assert!(pdf.starts_with(b"%PDF-") && pdf.len() > 10_000, "report.pdf is {} bytes", pdf.len());
+}
+
+#[test]
+fn missing_cells_render_as_missing_never_zero() {
+    let mut inp = input();
+    // Drop P[1][2] of ddqn-er M=5000 on po for both seeds, and P[2][3] for seed 2 only.
+    inp.evals.retain(|r| {
+        let target = r.benchmark == "po" && r.method == "ddqn-er" && r.params.get("M") == Some(&serde_json::json!(5000));
+        !(target && ((r.eval_task, r.trained_task) == (1, 2) || (r.seed == 2 && (r.eval_task, r.trained_task) == (2, 3))))
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let specs = vec![
+        ReportSpec::PnmTable(PnmTableSpec { group_by: vec!["benchmark".into(), "M".into()], ..Default::default() }),
+        ReportSpec::SummaryTable(SummaryTableSpec::default()),
+    ];
+    render(&specs, &inp, &out).unwrap();
+    let csv = read(&out.join("pnm-M.csv"));
+    let row = csv.lines().find(|l| l.starts_with("po,ddqn-er,5000,1,2,")).expect("the missing cell keeps its CSV row");
+    assert_eq!(row, "po,ddqn-er,5000,1,2,,,0,2", "a missing cell has an empty mean and 0 seeds");
+    let partial = csv.lines().find(|l| l.starts_with("po,ddqn-er,5000,2,3,")).unwrap();
+    assert!(partial.ends_with(",,1,2"), "one seed left: no std, 1 of 2 seeds: {partial}");
+    let expected = value(0, 1, 1, 2, 3);
+    let got: f64 = partial.split(',').nth(5).unwrap().parse().unwrap();
+    assert_eq!(got, expected, "{partial} should hold seed 1's value");
+
+    let md = read(&out.join("pnm-M.md"));
+    assert!(md.contains("*missing*"), "{md}");
+    assert!(md.contains(&format!("{expected:.2} (n=1)")), "a partial cell says how many seeds it has");
+    // Row m=1 of the po block: box M=5000 columns n=1..3 are [value, missing, value].
+    let line = md.lines().find(|l| l.starts_with("| ddqn-er | 1 |")).unwrap();
+    let cells: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
+    assert_eq!(cells[2 + N + 1], "*missing*", "{line}");
+    assert_ne!(cells[2 + N], "*missing*");
+
+    // F of that series needs P[1][2] for every seed: missing; P needs only the last column.
+    let summary = read(&out.join("summary.csv"));
+    let f = summary.lines().find(|l| l.starts_with("po,ddqn-er,5000,F,")).unwrap();
+    assert_eq!(f, "po,ddqn-er,5000,F,,,0,2");
+    let p = summary.lines().find(|l| l.starts_with("po,ddqn-er,5000,P,")).unwrap();
+    assert!(p.ends_with(",1,2"), "seed 2 lacks P[2][3], so P has one seed: {p}");
+    let md = read(&out.join("summary.md"));
+    let line = md.lines().find(|l| l.starts_with("| ddqn-er (M=5000) |")).unwrap();
+    assert!(line.contains("*missing*"), "{line}");
+    assert!(!line.contains("| 0.00 |"), "{line}");
+}
+
+#[test]
+fn names_the_data_lacks_are_errors_naming_what_exists() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let inp = input();
+    let err = |spec: ReportSpec| render(&[spec], &inp, &out).unwrap_err().to_string();
+
+    let e = err(ReportSpec::SummaryTable(SummaryTableSpec { metrics: vec!["P".into(), "Q".into()], ..Default::default() }));
+    assert!(e.contains("metric `Q`") && e.contains("P, F"), "{e}");
+    let e = err(ReportSpec::PnmTable(PnmTableSpec { group_by: vec!["benchmark".into(), "chi".into()], ..Default::default() }));
+    assert!(e.contains("parameter `chi`") && e.contains("benchmark, method, M"), "{e}");
+    let e = err(ReportSpec::Heatmaps(arlpipe::report::HeatmapsSpec { benchmarks: vec!["rp".into()], ..Default::default() }));
+    assert!(e.contains("benchmark `rp`") && e.contains("po, lf"), "{e}");
+    let e = err(ReportSpec::Curves(arlpipe::report::CurvesSpec { methods: vec!["ddqn-per".into()], ..Default::default() }));
+    assert!(e.contains("method `ddqn-per`") && e.contains("ddqn-er, arl"), "{e}");
+    let e = err(ReportSpec::Centroids(ImagesSpec { seeds: vec![7], ..Default::default() }));
+    assert!(e.contains("seed `7`") && e.contains(": 1"), "{e}");
+    assert!(!out.exists(), "a failed render writes nothing");
+
+    let two = [ReportSpec::SummaryTable(Default::default()), ReportSpec::SummaryTable(Default::default())];
+    assert!(matches!(render(&two, &inp, &out), Err(ReportError::DuplicateName { first: 0, second: 1, .. })));
+}
+
+#[test]
+fn report_entries_parse_from_yaml_with_valid_kinds_named() {
+    let yaml = "- {kind: pnm_table, group_by: [benchmark, chi], layout: paper}\n\
+                - {kind: summary_table, metrics: [P, F]}\n\
+                - {kind: curves}\n- {kind: heatmaps}\n- {kind: centroids}\n- {kind: top_td, max_images: 60}\n";
+    let specs: Vec<ReportSpec> = serde_saphyr::from_str(yaml).unwrap();
+    assert_eq!(specs.len(), 6);
+    assert_eq!(
+        specs[0],
+        ReportSpec::PnmTable(PnmTableSpec { group_by: vec!["benchmark".into(), "chi".into()], ..Default::default() })
+    );
+    assert!(matches!(&specs[5], ReportSpec::TopTd(s) if s.max_images == 60));
+    let e = serde_saphyr::from_str::<Vec<ReportSpec>>("- {kind: pnm_tabel}\n").unwrap_err().to_string();
+    assert!(e.contains("pnm_table") && e.contains("top_td"), "{e}");
+    let e = serde_saphyr::from_str::<Vec<ReportSpec>>("- {kind: curves, bin: 3}\n").unwrap_err().to_string();
+    assert!(e.contains("bin"), "{e}");
+}
+
+#[test]
+fn same_input_gives_same_bytes_and_replaces_the_old_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    std::fs::create_dir(&b).unwrap();
+    std::fs::write(b.join("stale.md"), "old").unwrap();
+    let pa = render(&all_specs(), &input(), &a).unwrap();
+    let pb = render(&all_specs(), &input(), &b).unwrap();
+    assert!(!b.join("stale.md").exists(), "the old report is replaced as a whole");
+    for (x, y) in pa.iter().zip(&pb) {
+        assert_eq!(x.file_name(), y.file_name());
+        assert!(std::fs::read(x).unwrap() == std::fs::read(y).unwrap(), "{} differs between renders", x.display());
+    }
+    // A failing render leaves the previous report in place.
+    let bad = [ReportSpec::PnmTable(PnmTableSpec { group_by: vec!["nope".into()], ..Default::default() })];
+    assert!(render(&bad, &input(), &b).is_err());
+    assert!(b.join("report.pdf").exists());
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().flatten().filter(|e| e.file_name().to_string_lossy().starts_with('.')).collect();
+    assert!(leftovers.is_empty(), "temporary directories left behind: {leftovers:?}");
+}
+
+#[test]
+fn latex_tables_compile_where_pdflatex_is_installed() {
+    let Ok(status) = std::process::Command::new("pdflatex").arg("--version").output() else {
+        eprintln!("skipped: pdflatex is not installed (apt-get install texlive-latex-recommended to run this check)");
+        return;
+    };
+    assert!(status.status.success());
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    render(&all_specs(), &input(), &out).unwrap();
+    for stem in ["pnm-M", "pnm-stacked", "summary"] {
+        let doc = format!(
+            "\\documentclass{{article}}\\usepackage[T1]{{fontenc}}\\usepackage[utf8]{{inputenc}}\\usepackage{{booktabs,graphicx}}\n\\begin{{document}}\n\\input{{{stem}.tex}}\n\\end{{document}}\n"
+        );
+        let main = out.join(format!("main-{stem}.tex"));
+        std::fs::write(&main, doc).unwrap();
+        let run = std::process::Command::new("pdflatex")
+            .args(["-interaction=nonstopmode", "-halt-on-error"])
+            .arg(main.file_name().unwrap())
+            .current_dir(&out)
+            .output()
+            .unwrap();
+        assert!(run.status.success(), "{stem}.tex does not compile:\n{}", String::from_utf8_lossy(&run.stdout));
+    }
+}
