@@ -126,6 +126,10 @@ fn report_contains_every_table_cell_and_every_figure_file() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("synthetic");
     let paths = render(&all_specs(), &input(), &out).unwrap();
+    if let Ok(keep) = std::env::var("REPORT_TEST_OUT") {
+        // For looking at the output: REPORT_TEST_OUT=/tmp/look cargo test --release --test report_render
+        render(&all_specs(), &input(), Path::new(&keep)).unwrap();
+    }
     for p in &paths {
         assert!(p.is_file(), "{} was returned but not written", p.display());
     }
@@ -360,4 +364,94 @@ fn latex_tables_compile_where_pdflatex_is_installed() {
             .unwrap();
         assert!(run.status.success(), "{stem}.tex does not compile:\n{}", String::from_utf8_lossy(&run.stdout));
     }
+}
+
+/// Wall time of a report of the size of `paper-main.yaml` plus Figs. 6-7: 3 benchmarks,
+/// 10 methods and grid points, 3 seeds, N = 4 (900 eval cells), 72,000 training episodes,
+/// 9 runs × 5 centroid grids of 324 images, 9 × 4 grids of 60 top-|TD| samples.
+/// `cargo test --release --test report_render -- --ignored --nocapture`
+#[test]
+#[ignore = "timing, run by hand"]
+fn paper_sized_report_timing() {
+    let n = 4;
+    let mut inp = ReportInput { pipeline_name: "paper-main".into(), ..Default::default() };
+    let mut series: Vec<(&str, BTreeMap<String, serde_json::Value>)> = Vec::new();
+    for method in ["ddqn-er", "ddqn-per"] {
+        for m in [1000, 5000, 15000, 50000] {
+            series.push((method, BTreeMap::from([("M".to_string(), serde_json::json!(m))])));
+        }
+    }
+    series.push(("ddqn-sft", BTreeMap::new()));
+    series.push(("arl", BTreeMap::new()));
+    for (b, bench) in ["po", "lf", "rp"].iter().enumerate() {
+        let (h, w) = if *bench == "lf" { (12, 100) } else { (20, 20) };
+        for (s, (method, params)) in series.iter().enumerate() {
+            for seed in 1..=3u64 {
+                for t in 1..=n {
+                    for m in 1..=t {
+                        inp.evals.push(EvalRecord {
+                            benchmark: bench.to_string(),
+                            method: method.to_string(),
+                            params: params.clone(),
+                            seed,
+                            trained_task: t,
+                            eval_task: m,
+                            mean_return: value(b, s, seed, m, t),
+                            episodes: 25,
+                            run_id: format!("{:064x}", inp.evals.len()),
+                        });
+                    }
+                    for e in 0..200u64 {
+                        inp.train_episodes.push(TrainEpisode {
+                            benchmark: bench.to_string(),
+                            method: method.to_string(),
+                            params: params.clone(),
+                            seed,
+                            task: t,
+                            end_step: (t as u64 - 1) * 5000 + (e + 1) * 25,
+                            episode_return: ((e * 7 + seed * 3) % 11) as f64 * 0.5 + s as f64,
+                        });
+                    }
+                }
+                if *method == "arl" {
+                    let grid = |label: String, count: usize| ImageGrid {
+                        benchmark: bench.to_string(),
+                        method: "arl".into(),
+                        params: BTreeMap::new(),
+                        seed,
+                        label,
+                        height: h,
+                        width: w,
+                        channels: 3,
+                        images: (0..count).map(|i| (0..h * w * 3).map(|k| ((i * 31 + k) % 97) as f32 / 97.0).collect()).collect(),
+                    };
+                    inp.centroids.push(grid("after babbling".into(), 324));
+                    for t in 1..=n {
+                        inp.centroids.push(grid(format!("after task {t}"), 324));
+                        inp.top_td.push(grid(format!("wake phase 1 of task {t}"), 60));
+                    }
+                }
+            }
+        }
+    }
+    let specs = vec![
+        ReportSpec::PnmTable(PnmTableSpec { group_by: vec!["benchmark".into(), "M".into()], ..Default::default() }),
+        ReportSpec::SummaryTable(SummaryTableSpec::default()),
+        ReportSpec::Curves(Default::default()),
+        ReportSpec::Heatmaps(Default::default()),
+        ReportSpec::Centroids(ImagesSpec::default()),
+        ReportSpec::TopTd(ImagesSpec { max_images: 60, ..Default::default() }),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    let out = match std::env::var("REPORT_TEST_OUT") {
+        Ok(keep) => std::path::PathBuf::from(keep),
+        Err(_) => dir.path().join("paper-main"),
+    };
+    let start = std::time::Instant::now();
+    let paths = render(&specs, &inp, &out).unwrap();
+    let secs = start.elapsed().as_secs_f64();
+    let bytes: u64 = paths.iter().map(|p| std::fs::metadata(p).unwrap().len()).sum();
+    let pdf = std::fs::metadata(out.join("report.pdf")).unwrap().len();
+    println!("paper-sized report: {} files, {:.1} MB in all, report.pdf {:.1} MB, {secs:.2} s", paths.len(), bytes as f64 / 1e6, pdf as f64 / 1e6);
+    assert!(paths.len() > 40);
 }

@@ -46,12 +46,32 @@ pub(crate) fn series_color(i: usize) -> RGBColor {
     RGBColor(r, g, b)
 }
 
+/// An RGB bitmap placed on a figure at (x, y), pixel for pixel.
+pub(crate) struct Bitmap<'a> {
+    /// Left edge.
+    pub x: u32,
+    /// Top edge.
+    pub y: u32,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width × height × 3` bytes, row-major.
+    pub rgb: &'a [u8],
+}
+
 /// A drawing that can be rendered on any plotters backend.
 pub(crate) trait Figure {
     /// Size in pixels (PNG) and user units (SVG).
     fn size(&self) -> (u32, u32);
     /// Draws the figure on `root` (already filled white).
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+    /// Bitmaps laid over the drawing. They bypass plotters: copied into the PNG, and embedded
+    /// in the SVG as well-compressed PNG data (plotters-svg would need the `image` crate and
+    /// writes them several times larger).
+    fn bitmaps(&self) -> Vec<Bitmap<'_>> {
+        Vec::new()
+    }
 }
 
 /// A figure written to disk.
@@ -78,8 +98,18 @@ pub(crate) fn write_figure<F: Figure>(fig: &F, dir: &Path, stem: &str, caption: 
         fig.draw(&root).map_err(|e| ReportError::plot(stem, e))?;
         root.present().map_err(|e| ReportError::plot(stem, e))?;
     }
+    let bitmaps = fig.bitmaps();
+    for b in &bitmaps {
+        for row in 0..b.height.min(h.saturating_sub(b.y)) {
+            let cols = b.width.min(w.saturating_sub(b.x)) as usize;
+            let src = (row * b.width) as usize * 3;
+            let dst = (((b.y + row) * w + b.x) as usize) * 3;
+            rgb[dst..dst + cols * 3].copy_from_slice(&b.rgb[src..src + cols * 3]);
+        }
+    }
     let png_path = dir.join(format!("{stem}.png"));
-    write_png(&png_path, w, h, &rgb)?;
+    let png = encode_png(w, h, &rgb).map_err(|e| ReportError::io(&png_path, e))?;
+    std::fs::write(&png_path, png).map_err(|e| ReportError::io(&png_path, e))?;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
@@ -87,24 +117,79 @@ pub(crate) fn write_figure<F: Figure>(fig: &F, dir: &Path, stem: &str, caption: 
         fig.draw(&root).map_err(|e| ReportError::plot(stem, e))?;
         root.present().map_err(|e| ReportError::plot(stem, e))?;
     }
-    // plotters-svg writes embedded bitmaps as `data:png;…`; browsers and usvg want the MIME
-    // type `image/png`.
-    let svg = svg.replace("href=\"data:png;base64,", "href=\"data:image/png;base64,");
+    if !bitmaps.is_empty() {
+        let mut images = String::new();
+        for b in &bitmaps {
+            let png = encode_png(b.width, b.height, b.rgb).map_err(|e| ReportError::plot(stem, e))?;
+            images.push_str(&format!(
+                "<image x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" style=\"image-rendering:pixelated\" href=\"data:image/png;base64,{}\"/>\n",
+                b.x,
+                b.y,
+                b.width,
+                b.height,
+                base64(&png)
+            ));
+        }
+        let end = svg.rfind("</svg>").ok_or_else(|| ReportError::plot(stem, "plotters wrote no </svg>"))?;
+        svg.insert_str(end, &images);
+    }
     let svg_path = dir.join(format!("{stem}.svg"));
     std::fs::write(&svg_path, &svg).map_err(|e| ReportError::io(&svg_path, e))?;
     Ok(Written { stem: stem.to_string(), caption, svg, paths: [png_path, svg_path] })
 }
 
-/// Writes an 8-bit RGB PNG.
-fn write_png(path: &Path, w: u32, h: u32, rgb: &[u8]) -> Result<(), ReportError> {
-    let file = std::fs::File::create(path).map_err(|e| ReportError::io(path, e))?;
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w, h);
+/// An 8-bit RGB PNG of `rgb` (`w × h × 3` bytes).
+fn encode_png(w: u32, h: u32, rgb: &[u8]) -> Result<Vec<u8>, std::io::Error> {
+    let mut out = Vec::new();
+    let mut enc = png::Encoder::new(&mut out, w, h);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
-    let to_io = |e: png::EncodingError| ReportError::io(path, std::io::Error::other(e.to_string()));
+    enc.set_compression(png::Compression::Balanced);
+    let to_io = |e: png::EncodingError| std::io::Error::other(e.to_string());
     let mut writer = enc.write_header().map_err(to_io)?;
     writer.write_image_data(rgb).map_err(to_io)?;
-    writer.finish().map_err(to_io)
+    writer.finish().map_err(to_io)?;
+    Ok(out)
+}
+
+/// Standard base64 (RFC 4648, with padding).
+fn base64(data: &[u8]) -> String {
+    const ABC: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(data.len().div_ceil(3) * 4);
+    for chunk in data.chunks(3) {
+        let b = [chunk[0], *chunk.get(1).unwrap_or(&0), *chunk.get(2).unwrap_or(&0)];
+        let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
+        for i in 0..4 {
+            if i <= chunk.len() {
+                out.push(ABC[(n >> (18 - 6 * i) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_matches_rfc4648_vectors() {
+        for (plain, coded) in
+            [("", ""), ("f", "Zg=="), ("fo", "Zm8="), ("foo", "Zm9v"), ("foob", "Zm9vYg=="), ("fooba", "Zm9vYmE="), ("foobar", "Zm9vYmFy")]
+        {
+            assert_eq!(base64(plain.as_bytes()), coded);
+        }
+    }
+
+    #[test]
+    fn viridis_runs_from_dark_purple_to_yellow_and_clamps() {
+        assert_eq!(viridis(0.0), RGBColor(68, 1, 84));
+        assert_eq!(viridis(1.0), RGBColor(253, 231, 37));
+        assert_eq!(viridis(-3.0), viridis(0.0));
+        assert_eq!(viridis(f64::NAN), viridis(0.0));
+    }
 }
 
 /// Maps `t` in [0, 1] to a perceptually ordered colour (viridis, linearly between 5 stops).

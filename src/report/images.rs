@@ -2,12 +2,13 @@
 //! (Fig. 7). One figure per run (benchmark, method, grid point, seed); its grids (`label`s:
 //! "after babbling", "after task 1", …) are panels from left to right, in input order.
 //!
-//! Each grid tiles its images with a 1-pixel gap, as square as the images' aspect allows
+//! Panels wrap into rows so the figure is about as wide as a landscape page is. Each grid
+//! tiles its images with a 1-pixel gap, as square as the images' aspect allows
 //! (or `columns` per row), scaled by a whole factor so a panel is about 480 pixels wide.
 //! Values outside [0, 1] (a GMM mean can leave it) are clipped for display.
 
 use super::aggregate::{Order, SeriesKey};
-use super::figure::{Figure, Written, write_figure};
+use super::figure::{Bitmap, Figure, Written, write_figure};
 use super::input::ImageGrid;
 use super::spec::ImagesSpec;
 use super::ReportError;
@@ -115,7 +116,17 @@ pub(crate) fn render(
             .map(|g| tile(g, spec.max_images, spec.columns))
             .collect();
         let title = format!("{what}: {} {} seed {seed}", key.benchmark, key.label());
-        let per_row = panels.len().clamp(1, 5);
+        // Panels per row: the layout whose shape comes closest to a landscape page (1.4:1).
+        let (pw, ph) = panels.iter().fold((1u32, 1u32), |(w, h), p| (w.max(p.width + MARGIN), h.max(p.height + LABEL + MARGIN)));
+        let per_row = (1..=panels.len().max(1))
+            .min_by(|&a, &b| {
+                let off = |k: usize| {
+                    let rows = panels.len().div_ceil(k).max(1);
+                    ((k as f64 * pw as f64) / (rows as f64 * ph as f64) / 1.4).ln().abs()
+                };
+                off(a).total_cmp(&off(b))
+            })
+            .unwrap_or(1);
         let fig = GridFigure { title: title.clone(), panels, per_row };
         let stem = format!("{prefix}-{}-{}-seed{seed}", super::slug(&key.benchmark), super::slug(&key.label()));
         out.push(write_figure(&fig, dir, &stem, title)?);
@@ -153,10 +164,21 @@ impl Figure for GridFigure {
             let x = MARGIN + widths[..c].iter().sum::<u32>();
             let y = 40 + heights[..r].iter().sum::<u32>();
             root.draw(&Text::new(p.label.clone(), (x as i32, y as i32 + 4), ("sans-serif", 14))).map_err(e)?;
-            let img = BitMapElement::with_ref((x as i32, (y + LABEL) as i32), (p.width, p.height), &p.rgb)
-                .ok_or_else(|| "image buffer of the wrong size".to_string())?;
-            root.draw(&img).map_err(e)?;
         }
         Ok(())
+    }
+
+    fn bitmaps(&self) -> Vec<Bitmap<'_>> {
+        let (widths, heights) = self.cell_sizes();
+        self.panels
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let (r, c) = (i / self.per_row, i % self.per_row);
+                let x = MARGIN + widths[..c].iter().sum::<u32>();
+                let y = 40 + heights[..r].iter().sum::<u32>() + LABEL;
+                Bitmap { x, y, width: p.width, height: p.height, rgb: &p.rgb }
+            })
+            .collect()
     }
 }

@@ -282,6 +282,9 @@ impl Table {
                 _ => lines.push(String::new()),
             }
         }
+        lines.push(String::new());
+        lines.push("* best of its comparison group (bold in the Markdown and LaTeX files); missing: no seed has the".into());
+        lines.push("  value; -: not part of the protocol (m > n); (n=k): only k seeds have the value.".into());
         lines
     }
 }
