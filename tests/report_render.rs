@@ -210,6 +210,9 @@ fn report_contains_every_table_cell_and_every_figure_file() {
     }
     // Best P per benchmark is bold: arl has the highest values by construction.
     assert!(summary.lines().any(|l| l.starts_with("| arl |") && l.contains("**")), "{summary}");
+    // F is the same for every series by construction: a tie bolds nothing.
+    let row = summary.lines().find(|l| l.starts_with("| ddqn-er (M=1000) |")).unwrap();
+    assert!(!row.contains("**"), "neither best P nor a strict best F: {row}");
 
     // Figures: PNGs of the expected size with real content; SVGs are SVG.
     for b in BENCHES {

@@ -4,13 +4,13 @@
 //! the series that share everything else form a row block of N rows "evaluated task m".
 //! Blocks are grouped in sections by benchmark (unless the boxes are the benchmarks) and
 //! ordered by the other `group_by` keys. The best mean of each (benchmark, m, n) over the
-//! table's blocks and boxes is bold. Cells: `-` where m > n, `missing` where no seed has it.
+//! table's blocks and boxes is bold (none where all tie). Cells: `-` where m > n, `missing` where no seed has it.
 
 use super::aggregate::{Aggregate, Order, SeriesKey, cmp_params, cmp_value};
 use super::error::list;
 use super::input::{param_text, series_label};
 use super::spec::{PnmLayout, PnmTableSpec};
-use super::table::{Cell, Row, Table};
+use super::table::{Cell, Row, Table, same};
 use super::ReportError;
 use polars::prelude::*;
 use std::cmp::Ordering;
@@ -149,18 +149,20 @@ pub(crate) fn build(
         }
     };
     // Best mean per (benchmark, m, n).
-    let mut best: HashMap<(String, usize, usize), (f64, usize)> = HashMap::new();
+    let mut best: HashMap<(String, usize, usize), (f64, f64)> = HashMap::new();
     for &s in &series {
         for ((cs, m, n), stat) in agg.cells.iter().filter(|((cs, _, _), _)| *cs == s) {
-            let e = best.entry((agg.series[*cs].benchmark.clone(), *m, *n)).or_insert((f64::NEG_INFINITY, 0));
+            let e = best
+                .entry((agg.series[*cs].benchmark.clone(), *m, *n))
+                .or_insert((f64::NEG_INFINITY, f64::INFINITY));
             e.0 = e.0.max(stat.mean);
-            e.1 += 1;
+            e.1 = e.1.min(stat.mean);
         }
     }
     let bench_of = |bi: usize, xi: usize| member(bi, xi).map(|s| agg.series[s].benchmark.clone());
     let mark = |c: Cell, bench: Option<String>, m: usize, n: usize| match (c, bench) {
         (Cell::Value { stat, of, .. }, Some(b)) => {
-            let bold = best.get(&(b, m, n)).is_some_and(|&(v, count)| count > 1 && stat.mean == v);
+            let bold = best.get(&(b, m, n)).is_some_and(|&(hi, lo)| !same(hi, lo) && same(stat.mean, hi));
             Cell::Value { stat, bold, of }
         }
         (c, _) => c,

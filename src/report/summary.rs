@@ -2,7 +2,7 @@
 //! benchmark (column groups) and method with its grid point (rows).
 //!
 //! Bold: per benchmark, the highest P and the lowest F (least forgetting; negative F is
-//! backward transfer). A series a benchmark lacks, or a measure no seed of it has (a run
+//! backward transfer), unless all values tie. A series a benchmark lacks, or a measure no seed of it has (a run
 //! with a missing cell), prints `missing`.
 
 use super::aggregate::{Aggregate, Order, cmp_params};
@@ -53,14 +53,12 @@ pub(crate) fn build(spec: &SummaryTableSpec, agg: &Aggregate, order: &Order) -> 
             .filter(|(_, s)| s.benchmark == b)
             .filter_map(|(i, _)| agg.measures.get(&(i, metric)).map(|st| st.mean))
             .collect();
-        if values.len() < 2 {
+        let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+        if values.len() < 2 || super::table::same(hi, lo) {
             return None;
         }
-        Some(if metric == "P" {
-            values.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-        } else {
-            values.iter().copied().fold(f64::INFINITY, f64::min)
-        })
+        Some(if metric == "P" { hi } else { lo })
     };
 
     let mut columns = vec!["method".to_string()];
@@ -79,7 +77,7 @@ pub(crate) fn build(spec: &SummaryTableSpec, agg: &Aggregate, order: &Order) -> 
                     Some(s) => match agg.measures.get(&(s, *metric)) {
                         None => Cell::Missing,
                         Some(stat) => {
-                            Cell::Value { stat: *stat, bold: best(b, metric) == Some(stat.mean), of: expected }
+                            Cell::Value { stat: *stat, bold: best(b, metric).is_some_and(|v| super::table::same(v, stat.mean)), of: expected }
                         }
                     },
                 };

@@ -105,6 +105,11 @@ impl Cell {
     }
 }
 
+/// Whether two means are the same up to rounding noise (for bolding ties alike).
+pub(crate) fn same(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
+}
+
 /// Escapes LaTeX's special characters in text.
 pub(crate) fn latex_escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
@@ -286,5 +291,48 @@ impl Table {
         lines.push("* best of its comparison group (bold in the Markdown and LaTeX files); missing: no seed has the".into());
         lines.push("  value; -: not part of the protocol (m > n); (n=k): only k seeds have the value.".into());
         lines
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stat(mean: f64, std: Option<f64>, n: usize) -> Stat {
+        Stat { mean, std, n }
+    }
+
+    #[test]
+    fn latex_escapes_every_special_character() {
+        assert_eq!(latex_escape("ddqn_er 50% & #1 {x} $"), "ddqn\\_er 50\\% \\& \\#1 \\{x\\} \\$");
+        assert_eq!(latex_escape("a~b^c\\"), "a\\textasciitilde{}b\\textasciicircum{}c\\textbackslash{}");
+    }
+
+    #[test]
+    fn cells_print_mean_std_and_partial_seed_counts() {
+        let full = Cell::Value { stat: stat(1.234, Some(0.5), 3), bold: false, of: 3 };
+        assert_eq!(full.plain(), "1.23 ± 0.50");
+        let single = Cell::Value { stat: stat(-2.0, None, 1), bold: true, of: 3 };
+        assert_eq!(single.plain(), "-2.00 (n=1)");
+        assert_eq!(single.markdown(), "**-2.00 (n=1)**");
+        assert_eq!(single.latex(), "\\textbf{-2.00 ($n=1$)}");
+        assert_eq!(Cell::Missing.plain(), "missing");
+        assert_eq!(Cell::Dash.latex(), "-");
+    }
+
+    #[test]
+    fn latex_has_booktabs_rules_and_group_spans() {
+        let t = Table {
+            title: "T".into(),
+            columns: vec!["method".into(), "P".into(), "F".into()],
+            groups: vec![("lf".into(), 2)],
+            label_columns: 1,
+            rows: vec![Row::Cells(vec![Cell::Text("arl".into()), Cell::Missing, Cell::Dash])],
+        };
+        let tex = t.to_latex();
+        for part in ["\\toprule", "\\midrule", "\\bottomrule", "\\multicolumn{2}{c}{lf}", "\\cmidrule(lr){2-3}", "{lrr}"] {
+            assert!(tex.contains(part), "{part} missing from\n{tex}");
+        }
+        assert!(t.to_markdown().contains("| lf · P | lf · F |"));
     }
 }
