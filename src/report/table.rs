@@ -179,10 +179,9 @@ impl Table {
         let mut s = String::from("% Needs \\usepackage{booktabs} and \\usepackage{graphicx}.\n");
         s.push_str("\\begin{table}[ht]\n\\centering\n");
         s.push_str(&format!("\\caption{{{}}}\n", latex_escape(&self.title)));
-        let wide = w > 8;
-        if wide {
-            s.push_str("\\resizebox{\\linewidth}{!}{%\n");
-        }
+        // Shrink to the line width only where the table is wider than that.
+        s.push_str("\\setlength{\\tabcolsep}{4pt}\n");
+        s.push_str("\\resizebox{\\ifdim\\width>\\linewidth\\linewidth\\else\\width\\fi}{!}{%\n");
         let spec: String = (0..w).map(|c| if c < self.label_columns { 'l' } else { 'r' }).collect();
         s.push_str(&format!("\\begin{{tabular}}{{{spec}}}\n\\toprule\n"));
         if !self.groups.is_empty() {
@@ -215,10 +214,7 @@ impl Table {
             }
             first = false;
         }
-        s.push_str("\\bottomrule\n\\end{tabular}\n");
-        if wide {
-            s.push_str("}\n");
-        }
+        s.push_str("\\bottomrule\n\\end{tabular}\n}\n");
         s.push_str("\\end{table}\n");
         s
     }
