@@ -458,3 +458,20 @@ fn paper_sized_report_timing() {
     println!("paper-sized report: {} files, {:.1} MB in all, report.pdf {:.1} MB, {secs:.2} s", paths.len(), bytes as f64 / 1e6, pdf as f64 / 1e6);
     assert!(paths.len() > 40);
 }
+
+#[test]
+fn entries_whose_data_is_absent_are_skipped_and_the_rest_renders() {
+    let mut inp = input();
+    inp.centroids.clear();
+    inp.train_episodes.clear();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let specs = [
+        ReportSpec::Centroids(ImagesSpec::default()),
+        ReportSpec::Curves(Default::default()),
+        ReportSpec::TopTd(ImagesSpec::default()),
+    ];
+    let paths = render(&specs, &inp, &out).unwrap();
+    let names: Vec<String> = paths.iter().map(|p| p.file_name().unwrap().to_string_lossy().to_string()).collect();
+    assert_eq!(names, ["top-td-po-arl-seed1.png", "top-td-po-arl-seed1.svg", "report.pdf"]);
+}

@@ -16,7 +16,7 @@
 //! | `centroids` | `centroids-<benchmark>-<series>-seed<s>.png`, `.svg` (Fig. 6) |
 //! | `top_td` | `top-td-<benchmark>-<series>-seed<s>.png`, `.svg` (Fig. 7) |
 //!
-//! Means and stds are over seeds ([`aggregate`](self) with polars); missing cells print as
+//! Means and stds are over seeds (aggregated with polars); missing cells print as
 //! `missing`, never as 0. An entry whose data is absent altogether (say, centroids of a
 //! pipeline without ARL, or a grid whose runs have not finished) is skipped with a note in
 //! the PDF; an entry that *names* a benchmark, method, parameter, metric or seed the data
