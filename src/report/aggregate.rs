@@ -189,7 +189,9 @@ pub(crate) fn aggregate(evals: &[&EvalRecord], order: &Order) -> Result<Aggregat
         .collect();
 
     // One matrix per run.
-    let mut runs: BTreeMap<(usize, u64), (PerformanceMatrix, HashMap<(usize, usize), &str>)> = BTreeMap::new();
+    // Per (series, seed): the run's matrix and the run id behind each (m, n), for messages.
+    type Run<'a> = (PerformanceMatrix, HashMap<(usize, usize), &'a str>);
+    let mut runs: BTreeMap<(usize, u64), Run> = BTreeMap::new();
     for r in evals {
         let s = index_of(r).ok_or_else(|| ReportError::Input("series lookup failed".into()))?;
         let n = n_tasks[s];

@@ -182,6 +182,47 @@ impl ReportSpec {
         name.clone().unwrap_or_else(|| super::slug(&default))
     }
 
+    /// Checks the names an entry uses against a pipeline's grid before anything runs
+    /// (`render` checks them again against the data): benchmarks, methods and the
+    /// parameters named in `group_by` must be among `benchmarks`, `methods` and `params`.
+    pub fn check_names(
+        &self,
+        index: usize,
+        benchmarks: &[String],
+        methods: &[String],
+        params: &[String],
+    ) -> Result<(), ReportError> {
+        let kind = self.kind();
+        let (bs, ms) = match self {
+            ReportSpec::PnmTable(s) => (&s.benchmarks, &s.methods),
+            ReportSpec::SummaryTable(s) => (&s.benchmarks, &s.methods),
+            ReportSpec::Curves(s) => (&s.benchmarks, &s.methods),
+            ReportSpec::Heatmaps(s) => (&s.benchmarks, &s.methods),
+            ReportSpec::Centroids(s) | ReportSpec::TopTd(s) => (&s.benchmarks, &s.methods),
+        };
+        let unknown = |what, name: &String, available: String| ReportError::Unknown {
+            index,
+            kind,
+            what,
+            name: name.clone(),
+            available,
+        };
+        if let Some(b) = bs.iter().find(|b| !benchmarks.contains(b)) {
+            return Err(unknown("benchmark", b, super::error::list(benchmarks)));
+        }
+        if let Some(m) = ms.iter().find(|m| !methods.contains(m)) {
+            return Err(unknown("method", m, super::error::list(methods)));
+        }
+        if let ReportSpec::PnmTable(s) = self {
+            let known = |k: &String| k == "benchmark" || k == "method" || params.contains(k);
+            if let Some(k) = s.group_by.iter().find(|k| !known(k)) {
+                let available = super::error::list(["benchmark", "method"].iter().map(|s| s.to_string()).chain(params.iter().cloned()));
+                return Err(unknown("parameter", k, available));
+            }
+        }
+        Ok(())
+    }
+
     /// Checks the values that need no data (`index` is the entry's position, for messages).
     pub fn check(&self, index: usize) -> Result<(), ReportError> {
         let kind = self.kind();
@@ -248,5 +289,39 @@ impl ReportSpec {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn check_names_rejects_what_the_grid_lacks_and_lists_what_it_has() {
+        let (b, m, p) = (names(&["po", "lf"]), names(&["arl", "ddqn-er"]), names(&["M", "chi"]));
+        let ok = ReportSpec::PnmTable(PnmTableSpec { group_by: names(&["benchmark", "chi"]), ..Default::default() });
+        assert!(ok.check_names(0, &b, &m, &p).is_ok());
+        let bad = ReportSpec::PnmTable(PnmTableSpec { group_by: names(&["benchmark", "sigma0"]), ..Default::default() });
+        let e = bad.check_names(2, &b, &m, &p).unwrap_err().to_string();
+        assert!(e.contains("entry 2") && e.contains("`sigma0`") && e.contains("benchmark, method, M, chi"), "{e}");
+        let bad = ReportSpec::Curves(CurvesSpec { benchmarks: names(&["rp"]), ..Default::default() });
+        let e = bad.check_names(0, &b, &m, &p).unwrap_err().to_string();
+        assert!(e.contains("benchmark `rp`") && e.contains("po, lf"), "{e}");
+    }
+
+    #[test]
+    fn check_rejects_invalid_values_naming_them() {
+        let e = ReportSpec::Curves(CurvesSpec { bins: 1, ..Default::default() }).check(3).unwrap_err().to_string();
+        assert!(e.contains("entry 3") && e.contains("bins = 1") && e.contains("2 ..= 10000"), "{e}");
+        let e = ReportSpec::SummaryTable(SummaryTableSpec { metrics: vec![], ..Default::default() }).check(0).unwrap_err();
+        assert!(e.to_string().contains("P, F"), "{e}");
+        let e = ReportSpec::PnmTable(PnmTableSpec { group_by: vec![], ..Default::default() }).check(0).unwrap_err();
+        assert!(e.to_string().contains("group_by"), "{e}");
+        let e = ReportSpec::Heatmaps(HeatmapsSpec { name: Some("../x".into()), ..Default::default() }).check(0).unwrap_err();
+        assert!(e.to_string().contains("\"../x\""), "{e}");
     }
 }
