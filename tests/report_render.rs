@@ -180,6 +180,10 @@ fn report_contains_every_table_cell_and_every_figure_file() {
         }
     }
     assert!(!md.contains("arl"), "arl has no M and must not be in a table grouped by M");
+    // Boxes by method: arl's block (no grid) has no ddqn-er box, which is not "missing".
+    assert!(!stacked.contains("missing"), "{stacked}");
+    let arl_block = stacked.lines().filter(|l| l.contains("| arl |")).count();
+    assert_eq!(arl_block, BENCHES.len(), "one arl box per benchmark: {stacked}");
     assert!(md.contains("| - |"), "cells with m > n print as -");
 
     // Table 2: P and F of every series, computed here by hand from the definitions.
@@ -474,4 +478,20 @@ fn entries_whose_data_is_absent_are_skipped_and_the_rest_renders() {
     let paths = render(&specs, &inp, &out).unwrap();
     let names: Vec<String> = paths.iter().map(|p| p.file_name().unwrap().to_string_lossy().to_string()).collect();
     assert_eq!(names, ["top-td-po-arl-seed1.png", "top-td-po-arl-seed1.svg", "report.pdf"]);
+}
+
+#[test]
+fn a_grid_point_that_has_not_run_shows_as_missing_in_its_box() {
+    let mut inp = input();
+    inp.evals.retain(|r| !(r.benchmark == "lf" && r.params.get("M") == Some(&serde_json::json!(1000))));
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let spec = ReportSpec::PnmTable(PnmTableSpec { group_by: vec!["benchmark".into(), "M".into()], ..Default::default() });
+    render(&[spec], &inp, &out).unwrap();
+    let md = read(&out.join("pnm-M.md"));
+    let lf = md.split("| **lf** |").nth(1).expect("an lf section");
+    let first = lf.lines().find(|l| l.starts_with("| ddqn-er | 1 |")).unwrap();
+    let cells: Vec<&str> = first.trim_matches('|').split('|').map(str::trim).collect();
+    assert_eq!(&cells[2..2 + N], ["*missing*"; N], "{first}");
+    assert!(cells[2 + N].contains('±'), "the M=5000 box still has values: {first}");
 }

@@ -4,7 +4,10 @@
 //! the series that share everything else form a row block of N rows "evaluated task m".
 //! Blocks are grouped in sections by benchmark (unless the boxes are the benchmarks) and
 //! ordered by the other `group_by` keys. The best mean of each (benchmark, m, n) over the
-//! table's blocks and boxes is bold (none where all tie). Cells: `-` where m > n, `missing` where no seed has it.
+//! table's blocks and boxes is bold (none where all tie). Cells: `-` where m > n, `missing`
+//! where no seed has it — including a whole grid point that has not run, where the boxes are
+//! a parameter's values. Where the boxes are methods or benchmarks, a block that has no
+//! series for a box leaves it blank (arl has no `M`, so no ddqn-er box in its block).
 
 use super::aggregate::{Aggregate, Order, SeriesKey, cmp_params, cmp_value};
 use super::error::list;
@@ -127,7 +130,7 @@ pub(crate) fn build(
     let block_label = |k: &SeriesKey| {
         let p: Vec<String> = k.params.iter().map(|(k, v)| format!("{k}={}", param_text(v))).collect();
         match (box_key == "method", p.is_empty()) {
-            (true, true) => "all".to_string(),
+            (true, true) => "no grid".to_string(),
             (true, false) => p.join(", "),
             (false, _) => series_label(&k.method, &k.params),
         }
@@ -139,7 +142,12 @@ pub(crate) fn build(
         if m > n {
             return Cell::Dash;
         }
-        let Some(s) = member(bi, xi) else { return Cell::Missing };
+        // A block without a series for this box: a grid point that has not run (Missing)
+        // where the boxes are a parameter's values; where they are methods or benchmarks,
+        // the block simply has none (Empty), e.g. arl under a method box of ddqn-er (M=…).
+        let Some(s) = member(bi, xi) else {
+            return if box_key == "method" || box_key == "benchmark" { Cell::Empty } else { Cell::Missing };
+        };
         if n > agg.n_tasks[s] {
             return Cell::Empty;
         }
@@ -208,14 +216,20 @@ pub(crate) fn build(
                 }
             }
             PnmLayout::Stacked => {
-                for (xi, v) in box_values.iter().enumerate() {
-                    if xi > 0 {
+                let present: Vec<(usize, &String)> = box_values
+                    .iter()
+                    .enumerate()
+                    .filter(|&(xi, _)| member(bi, xi).is_some() || !matches!(box_key, "method" | "benchmark"))
+                    .collect();
+                for (k, &(xi, v)) in present.iter().enumerate() {
+                    let first_box = k == 0;
+                    if !first_box {
                         rows.push(Row::Rule);
                     }
                     for m in 1..=n_max {
                         let first = m == 1;
                         let mut cells = vec![
-                            Cell::Text(if first && xi == 0 { label.clone() } else { String::new() }),
+                            Cell::Text(if first && first_box { label.clone() } else { String::new() }),
                             Cell::Text(if first { v.clone() } else { String::new() }),
                             Cell::Text(m.to_string()),
                         ];
