@@ -19,3 +19,6 @@ reports:
   - {kind: pnm_table, group_by: [benchmark, method], layout: paper}
   - {kind: summary_table, metrics: [P, F]}
   - {kind: curves}
+  - {kind: heatmaps}
+  - {kind: centroids}
+  - {kind: top_td}

@@ -19,6 +19,10 @@ methods:
   arl:
     kind: arl
     params: {K: 16, C: 60, babble_steps: 100, babble_max_steps: 200, sleep_max_steps: 40}
+reports:
+  - {kind: pnm_table, group_by: [benchmark, method]}
+  - {kind: summary_table, metrics: [P, F]}
+  - {kind: centroids}
 ";
 
 /// run id (without the hash) → bytes of every output file of that stage.
@@ -52,9 +56,11 @@ fn tiny_paper_pipeline_evaluates_every_cell_and_is_byte_identical_across_caches(
     let dir = tempfile::tempdir().unwrap();
     let file = write(dir.path(), "tiny.yaml", TINY);
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let reports = dir.path().join("reports");
     for cache in [&a, &b] {
-        let run = arlpipe(cache, &["run", &file], &[]);
+        let run = arlpipe(cache, &["run", &file, "--reports", reports.to_str().unwrap()], &[]);
         assert_eq!(run.code, 0, "stdout: {}\nstderr: {}", run.stdout, run.stderr);
+        assert!(run.stdout.contains("report.pdf"), "{}", run.stdout);
     }
     let (oa, ob) = (outputs(&a), outputs(&b));
     assert_eq!(oa.keys().collect::<Vec<_>>(), ob.keys().collect::<Vec<_>>());
@@ -79,6 +85,25 @@ fn tiny_paper_pipeline_evaluates_every_cell_and_is_byte_identical_across_caches(
             assert!(train.iter().any(|(p, _)| p == f), "{method} train2 lacks {f}");
         }
     }
+    // The report of a small real run has every cell and its figures.
+    let table = std::fs::read_to_string(reports.join("tiny/pnm-method.md")).unwrap();
+    assert!(!table.contains("missing"), "{table}");
+    assert!(table.contains("| - |"), "cells with m > n print `-`: {table}");
+    for f in ["report.pdf", "summary.md", "pnm-method.tex", "centroids-po-arl-seed3.png"] {
+        assert!(reports.join("tiny").join(f).is_file(), "no {f}");
+    }
+    // `arlpipe report` renders from the cache alone, running nothing, and a cache that lacks
+    // every stage renders with the cells marked missing.
+    let again = dir.path().join("again");
+    let r = arlpipe(&a, &["report", &file, "--reports", again.to_str().unwrap()], &[]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert_eq!(std::fs::read_to_string(again.join("tiny/pnm-method.md")).unwrap(), table);
+    let empty = dir.path().join("empty-cache");
+    let r = arlpipe(&empty, &["report", &file, "--reports", again.to_str().unwrap()], &[]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(!empty.exists(), "report created a cache");
+    let missing = std::fs::read_to_string(again.join("tiny/summary.md")).unwrap_or_default();
+    assert!(!missing.contains("po ·") || missing.contains("missing"), "{missing}");
     // ARL's figures' data: centroids after babbling and after each task, top-|TD| samples.
     assert!(oa["po/seed3/arl/init"].iter().any(|(p, _)| p == "centroids.safetensors"));
     assert!(oa["po/seed3/arl/train2"].iter().any(|(p, _)| p == "top_td.safetensors"));

@@ -5,7 +5,7 @@ use anyhow::anyhow;
 use arlpipe::pipeline::exec::{Executor, Job, LocalExecutor, Outcome, compute_stage};
 use arlpipe::pipeline::{
     CacheIndex, Fingerprints, Graph, NodeKind, Pipeline, PipelineError, PlanOptions, Registry, StageState, Store,
-    classify, default_registry, leases, matches_run_id,
+    classify, default_registry, leases, matches_run_id, render_reports, report_dir,
 };
 use std::collections::BTreeSet;
 use std::io::Write;
@@ -95,8 +95,24 @@ fn fail(e: PipelineError) -> Failure {
 
 /// Reads a pipeline and expands it with the binary's runners.
 fn load(file: &Path, registry: &Registry) -> Result<Graph, Failure> {
+    Ok(load_pipeline(file, registry)?.1)
+}
+
+/// Reads a pipeline, expands it, and keeps both (reports need the pipeline's entries).
+pub(super) fn load_pipeline(file: &Path, registry: &Registry) -> Result<(Pipeline, Graph), Failure> {
     let p = Pipeline::load(file).map_err(fail)?;
-    Graph::build(&p, registry, &Fingerprints::from_env()).map_err(fail)
+    let graph = Graph::build(&p, registry, &Fingerprints::from_env()).map_err(fail)?;
+    Ok((p, graph))
+}
+
+/// Renders the pipeline's reports from the cache and prints their paths.
+pub(super) fn write_reports(g: &Global, p: &Pipeline, graph: &Graph, store: &Store) -> Result<(), Failure> {
+    let paths = render_reports(p, graph, store, &Fingerprints::from_env(), &g.reports).map_err(fail)?;
+    if let Some(pdf) = paths.last() {
+        println!("reports: {} files in {}", paths.len(), report_dir(p, &g.reports).display());
+        println!("report: {}", pdf.display());
+    }
+    Ok(())
 }
 
 fn open(g: &Global) -> Result<Store, Failure> {
@@ -128,7 +144,7 @@ fn out() -> std::io::BufWriter<std::io::StdoutLock<'static>> {
 /// Runs `arlpipe run`.
 pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
     let registry = default_registry();
-    let graph = load(&a.file, &registry)?;
+    let (pipeline, graph) = load_pipeline(&a.file, &registry)?;
     let store = open(g)?;
     store.clean_stale_temps();
     let mut force = BTreeSet::new();
@@ -178,9 +194,17 @@ pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
         failures.len(),
         report.seconds
     );
+    // Reports render what exists, so a run with failures still gets a report with its
+    // missing cells marked.
+    // After a failed run the report's trouble (say, a parameter no finished stage has) must not
+    // hide the failure itself, so it is only a warning then.
     if !reports.is_empty() {
-        let names: Vec<&str> = reports.iter().map(|&i| graph.stages[i].run_id.as_str()).collect();
-        println!("report stages (rendered by `arlpipe report`, issue 5): {}", names.join(", "));
+        match write_reports(g, &pipeline, &graph, &store) {
+            Err(Failure::Usage(e) | Failure::Run(e)) if !failures.is_empty() || skipped > 0 => {
+                eprintln!("warning: reports not written: {e:#}")
+            }
+            other => other?,
+        }
     }
     match failures.first() {
         None if skipped == 0 => Ok(()),

@@ -1,6 +1,8 @@
-//! `arlpipe report`: re-render a pipeline's reports from the cache.
+//! `arlpipe report`: re-render a pipeline's reports from the cache, running nothing.
 
+use super::pipeline::{load_pipeline, write_reports};
 use super::{Failure, Global};
+use arlpipe::pipeline::{Store, default_registry};
 use std::path::PathBuf;
 
 /// Arguments of `arlpipe report`.
@@ -10,7 +12,11 @@ pub struct ReportArgs {
     pub file: PathBuf,
 }
 
-/// Runs `arlpipe report`.
-pub fn report(_global: &Global, _args: ReportArgs) -> Result<(), Failure> {
-    Err(Failure::usage(anyhow::anyhow!("`arlpipe report` is not built yet (issue 5)")))
+/// Runs `arlpipe report`: stages that are not cached show as missing cells.
+pub fn report(global: &Global, args: ReportArgs) -> Result<(), Failure> {
+    let (pipeline, graph) = load_pipeline(&args.file, &default_registry())?;
+    if pipeline.reports.is_empty() {
+        return Err(Failure::usage(anyhow::anyhow!("{}: the pipeline has no `reports:` entries", args.file.display())));
+    }
+    write_reports(global, &pipeline, &graph, &Store::read_only(&global.cache))
 }

@@ -53,6 +53,9 @@ pub enum PipelineError {
         /// What is wrong with it.
         cause: String,
     },
+    /// A report could not be rendered (a name the data lacks, a failed write, …).
+    #[error("report: {0}")]
+    Report(#[from] crate::report::ReportError),
     /// A stage's computation failed; it was not cached.
     #[error("stage {run_id} failed: {cause}")]
     StageFailed {
@@ -85,6 +88,13 @@ impl PipelineError {
                 | PipelineError::Spec { .. }
                 | PipelineError::CacheUnusable { .. }
                 | PipelineError::NoSuchStage(_)
+        ) || matches!(
+            self,
+            PipelineError::Report(
+                crate::report::ReportError::Spec { .. }
+                    | crate::report::ReportError::Unknown { .. }
+                    | crate::report::ReportError::DuplicateName { .. }
+            )
         )
     }
 

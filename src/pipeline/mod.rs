@@ -16,6 +16,7 @@ mod key;
 mod lease;
 mod plan;
 mod registry;
+mod reports;
 mod spec;
 mod store;
 mod toy;
@@ -27,6 +28,7 @@ pub use key::{FINGERPRINT_OVERRIDE_ENV, Fingerprints, InputRef, KEY_FORMAT, KeyR
 pub use lease::{Acquire, Lease, LeaseInfo};
 pub use plan::{CacheIndex, PlanOptions, StageState, classify};
 pub use registry::{Registry, default_registry};
+pub use reports::{REPORTED_COMPONENTS, render_reports, report_dir};
 pub use spec::{Defaults, Loc, MethodPoint, Pipeline, REPORT_AXES, REPORT_KINDS, ReportInput, ReportSpec, show_value};
 pub use store::{DISK_FULL_ENV, Manifest, OutputDigest, Presence, Store, Timing};
 pub use toy::{TOY_LOG_ENV, ToyRunner};

@@ -31,8 +31,8 @@ use serde_saphyr::Spanned;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-/// Report kinds a pipeline may name (rendered by `crate::report`, issue 5).
-pub const REPORT_KINDS: &[&str] = &["pnm_table", "summary_table", "curves", "centroids", "td_samples"];
+/// Report kinds a pipeline may name (rendered by `crate::report`).
+pub const REPORT_KINDS: &[&str] = &crate::report::REPORT_KINDS;
 
 /// Axes every report may group by besides the methods' parameter names.
 pub const REPORT_AXES: &[&str] = &["benchmark", "seed", "method", "task"];
@@ -129,11 +129,13 @@ pub enum ReportInput {
     Report(String),
 }
 
-/// A report stage as declared; `crate::report` renders it (issue 5).
+/// A report stage as declared; `crate::report` renders it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReportSpec {
     /// Unique name (default: its kind).
     pub name: String,
+    /// The entry as the renderer takes it, checked against the grid's names.
+    pub render: crate::report::ReportSpec,
     /// One of [`REPORT_KINDS`].
     pub kind: String,
     /// Every other key of the entry (`group_by`, `layout`, …), for the renderer.
@@ -247,7 +249,8 @@ impl Pipeline {
         for m in &methods {
             axes.extend(m.params.keys().cloned());
         }
-        let reports = check_reports(file, &raw.reports, &method_names, &axes)?;
+        let bench_names: Vec<String> = benchmarks.iter().map(|(n, _)| n.clone()).collect();
+        let reports = check_reports(file, &raw.reports, &bench_names, &method_names, &axes)?;
         Ok(Pipeline { file: file.to_string(), name, benchmarks, seeds, defaults, bench_params, methods, reports })
     }
 }
@@ -378,6 +381,7 @@ fn expand_method(file: &str, name: &str, m: &Spanned<RawMethod>) -> Result<Vec<M
 fn check_reports(
     file: &str,
     raw: &[Spanned<BTreeMap<String, Spanned<Value>>>],
+    benchmarks: &[String],
     methods: &BTreeSet<String>,
     axes: &BTreeSet<String>,
 ) -> Result<Vec<ReportSpec>, PipelineError> {
@@ -437,7 +441,20 @@ fn check_reports(
             .filter(|(k, _)| !matches!(k.as_str(), "kind" | "name" | "inputs"))
             .map(|(k, v)| (k.clone(), v.value.clone()))
             .collect();
-        specs.push(ReportSpec { name, kind, params, inputs: Vec::new(), at });
+        // The renderer's own types check every key and value of the entry.
+        let mut entry_json: serde_json::Map<String, Value> = params.clone().into_iter().collect();
+        entry_json.insert("kind".into(), Value::String(kind.clone()));
+        if let Some(n) = entry.value.get("name") {
+            entry_json.insert("name".into(), n.value.clone());
+        }
+        let render: crate::report::ReportSpec = serde_json::from_value(Value::Object(entry_json))
+            .map_err(|x| e(at, format!("`{kind}`: {x}")))?;
+        let index = specs.len();
+        render.check(index).map_err(|x| e(at, x.to_string()))?;
+        let method_list: Vec<String> = methods.iter().cloned().collect();
+        let params_list: Vec<String> = axes.iter().filter(|a| !REPORT_AXES.contains(&a.as_str())).cloned().collect();
+        render.check_names(index, benchmarks, &method_list, &params_list).map_err(|x| e(at, x.to_string()))?;
+        specs.push(ReportSpec { name, render, kind, params, inputs: Vec::new(), at });
         raw_inputs.push(inputs);
     }
     // Resolve names: a method name first, then a report name.

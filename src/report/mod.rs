@@ -37,7 +37,7 @@ mod table;
 
 pub use error::ReportError;
 pub use input::{EvalRecord, ImageGrid, Params, ReportInput, TrainEpisode, param_text, series_label};
-pub use spec::{CurvesSpec, HeatmapsSpec, ImagesSpec, METRICS, PnmLayout, PnmTableSpec, ReportSpec, SummaryTableSpec};
+pub use spec::{CurvesSpec, HeatmapsSpec, ImagesSpec, METRICS, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec};
 
 use aggregate::{Order, select};
 use error::list;

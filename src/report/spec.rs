@@ -76,6 +76,9 @@ impl Default for PnmTableSpec {
     }
 }
 
+/// Every report kind a pipeline may name, as written in YAML.
+pub const REPORT_KINDS: [&str; 6] = ["pnm_table", "summary_table", "curves", "heatmaps", "centroids", "top_td"];
+
 /// The metrics a summary table can show.
 pub const METRICS: [&str; 2] = ["P", "F"];
 

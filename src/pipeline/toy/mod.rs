@@ -7,7 +7,8 @@
 //!   `lr`; `toy_max` from 0.
 //! - `train` reads its parent's `agent.json`, draws `task_steps` numbers, updates the value
 //!   (`sum.rs`, `max.rs`) and writes `agent.json` and `log.json`.
-//! - `eval` writes `returns.json`: `episodes` returns `value · task + noise`.
+//! - `eval` writes `returns.json` in the paper runner's format (`protocol::EvalSummary`):
+//!   `episodes` returns `value · task + noise`.
 //!
 //! Benchmark parameters: `work_ms` (sleep in every stage, for kill and concurrency tests),
 //! `fail_task` (the train stage of this task fails; 0 = none), `panic_task` (… panics),
@@ -18,7 +19,8 @@
 mod max;
 mod sum;
 
-use crate::protocol::{ParamMap, StageError, StageInput, StageKind, StageRunner};
+use crate::protocol::run::EpisodeRecord;
+use crate::protocol::{EvalSummary, ParamMap, StageError, StageInput, StageKind, StageRunner};
 use crate::rng::StageRng;
 use rand::Rng;
 use serde_json::{Value, json};
@@ -194,8 +196,19 @@ impl StageRunner for ToyRunner {
                 let episodes = get_f64(params, &["episodes"])? as usize;
                 let agent = read_json(&input(StageKind::Train)?, "agent.json")?;
                 let value = agent["value"].as_f64().ok_or("toy: agent has no value")?;
-                let returns: Vec<f64> = (0..episodes).map(|_| value * task + 0.01 * rng.random::<f64>()).collect();
-                write_json(out_dir, "returns.json", &json!({ "task": task, "returns": returns }))?;
+                // The paper runner's format, so toy pipelines render real reports.
+                let records: Vec<EpisodeRecord> = (0..episodes)
+                    .map(|episode| EpisodeRecord {
+                        episode,
+                        episode_return: value * task + 0.01 * rng.random::<f64>(),
+                        length: 1,
+                        end_step: 1,
+                        terminal: true,
+                    })
+                    .collect();
+                let mean_return = records.iter().map(|e| e.episode_return).sum::<f64>() / records.len().max(1) as f64;
+                let summary = EvalSummary { task: task as usize, mean_return, episodes: records };
+                write_json(out_dir, "returns.json", &serde_json::to_value(&summary)?)?;
             }
         }
         log_execution(kind, out_dir);

@@ -1,0 +1,32 @@
+# The paper's ARL ablation (section 2.8, Table 3): each parameter varied alone, the others
+# at the paper's values: the initial adaptation radius sigma0, the replay fraction chi, the
+# number of sleep phases per task T/C (C = 5000, 2500, 1667 for T = 5000), the ratio of
+# generated to real samples, and the discount gamma (the paper's 0.8 against the 0.1 of the
+# authors' ARL code).
+name: paper-ablation
+benchmarks: [po, lf, rp]
+seeds: [1, 2, 3]
+defaults: {tasks: 4, task_steps: 5000, eval_episodes: 25}
+methods:
+  arl-sigma0:
+    kind: arl
+    grid: {sigma0: [1.0, 0.5, 2.0, 3.0]}
+  arl-chi:
+    kind: arl
+    grid: {chi: [0.1, 0.2, 0.3, 0.5]}
+  arl-sleeps:
+    kind: arl
+    grid: {C: [5000, 2500, 1667]}
+  arl-ratio:
+    kind: arl
+    grid: {gen_ratio: [2, 3, 1]}
+  arl-gamma:
+    kind: arl
+    grid: {gamma: [0.8, 0.1]}
+reports:
+  - {kind: pnm_table, name: table3-sigma0, group_by: [benchmark, sigma0], methods: [arl-sigma0]}
+  - {kind: pnm_table, name: table3-chi, group_by: [benchmark, chi], methods: [arl-chi]}
+  - {kind: pnm_table, name: table3-sleeps, group_by: [benchmark, C], methods: [arl-sleeps]}
+  - {kind: pnm_table, name: table3-ratio, group_by: [benchmark, gen_ratio], methods: [arl-ratio]}
+  - {kind: pnm_table, name: table3-gamma, group_by: [benchmark, gamma], methods: [arl-gamma]}
+  - {kind: summary_table, metrics: [P, F]}
