@@ -11,7 +11,7 @@ bench:
 methods:
   arl:
     kind: arl
-    params: {K: 100, C: 500, chi: 0.2, babble_steps: 2000, babble_max_steps: 4000, sleep_max_steps: 1000}
+    params: {K: 100, C: 500, chi: 0.2, babble_steps: 2000, babble_max_steps: 2000, sleep_max_steps: 500}
   ddqn-er:
     kind: ddqn
     params: {replay: er, M: 5000}

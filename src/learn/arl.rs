@@ -12,7 +12,7 @@ use super::ar::{ArLearner, ArScratch, Readout};
 use super::checkpoint::{self, Loaded, TensorSet};
 use super::gmm::{Annealer, Gmm, GmmGrad};
 use super::replay::{Store, decode};
-use super::{Agent, LearnError, LearnStats, Transition, argmax, invalid};
+use super::{Agent, LearnError, LearnStats, Transition, argmax, check_transition, explore, invalid};
 use crate::rng::StageRng;
 use rand::Rng;
 use std::path::Path;
@@ -412,18 +412,12 @@ impl ArlAgent {
 
 impl Agent for ArlAgent {
     fn act(&mut self, obs: &[f32], epsilon: f32, rng: &mut StageRng) -> usize {
-        if rng.random::<f32>() < epsilon {
-            rng.random_range(0..self.n_actions)
-        } else {
-            self.greedy(obs)
-        }
+        let n_actions = self.n_actions;
+        explore::epsilon_greedy(epsilon, n_actions, rng, || self.greedy(obs))
     }
 
     fn observe(&mut self, t: &Transition<'_>, rng: &mut StageRng) -> Result<LearnStats, LearnError> {
-        if t.obs.len() != self.obs_len || t.next_obs.len() != self.obs_len || t.action >= self.n_actions {
-            return Err(invalid("transition", format!("obs {} / action {}", t.obs.len(), t.action),
-                format!("observations of {} values, actions < {}", self.obs_len, self.n_actions)));
-        }
+        check_transition(t, self.obs_len, self.n_actions)?;
         let (s, q) = &mut self.w.one;
         self.s.q_one(t.next_obs, s, q);
         let boot = q[argmax(q)];

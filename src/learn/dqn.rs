@@ -10,9 +10,8 @@
 use super::checkpoint::{self, Loaded, TensorSet};
 use super::nn::{Adam, Loss, Mlp, Workspace, argmax};
 use super::replay::{Batch, Insertion, PrioritizedReplay, ReplayBuffer, Store};
-use super::{Agent, LearnError, LearnStats, Transition, invalid};
+use super::{Agent, LearnError, LearnStats, Transition, check_transition, explore, invalid};
 use crate::rng::StageRng;
-use rand::Rng;
 use std::path::Path;
 
 /// Which buffer the agent learns from.
@@ -355,18 +354,12 @@ impl DqnAgent {
 
 impl Agent for DqnAgent {
     fn act(&mut self, obs: &[f32], epsilon: f32, rng: &mut StageRng) -> usize {
-        if rng.random::<f32>() < epsilon {
-            rng.random_range(0..self.n_actions)
-        } else {
-            self.greedy(obs)
-        }
+        let n_actions = self.n_actions;
+        explore::epsilon_greedy(epsilon, n_actions, rng, || self.greedy(obs))
     }
 
     fn observe(&mut self, t: &Transition<'_>, rng: &mut StageRng) -> Result<LearnStats, LearnError> {
-        if t.obs.len() != self.obs_len || t.next_obs.len() != self.obs_len || t.action >= self.n_actions {
-            return Err(invalid("transition", format!("obs {} / action {}", t.obs.len(), t.action),
-                format!("observations of {} values, actions < {}", self.obs_len, self.n_actions)));
-        }
+        check_transition(t, self.obs_len, self.n_actions)?;
         match &mut self.memory {
             Memory::Window(b) | Memory::Uniform(b) => {
                 b.push(t, rng);

@@ -5,6 +5,9 @@
 //! its schedule restarts with each of its own wake phases (its cycles take the place of tasks,
 //! paper 2.3), so it depends only on the agent's own step count.
 
+use crate::rng::StageRng;
+use rand::Rng;
+
 /// Linear interpolation from `from` (progress 0) to `to` (progress 1), clamped.
 pub fn linear(from: f32, to: f32, progress: f32) -> f32 {
     let p = progress.clamp(0.0, 1.0);
@@ -48,4 +51,10 @@ mod tests {
         assert_eq!(per_cycle(1.0, 0.5, 0.2, 100, 100), 0.5);
         assert_eq!(per_cycle(1.0, 0.5, 0.2, 100, 300), 0.5);
     }
+}
+
+/// ε-greedy action selection: a uniformly random action of `n_actions` with probability
+/// `epsilon`, else the one `greedy` picks (called only then).
+pub fn epsilon_greedy(epsilon: f32, n_actions: usize, rng: &mut StageRng, greedy: impl FnOnce() -> usize) -> usize {
+    if rng.random::<f32>() < epsilon { rng.random_range(0..n_actions) } else { greedy() }
 }

@@ -86,6 +86,18 @@ pub(crate) fn invalid(name: &'static str, value: impl std::fmt::Display, expecte
     LearnError::InvalidParam { name, value: value.to_string(), expected: expected.into() }
 }
 
+/// Rejects a transition whose observations or action do not fit the agent.
+pub(crate) fn check_transition(t: &Transition<'_>, obs_len: usize, n_actions: usize) -> Result<(), LearnError> {
+    if t.obs.len() != obs_len || t.next_obs.len() != obs_len || t.action >= n_actions {
+        return Err(invalid(
+            "transition",
+            format!("obs {} / action {}", t.obs.len(), t.action),
+            format!("observations of {obs_len} values, actions < {n_actions}"),
+        ));
+    }
+    Ok(())
+}
+
 /// Errors of the learners: invalid parameters, diverged training, unreadable checkpoints.
 #[derive(Debug, thiserror::Error)]
 pub enum LearnError {
