@@ -338,3 +338,52 @@ pub(crate) fn select<'a, T: Named>(
         })
         .collect())
 }
+
+/// The tidy CSV frames of the tables (one row per cell): `benchmark`, `method` and one column
+/// per grid parameter first, then the table's own columns, then `mean`, `std`, `seeds` (how
+/// many seeds contributed) and `of` (how many a complete cell has).
+pub(crate) struct TidyFrame<'a> {
+    params: Vec<&'a str>,
+    benchmark: Vec<String>,
+    method: Vec<String>,
+    param_cols: Vec<Vec<Option<String>>>,
+    mean: Vec<Option<f64>>,
+    std: Vec<Option<f64>>,
+    seeds: Vec<u32>,
+}
+
+impl<'a> TidyFrame<'a> {
+    /// An empty frame with one column per name of `params`, in their order.
+    pub fn new(params: impl IntoIterator<Item = &'a str>) -> Self {
+        let params: Vec<&str> = params.into_iter().collect();
+        let param_cols = vec![Vec::new(); params.len()];
+        TidyFrame { params, benchmark: Vec::new(), method: Vec::new(), param_cols, mean: Vec::new(), std: Vec::new(), seeds: Vec::new() }
+    }
+
+    /// Adds the shared columns of one row: the series and its statistic (`None`: missing).
+    pub fn push(&mut self, key: &SeriesKey, stat: Option<&Stat>) {
+        self.benchmark.push(key.benchmark.clone());
+        self.method.push(key.method.clone());
+        for (col, p) in self.param_cols.iter_mut().zip(&self.params) {
+            col.push(key.params.get(*p).map(super::input::param_text));
+        }
+        self.mean.push(stat.map(|s| s.mean));
+        self.std.push(stat.and_then(|s| s.std));
+        self.seeds.push(stat.map_or(0, |s| s.n as u32));
+    }
+
+    /// The frame, with the table's own columns `own` (one value per row pushed) in the middle.
+    pub fn finish(self, own: Vec<Column>, expected: usize) -> Result<DataFrame, ReportError> {
+        let height = self.benchmark.len();
+        let mut cols = vec![Column::new("benchmark".into(), self.benchmark), Column::new("method".into(), self.method)];
+        for (col, p) in self.param_cols.into_iter().zip(&self.params) {
+            cols.push(Column::new((*p).into(), col));
+        }
+        cols.extend(own);
+        cols.push(Column::new("mean".into(), self.mean));
+        cols.push(Column::new("std".into(), self.std));
+        cols.push(Column::new("seeds".into(), self.seeds));
+        cols.push(Column::new("of".into(), vec![expected as u32; height]));
+        Ok(DataFrame::new(height, cols)?)
+    }
+}

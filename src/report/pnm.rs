@@ -9,7 +9,7 @@
 //! a parameter's values. Where the boxes are methods or benchmarks, a block that has no
 //! series for a box leaves it blank (arl has no `M`, so no ddqn-er box in its block).
 
-use super::aggregate::{Aggregate, Order, SeriesKey, cmp_params, cmp_value};
+use super::aggregate::{Aggregate, Order, SeriesKey, TidyFrame, cmp_params, cmp_value};
 use super::error::list;
 use super::input::{param_text, series_label};
 use super::spec::{PnmLayout, PnmTableSpec};
@@ -255,37 +255,16 @@ pub(crate) fn build(
 /// m, n, mean, std, seeds (how many contributed), of (how many a complete cell has).
 fn tidy_frame(agg: &Aggregate, series: &[usize], expected: usize) -> Result<DataFrame, ReportError> {
     let params: BTreeSet<&str> = series.iter().flat_map(|&s| agg.series[s].params.keys().map(String::as_str)).collect();
-    let (mut bench, mut method, mut ms, mut ns, mut mean, mut std, mut seeds) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut pcols: Vec<Vec<Option<String>>> = vec![Vec::new(); params.len()];
+    let mut frame = TidyFrame::new(params);
+    let (mut ms, mut ns) = (Vec::new(), Vec::new());
     for &s in series {
-        let key = &agg.series[s];
         for n in 1..=agg.n_tasks[s] {
             for m in 1..=n {
-                let stat = agg.cells.get(&(s, m, n));
-                bench.push(key.benchmark.clone());
-                method.push(key.method.clone());
-                for (col, p) in pcols.iter_mut().zip(&params) {
-                    col.push(key.params.get(*p).map(param_text));
-                }
+                frame.push(&agg.series[s], agg.cells.get(&(s, m, n)));
                 ms.push(m as u32);
                 ns.push(n as u32);
-                mean.push(stat.map(|s| s.mean));
-                std.push(stat.and_then(|s| s.std));
-                seeds.push(stat.map_or(0, |s| s.n as u32));
             }
         }
     }
-    let height = bench.len();
-    let mut cols = vec![Column::new("benchmark".into(), bench), Column::new("method".into(), method)];
-    for (col, p) in pcols.into_iter().zip(&params) {
-        cols.push(Column::new((*p).into(), col));
-    }
-    cols.push(Column::new("m".into(), ms));
-    cols.push(Column::new("n".into(), ns));
-    cols.push(Column::new("mean".into(), mean));
-    cols.push(Column::new("std".into(), std));
-    cols.push(Column::new("seeds".into(), seeds));
-    cols.push(Column::new("of".into(), vec![expected as u32; height]));
-    Ok(DataFrame::new(height, cols)?)
+    frame.finish(vec![Column::new("m".into(), ms), Column::new("n".into(), ns)], expected)
 }

@@ -5,8 +5,8 @@
 //! backward transfer), unless all values tie. A series a benchmark lacks, or a measure no seed of it has (a run
 //! with a missing cell), prints `missing`.
 
-use super::aggregate::{Aggregate, Order, cmp_params};
-use super::input::{param_text, series_label};
+use super::aggregate::{Aggregate, Order, TidyFrame, cmp_params};
+use super::input::series_label;
 use super::spec::SummaryTableSpec;
 use super::table::{Cell, Row, Table};
 use super::ReportError;
@@ -91,33 +91,14 @@ pub(crate) fn build(spec: &SummaryTableSpec, agg: &Aggregate, order: &Order) -> 
 
     // Tidy frame.
     let params: BTreeSet<&str> = agg.series.iter().flat_map(|s| s.params.keys().map(String::as_str)).collect();
-    let (mut bench, mut method, mut metric_col, mut mean, mut std, mut seeds) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut pcols: Vec<Vec<Option<String>>> = vec![Vec::new(); params.len()];
+    let mut tidy = TidyFrame::new(params);
+    let mut metric_col = Vec::new();
     for (i, s) in agg.series.iter().enumerate() {
         for metric in &metrics {
-            let stat = agg.measures.get(&(i, *metric));
-            bench.push(s.benchmark.clone());
-            method.push(s.method.clone());
-            for (col, p) in pcols.iter_mut().zip(&params) {
-                col.push(s.params.get(*p).map(param_text));
-            }
+            tidy.push(s, agg.measures.get(&(i, *metric)));
             metric_col.push(metric.to_string());
-            mean.push(stat.map(|s| s.mean));
-            std.push(stat.and_then(|s| s.std));
-            seeds.push(stat.map_or(0, |s| s.n as u32));
         }
     }
-    let height = bench.len();
-    let mut cols = vec![Column::new("benchmark".into(), bench), Column::new("method".into(), method)];
-    for (col, p) in pcols.into_iter().zip(&params) {
-        cols.push(Column::new((*p).into(), col));
-    }
-    cols.push(Column::new("metric".into(), metric_col));
-    cols.push(Column::new("mean".into(), mean));
-    cols.push(Column::new("std".into(), std));
-    cols.push(Column::new("seeds".into(), seeds));
-    cols.push(Column::new("of".into(), vec![expected as u32; height]));
-    let frame = DataFrame::new(height, cols)?;
+    let frame = tidy.finish(vec![Column::new("metric".into(), metric_col)], expected)?;
     Ok(SummaryTable { table, frame })
 }
