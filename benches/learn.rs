@@ -103,5 +103,32 @@ fn bench_arl(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_dqn, bench_arl);
+/// The yardstick of the bar: a plain f32 product of the first layer's forward shape
+/// (64 rows × 1200 inputs × 256 units) through the same `nn::gemm`, single thread. The
+/// machine's speed drifts by 2× between hours here, so a step's time means most next to
+/// this product's GFLOP/s measured in the same run: the bar is the step at ≥ 60 % of it.
+fn bench_reference(c: &mut Criterion) {
+    let mut group = c.benchmark_group("reference");
+    group.sample_size(20).measurement_time(std::time::Duration::from_secs(4));
+    let (m, k, n) = (64, 1200, 256);
+    let mut rng = rng_from_seed(3);
+    let a = random_obs(m * k, &mut rng);
+    let b = random_obs(k * n, &mut rng);
+    let mut out = vec![0.0f32; m * n];
+    let flops = 2 * (m * k * n) as u64;
+    group.throughput(Throughput::Elements(flops));
+    report_cpu_time("reference/sgemm_64x1200x256", flops, 500, || {
+        arlpipe::learn::nn::gemm(m, k, n, 1.0, &a, false, &b, false, 0.0, &mut out);
+        black_box(&out);
+    });
+    group.bench_function("sgemm_64x1200x256", |bch| {
+        bch.iter(|| {
+            arlpipe::learn::nn::gemm(m, k, n, 1.0, &a, false, &b, false, 0.0, &mut out);
+            black_box(&out);
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_reference, bench_dqn, bench_arl);
 criterion_main!(benches);

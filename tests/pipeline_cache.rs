@@ -195,6 +195,8 @@ fn worker_computes_one_stage_whose_inputs_are_cached() {
     let dir = tempfile::tempdir().unwrap();
     let cache = dir.path().join("cache");
     let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0));
+    // A worker computes into an existing cache only (see pipeline_slurm.rs).
+    std::fs::create_dir_all(cache.join("objects")).unwrap();
     let early = arlpipe(&cache, &["worker", &file, "--stage", "toy/seed1/max/train1"], &[]);
     assert_eq!(early.code, 1);
     assert!(early.stderr.contains("its input toy/seed1/max/init@"), "{}", early.stderr);
@@ -233,13 +235,16 @@ fn plan_shows_a_stage_whose_lease_a_live_process_holds_as_running() {
     let host = std::fs::read_to_string("/proc/sys/kernel/hostname").map(|h| h.trim().to_string()).unwrap_or_default();
     // This test process is alive: its lease is live.
     std::fs::create_dir_all(cache.join("leases")).unwrap();
-    let lease = serde_json::json!({"host": host, "pid": std::process::id(), "job_id": null, "started_unix_ms": 0});
+    let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_millis() as u64;
+    let lease = serde_json::json!({"host": host, "pid": std::process::id(), "job_id": null, "started_unix_ms": now, "beat_unix_ms": now});
     std::fs::write(cache.join("leases").join(format!("{key}.lease")), lease.to_string()).unwrap();
     let plan = plan_json(&cache, &file, &[]);
     let row = plan.iter().find(|r| r["key"] == key.as_str()).unwrap();
     assert_eq!(row["state"], "running", "{row}");
     let status = arlpipe(&cache, &["status", &file], &[]);
-    assert!(status.stdout.contains("babble          0        1        1"), "{}", status.stdout);
+    // kind, cached, queued, running, failed, missing
+    let row = format!("{:<8} {:>8} {:>8} {:>8} {:>8} {:>8}", "babble", 0, 0, 1, 0, 1);
+    assert!(status.stdout.contains(&row), "{}", status.stdout);
 }
 
 #[test]
@@ -267,4 +272,24 @@ fn renaming_a_method_reruns_nothing_and_why_still_finds_its_old_stages() {
     let why = arlpipe(&cache, &["why", &changed, "toy/seed1/maxi/init"], &[]);
     assert!(why.stdout.contains("closest cached: toy/seed1/max/init@"), "{}", why.stdout);
     assert!(why.stdout.contains("  - params changed: method.lr 0.5 → 0.6"), "{}", why.stdout);
+}
+
+#[test]
+fn only_runs_the_matching_stages_and_their_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0));
+    // Seed 1's half of the grid: its babbling stage and 3 points × (init + 3 train + 6 eval).
+    let run = arlpipe(&cache, &["run", &file, "--only", "toy/seed1/*"], &[]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(run.stdout.contains("0 cached, 31 to run"), "{}", run.stdout);
+    // One eval stage pulls in its train chain and init (`max` does not babble): 4 stages.
+    let one = arlpipe(&cache, &["run", &file, "--only", "toy/seed2/max/train2/eval1"], &[]);
+    assert_eq!(one.code, 0, "{}", one.stderr);
+    assert!(one.stdout.contains("31 cached, 4 to run"), "{}", one.stdout);
+    let rest = arlpipe(&cache, &["run", &file], &[]);
+    assert!(rest.stdout.contains(&format!("35 cached, {} to run", TOY_STAGES - 35)), "{}", rest.stdout);
+    let bad = arlpipe(&cache, &["run", &file, "--only", "toy/seed9/*"], &[]);
+    assert_eq!(bad.code, 2);
+    assert!(bad.stderr.contains("--only `toy/seed9/*` matches no stage"), "{}", bad.stderr);
 }

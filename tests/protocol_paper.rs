@@ -62,6 +62,12 @@ fn tiny_paper_pipeline_evaluates_every_cell_and_is_byte_identical_across_caches(
         assert_eq!(run.code, 0, "stdout: {}\nstderr: {}", run.stdout, run.stderr);
         assert!(run.stdout.contains("report.pdf"), "{}", run.stdout);
     }
+    // A second run finds every stage cached and valid: the manifests (with the benchmark's
+    // float parameters) read back and re-hash to their keys.
+    let rerun = arlpipe(&a, &["run", &file, "--reports", reports.to_str().unwrap()], &[]);
+    assert_eq!(rerun.code, 0, "{}", rerun.stderr);
+    assert!(rerun.stdout.contains(" cached, 0 to run"), "{}", rerun.stdout);
+    assert!(!rerun.stderr.contains("corrupt"), "{}", rerun.stderr);
     let (oa, ob) = (outputs(&a), outputs(&b));
     assert_eq!(oa.keys().collect::<Vec<_>>(), ob.keys().collect::<Vec<_>>());
     for (id, files) in &oa {
@@ -81,7 +87,7 @@ fn tiny_paper_pipeline_evaluates_every_cell_and_is_byte_identical_across_caches(
             }
         }
         let train = &oa[&format!("po/seed3/{method}/train2")];
-        for f in ["train_log.csv", "episodes.csv", "summary.json", "agent/agent.json"] {
+        for f in ["train_log.parquet", "episodes.parquet", "summary.json", "agent/agent.json"] {
             assert!(train.iter().any(|(p, _)| p == f), "{method} train2 lacks {f}");
         }
     }

@@ -2,7 +2,7 @@
 
 use super::{Failure, Global};
 use anyhow::anyhow;
-use arlpipe::pipeline::exec::{Executor, Job, LocalExecutor, Outcome, compute_stage};
+use arlpipe::pipeline::exec::{Executor, Job, LocalExecutor, Outcome, SlurmExecutor, compute_stage};
 use arlpipe::pipeline::{
     CacheIndex, Fingerprints, Graph, NodeKind, Pipeline, PipelineError, PlanOptions, Registry, StageState, Store,
     classify, default_registry, leases, matches_run_id, render_reports, report_dir,
@@ -24,6 +24,11 @@ pub struct RunArgs {
     /// `toy/*/train2*`, or key prefix); may be repeated.
     #[arg(long)]
     pub force: Vec<String>,
+    /// Run only the stages matching this pattern (run id glob such as `*/seed1/*`, or key
+    /// prefix) and the inputs they need; may be repeated. Reports still cover the whole
+    /// grid, with what did not run marked missing.
+    #[arg(long)]
+    pub only: Vec<String>,
     /// After a failed stage, keep running the stages that do not depend on it.
     #[arg(long)]
     pub keep_going: bool,
@@ -34,6 +39,27 @@ pub struct RunArgs {
     /// a corrupt entry then goes unnoticed by this run).
     #[arg(long)]
     pub no_verify: bool,
+    /// Where stages run: `local` (this machine's cores) or `slurm` (job arrays on the
+    /// cluster this machine submits to; the cache must be on a file system the compute
+    /// nodes share).
+    #[arg(long, value_enum, default_value_t = ExecutorKind::Local)]
+    pub executor: ExecutorKind,
+    /// With `--executor slurm`: submit and exit; `arlpipe status FILE` follows progress and
+    /// `arlpipe run FILE` later collects the results (and submits only what is missing).
+    #[arg(long)]
+    pub detach: bool,
+    /// With `--executor slurm`: longest pause in seconds between two queue queries.
+    #[arg(long, default_value_t = 30)]
+    pub poll_max: u64,
+}
+
+/// Where `arlpipe run` computes stages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ExecutorKind {
+    /// This machine, one stage per core.
+    Local,
+    /// A Slurm cluster, as `sbatch` job arrays.
+    Slurm,
 }
 /// Arguments of `arlpipe plan`.
 #[derive(Debug, clap::Args)]
@@ -157,8 +183,28 @@ pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
     }
     let ttl = Duration::from_secs(a.lease_ttl.max(1));
     let states = classify(&graph, &store, &PlanOptions { verify: !a.no_verify, reasons: false, force: force.clone(), lease_ttl: ttl });
-    let todo: Vec<usize> =
+    let mut todo: Vec<usize> =
         (0..states.len()).filter(|&i| matches!(states[i], StageState::ToRun(_) | StageState::Running(_))).collect();
+    if !a.only.is_empty() {
+        let mut wanted = BTreeSet::new();
+        for pattern in &a.only {
+            let found: Vec<usize> = graph.find(pattern).into_iter().filter(|&i| graph.stages[i].node != NodeKind::Report).collect();
+            if found.is_empty() {
+                return Err(fail(PipelineError::NoSuchStage(format!("--only `{pattern}` matches no stage of pipeline `{}`", graph.name))));
+            }
+            wanted.extend(found);
+        }
+        // With the inputs they need, transitively.
+        let mut stack: Vec<usize> = wanted.iter().copied().collect();
+        while let Some(i) = stack.pop() {
+            for &j in &graph.stages[i].inputs {
+                if wanted.insert(j) {
+                    stack.push(j);
+                }
+            }
+        }
+        todo.retain(|i| wanted.contains(i));
+    }
     let cached = states.iter().filter(|s| **s == StageState::Cached).count();
     let reports: Vec<usize> = (0..states.len()).filter(|&i| states[i] == StageState::Report).collect();
     for &i in &todo {
@@ -169,15 +215,39 @@ pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
         }
     }
     let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
-    println!(
-        "pipeline {}: {} stages: {cached} cached, {} to run ({jobs} jobs)",
-        graph.name,
-        states.len() - reports.len(),
-        todo.len()
-    );
-    let executor = LocalExecutor { jobs, keep_going: a.keep_going, progress: true };
+    if a.detach && a.executor != ExecutorKind::Slurm {
+        return Err(Failure::usage(anyhow!("--detach needs --executor slurm (a local run cannot outlive this process)")));
+    }
+    if a.executor == ExecutorKind::Slurm && !force.is_empty() {
+        return Err(Failure::usage(anyhow!("--force is not supported with --executor slurm: run the forced stages locally, or remove their entries with `arlpipe gc`")));
+    }
+    let where_ = match a.executor {
+        ExecutorKind::Local => format!("{jobs} jobs"),
+        ExecutorKind::Slurm => "on slurm".to_string(),
+    };
+    println!("pipeline {}: {} stages: {cached} cached, {} to run ({where_})", graph.name, states.len() - reports.len(), todo.len());
     let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
-    let report = executor.execute(&job).map_err(fail)?;
+    let report = match a.executor {
+        ExecutorKind::Local => LocalExecutor { jobs, keep_going: a.keep_going, progress: true }.execute(&job),
+        ExecutorKind::Slurm => {
+            let binary = std::env::current_exe().map_err(|e| Failure::run(anyhow!("cannot find this binary's path: {e}")))?;
+            let exec = SlurmExecutor {
+                spec: pipeline.slurm.clone(),
+                pipeline_file: a.file.clone(),
+                binary,
+                detach: a.detach,
+                poll_max: Duration::from_secs(a.poll_max.max(1)),
+                verbose: true,
+            };
+            exec.execute(&job)
+        }
+    }
+    .map_err(fail)?;
+    let submitted = report.count(|o| matches!(o, Outcome::Submitted(_)));
+    if a.detach {
+        println!("submitted or already queued: {submitted} stages; follow with `arlpipe status {}`", a.file.display());
+        return Ok(());
+    }
     let computed = report.count(|o| matches!(o, Outcome::Computed(_)));
     let by_other = report.count(|o| *o == Outcome::ByOther);
     let skipped = report.count(|o| *o == Outcome::Skipped);
@@ -380,8 +450,27 @@ fn dir_size(dir: &Path) -> u64 {
 pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
     let registry = default_registry();
     let graph = load(&a.file, &registry)?;
+    // A worker must find the cache its run planned against; creating an empty one here (on a
+    // node that does not share the file system) would compute into a directory nobody reads.
+    if !g.cache.join("objects").is_dir() {
+        return Err(Failure::usage(anyhow!(
+            "the cache {} has no objects/ directory on {}: a worker computes into an existing cache, which on a cluster must be on a file system shared with the submitting host",
+            g.cache.display(),
+            arlpipe::pipeline::host_name()
+        )));
+    }
     let store = open(g)?;
-    let i = one_stage(&graph, &a.stage)?;
+    let i = one_stage(&graph, &a.stage).map_err(|e| {
+        if a.stage.len() == 64 && a.stage.chars().all(|c| c.is_ascii_hexdigit()) {
+            Failure::usage(anyhow!(
+                "no stage of pipeline `{}` has key {}: this binary or the pipeline file differs from the ones that submitted it (use the same arlpipe build on a shared file system)",
+                graph.name,
+                a.stage
+            ))
+        } else {
+            e
+        }
+    })?;
     let s = &graph.stages[i];
     for &j in &s.inputs {
         if store.verify(&graph.stages[j].key).is_err() {
@@ -426,26 +515,60 @@ pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Runs `arlpipe status`: per stage kind, how many stages are cached, running or missing.
+/// Runs `arlpipe status`: per stage kind, how many stages are cached, queued, running, failed
+/// or missing, from the store and (when the pipeline was submitted to Slurm) one queue query.
 pub fn status(g: &Global, a: StatusArgs) -> Result<(), Failure> {
+    use arlpipe::pipeline::exec::slurm::{Cluster, TaskState, queue_view, slurm_dir};
     let registry = default_registry();
     let graph = load(&a.file, &registry)?;
     let store = open_read(g);
     let opts = PlanOptions { verify: false, reasons: false, force: BTreeSet::new(), lease_ttl: Duration::from_secs(30) };
     let states = classify(&graph, &store, &opts);
-    let mut rows = std::collections::BTreeMap::<&str, [usize; 3]>::new();
+    let submitted = slurm_dir(&store, &graph.name).join("jobs.jsonl").is_file();
+    let view = if submitted {
+        match Cluster::discover().and_then(|c| queue_view(&store, &graph.name, &c).map_err(|e| match e {
+            PipelineError::Slurm(s) => s,
+            other => arlpipe::pipeline::exec::slurm::SlurmError::Unparsable { command: "queue".into(), detail: other.to_string() },
+        })) {
+            Ok(v) => Some(v),
+            Err(e) => {
+                eprintln!("warning: the pipeline was submitted to Slurm, but the queue cannot be asked: {e}");
+                None
+            }
+        }
+    } else {
+        None
+    };
+    let mut rows = std::collections::BTreeMap::<&str, [usize; 5]>::new();
+    let mut failures = Vec::new();
     for (s, st) in graph.stages.iter().zip(&states) {
+        if s.node == NodeKind::Report {
+            continue;
+        }
         let r = rows.entry(s.node.name()).or_default();
-        match st {
-            StageState::Cached => r[0] += 1,
-            StageState::Running(_) => r[1] += 1,
-            _ => r[2] += 1,
+        let queued = view.as_ref().and_then(|v| v.get(&s.key.hex())).and_then(|q| q.state.as_ref().map(|st| (q, st)));
+        match (st, queued) {
+            (StageState::Cached, _) => r[0] += 1,
+            (StageState::Running(_), _) | (_, Some((_, TaskState::Running))) => r[2] += 1,
+            (_, Some((_, TaskState::Pending))) => r[1] += 1,
+            (_, Some((q, TaskState::Ended { state, reason }))) => {
+                r[3] += 1;
+                failures.push(format!("{}: job {}_{} {state} ({reason}), attempt {}; log {}", s.run_id, q.job_id, q.task, q.attempt, q.log.display()));
+            }
+            (_, Some((q, TaskState::Completed))) => {
+                r[3] += 1;
+                failures.push(format!("{}: job {}_{} finished without publishing its stage; log {}", s.run_id, q.job_id, q.task, q.log.display()));
+            }
+            _ => r[4] += 1,
         }
     }
     println!("pipeline {} ({} stages)", graph.name, graph.stages.len());
-    println!("{:<8} {:>8} {:>8} {:>8}", "kind", "cached", "running", "missing");
+    println!("{:<8} {:>8} {:>8} {:>8} {:>8} {:>8}", "kind", "cached", "queued", "running", "failed", "missing");
     for (k, r) in rows {
-        println!("{k:<8} {:>8} {:>8} {:>8}", r[0], r[1], r[2]);
+        println!("{k:<8} {:>8} {:>8} {:>8} {:>8} {:>8}", r[0], r[1], r[2], r[3], r[4]);
+    }
+    for f in failures {
+        println!("failed: {f}");
     }
     Ok(())
 }

@@ -68,6 +68,9 @@ pub enum PipelineError {
     /// where one is needed.
     #[error("{0}")]
     NoSuchStage(String),
+    /// Slurm refused or is missing (`--executor slurm`).
+    #[error(transparent)]
+    Slurm(#[from] super::exec::slurm::SlurmError),
     /// A stage's inputs are not in the cache (e.g. `arlpipe worker` run out of order).
     #[error("stage {run_id} cannot run: its input {input} is not cached")]
     InputMissing {
@@ -88,6 +91,9 @@ impl PipelineError {
                 | PipelineError::Spec { .. }
                 | PipelineError::CacheUnusable { .. }
                 | PipelineError::NoSuchStage(_)
+                | PipelineError::Slurm(
+                    super::exec::slurm::SlurmError::NotInstalled { .. } | super::exec::slurm::SlurmError::NoSuchPartition { .. }
+                )
         ) || matches!(
             self,
             PipelineError::Report(

@@ -3,7 +3,7 @@
 //!
 //! Only published stages are read; a stage that is not cached yet leaves its cell missing,
 //! which the report marks as missing (never as zero). File names are the protocol's (see
-//! `protocol::paper_stages`): `returns.json` of eval stages, `episodes.csv`, `summary.json`,
+//! `protocol::paper_stages`): `returns.json` of eval stages, `episodes.parquet`, `summary.json`,
 //! `centroids.safetensors` and `top_td.safetensors` of init and train stages.
 
 use super::graph::{Chain, Graph};
@@ -41,23 +41,21 @@ fn images(chain: &Chain, path: &Path, label: String) -> Result<Option<ImageGrid>
     }))
 }
 
-/// Reads `episodes.csv` (`episode,return,length,end_step,terminal`) of a train stage.
+/// Reads `episodes.parquet` of a train stage (see `protocol::logs`).
 fn train_episodes(chain: &Chain, task: usize, offset: u64, path: &Path, out: &mut Vec<TrainEpisode>) -> Result<(), PipelineError> {
-    let text = std::fs::read_to_string(path).map_err(|e| gather_err(path, e))?;
-    for (n, line) in text.lines().enumerate().skip(1) {
-        let cols: Vec<&str> = line.split(',').collect();
-        let parsed = (cols.get(1).and_then(|v| v.parse::<f64>().ok()), cols.get(3).and_then(|v| v.parse::<u64>().ok()));
-        let (Some(episode_return), Some(end_step)) = parsed else {
-            return Err(gather_err(path, format!("line {}: expected episode,return,length,end_step,terminal", n + 1)));
-        };
+    let episodes = crate::protocol::logs::read_episodes(path).map_err(|e| match e {
+        crate::protocol::ProtocolError::Log { detail, .. } => gather_err(path, detail),
+        other => gather_err(path, other),
+    })?;
+    for e in episodes {
         out.push(TrainEpisode {
             benchmark: chain.benchmark.clone(),
             method: chain.method.clone(),
             params: chain.grid.clone(),
             seed: chain.seed,
             task,
-            end_step: offset + end_step + 1,
-            episode_return,
+            end_step: offset + e.end_step as u64 + 1,
+            episode_return: e.episode_return,
         });
     }
     Ok(())
@@ -95,7 +93,7 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
             let task = t + 1;
             let task_steps = graph.stages[i].record.params.get("task_steps").and_then(|v| v.as_u64()).unwrap_or(0);
             if let Some(dir) = cached_dir(graph, store, i) {
-                let episodes = dir.join("episodes.csv");
+                let episodes = dir.join("episodes.parquet");
                 if episodes.is_file() {
                     train_episodes(chain, task, offset, &episodes, &mut input.train_episodes)?;
                 }

@@ -2,9 +2,12 @@
 //! jobs) on one cache never compute a stage twice.
 //!
 //! A lease is the file `leases/<key>.lease`, created exclusively (`O_EXCL`), holding the
-//! holder's host, pid, Slurm job id and start time. Its mtime is the heartbeat: the holder
-//! touches it while it computes. A lease is stale, and may be taken over, when its holder is a
-//! process of this host that no longer runs, or its heartbeat is older than the time-to-live.
+//! holder's host, pid, Slurm job id, start time and heartbeat. The heartbeat is written into
+//! the file (replaced by a rename), not taken from its mtime: on a shared file system mtimes
+//! come from the server's clock and attribute caches, so they say little about the holder.
+//! A lease is stale, and may be taken over, when its holder is a process of this host that no
+//! longer runs, or its last heartbeat is older than the time-to-live (hosts of one cluster
+//! must keep their clocks within a fraction of it, which NTP does).
 //! Taking over renames the stale file away first, so of two processes that both saw it stale
 //! exactly one wins; a winner that finds it renamed a fresh lease puts it back.
 
@@ -16,7 +19,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 static NONCE: AtomicU64 = AtomicU64::new(0);
 use std::path::{Path, PathBuf};
-use std::time::{Duration, SystemTime};
+use std::time::Duration;
 
 /// Who holds a lease.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -29,6 +32,9 @@ pub struct LeaseInfo {
     pub job_id: Option<String>,
     /// When it was taken, ms since the Unix epoch.
     pub started_unix_ms: u64,
+    /// The holder's last heartbeat, ms since the Unix epoch (its own clock).
+    #[serde(default)]
+    pub beat_unix_ms: u64,
 }
 
 /// What trying to take a lease found.
@@ -47,7 +53,7 @@ pub struct Lease {
 }
 
 impl Lease {
-    /// Touches the lease file (the heartbeat).
+    /// Writes a heartbeat into the lease file.
     pub fn heartbeat(&self) {
         touch(&self.path);
     }
@@ -63,10 +69,19 @@ impl Drop for Lease {
     }
 }
 
-/// Touches `path` (sets its mtime to now).
+/// Writes a heartbeat into the lease at `path`, if this process holds it: the lease is
+/// rewritten beside and renamed over, so readers see the old or the new content, never half.
+/// A lease taken over by another process (this one was presumed dead) is left alone.
 pub fn touch(path: &Path) {
-    if let Ok(f) = OpenOptions::new().append(true).open(path) {
-        let _ = f.set_modified(SystemTime::now());
+    let Some(mut info) = read_info(path) else { return };
+    if info.host != host_name() || info.pid != std::process::id() {
+        return;
+    }
+    info.beat_unix_ms = now_ms();
+    let tmp = path.with_extension(format!("beat.{}.{}.tmp", std::process::id(), NONCE.fetch_add(1, Ordering::Relaxed)));
+    let written = serde_json::to_vec(&info).ok().is_some_and(|bytes| std::fs::write(&tmp, bytes).is_ok());
+    if !written || std::fs::rename(&tmp, path).is_err() {
+        let _ = std::fs::remove_file(&tmp);
     }
 }
 
@@ -80,17 +95,18 @@ fn read_info(path: &Path) -> Option<LeaseInfo> {
 }
 
 /// Whether the lease at `path` is stale under `ttl` (its holder is gone or silent).
-/// A lease that vanished counts as stale (free).
+/// A lease that vanished counts as stale (free); one that cannot be read (being replaced
+/// right now) does not.
 pub fn is_stale(path: &Path, ttl: Duration) -> bool {
-    let Ok(meta) = std::fs::metadata(path) else { return true };
-    if let Some(info) = read_info(path)
-        && info.host == host_name()
-        && !pid_alive(info.pid)
-    {
+    if !path.exists() {
         return true;
     }
-    let age = meta.modified().ok().and_then(|m| SystemTime::now().duration_since(m).ok()).unwrap_or_default();
-    age > ttl
+    let Some(info) = read_info(path) else { return false };
+    if info.host == host_name() && !pid_alive(info.pid) {
+        return true;
+    }
+    let last = info.beat_unix_ms.max(info.started_unix_ms);
+    now_ms().saturating_sub(last) > ttl.as_millis() as u64
 }
 
 /// Who holds the lease of `key`, if it is held and not stale.
@@ -99,7 +115,7 @@ pub fn holder(dir: &Path, key: &StageKey, ttl: Duration) -> Option<LeaseInfo> {
     if !path.exists() || is_stale(&path, ttl) {
         return None;
     }
-    Some(read_info(&path).unwrap_or(LeaseInfo { host: "?".into(), pid: 0, job_id: None, started_unix_ms: 0 }))
+    Some(read_info(&path).unwrap_or(LeaseInfo { host: "?".into(), pid: 0, job_id: None, started_unix_ms: 0, beat_unix_ms: 0 }))
 }
 
 /// Tries to take the lease of `key`, taking over a stale one.
@@ -110,6 +126,7 @@ pub fn acquire(dir: &Path, key: &StageKey, ttl: Duration) -> std::io::Result<Acq
         pid: std::process::id(),
         job_id: std::env::var("SLURM_JOB_ID").ok(),
         started_unix_ms: now_ms(),
+        beat_unix_ms: now_ms(),
     };
     // The lease appears with its content in one step (a hard link of a finished file), so
     // no reader, and no process killed half-way, ever sees an empty lease.
@@ -171,17 +188,34 @@ mod tests {
         let key = StageKey([4; 32]);
         let path = lease_path(dir.path(), &key);
         // A pid that cannot be running (beyond pid_max).
-        let dead = LeaseInfo { host: host_name(), pid: 4_194_305, job_id: None, started_unix_ms: 0 };
+        let dead = LeaseInfo { host: host_name(), pid: 4_194_305, job_id: None, started_unix_ms: now_ms(), beat_unix_ms: now_ms() };
         std::fs::write(&path, serde_json::to_vec(&dead).unwrap()).unwrap();
         assert!(matches!(acquire(dir.path(), &key, Duration::from_secs(3600)).unwrap(), Acquire::Got(_)));
         // A live holder on another host, silent for longer than the ttl.
         let key2 = StageKey([5; 32]);
         let path2 = lease_path(dir.path(), &key2);
-        let other = LeaseInfo { host: "elsewhere".into(), pid: 1, job_id: None, started_unix_ms: 0 };
+        // Its heartbeat is what counts, not the file's mtime (which is fresh here).
+        let beat = now_ms() - 120_000;
+        let other = LeaseInfo { host: "elsewhere".into(), pid: 1, job_id: None, started_unix_ms: beat, beat_unix_ms: beat };
         std::fs::write(&path2, serde_json::to_vec(&other).unwrap()).unwrap();
         assert!(matches!(acquire(dir.path(), &key2, Duration::from_secs(3600)).unwrap(), Acquire::Held(_)));
-        let old = SystemTime::now() - Duration::from_secs(120);
-        std::fs::OpenOptions::new().append(true).open(&path2).unwrap().set_modified(old).unwrap();
         assert!(matches!(acquire(dir.path(), &key2, Duration::from_secs(60)).unwrap(), Acquire::Got(_)));
+    }
+
+    #[test]
+    fn heartbeat_is_written_into_the_lease_by_its_holder_only() {
+        let dir = tempfile::tempdir().unwrap();
+        let key = StageKey([6; 32]);
+        let Acquire::Got(lease) = acquire(dir.path(), &key, Duration::from_secs(30)).unwrap() else { panic!("not taken") };
+        let before = read_info(lease.path()).unwrap().beat_unix_ms;
+        std::thread::sleep(Duration::from_millis(5));
+        lease.heartbeat();
+        assert!(read_info(lease.path()).unwrap().beat_unix_ms > before);
+        // Someone else's lease is not touched.
+        let path = lease_path(dir.path(), &StageKey([8; 32]));
+        let other = LeaseInfo { host: "elsewhere".into(), pid: 1, job_id: None, started_unix_ms: 1, beat_unix_ms: 1 };
+        std::fs::write(&path, serde_json::to_vec(&other).unwrap()).unwrap();
+        touch(&path);
+        assert_eq!(read_info(&path).unwrap(), other);
     }
 }

@@ -30,7 +30,7 @@ pub use plan::{CacheIndex, PlanOptions, StageState, classify};
 pub use registry::{Registry, default_registry};
 pub use reports::{REPORTED_COMPONENTS, render_reports, report_dir};
 pub use spec::{Defaults, Loc, MethodPoint, Pipeline, REPORT_AXES, REPORT_KINDS, ReportInput, ReportSpec, show_value};
-pub use store::{DISK_FULL_ENV, Manifest, OutputDigest, Presence, Store, Timing};
+pub use store::{DISK_FULL_ENV, Manifest, OutputDigest, Presence, Store, Timing, host_name};
 pub use toy::{TOY_LOG_ENV, ToyRunner};
 
 /// Lease operations for executors outside this module (cluster workers).

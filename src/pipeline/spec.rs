@@ -65,7 +65,102 @@ struct RawPipeline {
     methods: Spanned<BTreeMap<String, Spanned<RawMethod>>>,
     #[serde(default)]
     reports: Vec<Spanned<BTreeMap<String, Spanned<Value>>>>,
+    #[serde(default)]
+    slurm: Option<Spanned<RawSlurm>>,
 }
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawResources {
+    partition: Option<String>,
+    time: Option<Spanned<String>>,
+    mem: Option<Spanned<String>>,
+    cpus: Option<Spanned<u32>>,
+    #[serde(default)]
+    extra: Vec<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSlurm {
+    partition: Option<String>,
+    time: Option<Spanned<String>>,
+    mem: Option<Spanned<String>>,
+    cpus: Option<Spanned<u32>>,
+    #[serde(default)]
+    extra: Vec<String>,
+    retries: Option<Spanned<u32>>,
+    throttle: Option<Spanned<u32>>,
+    #[serde(default)]
+    kinds: BTreeMap<String, Spanned<RawResources>>,
+}
+
+/// What one Slurm array task of a stage kind asks for (`sbatch` options).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct SlurmResources {
+    /// `--partition` (default: the cluster's default partition).
+    pub partition: Option<String>,
+    /// `--time`, Slurm's time format (`30`, `01:00:00`, `1-00:00:00`).
+    pub time: Option<String>,
+    /// `--mem` per node (`2G`, `500M`).
+    pub mem: Option<String>,
+    /// `--cpus-per-task` (default 1: a stage is single-threaded).
+    pub cpus: Option<u32>,
+    /// More `sbatch` options, passed verbatim (`--qos=long`).
+    pub extra: Vec<String>,
+}
+
+/// The pipeline's `slurm:` section: resources for every stage, per-kind overrides, retries
+/// and the array throttle. It never enters a stage key: where a stage ran does not change
+/// what it computes.
+///
+/// ```yaml
+/// slurm:
+///   partition: gpu          # every stage
+///   time: "00:30:00"
+///   mem: 2G
+///   cpus: 1
+///   extra: ["--qos=normal"]
+///   retries: 2              # a failed task is resubmitted up to this many times (default 1)
+///   throttle: 50            # at most this many tasks of one array run at once (sbatch `%`)
+///   kinds:
+///     train: {time: "02:00:00", mem: 4G}
+/// ```
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SlurmSpec {
+    /// Resources of every stage kind.
+    pub all: SlurmResources,
+    /// Overrides per stage kind (`babble`, `init`, `train`, `eval`), field by field.
+    pub kinds: BTreeMap<String, SlurmResources>,
+    /// Resubmissions of a failed task (0..=10; default 1).
+    pub retries: u32,
+    /// Array throttle (`--array=0-N%throttle`); none when absent.
+    pub throttle: Option<u32>,
+}
+
+impl Default for SlurmSpec {
+    fn default() -> Self {
+        SlurmSpec { all: SlurmResources::default(), kinds: BTreeMap::new(), retries: 1, throttle: None }
+    }
+}
+
+impl SlurmSpec {
+    /// The resources of stage kind `kind`: its overrides over the common ones.
+    pub fn resources(&self, kind: &str) -> SlurmResources {
+        let mut r = self.all.clone();
+        if let Some(k) = self.kinds.get(kind) {
+            r.partition = k.partition.clone().or(r.partition);
+            r.time = k.time.clone().or(r.time);
+            r.mem = k.mem.clone().or(r.mem);
+            r.cpus = k.cpus.or(r.cpus);
+            r.extra.extend(k.extra.iter().cloned());
+        }
+        r
+    }
+}
+
+/// Stage kinds a `slurm.kinds` entry may name.
+pub const SLURM_KINDS: &[&str] = &["babble", "init", "train", "eval"];
 
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
@@ -166,6 +261,8 @@ pub struct Pipeline {
     pub methods: Vec<MethodPoint>,
     /// Reports in dependency order.
     pub reports: Vec<ReportSpec>,
+    /// How stages run on a Slurm cluster (`arlpipe run --executor slurm`).
+    pub slurm: SlurmSpec,
 }
 
 fn spec_err(file: &str, at: Loc, message: impl Into<String>) -> PipelineError {
@@ -251,8 +348,74 @@ impl Pipeline {
         }
         let bench_names: Vec<String> = benchmarks.iter().map(|(n, _)| n.clone()).collect();
         let reports = check_reports(file, &raw.reports, &bench_names, &method_names, &axes)?;
-        Ok(Pipeline { file: file.to_string(), name, benchmarks, seeds, defaults, bench_params, methods, reports })
+        let slurm = match &raw.slurm {
+            None => SlurmSpec::default(),
+            Some(s) => check_slurm(file, s)?,
+        };
+        Ok(Pipeline { file: file.to_string(), name, benchmarks, seeds, defaults, bench_params, methods, reports, slurm })
     }
+}
+
+fn check_resources(file: &str, at: Loc, where_: &str, r: &RawResources) -> Result<SlurmResources, PipelineError> {
+    if let Some(t) = &r.time {
+        let ok = !t.value.is_empty() && t.value.chars().all(|c| c.is_ascii_digit() || c == ':' || c == '-');
+        if !ok {
+            return Err(spec_err(file, t.into(), format!("`{where_}time` = `{}` is not a Slurm time (minutes, `HH:MM:SS` or `D-HH:MM:SS`)", t.value)));
+        }
+    }
+    if let Some(m) = &r.mem {
+        let digits = m.value.trim_end_matches(['K', 'M', 'G', 'T']);
+        if digits.is_empty() || !digits.chars().all(|c| c.is_ascii_digit()) || m.value.len() - digits.len() > 1 {
+            return Err(spec_err(file, m.into(), format!("`{where_}mem` = `{}` is not a Slurm size (a number with K, M, G or T)", m.value)));
+        }
+    }
+    if let Some(c) = &r.cpus
+        && !(1..=1024).contains(&c.value)
+    {
+        return Err(spec_err(file, c.into(), format!("`{where_}cpus` = {} is out of range (valid: 1..=1024)", c.value)));
+    }
+    if let Some(e) = r.extra.iter().find(|e| !e.starts_with('-')) {
+        return Err(spec_err(file, at, format!("`{where_}extra` entry `{e}` is not an sbatch option (they start with `-`)")));
+    }
+    Ok(SlurmResources {
+        partition: r.partition.clone(),
+        time: r.time.as_ref().map(|t| t.value.clone()),
+        mem: r.mem.as_ref().map(|m| m.value.clone()),
+        cpus: r.cpus.as_ref().map(|c| c.value),
+        extra: r.extra.clone(),
+    })
+}
+
+fn check_slurm(file: &str, s: &Spanned<RawSlurm>) -> Result<SlurmSpec, PipelineError> {
+    let at = Loc::from(s);
+    let raw = &s.value;
+    let all = RawResources {
+        partition: raw.partition.clone(),
+        time: raw.time.clone(),
+        mem: raw.mem.clone(),
+        cpus: raw.cpus.clone(),
+        extra: raw.extra.clone(),
+    };
+    let mut spec = SlurmSpec { all: check_resources(file, at, "slurm.", &all)?, ..SlurmSpec::default() };
+    if let Some(r) = &raw.retries {
+        if r.value > 10 {
+            return Err(spec_err(file, r.into(), format!("`slurm.retries` = {} is out of range (valid: 0..=10)", r.value)));
+        }
+        spec.retries = r.value;
+    }
+    if let Some(t) = &raw.throttle {
+        if t.value == 0 {
+            return Err(spec_err(file, t.into(), "`slurm.throttle` must be at least 1 (tasks of one array running at once)"));
+        }
+        spec.throttle = Some(t.value);
+    }
+    for (kind, r) in &raw.kinds {
+        if !SLURM_KINDS.contains(&kind.as_str()) {
+            return Err(spec_err(file, r.into(), format!("`slurm.kinds.{kind}` is not a stage kind (valid: {})", SLURM_KINDS.join(", "))));
+        }
+        spec.kinds.insert(kind.clone(), check_resources(file, r.into(), &format!("slurm.kinds.{kind}."), &r.value)?);
+    }
+    Ok(spec)
 }
 
 /// serde-saphyr's plain message ends with " at line L column C"; the location is printed

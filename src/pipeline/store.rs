@@ -15,6 +15,12 @@
 //! blake3 digest of every output against the manifest ([`Store::verify`]); a mismatch is
 //! reported and the entry recomputed. Writes are not fsync'ed: the design protects against a
 //! killed process, not against a power cut.
+//!
+//! On a shared file system (a Slurm cluster's NFS or Lustre) the same rules hold: a rename
+//! within one directory tree is atomic on the server, and nothing trusts a timestamp: an
+//! entry counts as present only when its manifest parses and every output's digest matches
+//! what is read back, so an entry whose data another host has not yet flushed reads as
+//! corrupt (and is recomputed), never as valid.
 
 use super::key::{KeyRecord, StageKey};
 use super::PipelineError;

@@ -21,6 +21,14 @@ pub enum ProtocolError {
     /// A stage is missing an input it needs.
     #[error("missing input: {0}")]
     MissingInput(String),
+    /// A Parquet log could not be written or read.
+    #[error("{}: {detail}", path.display())]
+    Log {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        detail: String,
+    },
     /// Reading or writing an output file failed.
     #[error("{path}: {source}")]
     Io {

@@ -7,6 +7,7 @@
 //! knowing the typed configs of `bench` and `learn`.
 
 mod error;
+pub mod logs;
 mod measures;
 mod paper_stages;
 pub mod run;

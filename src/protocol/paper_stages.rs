@@ -8,9 +8,10 @@
 //! |--------|-------|
 //! | babble | `transitions.safetensors.zst` (see [`TransitionLog`]) |
 //! | init   | `agent/` (the agent's checkpoint), `centroids.safetensors` (ARL; f32 `images` [K, h, w, c]) |
-//! | train  | `agent/`, `train_log.csv`, `episodes.csv`, `summary.json`, `centroids.safetensors` and `top_td.safetensors` (ARL) |
-//! | eval   | `returns.json` ([`EvalSummary`]), `episodes.csv` |
+//! | train  | `agent/`, `train_log.parquet`, `episodes.parquet` (see [`logs`](super::logs)), `summary.json`, `centroids.safetensors` and `top_td.safetensors` (ARL) |
+//! | eval   | `returns.json` ([`EvalSummary`]), `episodes.parquet` |
 
+use super::logs;
 use super::run::{self, EpisodeRecord, mean_return};
 use super::{ParamMap, ProtocolError, StageError, StageInput, StageKind, StageRunner, TransitionLog};
 use crate::bench::{BenchConfig, BenchmarkId, ObsShape, make_env};
@@ -227,8 +228,8 @@ fn train(p: TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageR
         .ok_or_else(|| ProtocolError::MissingInput("train needs its parent agent (init or train)".into()))?;
     let mut agent = learn::load_agent(&parent.dir.join("agent"))?;
     let log = run::train_task(env.as_mut(), agent.as_mut(), &method, p.task - 1, p.task_steps, rng)?;
-    write(&out_dir.join("train_log.csv"), log.to_csv())?;
-    write(&out_dir.join("episodes.csv"), run::episodes_csv(&log.episodes))?;
+    logs::write_train_log(&out_dir.join("train_log.parquet"), p.task, &log.steps)?;
+    logs::write_episodes(&out_dir.join("episodes.parquet"), p.task, &log.episodes)?;
     let summary = TrainSummary {
         task: p.task,
         steps: p.task_steps,
@@ -248,7 +249,7 @@ fn eval(p: EvalParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng
     let mut agent = learn::load_agent(&input(inputs, StageKind::Train, "eval")?.join("agent"))?;
     let max_steps = p.common.benchmark.eval_max_steps();
     let episodes = run::evaluate(env.as_mut(), agent.as_mut(), p.task - 1, p.episodes, max_steps, rng)?;
-    write(&out_dir.join("episodes.csv"), run::episodes_csv(&episodes))?;
+    logs::write_episodes(&out_dir.join("episodes.parquet"), p.task, &episodes)?;
     let summary = EvalSummary { task: p.task, mean_return: mean_return(&episodes).unwrap_or(f64::NAN), episodes };
     write_json(&out_dir.join("returns.json"), &summary)
 }

@@ -10,8 +10,7 @@ use crate::learn::{Agent, MethodConfig, Transition};
 use crate::rng::StageRng;
 use rand::Rng;
 
-/// One training step as the training log records it (fixed column names, see
-/// [`TrainLog::to_csv`]).
+/// One training step as the training log records it (see [`super::logs`] for the file).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepRecord {
     /// Step within the task (0-based).
@@ -54,43 +53,6 @@ pub struct TrainLog {
     /// Every episode that ended during the task (an episode cut by the task's end is not
     /// counted: its return is incomplete).
     pub episodes: Vec<EpisodeRecord>,
-}
-
-fn opt(v: Option<f32>) -> String {
-    v.map(|x| x.to_string()).unwrap_or_default()
-}
-
-impl TrainLog {
-    /// The per-step log as CSV: `step,epsilon,action,reward,loss,td_abs,sigma` (empty fields
-    /// where the agent reported nothing).
-    pub fn to_csv(&self) -> String {
-        let mut s = String::from("step,epsilon,action,reward,loss,td_abs,sigma\n");
-        for r in &self.steps {
-            s.push_str(&format!(
-                "{},{},{},{},{},{},{}\n",
-                r.step,
-                r.epsilon,
-                r.action,
-                r.reward,
-                opt(r.loss),
-                opt(r.td_abs),
-                opt(r.sigma)
-            ));
-        }
-        s
-    }
-}
-
-/// Episodes as CSV: `episode,return,length,end_step,terminal`.
-pub fn episodes_csv(episodes: &[EpisodeRecord]) -> String {
-    let mut s = String::from("episode,return,length,end_step,terminal\n");
-    for e in episodes {
-        s.push_str(&format!(
-            "{},{},{},{},{}\n",
-            e.episode, e.episode_return, e.length, e.end_step, e.terminal as u8
-        ));
-    }
-    s
 }
 
 /// Runs the uniformly random policy for `steps` steps of the env's current task and records

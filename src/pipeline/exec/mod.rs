@@ -1,11 +1,13 @@
 //! Executors: what computes the stages a plan marks "to run". [`Executor`] is the seam: the
-//! local one ([`LocalExecutor`]) runs stages on this machine's cores; a Slurm one
-//! (`exec/slurm.rs`, later) submits `arlpipe worker` jobs. Both publish through
+//! local one ([`LocalExecutor`]) runs stages on this machine's cores; the Slurm one
+//! ([`SlurmExecutor`]) submits `arlpipe worker` job arrays. Both publish through
 //! [`compute_stage`], so every stage's outputs, manifest and rng are the same wherever it ran.
 
 mod local;
+pub mod slurm;
 
 pub use local::LocalExecutor;
+pub use slurm::SlurmExecutor;
 
 use super::graph::{Graph, NodeKind};
 use super::registry::Registry;
@@ -43,6 +45,8 @@ pub enum Outcome {
     Failed(String),
     /// Not run: an input failed, or the run stopped (fail-fast) before it started.
     Skipped,
+    /// Queued on a cluster (`--detach`): the array task (`jobid_task`) that will compute it.
+    Submitted(String),
 }
 
 /// What an executor reports: one outcome per stage of `Job::todo`, in the same order.
