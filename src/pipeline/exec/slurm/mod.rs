@@ -174,59 +174,53 @@ impl<'a> Run<'a> {
             let l = graph.stages[i].inputs.iter().filter(|j| submitting.contains(j)).map(|j| level[j] + 1).max().unwrap_or(0);
             level.insert(i, l);
         }
-        let mut groups: BTreeMap<(usize, &'static str), Vec<usize>> = BTreeMap::new();
-        for &p in &to_submit {
-            let i = todo[p];
-            groups.entry((level[&i], graph.stages[i].node.name())).or_default().push(p);
-        }
-        let chunk = (self.cluster.max_array_size.max(2) - 1) as usize;
+        let items: Vec<(usize, &'static str, usize)> =
+            to_submit.iter().map(|&p| (level[&todo[p]], graph.stages[todo[p]].node.name(), p)).collect();
         let mut placed: HashMap<usize, String> = HashMap::new(); // graph index → array job id
         let mut new_jobs = Vec::new();
-        for ((lvl, kind), members) in groups {
-            for (c, part) in members.chunks(chunk).enumerate() {
-                let tag = format!("w{lvl}-{kind}-{c}");
-                let mut after = BTreeSet::new();
-                for &p in part {
-                    for &j in &graph.stages[todo[p]].inputs {
-                        if let Some(id) = placed.get(&j) {
-                            after.insert(id.clone());
-                        } else if let Some(&q) = self.pos.get(&j)
-                            && let Track::Queued { job_id, .. } = &self.tracks[q]
-                        {
-                            after.insert(job_id.clone());
-                        }
+        for (tag, kind, part) in arrays(&items, self.cluster.max_array_size) {
+            let part = &part[..];
+            let mut after = BTreeSet::new();
+            for &p in part {
+                for &j in &graph.stages[todo[p]].inputs {
+                    if let Some(id) = placed.get(&j) {
+                        after.insert(id.clone());
+                    } else if let Some(&q) = self.pos.get(&j)
+                        && let Track::Queued { job_id, .. } = &self.tracks[q]
+                    {
+                        after.insert(job_id.clone());
                     }
                 }
-                let keys: Vec<String> = part.iter().map(|&p| graph.stages[todo[p]].key.hex()).collect();
-                let keys_file = sub_dir.join(format!("{tag}.keys"));
-                std::fs::write(&keys_file, keys.join("\n") + "\n").map_err(|e| io("write", &keys_file, e))?;
-                let script = sub_dir.join(format!("{tag}.sh"));
-                std::fs::write(&script, self.script(&keys_file, &snapshot)).map_err(|e| io("write", &script, e))?;
-                let log = sub_dir.join("logs").join(format!("{tag}_%a.log"));
-                let after: Vec<String> = after.into_iter().collect();
-                let options = self.sbatch_options(kind, part.len(), &log, &after);
-                let job_id = commands::sbatch(&options, &script)?;
-                for &p in part {
-                    placed.insert(todo[p], job_id.clone());
-                }
-                let record = ArrayRecord {
-                    job_id: job_id.clone(),
-                    tag: tag.clone(),
-                    kind: kind.to_string(),
-                    keys,
-                    run_ids: part.iter().map(|&p| self.run_id(p).to_string()).collect(),
-                    attempts: part.iter().map(|&p| self.attempts[p] + 1).collect(),
-                    log: log.display().to_string(),
-                    after: after.clone(),
-                    submitted_unix_ms: now_ms(),
-                };
-                self.ledger.append(&record).map_err(|e| io("append to", &self.dir.join("jobs.jsonl"), e))?;
-                for (t, &p) in part.iter().enumerate() {
-                    self.tracks[p] = Track::Queued { job_id: job_id.clone(), task: t as u32, log: record.log_of(t as u32), since: Instant::now() };
-                }
-                self.after.insert(job_id.clone(), after);
-                new_jobs.push(format!("{job_id} ({tag}, {} tasks)", part.len()));
             }
+            let keys: Vec<String> = part.iter().map(|&p| graph.stages[todo[p]].key.hex()).collect();
+            let keys_file = sub_dir.join(format!("{tag}.keys"));
+            std::fs::write(&keys_file, keys.join("\n") + "\n").map_err(|e| io("write", &keys_file, e))?;
+            let script = sub_dir.join(format!("{tag}.sh"));
+            std::fs::write(&script, self.script(&keys_file, &snapshot)).map_err(|e| io("write", &script, e))?;
+            let log = sub_dir.join("logs").join(format!("{tag}_%a.log"));
+            let after: Vec<String> = after.into_iter().collect();
+            let options = self.sbatch_options(kind, part.len(), &log, &after);
+            let job_id = commands::sbatch(&options, &script)?;
+            for &p in part {
+                placed.insert(todo[p], job_id.clone());
+            }
+            let record = ArrayRecord {
+                job_id: job_id.clone(),
+                tag: tag.clone(),
+                kind: kind.to_string(),
+                keys,
+                run_ids: part.iter().map(|&p| self.run_id(p).to_string()).collect(),
+                attempts: part.iter().map(|&p| self.attempts[p] + 1).collect(),
+                log: log.display().to_string(),
+                after: after.clone(),
+                submitted_unix_ms: now_ms(),
+            };
+            self.ledger.append(&record).map_err(|e| io("append to", &self.dir.join("jobs.jsonl"), e))?;
+            for (t, &p) in part.iter().enumerate() {
+                self.tracks[p] = Track::Queued { job_id: job_id.clone(), task: t as u32, log: record.log_of(t as u32), since: Instant::now() };
+            }
+            self.after.insert(job_id.clone(), after);
+            new_jobs.push(format!("{job_id} ({tag}, {} tasks)", part.len()));
         }
         self.say(format!("submitted {} stages as {} arrays: {}", to_submit.len(), new_jobs.len(), new_jobs.join(", ")));
         Ok(())
@@ -421,6 +415,24 @@ impl<'a> Run<'a> {
     }
 }
 
+/// Groups (level, kind, item) into job arrays: one per (level, kind), in level order, each
+/// split into chunks of at most `max_array_size - 1` tasks (Slurm's task ids run from 0 to
+/// `MaxArraySize - 1`). Returns (tag, kind, items) per array.
+fn arrays(items: &[(usize, &'static str, usize)], max_array_size: u32) -> Vec<(String, &'static str, Vec<usize>)> {
+    let mut groups: BTreeMap<(usize, &'static str), Vec<usize>> = BTreeMap::new();
+    for &(level, kind, item) in items {
+        groups.entry((level, kind)).or_default().push(item);
+    }
+    let chunk = (max_array_size.max(2) - 1) as usize;
+    let mut out = Vec::new();
+    for ((level, kind), members) in groups {
+        for (c, part) in members.chunks(chunk).enumerate() {
+            out.push((format!("w{level}-{kind}-{c}"), kind, part.to_vec()));
+        }
+    }
+    out
+}
+
 fn shell_quote(s: &str) -> String {
     format!("'{}'", s.replace('\'', "'\\''"))
 }
@@ -532,6 +544,19 @@ mod tests {
     fn job_names_are_safe_for_slurm() {
         assert_eq!(job_name("paper-main"), "arlpipe-paper-main");
         assert_eq!(job_name("a b/c"), "arlpipe-a_b_c");
+    }
+
+    #[test]
+    fn arrays_are_per_level_and_kind_and_split_at_max_array_size() {
+        let mut items: Vec<(usize, &'static str, usize)> = (0..2500).map(|i| (1, "eval", i)).collect();
+        items.push((0, "babble", 9000));
+        items.push((1, "train", 9001));
+        let a = arrays(&items, 1001);
+        let shape: Vec<(&str, usize)> = a.iter().map(|(t, _, m)| (t.as_str(), m.len())).collect();
+        assert_eq!(shape, vec![("w0-babble-0", 1), ("w1-eval-0", 1000), ("w1-eval-1", 1000), ("w1-eval-2", 500), ("w1-train-0", 1)]);
+        // Every item lands in exactly one array, in order.
+        let evals: Vec<usize> = a[1..4].iter().flat_map(|(_, _, m)| m.clone()).collect();
+        assert_eq!(evals, (0..2500).collect::<Vec<_>>());
     }
 
     #[test]
