@@ -167,33 +167,33 @@ fn out() -> std::io::BufWriter<std::io::StdoutLock<'static>> {
     std::io::BufWriter::new(std::io::stdout().lock())
 }
 
+/// The compute stages matching any of `patterns` (the values of option `flag`); a pattern
+/// that matches none is a usage error.
+fn compute_stages_matching(graph: &Graph, patterns: &[String], flag: &str) -> Result<BTreeSet<usize>, Failure> {
+    let mut out = BTreeSet::new();
+    for pattern in patterns {
+        let found: Vec<usize> = graph.find(pattern).into_iter().filter(|&i| graph.stages[i].node != NodeKind::Report).collect();
+        if found.is_empty() {
+            return Err(fail(PipelineError::NoSuchStage(format!("{flag} `{pattern}` matches no stage of pipeline `{}`", graph.name))));
+        }
+        out.extend(found);
+    }
+    Ok(out)
+}
+
 /// Runs `arlpipe run`.
 pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
     let registry = default_registry();
     let (pipeline, graph) = load_pipeline(&a.file, &registry)?;
     let store = open(g)?;
     store.clean_stale_temps();
-    let mut force = BTreeSet::new();
-    for pattern in &a.force {
-        let found: Vec<usize> = graph.find(pattern).into_iter().filter(|&i| graph.stages[i].node != NodeKind::Report).collect();
-        if found.is_empty() {
-            return Err(fail(PipelineError::NoSuchStage(format!("--force `{pattern}` matches no stage of pipeline `{}`", graph.name))));
-        }
-        force.extend(found);
-    }
+    let force = compute_stages_matching(&graph, &a.force, "--force")?;
     let ttl = Duration::from_secs(a.lease_ttl.max(1));
     let states = classify(&graph, &store, &PlanOptions { verify: !a.no_verify, reasons: false, force: force.clone(), lease_ttl: ttl });
     let mut todo: Vec<usize> =
         (0..states.len()).filter(|&i| matches!(states[i], StageState::ToRun(_) | StageState::Running(_))).collect();
     if !a.only.is_empty() {
-        let mut wanted = BTreeSet::new();
-        for pattern in &a.only {
-            let found: Vec<usize> = graph.find(pattern).into_iter().filter(|&i| graph.stages[i].node != NodeKind::Report).collect();
-            if found.is_empty() {
-                return Err(fail(PipelineError::NoSuchStage(format!("--only `{pattern}` matches no stage of pipeline `{}`", graph.name))));
-            }
-            wanted.extend(found);
-        }
+        let mut wanted = compute_stages_matching(&graph, &a.only, "--only")?;
         // With the inputs they need, transitively.
         let mut stack: Vec<usize> = wanted.iter().copied().collect();
         while let Some(i) = stack.pop() {

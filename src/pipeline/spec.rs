@@ -80,6 +80,9 @@ struct RawResources {
     extra: Vec<String>,
 }
 
+// The resource fields are repeated rather than `#[serde(flatten)]`ed from RawResources:
+// serde cannot combine `flatten` with `deny_unknown_fields`, and a typo in `slurm:` must be
+// an error with its line.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawSlurm {
