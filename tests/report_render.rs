@@ -79,6 +79,7 @@ fn input() -> ReportInput {
         train_episodes: train,
         centroids: vec![grid("after babbling", 9, 3, 0.07), grid("after task 1", 9, 3, 0.11)],
         top_td: vec![grid("wake phase 1", 6, 1, 0.05)],
+        seeds: Vec::new(),
     }
 }
 
@@ -494,4 +495,22 @@ fn a_grid_point_that_has_not_run_shows_as_missing_in_its_box() {
     let cells: Vec<&str> = first.trim_matches('|').split('|').map(str::trim).collect();
     assert_eq!(&cells[2..2 + N], ["*missing*"; N], "{first}");
     assert!(cells[2 + N].contains('±'), "the M=5000 box still has values: {first}");
+}
+
+#[test]
+fn cells_averaging_fewer_seeds_than_the_pipeline_runs_say_so() {
+    // The data has seeds 1 and 2; the pipeline declares a third that has not run.
+    let mut inp = input();
+    inp.seeds = vec![1, 2, 3];
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    render(&[ReportSpec::SummaryTable(SummaryTableSpec::default())], &inp, &out).unwrap();
+    let csv = read(&out.join("summary.csv"));
+    let row = csv.lines().nth(1).unwrap();
+    assert!(row.ends_with(",2,3"), "2 of 3 seeds: {row}");
+    assert!(read(&out.join("summary.md")).contains("(n=2)"), "{}", read(&out.join("summary.md")));
+    // Without the declaration, 2 seeds are complete.
+    inp.seeds.clear();
+    render(&[ReportSpec::SummaryTable(SummaryTableSpec::default())], &inp, &out).unwrap();
+    assert!(read(&out.join("summary.csv")).lines().nth(1).unwrap().ends_with(",2,2"));
 }

@@ -63,7 +63,10 @@ fn train_episodes(chain: &Chain, task: usize, offset: u64, path: &Path, out: &mu
 
 /// Everything the cached stages of `graph` hold for its reports.
 pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints: Vec<(String, String)>) -> Result<ReportInput, PipelineError> {
-    let mut input = ReportInput { pipeline_name: graph.name.clone(), pipeline_text, fingerprints, ..Default::default() };
+    let mut seeds: Vec<u64> = graph.chains.iter().map(|c| c.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    let mut input = ReportInput { pipeline_name: graph.name.clone(), pipeline_text, fingerprints, seeds, ..Default::default() };
     for chain in &graph.chains {
         for &(n, m, e) in &chain.evals {
             let Some(dir) = cached_dir(graph, store, e) else { continue };

@@ -144,10 +144,14 @@ pub(crate) struct Aggregate {
     pub cells: HashMap<(usize, usize, usize), Stat>,
     /// Per (series, metric `P` or `F`): the measure's statistics over the runs that have it.
     pub measures: HashMap<(usize, &'static str), Stat>,
+    /// How many seeds a complete cell averages: the pipeline's seeds, or where the input does
+    /// not say, the most any series has.
+    pub expected_seeds: usize,
 }
 
 /// Checks the records and aggregates them; `order` decides the order of the series.
-pub(crate) fn aggregate(evals: &[&EvalRecord], order: &Order) -> Result<Aggregate, ReportError> {
+/// `declared_seeds` is the number of seeds the pipeline runs (0: unknown).
+pub(crate) fn aggregate(evals: &[&EvalRecord], order: &Order, declared_seeds: usize) -> Result<Aggregate, ReportError> {
     // Series, in order.
     let mut series: Vec<SeriesKey> = Vec::new();
     for r in evals {
@@ -248,7 +252,8 @@ pub(crate) fn aggregate(evals: &[&EvalRecord], order: &Order) -> Result<Aggregat
         let metric = if keys[1] == 0 { "P" } else { "F" };
         measures.insert((keys[0] as usize, metric), stat);
     }
-    Ok(Aggregate { series, seeds, n_tasks, cells, measures })
+    let expected_seeds = seeds.iter().map(Vec::len).max().unwrap_or(0).max(declared_seeds);
+    Ok(Aggregate { series, seeds, n_tasks, cells, measures, expected_seeds })
 }
 
 /// Mean, std (ddof 1) and count of `value` per group of the u32 columns `by`.

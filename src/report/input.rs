@@ -97,6 +97,10 @@ pub struct ReportInput {
     pub centroids: Vec<ImageGrid>,
     /// Highest-|TD| samples (Fig. 7), in the order they are to be shown.
     pub top_td: Vec<ImageGrid>,
+    /// The pipeline's seeds: a cell averaging fewer of them is marked `(n=k)`. Empty: take
+    /// the most seeds any series has as complete.
+    #[serde(default)]
+    pub seeds: Vec<u64>,
 }
 
 /// A parameter value as printed in labels: strings without quotes, numbers as JSON writes them.

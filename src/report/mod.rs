@@ -156,7 +156,7 @@ fn render_into(specs: &[ReportSpec], input: &ReportInput, dir: &Path) -> Result<
                     notes.push(skipped("evaluations"));
                     continue;
                 }
-                let agg = aggregate::aggregate(&evals, &order)?;
+                let agg = aggregate::aggregate(&evals, &order, input.seeds.len())?;
                 let mut built = pnm::build(s, &agg, &order, index)?;
                 files.extend(write_table(dir, &name, &built.table, &mut built.frame)?);
                 tables.push(built.table);
@@ -167,7 +167,7 @@ fn render_into(specs: &[ReportSpec], input: &ReportInput, dir: &Path) -> Result<
                     notes.push(skipped("evaluations"));
                     continue;
                 }
-                let agg = aggregate::aggregate(&evals, &order)?;
+                let agg = aggregate::aggregate(&evals, &order, input.seeds.len())?;
                 let mut built = summary::build(s, &agg, &order)?;
                 files.extend(write_table(dir, &name, &built.table, &mut built.frame)?);
                 tables.push(built.table);
@@ -178,7 +178,7 @@ fn render_into(specs: &[ReportSpec], input: &ReportInput, dir: &Path) -> Result<
                     notes.push(skipped("evaluations"));
                     continue;
                 }
-                let agg = aggregate::aggregate(&evals, &order)?;
+                let agg = aggregate::aggregate(&evals, &order, input.seeds.len())?;
                 for w in heatmap::render(&agg, order.benchmarks(), dir, &name)? {
                     files.extend(w.paths.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().to_string()));
                     figures.push(w);

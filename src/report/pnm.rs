@@ -88,7 +88,7 @@ pub(crate) fn build(
             message: format!("no series has all of group_by = [{}]", spec.group_by.join(", ")),
         });
     }
-    let expected = series.iter().map(|&s| agg.seeds[s].len()).max().unwrap_or(0);
+    let expected = series.iter().map(|&s| agg.seeds[s].len()).max().unwrap_or(0).max(agg.expected_seeds);
 
     // Boxes, in order.
     let mut boxes: Vec<usize> = Vec::new(); // a representative series per box value

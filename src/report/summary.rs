@@ -39,7 +39,7 @@ pub(crate) fn build(spec: &SummaryTableSpec, agg: &Aggregate, order: &Order) -> 
         }
     }
     rows_keys.sort_by(|a, b| order.cmp_method(a.0, b.0).then_with(|| cmp_params(a.1, b.1)));
-    let expected = agg.seeds.iter().map(Vec::len).max().unwrap_or(0);
+    let expected = agg.expected_seeds;
     let find = |b: &str, m: &str, p: &super::input::Params| {
         agg.series.iter().position(|s| s.benchmark == b && s.method == m && &s.params == p)
     };
