@@ -526,10 +526,7 @@ pub fn status(g: &Global, a: StatusArgs) -> Result<(), Failure> {
     let states = classify(&graph, &store, &opts);
     let submitted = slurm_dir(&store, &graph.name).join("jobs.jsonl").is_file();
     let view = if submitted {
-        match Cluster::discover().and_then(|c| queue_view(&store, &graph.name, &c).map_err(|e| match e {
-            PipelineError::Slurm(s) => s,
-            other => arlpipe::pipeline::exec::slurm::SlurmError::Unparsable { command: "queue".into(), detail: other.to_string() },
-        })) {
+        match Cluster::discover().map_err(PipelineError::from).and_then(|c| queue_view(&store, &graph.name, &c)) {
             Ok(v) => Some(v),
             Err(e) => {
                 eprintln!("warning: the pipeline was submitted to Slurm, but the queue cannot be asked: {e}");

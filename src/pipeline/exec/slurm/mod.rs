@@ -85,8 +85,13 @@ pub struct QueuedTask {
 pub fn queue_view(store: &Store, pipeline: &str, cluster: &Cluster) -> Result<HashMap<String, QueuedTask>, PipelineError> {
     let records = Ledger::new(&slurm_dir(store, pipeline)).read();
     let states = if records.is_empty() { BTreeMap::new() } else { cluster.states(&job_name(pipeline))? };
+    Ok(view_of(&records, &states))
+}
+
+/// The latest task of every stage key in `records`, with its state in `states`.
+fn view_of(records: &[ArrayRecord], states: &BTreeMap<commands::TaskId, TaskState>) -> HashMap<String, QueuedTask> {
     let mut out = HashMap::new();
-    for r in &records {
+    for r in records {
         for (t, key) in r.keys.iter().enumerate() {
             let t = t as u32;
             let state = states.get(&(r.job_id.clone(), t)).cloned();
@@ -96,7 +101,7 @@ pub fn queue_view(store: &Store, pipeline: &str, cluster: &Cluster) -> Result<Ha
             );
         }
     }
-    Ok(out)
+    out
 }
 
 /// Where a stage of the run is.
@@ -311,7 +316,7 @@ impl<'a> Run<'a> {
             let Track::Queued { job_id, task, since, .. } = &self.tracks[p] else { continue };
             let key = &self.job.graph.stages[self.job.todo[p]].key;
             let what = match states.get(&(job_id.clone(), *task)) {
-                Some(s) if s.is_active() => continue,
+                Some(TaskState::Pending | TaskState::Running) => continue,
                 Some(TaskState::Completed) => match self.job.store.verify(key) {
                     Ok(m) => Seen::Computed(m.timing.seconds),
                     Err(e) => Seen::Failed(format!(
@@ -324,7 +329,6 @@ impl<'a> Run<'a> {
                     let reason = if reason.is_empty() || reason == "None" { String::new() } else { format!(" ({reason})") };
                     Seen::Failed(format!("{state}{reason}"))
                 }
-                Some(_) => continue,
                 None if since.elapsed() < UNKNOWN_GRACE => continue,
                 None => match self.job.store.verify(key) {
                     Ok(m) => Seen::Computed(m.timing.seconds),
@@ -474,8 +478,11 @@ impl Executor for SlurmExecutor {
             doomed: BTreeSet::new(),
             submissions: 0,
         };
-        // Adopt what an earlier run (detached, or killed) left queued or running.
-        let view = queue_view(job.store, &job.graph.name, &run.cluster)?;
+        // Adopt what an earlier run (detached, or killed) left queued or running: one read of
+        // the ledger, one queue query.
+        let records = run.ledger.read();
+        let states = if records.is_empty() { BTreeMap::new() } else { run.cluster.states(&job_name(&job.graph.name))? };
+        let view = view_of(&records, &states);
         let mut adopted = 0;
         for (p, &i) in job.todo.iter().enumerate() {
             if let Some(q) = view.get(&job.graph.stages[i].key.hex())
@@ -490,8 +497,8 @@ impl Executor for SlurmExecutor {
             run.say(format!("{adopted} stages are already queued or running from an earlier run; not submitting them again"));
         }
         // The arrays adopted stages sit in keep their dependencies, for `doom`.
-        for r in run.ledger.read() {
-            run.after.entry(r.job_id.clone()).or_insert(r.after.clone());
+        for r in records {
+            run.after.entry(r.job_id).or_insert(r.after);
         }
         run.submit_pending()?;
         if self.detach {
