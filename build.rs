@@ -1,7 +1,12 @@
-//! Hashes every source file under `src/` into `OUT_DIR/fingerprints.rs` (see
-//! `src/fingerprint.rs`). Content only: paths relative to the crate root, no mtimes, so a
-//! fresh clone gets the same fingerprints as the checkout it came from.
+//! Writes `OUT_DIR/fingerprints.rs` (see `src/fingerprint.rs`):
+//! - `SOURCE_FILES`: every file under `src/` (Rust sources and the other inputs that shape
+//!   outputs, such as the report fonts) with the blake3 of its content;
+//! - `CRATE_VERSIONS`: every package of `Cargo.lock` with its resolved version(s).
+//!
+//! Content only: paths relative to the crate root, no mtimes, so a fresh clone gets the same
+//! fingerprints as the checkout it came from.
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -11,10 +16,32 @@ fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
         let path = entry.path();
         if path.is_dir() {
             collect(&path, out);
-        } else if path.extension().is_some_and(|e| e == "rs") {
+        } else {
             out.push(path);
         }
     }
+}
+
+/// `name → versions` of every `[[package]]` of a Cargo.lock (several versions of one crate
+/// are joined with `+`, in the lock file's order).
+fn lock_versions(text: &str) -> BTreeMap<String, String> {
+    let mut out: BTreeMap<String, String> = BTreeMap::new();
+    let mut name: Option<String> = None;
+    for line in text.lines() {
+        let line = line.trim();
+        if line == "[[package]]" {
+            name = None;
+        } else if let Some(v) = line.strip_prefix("name = ") {
+            name = Some(v.trim_matches('"').to_string());
+        } else if let (Some(v), Some(n)) = (line.strip_prefix("version = "), name.take()) {
+            let v = v.trim_matches('"');
+            out.entry(n).and_modify(|s| {
+                s.push('+');
+                s.push_str(v)
+            }).or_insert_with(|| v.to_string());
+        }
+    }
+    out
 }
 
 fn main() {
@@ -31,16 +58,24 @@ fn main() {
         .collect();
     rows.sort();
     let mut code = String::from(
-        "/// Every source file under `src/` with the blake3 of its content, in path order.\n\
+        "/// Every file under `src/` with the blake3 of its content, in path order.\n\
          pub const SOURCE_FILES: &[(&str, &str)] = &[\n",
     );
     for (path, hash) in &rows {
         writeln!(code, "    ({path:?}, {hash:?}),").unwrap();
     }
     code.push_str("];\n");
+    let lock = std::fs::read_to_string(root.join("Cargo.lock")).unwrap_or_default();
+    code.push_str("/// Every package of `Cargo.lock` with its resolved version(s), in name order.\n");
+    code.push_str("pub const CRATE_VERSIONS: &[(&str, &str)] = &[\n");
+    for (name, version) in lock_versions(&lock) {
+        writeln!(code, "    ({name:?}, {version:?}),").unwrap();
+    }
+    code.push_str("];\n");
     let out = PathBuf::from(std::env::var("OUT_DIR").unwrap()).join("fingerprints.rs");
     std::fs::write(out, code).unwrap();
     println!("cargo:rerun-if-changed=src");
+    println!("cargo:rerun-if-changed=Cargo.lock");
     for (path, _) in &rows {
         println!("cargo:rerun-if-changed={path}");
     }

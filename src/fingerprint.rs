@@ -1,40 +1,146 @@
-//! Code fingerprints: blake3 of every source file under `src/`, computed by `build.rs`.
+//! Code fingerprints: which source files and which dependency versions shape a stage's
+//! outputs.
 //!
-//! A stage key includes the fingerprints of the code the stage runs (design.md, "Keys"), so
-//! editing the ARL learner re-runs ARL stages only. A component is a set of path prefixes
-//! (`src/sim`, `src/bench` for the simulator; `src/learn/arl.rs` for one learner); its
-//! fingerprint is blake3 over the (path, file hash) pairs under those prefixes, in path order.
+//! `build.rs` hashes every file under `src/` ([`SOURCE_FILES`]) and reads every package
+//! version of `Cargo.lock` ([`CRATE_VERSIONS`]). A [`Component`] is a named unit of code
+//! that stages run (the simulator, one benchmark, one learner, the protocol, the reports):
+//! it lists its own files, each module naming itself with `file!()` beside its code, and the
+//! crates whose versions can change its output bytes. A stage's key holds the hash of every
+//! file and the version of every crate of the components it runs, and nothing else of the
+//! code, so:
+//! - editing `src/learn/arl.rs` re-keys ARL stages only;
+//! - adding a learner file, or a match arm in a dispatch-only file ([`UNKEYED`]), re-keys
+//!   nothing that exists;
+//! - a new rapier3d in `Cargo.lock` re-keys every stage that simulates, and only those.
+//!
+//! `tests` below check that every file under `src/` is either in a component or listed in
+//! [`UNKEYED`] with the reason it cannot change a result, and that every crate a component
+//! names is in the lock file.
 
 include!(concat!(env!("OUT_DIR"), "/fingerprints.rs"));
 
-/// The fingerprint of the source files whose paths start with any of `prefixes`
-/// (relative to the crate root, `/`-separated, e.g. `"src/learn/dqn.rs"`), as 64 hex digits.
-///
-/// Files are taken in path order, so the result does not depend on the order of `prefixes`.
-pub fn component(prefixes: &[&str]) -> String {
-    let mut hasher = blake3::Hasher::new();
-    for (path, hash) in SOURCE_FILES {
-        if prefixes.iter().any(|p| path.starts_with(p)) {
-            hasher.update(path.as_bytes());
-            hasher.update(&[0]);
-            hasher.update(hash.as_bytes());
-            hasher.update(&[0]);
-        }
-    }
-    hasher.finalize().to_hex().to_string()
+/// A unit of code whose files and dependency versions key the stages that run it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Component {
+    /// A short name (`sim`, `learn/arl`), for messages.
+    pub name: &'static str,
+    /// Its files, relative to the crate root (`src/learn/arl.rs`), as `file!()` gives them.
+    pub sources: &'static [&'static str],
+    /// Crates (Cargo.lock package names) whose version can change what it computes.
+    pub crates: &'static [&'static str],
+}
+
+/// The components of the stages' shared plumbing: the random streams (every stage draws
+/// from `rng.rs`).
+pub const RNG: Component = Component { name: "rng", sources: &["src/rng.rs"], crates: &["rand", "rand_chacha", "rand_core"] };
+
+/// Every component, for the completeness checks (and `arlpipe show`'s overview).
+pub fn all_components() -> Vec<&'static Component> {
+    let mut v = vec![
+        &RNG,
+        &crate::sim::COMPONENT,
+        &crate::bench::COMPONENT,
+        &crate::protocol::COMPONENT,
+        &crate::protocol::MEASURES,
+        &crate::learn::COMPONENT,
+        &crate::report::COMPONENT,
+        &crate::pipeline::TOY_COMPONENT,
+    ];
+    v.extend(crate::bench::BenchmarkId::ALL.iter().map(|b| b.component()));
+    v.extend(crate::learn::MethodKind::ALL.iter().map(|m| m.component()));
+    v.extend(crate::pipeline::TOY_METHOD_COMPONENTS.iter().copied());
+    // dqn, ddqn and sft share one file.
+    let mut seen = Vec::new();
+    v.retain(|c| if seen.contains(c) { false } else { seen.push(*c); true });
+    v
+}
+
+/// Files under `src/` that no stage key includes, each with the reason it cannot change a
+/// computed result (a path ending in `/` covers the whole folder).
+pub const UNKEYED: &[(&str, &str)] = &[
+    ("src/main.rs", "front end"),
+    ("src/lib.rs", "module declarations"),
+    ("src/fingerprint.rs", "computes keys, not results"),
+    ("src/cli/", "front end: parses arguments and prints"),
+    ("src/pipeline/exec/", "the engine schedules stages; where and when a stage runs does not change its bytes"),
+    ("src/pipeline/error.rs", "engine errors"),
+    ("src/pipeline/gather.rs", "reads the store for reports"),
+    ("src/pipeline/graph.rs", "builds the DAG; what a stage computes is in its parameters"),
+    ("src/pipeline/key.rs", "computes keys; a change of the encoding bumps KEY_FORMAT"),
+    ("src/pipeline/lease.rs", "engine locking"),
+    ("src/pipeline/mod.rs", "module declarations"),
+    ("src/pipeline/plan.rs", "classifies stages"),
+    ("src/pipeline/accept.rs", "carries entries over verified refactors"),
+    ("src/pipeline/registry.rs", "dispatch by benchmark name"),
+    ("src/pipeline/reports.rs", "calls the report renderer"),
+    ("src/pipeline/spec.rs", "parses YAML into parameters, which are keyed themselves"),
+    ("src/pipeline/store.rs", "the cache"),
+    ("src/bench/error.rs", "error messages"),
+    ("src/bench/map.rs", "top-down maps for `arlpipe sim`"),
+    ("src/bench/policy.rs", "scripted controllers for `arlpipe sim` and the tests"),
+    ("src/learn/mod.rs", "the Agent seam, module declarations and error types"),
+    ("src/learn/config.rs", "dispatch by method kind; defaults are keyed as resolved parameters"),
+    ("src/protocol/error.rs", "error messages"),
+    ("src/protocol/mod.rs", "the StageRunner seam: types and a trait"),
+    ("src/report/fonts/LICENSE-DejaVu.txt", "a licence text"),
+];
+
+/// The blake3 of file `path` in this build, if it exists.
+pub fn file_hash(path: &str) -> Option<&'static str> {
+    SOURCE_FILES.binary_search_by(|(p, _)| (*p).cmp(path)).ok().map(|i| SOURCE_FILES[i].1)
+}
+
+/// The resolved version(s) of crate `name` in `Cargo.lock`, if it is there.
+pub fn crate_version(name: &str) -> Option<&'static str> {
+    CRATE_VERSIONS.binary_search_by(|(p, _)| (*p).cmp(name)).ok().map(|i| CRATE_VERSIONS[i].1)
+}
+
+/// Whether `path` is listed in [`UNKEYED`] (exactly, or under a listed folder).
+pub fn is_unkeyed(path: &str) -> bool {
+    UNKEYED.iter().any(|(p, _)| if p.ends_with('/') { path.starts_with(p) } else { path == *p })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::collections::BTreeSet;
 
     #[test]
-    fn components_differ_and_are_stable() {
-        let sim = component(&["src/sim", "src/bench"]);
-        let rng = component(&["src/rng.rs"]);
-        assert_eq!(sim.len(), 64);
-        assert_ne!(sim, rng);
-        assert_eq!(sim, component(&["src/bench", "src/sim"]));
-        assert!(SOURCE_FILES.iter().any(|(p, _)| *p == "src/fingerprint.rs"));
+    fn every_source_file_is_keyed_by_a_component_or_listed_as_unkeyed() {
+        let keyed: BTreeSet<&str> = all_components().iter().flat_map(|c| c.sources.iter().copied()).collect();
+        let orphans: Vec<&str> =
+            SOURCE_FILES.iter().map(|(p, _)| *p).filter(|p| !keyed.contains(p) && !is_unkeyed(p)).collect();
+        assert!(orphans.is_empty(), "files in no component and not in UNKEYED (say which): {orphans:?}");
+        let both: Vec<&&str> = keyed.iter().filter(|p| is_unkeyed(p)).collect();
+        assert!(both.is_empty(), "files both keyed and listed as unkeyed: {both:?}");
+    }
+
+    #[test]
+    fn every_named_source_and_crate_exists() {
+        for c in all_components() {
+            for s in c.sources {
+                assert!(file_hash(s).is_some(), "component {} names {s}, which is not under src/", c.name);
+            }
+            for k in c.crates {
+                assert!(crate_version(k).is_some(), "component {} names crate {k}, which is not in Cargo.lock", c.name);
+            }
+        }
+        for (p, _) in UNKEYED.iter().filter(|(p, _)| !p.ends_with('/')) {
+            assert!(file_hash(p).is_some(), "UNKEYED names {p}, which does not exist");
+        }
+    }
+
+    #[test]
+    fn components_have_distinct_names() {
+        let names: Vec<&str> = all_components().iter().map(|c| c.name).collect();
+        let set: BTreeSet<&str> = names.iter().copied().collect();
+        assert_eq!(set.len(), names.len(), "{names:?}");
+    }
+
+    #[test]
+    fn lock_versions_of_the_stack_are_read() {
+        assert!(crate_version("rapier3d").is_some_and(|v| v.starts_with("0.")));
+        assert!(file_hash("src/fingerprint.rs").is_some());
+        assert!(file_hash("src/report/fonts/DejaVuSans.ttf").is_some(), "non-Rust inputs are fingerprinted");
     }
 }

@@ -1,15 +1,18 @@
-//! Random numbers: one explicit generator per stage, seeded from the stage key.
+//! Random numbers: one explicit generator per stage, seeded from what the stage means.
 //!
 //! Every random number in arlpipe comes from a [`StageRng`] that is passed explicitly
-//! (never `thread_rng`), so the same stage key always yields the same bytes. ChaCha8 is
-//! portable (same stream on every platform) and cheap enough for simulation and SGD.
+//! (never `thread_rng`). The engine seeds it with the stage's stream key (kind, resolved
+//! parameters and what its inputs mean; `pipeline::key`), never with a code fingerprint, so
+//! the same stage key always yields the same bytes and a pure refactor yields them too.
+//! ChaCha8 is portable (same stream on every platform) and cheap enough for simulation and
+//! SGD.
 
 use rand::SeedableRng;
 
 /// The generator every stage, env and agent draws from.
 pub type StageRng = rand_chacha::ChaCha8Rng;
 
-/// A generator seeded by 32 bytes (a stage key).
+/// A generator seeded by 32 bytes (a stage's stream key).
 pub fn rng_from_key(key: &[u8; 32]) -> StageRng {
     StageRng::from_seed(*key)
 }

@@ -174,8 +174,7 @@ fn to_params_fills_every_default_and_rebuilds_the_same_config() {
         assert!(p.contains_key(if kind == "arl" { "K" } else { "M" }));
         assert_eq!(MethodConfig::from_parts(kind, &p).unwrap(), cfg);
         assert_eq!(cfg.informed_of_task_onsets(), kind != "arl");
-        let code = cfg.code_components();
-        assert!(code.contains(&"src/learn/nn.rs"));
+        let code = kind.parse::<arlpipe::learn::MethodKind>().unwrap().component().sources;
         // Editing one learner re-runs only its own stages.
         assert_eq!(code.contains(&"src/learn/arl.rs"), kind == "arl", "{kind}: {code:?}");
         assert_eq!(code.contains(&"src/learn/dqn.rs"), kind != "arl", "{kind}: {code:?}");

@@ -117,7 +117,10 @@ fn manifest_round_trips_and_its_record_rehashes_to_its_key() {
         assert_eq!(serde_json::to_string_pretty(&m).unwrap(), text, "the manifest is written exactly as serialized");
         let v: serde_json::Value = serde_json::from_str(&text).unwrap();
         let fields: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
-        assert_eq!(fields, ["host", "key", "outputs", "pid", "record", "run_id", "slot", "timing", "version"]);
+        assert_eq!(fields, ["host", "key", "outputs", "pid", "record", "run_id", "slot", "stream", "timing", "version"]);
+        assert_eq!(m.stream, Some(s.stream.hex()), "the manifest names the stream the stage drew from");
+        let record: Vec<&str> = v["record"].as_object().unwrap().keys().map(String::as_str).collect();
+        assert_eq!(record, ["code", "crates", "format", "inputs", "kind", "params"]);
         assert_eq!(store.verify(&s.key).unwrap(), m);
     }
 }

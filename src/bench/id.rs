@@ -38,6 +38,16 @@ impl BenchmarkId {
         }
     }
 
+    /// The code of this benchmark's own file (its stages are keyed by it and
+    /// [`super::COMPONENT`]).
+    pub fn component(&self) -> &'static crate::fingerprint::Component {
+        match self {
+            BenchmarkId::Lf => &super::line_following::COMPONENT,
+            BenchmarkId::Po => &super::pushing_objects::COMPONENT,
+            BenchmarkId::Rp => &super::robot_pursuit::COMPONENT,
+        }
+    }
+
     /// Number of discrete actions (LF 5, PO and RP 4).
     pub fn n_actions(&self) -> usize {
         match self {

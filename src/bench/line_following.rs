@@ -24,6 +24,10 @@ pub const LF_ACTIONS: [(f32, f32); 5] = [(0.05, 0.35), (0.15, 0.25), (0.2, 0.2),
 /// Ground colours of LF1..LF4: red, green, blue, yellow.
 pub const LF_GROUNDS: [Rgb; 4] = [[0.80, 0.15, 0.12], [0.15, 0.65, 0.20], [0.15, 0.25, 0.80], [0.85, 0.80, 0.15]];
 
+/// This benchmark's code, keying its stages (the shared code is `bench::COMPONENT`).
+pub const COMPONENT: crate::fingerprint::Component =
+    crate::fingerprint::Component { name: "bench/lf", sources: &[file!()], crates: &[] };
+
 /// The line-following env.
 pub struct LineFollowing {
     cfg: BenchConfig,

@@ -27,7 +27,16 @@ pub use pushing_objects::PushingObjects;
 pub use robot_pursuit::RobotPursuit;
 pub use scene::Scene;
 
+use crate::fingerprint::Component;
 use crate::rng::StageRng;
+
+/// The code every benchmark runs: the env seam, configs, names, scenes and vision helpers.
+/// Each benchmark's own file is its own component ([`BenchmarkId::component`]).
+pub const COMPONENT: Component = Component {
+    name: "bench",
+    sources: &["src/bench/mod.rs", "src/bench/config.rs", "src/bench/id.rs", "src/bench/scene.rs", "src/bench/vision.rs"],
+    crates: &[],
+};
 use crate::sim::CameraMount;
 
 /// Simulated seconds of one env step (control and observation at 15 Hz).

@@ -33,6 +33,10 @@ pub const PO_HEAVY: [bool; 4] = [true, false, false, true];
 /// The gray, unsaturated ground of PO and RP.
 pub const GRAY_GROUND: Rgb = [0.55, 0.55, 0.55];
 
+/// This benchmark's code, keying its stages (the shared code is `bench::COMPONENT`).
+pub const COMPONENT: crate::fingerprint::Component =
+    crate::fingerprint::Component { name: "bench/po", sources: &[file!()], crates: &[] };
+
 /// The pushing-objects env.
 pub struct PushingObjects {
     cfg: BenchConfig,

@@ -21,6 +21,10 @@ use rand::Rng;
 /// Runner colours of RP1..RP4: red, green, blue, yellow.
 pub const RP_COLORS: [Rgb; 4] = [[0.85, 0.12, 0.10], [0.12, 0.75, 0.15], [0.12, 0.20, 0.85], [0.85, 0.80, 0.10]];
 
+/// This benchmark's code, keying its stages (the shared code is `bench::COMPONENT`).
+pub const COMPONENT: crate::fingerprint::Component =
+    crate::fingerprint::Component { name: "bench/rp", sources: &[file!()], crates: &[] };
+
 /// The robot-pursuit env.
 pub struct RobotPursuit {
     cfg: BenchConfig,

@@ -45,6 +45,9 @@ enum Verb {
     Gc(pipeline::GcArgs),
     /// Run episodes of one benchmark task and write what the robot sees (PNG, GIF, CSV).
     Sim(sim::SimArgs),
+    /// After a code change believed pure: re-run a sample of the re-keyed stages, and if
+    /// every output is identical, carry the older entries over to the new keys.
+    Accept(pipeline::AcceptArgs),
     /// Run one stage from the cache (used by cluster jobs).
     Worker(pipeline::WorkerArgs),
     /// Progress of a pipeline from the store (and the cluster, for detached runs).
@@ -90,6 +93,7 @@ pub fn main() -> i32 {
         Verb::Gc(a) => pipeline::gc(&cli.global, a),
         Verb::Sim(a) => sim::sim(&cli.global, a),
         Verb::Worker(a) => pipeline::worker(&cli.global, a),
+        Verb::Accept(a) => pipeline::accept(&cli.global, a),
         Verb::Status(a) => pipeline::status(&cli.global, a),
     };
     match result {

@@ -2,6 +2,7 @@
 
 use super::{Failure, Global};
 use anyhow::anyhow;
+use arlpipe::pipeline::accept::{self, AcceptError};
 use arlpipe::pipeline::exec::{Executor, Job, LocalExecutor, Outcome, SlurmExecutor, compute_stage};
 use arlpipe::pipeline::{
     CacheIndex, Fingerprints, Graph, NodeKind, Pipeline, PipelineError, PlanOptions, Registry, StageState, Store,
@@ -107,6 +108,20 @@ pub struct WorkerArgs {
     /// Seconds without heartbeat after which another process's lease is presumed dead.
     #[arg(long, default_value_t = 30)]
     pub lease_ttl: u64,
+}
+/// Arguments of `arlpipe accept`.
+#[derive(Debug, clap::Args)]
+pub struct AcceptArgs {
+    /// The pipeline file.
+    pub file: PathBuf,
+    /// Only stages matching this pattern (run id glob such as `po/*`, or key prefix).
+    pub pattern: Option<String>,
+    /// Stages re-run per stage kind × benchmark × method kind (at least 1).
+    #[arg(long, default_value_t = 1)]
+    pub sample: usize,
+    /// Stages re-run at once (default: the number of cores).
+    #[arg(long, short)]
+    pub jobs: Option<usize>,
 }
 /// Arguments of `arlpipe status`.
 #[derive(Debug, clap::Args)]
@@ -293,6 +308,8 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
     let store = open_read(g);
     let opts = PlanOptions { verify: false, reasons: true, force: BTreeSet::new(), lease_ttl: Duration::from_secs(30) };
     let states = classify(&graph, &store, &opts);
+    let acceptable: std::collections::HashMap<usize, String> =
+        accept::candidates(&graph, &store, None).into_iter().map(|c| (c.stage, c.from.key)).collect();
     let mut w = out();
     let io = |e: std::io::Error| Failure::run(anyhow!("cannot write the plan: {e}"));
     if a.json {
@@ -300,13 +317,15 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
             .stages
             .iter()
             .zip(&states)
-            .map(|(s, st)| {
+            .enumerate()
+            .map(|(i, (s, st))| {
                 let (reasons, text): (Vec<serde_json::Value>, Vec<String>) = match st {
                     StageState::ToRun(r) => (r.iter().map(|x| serde_json::to_value(x).unwrap_or_default()).collect(), r.iter().map(|x| x.to_string()).collect()),
                     StageState::Running(info) => (vec![serde_json::to_value(info).unwrap_or_default()], vec![format!("running on {} (pid {})", info.host, info.pid)]),
                     _ => (vec![], vec![]),
                 };
-                serde_json::json!({"run_id": s.run_id, "key": s.key.hex(), "kind": s.node.name(), "state": st.label(), "reasons": reasons, "why": text})
+                let from = acceptable.get(&i).cloned();
+                serde_json::json!({"run_id": s.run_id, "key": s.key.hex(), "kind": s.node.name(), "state": st.label(), "reasons": reasons, "why": text, "accept_from": from})
             })
             .collect();
         serde_json::to_writer_pretty(&mut w, &rows).map_err(|e| Failure::run(anyhow!("{e}")))?;
@@ -314,16 +333,22 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
         return w.flush().map_err(io);
     }
     let mut counts = std::collections::BTreeMap::<&str, usize>::new();
-    for (s, st) in graph.stages.iter().zip(&states) {
+    for (i, (s, st)) in graph.stages.iter().zip(&states).enumerate() {
         *counts.entry(st.label()).or_default() += 1;
-        let why = match st {
+        let mut why = match st {
             StageState::ToRun(r) => r.iter().map(|x| x.to_string()).collect::<Vec<_>>().join("; "),
             StageState::Running(info) => format!("on {} (pid {})", info.host, info.pid),
             _ => String::new(),
         };
+        if let Some(from) = acceptable.get(&i) {
+            why.push_str(&format!("; `arlpipe accept` can carry it over from {}", &from[..8]));
+        }
         writeln!(w, "{:<8} {:<6} {}{}{}", st.label(), s.node.name(), s.run_id, if why.is_empty() { "" } else { "  " }, why).map_err(io)?;
     }
-    let summary: Vec<String> = counts.iter().map(|(k, n)| format!("{n} {k}")).collect();
+    let mut summary: Vec<String> = counts.iter().map(|(k, n)| format!("{n} {k}")).collect();
+    if !acceptable.is_empty() {
+        summary.push(format!("{} of those to run acceptable from older code (`arlpipe accept`)", acceptable.len()));
+    }
     writeln!(w, "{} stages: {}", graph.stages.len(), summary.join(", ")).map_err(io)?;
     w.flush().map_err(io)
 }
@@ -394,8 +419,17 @@ pub fn show(g: &Global, a: ShowArgs) -> Result<(), Failure> {
     for i in &m.record.inputs {
         println!("input    {} {}", i.kind, i.key);
     }
+    if let Some(stream) = &m.stream {
+        println!("stream   {stream}");
+    }
+    if let Some(acc) = &m.accepted {
+        println!("accepted from {} (verified by re-running {} stage(s): {})", acc.from, acc.verified.len(), acc.verified.join(", "));
+    }
     for (c, f) in &m.record.code {
         println!("code     {c} {}", &f[..f.len().min(16)]);
+    }
+    for (c, v) in &m.record.crates {
+        println!("crate    {c} {v}");
     }
     for o in &m.outputs {
         println!("output   {} ({} bytes, blake3 {})", o.path, o.bytes, &o.blake3[..16]);
@@ -568,4 +602,38 @@ pub fn status(g: &Global, a: StatusArgs) -> Result<(), Failure> {
         println!("failed: {f}");
     }
     Ok(())
+}
+
+/// Runs `arlpipe accept`.
+pub fn accept(g: &Global, a: AcceptArgs) -> Result<(), Failure> {
+    let registry = default_registry();
+    let graph = load(&a.file, &registry)?;
+    let store = open(g)?;
+    store.clean_stale_temps();
+    let only = match &a.pattern {
+        Some(p) => Some(compute_stages_matching(&graph, std::slice::from_ref(p), "PATTERN")?),
+        None => None,
+    };
+    let cands = accept::candidates(&graph, &store, only.as_ref());
+    if cands.is_empty() {
+        println!("accept: no stage of {} is missing with an entry of older code that means the same; nothing to do", graph.name);
+        return Ok(());
+    }
+    let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
+    let sampled = accept::sample(&graph, &store, &cands, a.sample).map_err(|e| Failure::run(anyhow!(e)))?;
+    println!(
+        "accept: {} stages of {} have an entry of older code with the same meaning; re-running {} to verify ({jobs} jobs)",
+        cands.len(),
+        graph.name,
+        sampled.len()
+    );
+    let on_verified = |i: usize, seconds: f64| println!("verified {} ({seconds:.2} s): every output identical", graph.stages[i].run_id);
+    match accept::accept(&graph, &store, &registry, &cands, a.sample, jobs, &on_verified) {
+        Ok(r) => {
+            println!("accepted {} stages (verified {} by re-running them; `arlpipe show KEY` says from where)", r.accepted, r.verified.len());
+            Ok(())
+        }
+        Err(e @ (AcceptError::Differs { .. } | AcceptError::Unverifiable { .. })) => Err(Failure::run(anyhow!("refused: {e}"))),
+        Err(AcceptError::Pipeline(e)) => Err(fail(e)),
+    }
 }

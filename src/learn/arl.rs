@@ -113,7 +113,26 @@ impl Default for ArlConfig {
     }
 }
 
+/// ARL is never told where tasks start (paper 2.3): it finds them by itself, or not at all.
+pub const INFORMED_OF_TASK_ONSETS: bool = false;
+
+/// The code of ARL (the learner, its GMM generator and its readout solver): these files
+/// key ARL stages, beside `learn::COMPONENT`.
+pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Component {
+    name: "learn/arl",
+    sources: &[file!(), "src/learn/gmm.rs", "src/learn/ar.rs"],
+    crates: &[],
+};
+
 impl ArlConfig {
+    /// ε at step `step_in_task` of task `task` (0-based) of `task_steps` steps: the shape of
+    /// the baselines' schedule over each of ARL's own wake phases of C steps, computed from
+    /// the global step count alone, so ARL never uses where a task starts (see `explore`).
+    pub fn epsilon(&self, task: usize, step_in_task: usize, task_steps: usize) -> f32 {
+        let step = task * task_steps + step_in_task;
+        explore::per_cycle(self.eps_first, self.eps_start, self.eps_end, self.c, step)
+    }
+
     /// Rejects every value outside its valid range, naming it.
     pub fn check(&self) -> Result<(), LearnError> {
         let pos = |name, v: f32| if v > 0.0 && v.is_finite() { Ok(()) } else { Err(invalid(name, v, "finite and > 0")) };

@@ -3,7 +3,7 @@
 
 use super::arl::{ArlAgent, ArlConfig};
 use super::dqn::{DqnAgent, DqnConfig, DqnVariant, ReplayKind};
-use super::{Agent, LearnError, explore, invalid};
+use super::{Agent, LearnError, invalid};
 use crate::rng::StageRng;
 use serde_json::{Map, Value};
 use std::path::Path;
@@ -36,12 +36,11 @@ impl MethodConfig {
     /// Builds and checks the config of `kind` (`dqn`, `ddqn`, `sft`, `arl`) from `params`;
     /// unknown kinds and parameters are errors naming the valid ones.
     pub fn from_parts(kind: &str, params: &Map<String, Value>) -> Result<MethodConfig, LearnError> {
-        let cfg = match kind {
-            "dqn" => MethodConfig::Dqn(parse(kind, &DqnConfig::default(), params)?),
-            "ddqn" => MethodConfig::Ddqn(parse(kind, &DqnConfig::default(), params)?),
-            "sft" => MethodConfig::Sft(parse(kind, &DqnConfig::sft_default(), params)?),
-            "arl" => MethodConfig::Arl(parse(kind, &ArlConfig::default(), params)?),
-            _ => return Err(LearnError::UnknownKind { kind: kind.to_string() }),
+        let cfg = match kind.parse::<MethodKind>()? {
+            MethodKind::Dqn => MethodConfig::Dqn(parse(kind, &DqnConfig::default(), params)?),
+            MethodKind::Ddqn => MethodConfig::Ddqn(parse(kind, &DqnConfig::default(), params)?),
+            MethodKind::Sft => MethodConfig::Sft(parse(kind, &DqnConfig::sft_default(), params)?),
+            MethodKind::Arl => MethodConfig::Arl(parse(kind, &ArlConfig::default(), params)?),
         };
         cfg.check()?;
         Ok(cfg)
@@ -61,12 +60,13 @@ impl MethodConfig {
 
     /// The method kind: `dqn`, `ddqn`, `sft` or `arl`.
     pub fn kind(&self) -> &'static str {
-        match self {
-            MethodConfig::Dqn(_) => "dqn",
-            MethodConfig::Ddqn(_) => "ddqn",
-            MethodConfig::Sft(_) => "sft",
-            MethodConfig::Arl(_) => "arl",
-        }
+        let kind = match self {
+            MethodConfig::Dqn(_) => MethodKind::Dqn,
+            MethodConfig::Ddqn(_) => MethodKind::Ddqn,
+            MethodConfig::Sft(_) => MethodKind::Sft,
+            MethodConfig::Arl(_) => MethodKind::Arl,
+        };
+        kind.name()
     }
 
     /// Rejects invalid values, naming the parameter and its valid range.
@@ -92,37 +92,67 @@ impl MethodConfig {
         }
     }
 
-    /// Whether the protocol tells the agent where tasks start (false for ARL).
+    /// Whether the protocol tells the agent where tasks start (the baselines may reset
+    /// exploration there, paper 2.2; ARL is never told).
     pub fn informed_of_task_onsets(&self) -> bool {
-        !matches!(self, MethodConfig::Arl(_))
+        match self {
+            MethodConfig::Dqn(_) | MethodConfig::Ddqn(_) | MethodConfig::Sft(_) => super::dqn::INFORMED_OF_TASK_ONSETS,
+            MethodConfig::Arl(_) => super::arl::INFORMED_OF_TASK_ONSETS,
+        }
     }
 
-    /// ε of ε-greedy at step `step_in_task` of task `task` (0-based) of `task_steps` steps.
-    ///
-    /// Baselines: linear from `eps_first` (task 0) or `eps_later` to `eps_end` over each task.
-    /// ARL: the same shape over each of its own wake phases of C steps, computed from the
-    /// global step count alone (see `explore`), so it never uses where a task starts.
+    /// ε of ε-greedy at step `step_in_task` of task `task` (0-based) of `task_steps` steps
+    /// (each learner's schedule: [`DqnConfig::epsilon`], [`ArlConfig::epsilon`]).
     pub fn epsilon(&self, task: usize, step_in_task: usize, task_steps: usize) -> f32 {
         match self {
-            MethodConfig::Dqn(c) | MethodConfig::Ddqn(c) | MethodConfig::Sft(c) => {
-                explore::per_task(c.eps_first, c.eps_later, c.eps_end, task, step_in_task, task_steps)
-            }
-            MethodConfig::Arl(c) => {
-                let step = task * task_steps + step_in_task;
-                explore::per_cycle(c.eps_first, c.eps_start, c.eps_end, c.c, step)
-            }
+            MethodConfig::Dqn(c) | MethodConfig::Ddqn(c) | MethodConfig::Sft(c) => c.epsilon(task, step_in_task, task_steps),
+            MethodConfig::Arl(c) => c.epsilon(task, step_in_task, task_steps),
+        }
+    }
+}
+
+/// The method kinds, the one exhaustive list: parsing a pipeline's `kind:`, the code that
+/// keys a method's stages, and the registration test all go through it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum MethodKind {
+    /// DQN without target network.
+    Dqn,
+    /// Double DQN with ER or PER.
+    Ddqn,
+    /// Sequential fine-tuning.
+    Sft,
+    /// Adiabatic reinforcement learning.
+    Arl,
+}
+
+impl MethodKind {
+    /// Every kind.
+    pub const ALL: [MethodKind; 4] = [MethodKind::Dqn, MethodKind::Ddqn, MethodKind::Sft, MethodKind::Arl];
+
+    /// The pipeline name (`dqn`, `ddqn`, `sft`, `arl`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            MethodKind::Dqn => "dqn",
+            MethodKind::Ddqn => "ddqn",
+            MethodKind::Sft => "sft",
+            MethodKind::Arl => "arl",
         }
     }
 
-    /// The source path prefixes whose fingerprint this method's stages depend on.
-    pub fn code_components(&self) -> Vec<&'static str> {
-        let mut v = vec!["src/rng.rs", "src/learn/mod.rs", "src/learn/config.rs", "src/learn/checkpoint.rs",
-            "src/learn/nn.rs", "src/learn/replay.rs", "src/learn/explore.rs"];
+    /// The learner's own code (its stages are keyed by it and `learn::COMPONENT`).
+    pub fn component(&self) -> &'static crate::fingerprint::Component {
         match self {
-            MethodConfig::Arl(_) => v.extend(["src/learn/gmm.rs", "src/learn/ar.rs", "src/learn/arl.rs"]),
-            _ => v.push("src/learn/dqn.rs"),
+            MethodKind::Dqn | MethodKind::Ddqn | MethodKind::Sft => &super::dqn::COMPONENT,
+            MethodKind::Arl => &super::arl::COMPONENT,
         }
-        v
+    }
+}
+
+impl std::str::FromStr for MethodKind {
+    type Err = LearnError;
+
+    fn from_str(s: &str) -> Result<MethodKind, LearnError> {
+        MethodKind::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| LearnError::UnknownKind { kind: s.to_string() })
     }
 }
 

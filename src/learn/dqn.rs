@@ -91,7 +91,21 @@ impl Default for DqnConfig {
     }
 }
 
+/// The DQN family is told where tasks start (its ε schedule restarts there, paper 2.2).
+pub const INFORMED_OF_TASK_ONSETS: bool = true;
+
+/// The code of the DQN family (dqn, ddqn, sft): this file keys their stages, beside
+/// `learn::COMPONENT`.
+pub const COMPONENT: crate::fingerprint::Component =
+    crate::fingerprint::Component { name: "learn/dqn", sources: &[file!()], crates: &[] };
+
 impl DqnConfig {
+    /// ε at step `step_in_task` of task `task` (0-based) of `task_steps` steps: linear from
+    /// `eps_first` (task 0) or `eps_later` to `eps_end` over each task (paper 2.2).
+    pub fn epsilon(&self, task: usize, step_in_task: usize, task_steps: usize) -> f32 {
+        explore::per_task(self.eps_first, self.eps_later, self.eps_end, task, step_in_task, task_steps)
+    }
+
     /// The SFT defaults: no buffer, lr / 10.
     pub fn sft_default() -> DqnConfig {
         DqnConfig { lr: 1e-4, replay: ReplayKind::None, ..DqnConfig::default() }

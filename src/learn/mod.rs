@@ -15,7 +15,17 @@ pub mod replay;
 
 pub use ar::{ArLearner, Readout};
 pub use arl::{ArlAgent, ArlConfig};
-pub use config::{MethodConfig, load_agent, make_agent};
+pub use config::{MethodConfig, MethodKind, load_agent, make_agent};
+
+/// The code every learner runs: networks, replay stores, exploration, checkpoints, and the
+/// crates that shape their numbers and files. Each learner's own files are its own
+/// component ([`MethodKind::component`]). `mod.rs` (the seam) and `config.rs` (dispatch) key
+/// nothing: adding a learner must not re-key the others.
+pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Component {
+    name: "learn",
+    sources: &["src/learn/nn.rs", "src/learn/replay.rs", "src/learn/explore.rs", "src/learn/checkpoint.rs"],
+    crates: &["matrixmultiply", "rand_distr", "safetensors", "zstd", "zstd-sys", "serde_json"],
+};
 pub use dqn::{DqnAgent, DqnConfig, DqnVariant, ReplayKind};
 pub use nn::argmax;
 pub use gmm::{Annealer, Gmm, GmmGrad, GmmScratch};

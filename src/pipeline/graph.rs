@@ -3,7 +3,8 @@
 //! report stages. Stages with equal keys are one node, so grid points that agree on
 //! benchmark, seed and babbling share those stages.
 
-use super::key::{Fingerprints, InputRef, KEY_FORMAT, KeyRecord, StageKey};
+use super::key::{Fingerprints, InputRef, KEY_FORMAT, KeyRecord, StageKey, StreamKey};
+use crate::fingerprint::Component;
 use super::registry::Registry;
 use super::spec::{Loc, Pipeline, ReportInput};
 use super::PipelineError;
@@ -40,6 +41,8 @@ pub struct Stage {
     pub node: NodeKind,
     /// Its key.
     pub key: StageKey,
+    /// What it means: the seed of its random stream (see `key.rs`).
+    pub stream: StreamKey,
     /// What the key was computed from (its `params` are what the runner receives).
     pub record: KeyRecord,
     /// Human-readable id: `toy/seed1/sum[lr=0.2]/train3@1a2b3c4d`.
@@ -93,36 +96,54 @@ struct Builder<'a> {
     graph: Graph,
 }
 
+/// A stage to add to the graph (the arguments of [`Builder::add`]).
+struct NewStage {
+    node: NodeKind,
+    params: ParamMap,
+    inputs: Vec<usize>,
+    components: Vec<&'static Component>,
+    /// The run id without its `@key` suffix.
+    path: String,
+    slot: String,
+    runner: Option<usize>,
+    method_kind: Option<String>,
+}
+
 impl Builder<'_> {
-    #[allow(clippy::too_many_arguments)]
-    fn add(
-        &mut self,
-        node: NodeKind,
-        params: ParamMap,
-        inputs: Vec<usize>,
-        code: &[&str],
-        path: String,
-        slot: String,
-        runner: Option<usize>,
-        method_kind: Option<String>,
-    ) -> usize {
+    /// Adds `s` unless a stage with its key exists; returns the stage's index either way.
+    fn add(&mut self, s: NewStage) -> usize {
+        let (code, crates) = self.fp.record_of(&s.components);
         let record = KeyRecord {
             format: KEY_FORMAT,
-            kind: node.name().to_string(),
-            params,
-            inputs: inputs
+            kind: s.node.name().to_string(),
+            params: s.params,
+            inputs: s
+                .inputs
                 .iter()
                 .map(|&i| InputRef { kind: self.graph.stages[i].node.name().to_string(), key: self.graph.stages[i].key.hex() })
                 .collect(),
-            code: self.fp.code_map(code),
+            code,
+            crates,
         };
         let key = record.key();
         if let Some(&i) = self.graph.by_key.get(&key) {
             return i;
         }
-        let run_id = format!("{path}@{}", key.short());
+        let input_streams: Vec<StreamKey> = s.inputs.iter().map(|&i| self.graph.stages[i].stream).collect();
+        let stream = record.stream(&input_streams);
+        let run_id = format!("{}@{}", s.path, key.short());
         let i = self.graph.stages.len();
-        self.graph.stages.push(Stage { node, key, record, run_id, slot, inputs, runner, method_kind });
+        self.graph.stages.push(Stage {
+            node: s.node,
+            key,
+            stream,
+            record,
+            run_id,
+            slot: s.slot,
+            inputs: s.inputs,
+            runner: s.runner,
+            method_kind: s.method_kind,
+        });
         self.graph.by_key.insert(key, i);
         i
     }
@@ -148,6 +169,11 @@ impl Graph {
                 .resolve_benchmark(bench_name, &raw_bench)
                 .map_err(|e| spec_err(p, at, format!("benchmark `{bench_name}`: {e}")))?;
             let bench_v = Value::Object(bench.into_iter().collect());
+            let components = |kind: StageKind, method_kind: Option<&str>| {
+                runner
+                    .components(kind, bench_name, method_kind)
+                    .map_err(|e| spec_err(p, *bench_at, format!("benchmark `{bench_name}`: {e}")))
+            };
             let mut methods = Vec::new();
             for mp in &p.methods {
                 let resolved = runner
@@ -165,32 +191,30 @@ impl Graph {
                     let mut inputs = Vec::new();
                     if let Some(steps) = babble_steps {
                         let params = map(json!({"benchmark": bench_name, "bench": bench_v, "seed": seed, "steps": steps}));
-                        let code = runner.code_components(StageKind::Babble, None);
-                        inputs.push(b.add(
-                            NodeKind::Compute(StageKind::Babble),
+                        inputs.push(b.add(NewStage {
+                            node: NodeKind::Compute(StageKind::Babble),
                             params,
-                            vec![],
-                            &code,
-                            format!("{base}/babble{steps}"),
-                            format!("babble/{bench_name}/{seed}"),
-                            Some(ri),
-                            None,
-                        ));
+                            inputs: vec![],
+                            components: components(StageKind::Babble, None)?,
+                            path: format!("{base}/babble{steps}"),
+                            slot: format!("babble/{bench_name}/{seed}"),
+                            runner: Some(ri),
+                            method_kind: None,
+                        }));
                     }
                     let mk = Some(mp.kind.clone());
                     let chain = format!("{base}/{}", mp.label);
                     let common = json!({"benchmark": bench_name, "bench": bench_v, "seed": seed, "method_kind": mp.kind, "method": method_v});
-                    let code = runner.code_components(StageKind::Init, Some(&mp.kind));
-                    let mut parent = b.add(
-                        NodeKind::Compute(StageKind::Init),
-                        map(common.clone()),
+                    let mut parent = b.add(NewStage {
+                        node: NodeKind::Compute(StageKind::Init),
+                        params: map(common.clone()),
                         inputs,
-                        &code,
-                        format!("{chain}/init"),
-                        format!("init/{bench_name}/{seed}/{}", mp.method),
-                        Some(ri),
-                        mk.clone(),
-                    );
+                        components: components(StageKind::Init, Some(&mp.kind))?,
+                        path: format!("{chain}/init"),
+                        slot: format!("init/{bench_name}/{seed}/{}", mp.method),
+                        runner: Some(ri),
+                        method_kind: mk.clone(),
+                    });
                     let mut chain_record = Chain {
                         benchmark: bench_name.clone(),
                         seed,
@@ -200,36 +224,36 @@ impl Graph {
                         evals: Vec::new(),
                         init: parent,
                     };
-                    let train_code = runner.code_components(StageKind::Train, Some(&mp.kind));
-                    let eval_code = runner.code_components(StageKind::Eval, Some(&mp.kind));
+                    let train_code = components(StageKind::Train, Some(&mp.kind))?;
+                    let eval_code = components(StageKind::Eval, Some(&mp.kind))?;
                     for task in 1..=d.tasks {
                         let mut params = map(common.clone());
                         params.insert("task".into(), json!(task));
                         params.insert("tasks".into(), json!(d.tasks));
                         params.insert("task_steps".into(), json!(d.task_steps));
-                        parent = b.add(
-                            NodeKind::Compute(StageKind::Train),
+                        parent = b.add(NewStage {
+                            node: NodeKind::Compute(StageKind::Train),
                             params,
-                            vec![parent],
-                            &train_code,
-                            format!("{chain}/train{task}"),
-                            format!("train/{bench_name}/{seed}/{}/{task}", mp.method),
-                            Some(ri),
-                            mk.clone(),
-                        );
+                            inputs: vec![parent],
+                            components: train_code.clone(),
+                            path: format!("{chain}/train{task}"),
+                            slot: format!("train/{bench_name}/{seed}/{}/{task}", mp.method),
+                            runner: Some(ri),
+                            method_kind: mk.clone(),
+                        });
                         chain_record.trains.push(parent);
                         for m in 1..=task {
                             let params = map(json!({"benchmark": bench_name, "bench": bench_v, "seed": seed, "task": m, "episodes": d.eval_episodes}));
-                            let e = b.add(
-                                NodeKind::Compute(StageKind::Eval),
+                            let e = b.add(NewStage {
+                                node: NodeKind::Compute(StageKind::Eval),
                                 params,
-                                vec![parent],
-                                &eval_code,
-                                format!("{chain}/train{task}/eval{m}"),
-                                format!("eval/{bench_name}/{seed}/{}/{task}/{m}", mp.method),
-                                Some(ri),
-                                mk.clone(),
-                            );
+                                inputs: vec![parent],
+                                components: eval_code.clone(),
+                                path: format!("{chain}/train{task}/eval{m}"),
+                                slot: format!("eval/{bench_name}/{seed}/{}/{task}/{m}", mp.method),
+                                runner: Some(ri),
+                                method_kind: mk.clone(),
+                            });
                             evals_of.entry(mp.method.clone()).or_default().push(e);
                             chain_record.evals.push((task, m, e));
                         }
@@ -250,16 +274,16 @@ impl Graph {
             let mut params = r.params.clone();
             params.insert("kind".into(), json!(r.kind));
             params.insert("name".into(), json!(r.name));
-            let i = b.add(
-                NodeKind::Report,
+            let i = b.add(NewStage {
+                node: NodeKind::Report,
                 params,
                 inputs,
-                &["src/report"],
-                format!("report/{}", r.name),
-                format!("report/{}", r.name),
-                None,
-                None,
-            );
+                components: vec![&crate::report::COMPONENT, &crate::protocol::MEASURES],
+                path: format!("report/{}", r.name),
+                slot: format!("report/{}", r.name),
+                runner: None,
+                method_kind: None,
+            });
             report_index.insert(r.name.clone(), i);
         }
         Ok(b.graph)

@@ -7,19 +7,28 @@
 //!
 //! | input | in the key | why |
 //! |---|---|---|
-//! | `format` ([`KEY_FORMAT`]) | yes | bumped by hand when the key encoding or a stage's output layout changes |
+//! | `format` ([`KEY_FORMAT`]) | yes | bumped by hand when the key encoding, the derivation of random streams or a stage's output layout changes |
 //! | stage kind (`babble`, `init`, `train`, `eval`, `report`) | yes | different computations |
 //! | resolved parameters (defaults filled in by the runner) | yes | a default that changes re-runs the stage, and `why` can name it |
 //! | floats | by their f64 bits | `0.1` and `0.1000000001` differ; no text formatting is involved |
 //! | keys of the input stages, in order | yes | a changed upstream stage changes every stage below it |
-//! | code fingerprints of the stage's components (`crate::fingerprint`) | yes, one per path prefix | editing `src/learn/arl.rs` re-runs ARL stages only |
-//! | `ARLPIPE_FINGERPRINT_OVERRIDE` (`prefix=value,…`) | replaces those fingerprints | tests fake a code change without editing sources |
+//! | `code`: the blake3 of every file of the components the stage runs (`crate::fingerprint`) | yes, one entry per file | editing `src/learn/arl.rs` re-runs ARL stages only; dispatch-only files and report-only code (the P/F measures) key no computing stage |
+//! | `crates`: the `Cargo.lock` version of every dependency those components name (rapier3d, parry3d, matrixmultiply, rand_chacha, polars, zstd, …) | yes | a new physics engine or BLAS kernel can change the bytes |
+//! | `ARLPIPE_FINGERPRINT_OVERRIDE` (`path-prefix=value,…`, `crate:name=version`) | replaces those entries | tests fake a code or dependency change without editing sources |
+//! | the stage's random stream ([`StreamKey`]) | through kind, parameters and inputs | it is derived from those alone, never from code: see below |
 //! | pipeline name, method name, grid label, run id | **no** | renaming a method must not re-run it; equal stages of two pipelines share one entry |
 //! | file paths, mtimes, host, time, thread count, executor | **no** | a key names what is computed, not where or when |
-//! | the engine's own source (`src/pipeline`) | **no** | scheduling does not change results; bump `format` when it would |
+//! | the engine's own source (`src/pipeline` except the toy benchmark) | **no** | scheduling does not change results; bump `format` when it would |
 //!
 //! Integers and floats are distinct in the encoding (`2` ≠ `2.0`): runners resolve parameters
 //! into their typed configs and back, so a value always has one form.
+//!
+//! **Random streams.** A stage draws every random number from a generator seeded by its
+//! [`StreamKey`]: blake3 over its kind, its resolved parameters (which hold the pipeline seed,
+//! the benchmark, the method and the task) and the stream keys of its inputs, recursively.
+//! No code fingerprint, input key, path or time enters it, so a pure refactor, which changes
+//! keys but not what a stage means, reproduces every output byte for byte, and
+//! `arlpipe accept` can carry the cache across it (`pipeline::accept`).
 
 use crate::protocol::ParamMap;
 use serde_json::Value;
@@ -27,7 +36,7 @@ use std::collections::BTreeMap;
 use std::fmt;
 
 /// Version of the key encoding and of the stage output layout; part of every key.
-pub const KEY_FORMAT: u32 = 1;
+pub const KEY_FORMAT: u32 = 2;
 
 /// Environment variable that replaces code fingerprints: `src/learn/arl.rs=x,src/sim=y`.
 pub const FINGERPRINT_OVERRIDE_ENV: &str = "ARLPIPE_FINGERPRINT_OVERRIDE";
@@ -84,8 +93,11 @@ pub struct KeyRecord {
     pub params: ParamMap,
     /// Input stages, in the order the stage receives them.
     pub inputs: Vec<InputRef>,
-    /// Code component (a source path prefix) → fingerprint.
+    /// Every source file of the components the stage runs → blake3 of its content.
     pub code: BTreeMap<String, String>,
+    /// Every dependency those components name → its `Cargo.lock` version(s).
+    #[serde(default)]
+    pub crates: BTreeMap<String, String>,
 }
 
 impl KeyRecord {
@@ -106,7 +118,49 @@ impl KeyRecord {
             put_str(&mut h, c);
             put_str(&mut h, f);
         }
+        h.update(&(self.crates.len() as u64).to_le_bytes());
+        for (c, v) in &self.crates {
+            put_str(&mut h, c);
+            put_str(&mut h, v);
+        }
         StageKey(*h.finalize().as_bytes())
+    }
+
+    /// The stage's [`StreamKey`], given the stream keys of its inputs (in order): what the
+    /// stage means, without any code fingerprint or input key.
+    pub fn stream(&self, input_streams: &[StreamKey]) -> StreamKey {
+        let mut h = blake3::Hasher::new();
+        h.update(b"arlpipe-stream\0");
+        put_str(&mut h, &self.kind);
+        put_map(&mut h, &self.params);
+        h.update(&(input_streams.len() as u64).to_le_bytes());
+        for s in input_streams {
+            h.update(&s.0);
+        }
+        StreamKey(*h.finalize().as_bytes())
+    }
+}
+
+/// What a stage means (kind, resolved parameters, and what its inputs mean), as 32 bytes:
+/// the seed of the stage's random stream, and how `arlpipe accept` finds the entry of the
+/// same stage computed by older code. See the module doc.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct StreamKey(pub [u8; 32]);
+
+impl StreamKey {
+    /// The 64 hex digits.
+    pub fn hex(&self) -> String {
+        blake3::Hash::from_bytes(self.0).to_hex().to_string()
+    }
+    /// Parses 64 hex digits.
+    pub fn from_hex(s: &str) -> Option<StreamKey> {
+        blake3::Hash::from_hex(s).ok().map(|h| StreamKey(*h.as_bytes()))
+    }
+}
+
+impl fmt::Debug for StreamKey {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "StreamKey({})", &self.hex()[..8])
     }
 }
 
@@ -170,40 +224,93 @@ fn put_value(h: &mut blake3::Hasher, v: &Value) {
     }
 }
 
-/// Code fingerprints by component, with the override of [`FINGERPRINT_OVERRIDE_ENV`] applied
-/// and each component computed once.
-#[derive(Debug, Default)]
+/// The code side of key records: file hashes and crate versions of this build (or of given
+/// tables, in tests), with the overrides of [`FINGERPRINT_OVERRIDE_ENV`] applied.
+#[derive(Debug, Clone)]
 pub struct Fingerprints {
-    overrides: BTreeMap<String, String>,
-    memo: std::sync::Mutex<BTreeMap<String, String>>,
+    files: BTreeMap<String, String>,
+    crates: BTreeMap<String, String>,
+}
+
+impl Default for Fingerprints {
+    /// This build's tables, without overrides.
+    fn default() -> Fingerprints {
+        Fingerprints::from_tables(crate::fingerprint::SOURCE_FILES, crate::fingerprint::CRATE_VERSIONS)
+    }
 }
 
 impl Fingerprints {
     /// Fingerprints of this build, with the overrides of the environment.
     pub fn from_env() -> Fingerprints {
-        let mut overrides = BTreeMap::new();
+        let mut fp = Fingerprints::default();
         if let Ok(s) = std::env::var(FINGERPRINT_OVERRIDE_ENV) {
-            for part in s.split(',').filter(|p| !p.is_empty()) {
-                if let Some((k, v)) = part.split_once('=') {
-                    overrides.insert(k.trim().to_string(), v.trim().to_string());
+            fp.apply_overrides(&s);
+        }
+        fp
+    }
+
+    /// Fingerprints of given `(path, blake3)` and `(crate, version)` tables.
+    pub fn from_tables(files: &[(&str, &str)], crates: &[(&str, &str)]) -> Fingerprints {
+        Fingerprints {
+            files: files.iter().map(|(p, h)| (p.to_string(), h.to_string())).collect(),
+            crates: crates.iter().map(|(n, v)| (n.to_string(), v.to_string())).collect(),
+        }
+    }
+
+    /// Applies `prefix=value,…` (every file under the path prefix gets hash `override:value`)
+    /// and `crate:name=version` (that crate gets the version).
+    pub fn apply_overrides(&mut self, spec: &str) {
+        for part in spec.split(',').filter(|p| !p.is_empty()) {
+            let Some((k, v)) = part.split_once('=') else { continue };
+            let (k, v) = (k.trim(), v.trim());
+            if let Some(name) = k.strip_prefix("crate:") {
+                self.crates.insert(name.to_string(), v.to_string());
+            } else {
+                for (path, hash) in self.files.iter_mut() {
+                    if path.starts_with(k) {
+                        *hash = format!("override:{v}");
+                    }
                 }
             }
         }
-        Fingerprints { overrides, memo: Default::default() }
     }
 
-    /// The fingerprint of component `prefix` (a source path prefix).
-    pub fn get(&self, prefix: &str) -> String {
-        if let Some(v) = self.overrides.get(prefix) {
-            return format!("override:{v}");
+    /// Sets the hash of one file (adding it when new), as an edit would.
+    pub fn set_file(&mut self, path: &str, hash: &str) {
+        self.files.insert(path.to_string(), hash.to_string());
+    }
+
+    /// Sets the version of one crate, as a `cargo update` would.
+    pub fn set_crate(&mut self, name: &str, version: &str) {
+        self.crates.insert(name.to_string(), version.to_string());
+    }
+
+    /// The `code` and `crates` of a key record for a stage that runs `components`.
+    /// A file or crate missing from the tables keys as `(missing)` (the completeness test of
+    /// `crate::fingerprint` keeps that from happening in a real build).
+    pub fn record_of(&self, components: &[&crate::fingerprint::Component]) -> (BTreeMap<String, String>, BTreeMap<String, String>) {
+        let missing = || "(missing)".to_string();
+        let mut code = BTreeMap::new();
+        let mut crates = BTreeMap::new();
+        for c in components {
+            for s in c.sources {
+                code.insert(s.to_string(), self.files.get(*s).cloned().unwrap_or_else(missing));
+            }
+            for k in c.crates {
+                crates.insert(k.to_string(), self.crates.get(*k).cloned().unwrap_or_else(missing));
+            }
         }
-        let mut memo = self.memo.lock().unwrap_or_else(|p| p.into_inner());
-        memo.entry(prefix.to_string()).or_insert_with(|| crate::fingerprint::component(&[prefix])).clone()
+        (code, crates)
     }
 
-    /// The code map of a key record for these components.
-    pub fn code_map(&self, prefixes: &[&str]) -> BTreeMap<String, String> {
-        prefixes.iter().map(|p| (p.to_string(), self.get(p))).collect()
+    /// blake3 over the files under the path `prefix` (for the fingerprints a report quotes).
+    pub fn get(&self, prefix: &str) -> String {
+        let mut h = blake3::Hasher::new();
+        for (p, hash) in self.files.iter().filter(|(p, _)| p.starts_with(prefix)) {
+            put_str(&mut h, p);
+            put_str(&mut h, hash);
+        }
+        h.finalize().to_hex().to_string()
     }
 }
 
@@ -222,10 +329,19 @@ pub enum StaleReason {
         /// Its value now (`None`: absent now).
         new: Option<Value>,
     },
-    /// The fingerprint of a code component differs.
+    /// A source file the stage runs differs (or was added or removed).
     CodeChanged {
-        /// The component (a source path prefix, e.g. `src/learn/arl.rs`).
-        component: String,
+        /// The file, e.g. `src/learn/arl.rs`.
+        file: String,
+    },
+    /// A dependency's version differs.
+    CrateChanged {
+        /// The crate.
+        name: String,
+        /// Its version in the cached stage (`None`: not a dependency there).
+        old: Option<String>,
+        /// Its version now.
+        new: Option<String>,
     },
     /// An input stage's key differs (something upstream changed).
     InputChanged {
@@ -266,7 +382,11 @@ impl fmt::Display for StaleReason {
             StaleReason::ParamChanged { path, old, new } => {
                 write!(f, "params changed: {path} {} → {}", show_opt(old), show_opt(new))
             }
-            StaleReason::CodeChanged { component } => write!(f, "code of {component} changed"),
+            StaleReason::CodeChanged { file } => write!(f, "code of {file} changed"),
+            StaleReason::CrateChanged { name, old, new } => {
+                let v = |x: &Option<String>| x.clone().unwrap_or_else(|| "(none)".into());
+                write!(f, "dependency {name} changed: {} → {}", v(old), v(new))
+            }
             StaleReason::InputChanged { kind, old, new } => write!(f, "input changed: {kind} {old} → {new}"),
             StaleReason::FormatChanged { old, new } => write!(f, "key format changed: {old} → {new}"),
             StaleReason::Corrupt { detail } => write!(f, "cached entry corrupt ({detail})"),
@@ -285,7 +405,13 @@ pub fn compare(old: &KeyRecord, new: &KeyRecord) -> Vec<StaleReason> {
     let comps: std::collections::BTreeSet<&String> = old.code.keys().chain(new.code.keys()).collect();
     for c in comps {
         if old.code.get(c) != new.code.get(c) {
-            out.push(StaleReason::CodeChanged { component: c.clone() });
+            out.push(StaleReason::CodeChanged { file: c.clone() });
+        }
+    }
+    let crates: std::collections::BTreeSet<&String> = old.crates.keys().chain(new.crates.keys()).collect();
+    for c in crates {
+        if old.crates.get(c) != new.crates.get(c) {
+            out.push(StaleReason::CrateChanged { name: c.clone(), old: old.crates.get(c).cloned(), new: new.crates.get(c).cloned() });
         }
     }
     let old_p = Value::Object(old.params.clone().into_iter().collect());
@@ -352,6 +478,7 @@ mod tests {
             params,
             inputs: vec![InputRef { kind: "init".into(), key: "ab".repeat(32) }],
             code: [("src/learn/arl.rs".to_string(), "f1".to_string())].into_iter().collect(),
+            crates: [("matrixmultiply".to_string(), "0.3.11".to_string())].into_iter().collect(),
         }
     }
 
@@ -381,8 +508,28 @@ mod tests {
         r.code.insert("src/learn/arl.rs".into(), "f2".into());
         assert_ne!(r.key(), k);
         let mut r = base.clone();
+        r.crates.insert("matrixmultiply".into(), "0.3.12".into());
+        assert_ne!(r.key(), k);
+        let mut r = base.clone();
         r.format += 1;
         assert_ne!(r.key(), k);
+    }
+
+    #[test]
+    fn the_stream_depends_on_meaning_only() {
+        let base = record(json!(0.1));
+        let s = base.stream(&[]);
+        let mut r = base.clone();
+        r.code.insert("src/learn/arl.rs".into(), "f2".into());
+        r.crates.insert("matrixmultiply".into(), "9".into());
+        r.inputs[0].key = "cd".repeat(32);
+        r.format += 1;
+        assert_eq!(r.stream(&[]), s, "code, crates, input keys and format leave the stream alone");
+        assert_ne!(record(json!(0.2)).stream(&[]), s, "a parameter changes it");
+        assert_ne!(base.stream(&[StreamKey([1; 32])]), base.stream(&[StreamKey([2; 32])]), "so do the inputs' streams");
+        let mut r = base.clone();
+        r.kind = "eval".into();
+        assert_ne!(r.stream(&[]), s);
     }
 
     #[test]

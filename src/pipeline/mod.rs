@@ -8,6 +8,7 @@
 //!   → Executor::execute(job)         computes the stages to run, publishing each
 //! ```
 
+pub mod accept;
 mod error;
 pub mod exec;
 mod gather;
@@ -24,14 +25,14 @@ mod toy;
 pub use error::PipelineError;
 pub use gather::gather;
 pub use graph::{Chain, Graph, NodeKind, Stage, matches_run_id};
-pub use key::{FINGERPRINT_OVERRIDE_ENV, Fingerprints, InputRef, KEY_FORMAT, KeyRecord, StageKey, StaleReason, compare};
+pub use key::{FINGERPRINT_OVERRIDE_ENV, Fingerprints, InputRef, KEY_FORMAT, KeyRecord, StageKey, StaleReason, StreamKey, compare};
 pub use lease::{Acquire, Lease, LeaseInfo};
 pub use plan::{CacheIndex, PlanOptions, StageState, classify};
 pub use registry::{Registry, default_registry};
 pub use reports::{REPORTED_COMPONENTS, render_reports, report_dir};
 pub use spec::{Defaults, Loc, MethodPoint, Pipeline, REPORT_AXES, REPORT_KINDS, ReportInput, ReportSpec, show_value};
-pub use store::{DISK_FULL_ENV, Manifest, OutputDigest, Presence, Store, Timing, host_name};
-pub use toy::{TOY_LOG_ENV, ToyRunner};
+pub use store::{Accepted, DISK_FULL_ENV, Manifest, OutputDigest, Presence, Store, Timing, digest_dir, host_name};
+pub use toy::{COMPONENT as TOY_COMPONENT, METHOD_COMPONENTS as TOY_METHOD_COMPONENTS, TOY_LOG_ENV, TOY_PERTURB_ENV, ToyRunner};
 
 /// Lease operations for executors outside this module (cluster workers).
 pub mod leases {

@@ -60,6 +60,14 @@ pub struct Manifest {
     pub slot: String,
     /// Everything the key was computed from.
     pub record: KeyRecord,
+    /// The stage's stream key (hex): what it means, the seed of its random numbers (entries
+    /// of key format 1 have none).
+    #[serde(default)]
+    pub stream: Option<String>,
+    /// Set when the entry was not computed under this key but carried over by
+    /// `arlpipe accept` from an entry of older code with identical outputs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accepted: Option<Accepted>,
     /// Every output file with its digest, in path order.
     pub outputs: Vec<OutputDigest>,
     /// Timing of the computation.
@@ -70,6 +78,18 @@ pub struct Manifest {
     pub pid: u32,
     /// arlpipe version that computed it.
     pub version: String,
+}
+
+/// How an entry came to be under its key without being computed there (`arlpipe accept`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Accepted {
+    /// The key of the entry whose outputs it holds (computed by older code).
+    pub from: String,
+    /// When it was accepted, milliseconds since the Unix epoch.
+    pub at_unix_ms: u64,
+    /// The run ids of the stages re-run to verify the change, every output identical.
+    pub verified: Vec<String>,
 }
 
 /// The state of one key in the store, as a cheap look-up sees it.
@@ -207,7 +227,7 @@ impl Store {
     /// (another process published the same key first). On error nothing is left behind.
     pub fn publish(&self, key: &StageKey, staging: &Path, mut manifest: Manifest, replace: bool) -> Result<(), PipelineError> {
         let result = (|| {
-            manifest.outputs = digest_tree(staging)?;
+            manifest.outputs = digest_dir(staging)?;
             manifest.key = key.hex();
             let text = serde_json::to_vec_pretty(&manifest).map_err(|e| PipelineError::io("encode", staging, e.into()))?;
             if std::env::var(DISK_FULL_ENV).is_ok_and(|f| f == "1") {
@@ -350,7 +370,7 @@ fn read_manifest(path: &Path) -> Result<Option<Manifest>, String> {
 }
 
 /// Digests of every file under `dir` (relative `/` paths, sorted).
-fn digest_tree(dir: &Path) -> Result<Vec<OutputDigest>, PipelineError> {
+pub fn digest_dir(dir: &Path) -> Result<Vec<OutputDigest>, PipelineError> {
     let mut files = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {

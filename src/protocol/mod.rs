@@ -18,7 +18,21 @@ pub use measures::PerformanceMatrix;
 pub use paper_stages::{EvalSummary, PaperStages, TrainSummary, read_images};
 pub use transitions::{TransitionFileError, TransitionLog, dequantise, quantise};
 
+use crate::fingerprint::Component;
 use crate::rng::StageRng;
+
+/// The code of the computing stages: the stage functions, the episode loops, the
+/// transition and log files, and the crates that shape those files' bytes. `mod.rs` (this
+/// seam) keys nothing; `measures.rs` keys only reports ([`MEASURES`]).
+pub const COMPONENT: Component = Component {
+    name: "protocol",
+    sources: &["src/protocol/run.rs", "src/protocol/paper_stages.rs", "src/protocol/transitions.rs", "src/protocol/logs.rs"],
+    crates: &["polars", "zstd", "zstd-sys", "safetensors", "serde_json"],
+};
+
+/// The paper's measures P[m][n], P and F: only reports use them, so editing them re-renders
+/// reports and re-runs no training.
+pub const MEASURES: Component = Component { name: "protocol/measures", sources: &["src/protocol/measures.rs"], crates: &[] };
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -63,9 +77,11 @@ pub trait StageRunner: Sync {
     fn babble_steps(&self, _method_kind: &str, _method_params: &ParamMap) -> Option<usize> {
         None
     }
-    /// Source path prefixes (see `crate::fingerprint::component`) of the code a stage runs;
+    /// The code a stage runs (its files and crates key the stage, see `crate::fingerprint`);
     /// `method_kind` is the method of the chain the stage belongs to (`None` for babble).
-    fn code_components(&self, kind: StageKind, method_kind: Option<&str>) -> Vec<&'static str>;
+    /// Every benchmark and method the runner accepts must be matched exhaustively: an
+    /// unknown one is an error, never a fallback to another's code.
+    fn components(&self, kind: StageKind, benchmark: &str, method_kind: Option<&str>) -> Result<Vec<&'static Component>, StageError>;
     /// Computes one stage: reads `inputs`, writes its outputs into `out_dir` (an empty
     /// temporary directory the engine publishes afterwards), drawing randomness from `rng`.
     fn run(

@@ -15,7 +15,8 @@ use super::logs;
 use super::run::{self, EpisodeRecord, mean_return};
 use super::{ParamMap, ProtocolError, StageError, StageInput, StageKind, StageRunner, TransitionLog};
 use crate::bench::{BenchConfig, BenchmarkId, ObsShape, make_env};
-use crate::learn::{self, Agent, MethodConfig, Transition};
+use crate::fingerprint::Component;
+use crate::learn::{self, Agent, MethodConfig, MethodKind, Transition};
 use crate::rng::StageRng;
 use safetensors::{Dtype, tensor::TensorView};
 use serde::Deserialize;
@@ -282,15 +283,14 @@ impl StageRunner for PaperStages {
         MethodConfig::from_parts(method_kind, &map).ok()?.babble_steps()
     }
 
-    fn code_components(&self, kind: StageKind, method_kind: Option<&str>) -> Vec<&'static str> {
-        let mut parts = vec!["src/sim", "src/bench", "src/protocol", "src/rng.rs"];
+    fn components(&self, kind: StageKind, benchmark: &str, method_kind: Option<&str>) -> Result<Vec<&'static Component>, StageError> {
+        let bench: BenchmarkId = benchmark.parse()?;
+        let mut parts = vec![&crate::fingerprint::RNG, &crate::sim::COMPONENT, &crate::bench::COMPONENT, bench.component(), &super::COMPONENT];
         if kind != StageKind::Babble {
-            match method_kind.and_then(|k| MethodConfig::from_parts(k, &serde_json::Map::new()).ok()) {
-                Some(m) => parts.extend(m.code_components()),
-                None => parts.push("src/learn"),
-            }
+            let method: MethodKind = method_kind.ok_or("a stage of a method's chain without its method kind")?.parse()?;
+            parts.extend([&learn::COMPONENT, method.component()]);
         }
-        parts
+        Ok(parts)
     }
 
     fn run(

@@ -35,6 +35,30 @@ mod spec;
 mod summary;
 mod table;
 
+/// The report code (every file of this folder, the bundled fonts) and the crates that
+/// shape the rendered bytes.
+pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Component {
+    name: "report",
+    sources: &[
+        "src/report/mod.rs",
+        "src/report/aggregate.rs",
+        "src/report/curves.rs",
+        "src/report/error.rs",
+        "src/report/figure.rs",
+        "src/report/heatmap.rs",
+        "src/report/images.rs",
+        "src/report/input.rs",
+        "src/report/pdf.rs",
+        "src/report/pnm.rs",
+        "src/report/spec.rs",
+        "src/report/summary.rs",
+        "src/report/table.rs",
+        "src/report/fonts/DejaVuSans.ttf",
+        "src/report/fonts/DejaVuSansMono.ttf",
+    ],
+    crates: &["polars", "plotters", "krilla", "krilla-svg", "usvg", "png", "ab_glyph"],
+};
+
 pub use error::ReportError;
 pub use input::{EvalRecord, ImageGrid, Params, ReportInput, TrainEpisode, param_text, series_label};
 pub use spec::{CurvesSpec, HeatmapsSpec, ImagesSpec, METRICS, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec};

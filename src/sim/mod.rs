@@ -19,6 +19,23 @@ mod robot;
 mod shapes;
 mod world;
 
+use crate::fingerprint::Component;
+
+/// The simulator's code (every file of this folder) and the physics crates it runs on.
+pub const COMPONENT: Component = Component {
+    name: "sim",
+    sources: &[
+        "src/sim/mod.rs",
+        "src/sim/camera.rs",
+        "src/sim/ground.rs",
+        "src/sim/render.rs",
+        "src/sim/robot.rs",
+        "src/sim/shapes.rs",
+        "src/sim/world.rs",
+    ],
+    crates: &["rapier3d", "parry3d", "glam", "glamx"],
+};
+
 pub use camera::{Camera, CameraMount};
 pub use ground::{Ground, Rgb};
 pub use render::{quantise, ImageRequest, RayCaster, Renderer};

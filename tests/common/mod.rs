@@ -15,7 +15,7 @@ pub struct Out {
 pub fn command(cache: &Path, args: &[&str], envs: &[(&str, &str)]) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_arlpipe"));
     c.arg("--cache").arg(cache).args(args);
-    for v in ["ARLPIPE_TOY_LOG", "ARLPIPE_FINGERPRINT_OVERRIDE", "ARLPIPE_TEST_DISK_FULL", "ARLPIPE_CACHE"] {
+    for v in ["ARLPIPE_TOY_LOG", "ARLPIPE_FINGERPRINT_OVERRIDE", "ARLPIPE_TEST_DISK_FULL", "ARLPIPE_CACHE", "ARLPIPE_TOY_PERTURB"] {
         c.env_remove(v);
     }
     for (k, v) in envs {

@@ -72,10 +72,18 @@ pub trait Executor {
     fn execute(&self, job: &Job<'_>) -> Result<RunReport, PipelineError>;
 }
 
-/// Computes stage `i` of `job.graph` into a staging dir and publishes it: the stage's rng is
-/// seeded by its key, its inputs are their published directories. The caller holds the lease.
-pub fn compute_stage(job: &Job<'_>, i: usize, replace: bool) -> Result<f64, PipelineError> {
-    let stage = &job.graph.stages[i];
+/// Runs stage `i` of `graph` into `out_dir` (an empty directory), reading its inputs from
+/// `input_dirs` (one per input, in order), drawing from a generator seeded by its stream key.
+/// Returns the seconds it took; a panicking stage is a failed stage, not a dead scheduler.
+/// Nothing is published: [`compute_stage`] and `arlpipe accept` decide what happens next.
+pub fn run_stage(
+    graph: &Graph,
+    registry: &Registry,
+    i: usize,
+    input_dirs: &[std::path::PathBuf],
+    out_dir: &std::path::Path,
+) -> Result<f64, PipelineError> {
+    let stage = &graph.stages[i];
     let NodeKind::Compute(kind) = stage.node else {
         return Err(PipelineError::NoSuchStage(format!("{} is a report stage (rendered by `arlpipe report`)", stage.run_id)));
     };
@@ -83,23 +91,22 @@ pub fn compute_stage(job: &Job<'_>, i: usize, replace: bool) -> Result<f64, Pipe
     let inputs: Vec<StageInput> = stage
         .inputs
         .iter()
-        .map(|&j| {
-            let s = &job.graph.stages[j];
-            let kind = match s.node {
+        .zip(input_dirs)
+        .map(|(&j, dir)| {
+            let kind = match graph.stages[j].node {
                 NodeKind::Compute(k) => k,
                 NodeKind::Report => StageKind::Eval,
             };
-            StageInput { kind, dir: job.store.object_dir(&s.key) }
+            StageInput { kind, dir: dir.clone() }
         })
         .collect();
-    let staging = job.store.staging(&stage.key)?;
-    let started = now_ms();
     let clock = std::time::Instant::now();
-    let mut rng = crate::rng::rng_from_key(&stage.key.0);
-    let runner = job.registry.get(runner_index);
-    // A panicking stage is a failed stage, not a dead scheduler.
+    // Seeded by what the stage means, never by its key: a pure refactor re-keys the stage
+    // and must still reproduce its bytes (key.rs, "Random streams").
+    let mut rng = crate::rng::rng_from_key(&stage.stream.0);
+    let runner = registry.get(runner_index);
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        runner.run(kind, &stage.record.params, &inputs, &staging, &mut rng)
+        runner.run(kind, &stage.record.params, &inputs, out_dir, &mut rng)
     }))
     .unwrap_or_else(|payload| {
         let what = payload
@@ -109,16 +116,31 @@ pub fn compute_stage(job: &Job<'_>, i: usize, replace: bool) -> Result<f64, Pipe
             .unwrap_or_else(|| "unknown payload".into());
         Err(format!("the stage panicked: {what}").into())
     });
-    let seconds = clock.elapsed().as_secs_f64();
-    if let Err(source) = result {
-        let _ = std::fs::remove_dir_all(&staging);
-        return Err(PipelineError::StageFailed { run_id: stage.run_id.clone(), cause: source });
-    }
+    result.map_err(|cause| PipelineError::StageFailed { run_id: stage.run_id.clone(), cause })?;
+    Ok(clock.elapsed().as_secs_f64())
+}
+
+/// Computes stage `i` of `job.graph` into a staging dir and publishes it (see [`run_stage`]);
+/// its inputs are their published directories. The caller holds the lease.
+pub fn compute_stage(job: &Job<'_>, i: usize, replace: bool) -> Result<f64, PipelineError> {
+    let stage = &job.graph.stages[i];
+    let input_dirs: Vec<_> = stage.inputs.iter().map(|&j| job.store.object_dir(&job.graph.stages[j].key)).collect();
+    let staging = job.store.staging(&stage.key)?;
+    let started = now_ms();
+    let seconds = match run_stage(job.graph, job.registry, i, &input_dirs, &staging) {
+        Ok(s) => s,
+        Err(e) => {
+            let _ = std::fs::remove_dir_all(&staging);
+            return Err(e);
+        }
+    };
     let manifest = Manifest {
         key: stage.key.hex(),
         run_id: stage.run_id.clone(),
         slot: stage.slot.clone(),
         record: stage.record.clone(),
+        stream: Some(stage.stream.hex()),
+        accepted: None,
         outputs: Vec::new(),
         timing: Timing { started_unix_ms: started, seconds },
         host: host_name(),

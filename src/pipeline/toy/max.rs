@@ -1,5 +1,9 @@
 //! The toy learner `toy_max`: no babbling; keeps the largest `lr · task · draw` seen.
 
+/// This toy learner's code.
+pub const COMPONENT: crate::fingerprint::Component =
+    crate::fingerprint::Component { name: "toy/max", sources: &[file!()], crates: &[] };
+
 /// The agent value before any task.
 pub fn init() -> f64 {
     0.0

@@ -21,11 +21,23 @@ mod sum;
 
 use crate::protocol::run::EpisodeRecord;
 use crate::protocol::{EvalSummary, ParamMap, StageError, StageInput, StageKind, StageRunner};
+use crate::fingerprint::Component;
 use crate::rng::StageRng;
 use rand::Rng;
 use serde_json::{Value, json};
 use std::io::Write;
 use std::path::Path;
+
+/// The toy benchmark's code (this file: stage dispatch and the toy world).
+pub const COMPONENT: Component = Component { name: "toy", sources: &[file!()], crates: &[] };
+
+/// The toy learners' code, one component each.
+pub const METHOD_COMPONENTS: &[&Component] = &[&sum::COMPONENT, &max::COMPONENT];
+
+/// Environment variable that changes a toy learner's behaviour without changing its code
+/// (its value names the method kind, e.g. `toy_max`: its train stages add 1e-9), so tests of
+/// `arlpipe accept` can fake an edit that is not pure.
+pub const TOY_PERTURB_ENV: &str = "ARLPIPE_TOY_PERTURB";
 
 /// Environment variable naming the file toy stages append their executions to.
 pub const TOY_LOG_ENV: &str = "ARLPIPE_TOY_LOG";
@@ -125,13 +137,18 @@ impl StageRunner for ToyRunner {
         }
     }
 
-    fn code_components(&self, kind: StageKind, method_kind: Option<&str>) -> Vec<&'static str> {
-        let bench = "src/pipeline/toy/mod.rs";
-        match (kind, method_kind) {
-            (StageKind::Babble, _) | (_, None) => vec![bench],
-            (_, Some("toy_max")) => vec![bench, "src/pipeline/toy/max.rs"],
-            (_, Some(_)) => vec![bench, "src/pipeline/toy/sum.rs"],
+    fn components(&self, kind: StageKind, benchmark: &str, method_kind: Option<&str>) -> Result<Vec<&'static Component>, StageError> {
+        if benchmark != "toy" {
+            return Err(format!("unknown benchmark `{benchmark}` (valid: toy)").into());
         }
+        let mut parts = vec![&crate::fingerprint::RNG, &COMPONENT];
+        match (kind, method_kind) {
+            (StageKind::Babble, _) => {}
+            (_, Some("toy_sum")) => parts.push(&sum::COMPONENT),
+            (_, Some("toy_max")) => parts.push(&max::COMPONENT),
+            (_, other) => return Err(format!("unknown toy method kind {other:?} (valid: {})", METHODS.join(", ")).into()),
+        }
+        Ok(parts)
     }
 
     fn run(
@@ -184,10 +201,13 @@ impl StageRunner for ToyRunner {
                 let parent = read_json(&input(if task == 1 { StageKind::Init } else { StageKind::Train })?, "agent.json")?;
                 let old = parent["value"].as_f64().ok_or("toy: parent agent has no value")?;
                 let d = draws(rng, steps);
-                let value = match method_kind {
+                let mut value = match method_kind {
                     "toy_sum" => sum::train(old, lr, task, &d),
                     _ => max::train(old, lr, task, &d),
                 };
+                if std::env::var(TOY_PERTURB_ENV).is_ok_and(|k| k == method_kind) {
+                    value += 1e-9;
+                }
                 write_json(out_dir, "agent.json", &json!({ "method_kind": method_kind, "value": value, "trained": task }))?;
                 write_json(out_dir, "log.json", &json!({ "task": task, "steps": steps, "value_before": old, "value": value }))?;
             }

@@ -1,0 +1,135 @@
+//! Which code keys which stage, through the library on the paper's benchmarks: dispatch
+//! edits and new learner files re-key nothing, a learner edit re-keys that learner's stages
+//! only, the P/F measures key reports only, dependency versions key the stages of the
+//! components that use them, and random streams never depend on code.
+
+use arlpipe::pipeline::{Fingerprints, Graph, NodeKind, Pipeline, StageKey, StreamKey, default_registry};
+use std::collections::BTreeMap;
+
+const PAPER: &str = "name: keys\n\
+benchmarks: [lf, po, rp]\n\
+seeds: [1]\n\
+defaults: {tasks: 2, task_steps: 100, eval_episodes: 2}\n\
+methods:\n  \
+  arl:\n    kind: arl\n    params: {babble_steps: 50}\n  \
+  ddqn-er:\n    kind: ddqn\n    params: {replay: er, M: 1000}\n  \
+  dqn:\n    kind: dqn\n  \
+  sft:\n    kind: sft\n\
+reports:\n  - {kind: summary_table, metrics: [P, F]}\n";
+
+/// (run id without `@key`, kind, method kind) → (key, stream) of every stage.
+fn keys(fp: &Fingerprints) -> BTreeMap<String, (String, Option<String>, StageKey, StreamKey)> {
+    let p = Pipeline::parse("keys.yaml", PAPER).unwrap();
+    let g = Graph::build(&p, &default_registry(), fp).unwrap();
+    g.stages
+        .iter()
+        .map(|s| {
+            let id = s.run_id.split('@').next().unwrap().to_string();
+            (id, (s.node.name().to_string(), s.method_kind.clone(), s.key, s.stream))
+        })
+        .collect()
+}
+
+/// The run ids whose key differs between `fp` and this build's own fingerprints; asserts
+/// that no stream differs.
+fn rekeyed(fp: &Fingerprints) -> Vec<(String, String, Option<String>)> {
+    let (a, b) = (keys(&Fingerprints::default()), keys(fp));
+    assert_eq!(a.len(), b.len());
+    let mut out = Vec::new();
+    for (id, (kind, mk, key, stream)) in &a {
+        let (_, _, key2, stream2) = &b[id];
+        assert_eq!(stream, stream2, "{id}: a code change moved the random stream");
+        if key != key2 {
+            out.push((id.clone(), kind.clone(), mk.clone()));
+        }
+    }
+    out
+}
+
+#[test]
+fn a_new_learner_file_and_dispatch_edits_rekey_nothing() {
+    let mut fp = Fingerprints::default();
+    fp.set_file("src/learn/ppo.rs", "a-new-learner");
+    for dispatch in ["src/learn/config.rs", "src/learn/mod.rs", "src/pipeline/registry.rs", "src/protocol/mod.rs", "src/cli/mod.rs"] {
+        fp.set_file(dispatch, "edited");
+    }
+    assert_eq!(rekeyed(&fp), vec![]);
+}
+
+#[test]
+fn a_learner_edit_rekeys_that_learners_stages_only() {
+    let mut fp = Fingerprints::default();
+    fp.set_file("src/learn/gmm.rs", "edited");
+    let changed = rekeyed(&fp);
+    assert!(!changed.is_empty());
+    for (id, kind, mk) in &changed {
+        assert!(mk.as_deref() == Some("arl") || kind == "report", "{id} re-keyed by an ARL edit");
+    }
+    // Every ARL init, train and eval stage (3 benchmarks × (1 + 2 + 3)), and the report.
+    let arl = changed.iter().filter(|(_, _, mk)| mk.as_deref() == Some("arl")).count();
+    assert_eq!(arl, 3 * 6);
+    let mut fp = Fingerprints::default();
+    fp.set_file("src/learn/dqn.rs", "edited");
+    for (id, kind, mk) in rekeyed(&fp) {
+        assert!(matches!(mk.as_deref(), Some("dqn" | "ddqn" | "sft")) || kind == "report", "{id} re-keyed by a DQN edit");
+    }
+}
+
+#[test]
+fn editing_the_measures_reruns_no_computing_stage() {
+    let mut fp = Fingerprints::default();
+    fp.set_file("src/protocol/measures.rs", "edited");
+    let changed = rekeyed(&fp);
+    assert!(!changed.is_empty(), "the report is keyed by the measures");
+    assert!(changed.iter().all(|(_, kind, _)| kind == "report"), "{changed:?}");
+}
+
+#[test]
+fn a_font_edit_rekeys_reports_only() {
+    let mut fp = Fingerprints::default();
+    fp.set_file("src/report/fonts/DejaVuSans.ttf", "edited");
+    let changed = rekeyed(&fp);
+    assert_eq!(changed.len(), 1);
+    assert_eq!(changed[0].1, "report");
+}
+
+#[test]
+fn dependency_versions_rekey_the_stages_of_the_components_that_use_them() {
+    let all = keys(&Fingerprints::default());
+    let compute = all.values().filter(|(k, ..)| k != "report").count();
+    // The physics engine: every stage that simulates (all computing stages).
+    let mut fp = Fingerprints::default();
+    fp.set_crate("rapier3d", "0.99.0");
+    let changed = rekeyed(&fp);
+    assert_eq!(changed.iter().filter(|(_, k, _)| k != "report").count(), compute);
+    // The BLAS kernel: every stage that runs a learner; babbling does not.
+    let mut fp = Fingerprints::default();
+    fp.set_crate("matrixmultiply", "0.4.0");
+    let changed = rekeyed(&fp);
+    assert!(changed.iter().all(|(_, k, _)| k != "babble"), "{changed:?}");
+    let learners = all.values().filter(|(k, ..)| k == "init" || k == "train" || k == "eval").count();
+    assert_eq!(changed.iter().filter(|(_, k, _)| k != "report").count(), learners);
+    // A crate no component names re-keys nothing.
+    let mut fp = Fingerprints::default();
+    fp.set_crate("indicatif", "9.9.9");
+    assert_eq!(rekeyed(&fp), vec![]);
+}
+
+#[test]
+fn every_stage_records_the_crates_its_code_uses() {
+    let p = Pipeline::parse("keys.yaml", PAPER).unwrap();
+    let g = Graph::build(&p, &default_registry(), &Fingerprints::default()).unwrap();
+    for s in &g.stages {
+        let crates = &s.record.crates;
+        match s.node {
+            NodeKind::Report => assert!(crates.contains_key("plotters"), "{}", s.run_id),
+            _ => {
+                for c in ["rapier3d", "parry3d", "rand_chacha"] {
+                    assert!(crates.contains_key(c), "{}: {c} missing", s.run_id);
+                }
+                assert_eq!(crates.contains_key("matrixmultiply"), s.node.name() != "babble", "{}", s.run_id);
+            }
+        }
+        assert!(s.record.code.keys().all(|f| !f.starts_with("src/pipeline/") && !f.starts_with("src/cli/")), "{}", s.run_id);
+    }
+}
