@@ -13,9 +13,10 @@
 //! - Actions (v_L, v_R) × `speed_scale`: (0.05, 0.35) (0.15, 0.25) (0.2, 0.2) (0.25, 0.15)
 //!   (0.35, 0.05): hard left, left, straight, right, hard right.
 
-use super::{check_action, check_task, camera_mount, vision, BenchConfig, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
+use super::onboard::{self, OnboardCamera, SceneFacts};
+use super::{check_action, check_task, vision, BenchConfig, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
 use crate::rng::StageRng;
-use crate::sim::{Camera, CameraMount, DiffDrive, Ground, ImageRequest, Pose2, RayCaster, Renderer, Rgb, World};
+use crate::sim::{DiffDrive, Ground, Pose2, Rgb, World};
 use rand::Rng;
 
 /// The paper's LF wheel-speed table (m/s, before `speed_scale`).
@@ -33,8 +34,7 @@ pub struct LineFollowing {
     cfg: BenchConfig,
     task: usize,
     world: World,
-    mount: CameraMount,
-    renderer: RayCaster,
+    camera: OnboardCamera,
     /// The last three 4-row slices, oldest first.
     slices: [Vec<f32>; 3],
     steps: usize,
@@ -50,8 +50,7 @@ impl LineFollowing {
             cfg: cfg.clone(),
             task: 0,
             world: Self::build(cfg, 0, Pose2::new(cfg.track_radius, 0.0, std::f32::consts::FRAC_PI_2)),
-            mount: camera_mount(cfg),
-            renderer: RayCaster::default(),
+            camera: OnboardCamera::new(cfg),
             slices: Default::default(),
             steps: 0,
         };
@@ -82,11 +81,7 @@ impl LineFollowing {
 
     fn slice(&self) -> Vec<f32> {
         let n = self.cfg.camera_size;
-        let cam = Camera::on_robot(self.world.robot_pose(), &self.mount);
-        let req = ImageRequest { width: n, height: n, rows: n / 2 - 2..n / 2 + 2, supersample: 1 };
-        let mut out = Vec::new();
-        self.renderer.render(&self.world, &cam, &req, &mut out);
-        out
+        self.camera.render(&self.world, n, n / 2 - 2..n / 2 + 2, 1)
     }
 
     fn obs(&self) -> Vec<f32> {
@@ -144,26 +139,17 @@ impl Env for LineFollowing {
     }
 
     fn scene(&self) -> Option<Scene> {
-        let k = self.cfg.scale();
-        let d = self.world.drive();
-        Some(Scene {
-            robot: self.world.robot_pose(),
-            robot_radius: d.body_radius,
-            objects: Vec::new(),
+        let facts = SceneFacts {
+            forward: LF_ACTIONS[2],
+            turn: LF_ACTIONS[0],
             object_velocities: Vec::new(),
-            ground: *self.world.ground(),
             touch_bonus: 0.0,
-            forward_step: 0.2 * k * CONTROL_DT,
-            turn_step: d.twist(0.05 * k, 0.35 * k).1 * CONTROL_DT,
             steps: self.steps,
-        })
+        };
+        Some(onboard::scene(&self.world, &self.cfg, facts))
     }
 
     fn camera_image(&self) -> Option<(usize, usize, Vec<f32>)> {
-        let n = self.cfg.camera_size;
-        let cam = Camera::on_robot(self.world.robot_pose(), &self.mount);
-        let mut out = Vec::new();
-        self.renderer.render(&self.world, &cam, &ImageRequest { width: n, height: n, rows: 0..n, supersample: 1 }, &mut out);
-        Some((n, n, out))
+        Some(self.camera.full_image(&self.world, self.cfg.camera_size))
     }
 }

@@ -11,6 +11,7 @@ mod error;
 mod id;
 mod line_following;
 mod map;
+mod onboard;
 mod policy;
 mod pushing_objects;
 mod robot_pursuit;
@@ -34,10 +35,9 @@ use crate::rng::StageRng;
 /// Each benchmark's own file is its own component ([`BenchmarkId::component`]).
 pub const COMPONENT: Component = Component {
     name: "bench",
-    sources: &["src/bench/mod.rs", "src/bench/config.rs", "src/bench/id.rs", "src/bench/scene.rs", "src/bench/vision.rs"],
+    sources: &["src/bench/mod.rs", "src/bench/config.rs", "src/bench/id.rs", "src/bench/onboard.rs", "src/bench/scene.rs", "src/bench/vision.rs"],
     crates: &[],
 };
-use crate::sim::CameraMount;
 
 /// Simulated seconds of one env step (control and observation at 15 Hz).
 pub const CONTROL_DT: f32 = 1.0 / 15.0;
@@ -50,16 +50,6 @@ pub fn make_env(id: BenchmarkId, cfg: &BenchConfig) -> Result<Box<dyn Env>, Benc
         BenchmarkId::Po => Box::new(PushingObjects::new(cfg)?),
         BenchmarkId::Rp => Box::new(RobotPursuit::new(cfg)?),
     })
-}
-
-/// The camera mount of a resolved config.
-pub(crate) fn camera_mount(cfg: &BenchConfig) -> CameraMount {
-    CameraMount {
-        forward: cfg.camera_forward,
-        height: cfg.camera_height,
-        pitch: cfg.camera_pitch_deg.unwrap_or(0.0).to_radians(),
-        fov: cfg.fov_deg.to_radians(),
-    }
 }
 
 /// Checks a 0-based task index against `n_tasks`.

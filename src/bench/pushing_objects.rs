@@ -13,9 +13,10 @@
 //! - Actions (v_L, v_R) × `speed_scale`: stop (0, 0), right (2, 0.4), left (0.4, 2),
 //!   forward (1.2, 1.2).
 
-use super::{check_action, check_task, camera_mount, vision, BenchConfig, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
+use super::onboard::{self, OnboardCamera, SceneFacts};
+use super::{check_action, check_task, BenchConfig, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
 use crate::rng::StageRng;
-use crate::sim::{Camera, CameraMount, DiffDrive, Ground, ImageRequest, ObjectId, ObjectShape, ObjectSpec, Pose2, RayCaster, Renderer, Rgb, World};
+use crate::sim::{DiffDrive, Ground, ObjectId, ObjectShape, ObjectSpec, Pose2, Rgb, World};
 use rand::Rng;
 
 /// The paper's PO/RP wheel-speed table (m/s, before `speed_scale`): stop, right, left, forward.
@@ -23,6 +24,10 @@ pub const PO_ACTIONS: [(f32, f32); 4] = [(0.0, 0.0), (2.0, 0.4), (0.4, 2.0), (1.
 
 /// Index of the stop action.
 pub const STOP: usize = 0;
+/// Index of the left-turn action.
+pub const LEFT: usize = 2;
+/// Index of the forward action.
+pub const FORWARD: usize = 3;
 
 /// Cube colours of PO1..PO4: red, blue, green, yellow.
 pub const PO_COLORS: [Rgb; 4] = [[0.85, 0.12, 0.10], [0.12, 0.20, 0.85], [0.12, 0.75, 0.15], [0.85, 0.80, 0.10]];
@@ -42,8 +47,7 @@ pub struct PushingObjects {
     cfg: BenchConfig,
     task: usize,
     world: World,
-    mount: CameraMount,
-    renderer: RayCaster,
+    camera: OnboardCamera,
     steps: usize,
 }
 
@@ -57,8 +61,7 @@ impl PushingObjects {
             cfg: cfg.clone(),
             task: 0,
             world: World::new(Ground::Plain { color: GRAY_GROUND }, DiffDrive::default(), Pose2::default(), 1),
-            mount: camera_mount(cfg),
-            renderer: RayCaster::default(),
+            camera: OnboardCamera::new(cfg),
             steps: 0,
         };
         env.reset_to(Pose2::default(), cfg.cube_distance);
@@ -91,11 +94,7 @@ impl PushingObjects {
 
     fn render(&self) -> Vec<f32> {
         let n = self.cfg.obs_size;
-        let cam = Camera::on_robot(self.world.robot_pose(), &self.mount);
-        let req = ImageRequest { width: n, height: n, rows: 0..n, supersample: self.cfg.supersample };
-        let mut out = Vec::new();
-        self.renderer.render(&self.world, &cam, &req, &mut out);
-        out
+        self.camera.render(&self.world, n, 0..n, self.cfg.supersample)
     }
 
     fn touch_bonus(&self) -> f32 {
@@ -105,13 +104,10 @@ impl PushingObjects {
 
 impl Env for PushingObjects {
     fn reset(&mut self, rng: &mut StageRng) -> Vec<f32> {
-        let tilt = self.cfg.spawn_tilt_deg.unwrap_or(0.0).to_radians();
-        let j = self.cfg.yaw_jitter_deg.unwrap_or(0.0).to_radians();
-        let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
-        let jitter = if j > 0.0 { rng.random_range(-j..=j) } else { 0.0 };
+        let yaw = onboard::tilted_yaw(&self.cfg, rng);
         let dj = self.cfg.cube_distance_jitter;
         let scale = if dj > 0.0 { 1.0 + rng.random_range(-dj..=dj) } else { 1.0 };
-        self.reset_to(Pose2::new(0.0, 0.0, sign * tilt + jitter), self.cfg.cube_distance * scale)
+        self.reset_to(Pose2::new(0.0, 0.0, yaw), self.cfg.cube_distance * scale)
     }
 
     fn step(&mut self, action: usize) -> Result<Step, BenchError> {
@@ -121,9 +117,7 @@ impl Env for PushingObjects {
         let contact = self.world.step(l * k, r * k, CONTROL_DT);
         self.steps += 1;
         let obs = self.render();
-        let (count, mu) = vision::object_pixels(&obs, self.cfg.obs_size, self.cfg.saturation_threshold);
-        let a = vision::approach_term(count, mu, self.cfg.obs_size);
-        let a = if action == STOP { 0.1 * a } else { a };
+        let (count, a) = onboard::approach(&self.cfg, &obs, action == STOP);
         let (b, terminal) = if contact.touched[0] {
             (self.touch_bonus(), true)
         } else if count < self.cfg.min_object_pixels {
@@ -151,26 +145,17 @@ impl Env for PushingObjects {
     }
 
     fn scene(&self) -> Option<Scene> {
-        let k = self.cfg.scale();
-        let d = self.world.drive();
-        Some(Scene {
-            robot: self.world.robot_pose(),
-            robot_radius: d.body_radius,
-            objects: self.world.objects(),
+        let facts = SceneFacts {
+            forward: PO_ACTIONS[FORWARD],
+            turn: PO_ACTIONS[LEFT],
             object_velocities: vec![(0.0, 0.0)],
-            ground: *self.world.ground(),
             touch_bonus: self.touch_bonus(),
-            forward_step: 1.2 * k * CONTROL_DT,
-            turn_step: d.twist(0.4 * k, 2.0 * k).1 * CONTROL_DT,
             steps: self.steps,
-        })
+        };
+        Some(onboard::scene(&self.world, &self.cfg, facts))
     }
 
     fn camera_image(&self) -> Option<(usize, usize, Vec<f32>)> {
-        let n = self.cfg.camera_size;
-        let cam = Camera::on_robot(self.world.robot_pose(), &self.mount);
-        let mut out = Vec::new();
-        self.renderer.render(&self.world, &cam, &ImageRequest { width: n, height: n, rows: 0..n, supersample: 1 }, &mut out);
-        Some((n, n, out))
+        Some(self.camera.full_image(&self.world, self.cfg.camera_size))
     }
 }

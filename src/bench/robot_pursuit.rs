@@ -12,10 +12,11 @@
 //!   B = +10; the robot's body touching the border line (leaving the arena) B = −1; fewer
 //!   than `min_object_pixels` object pixels B = −1; 80 actions without a catch B = −10.
 
-use super::pushing_objects::{GRAY_GROUND, PO_ACTIONS, STOP};
-use super::{check_action, check_task, camera_mount, vision, BenchConfig, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
+use super::onboard::{self, OnboardCamera, SceneFacts};
+use super::pushing_objects::{FORWARD, GRAY_GROUND, LEFT, PO_ACTIONS, STOP};
+use super::{check_action, check_task, BenchConfig, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
 use crate::rng::StageRng;
-use crate::sim::{Camera, CameraMount, DiffDrive, Ground, ImageRequest, ObjectId, ObjectShape, ObjectSpec, Pose2, RayCaster, Renderer, Rgb, World};
+use crate::sim::{DiffDrive, Ground, ObjectId, ObjectShape, ObjectSpec, Pose2, Rgb, World};
 use rand::Rng;
 
 /// Runner colours of RP1..RP4: red, green, blue, yellow.
@@ -30,8 +31,7 @@ pub struct RobotPursuit {
     cfg: BenchConfig,
     task: usize,
     world: World,
-    mount: CameraMount,
-    renderer: RayCaster,
+    camera: OnboardCamera,
     steps: usize,
     runner_vel: (f32, f32),
     /// Random angles of the runner's turns, drawn at reset (the env keeps no generator).
@@ -48,8 +48,7 @@ impl RobotPursuit {
             cfg: cfg.clone(),
             task: 0,
             world: World::new(Ground::Plain { color: GRAY_GROUND }, DiffDrive::default(), Pose2::default(), 1),
-            mount: camera_mount(cfg),
-            renderer: RayCaster::default(),
+            camera: OnboardCamera::new(cfg),
             steps: 0,
             runner_vel: (0.0, 0.0),
             turn_rng: crate::rng::rng_from_seed(0),
@@ -103,11 +102,7 @@ impl RobotPursuit {
 
     fn render(&self) -> Vec<f32> {
         let n = self.cfg.obs_size;
-        let cam = Camera::on_robot(self.world.robot_pose(), &self.mount);
-        let req = ImageRequest { width: n, height: n, rows: 0..n, supersample: self.cfg.supersample };
-        let mut out = Vec::new();
-        self.renderer.render(&self.world, &cam, &req, &mut out);
-        out
+        self.camera.render(&self.world, n, 0..n, self.cfg.supersample)
     }
 
     /// Turns the runner back towards the centre when it reaches the border moving outwards.
@@ -137,13 +132,10 @@ impl RobotPursuit {
 
 impl Env for RobotPursuit {
     fn reset(&mut self, rng: &mut StageRng) -> Vec<f32> {
-        let tilt = self.cfg.spawn_tilt_deg.unwrap_or(0.0).to_radians();
-        let j = self.cfg.yaw_jitter_deg.unwrap_or(0.0).to_radians();
-        let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
-        let jitter = if j > 0.0 { rng.random_range(-j..=j) } else { 0.0 };
+        let yaw = onboard::tilted_yaw(&self.cfg, rng);
         let heading = rng.random_range(0.0..std::f32::consts::TAU);
         let turn_seed: u64 = rng.random();
-        let robot = Pose2::new(-self.cfg.start_distance, 0.0, sign * tilt + jitter);
+        let robot = Pose2::new(-self.cfg.start_distance, 0.0, yaw);
         self.reset_to(robot, Pose2::new(0.0, 0.0, heading), turn_seed)
     }
 
@@ -155,9 +147,7 @@ impl Env for RobotPursuit {
         self.steer_runner();
         self.steps += 1;
         let obs = self.render();
-        let (count, mu) = vision::object_pixels(&obs, self.cfg.obs_size, self.cfg.saturation_threshold);
-        let a = vision::approach_term(count, mu, self.cfg.obs_size);
-        let a = if action == STOP { 0.1 * a } else { a };
+        let (count, a) = onboard::approach(&self.cfg, &obs, action == STOP);
         let (b, terminal) = if contact.touched[0] {
             (10.0, true)
         } else if self.left_arena() || count < self.cfg.min_object_pixels {
@@ -185,26 +175,17 @@ impl Env for RobotPursuit {
     }
 
     fn scene(&self) -> Option<Scene> {
-        let k = self.cfg.scale();
-        let d = self.world.drive();
-        Some(Scene {
-            robot: self.world.robot_pose(),
-            robot_radius: d.body_radius,
-            objects: self.world.objects(),
+        let facts = SceneFacts {
+            forward: PO_ACTIONS[FORWARD],
+            turn: PO_ACTIONS[LEFT],
             object_velocities: vec![self.runner_vel],
-            ground: *self.world.ground(),
             touch_bonus: 10.0,
-            forward_step: 1.2 * k * CONTROL_DT,
-            turn_step: d.twist(0.4 * k, 2.0 * k).1 * CONTROL_DT,
             steps: self.steps,
-        })
+        };
+        Some(onboard::scene(&self.world, &self.cfg, facts))
     }
 
     fn camera_image(&self) -> Option<(usize, usize, Vec<f32>)> {
-        let n = self.cfg.camera_size;
-        let cam = Camera::on_robot(self.world.robot_pose(), &self.mount);
-        let mut out = Vec::new();
-        self.renderer.render(&self.world, &cam, &ImageRequest { width: n, height: n, rows: 0..n, supersample: 1 }, &mut out);
-        Some((n, n, out))
+        Some(self.camera.full_image(&self.world, self.cfg.camera_size))
     }
 }
