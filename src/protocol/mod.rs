@@ -82,8 +82,18 @@ pub trait StageRunner: Sync {
     /// Every benchmark and method the runner accepts must be matched exhaustively: an
     /// unknown one is an error, never a fallback to another's code.
     fn components(&self, kind: StageKind, benchmark: &str, method_kind: Option<&str>) -> Result<Vec<&'static Component>, StageError>;
+    /// Random-policy transitions of one benchmark (stage kind `babble`).
+    fn babble(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError>;
+    /// The agent after babbling, or fresh (stage kind `init`).
+    fn init(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError>;
+    /// The agent after training one task, with its logs (stage kind `train`).
+    fn train(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError>;
+    /// Greedy episodes of a trained agent on one task (stage kind `eval`).
+    fn eval(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError>;
+
     /// Computes one stage: reads `inputs`, writes its outputs into `out_dir` (an empty
     /// temporary directory the engine publishes afterwards), drawing randomness from `rng`.
+    /// The one dispatch by stage kind ([`StageRunner::dispatch`]); a runner may wrap it.
     fn run(
         &self,
         kind: StageKind,
@@ -91,5 +101,24 @@ pub trait StageRunner: Sync {
         inputs: &[StageInput],
         out_dir: &Path,
         rng: &mut StageRng,
-    ) -> Result<(), StageError>;
+    ) -> Result<(), StageError> {
+        self.dispatch(kind, params, inputs, out_dir, rng)
+    }
+
+    /// Calls the method of stage kind `kind`.
+    fn dispatch(
+        &self,
+        kind: StageKind,
+        params: &ParamMap,
+        inputs: &[StageInput],
+        out_dir: &Path,
+        rng: &mut StageRng,
+    ) -> Result<(), StageError> {
+        match kind {
+            StageKind::Babble => self.babble(params, inputs, out_dir, rng),
+            StageKind::Init => self.init(params, inputs, out_dir, rng),
+            StageKind::Train => self.train(params, inputs, out_dir, rng),
+            StageKind::Eval => self.eval(params, inputs, out_dir, rng),
+        }
+    }
 }

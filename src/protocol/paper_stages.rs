@@ -101,8 +101,7 @@ pub struct TrainSummary {
 }
 
 fn params_of<T: serde::de::DeserializeOwned>(kind: StageKind, params: &ParamMap) -> Result<T, ProtocolError> {
-    let map: serde_json::Map<String, Value> = params.clone().into_iter().collect();
-    serde_json::from_value(Value::Object(map))
+    serde_json::from_value(Value::Object(json_map(params)))
         .map_err(|e| ProtocolError::Params(format!("{kind:?} stage: {e}")))
 }
 
@@ -255,20 +254,24 @@ fn eval(p: EvalParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng
     write_json(&out_dir.join("returns.json"), &summary)
 }
 
+/// The engine's parameter map as a JSON object (what the typed configs deserialize from).
+fn json_map(params: &ParamMap) -> serde_json::Map<String, Value> {
+    params.iter().map(|(k, v)| (k.clone(), v.clone())).collect()
+}
+
+/// A JSON object as the engine's parameter map.
 fn to_param_map(map: serde_json::Map<String, Value>) -> ParamMap {
     map.into_iter().collect()
 }
 
 impl StageRunner for PaperStages {
     fn resolve_method(&self, kind: &str, params: &ParamMap) -> Result<ParamMap, StageError> {
-        let map: serde_json::Map<String, Value> = params.clone().into_iter().collect();
-        Ok(to_param_map(MethodConfig::from_parts(kind, &map)?.to_params()))
+        Ok(to_param_map(MethodConfig::from_parts(kind, &json_map(params))?.to_params()))
     }
 
     fn resolve_benchmark(&self, name: &str, params: &ParamMap) -> Result<ParamMap, StageError> {
         let id: BenchmarkId = name.parse()?;
-        let map: serde_json::Map<String, Value> = params.clone().into_iter().collect();
-        let cfg: BenchConfig = serde_json::from_value(Value::Object(map))
+        let cfg: BenchConfig = serde_json::from_value(Value::Object(json_map(params)))
             .map_err(|e| ProtocolError::Params(format!("benchmark {id} parameters: {e}")))?;
         let cfg = cfg.resolved(id);
         cfg.check()?;
@@ -279,8 +282,7 @@ impl StageRunner for PaperStages {
     }
 
     fn babble_steps(&self, method_kind: &str, method_params: &ParamMap) -> Option<usize> {
-        let map: serde_json::Map<String, Value> = method_params.clone().into_iter().collect();
-        MethodConfig::from_parts(method_kind, &map).ok()?.babble_steps()
+        MethodConfig::from_parts(method_kind, &json_map(method_params)).ok()?.babble_steps()
     }
 
     fn components(&self, kind: StageKind, benchmark: &str, method_kind: Option<&str>) -> Result<Vec<&'static Component>, StageError> {
@@ -293,20 +295,19 @@ impl StageRunner for PaperStages {
         Ok(parts)
     }
 
-    fn run(
-        &self,
-        kind: StageKind,
-        params: &ParamMap,
-        inputs: &[StageInput],
-        out_dir: &Path,
-        rng: &mut StageRng,
-    ) -> Result<(), StageError> {
-        match kind {
-            StageKind::Babble => babble(params_of(kind, params)?, out_dir, rng)?,
-            StageKind::Init => init(params_of(kind, params)?, inputs, out_dir, rng)?,
-            StageKind::Train => train(params_of(kind, params)?, inputs, out_dir, rng)?,
-            StageKind::Eval => eval(params_of(kind, params)?, inputs, out_dir, rng)?,
-        }
-        Ok(())
+    fn babble(&self, params: &ParamMap, _inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        Ok(babble(params_of(StageKind::Babble, params)?, out_dir, rng)?)
+    }
+
+    fn init(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        Ok(init(params_of(StageKind::Init, params)?, inputs, out_dir, rng)?)
+    }
+
+    fn train(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        Ok(train(params_of(StageKind::Train, params)?, inputs, out_dir, rng)?)
+    }
+
+    fn eval(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        Ok(eval(params_of(StageKind::Eval, params)?, inputs, out_dir, rng)?)
     }
 }

@@ -151,6 +151,7 @@ impl StageRunner for ToyRunner {
         Ok(parts)
     }
 
+    /// Every toy stage first sleeps `work_ms` and afterwards logs its execution.
     fn run(
         &self,
         kind: StageKind,
@@ -163,75 +164,88 @@ impl StageRunner for ToyRunner {
         if work_ms > 0 {
             std::thread::sleep(std::time::Duration::from_millis(work_ms));
         }
-        let input = |k: StageKind| {
-            inputs.iter().find(|i| i.kind == k).map(|i| i.dir.clone()).ok_or_else(|| -> StageError { format!("toy {kind:?}: no {k:?} input").into() })
-        };
-        let method_kind = params.get("method_kind").and_then(Value::as_str).unwrap_or("");
-        match kind {
-            StageKind::Babble => {
-                let steps = get_f64(params, &["steps"])? as usize;
-                write_json(out_dir, "babble.json", &json!({ "x": draws(rng, steps) }))?;
-                let pad = get_f64(params, &["bench", "pad_bytes"])? as usize;
-                if pad > 0 {
-                    std::fs::write(out_dir.join("pad.bin"), vec![0u8; pad])?;
-                }
-            }
-            StageKind::Init => {
-                let lr = get_f64(params, &["method", "lr"])?;
-                let value = match method_kind {
-                    "toy_sum" => {
-                        let data = read_json(&input(StageKind::Babble)?, "babble.json")?;
-                        let x: Vec<f64> = serde_json::from_value(data["x"].clone())?;
-                        sum::init(lr, &x)
-                    }
-                    _ => max::init(),
-                };
-                write_json(out_dir, "agent.json", &json!({ "method_kind": method_kind, "value": value, "trained": 0 }))?;
-            }
-            StageKind::Train => {
-                let task = get_f64(params, &["task"])? as usize;
-                if get_f64(params, &["bench", "fail_task"])? as usize == task {
-                    return Err(format!("toy: training task {task} fails (bench param fail_task = {task})").into());
-                }
-                if get_f64(params, &["bench", "panic_task"])? as usize == task {
-                    panic!("toy: training task {task} panics (bench param panic_task = {task})");
-                }
-                let lr = get_f64(params, &["method", "lr"])?;
-                let steps = get_f64(params, &["task_steps"])? as usize;
-                let parent = read_json(&input(if task == 1 { StageKind::Init } else { StageKind::Train })?, "agent.json")?;
-                let old = parent["value"].as_f64().ok_or("toy: parent agent has no value")?;
-                let d = draws(rng, steps);
-                let mut value = match method_kind {
-                    "toy_sum" => sum::train(old, lr, task, &d),
-                    _ => max::train(old, lr, task, &d),
-                };
-                if std::env::var(TOY_PERTURB_ENV).is_ok_and(|k| k == method_kind) {
-                    value += 1e-9;
-                }
-                write_json(out_dir, "agent.json", &json!({ "method_kind": method_kind, "value": value, "trained": task }))?;
-                write_json(out_dir, "log.json", &json!({ "task": task, "steps": steps, "value_before": old, "value": value }))?;
-            }
-            StageKind::Eval => {
-                let task = get_f64(params, &["task"])?;
-                let episodes = get_f64(params, &["episodes"])? as usize;
-                let agent = read_json(&input(StageKind::Train)?, "agent.json")?;
-                let value = agent["value"].as_f64().ok_or("toy: agent has no value")?;
-                // The paper runner's format, so toy pipelines render real reports.
-                let records: Vec<EpisodeRecord> = (0..episodes)
-                    .map(|episode| EpisodeRecord {
-                        episode,
-                        episode_return: value * task + 0.01 * rng.random::<f64>(),
-                        length: 1,
-                        end_step: 1,
-                        terminal: true,
-                    })
-                    .collect();
-                let mean_return = records.iter().map(|e| e.episode_return).sum::<f64>() / records.len().max(1) as f64;
-                let summary = EvalSummary { task: task as usize, mean_return, episodes: records };
-                write_json(out_dir, "returns.json", &serde_json::to_value(&summary)?)?;
-            }
-        }
+        self.dispatch(kind, params, inputs, out_dir, rng)?;
         log_execution(kind, out_dir);
         Ok(())
     }
+
+    fn babble(&self, params: &ParamMap, _inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        let steps = get_f64(params, &["steps"])? as usize;
+        write_json(out_dir, "babble.json", &json!({ "x": draws(rng, steps) }))?;
+        let pad = get_f64(params, &["bench", "pad_bytes"])? as usize;
+        if pad > 0 {
+            std::fs::write(out_dir.join("pad.bin"), vec![0u8; pad])?;
+        }
+        Ok(())
+    }
+
+    fn init(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, _rng: &mut StageRng) -> Result<(), StageError> {
+        let lr = get_f64(params, &["method", "lr"])?;
+        let method_kind = method_kind(params);
+        let value = match method_kind {
+            "toy_sum" => {
+                let data = read_json(&input(inputs, StageKind::Init, StageKind::Babble)?, "babble.json")?;
+                let x: Vec<f64> = serde_json::from_value(data["x"].clone())?;
+                sum::init(lr, &x)
+            }
+            _ => max::init(),
+        };
+        write_json(out_dir, "agent.json", &json!({ "method_kind": method_kind, "value": value, "trained": 0 }))
+    }
+
+    fn train(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        let task = get_f64(params, &["task"])? as usize;
+        if get_f64(params, &["bench", "fail_task"])? as usize == task {
+            return Err(format!("toy: training task {task} fails (bench param fail_task = {task})").into());
+        }
+        if get_f64(params, &["bench", "panic_task"])? as usize == task {
+            panic!("toy: training task {task} panics (bench param panic_task = {task})");
+        }
+        let lr = get_f64(params, &["method", "lr"])?;
+        let steps = get_f64(params, &["task_steps"])? as usize;
+        let parent_kind = if task == 1 { StageKind::Init } else { StageKind::Train };
+        let parent = read_json(&input(inputs, StageKind::Train, parent_kind)?, "agent.json")?;
+        let old = parent["value"].as_f64().ok_or("toy: parent agent has no value")?;
+        let d = draws(rng, steps);
+        let method_kind = method_kind(params);
+        let mut value = match method_kind {
+            "toy_sum" => sum::train(old, lr, task, &d),
+            _ => max::train(old, lr, task, &d),
+        };
+        if std::env::var(TOY_PERTURB_ENV).is_ok_and(|k| k == method_kind) {
+            value += 1e-9;
+        }
+        write_json(out_dir, "agent.json", &json!({ "method_kind": method_kind, "value": value, "trained": task }))?;
+        write_json(out_dir, "log.json", &json!({ "task": task, "steps": steps, "value_before": old, "value": value }))
+    }
+
+    fn eval(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        let task = get_f64(params, &["task"])?;
+        let episodes = get_f64(params, &["episodes"])? as usize;
+        let agent = read_json(&input(inputs, StageKind::Eval, StageKind::Train)?, "agent.json")?;
+        let value = agent["value"].as_f64().ok_or("toy: agent has no value")?;
+        // The paper runner's format, so toy pipelines render real reports.
+        let records: Vec<EpisodeRecord> = (0..episodes)
+            .map(|episode| EpisodeRecord {
+                episode,
+                episode_return: value * task + 0.01 * rng.random::<f64>(),
+                length: 1,
+                end_step: 1,
+                terminal: true,
+            })
+            .collect();
+        let mean_return = records.iter().map(|e| e.episode_return).sum::<f64>() / records.len().max(1) as f64;
+        let summary = EvalSummary { task: task as usize, mean_return, episodes: records };
+        write_json(out_dir, "returns.json", &serde_json::to_value(&summary)?)
+    }
+}
+
+/// The method kind of a chain's stage (`""` for babble).
+fn method_kind(params: &ParamMap) -> &str {
+    params.get("method_kind").and_then(Value::as_str).unwrap_or("")
+}
+
+/// The directory of the input of kind `k` of a `stage` stage.
+fn input(inputs: &[StageInput], stage: StageKind, k: StageKind) -> Result<std::path::PathBuf, StageError> {
+    inputs.iter().find(|i| i.kind == k).map(|i| i.dir.clone()).ok_or_else(|| format!("toy {stage:?}: no {k:?} input").into())
 }
