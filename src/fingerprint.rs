@@ -82,6 +82,7 @@ pub const UNKEYED: &[(&str, &str)] = &[
     ("src/learn/config.rs", "dispatch by method kind; defaults are keyed as resolved parameters"),
     ("src/protocol/error.rs", "error messages"),
     ("src/protocol/mod.rs", "the StageRunner seam: types and a trait"),
+    ("src/protocol/stage_params.rs", "the seam's parameter types: their serialised form is keyed as the parameters themselves"),
     ("src/report/fonts/LICENSE-DejaVu.txt", "a licence text"),
 ];
 

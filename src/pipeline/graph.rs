@@ -8,7 +8,7 @@ use crate::fingerprint::Component;
 use super::registry::Registry;
 use super::spec::{Loc, Pipeline, ReportInput};
 use super::PipelineError;
-use crate::protocol::{ParamMap, StageKind};
+use crate::protocol::{BabbleParams, EvalParams, InitParams, Method, ParamMap, Place, StageKind, StageParams, TrainParams};
 use serde_json::{Value, json};
 use std::collections::{BTreeMap, HashMap};
 
@@ -187,10 +187,11 @@ impl Graph {
             }
             for &seed in &p.seeds {
                 let base = format!("{bench_name}/seed{seed}");
+                let place = Place { benchmark: bench_name.clone(), bench: bench_v.clone(), seed };
                 for (mp, method_v, babble_steps) in &methods {
                     let mut inputs = Vec::new();
                     if let Some(steps) = babble_steps {
-                        let params = map(json!({"benchmark": bench_name, "bench": bench_v, "seed": seed, "steps": steps}));
+                        let params = StageParams::Babble(BabbleParams { place: place.clone(), steps: *steps }).to_map();
                         inputs.push(b.add(NewStage {
                             node: NodeKind::Compute(StageKind::Babble),
                             params,
@@ -204,10 +205,10 @@ impl Graph {
                     }
                     let mk = Some(mp.kind.clone());
                     let chain = format!("{base}/{}", mp.label);
-                    let common = json!({"benchmark": bench_name, "bench": bench_v, "seed": seed, "method_kind": mp.kind, "method": method_v});
+                    let method = Method { method_kind: mp.kind.clone(), method: method_v.clone() };
                     let mut parent = b.add(NewStage {
                         node: NodeKind::Compute(StageKind::Init),
-                        params: map(common.clone()),
+                        params: StageParams::Init(InitParams { place: place.clone(), method: method.clone() }).to_map(),
                         inputs,
                         components: components(StageKind::Init, Some(&mp.kind))?,
                         path: format!("{chain}/init"),
@@ -227,10 +228,14 @@ impl Graph {
                     let train_code = components(StageKind::Train, Some(&mp.kind))?;
                     let eval_code = components(StageKind::Eval, Some(&mp.kind))?;
                     for task in 1..=d.tasks {
-                        let mut params = map(common.clone());
-                        params.insert("task".into(), json!(task));
-                        params.insert("tasks".into(), json!(d.tasks));
-                        params.insert("task_steps".into(), json!(d.task_steps));
+                        let params = StageParams::Train(TrainParams {
+                            place: place.clone(),
+                            method: method.clone(),
+                            task,
+                            tasks: d.tasks,
+                            task_steps: d.task_steps,
+                        })
+                        .to_map();
                         parent = b.add(NewStage {
                             node: NodeKind::Compute(StageKind::Train),
                             params,
@@ -243,7 +248,8 @@ impl Graph {
                         });
                         chain_record.trains.push(parent);
                         for m in 1..=task {
-                            let params = map(json!({"benchmark": bench_name, "bench": bench_v, "seed": seed, "task": m, "episodes": d.eval_episodes}));
+                            let params =
+                                StageParams::Eval(EvalParams { place: place.clone(), task: m, episodes: d.eval_episodes }).to_map();
                             let e = b.add(NewStage {
                                 node: NodeKind::Compute(StageKind::Eval),
                                 params,
@@ -353,12 +359,6 @@ fn glob(p: &[u8], s: &[u8]) -> bool {
     pi == p.len()
 }
 
-fn map(v: Value) -> ParamMap {
-    match v {
-        Value::Object(o) => o.into_iter().collect(),
-        _ => ParamMap::new(),
-    }
-}
 
 #[cfg(test)]
 mod tests {

@@ -11,11 +11,13 @@ pub mod logs;
 mod measures;
 mod paper_stages;
 pub mod run;
+mod stage_params;
 mod transitions;
 
 pub use error::ProtocolError;
 pub use measures::PerformanceMatrix;
 pub use paper_stages::{EvalSummary, PaperStages, TrainSummary, read_images};
+pub use stage_params::{BabbleParams, EvalParams, InitParams, Method, Place, StageParams, TrainParams};
 pub use transitions::{TransitionFileError, TransitionLog, dequantise, quantise};
 
 use crate::fingerprint::Component;
@@ -83,42 +85,28 @@ pub trait StageRunner: Sync {
     /// unknown one is an error, never a fallback to another's code.
     fn components(&self, kind: StageKind, benchmark: &str, method_kind: Option<&str>) -> Result<Vec<&'static Component>, StageError>;
     /// Random-policy transitions of one benchmark (stage kind `babble`).
-    fn babble(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError>;
+    fn babble(&self, p: &BabbleParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError>;
     /// The agent after babbling, or fresh (stage kind `init`).
-    fn init(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError>;
+    fn init(&self, p: &InitParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError>;
     /// The agent after training one task, with its logs (stage kind `train`).
-    fn train(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError>;
+    fn train(&self, p: &TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError>;
     /// Greedy episodes of a trained agent on one task (stage kind `eval`).
-    fn eval(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError>;
+    fn eval(&self, p: &EvalParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError>;
 
     /// Computes one stage: reads `inputs`, writes its outputs into `out_dir` (an empty
     /// temporary directory the engine publishes afterwards), drawing randomness from `rng`.
-    /// The one dispatch by stage kind ([`StageRunner::dispatch`]); a runner may wrap it.
-    fn run(
-        &self,
-        kind: StageKind,
-        params: &ParamMap,
-        inputs: &[StageInput],
-        out_dir: &Path,
-        rng: &mut StageRng,
-    ) -> Result<(), StageError> {
-        self.dispatch(kind, params, inputs, out_dir, rng)
+    /// The one dispatch by stage kind is [`StageRunner::dispatch`]; a runner may wrap it.
+    fn run(&self, params: &StageParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        self.dispatch(params, inputs, out_dir, rng)
     }
 
-    /// Calls the method of stage kind `kind`.
-    fn dispatch(
-        &self,
-        kind: StageKind,
-        params: &ParamMap,
-        inputs: &[StageInput],
-        out_dir: &Path,
-        rng: &mut StageRng,
-    ) -> Result<(), StageError> {
-        match kind {
-            StageKind::Babble => self.babble(params, inputs, out_dir, rng),
-            StageKind::Init => self.init(params, inputs, out_dir, rng),
-            StageKind::Train => self.train(params, inputs, out_dir, rng),
-            StageKind::Eval => self.eval(params, inputs, out_dir, rng),
+    /// Calls the method of the stage kind of `params`.
+    fn dispatch(&self, params: &StageParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        match params {
+            StageParams::Babble(p) => self.babble(p, inputs, out_dir, rng),
+            StageParams::Init(p) => self.init(p, inputs, out_dir, rng),
+            StageParams::Train(p) => self.train(p, inputs, out_dir, rng),
+            StageParams::Eval(p) => self.eval(p, inputs, out_dir, rng),
         }
     }
 }

@@ -13,66 +13,21 @@
 
 use super::logs;
 use super::run::{self, EpisodeRecord, mean_return};
-use super::{ParamMap, ProtocolError, StageError, StageInput, StageKind, StageRunner, TransitionLog};
+use super::{
+    BabbleParams, EvalParams, InitParams, Method, ParamMap, Place, ProtocolError, StageError, StageInput, StageKind,
+    StageRunner, TrainParams, TransitionLog,
+};
 use crate::bench::{BenchConfig, BenchmarkId, ObsShape, make_env};
 use crate::fingerprint::Component;
 use crate::learn::{self, Agent, MethodConfig, MethodKind, Transition};
 use crate::rng::StageRng;
 use safetensors::{Dtype, tensor::TensorView};
-use serde::Deserialize;
 use serde_json::Value;
 use std::path::Path;
 
 /// The runner of the paper's benchmarks and methods.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct PaperStages;
-
-/// Parameters every stage of a chain carries.
-#[derive(Debug, Deserialize)]
-struct Common {
-    benchmark: BenchmarkId,
-    bench: Value,
-    #[allow(dead_code)] // part of the key (seeds differ), the rng already depends on it
-    seed: u64,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct BabbleParams {
-    #[serde(flatten)]
-    common: Common,
-    steps: usize,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct InitParams {
-    #[serde(flatten)]
-    common: Common,
-    method_kind: String,
-    method: Value,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct TrainParams {
-    #[serde(flatten)]
-    common: Common,
-    method_kind: String,
-    method: Value,
-    task: usize,
-    tasks: usize,
-    task_steps: usize,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct EvalParams {
-    #[serde(flatten)]
-    common: Common,
-    task: usize,
-    episodes: usize,
-}
 
 /// What an eval stage writes to `returns.json`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -100,11 +55,6 @@ pub struct TrainSummary {
     pub memory_bytes: usize,
 }
 
-fn params_of<T: serde::de::DeserializeOwned>(kind: StageKind, params: &ParamMap) -> Result<T, ProtocolError> {
-    serde_json::from_value(Value::Object(json_map(params)))
-        .map_err(|e| ProtocolError::Params(format!("{kind:?} stage: {e}")))
-}
-
 fn object(v: &Value, what: &str) -> Result<serde_json::Map<String, Value>, ProtocolError> {
     match v {
         Value::Object(m) => Ok(m.clone()),
@@ -113,16 +63,19 @@ fn object(v: &Value, what: &str) -> Result<serde_json::Map<String, Value>, Proto
     }
 }
 
-fn bench_config(common: &Common) -> Result<BenchConfig, ProtocolError> {
-    let cfg: BenchConfig = serde_json::from_value(Value::Object(object(&common.bench, "bench")?))
+/// The benchmark and its config (resolved by the engine already; checked again here, since
+/// the stage may run from a record another build wrote).
+fn bench_of(place: &Place) -> Result<(BenchmarkId, BenchConfig), ProtocolError> {
+    let id: BenchmarkId = place.benchmark.parse()?;
+    let cfg: BenchConfig = serde_json::from_value(Value::Object(object(&place.bench, "bench")?))
         .map_err(|e| ProtocolError::Params(format!("bench: {e}")))?;
-    let cfg = cfg.resolved(common.benchmark);
+    let cfg = cfg.resolved(id);
     cfg.check()?;
-    Ok(cfg)
+    Ok((id, cfg))
 }
 
-fn method_config(kind: &str, method: &Value) -> Result<MethodConfig, ProtocolError> {
-    Ok(MethodConfig::from_parts(kind, &object(method, "method")?)?)
+fn method_config(m: &Method) -> Result<MethodConfig, ProtocolError> {
+    Ok(MethodConfig::from_parts(&m.method_kind, &object(&m.method, "method")?)?)
 }
 
 fn input<'a>(inputs: &'a [StageInput], kind: StageKind, of: &str) -> Result<&'a Path, ProtocolError> {
@@ -185,17 +138,19 @@ fn save_agent(agent: &dyn Agent, shape: ObsShape, out_dir: &Path, with_top_td: b
     Ok(())
 }
 
-fn babble(p: BabbleParams, out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
-    let mut env = make_env(p.common.benchmark, &bench_config(&p.common)?)?;
+fn babble(p: &BabbleParams, out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
+    let (id, cfg) = bench_of(&p.place)?;
+    let mut env = make_env(id, &cfg)?;
     env.set_task(0)?;
     let log = run::babble(env.as_mut(), p.steps, rng)?;
     log.save(&out_dir.join("transitions.safetensors.zst"))?;
     Ok(())
 }
 
-fn init(p: InitParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
-    let env = make_env(p.common.benchmark, &bench_config(&p.common)?)?;
-    let method = method_config(&p.method_kind, &p.method)?;
+fn init(p: &InitParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
+    let (id, cfg) = bench_of(&p.place)?;
+    let env = make_env(id, &cfg)?;
+    let method = method_config(&p.method)?;
     let mut agent = learn::make_agent(&method, env.obs_shape().len(), env.n_actions(), rng)?;
     if method.babble_steps().is_some() {
         let path = input(inputs, StageKind::Babble, "init")?.join("transitions.safetensors.zst");
@@ -216,12 +171,13 @@ fn init(p: InitParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng
     save_agent(agent.as_ref(), env.obs_shape(), out_dir, false)
 }
 
-fn train(p: TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
+fn train(p: &TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
     if p.task == 0 || p.task > p.tasks {
         return Err(ProtocolError::Params(format!("train: task {} outside 1..={}", p.task, p.tasks)));
     }
-    let mut env = make_env(p.common.benchmark, &bench_config(&p.common)?)?;
-    let method = method_config(&p.method_kind, &p.method)?;
+    let (id, cfg) = bench_of(&p.place)?;
+    let mut env = make_env(id, &cfg)?;
+    let method = method_config(&p.method)?;
     let parent = inputs
         .iter()
         .find(|i| matches!(i.kind, StageKind::Init | StageKind::Train))
@@ -241,13 +197,14 @@ fn train(p: TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageR
     save_agent(agent.as_ref(), env.obs_shape(), out_dir, true)
 }
 
-fn eval(p: EvalParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
-    let mut env = make_env(p.common.benchmark, &bench_config(&p.common)?)?;
+fn eval(p: &EvalParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
+    let (id, cfg) = bench_of(&p.place)?;
+    let mut env = make_env(id, &cfg)?;
     if p.task == 0 || p.task > env.n_tasks() {
         return Err(ProtocolError::Params(format!("eval: task {} outside 1..={}", p.task, env.n_tasks())));
     }
     let mut agent = learn::load_agent(&input(inputs, StageKind::Train, "eval")?.join("agent"))?;
-    let max_steps = p.common.benchmark.eval_max_steps();
+    let max_steps = id.eval_max_steps();
     let episodes = run::evaluate(env.as_mut(), agent.as_mut(), p.task - 1, p.episodes, max_steps, rng)?;
     logs::write_episodes(&out_dir.join("episodes.parquet"), p.task, &episodes)?;
     let summary = EvalSummary { task: p.task, mean_return: mean_return(&episodes).unwrap_or(f64::NAN), episodes };
@@ -295,19 +252,19 @@ impl StageRunner for PaperStages {
         Ok(parts)
     }
 
-    fn babble(&self, params: &ParamMap, _inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
-        Ok(babble(params_of(StageKind::Babble, params)?, out_dir, rng)?)
+    fn babble(&self, p: &BabbleParams, _inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        Ok(babble(p, out_dir, rng)?)
     }
 
-    fn init(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
-        Ok(init(params_of(StageKind::Init, params)?, inputs, out_dir, rng)?)
+    fn init(&self, p: &InitParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        Ok(init(p, inputs, out_dir, rng)?)
     }
 
-    fn train(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
-        Ok(train(params_of(StageKind::Train, params)?, inputs, out_dir, rng)?)
+    fn train(&self, p: &TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        Ok(train(p, inputs, out_dir, rng)?)
     }
 
-    fn eval(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
-        Ok(eval(params_of(StageKind::Eval, params)?, inputs, out_dir, rng)?)
+    fn eval(&self, p: &EvalParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        Ok(eval(p, inputs, out_dir, rng)?)
     }
 }

@@ -13,7 +13,7 @@ use super::graph::{Graph, NodeKind};
 use super::registry::Registry;
 use super::store::{Manifest, Store, Timing, host_name, now_ms};
 use super::PipelineError;
-use crate::protocol::{StageInput, StageKind};
+use crate::protocol::{StageInput, StageKind, StageParams};
 use std::collections::BTreeSet;
 use std::time::Duration;
 
@@ -106,7 +106,8 @@ pub fn run_stage(
     let mut rng = crate::rng::rng_from_key(&stage.stream.0);
     let runner = registry.get(runner_index);
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        runner.run(kind, &stage.record.params, &inputs, out_dir, &mut rng)
+        let params = StageParams::parse(kind, &stage.record.params)?;
+        runner.run(&params, &inputs, out_dir, &mut rng)
     }))
     .unwrap_or_else(|payload| {
         let what = payload

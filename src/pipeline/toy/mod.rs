@@ -20,7 +20,10 @@ mod max;
 mod sum;
 
 use crate::protocol::run::EpisodeRecord;
-use crate::protocol::{EvalSummary, ParamMap, StageError, StageInput, StageKind, StageRunner};
+use crate::protocol::{
+    BabbleParams, EvalParams, EvalSummary, InitParams, ParamMap, StageError, StageInput, StageKind, StageParams, StageRunner,
+    TrainParams,
+};
 use crate::fingerprint::Component;
 use crate::rng::StageRng;
 use rand::Rng;
@@ -73,12 +76,9 @@ fn resolve(what: &str, params: &ParamMap, rows: &[(&str, f64, f64, f64, bool)]) 
     Ok(out)
 }
 
-fn get_f64(p: &ParamMap, path: &[&str]) -> Result<f64, StageError> {
-    let mut v: Option<&Value> = p.get(path[0]);
-    for k in &path[1..] {
-        v = v.and_then(|x| x.get(k));
-    }
-    v.and_then(Value::as_f64).ok_or_else(|| format!("toy: parameter `{}` missing", path.join(".")).into())
+/// A number of a resolved parameter object (`bench` or `method`), which `resolve` filled.
+fn bench_f64(params: &Value, name: &str) -> Result<f64, StageError> {
+    params.get(name).and_then(Value::as_f64).ok_or_else(|| format!("toy: parameter `{name}` missing").into())
 }
 
 fn read_json(dir: &Path, file: &str) -> Result<Value, StageError> {
@@ -152,36 +152,28 @@ impl StageRunner for ToyRunner {
     }
 
     /// Every toy stage first sleeps `work_ms` and afterwards logs its execution.
-    fn run(
-        &self,
-        kind: StageKind,
-        params: &ParamMap,
-        inputs: &[StageInput],
-        out_dir: &Path,
-        rng: &mut StageRng,
-    ) -> Result<(), StageError> {
-        let work_ms = get_f64(params, &["bench", "work_ms"])? as u64;
+    fn run(&self, params: &StageParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        let work_ms = bench_f64(&params.place().bench, "work_ms")? as u64;
         if work_ms > 0 {
             std::thread::sleep(std::time::Duration::from_millis(work_ms));
         }
-        self.dispatch(kind, params, inputs, out_dir, rng)?;
-        log_execution(kind, out_dir);
+        self.dispatch(params, inputs, out_dir, rng)?;
+        log_execution(params.kind(), out_dir);
         Ok(())
     }
 
-    fn babble(&self, params: &ParamMap, _inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
-        let steps = get_f64(params, &["steps"])? as usize;
-        write_json(out_dir, "babble.json", &json!({ "x": draws(rng, steps) }))?;
-        let pad = get_f64(params, &["bench", "pad_bytes"])? as usize;
+    fn babble(&self, p: &BabbleParams, _inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        write_json(out_dir, "babble.json", &json!({ "x": draws(rng, p.steps) }))?;
+        let pad = bench_f64(&p.place.bench, "pad_bytes")? as usize;
         if pad > 0 {
             std::fs::write(out_dir.join("pad.bin"), vec![0u8; pad])?;
         }
         Ok(())
     }
 
-    fn init(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, _rng: &mut StageRng) -> Result<(), StageError> {
-        let lr = get_f64(params, &["method", "lr"])?;
-        let method_kind = method_kind(params);
+    fn init(&self, p: &InitParams, inputs: &[StageInput], out_dir: &Path, _rng: &mut StageRng) -> Result<(), StageError> {
+        let lr = bench_f64(&p.method.method, "lr")?;
+        let method_kind = p.method.method_kind.as_str();
         let value = match method_kind {
             "toy_sum" => {
                 let data = read_json(&input(inputs, StageKind::Init, StageKind::Babble)?, "babble.json")?;
@@ -193,21 +185,21 @@ impl StageRunner for ToyRunner {
         write_json(out_dir, "agent.json", &json!({ "method_kind": method_kind, "value": value, "trained": 0 }))
     }
 
-    fn train(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
-        let task = get_f64(params, &["task"])? as usize;
-        if get_f64(params, &["bench", "fail_task"])? as usize == task {
+    fn train(&self, p: &TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        let task = p.task;
+        if bench_f64(&p.place.bench, "fail_task")? as usize == task {
             return Err(format!("toy: training task {task} fails (bench param fail_task = {task})").into());
         }
-        if get_f64(params, &["bench", "panic_task"])? as usize == task {
+        if bench_f64(&p.place.bench, "panic_task")? as usize == task {
             panic!("toy: training task {task} panics (bench param panic_task = {task})");
         }
-        let lr = get_f64(params, &["method", "lr"])?;
-        let steps = get_f64(params, &["task_steps"])? as usize;
+        let lr = bench_f64(&p.method.method, "lr")?;
+        let steps = p.task_steps;
         let parent_kind = if task == 1 { StageKind::Init } else { StageKind::Train };
         let parent = read_json(&input(inputs, StageKind::Train, parent_kind)?, "agent.json")?;
         let old = parent["value"].as_f64().ok_or("toy: parent agent has no value")?;
         let d = draws(rng, steps);
-        let method_kind = method_kind(params);
+        let method_kind = p.method.method_kind.as_str();
         let mut value = match method_kind {
             "toy_sum" => sum::train(old, lr, task, &d),
             _ => max::train(old, lr, task, &d),
@@ -219,9 +211,9 @@ impl StageRunner for ToyRunner {
         write_json(out_dir, "log.json", &json!({ "task": task, "steps": steps, "value_before": old, "value": value }))
     }
 
-    fn eval(&self, params: &ParamMap, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
-        let task = get_f64(params, &["task"])?;
-        let episodes = get_f64(params, &["episodes"])? as usize;
+    fn eval(&self, p: &EvalParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        let task = p.task as f64;
+        let episodes = p.episodes;
         let agent = read_json(&input(inputs, StageKind::Eval, StageKind::Train)?, "agent.json")?;
         let value = agent["value"].as_f64().ok_or("toy: agent has no value")?;
         // The paper runner's format, so toy pipelines render real reports.
@@ -238,11 +230,6 @@ impl StageRunner for ToyRunner {
         let summary = EvalSummary { task: task as usize, mean_return, episodes: records };
         write_json(out_dir, "returns.json", &serde_json::to_value(&summary)?)
     }
-}
-
-/// The method kind of a chain's stage (`""` for babble).
-fn method_kind(params: &ParamMap) -> &str {
-    params.get("method_kind").and_then(Value::as_str).unwrap_or("")
 }
 
 /// The directory of the input of kind `k` of a `stage` stage.

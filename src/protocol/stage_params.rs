@@ -1,0 +1,177 @@
+//! The typed parameters of each stage kind: what `pipeline/graph.rs` builds and serialises
+//! into a stage's key record, and what stage runners parse once, back from the record.
+//!
+//! Serialised, a value is a flat JSON object (the fields of [`Place`] flattened in), whose
+//! canonical encoding is part of the stage key; so a field's name and form is part of every
+//! key, and renaming one re-keys every stage of that kind.
+
+use super::{ParamMap, StageError, StageKind};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+/// Where a stage sits: benchmark, its resolved parameters, and the pipeline seed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Place {
+    /// Benchmark name (`lf`, `po`, `rp`, `toy`).
+    pub benchmark: String,
+    /// The benchmark's resolved parameters (defaults filled in by the runner).
+    pub bench: Value,
+    /// The pipeline seed.
+    pub seed: u64,
+}
+
+/// The method of a chain: its kind and resolved parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Method {
+    /// `dqn`, `ddqn`, `sft`, `arl`, `toy_sum`, …
+    pub method_kind: String,
+    /// Resolved parameters (defaults filled in).
+    pub method: Value,
+}
+
+/// `babble`: `steps` random-policy transitions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BabbleParams {
+    /// Where.
+    #[serde(flatten)]
+    pub place: Place,
+    /// Env steps of babbling.
+    pub steps: usize,
+}
+
+/// `init`: the agent of a method after babbling (or fresh).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitParams {
+    /// Where.
+    #[serde(flatten)]
+    pub place: Place,
+    /// Which method.
+    #[serde(flatten)]
+    pub method: Method,
+}
+
+/// `train`: the agent after training task `task` of `tasks`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainParams {
+    /// Where.
+    #[serde(flatten)]
+    pub place: Place,
+    /// Which method.
+    #[serde(flatten)]
+    pub method: Method,
+    /// The task trained (1-based).
+    pub task: usize,
+    /// Tasks of the run.
+    pub tasks: usize,
+    /// Env steps per task.
+    pub task_steps: usize,
+}
+
+/// `eval`: greedy episodes on task `task` of the agent its input holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvalParams {
+    /// Where.
+    #[serde(flatten)]
+    pub place: Place,
+    /// The task evaluated (1-based).
+    pub task: usize,
+    /// Episodes.
+    pub episodes: usize,
+}
+
+/// The parameters of one stage, by kind.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StageParams {
+    /// See [`BabbleParams`].
+    Babble(BabbleParams),
+    /// See [`InitParams`].
+    Init(InitParams),
+    /// See [`TrainParams`].
+    Train(TrainParams),
+    /// See [`EvalParams`].
+    Eval(EvalParams),
+}
+
+fn to_map<T: Serialize>(v: &T) -> ParamMap {
+    match serde_json::to_value(v) {
+        Ok(Value::Object(m)) => m.into_iter().collect(),
+        _ => unreachable!("stage parameters serialise to an object"),
+    }
+}
+
+fn from_map<T: serde::de::DeserializeOwned>(kind: StageKind, params: &ParamMap) -> Result<T, StageError> {
+    let map: serde_json::Map<String, Value> = params.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+    serde_json::from_value(Value::Object(map)).map_err(|e| format!("{kind:?} stage parameters: {e}").into())
+}
+
+impl StageParams {
+    /// The stage kind.
+    pub fn kind(&self) -> StageKind {
+        match self {
+            StageParams::Babble(_) => StageKind::Babble,
+            StageParams::Init(_) => StageKind::Init,
+            StageParams::Train(_) => StageKind::Train,
+            StageParams::Eval(_) => StageKind::Eval,
+        }
+    }
+
+    /// The flat parameter map a key record holds.
+    pub fn to_map(&self) -> ParamMap {
+        match self {
+            StageParams::Babble(p) => to_map(p),
+            StageParams::Init(p) => to_map(p),
+            StageParams::Train(p) => to_map(p),
+            StageParams::Eval(p) => to_map(p),
+        }
+    }
+
+    /// Parses the parameter map of a stage of kind `kind` (unknown fields are errors).
+    pub fn parse(kind: StageKind, params: &ParamMap) -> Result<StageParams, StageError> {
+        Ok(match kind {
+            StageKind::Babble => StageParams::Babble(from_map(kind, params)?),
+            StageKind::Init => StageParams::Init(from_map(kind, params)?),
+            StageKind::Train => StageParams::Train(from_map(kind, params)?),
+            StageKind::Eval => StageParams::Eval(from_map(kind, params)?),
+        })
+    }
+
+    /// The place of the stage.
+    pub fn place(&self) -> &Place {
+        match self {
+            StageParams::Babble(p) => &p.place,
+            StageParams::Init(p) => &p.place,
+            StageParams::Train(p) => &p.place,
+            StageParams::Eval(p) => &p.place,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn every_kind_round_trips_through_its_flat_map() {
+        let place = Place { benchmark: "po".into(), bench: json!({"supersample": 2}), seed: 3 };
+        let method = Method { method_kind: "arl".into(), method: json!({"K": 100}) };
+        let all = [
+            StageParams::Babble(BabbleParams { place: place.clone(), steps: 10 }),
+            StageParams::Init(InitParams { place: place.clone(), method: method.clone() }),
+            StageParams::Train(TrainParams { place: place.clone(), method, task: 2, tasks: 4, task_steps: 5 }),
+            StageParams::Eval(EvalParams { place, task: 1, episodes: 25 }),
+        ];
+        for p in all {
+            let map = p.to_map();
+            assert!(map.contains_key("benchmark") && map.contains_key("seed"), "flat: {map:?}");
+            assert_eq!(StageParams::parse(p.kind(), &map).unwrap(), p);
+        }
+        let mut map = StageParams::Babble(BabbleParams { place: Place { benchmark: "po".into(), bench: json!({}), seed: 1 }, steps: 1 }).to_map();
+        map.insert("colour".into(), json!(1));
+        assert!(StageParams::parse(StageKind::Babble, &map).unwrap_err().to_string().contains("colour"));
+    }
+}
