@@ -1,9 +1,9 @@
 //! Which code keys which stage, through the library on the paper's benchmarks: dispatch
 //! edits and new learner files re-key nothing, a learner edit re-keys that learner's stages
-//! only, the P/F measures key reports only, dependency versions key the stages of the
+//! only, the P/F measures and report code key no stage, dependency versions key the stages of the
 //! components that use them, and random streams never depend on code.
 
-use arlpipe::pipeline::{Fingerprints, Graph, NodeKind, Pipeline, StageKey, StreamKey, default_registry};
+use arlpipe::pipeline::{Fingerprints, Graph, Pipeline, StageKey, StreamKey, default_registry};
 use std::collections::BTreeMap;
 
 const PAPER: &str = "name: keys\n\
@@ -25,7 +25,7 @@ fn keys(fp: &Fingerprints) -> BTreeMap<String, (String, Option<String>, StageKey
         .iter()
         .map(|s| {
             let id = s.run_id.split('@').next().unwrap().to_string();
-            (id, (s.node.name().to_string(), s.method_kind.clone(), s.key, s.stream))
+            (id, (s.kind.name().to_string(), s.method_kind.clone(), s.key, s.stream))
         })
         .collect()
 }
@@ -63,52 +63,43 @@ fn a_learner_edit_rekeys_that_learners_stages_only() {
     let changed = rekeyed(&fp);
     assert!(!changed.is_empty());
     for (id, kind, mk) in &changed {
-        assert!(mk.as_deref() == Some("arl") || kind == "report", "{id} re-keyed by an ARL edit");
+        assert!(mk.as_deref() == Some("arl") && kind != "babble", "{id} re-keyed by an ARL edit");
     }
-    // Every ARL init, train and eval stage (3 benchmarks × (1 + 2 + 3)), and the report.
-    let arl = changed.iter().filter(|(_, _, mk)| mk.as_deref() == Some("arl")).count();
-    assert_eq!(arl, 3 * 6);
+    // Every ARL init, train and eval stage: 3 benchmarks × (1 + 2 + 3).
+    assert_eq!(changed.len(), 3 * 6);
     let mut fp = Fingerprints::default();
     fp.set_file("src/learn/dqn.rs", "edited");
     for (id, kind, mk) in rekeyed(&fp) {
-        assert!(matches!(mk.as_deref(), Some("dqn" | "ddqn" | "sft")) || kind == "report", "{id} re-keyed by a DQN edit");
+        assert!(matches!(mk.as_deref(), Some("dqn" | "ddqn" | "sft")) && kind != "babble", "{id} re-keyed by a DQN edit");
     }
 }
 
 #[test]
-fn editing_the_measures_reruns_no_computing_stage() {
-    let mut fp = Fingerprints::default();
-    fp.set_file("src/protocol/measures.rs", "edited");
-    let changed = rekeyed(&fp);
-    assert!(!changed.is_empty(), "the report is keyed by the measures");
-    assert!(changed.iter().all(|(_, kind, _)| kind == "report"), "{changed:?}");
-}
-
-#[test]
-fn a_font_edit_rekeys_reports_only() {
-    let mut fp = Fingerprints::default();
-    fp.set_file("src/report/fonts/DejaVuSans.ttf", "edited");
-    let changed = rekeyed(&fp);
-    assert_eq!(changed.len(), 1);
-    assert_eq!(changed[0].1, "report");
+fn editing_the_measures_or_the_report_fonts_reruns_no_stage() {
+    // Reports are rendered from the cache after every run; no stage computes with them.
+    for file in ["src/protocol/measures.rs", "src/report/fonts/DejaVuSans.ttf", "src/report/pnm.rs"] {
+        let mut fp = Fingerprints::default();
+        fp.set_file(file, "edited");
+        assert_eq!(rekeyed(&fp), vec![], "{file}");
+    }
 }
 
 #[test]
 fn dependency_versions_rekey_the_stages_of_the_components_that_use_them() {
     let all = keys(&Fingerprints::default());
-    let compute = all.values().filter(|(k, ..)| k != "report").count();
+    let compute = all.len();
     // The physics engine: every stage that simulates (all computing stages).
     let mut fp = Fingerprints::default();
     fp.set_crate("rapier3d", "0.99.0");
     let changed = rekeyed(&fp);
-    assert_eq!(changed.iter().filter(|(_, k, _)| k != "report").count(), compute);
+    assert_eq!(changed.len(), compute);
     // The BLAS kernel: every stage that runs a learner; babbling does not.
     let mut fp = Fingerprints::default();
     fp.set_crate("matrixmultiply", "0.4.0");
     let changed = rekeyed(&fp);
     assert!(changed.iter().all(|(_, k, _)| k != "babble"), "{changed:?}");
     let learners = all.values().filter(|(k, ..)| k == "init" || k == "train" || k == "eval").count();
-    assert_eq!(changed.iter().filter(|(_, k, _)| k != "report").count(), learners);
+    assert_eq!(changed.len(), learners);
     // A crate no component names re-keys nothing.
     let mut fp = Fingerprints::default();
     fp.set_crate("indicatif", "9.9.9");
@@ -121,15 +112,11 @@ fn every_stage_records_the_crates_its_code_uses() {
     let g = Graph::build(&p, &default_registry(), &Fingerprints::default()).unwrap();
     for s in &g.stages {
         let crates = &s.record.crates;
-        match s.node {
-            NodeKind::Report => assert!(crates.contains_key("plotters"), "{}", s.run_id),
-            _ => {
-                for c in ["rapier3d", "parry3d", "rand_chacha"] {
-                    assert!(crates.contains_key(c), "{}: {c} missing", s.run_id);
-                }
-                assert_eq!(crates.contains_key("matrixmultiply"), s.node.name() != "babble", "{}", s.run_id);
-            }
+        for c in ["rapier3d", "parry3d", "rand_chacha", "polars"] {
+            assert!(crates.contains_key(c), "{}: {c} missing", s.run_id);
         }
+        assert_eq!(crates.contains_key("matrixmultiply"), s.kind.name() != "babble", "{}", s.run_id);
+        assert!(!crates.contains_key("plotters"), "{}: the report's crates key no stage", s.run_id);
         assert!(s.record.code.keys().all(|f| !f.starts_with("src/pipeline/") && !f.starts_with("src/cli/")), "{}", s.run_id);
     }
 }

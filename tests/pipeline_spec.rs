@@ -1,7 +1,7 @@
 //! Pipeline files and the stage graph through the library: grid expansion (product, `zip`,
 //! `exclude`), shared prefixes, stage counts, the shipped pipelines, and the manifest format.
 
-use arlpipe::pipeline::{Fingerprints, Graph, NodeKind, Pipeline, default_registry};
+use arlpipe::pipeline::{Fingerprints, Graph, Pipeline, default_registry};
 use serde_json::json;
 
 const HEAD: &str = "name: t\nbenchmarks: [toy]\nseeds: [1, 2]\ndefaults: {tasks: 2, task_steps: 5, eval_episodes: 2}\n";
@@ -44,7 +44,7 @@ fn zipped_axes_advance_together_and_exclude_removes_points() {
 fn grid_points_share_babbling_and_each_chain_has_init_trains_and_evals() {
     let p = parse("  s:\n    kind: toy_sum\n    grid: {lr: [0.1, 0.2, 0.3]}\n  m:\n    kind: toy_max\n");
     let g = Graph::build(&p, &default_registry(), &Fingerprints::default()).unwrap();
-    let count = |k: &str| g.stages.iter().filter(|s| s.node.name() == k).count();
+    let count = |k: &str| g.stages.iter().filter(|s| s.kind.name() == k).count();
     // 2 seeds; babbling once per seed shared by the 3 `s` points; `m` does not babble.
     assert_eq!(count("babble"), 2);
     assert_eq!(count("init"), 2 * 4);
@@ -58,7 +58,7 @@ fn grid_points_share_babbling_and_each_chain_has_init_trains_and_evals() {
     let m_init = g.stages.iter().find(|s| s.run_id.starts_with("toy/seed1/m/init@")).unwrap();
     assert!(m_init.inputs.is_empty());
     let s_init = g.stages.iter().find(|s| s.run_id.starts_with("toy/seed1/s[lr=0.2]/init@")).unwrap();
-    assert_eq!(g.stages[s_init.inputs[0]].node, NodeKind::Compute(arlpipe::protocol::StageKind::Babble));
+    assert_eq!(g.stages[s_init.inputs[0]].kind, arlpipe::protocol::StageKind::Babble);
     // Equal methods under two names are one chain (names are not part of keys).
     let twice = parse("  a:\n    kind: toy_max\n  b:\n    kind: toy_max\n");
     let g2 = Graph::build(&twice, &default_registry(), &Fingerprints::default()).unwrap();
@@ -70,7 +70,7 @@ fn defaults_babble_steps_applies_to_methods_that_babble_and_do_not_set_it() {
     let text = "name: t\nbenchmarks: [toy]\nseeds: [1]\ndefaults: {tasks: 1, babble_steps: 99}\nmethods:\n  a:\n    kind: toy_sum\n  b:\n    kind: toy_sum\n    params: {babble_steps: 7, lr: 0.2}\n";
     let g = Graph::build(&Pipeline::parse("t.yaml", text).unwrap(), &default_registry(), &Fingerprints::default()).unwrap();
     let mut steps: Vec<u64> =
-        g.stages.iter().filter(|s| s.node.name() == "babble").map(|s| s.record.params["steps"].as_u64().unwrap()).collect();
+        g.stages.iter().filter(|s| s.kind.name() == "babble").map(|s| s.record.params["steps"].as_u64().unwrap()).collect();
     steps.sort();
     assert_eq!(steps, vec![7, 99]);
 }
@@ -85,7 +85,8 @@ fn shipped_pipelines_parse_and_toy_builds() {
     }
     let toy = Pipeline::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/pipelines/toy.yaml"))).unwrap();
     let g = Graph::build(&toy, &default_registry(), &Fingerprints::default()).unwrap();
-    assert_eq!(g.stages.iter().filter(|s| s.node == NodeKind::Report).count(), toy.reports.len());
+    assert!(!toy.reports.is_empty());
+    assert!(g.stages.iter().all(|s| !s.run_id.starts_with("report/")), "reports are not stages");
 }
 
 #[test]

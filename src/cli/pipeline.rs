@@ -5,7 +5,7 @@ use anyhow::anyhow;
 use arlpipe::pipeline::accept::{self, AcceptError};
 use arlpipe::pipeline::exec::{Executor, Job, LocalExecutor, Outcome, SlurmExecutor, compute_stage};
 use arlpipe::pipeline::{
-    CacheIndex, Fingerprints, Graph, NodeKind, Pipeline, PipelineError, PlanOptions, Registry, StageState, Store,
+    CacheIndex, Fingerprints, Graph, Pipeline, PipelineError, PlanOptions, Registry, StageState, Store,
     classify, default_registry, leases, matches_run_id, render_reports, report_dir,
 };
 use std::collections::BTreeSet;
@@ -182,18 +182,10 @@ fn out() -> std::io::BufWriter<std::io::StdoutLock<'static>> {
     std::io::BufWriter::new(std::io::stdout().lock())
 }
 
-/// The compute stages matching any of `patterns` (the values of option `flag`); a pattern
-/// that matches none is a usage error.
+/// The stages matching any of `patterns` (the values of option `flag`); a pattern that
+/// matches none is a usage error.
 fn compute_stages_matching(graph: &Graph, patterns: &[String], flag: &str) -> Result<BTreeSet<usize>, Failure> {
-    let mut out = BTreeSet::new();
-    for pattern in patterns {
-        let found: Vec<usize> = graph.find(pattern).into_iter().filter(|&i| graph.stages[i].node != NodeKind::Report).collect();
-        if found.is_empty() {
-            return Err(fail(PipelineError::NoSuchStage(format!("{flag} `{pattern}` matches no stage of pipeline `{}`", graph.name))));
-        }
-        out.extend(found);
-    }
-    Ok(out)
+    graph.select(patterns, flag).map_err(fail)
 }
 
 /// Runs `arlpipe run`.
@@ -208,20 +200,10 @@ pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
     let mut todo: Vec<usize> =
         (0..states.len()).filter(|&i| matches!(states[i], StageState::ToRun(_) | StageState::Running(_))).collect();
     if !a.only.is_empty() {
-        let mut wanted = compute_stages_matching(&graph, &a.only, "--only")?;
-        // With the inputs they need, transitively.
-        let mut stack: Vec<usize> = wanted.iter().copied().collect();
-        while let Some(i) = stack.pop() {
-            for &j in &graph.stages[i].inputs {
-                if wanted.insert(j) {
-                    stack.push(j);
-                }
-            }
-        }
+        let wanted = graph.with_inputs(compute_stages_matching(&graph, &a.only, "--only")?);
         todo.retain(|i| wanted.contains(i));
     }
     let cached = states.iter().filter(|s| **s == StageState::Cached).count();
-    let reports: Vec<usize> = (0..states.len()).filter(|&i| states[i] == StageState::Report).collect();
     for &i in &todo {
         if let StageState::ToRun(r) = &states[i] {
             for reason in r.iter().filter(|r| matches!(r, arlpipe::pipeline::StaleReason::Corrupt { .. })) {
@@ -240,7 +222,7 @@ pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
         ExecutorKind::Local => format!("{jobs} jobs"),
         ExecutorKind::Slurm => "on slurm".to_string(),
     };
-    println!("pipeline {}: {} stages: {cached} cached, {} to run ({where_})", graph.name, states.len() - reports.len(), todo.len());
+    println!("pipeline {}: {} stages: {cached} cached, {} to run ({where_})", graph.name, states.len(), todo.len());
     let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
     let report = match a.executor {
         ExecutorKind::Local => LocalExecutor { jobs, keep_going: a.keep_going, progress: true }.execute(&job),
@@ -283,7 +265,7 @@ pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
     // missing cells marked.
     // After a failed run the report's trouble (say, a parameter no finished stage has) must not
     // hide the failure itself, so it is only a warning then.
-    if !reports.is_empty() {
+    if !pipeline.reports.is_empty() {
         match write_reports(g, &pipeline, &graph, &store) {
             Err(Failure::Usage(e) | Failure::Run(e)) if !failures.is_empty() || skipped > 0 => {
                 eprintln!("warning: reports not written: {e:#}")
@@ -325,7 +307,7 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
                     _ => (vec![], vec![]),
                 };
                 let from = acceptable.get(&i).cloned();
-                serde_json::json!({"run_id": s.run_id, "key": s.key.hex(), "kind": s.node.name(), "state": st.label(), "reasons": reasons, "why": text, "accept_from": from})
+                serde_json::json!({"run_id": s.run_id, "key": s.key.hex(), "kind": s.kind.name(), "state": st.label(), "reasons": reasons, "why": text, "accept_from": from})
             })
             .collect();
         serde_json::to_writer_pretty(&mut w, &rows).map_err(|e| Failure::run(anyhow!("{e}")))?;
@@ -343,7 +325,7 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
         if let Some(from) = acceptable.get(&i) {
             why.push_str(&format!("; `arlpipe accept` can carry it over from {}", &from[..8]));
         }
-        writeln!(w, "{:<8} {:<6} {}{}{}", st.label(), s.node.name(), s.run_id, if why.is_empty() { "" } else { "  " }, why).map_err(io)?;
+        writeln!(w, "{:<8} {:<6} {}{}{}", st.label(), s.kind.name(), s.run_id, if why.is_empty() { "" } else { "  " }, why).map_err(io)?;
     }
     let mut summary: Vec<String> = counts.iter().map(|(k, n)| format!("{n} {k}")).collect();
     if !acceptable.is_empty() {
@@ -360,23 +342,21 @@ pub fn why(g: &Global, a: WhyArgs) -> Result<(), Failure> {
     let store = open_read(g);
     let i = one_stage(&graph, &a.stage)?;
     let s = &graph.stages[i];
-    if s.node != NodeKind::Report {
-        match store.verify(&s.key) {
-            Ok(_) => {
-                println!("{}: cached (key {}), nothing to run", s.run_id, s.key.hex());
-                return Ok(());
-            }
-            Err(detail) if store.object_dir(&s.key).exists() => {
-                println!("{}: to run: cached entry corrupt ({detail})", s.run_id);
-                return Ok(());
-            }
-            Err(_) => {}
+    match store.verify(&s.key) {
+        Ok(_) => {
+            println!("{}: cached (key {}), nothing to run", s.run_id, s.key.hex());
+            return Ok(());
         }
+        Err(detail) if store.object_dir(&s.key).exists() => {
+            println!("{}: to run: cached entry corrupt ({detail})", s.run_id);
+            return Ok(());
+        }
+        Err(_) => {}
     }
     let index = CacheIndex::load(&store);
     let (closest, reasons) = index.explain(&s.slot, &s.record);
     match closest {
-        None => println!("{}: to run: new (no cached {} stage at {})", s.run_id, s.node.name(), s.slot),
+        None => println!("{}: to run: new (no cached {} stage at {})", s.run_id, s.kind.name(), s.slot),
         Some(m) => {
             println!("{}: to run; closest cached: {} (key {})", s.run_id, m.run_id, &m.key[..8]);
             for r in reasons {
@@ -573,10 +553,7 @@ pub fn status(g: &Global, a: StatusArgs) -> Result<(), Failure> {
     let mut rows = std::collections::BTreeMap::<&str, [usize; 5]>::new();
     let mut failures = Vec::new();
     for (s, st) in graph.stages.iter().zip(&states) {
-        if s.node == NodeKind::Report {
-            continue;
-        }
-        let r = rows.entry(s.node.name()).or_default();
+        let r = rows.entry(s.kind.name()).or_default();
         let queued = view.as_ref().and_then(|v| v.get(&s.key.hex())).and_then(|q| q.state.as_ref().map(|st| (q, st)));
         match (st, queued) {
             (StageState::Cached, _) => r[0] += 1,

@@ -18,7 +18,7 @@
 
 use super::PipelineError;
 use super::exec::run_stage;
-use super::graph::{Graph, NodeKind};
+use super::graph::Graph;
 use super::key::KEY_FORMAT;
 use super::registry::Registry;
 use super::store::{Accepted, Manifest, OutputDigest, Presence, Store, digest_dir, now_ms};
@@ -40,7 +40,6 @@ pub struct Candidate {
 /// several). `only`, when given, restricts the answer to those stages.
 pub fn candidates(graph: &Graph, store: &Store, only: Option<&BTreeSet<usize>>) -> Vec<Candidate> {
     let missing: Vec<usize> = (0..graph.stages.len())
-        .filter(|&i| graph.stages[i].node != NodeKind::Report)
         .filter(|i| only.is_none_or(|o| o.contains(i)))
         .filter(|&i| store.presence(&graph.stages[i].key) == Presence::Missing)
         .collect();
@@ -65,7 +64,7 @@ pub fn candidates(graph: &Graph, store: &Store, only: Option<&BTreeSet<usize>>) 
         .filter_map(|i| {
             let s = &graph.stages[i];
             let m = by_stream.get(&s.stream.hex())?;
-            (m.record.kind == s.node.name()).then(|| Candidate { stage: i, from: m.clone() })
+            (m.record.kind == s.kind.name()).then(|| Candidate { stage: i, from: m.clone() })
         })
         .filter(|c| super::key::StageKey::from_hex(&c.from.key).is_some_and(|k| store.verify(&k).is_ok()))
         .collect()
@@ -110,7 +109,7 @@ pub struct AcceptReport {
 fn group_of(graph: &Graph, i: usize) -> String {
     let s = &graph.stages[i];
     let bench = s.record.params.get("benchmark").and_then(|v| v.as_str()).unwrap_or("?");
-    format!("{} {} {}", s.node.name(), bench, s.method_kind.as_deref().unwrap_or("-"))
+    format!("{} {} {}", s.kind.name(), bench, s.method_kind.as_deref().unwrap_or("-"))
 }
 
 /// Where a stage's outputs can be read: its own entry when published, else its candidate's.

@@ -1,44 +1,23 @@
 //! The stage DAG of a pipeline: for every benchmark × seed × method grid point the chain
-//! `babble → init → train 1 → … → train N`, `eval(train n, task m)` for every m ≤ n, and the
-//! report stages. Stages with equal keys are one node, so grid points that agree on
+//! `babble → init → train 1 → … → train N`, `eval(train n, task m)` for every m ≤ n, and
+//! nothing else: reports are not stages (they are rendered from the cache after every run,
+//! `pipeline::reports`). Stages with equal keys are one node, so grid points that agree on
 //! benchmark, seed and babbling share those stages.
 
 use super::key::{Fingerprints, InputRef, KEY_FORMAT, KeyRecord, StageKey, StreamKey};
 use crate::fingerprint::Component;
 use super::registry::Registry;
-use super::spec::{Loc, Pipeline, ReportInput};
+use super::spec::{Loc, Pipeline};
 use super::PipelineError;
 use crate::protocol::{BabbleParams, EvalParams, InitParams, Method, ParamMap, Place, StageKind, StageParams, TrainParams};
-use serde_json::{Value, json};
-use std::collections::{BTreeMap, HashMap};
-
-/// What a node of the DAG computes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum NodeKind {
-    /// A stage computed by a `StageRunner`.
-    Compute(StageKind),
-    /// A report stage (rendered by `crate::report`).
-    Report,
-}
-
-impl NodeKind {
-    /// `babble`, `init`, `train`, `eval` or `report`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            NodeKind::Compute(StageKind::Babble) => "babble",
-            NodeKind::Compute(StageKind::Init) => "init",
-            NodeKind::Compute(StageKind::Train) => "train",
-            NodeKind::Compute(StageKind::Eval) => "eval",
-            NodeKind::Report => "report",
-        }
-    }
-}
+use serde_json::Value;
+use std::collections::HashMap;
 
 /// One node of the DAG.
 #[derive(Debug, Clone)]
 pub struct Stage {
     /// What it computes.
-    pub node: NodeKind,
+    pub kind: StageKind,
     /// Its key.
     pub key: StageKey,
     /// What it means: the seed of its random stream (see `key.rs`).
@@ -52,9 +31,9 @@ pub struct Stage {
     pub slot: String,
     /// Indices of its input stages, in order.
     pub inputs: Vec<usize>,
-    /// Index of its runner in the registry (`None` for reports).
-    pub runner: Option<usize>,
-    /// The method kind of its chain (`None` for babble and reports).
+    /// Index of its runner in the registry.
+    pub runner: usize,
+    /// The method kind of its chain (`None` for babble).
     pub method_kind: Option<String>,
 }
 
@@ -98,14 +77,14 @@ struct Builder<'a> {
 
 /// A stage to add to the graph (the arguments of [`Builder::add`]).
 struct NewStage {
-    node: NodeKind,
+    kind: StageKind,
     params: ParamMap,
     inputs: Vec<usize>,
     components: Vec<&'static Component>,
     /// The run id without its `@key` suffix.
     path: String,
     slot: String,
-    runner: Option<usize>,
+    runner: usize,
     method_kind: Option<String>,
 }
 
@@ -115,12 +94,12 @@ impl Builder<'_> {
         let (code, crates) = self.fp.record_of(&s.components);
         let record = KeyRecord {
             format: KEY_FORMAT,
-            kind: s.node.name().to_string(),
+            kind: s.kind.name().to_string(),
             params: s.params,
             inputs: s
                 .inputs
                 .iter()
-                .map(|&i| InputRef { kind: self.graph.stages[i].node.name().to_string(), key: self.graph.stages[i].key.hex() })
+                .map(|&i| InputRef { kind: self.graph.stages[i].kind.name().to_string(), key: self.graph.stages[i].key.hex() })
                 .collect(),
             code,
             crates,
@@ -134,7 +113,7 @@ impl Builder<'_> {
         let run_id = format!("{}@{}", s.path, key.short());
         let i = self.graph.stages.len();
         self.graph.stages.push(Stage {
-            node: s.node,
+            kind: s.kind,
             key,
             stream,
             record,
@@ -159,8 +138,6 @@ impl Graph {
     pub fn build(p: &Pipeline, registry: &Registry, fp: &Fingerprints) -> Result<Graph, PipelineError> {
         let mut b = Builder { fp, graph: Graph { name: p.name.clone(), stages: Vec::new(), chains: Vec::new(), by_key: HashMap::new() } };
         let d = &p.defaults;
-        // Eval stages per method name, for the reports.
-        let mut evals_of: BTreeMap<String, Vec<usize>> = BTreeMap::new();
         for (bench_name, bench_at) in &p.benchmarks {
             let ri = registry.lookup(bench_name).map_err(|m| spec_err(p, *bench_at, m))?;
             let runner = registry.get(ri);
@@ -193,13 +170,13 @@ impl Graph {
                     if let Some(steps) = babble_steps {
                         let params = StageParams::Babble(BabbleParams { place: place.clone(), steps: *steps }).to_map();
                         inputs.push(b.add(NewStage {
-                            node: NodeKind::Compute(StageKind::Babble),
+                            kind: StageKind::Babble,
                             params,
                             inputs: vec![],
                             components: components(StageKind::Babble, None)?,
                             path: format!("{base}/babble{steps}"),
                             slot: format!("babble/{bench_name}/{seed}"),
-                            runner: Some(ri),
+                            runner: ri,
                             method_kind: None,
                         }));
                     }
@@ -207,13 +184,13 @@ impl Graph {
                     let chain = format!("{base}/{}", mp.label);
                     let method = Method { method_kind: mp.kind.clone(), method: method_v.clone() };
                     let mut parent = b.add(NewStage {
-                        node: NodeKind::Compute(StageKind::Init),
+                        kind: StageKind::Init,
                         params: StageParams::Init(InitParams { place: place.clone(), method: method.clone() }).to_map(),
                         inputs,
                         components: components(StageKind::Init, Some(&mp.kind))?,
                         path: format!("{chain}/init"),
                         slot: format!("init/{bench_name}/{seed}/{}", mp.method),
-                        runner: Some(ri),
+                        runner: ri,
                         method_kind: mk.clone(),
                     });
                     let mut chain_record = Chain {
@@ -237,13 +214,13 @@ impl Graph {
                         })
                         .to_map();
                         parent = b.add(NewStage {
-                            node: NodeKind::Compute(StageKind::Train),
+                            kind: StageKind::Train,
                             params,
                             inputs: vec![parent],
                             components: train_code.clone(),
                             path: format!("{chain}/train{task}"),
                             slot: format!("train/{bench_name}/{seed}/{}/{task}", mp.method),
-                            runner: Some(ri),
+                            runner: ri,
                             method_kind: mk.clone(),
                         });
                         chain_record.trains.push(parent);
@@ -251,46 +228,21 @@ impl Graph {
                             let params =
                                 StageParams::Eval(EvalParams { place: place.clone(), task: m, episodes: d.eval_episodes }).to_map();
                             let e = b.add(NewStage {
-                                node: NodeKind::Compute(StageKind::Eval),
+                                kind: StageKind::Eval,
                                 params,
                                 inputs: vec![parent],
                                 components: eval_code.clone(),
                                 path: format!("{chain}/train{task}/eval{m}"),
                                 slot: format!("eval/{bench_name}/{seed}/{}/{task}/{m}", mp.method),
-                                runner: Some(ri),
+                                runner: ri,
                                 method_kind: mk.clone(),
                             });
-                            evals_of.entry(mp.method.clone()).or_default().push(e);
                             chain_record.evals.push((task, m, e));
                         }
                     }
                     b.graph.chains.push(chain_record);
                 }
             }
-        }
-        let mut report_index: BTreeMap<String, usize> = BTreeMap::new();
-        for r in &p.reports {
-            let mut inputs = Vec::new();
-            for input in &r.inputs {
-                match input {
-                    ReportInput::Method(m) => inputs.extend(evals_of.get(m).into_iter().flatten().copied()),
-                    ReportInput::Report(n) => inputs.push(report_index[n]),
-                }
-            }
-            let mut params = r.params.clone();
-            params.insert("kind".into(), json!(r.kind));
-            params.insert("name".into(), json!(r.name));
-            let i = b.add(NewStage {
-                node: NodeKind::Report,
-                params,
-                inputs,
-                components: vec![&crate::report::COMPONENT, &crate::protocol::MEASURES],
-                path: format!("report/{}", r.name),
-                slot: format!("report/{}", r.name),
-                runner: None,
-                method_kind: None,
-            });
-            report_index.insert(r.name.clone(), i);
         }
         Ok(b.graph)
     }
@@ -310,6 +262,33 @@ impl Graph {
                 (is_hex && s.key.hex().starts_with(&pattern.to_ascii_lowercase())) || matches_run_id(pattern, &s.run_id)
             })
             .collect()
+    }
+
+    /// The stages matching any of `patterns` (see [`Graph::find`]); a pattern that matches
+    /// none is an error naming `flag`, the option it came from.
+    pub fn select(&self, patterns: &[String], flag: &str) -> Result<std::collections::BTreeSet<usize>, PipelineError> {
+        let mut out = std::collections::BTreeSet::new();
+        for pattern in patterns {
+            let found = self.find(pattern);
+            if found.is_empty() {
+                return Err(PipelineError::NoSuchStage(format!("{flag} `{pattern}` matches no stage of pipeline `{}`", self.name)));
+            }
+            out.extend(found);
+        }
+        Ok(out)
+    }
+
+    /// `stages` with every stage they read, transitively (what `run --only` computes).
+    pub fn with_inputs(&self, mut stages: std::collections::BTreeSet<usize>) -> std::collections::BTreeSet<usize> {
+        let mut stack: Vec<usize> = stages.iter().copied().collect();
+        while let Some(i) = stack.pop() {
+            for &j in &self.stages[i].inputs {
+                if stages.insert(j) {
+                    stack.push(j);
+                }
+            }
+        }
+        stages
     }
 
     /// For every stage, the stages that read it.

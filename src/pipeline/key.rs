@@ -8,11 +8,11 @@
 //! | input | in the key | why |
 //! |---|---|---|
 //! | `format` ([`KEY_FORMAT`]) | yes | bumped by hand when the key encoding, the derivation of random streams or a stage's output layout changes |
-//! | stage kind (`babble`, `init`, `train`, `eval`, `report`) | yes | different computations |
+//! | stage kind (`babble`, `init`, `train`, `eval`) | yes | different computations (reports are not stages: they are rendered from the cache after every run) |
 //! | resolved parameters (defaults filled in by the runner) | yes | a default that changes re-runs the stage, and `why` can name it |
 //! | floats | by their f64 bits | `0.1` and `0.1000000001` differ; no text formatting is involved |
 //! | keys of the input stages, in order | yes | a changed upstream stage changes every stage below it |
-//! | `code`: the blake3 of every file of the components the stage runs (`crate::fingerprint`) | yes, one entry per file | editing `src/learn/arl.rs` re-runs ARL stages only; dispatch-only files and report-only code (the P/F measures) key no computing stage |
+//! | `code`: the blake3 of every file of the components the stage runs (`crate::fingerprint`) | yes, one entry per file | editing `src/learn/arl.rs` re-runs ARL stages only; dispatch-only files and report-only code (the P/F measures, the fonts) key no stage |
 //! | `crates`: the `Cargo.lock` version of every dependency those components name (rapier3d, parry3d, matrixmultiply, rand_chacha, polars, zstd, …) | yes | a new physics engine or BLAS kernel can change the bytes |
 //! | `ARLPIPE_FINGERPRINT_OVERRIDE` (`path-prefix=value,…`, `crate:name=version`) | replaces those entries | tests fake a code or dependency change without editing sources |
 //! | the stage's random stream ([`StreamKey`]) | through kind, parameters and inputs | it is derived from those alone, never from code: see below |
@@ -87,7 +87,7 @@ pub struct InputRef {
 pub struct KeyRecord {
     /// [`KEY_FORMAT`] when the record was made.
     pub format: u32,
-    /// Stage kind: `babble`, `init`, `train`, `eval` or `report`.
+    /// Stage kind: `babble`, `init`, `train` or `eval`.
     pub kind: String,
     /// Resolved parameters.
     pub params: ParamMap,

@@ -24,7 +24,7 @@ mod toy;
 
 pub use error::PipelineError;
 pub use gather::gather;
-pub use graph::{Chain, Graph, NodeKind, Stage, matches_run_id};
+pub use graph::{Chain, Graph, Stage, matches_run_id};
 pub use key::{FINGERPRINT_OVERRIDE_ENV, Fingerprints, InputRef, KEY_FORMAT, KeyRecord, StageKey, StaleReason, StreamKey, compare};
 pub use lease::{Acquire, Lease, LeaseInfo};
 pub use plan::{CacheIndex, PlanOptions, StageState, classify};

@@ -1,8 +1,8 @@
-//! What a run would do: each stage cached, to run (with its [`StaleReason`]s), running
-//! elsewhere (a live lease), or a report; and the field-by-field explanation of a miss
+//! What a run would do: each stage cached, to run (with its [`StaleReason`]s) or running
+//! elsewhere (a live lease); and the field-by-field explanation of a miss
 //! against the closest cached stage.
 
-use super::graph::{Graph, NodeKind};
+use super::graph::Graph;
 use super::key::{KeyRecord, StaleReason, compare};
 use super::lease::{self, LeaseInfo};
 use super::store::{Manifest, Presence, Store};
@@ -18,18 +18,15 @@ pub enum StageState {
     ToRun(Vec<StaleReason>),
     /// Another process holds its lease.
     Running(LeaseInfo),
-    /// A report stage (rendered by `arlpipe report`, issue 5).
-    Report,
 }
 
 impl StageState {
-    /// `cached`, `to run`, `running` or `report`.
+    /// `cached`, `to run` or `running`.
     pub fn label(&self) -> &'static str {
         match self {
             StageState::Cached => "cached",
             StageState::ToRun(_) => "to run",
             StageState::Running(_) => "running",
-            StageState::Report => "report",
         }
     }
 }
@@ -55,9 +52,6 @@ pub fn classify(graph: &Graph, store: &Store, opts: &PlanOptions) -> Vec<StageSt
         .par_iter()
         .enumerate()
         .map(|(i, s)| {
-            if s.node == NodeKind::Report {
-                return StageState::Report;
-            }
             if opts.force.contains(&i) {
                 return StageState::ToRun(vec![StaleReason::Forced]);
             }

@@ -58,6 +58,18 @@ pub enum StageKind {
     Eval,
 }
 
+impl StageKind {
+    /// `babble`, `init`, `train` or `eval`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            StageKind::Babble => "babble",
+            StageKind::Init => "init",
+            StageKind::Train => "train",
+            StageKind::Eval => "eval",
+        }
+    }
+}
+
 /// One input of a stage: the kind of the input stage and the directory of its outputs.
 #[derive(Debug, Clone)]
 pub struct StageInput {

@@ -4,7 +4,6 @@
 //! waits until that process publishes it (or dies, and the lease goes stale).
 
 use super::{Executor, Job, Outcome, RunReport, compute_stage};
-use crate::pipeline::graph::NodeKind;
 use crate::pipeline::lease::{self, Acquire};
 use crate::pipeline::PipelineError;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -49,10 +48,10 @@ fn past_durations(job: &Job<'_>) -> BTreeMap<&'static str, (f64, usize)> {
     let todo: std::collections::HashSet<usize> = job.todo.iter().copied().collect();
     let mut out: BTreeMap<&'static str, (f64, usize)> = BTreeMap::new();
     for (i, s) in job.graph.stages.iter().enumerate() {
-        if s.node == NodeKind::Report || todo.contains(&i) {
+        if todo.contains(&i) {
             continue;
         }
-        let e = out.entry(s.node.name()).or_insert((0.0, 0));
+        let e = out.entry(s.kind.name()).or_insert((0.0, 0));
         if e.1 < 20
             && let Ok(Some(m)) = job.store.manifest(&s.key)
         {
@@ -72,7 +71,7 @@ impl Sched {
         }
         let ok = matches!(outcome, Outcome::Computed(_) | Outcome::ByOther);
         if let Outcome::Computed(s) = outcome {
-            let e = self.durations.entry(job.graph.stages[i].node.name()).or_insert((0.0, 0));
+            let e = self.durations.entry(job.graph.stages[i].kind.name()).or_insert((0.0, 0));
             e.0 += s;
             e.1 += 1;
         }
@@ -99,7 +98,7 @@ impl Sched {
         let mut left = 0.0;
         for (p, &i) in job.todo.iter().enumerate() {
             if self.outcomes[p].is_none() {
-                let kind = job.graph.stages[i].node.name();
+                let kind = job.graph.stages[i].kind.name();
                 left += self.durations.get(kind).map(|(s, n)| s / *n as f64).unwrap_or(total_s / total_n as f64);
             }
         }
@@ -109,7 +108,7 @@ impl Sched {
     fn message(&self, job: &Job<'_>, jobs: usize) -> String {
         let mut per: BTreeMap<&str, (usize, usize)> = BTreeMap::new();
         for (p, &i) in job.todo.iter().enumerate() {
-            let e = per.entry(job.graph.stages[i].node.name()).or_default();
+            let e = per.entry(job.graph.stages[i].kind.name()).or_default();
             e.1 += 1;
             if self.outcomes[p].is_some() {
                 e.0 += 1;
@@ -194,7 +193,7 @@ impl Executor for LocalExecutor {
                 resolved: 0,
                 abort: false,
                 durations: if self.progress && !bar.is_hidden() { past_durations(job) } else { BTreeMap::new() },
-                cached: job.graph.stages.iter().filter(|s| s.node != NodeKind::Report).count() - n,
+                cached: job.graph.stages.len() - n,
             }),
             Condvar::new(),
         );

@@ -9,11 +9,11 @@ pub mod slurm;
 pub use local::LocalExecutor;
 pub use slurm::SlurmExecutor;
 
-use super::graph::{Graph, NodeKind};
+use super::graph::Graph;
 use super::registry::Registry;
 use super::store::{Manifest, Store, Timing, host_name, now_ms};
 use super::PipelineError;
-use crate::protocol::{StageInput, StageKind, StageParams};
+use crate::protocol::{StageInput, StageParams};
 use std::collections::BTreeSet;
 use std::time::Duration;
 
@@ -84,27 +84,20 @@ pub fn run_stage(
     out_dir: &std::path::Path,
 ) -> Result<f64, PipelineError> {
     let stage = &graph.stages[i];
-    let NodeKind::Compute(kind) = stage.node else {
-        return Err(PipelineError::NoSuchStage(format!("{} is a report stage (rendered by `arlpipe report`)", stage.run_id)));
-    };
-    let runner_index = stage.runner.ok_or_else(|| PipelineError::NoSuchStage(format!("{} has no runner", stage.run_id)))?;
+    let kind = stage.kind;
     let inputs: Vec<StageInput> = stage
         .inputs
         .iter()
         .zip(input_dirs)
         .map(|(&j, dir)| {
-            let kind = match graph.stages[j].node {
-                NodeKind::Compute(k) => k,
-                NodeKind::Report => StageKind::Eval,
-            };
-            StageInput { kind, dir: dir.clone() }
+            StageInput { kind: graph.stages[j].kind, dir: dir.clone() }
         })
         .collect();
     let clock = std::time::Instant::now();
     // Seeded by what the stage means, never by its key: a pure refactor re-keys the stage
     // and must still reproduce its bytes (key.rs, "Random streams").
     let mut rng = crate::rng::rng_from_key(&stage.stream.0);
-    let runner = registry.get(runner_index);
+    let runner = registry.get(stage.runner);
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         let params = StageParams::parse(kind, &stage.record.params)?;
         runner.run(&params, &inputs, out_dir, &mut rng)

@@ -30,7 +30,7 @@ pub use commands::{Cluster, SlurmError, TaskState, expand_job_id, parse_states};
 pub use ledger::{ArrayRecord, Ledger};
 
 use super::{Executor, Job, Outcome, RunReport};
-use crate::pipeline::graph::{Graph, NodeKind};
+use crate::pipeline::graph::Graph;
 use crate::pipeline::spec::SlurmSpec;
 use crate::pipeline::store::{Store, now_ms};
 use crate::pipeline::PipelineError;
@@ -180,7 +180,7 @@ impl<'a> Run<'a> {
             level.insert(i, l);
         }
         let items: Vec<(usize, &'static str, usize)> =
-            to_submit.iter().map(|&p| (level[&todo[p]], graph.stages[todo[p]].node.name(), p)).collect();
+            to_submit.iter().map(|&p| (level[&todo[p]], graph.stages[todo[p]].kind.name(), p)).collect();
         let mut placed: HashMap<usize, String> = HashMap::new(); // graph index → array job id
         let mut new_jobs = Vec::new();
         for (tag, kind, part) in arrays(&items, self.cluster.max_array_size) {
@@ -446,7 +446,7 @@ impl SlurmExecutor {
     /// partition the pipeline names exists. Returns what the run needs to know of it.
     pub fn check(&self, graph: &Graph) -> Result<Cluster, PipelineError> {
         let cluster = Cluster::discover()?;
-        let kinds: BTreeSet<&str> = graph.stages.iter().filter(|s| s.node != NodeKind::Report).map(|s| s.node.name()).collect();
+        let kinds: BTreeSet<&str> = graph.stages.iter().map(|s| s.kind.name()).collect();
         for kind in kinds {
             if let Some(p) = self.spec.resources(kind).partition {
                 cluster.check_partition(&p)?;
