@@ -127,7 +127,7 @@ fn arl_learns_a_contextual_bandit_to_near_optimal_greedy_return() {
         .collect();
     let greedy_return = |agent: &mut Box<dyn Agent>| (0..4).map(|c| reward(c, agent.greedy(&ctx[c]))).sum::<f32>() / 4.0;
     assert!(greedy_return(&mut agent) < 1.0, "the untrained agent is not already optimal");
-    agent.babble(&babble, &mut rng).unwrap();
+    agent.babble(&arlpipe::learn::replay::Store::from_transitions(&babble), &mut rng).unwrap();
     for step in 0..1000 {
         let c = rng.random_range(0..4);
         let a = agent.act(&ctx[c], cfg.epsilon(0, step, 1000), &mut rng);
@@ -263,7 +263,7 @@ fn arl_learns_new_contexts_after_an_unannounced_task_switch() {
         .iter()
         .map(|&(c, a)| Transition { obs: &ctx[c], action: a, reward: reward(c, a), next_obs: &ctx[c], terminal: true })
         .collect();
-    agent.babble(&babble, &mut rng).unwrap();
+    agent.babble(&arlpipe::learn::replay::Store::from_transitions(&babble), &mut rng).unwrap();
     let mut after = [0.0; 2];
     for (task, slot) in after.iter_mut().enumerate() {
         for step in 0..1000 {

@@ -50,7 +50,7 @@ fn check_kind(kind: &str, p: Value, before: usize, after: usize) {
             .collect();
         let ts: Vec<Transition<'_>> =
             data.iter().map(|(o, a)| Transition { obs: o, action: *a, reward: o[0], next_obs: o, terminal: false }).collect();
-        agent.babble(&ts, &mut rng).unwrap();
+        agent.babble(&arlpipe::learn::replay::Store::from_transitions(&ts), &mut rng).unwrap();
     }
     let mut trace = Vec::new();
     run(agent.as_mut(), before, &mut env, &mut rng, &mut trace);

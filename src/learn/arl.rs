@@ -11,7 +11,7 @@
 use super::ar::{ArLearner, ArScratch, Readout};
 use super::checkpoint::{self, Loaded, TensorSet};
 use super::gmm::{Annealer, Gmm, GmmGrad};
-use super::replay::{Store, decode};
+use super::replay::{Store, StoreNames, decode};
 use super::{Agent, LearnError, LearnStats, Transition, argmax, check_transition, explore, invalid};
 use crate::rng::StageRng;
 use rand::Rng;
@@ -409,17 +409,10 @@ impl ArlAgent {
         a.ann.loop_n = ann[3] as usize;
         a.ann.level = wts.f64("annealer_level")?;
         let buf = Loaded::read(&dir.join("buffer.safetensors.zst"), true)?;
-        a.buf.obs = buf.u8("obs")?;
-        a.buf.next_obs = buf.u8("next_obs")?;
-        a.buf.actions = buf.u32("actions")?;
-        a.buf.rewards = buf.f32("rewards")?;
-        a.buf.terminal = buf.u8("terminal")?;
+        a.buf = Store::read_tensors(&buf, StoreNames::CHECKPOINT, Some(a.buf.capacity), Some(meta.obs_len))?;
         a.td = buf.f32("td")?;
         a.top_obs = buf.u8("top_obs")?;
-        let len = a.buf.actions.len();
-        if a.buf.obs.len() != len * meta.obs_len || a.buf.next_obs.len() != len * meta.obs_len
-            || a.buf.rewards.len() != len || a.buf.terminal.len() != len || a.td.len() != len || len > meta.params.c
-        {
+        if a.td.len() != a.buf.len() {
             return Err(bad("buffer columns have inconsistent lengths"));
         }
         a.steps = meta.steps;
@@ -466,16 +459,12 @@ impl Agent for ArlAgent {
         Ok(LearnStats { loss, td_abs: Some(td.abs()), sigma: Some(self.ann.sigma) })
     }
 
-    fn babble(&mut self, data: &[Transition<'_>], rng: &mut StageRng) -> Result<(), LearnError> {
-        if data.is_empty() {
+    fn babble(&mut self, store: &Store, rng: &mut StageRng) -> Result<(), LearnError> {
+        if store.is_empty() {
             return Ok(());
         }
-        let mut store = Store::new(data.len(), self.obs_len);
-        for (i, t) in data.iter().enumerate() {
-            if t.obs.len() != self.obs_len || t.next_obs.len() != self.obs_len || t.action >= self.n_actions {
-                return Err(invalid("babble transition", i, format!("observations of {} values, actions < {}", self.obs_len, self.n_actions)));
-            }
-            store.put(i, t);
+        if let Some(i) = store.actions.iter().position(|&a| a as usize >= self.n_actions).or((store.obs_len != self.obs_len).then_some(0)) {
+            return Err(invalid("babble transition", i, format!("observations of {} values, actions < {}", self.obs_len, self.n_actions)));
         }
         let pool: Vec<usize> = (0..store.len()).collect();
         let sigma = self.cfg.sigma_babble.unwrap_or(0.4 * 1.41 * (self.cfg.k as f32).sqrt());
@@ -515,11 +504,7 @@ impl Agent for ArlAgent {
         w.write(&dir.join("weights.safetensors"), false)?;
         let len = self.buf.len();
         let mut b = TensorSet::default();
-        b.u8("obs", &[len, d], &self.buf.obs);
-        b.u8("next_obs", &[len, d], &self.buf.next_obs);
-        b.u32("actions", &self.buf.actions);
-        b.f32("rewards", &[len], &self.buf.rewards);
-        b.u8("terminal", &[len], &self.buf.terminal);
+        self.buf.write_tensors(&mut b, StoreNames::CHECKPOINT);
         b.f32("td", &[len], &self.td);
         b.u8("top_obs", &[self.top_obs.len() / d.max(1), d], &self.top_obs);
         b.write(&dir.join("buffer.safetensors.zst"), true)

@@ -104,6 +104,11 @@ impl Loaded {
     pub fn u8(&self, name: &str) -> Result<Vec<u8>, LearnError> {
         self.raw(name, Dtype::U8)
     }
+
+    /// The error of an inconsistent file, naming it.
+    pub fn invalid(&self, message: impl std::fmt::Display) -> LearnError {
+        err(&self.path, message)
+    }
 }
 
 /// Writes `meta` as pretty JSON to `dir/agent.json`, creating `dir`.

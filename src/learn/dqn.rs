@@ -9,7 +9,7 @@
 
 use super::checkpoint::{self, Loaded, TensorSet};
 use super::nn::{Adam, Loss, Mlp, Workspace, argmax};
-use super::replay::{Batch, Insertion, PrioritizedReplay, ReplayBuffer, Store};
+use super::replay::{Batch, Insertion, PrioritizedReplay, ReplayBuffer, Store, StoreNames};
 use super::{Agent, LearnError, LearnStats, Transition, check_transition, explore, invalid};
 use crate::rng::StageRng;
 use std::path::Path;
@@ -351,17 +351,7 @@ impl DqnAgent {
                 &mut p.store
             }
         };
-        store.obs = buf.u8("obs")?;
-        store.next_obs = buf.u8("next_obs")?;
-        store.actions = buf.u32("actions")?;
-        store.rewards = buf.f32("rewards")?;
-        store.terminal = buf.u8("terminal")?;
-        let len = store.actions.len();
-        if store.obs.len() != len * store.obs_len || store.next_obs.len() != len * store.obs_len
-            || store.rewards.len() != len || store.terminal.len() != len || len > store.capacity
-        {
-            return Err(bad("buffer columns have inconsistent lengths"));
-        }
+        *store = Store::read_tensors(&buf, StoreNames::CHECKPOINT, Some(store.capacity), Some(store.obs_len))?;
         Ok(agent)
     }
 }
@@ -433,11 +423,7 @@ impl Agent for DqnAgent {
         let store = self.memory.store();
         let len = store.len();
         let mut b = TensorSet::default();
-        b.u8("obs", &[len, self.obs_len], &store.obs);
-        b.u8("next_obs", &[len, self.obs_len], &store.next_obs);
-        b.u32("actions", &store.actions);
-        b.f32("rewards", &[len], &store.rewards);
-        b.u8("terminal", &[len], &store.terminal);
+        store.write_tensors(&mut b, StoreNames::CHECKPOINT);
         if let Memory::Prioritized(p) = &self.memory {
             let leaves: Vec<f64> = (0..len).map(|i| p.tree.get(i)).collect();
             b.f64("priorities", &leaves);

@@ -69,7 +69,7 @@ pub trait Agent: Send {
     fn observe(&mut self, t: &Transition<'_>, rng: &mut StageRng) -> Result<LearnStats, LearnError>;
     /// Initialises the agent from the babbling phase's random-policy transitions (ARL: the
     /// generator and solver); methods without babbling ignore them.
-    fn babble(&mut self, _data: &[Transition<'_>], _rng: &mut StageRng) -> Result<(), LearnError> {
+    fn babble(&mut self, _data: &replay::Store, _rng: &mut StageRng) -> Result<(), LearnError> {
         Ok(())
     }
     /// Told at a task onset, only for methods the protocol informs (never ARL).

@@ -5,8 +5,10 @@
 //! stores them losslessly: a 50,000-transition LF buffer (two 3600-value observations each)
 //! takes 360 MB as f32 and 90 MB as u8.
 
-use super::Transition;
+use super::checkpoint::{Loaded, TensorSet};
+use super::{LearnError, Transition};
 use crate::rng::StageRng;
+use std::path::Path;
 use rand::Rng;
 
 /// Encodes an observation value in [0, 1] (a multiple of 1/255) as a byte.
@@ -151,6 +153,90 @@ impl Store {
     pub fn memory_bytes(&self) -> usize {
         self.capacity * (2 * self.obs_len + 4 + 4 + 1)
     }
+
+    /// A store holding exactly `data` (observations must be multiples of 1/255 in [0, 1] to
+    /// be stored losslessly; every benchmark's are).
+    pub fn from_transitions(data: &[Transition<'_>]) -> Store {
+        let mut s = Store::new(data.len(), data.first().map_or(0, |t| t.obs.len()));
+        for t in data {
+            s.push(t);
+        }
+        s
+    }
+
+    /// Appends `t` (the store must not be full).
+    pub fn push(&mut self, t: &Transition<'_>) {
+        self.put(self.len(), t);
+    }
+
+    /// Adds the store's columns to `set` under `names`: `obs` and `next_obs` u8 [N, L], the
+    /// action u32 [N], the reward f32 [N] and `terminal` u8 [N].
+    pub fn write_tensors(&self, set: &mut TensorSet, names: StoreNames) {
+        let len = self.len();
+        set.u8("obs", &[len, self.obs_len], &self.obs);
+        set.u8("next_obs", &[len, self.obs_len], &self.next_obs);
+        set.u32(names.action, &self.actions);
+        set.f32(names.reward, &[len], &self.rewards);
+        set.u8("terminal", &[len], &self.terminal);
+    }
+
+    /// Reads the columns [`Store::write_tensors`] wrote into a store of `capacity` (`None`:
+    /// exactly as many as were written) for observations of `obs_len` values (`None`: as
+    /// the file says); inconsistent lengths are an error.
+    pub fn read_tensors(file: &Loaded, names: StoreNames, capacity: Option<usize>, obs_len: Option<usize>) -> Result<Store, LearnError> {
+        let obs = file.u8("obs")?;
+        let actions = file.u32(names.action)?;
+        let len = actions.len();
+        let obs_len = obs_len.unwrap_or(if len == 0 { 0 } else { obs.len() / len });
+        let store = Store {
+            obs_len,
+            capacity: capacity.unwrap_or(len),
+            obs,
+            next_obs: file.u8("next_obs")?,
+            actions,
+            rewards: file.f32(names.reward)?,
+            terminal: file.u8("terminal")?,
+        };
+        if store.obs.len() != len * obs_len
+            || store.next_obs.len() != len * obs_len
+            || store.rewards.len() != len
+            || store.terminal.len() != len
+            || len > store.capacity
+        {
+            return Err(file.invalid("transition columns have inconsistent lengths"));
+        }
+        Ok(store)
+    }
+
+    /// Writes the store alone to `path`, zstd-compressed (the babbling files).
+    pub fn save(&self, path: &Path, names: StoreNames) -> Result<(), LearnError> {
+        let mut set = TensorSet::default();
+        self.write_tensors(&mut set, names);
+        set.write(path, true)
+    }
+
+    /// Reads a file [`Store::save`] wrote.
+    pub fn load(path: &Path, names: StoreNames) -> Result<Store, LearnError> {
+        Store::read_tensors(&Loaded::read(path, true)?, names, None, None)
+    }
+}
+
+/// The tensor names of a store's action and reward columns in a file. Two file formats use
+/// two spellings; each is kept, since renaming a tensor changes every byte of every file of
+/// that kind in every cache (and `arlpipe accept` could no longer carry them over).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StoreNames {
+    /// The action column.
+    pub action: &'static str,
+    /// The reward column.
+    pub reward: &'static str,
+}
+
+impl StoreNames {
+    /// Replay buffers inside checkpoints (`buffer.safetensors.zst`): `actions`, `rewards`.
+    pub const CHECKPOINT: StoreNames = StoreNames { action: "actions", reward: "rewards" };
+    /// The babbling stage's `transitions.safetensors.zst`: `action`, `reward`.
+    pub const BABBLE: StoreNames = StoreNames { action: "action", reward: "reward" };
 }
 
 /// Uniform experience replay (ER) of at most M transitions.

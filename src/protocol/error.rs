@@ -12,9 +12,6 @@ pub enum ProtocolError {
     /// The agent rejected a parameter, diverged or could not be saved/loaded.
     #[error(transparent)]
     Learn(#[from] LearnError),
-    /// Babbling data could not be read or written.
-    #[error(transparent)]
-    Transitions(#[from] super::TransitionFileError),
     /// A stage's parameters do not fit its kind.
     #[error("stage parameters: {0}")]
     Params(String),

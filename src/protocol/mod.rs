@@ -12,13 +12,11 @@ mod measures;
 mod paper_stages;
 pub mod run;
 mod stage_params;
-mod transitions;
 
 pub use error::ProtocolError;
 pub use measures::PerformanceMatrix;
 pub use paper_stages::{EvalSummary, PaperStages, TrainSummary, read_images};
 pub use stage_params::{BabbleParams, EvalParams, InitParams, Method, Place, StageParams, TrainParams};
-pub use transitions::{TransitionFileError, TransitionLog, dequantise, quantise};
 
 use crate::fingerprint::Component;
 use crate::rng::StageRng;
@@ -28,7 +26,7 @@ use crate::rng::StageRng;
 /// seam) keys nothing; `measures.rs` keys only reports ([`MEASURES`]).
 pub const COMPONENT: Component = Component {
     name: "protocol",
-    sources: &["src/protocol/run.rs", "src/protocol/paper_stages.rs", "src/protocol/transitions.rs", "src/protocol/logs.rs"],
+    sources: &["src/protocol/run.rs", "src/protocol/paper_stages.rs", "src/protocol/logs.rs"],
     crates: &["polars", "zstd", "zstd-sys", "safetensors", "serde_json"],
 };
 

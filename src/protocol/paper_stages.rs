@@ -6,7 +6,7 @@
 //!
 //! | kind   | files |
 //! |--------|-------|
-//! | babble | `transitions.safetensors.zst` (see [`TransitionLog`]) |
+//! | babble | `transitions.safetensors.zst` (a `learn::replay::Store`: u8 `obs`, `next_obs` [N, L], u32 `action`, f32 `reward`, u8 `terminal` [N]; zstd) |
 //! | init   | `agent/` (the agent's checkpoint), `centroids.safetensors` (ARL; f32 `images` [K, h, w, c]) |
 //! | train  | `agent/`, `train_log.parquet`, `episodes.parquet` (see [`logs`](super::logs)), `summary.json`, `centroids.safetensors` and `top_td.safetensors` (ARL) |
 //! | eval   | `returns.json` ([`EvalSummary`]), `episodes.parquet` |
@@ -15,11 +15,12 @@ use super::logs;
 use super::run::{self, EpisodeRecord, mean_return};
 use super::{
     BabbleParams, EvalParams, InitParams, Method, ParamMap, Place, ProtocolError, StageError, StageInput, StageKind,
-    StageRunner, TrainParams, TransitionLog,
+    StageRunner, TrainParams,
 };
+use crate::learn::replay::{Store, StoreNames};
 use crate::bench::{BenchConfig, BenchmarkId, ObsShape, make_env};
 use crate::fingerprint::Component;
-use crate::learn::{self, Agent, MethodConfig, MethodKind, Transition};
+use crate::learn::{self, Agent, MethodConfig, MethodKind};
 use crate::rng::StageRng;
 use safetensors::{Dtype, tensor::TensorView};
 use serde_json::Value;
@@ -143,7 +144,7 @@ fn babble(p: &BabbleParams, out_dir: &Path, rng: &mut StageRng) -> Result<(), Pr
     let mut env = make_env(id, &cfg)?;
     env.set_task(0)?;
     let log = run::babble(env.as_mut(), p.steps, rng)?;
-    log.save(&out_dir.join("transitions.safetensors.zst"))?;
+    log.save(&out_dir.join("transitions.safetensors.zst"), StoreNames::BABBLE)?;
     Ok(())
 }
 
@@ -154,19 +155,7 @@ fn init(p: &InitParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRn
     let mut agent = learn::make_agent(&method, env.obs_shape().len(), env.n_actions(), rng)?;
     if method.babble_steps().is_some() {
         let path = input(inputs, StageKind::Babble, "init")?.join("transitions.safetensors.zst");
-        let log = TransitionLog::load(&path)?;
-        let (obs, next) = log.dequantised();
-        let l = log.obs_len;
-        let batch: Vec<Transition<'_>> = (0..log.len())
-            .map(|i| Transition {
-                obs: &obs[i * l..(i + 1) * l],
-                action: log.actions[i] as usize,
-                reward: log.rewards[i],
-                next_obs: &next[i * l..(i + 1) * l],
-                terminal: log.terminals[i] != 0,
-            })
-            .collect();
-        agent.babble(&batch, rng)?;
+        agent.babble(&Store::load(&path, StoreNames::BABBLE)?, rng)?;
     }
     save_agent(agent.as_ref(), env.obs_shape(), out_dir, false)
 }

@@ -4,7 +4,8 @@
 //! A stage of the pipeline calls exactly one of these (see `paper_stages.rs`), so a run of N
 //! tasks is the chain init → train₁ → … → train_N with eval(train_n, m) for every m ≤ n.
 
-use super::{ProtocolError, TransitionLog};
+use super::ProtocolError;
+use crate::learn::replay::Store;
 use crate::bench::Env;
 use crate::learn::{Agent, MethodConfig, Transition};
 use crate::rng::StageRng;
@@ -57,14 +58,14 @@ pub struct TrainLog {
 
 /// Runs the uniformly random policy for `steps` steps of the env's current task and records
 /// every transition (the paper's babbling phase).
-pub fn babble(env: &mut dyn Env, steps: usize, rng: &mut StageRng) -> Result<TransitionLog, ProtocolError> {
+pub fn babble(env: &mut dyn Env, steps: usize, rng: &mut StageRng) -> Result<Store, ProtocolError> {
     let n_actions = env.n_actions();
-    let mut log = TransitionLog::new(env.obs_shape().len());
+    let mut log = Store::new(steps, env.obs_shape().len());
     let mut obs = env.reset(rng);
     for _ in 0..steps {
         let action = rng.random_range(0..n_actions);
         let step = env.step(action)?;
-        log.push(&obs, action, step.reward, &step.obs, step.terminal);
+        log.push(&Transition { obs: &obs, action, reward: step.reward, next_obs: &step.obs, terminal: step.terminal });
         obs = if step.terminal || step.truncated { env.reset(rng) } else { step.obs };
     }
     Ok(log)
