@@ -3,10 +3,10 @@
 use super::{Failure, Global};
 use anyhow::anyhow;
 use arlpipe::pipeline::accept::{self, AcceptError};
-use arlpipe::pipeline::exec::{Executor, Job, LocalExecutor, Outcome, SlurmExecutor, compute_stage};
+use arlpipe::pipeline::exec::{Executor, Job, Leased, LocalExecutor, Outcome, SlurmExecutor, compute_leased};
 use arlpipe::pipeline::{
     CacheIndex, Fingerprints, Graph, Pipeline, PipelineError, PlanOptions, Registry, StageState, Store,
-    classify, default_registry, leases, matches_run_id, render_reports, report_dir,
+    classify, default_registry, matches_run_id, render_reports, report_dir,
 };
 use std::collections::BTreeSet;
 use std::io::Write;
@@ -492,41 +492,26 @@ pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
         }
     }
     let ttl = Duration::from_secs(a.lease_ttl.max(1));
-    let lease = loop {
+    let todo = [i];
+    let force = BTreeSet::new();
+    let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
+    loop {
         if store.verify(&s.key).is_ok() {
             println!("{}: cached", s.run_id);
             return Ok(());
         }
-        match leases::acquire(&store.lease_dir(), &s.key, ttl) {
-            Ok(arlpipe::pipeline::Acquire::Got(l)) => break l,
-            Ok(arlpipe::pipeline::Acquire::Held(_)) => std::thread::sleep(Duration::from_millis(200)),
-            Err(e) => return Err(fail(PipelineError::io("take lease of", store.lease_dir(), e))),
-        }
-    };
-    if store.verify(&s.key).is_ok() {
-        println!("{}: cached", s.run_id);
-        return Ok(());
-    }
-    let todo = [i];
-    let force = BTreeSet::new();
-    let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
-    // Heartbeat while computing, so other runs do not take the lease over as stale.
-    let done = std::sync::atomic::AtomicBool::new(false);
-    let result = std::thread::scope(|scope| {
-        scope.spawn(|| {
-            while !done.load(std::sync::atomic::Ordering::Relaxed) {
-                std::thread::sleep(Duration::from_millis(100).min(ttl / 4));
-                lease.heartbeat();
+        match compute_leased(&job, i).map_err(fail)? {
+            Leased::Held => std::thread::sleep(Duration::from_millis(200)),
+            Leased::ByOther => {
+                println!("{}: cached", s.run_id);
+                return Ok(());
             }
-        });
-        let r = compute_stage(&job, i, false);
-        done.store(true, std::sync::atomic::Ordering::Relaxed);
-        r
-    });
-    drop(lease);
-    let seconds = result.map_err(fail)?;
-    println!("{}: computed in {seconds:.3} s", s.run_id);
-    Ok(())
+            Leased::Computed(seconds) => {
+                println!("{}: computed in {seconds:.3} s", s.run_id);
+                return Ok(());
+            }
+        }
+    }
 }
 
 /// Runs `arlpipe status`: per stage kind, how many stages are cached, queued, running, failed

@@ -3,8 +3,8 @@
 //! on the same cache never computes it too; a stage whose lease another live process holds
 //! waits until that process publishes it (or dies, and the lease goes stale).
 
-use super::{Executor, Job, Outcome, RunReport, compute_stage};
-use crate::pipeline::lease::{self, Acquire};
+use super::{Executor, Job, Leased, Outcome, RunReport, compute_leased};
+use crate::pipeline::lease;
 use crate::pipeline::PipelineError;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::collections::{BTreeMap, HashMap, VecDeque};
@@ -143,25 +143,14 @@ enum Attempt {
 
 impl LocalExecutor {
     fn attempt(job: &Job<'_>, i: usize) -> Attempt {
-        let stage = &job.graph.stages[i];
-        let lease = match lease::acquire(&job.store.lease_dir(), &stage.key, job.lease_ttl) {
-            Ok(Acquire::Got(l)) => l,
-            Ok(Acquire::Held(_)) => return Attempt::Held,
-            Err(e) => return Attempt::Done(Outcome::Failed(PipelineError::io("take lease of", job.store.lease_dir(), e).to_string())),
-        };
-        let replace = job.force.contains(&i);
-        // Another run may have published it between our plan and our lease.
-        if !replace && job.store.verify(&stage.key).is_ok() {
-            return Attempt::Done(Outcome::ByOther);
-        }
-        let outcome = match compute_stage(job, i, replace) {
-            Ok(s) => Outcome::Computed(s),
+        Attempt::Done(match compute_leased(job, i) {
+            Ok(Leased::Held) => return Attempt::Held,
+            Ok(Leased::ByOther) => Outcome::ByOther,
+            Ok(Leased::Computed(s)) => Outcome::Computed(s),
             // The outcome belongs to the stage already: keep only what went wrong.
             Err(PipelineError::StageFailed { cause, .. }) => Outcome::Failed(cause.to_string()),
             Err(e) => Outcome::Failed(e.to_string()),
-        };
-        drop(lease);
-        Attempt::Done(outcome)
+        })
     }
 }
 
@@ -231,8 +220,8 @@ impl Executor for LocalExecutor {
                     }
                 });
             }
-            // The main thread: heartbeats, polls stages other processes compute, progress.
-            let mut last_beat = Instant::now();
+            // The main thread: polls stages other processes compute, draws progress (each
+            // computing stage keeps its own lease's heartbeat, `compute_leased`).
             let mut last_draw = Instant::now() - Duration::from_secs(1);
             loop {
                 let mut s = lock(&shared.0);
@@ -255,12 +244,6 @@ impl Executor for LocalExecutor {
                         }
                     }
                     shared.1.notify_all();
-                }
-                if last_beat.elapsed() > job.lease_ttl / 4 {
-                    for &i in &s.running {
-                        lease::touch(&lease::lease_path(&job.store.lease_dir(), &job.graph.stages[i].key));
-                    }
-                    last_beat = Instant::now();
                 }
                 if !bar.is_hidden() && last_draw.elapsed() > Duration::from_millis(100) {
                     bar.set_position(s.resolved as u64);

@@ -144,3 +144,52 @@ pub fn compute_stage(job: &Job<'_>, i: usize, replace: bool) -> Result<f64, Pipe
     job.store.publish(&stage.key, &staging, manifest, replace)?;
     Ok(seconds)
 }
+
+/// How one leased attempt at a stage ended ([`compute_leased`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Leased {
+    /// Computed and published by this process, in this many seconds.
+    Computed(f64),
+    /// Found published (by another process) once the lease was ours.
+    ByOther,
+    /// Another live process holds the lease: try again later.
+    Held,
+}
+
+/// The one way a stage is computed under its lease, shared by the local executor and
+/// `arlpipe worker` (a cluster job): takes the lease of stage `i`, re-checks the cache
+/// (another process may have published it meanwhile; `job.force` stages are recomputed
+/// anyway), computes and publishes it while a thread of its own keeps the lease's
+/// heartbeat, and releases the lease.
+pub fn compute_leased(job: &Job<'_>, i: usize) -> Result<Leased, PipelineError> {
+    use super::lease::{self, Acquire};
+    let stage = &job.graph.stages[i];
+    let lease = match lease::acquire(&job.store.lease_dir(), &stage.key, job.lease_ttl) {
+        Ok(Acquire::Got(l)) => l,
+        Ok(Acquire::Held(_)) => return Ok(Leased::Held),
+        Err(e) => return Err(PipelineError::io("take lease of", job.store.lease_dir(), e)),
+    };
+    let replace = job.force.contains(&i);
+    if !replace && job.store.verify(&stage.key).is_ok() {
+        return Ok(Leased::ByOther);
+    }
+    let done = std::sync::atomic::AtomicBool::new(false);
+    let beat = (job.lease_ttl / 4).clamp(Duration::from_millis(10), Duration::from_millis(500));
+    let result = std::thread::scope(|scope| {
+        scope.spawn(|| {
+            let mut last = std::time::Instant::now();
+            while !done.load(std::sync::atomic::Ordering::Relaxed) {
+                std::thread::sleep(Duration::from_millis(10).min(beat));
+                if last.elapsed() >= beat {
+                    lease.heartbeat();
+                    last = std::time::Instant::now();
+                }
+            }
+        });
+        let r = compute_stage(job, i, replace);
+        done.store(true, std::sync::atomic::Ordering::Relaxed);
+        r
+    });
+    drop(lease);
+    result.map(Leased::Computed)
+}
