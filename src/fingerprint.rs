@@ -65,6 +65,8 @@ pub const UNKEYED: &[(&str, &str)] = &[
     ("src/pipeline/exec/", "the engine schedules stages; where and when a stage runs does not change its bytes"),
     ("src/pipeline/error.rs", "engine errors"),
     ("src/pipeline/gather.rs", "reads the store for reports"),
+    ("src/pipeline/gc.rs", "removes cache entries"),
+    ("src/pipeline/status.rs", "counts stages"),
     ("src/pipeline/graph.rs", "builds the DAG; what a stage computes is in its parameters"),
     ("src/pipeline/key.rs", "computes keys; a change of the encoding bumps KEY_FORMAT"),
     ("src/pipeline/lease.rs", "engine locking"),

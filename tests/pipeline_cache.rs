@@ -134,6 +134,15 @@ fn a_failed_stage_is_not_cached_and_exits_1_and_keep_going_runs_the_rest() {
     assert_eq!(cached("/train1"), 12);
     assert_eq!(cached("/train2"), 0);
     assert!(temp_entries(&cache).is_empty());
+    // status counts the 6 failed train2 stages as failed, with their message, and the rest
+    // below them as missing.
+    let status = arlpipe(&cache, &["status", &file], &[]);
+    assert_eq!(status.code, 0, "{}", status.stderr);
+    let train = status.stdout.lines().find(|l| l.starts_with("train")).unwrap().to_string();
+    let cols: Vec<&str> = train.split_whitespace().collect();
+    assert_eq!(cols, ["train", "6", "0", "0", "6", "6"], "{}", status.stdout);
+    assert_eq!(status.stdout.matches("failed: toy/seed").count(), 6, "{}", status.stdout);
+    assert!(status.stdout.contains("toy: training task 2 fails"), "{}", status.stdout);
     // Fail-fast: stops starting new stages after the first failure; still exit 1.
     let cache2 = dir.path().join("cache2");
     let run = arlpipe(&cache2, &["run", &file, "--jobs", "1"], &[]);
@@ -208,6 +217,33 @@ fn worker_computes_one_stage_whose_inputs_are_cached() {
     assert!(again.stdout.contains(": cached"), "{}", again.stdout);
     let run = arlpipe(&cache, &["run", &file], &[]);
     assert!(run.stdout.contains("2 cached, 60 to run"), "{}", run.stdout);
+}
+
+#[test]
+fn gc_refuses_to_remove_what_a_project_pipeline_still_reaches_without_yes() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    std::fs::create_dir_all(dir.path().join("pipelines")).unwrap();
+    let quick = write(&dir.path().join("pipelines"), "quick.yaml", &toy_yaml("0.3", 0).replace("toy-test", "quick"));
+    let a = write(dir.path(), "a.yaml", &toy_yaml("0.2", 0));
+    assert_eq!(arlpipe(&cache, &["run", &quick], &[]).code, 0);
+    assert_eq!(arlpipe(&cache, &["run", &a], &[]).code, 0);
+    let before = published(&cache);
+    // Keeping only a.yaml would remove the lr = 0.3 stages of pipelines/quick.yaml.
+    let gc = arlpipe(&cache, &["gc", &a], &[]);
+    assert_eq!(gc.code, 2, "{}{}", gc.stdout, gc.stderr);
+    assert!(gc.stderr.contains("pipelines/quick.yaml still reaches"), "{}", gc.stderr);
+    assert!(gc.stderr.contains("--yes") && gc.stderr.contains("nothing was removed"), "{}", gc.stderr);
+    assert_eq!(published(&cache), before);
+    let dry = arlpipe(&cache, &["gc", &a, "--dry-run"], &[]);
+    assert!(dry.stdout.contains("would remove 20 entries of pipelines/quick.yaml"), "{}", dry.stdout);
+    let yes = arlpipe(&cache, &["gc", &a, "--yes"], &[]);
+    assert_eq!(yes.code, 0, "{}", yes.stderr);
+    assert!(yes.stdout.contains("removed 20 entries"), "{}", yes.stdout);
+    // Both named: nothing to remove, nothing refused.
+    assert_eq!(arlpipe(&cache, &["run", &quick], &[]).code, 0);
+    let both = arlpipe(&cache, &["gc", &a, &quick], &[]);
+    assert!(both.code == 0 && both.stdout.contains("removed 0 entries"), "{}{}", both.stdout, both.stderr);
 }
 
 #[test]

@@ -6,7 +6,7 @@ use arlpipe::pipeline::accept::{self, AcceptError};
 use arlpipe::pipeline::exec::{Executor, Job, Leased, LocalExecutor, Outcome, SlurmExecutor, compute_leased};
 use arlpipe::pipeline::{
     CacheIndex, Fingerprints, Graph, Pipeline, PipelineError, PlanOptions, Registry, StageState, Store,
-    classify, default_registry, matches_run_id, render_reports, report_dir,
+    apply_gc, classify, default_registry, matches_stage, plan_gc, render_reports, report_dir,
 };
 use std::collections::BTreeSet;
 use std::io::Write;
@@ -96,6 +96,10 @@ pub struct GcArgs {
     /// List what would be removed, removing nothing.
     #[arg(long)]
     pub dry_run: bool,
+    /// Also remove entries that other pipeline files in `pipelines/` still reach (without
+    /// it, gc refuses and names those files).
+    #[arg(long)]
+    pub yes: bool,
 }
 /// Arguments of `arlpipe worker`.
 #[derive(Debug, clap::Args)]
@@ -370,12 +374,7 @@ pub fn why(g: &Global, a: WhyArgs) -> Result<(), Failure> {
 /// Runs `arlpipe show`.
 pub fn show(g: &Global, a: ShowArgs) -> Result<(), Failure> {
     let store = open_read(g);
-    let is_hex = a.stage.len() >= 4 && a.stage.chars().all(|c| c.is_ascii_hexdigit());
-    let found: Vec<_> = store
-        .manifests()
-        .into_iter()
-        .filter(|m| (is_hex && m.key.starts_with(&a.stage.to_ascii_lowercase())) || matches_run_id(&a.stage, &m.run_id))
-        .collect();
+    let found: Vec<_> = store.manifests().into_iter().filter(|m| matches_stage(&a.stage, &m.key, &m.run_id)).collect();
     let m = match found.len() {
         1 => &found[0],
         0 => return Err(fail(PipelineError::NoSuchStage(format!("no cached stage matches `{}`", a.stage)))),
@@ -421,43 +420,53 @@ pub fn show(g: &Global, a: ShowArgs) -> Result<(), Failure> {
 pub fn gc(g: &Global, a: GcArgs) -> Result<(), Failure> {
     let store = open(g)?;
     let registry = default_registry();
-    let mut keep: BTreeSet<_> = store.pinned().into_iter().collect();
-    if a.files.is_empty() && keep.is_empty() {
+    if a.files.is_empty() && store.pinned().is_empty() {
         return Err(Failure::usage(anyhow!("name the pipelines whose stages to keep (or pin keys in {}/pins/)", g.cache.display())));
     }
+    let mut keep = BTreeSet::new();
     for f in &a.files {
         keep.extend(load(f, &registry)?.stages.iter().map(|s| s.key));
     }
-    let (mut removed, mut bytes) = (0usize, 0u64);
-    for key in store.keys() {
-        if keep.contains(&key) {
+    // The project's other pipeline files: what of theirs would go is named, and kept unless
+    // the user says --yes.
+    let named: BTreeSet<PathBuf> = a.files.iter().filter_map(|f| f.canonicalize().ok()).collect();
+    let mut others = Vec::new();
+    let mut files: Vec<PathBuf> = std::fs::read_dir("pipelines").into_iter().flatten().flatten().map(|e| e.path()).collect();
+    files.sort();
+    for f in files.into_iter().filter(|f| f.extension().is_some_and(|e| e == "yaml")) {
+        if f.canonicalize().is_ok_and(|c| named.contains(&c)) {
             continue;
         }
-        let dir = store.object_dir(&key);
-        bytes += dir_size(&dir);
-        removed += 1;
-        if a.dry_run {
-            let id = store.manifest(&key).ok().flatten().map(|m| m.run_id).unwrap_or_else(|| key.hex());
-            println!("would remove {id}");
-        } else {
-            store.quarantine(&key).map_err(fail)?;
+        if let Ok(graph) = load(&f, &registry) {
+            others.push((f.display().to_string(), graph.stages.iter().map(|s| s.key).collect()));
         }
     }
+    let plan = plan_gc(&store, &keep, &others);
+    let mut w = out();
+    let io = |e: std::io::Error| Failure::run(anyhow!("cannot write: {e}"));
+    if a.dry_run {
+        for e in &plan.remove {
+            writeln!(w, "would remove {}", e.run_id).map_err(io)?;
+        }
+    }
+    for (file, n) in &plan.of_others {
+        writeln!(w, "{} {n} entries of {file}", if a.dry_run || a.yes { "would remove" } else { "keeps" }).map_err(io)?;
+    }
+    if !a.dry_run && !a.yes && !plan.of_others.is_empty() {
+        let files: Vec<&str> = plan.of_others.keys().map(String::as_str).collect();
+        return Err(Failure::usage(anyhow!(
+            "gc would remove entries that {} still reach{}: name {} to keep them, or pass --yes to remove them; nothing was removed",
+            files.join(", "),
+            if files.len() == 1 { "es" } else { "" },
+            if files.len() == 1 { "it" } else { "them" }
+        )));
+    }
     if !a.dry_run {
-        store.clean_stale_temps();
+        apply_gc(&store, &plan).map_err(fail)?;
     }
     let verb = if a.dry_run { "would remove" } else { "removed" };
-    println!("{verb} {removed} entries ({bytes} bytes); kept {} keys", keep.len());
-    Ok(())
-}
-
-fn dir_size(dir: &Path) -> u64 {
-    std::fs::read_dir(dir)
-        .into_iter()
-        .flatten()
-        .flatten()
-        .map(|e| if e.path().is_dir() { dir_size(&e.path()) } else { e.metadata().map(|m| m.len()).unwrap_or(0) })
-        .sum()
+    writeln!(w, "{verb} {} entries ({} bytes); kept {} keys", plan.remove.len(), plan.bytes(), plan.kept).map_err(io)?;
+    w.flush().map_err(io)
 }
 
 /// Runs `arlpipe worker`: computes one stage whose inputs are cached (what a cluster job runs).
@@ -517,7 +526,7 @@ pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
 /// Runs `arlpipe status`: per stage kind, how many stages are cached, queued, running, failed
 /// or missing, from the store and (when the pipeline was submitted to Slurm) one queue query.
 pub fn status(g: &Global, a: StatusArgs) -> Result<(), Failure> {
-    use arlpipe::pipeline::exec::slurm::{Cluster, TaskState, queue_view, slurm_dir};
+    use arlpipe::pipeline::exec::slurm::{Cluster, queue_view, slurm_dir};
     let registry = default_registry();
     let graph = load(&a.file, &registry)?;
     let store = open_read(g);
@@ -535,35 +544,18 @@ pub fn status(g: &Global, a: StatusArgs) -> Result<(), Failure> {
     } else {
         None
     };
-    let mut rows = std::collections::BTreeMap::<&str, [usize; 5]>::new();
-    let mut failures = Vec::new();
-    for (s, st) in graph.stages.iter().zip(&states) {
-        let r = rows.entry(s.kind.name()).or_default();
-        let queued = view.as_ref().and_then(|v| v.get(&s.key.hex())).and_then(|q| q.state.as_ref().map(|st| (q, st)));
-        match (st, queued) {
-            (StageState::Cached, _) => r[0] += 1,
-            (StageState::Running(_), _) | (_, Some((_, TaskState::Running))) => r[2] += 1,
-            (_, Some((_, TaskState::Pending))) => r[1] += 1,
-            (_, Some((q, TaskState::Ended { state, reason }))) => {
-                r[3] += 1;
-                failures.push(format!("{}: job {}_{} {state} ({reason}), attempt {}; log {}", s.run_id, q.job_id, q.task, q.attempt, q.log.display()));
-            }
-            (_, Some((q, TaskState::Completed))) => {
-                r[3] += 1;
-                failures.push(format!("{}: job {}_{} finished without publishing its stage; log {}", s.run_id, q.job_id, q.task, q.log.display()));
-            }
-            _ => r[4] += 1,
-        }
+    let st = arlpipe::pipeline::status(&graph, &store, &states, view.as_ref());
+    let mut w = out();
+    let io = |e: std::io::Error| Failure::run(anyhow!("cannot write: {e}"));
+    writeln!(w, "pipeline {} ({} stages)", graph.name, graph.stages.len()).map_err(io)?;
+    writeln!(w, "{:<8} {:>8} {:>8} {:>8} {:>8} {:>8}", "kind", "cached", "queued", "running", "failed", "missing").map_err(io)?;
+    for (k, r) in &st.by_kind {
+        writeln!(w, "{k:<8} {:>8} {:>8} {:>8} {:>8} {:>8}", r.cached, r.queued, r.running, r.failed, r.missing).map_err(io)?;
     }
-    println!("pipeline {} ({} stages)", graph.name, graph.stages.len());
-    println!("{:<8} {:>8} {:>8} {:>8} {:>8} {:>8}", "kind", "cached", "queued", "running", "failed", "missing");
-    for (k, r) in rows {
-        println!("{k:<8} {:>8} {:>8} {:>8} {:>8} {:>8}", r[0], r[1], r[2], r[3], r[4]);
+    for f in &st.failures {
+        writeln!(w, "failed: {f}").map_err(io)?;
     }
-    for f in failures {
-        println!("failed: {f}");
-    }
-    Ok(())
+    w.flush().map_err(io)
 }
 
 /// Runs `arlpipe accept`.

@@ -255,13 +255,7 @@ impl Graph {
     /// Stages matching `pattern`: a key prefix (≥ 4 hex digits), a run id with or without its
     /// `@hash` suffix, or a glob over run ids (`*` any text, `?` one character).
     pub fn find(&self, pattern: &str) -> Vec<usize> {
-        let is_hex = pattern.len() >= 4 && pattern.chars().all(|c| c.is_ascii_hexdigit());
-        (0..self.stages.len())
-            .filter(|&i| {
-                let s = &self.stages[i];
-                (is_hex && s.key.hex().starts_with(&pattern.to_ascii_lowercase())) || matches_run_id(pattern, &s.run_id)
-            })
-            .collect()
+        (0..self.stages.len()).filter(|&i| matches_stage(pattern, &self.stages[i].key.hex(), &self.stages[i].run_id)).collect()
     }
 
     /// The stages matching any of `patterns` (see [`Graph::find`]); a pattern that matches
@@ -301,6 +295,14 @@ impl Graph {
         }
         out
     }
+}
+
+/// Whether `pattern` names the stage of key `key_hex` and run id `run_id`: a key prefix of
+/// at least 4 hex digits, or a run id (see [`matches_run_id`]). `Graph::find` and
+/// `arlpipe show` (over the cache) both match with it.
+pub fn matches_stage(pattern: &str, key_hex: &str, run_id: &str) -> bool {
+    let is_hex = pattern.len() >= 4 && pattern.chars().all(|c| c.is_ascii_hexdigit());
+    (is_hex && key_hex.starts_with(&pattern.to_ascii_lowercase())) || matches_run_id(pattern, run_id)
 }
 
 /// Whether `pattern` names `run_id`: exactly, without the `@hash` suffix, or as a glob.

@@ -12,6 +12,7 @@ pub mod accept;
 mod error;
 pub mod exec;
 mod gather;
+mod gc;
 mod graph;
 mod key;
 mod lease;
@@ -19,19 +20,22 @@ mod plan;
 mod registry;
 mod reports;
 mod spec;
+mod status;
 mod store;
 mod toy;
 
 pub use error::PipelineError;
 pub use gather::gather;
-pub use graph::{Chain, Graph, Stage, matches_run_id};
+pub use gc::{GcEntry, GcPlan, apply_gc, plan_gc};
+pub use graph::{Chain, Graph, Stage, matches_run_id, matches_stage};
+pub use status::{Status, StatusCounts, status};
 pub use key::{FINGERPRINT_OVERRIDE_ENV, Fingerprints, InputRef, KEY_FORMAT, KeyRecord, StageKey, StaleReason, StreamKey, compare};
 pub use lease::{Acquire, Lease, LeaseInfo};
 pub use plan::{CacheIndex, PlanOptions, StageState, classify};
 pub use registry::{Registry, default_registry};
 pub use reports::{REPORTED_COMPONENTS, render_reports, report_dir};
 pub use spec::{Defaults, Loc, MethodPoint, Pipeline, REPORT_AXES, REPORT_KINDS, ReportInput, ReportSpec, show_value};
-pub use store::{Accepted, DISK_FULL_ENV, Manifest, OutputDigest, Presence, Store, Timing, digest_dir, host_name};
+pub use store::{Accepted, DISK_FULL_ENV, FailureRecord, Manifest, OutputDigest, Presence, Store, Timing, digest_dir, host_name};
 pub use toy::{COMPONENT as TOY_COMPONENT, METHOD_COMPONENTS as TOY_METHOD_COMPONENTS, TOY_LOG_ENV, TOY_PERTURB_ENV, ToyRunner};
 
 /// Lease operations for executors outside this module (cluster workers).

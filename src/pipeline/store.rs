@@ -7,6 +7,7 @@
 //!   leases/<key>.lease      who computes a key right now (see `lease.rs`)
 //!   trash/                  corrupt entries moved aside before they are recomputed
 //!   pins/*.txt              keys (one per line) `arlpipe gc` keeps besides the pipelines named
+//!   failed/<key>.json       the last failure of a stage computed here and not published since
 //! ```
 //!
 //! A stage writes into a fresh temp dir; the engine then hashes every output, writes
@@ -90,6 +91,19 @@ pub struct Accepted {
     pub at_unix_ms: u64,
     /// The run ids of the stages re-run to verify the change, every output identical.
     pub verified: Vec<String>,
+}
+
+/// A stage's last failure, as `failed/<key>.json` holds it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FailureRecord {
+    /// The stage's run id.
+    pub run_id: String,
+    /// What went wrong.
+    pub message: String,
+    /// When, milliseconds since the Unix epoch.
+    pub at_unix_ms: u64,
+    /// Where.
+    pub host: String,
 }
 
 /// The state of one key in the store, as a cheap look-up sees it.
@@ -249,6 +263,7 @@ impl Store {
                 }
                 self.quarantine(key)?;
             }
+            let _ = std::fs::remove_file(self.root.join("failed").join(format!("{}.json", key.hex())));
             match std::fs::rename(staging, &dest) {
                 Ok(()) => Ok(()),
                 // Someone published between our check and the rename: theirs is as good.
@@ -318,6 +333,27 @@ impl Store {
             }
         }
         removed
+    }
+
+    /// Records that the stage `key` (`run_id`) failed with `message` (`arlpipe status` shows
+    /// it until the stage is published). Best effort: a failure to record is ignored.
+    pub fn record_failure(&self, key: &StageKey, run_id: &str, message: &str) {
+        let dir = self.root.join("failed");
+        let record = FailureRecord { run_id: run_id.to_string(), message: message.to_string(), at_unix_ms: now_ms(), host: host_name() };
+        if std::fs::create_dir_all(&dir).is_ok()
+            && let Ok(text) = serde_json::to_vec_pretty(&record)
+        {
+            let tmp = dir.join(format!(".{}.{}.tmp", key.hex(), std::process::id()));
+            if std::fs::write(&tmp, text).is_ok() {
+                let _ = std::fs::rename(&tmp, dir.join(format!("{}.json", key.hex())));
+            }
+        }
+    }
+
+    /// The recorded failure of `key`, if any.
+    pub fn failure(&self, key: &StageKey) -> Option<FailureRecord> {
+        let bytes = std::fs::read(self.root.join("failed").join(format!("{}.json", key.hex()))).ok()?;
+        serde_json::from_slice(&bytes).ok()
     }
 
     /// Every published entry's key (by directory name), in key order.

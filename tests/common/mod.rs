@@ -22,6 +22,11 @@ pub fn command(cache: &Path, args: &[&str], envs: &[(&str, &str)]) -> Command {
         c.env(k, v);
     }
     c.stdin(Stdio::null());
+    // In the test's own folder, so verbs that look at `./pipelines` (gc) see the test's
+    // files, not the project's.
+    if let Some(dir) = cache.parent().filter(|d| d.is_dir()) {
+        c.current_dir(dir);
+    }
     c
 }
 

@@ -143,14 +143,19 @@ enum Attempt {
 
 impl LocalExecutor {
     fn attempt(job: &Job<'_>, i: usize) -> Attempt {
-        Attempt::Done(match compute_leased(job, i) {
+        let outcome = match compute_leased(job, i) {
             Ok(Leased::Held) => return Attempt::Held,
             Ok(Leased::ByOther) => Outcome::ByOther,
             Ok(Leased::Computed(s)) => Outcome::Computed(s),
             // The outcome belongs to the stage already: keep only what went wrong.
             Err(PipelineError::StageFailed { cause, .. }) => Outcome::Failed(cause.to_string()),
             Err(e) => Outcome::Failed(e.to_string()),
-        })
+        };
+        if let Outcome::Failed(message) = &outcome {
+            let s = &job.graph.stages[i];
+            job.store.record_failure(&s.key, &s.run_id, message);
+        }
+        Attempt::Done(outcome)
     }
 }
 
