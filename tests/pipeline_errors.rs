@@ -75,6 +75,18 @@ fn unknown_method_kind_or_benchmark_lists_the_valid_choices() {
 }
 
 #[test]
+fn a_parameter_of_another_benchmark_is_an_error_naming_the_owned_ones() {
+    let (code, msg) = plan_error("name: x\nbenchmarks: [po, lf]\nseeds: [1]\nbench:\n  po: {track_radius: 1}\nmethods: {a: {kind: dqn}}\n");
+    assert_eq!(code, 2);
+    assert!(msg.starts_with("error: bad.yaml:5:7: benchmark `po`: parameter `track_radius` does not belong to benchmark po"), "{msg}");
+    assert!(msg.contains("cube_size") && msg.contains("speed_scale") && !msg.contains("runner_size"), "{msg}");
+    // The same parameter where it belongs is fine.
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "ok.yaml", "name: x\nbenchmarks: [lf]\nseeds: [1]\nbench:\n  lf: {track_radius: 1}\nmethods: {a: {kind: dqn}}\n");
+    assert_eq!(arlpipe(&dir.path().join("cache"), &["plan", &file], &[]).code, 0);
+}
+
+#[test]
 fn a_report_cycle_or_a_missing_report_input_is_an_error() {
     let methods = "methods:\n  a:\n    kind: toy_sum\n";
     let (code, msg) = plan_error(&format!(

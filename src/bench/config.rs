@@ -3,7 +3,10 @@
 //! Parameters whose default depends on the benchmark (`speed_scale`, `camera_pitch_deg`,
 //! `spawn_tilt_deg`, `yaw_jitter_deg`) are `Option`s: absent means "the benchmark's default".
 //! [`BenchConfig::resolved`] fills them in, so the resolved config serializes every value a
-//! stage key needs. Parameters of one benchmark are ignored by the others.
+//! stage key needs. Each benchmark owns a subset of the parameters ([`BenchConfig::owned_by`]):
+//! setting another's in a pipeline is an error that names the owned ones.
+//! [`BenchConfig::check_for`] resolves and checks a config once into a [`ValidBench`], which
+//! is what the envs are built from.
 
 use super::{BenchError, BenchmarkId};
 
@@ -129,7 +132,98 @@ fn count(name: &'static str, v: usize, lo: usize, hi: usize) -> Result<(), Bench
     if (lo..=hi).contains(&v) { Ok(()) } else { Err(invalid(name, v, &format!("must lie in {lo}..={hi}"))) }
 }
 
+/// The parameters every benchmark uses: the robot, its camera and its spawn.
+const SHARED: &[&str] = &[
+    "speed_scale",
+    "camera_size",
+    "fov_deg",
+    "camera_height",
+    "camera_forward",
+    "camera_pitch_deg",
+    "substeps",
+    "spawn_tilt_deg",
+    "yaw_jitter_deg",
+];
+/// LF's own parameters.
+const LF_OWN: &[&str] = &["track_radius", "line_width", "black_threshold", "max_episode_steps"];
+/// PO's own parameters.
+const PO_OWN: &[&str] = &[
+    "supersample",
+    "obs_size",
+    "saturation_threshold",
+    "min_object_pixels",
+    "cube_size",
+    "cube_distance",
+    "cube_distance_jitter",
+    "light_mass",
+    "heavy_mass",
+];
+/// RP's own parameters.
+const RP_OWN: &[&str] = &[
+    "supersample",
+    "obs_size",
+    "saturation_threshold",
+    "min_object_pixels",
+    "arena_half_size",
+    "border_width",
+    "start_distance",
+    "runner_size",
+    "runner_speed_ratio",
+    "runner_turn_deg",
+];
+
+/// A config resolved for one benchmark and checked: what envs are built from, so a stage
+/// checks its config once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidBench {
+    id: BenchmarkId,
+    cfg: BenchConfig,
+}
+
+impl ValidBench {
+    /// The benchmark it was checked for.
+    pub fn id(&self) -> BenchmarkId {
+        self.id
+    }
+}
+
+impl std::ops::Deref for ValidBench {
+    type Target = BenchConfig;
+    fn deref(&self) -> &BenchConfig {
+        &self.cfg
+    }
+}
+
 impl BenchConfig {
+    /// The parameters benchmark `id` uses (the others would change nothing but its key).
+    pub fn owned_by(id: BenchmarkId) -> Vec<&'static str> {
+        let own = match id {
+            BenchmarkId::Lf => LF_OWN,
+            BenchmarkId::Po => PO_OWN,
+            BenchmarkId::Rp => RP_OWN,
+        };
+        SHARED.iter().chain(own).copied().collect()
+    }
+
+    /// Parses a pipeline's `bench: {id: {...}}` parameters: unknown names and names another
+    /// benchmark owns are errors listing the ones `id` has; values are checked.
+    pub fn from_params(id: BenchmarkId, params: &serde_json::Map<String, serde_json::Value>) -> Result<ValidBench, BenchError> {
+        let owned = BenchConfig::owned_by(id);
+        if let Some(k) = params.keys().find(|k| !owned.contains(&k.as_str())) {
+            return Err(BenchError::NotOwned { benchmark: id.name(), name: k.clone(), owned: owned.join(", ") });
+        }
+        let cfg: BenchConfig = serde_json::from_value(serde_json::Value::Object(params.clone()))
+            .map_err(|e| BenchError::Params(format!("benchmark {id} parameters: {e}")))?;
+        cfg.check_for(id)
+    }
+
+    /// Resolves the defaults of `id` and checks every value.
+    pub fn check_for(&self, id: BenchmarkId) -> Result<ValidBench, BenchError> {
+        let cfg = self.resolved(id);
+        cfg.check()?;
+        Ok(ValidBench { id, cfg })
+    }
+
     /// The config with every benchmark-dependent default of `id` filled in.
     pub fn resolved(&self, id: BenchmarkId) -> BenchConfig {
         let (scale, pitch, tilt, jitter) = match id {
@@ -226,5 +320,21 @@ mod tests {
         assert!(e.to_string().contains("supersample"), "{e}");
         assert!(serde_json::from_str::<BenchConfig>(r#"{"speed_scal": 1.0}"#).is_err());
         assert!(BenchConfig::default().check().is_ok());
+    }
+
+    #[test]
+    fn every_parameter_belongs_to_a_benchmark_and_others_are_errors() {
+        let all = serde_json::to_value(BenchConfig::default()).unwrap();
+        for name in all.as_object().unwrap().keys() {
+            assert!(BenchmarkId::ALL.iter().any(|&id| BenchConfig::owned_by(id).contains(&name.as_str())), "{name} belongs to no benchmark");
+        }
+        let mut p = serde_json::Map::new();
+        p.insert("track_radius".into(), serde_json::json!(1.0));
+        assert!(BenchConfig::from_params(BenchmarkId::Lf, &p).is_ok());
+        let e = BenchConfig::from_params(BenchmarkId::Po, &p).unwrap_err().to_string();
+        assert!(e.contains("`track_radius`") && e.contains("po") && e.contains("cube_size"), "{e}");
+        let mut p = serde_json::Map::new();
+        p.insert("cube_size".into(), serde_json::json!(-1.0));
+        assert!(BenchConfig::from_params(BenchmarkId::Po, &p).unwrap_err().to_string().contains("cube_size"));
     }
 }

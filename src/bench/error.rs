@@ -36,4 +36,17 @@ pub enum BenchError {
         /// The valid range.
         expected: String,
     },
+    /// A parameter that exists, but not for this benchmark.
+    #[error("parameter `{name}` does not belong to benchmark {benchmark} (its parameters: {owned})")]
+    NotOwned {
+        /// The benchmark's short name.
+        benchmark: &'static str,
+        /// The parameter given.
+        name: String,
+        /// The benchmark's parameters, comma-separated.
+        owned: String,
+    },
+    /// Parameters that do not parse (an unknown name, a wrong type).
+    #[error("{0}")]
+    Params(String),
 }

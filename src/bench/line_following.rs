@@ -14,7 +14,7 @@
 //!   (0.35, 0.05): hard left, left, straight, right, hard right.
 
 use super::onboard::{self, OnboardCamera, SceneFacts};
-use super::{check_action, check_task, vision, BenchConfig, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
+use super::{check_action, check_task, vision, BenchConfig, ValidBench, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
 use crate::rng::StageRng;
 use crate::sim::{DiffDrive, Ground, Pose2, Rgb, World};
 use rand::Rng;
@@ -44,10 +44,13 @@ impl LineFollowing {
     /// An LF env on task 0; `cfg` is resolved for this benchmark and checked first
     /// (see [`BenchConfig::resolved`]).
     pub fn new(cfg: &BenchConfig) -> Result<Self, BenchError> {
-        let cfg = &cfg.resolved(BenchmarkId::Lf);
-        cfg.check()?;
+        Ok(Self::from_valid(&cfg.check_for(BenchmarkId::Lf)?))
+    }
+
+    /// The env of a config checked for this benchmark (a stage checks its config once).
+    pub fn from_valid(cfg: &ValidBench) -> Self {
         let mut env = LineFollowing {
-            cfg: cfg.clone(),
+            cfg: BenchConfig::clone(cfg),
             task: 0,
             world: Self::build(cfg, 0, Pose2::new(cfg.track_radius, 0.0, std::f32::consts::FRAC_PI_2)),
             camera: OnboardCamera::new(cfg),
@@ -55,7 +58,7 @@ impl LineFollowing {
             steps: 0,
         };
         env.start();
-        Ok(env)
+        env
     }
 
     fn build(cfg: &BenchConfig, task: usize, pose: Pose2) -> World {

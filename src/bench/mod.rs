@@ -18,7 +18,7 @@ mod robot_pursuit;
 mod scene;
 pub mod vision;
 
-pub use config::BenchConfig;
+pub use config::{BenchConfig, ValidBench};
 pub use error::BenchError;
 pub use id::BenchmarkId;
 pub use line_following::LineFollowing;
@@ -45,11 +45,16 @@ pub const CONTROL_DT: f32 = 1.0 / 15.0;
 /// Builds the env of benchmark `id` with parameters `cfg` (benchmark defaults filled in by
 /// [`BenchConfig::resolved`], then checked).
 pub fn make_env(id: BenchmarkId, cfg: &BenchConfig) -> Result<Box<dyn Env>, BenchError> {
-    Ok(match id {
-        BenchmarkId::Lf => Box::new(LineFollowing::new(cfg)?),
-        BenchmarkId::Po => Box::new(PushingObjects::new(cfg)?),
-        BenchmarkId::Rp => Box::new(RobotPursuit::new(cfg)?),
-    })
+    Ok(env_of(&cfg.check_for(id)?))
+}
+
+/// Builds the env of a checked config (its benchmark is the one it was checked for).
+pub fn env_of(cfg: &ValidBench) -> Box<dyn Env> {
+    match cfg.id() {
+        BenchmarkId::Lf => Box::new(LineFollowing::from_valid(cfg)),
+        BenchmarkId::Po => Box::new(PushingObjects::from_valid(cfg)),
+        BenchmarkId::Rp => Box::new(RobotPursuit::from_valid(cfg)),
+    }
 }
 
 /// Checks a 0-based task index against `n_tasks`.

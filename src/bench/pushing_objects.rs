@@ -14,7 +14,7 @@
 //!   forward (1.2, 1.2).
 
 use super::onboard::{self, OnboardCamera, SceneFacts};
-use super::{check_action, check_task, BenchConfig, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
+use super::{check_action, check_task, BenchConfig, ValidBench, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
 use crate::rng::StageRng;
 use crate::sim::{DiffDrive, Ground, ObjectId, ObjectShape, ObjectSpec, Pose2, Rgb, World};
 use rand::Rng;
@@ -55,17 +55,20 @@ impl PushingObjects {
     /// A PO env on task 0; `cfg` is resolved for this benchmark and checked first
     /// (see [`BenchConfig::resolved`]).
     pub fn new(cfg: &BenchConfig) -> Result<Self, BenchError> {
-        let cfg = &cfg.resolved(BenchmarkId::Po);
-        cfg.check()?;
+        Ok(Self::from_valid(&cfg.check_for(BenchmarkId::Po)?))
+    }
+
+    /// The env of a config checked for this benchmark (a stage checks its config once).
+    pub fn from_valid(cfg: &ValidBench) -> Self {
         let mut env = PushingObjects {
-            cfg: cfg.clone(),
+            cfg: BenchConfig::clone(cfg),
             task: 0,
             world: World::new(Ground::Plain { color: GRAY_GROUND }, DiffDrive::default(), Pose2::default(), 1),
             camera: OnboardCamera::new(cfg),
             steps: 0,
         };
         env.reset_to(Pose2::default(), cfg.cube_distance);
-        Ok(env)
+        env
     }
 
     /// Starts an episode with the robot at `robot` and the cube `distance` ahead along +x

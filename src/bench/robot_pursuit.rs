@@ -14,7 +14,7 @@
 
 use super::onboard::{self, OnboardCamera, SceneFacts};
 use super::pushing_objects::{FORWARD, GRAY_GROUND, LEFT, PO_ACTIONS, STOP};
-use super::{check_action, check_task, BenchConfig, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
+use super::{check_action, check_task, BenchConfig, ValidBench, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
 use crate::rng::StageRng;
 use crate::sim::{DiffDrive, Ground, ObjectId, ObjectShape, ObjectSpec, Pose2, Rgb, World};
 use rand::Rng;
@@ -42,10 +42,13 @@ impl RobotPursuit {
     /// An RP env on task 0; `cfg` is resolved for this benchmark and checked first
     /// (see [`BenchConfig::resolved`]).
     pub fn new(cfg: &BenchConfig) -> Result<Self, BenchError> {
-        let cfg = &cfg.resolved(BenchmarkId::Rp);
-        cfg.check()?;
+        Ok(Self::from_valid(&cfg.check_for(BenchmarkId::Rp)?))
+    }
+
+    /// The env of a config checked for this benchmark (a stage checks its config once).
+    pub fn from_valid(cfg: &ValidBench) -> Self {
         let mut env = RobotPursuit {
-            cfg: cfg.clone(),
+            cfg: BenchConfig::clone(cfg),
             task: 0,
             world: World::new(Ground::Plain { color: GRAY_GROUND }, DiffDrive::default(), Pose2::default(), 1),
             camera: OnboardCamera::new(cfg),
@@ -54,7 +57,7 @@ impl RobotPursuit {
             turn_rng: crate::rng::rng_from_seed(0),
         };
         env.reset_to(Pose2::new(-cfg.start_distance, 0.0, 0.0), Pose2::default(), 0);
-        Ok(env)
+        env
     }
 
     /// The runner's shape in task `task`.

@@ -18,7 +18,7 @@ use super::{
     StageRunner, TrainParams,
 };
 use crate::learn::replay::{Store, StoreNames};
-use crate::bench::{BenchConfig, BenchmarkId, ObsShape, make_env};
+use crate::bench::{BenchConfig, BenchmarkId, ObsShape, ValidBench, env_of};
 use crate::fingerprint::Component;
 use crate::learn::{self, Agent, MethodConfig, MethodKind};
 use crate::rng::StageRng;
@@ -64,15 +64,13 @@ fn object(v: &Value, what: &str) -> Result<serde_json::Map<String, Value>, Proto
     }
 }
 
-/// The benchmark and its config (resolved by the engine already; checked again here, since
-/// the stage may run from a record another build wrote).
-fn bench_of(place: &Place) -> Result<(BenchmarkId, BenchConfig), ProtocolError> {
+/// The benchmark's config, checked once for the stage (the engine resolved it already; it
+/// is checked again because the stage may run from a record another build wrote).
+fn bench_of(place: &Place) -> Result<ValidBench, ProtocolError> {
     let id: BenchmarkId = place.benchmark.parse()?;
     let cfg: BenchConfig = serde_json::from_value(Value::Object(object(&place.bench, "bench")?))
         .map_err(|e| ProtocolError::Params(format!("bench: {e}")))?;
-    let cfg = cfg.resolved(id);
-    cfg.check()?;
-    Ok((id, cfg))
+    Ok(cfg.check_for(id)?)
 }
 
 fn method_config(m: &Method) -> Result<MethodConfig, ProtocolError> {
@@ -140,8 +138,8 @@ fn save_agent(agent: &dyn Agent, shape: ObsShape, out_dir: &Path, with_top_td: b
 }
 
 fn babble(p: &BabbleParams, out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
-    let (id, cfg) = bench_of(&p.place)?;
-    let mut env = make_env(id, &cfg)?;
+    let cfg = bench_of(&p.place)?;
+    let mut env = env_of(&cfg);
     env.set_task(0)?;
     let log = run::babble(env.as_mut(), p.steps, rng)?;
     log.save(&out_dir.join("transitions.safetensors.zst"), StoreNames::BABBLE)?;
@@ -149,8 +147,8 @@ fn babble(p: &BabbleParams, out_dir: &Path, rng: &mut StageRng) -> Result<(), Pr
 }
 
 fn init(p: &InitParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
-    let (id, cfg) = bench_of(&p.place)?;
-    let env = make_env(id, &cfg)?;
+    let cfg = bench_of(&p.place)?;
+    let env = env_of(&cfg);
     let method = method_config(&p.method)?;
     let mut agent = learn::make_agent(&method, env.obs_shape().len(), env.n_actions(), rng)?;
     if method.babble_steps().is_some() {
@@ -164,8 +162,8 @@ fn train(p: &TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut Stage
     if p.task == 0 || p.task > p.tasks {
         return Err(ProtocolError::Params(format!("train: task {} outside 1..={}", p.task, p.tasks)));
     }
-    let (id, cfg) = bench_of(&p.place)?;
-    let mut env = make_env(id, &cfg)?;
+    let cfg = bench_of(&p.place)?;
+    let mut env = env_of(&cfg);
     let method = method_config(&p.method)?;
     let parent = inputs
         .iter()
@@ -187,13 +185,13 @@ fn train(p: &TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut Stage
 }
 
 fn eval(p: &EvalParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
-    let (id, cfg) = bench_of(&p.place)?;
-    let mut env = make_env(id, &cfg)?;
+    let cfg = bench_of(&p.place)?;
+    let mut env = env_of(&cfg);
     if p.task == 0 || p.task > env.n_tasks() {
         return Err(ProtocolError::Params(format!("eval: task {} outside 1..={}", p.task, env.n_tasks())));
     }
     let mut agent = learn::load_agent(&input(inputs, StageKind::Train, "eval")?.join("agent"))?;
-    let max_steps = id.eval_max_steps();
+    let max_steps = cfg.id().eval_max_steps();
     let episodes = run::evaluate(env.as_mut(), agent.as_mut(), p.task - 1, p.episodes, max_steps, rng)?;
     logs::write_episodes(&out_dir.join("episodes.parquet"), p.task, &episodes)?;
     let summary = EvalSummary { task: p.task, mean_return: mean_return(&episodes).unwrap_or(f64::NAN), episodes };
@@ -217,11 +215,8 @@ impl StageRunner for PaperStages {
 
     fn resolve_benchmark(&self, name: &str, params: &ParamMap) -> Result<ParamMap, StageError> {
         let id: BenchmarkId = name.parse()?;
-        let cfg: BenchConfig = serde_json::from_value(Value::Object(json_map(params)))
-            .map_err(|e| ProtocolError::Params(format!("benchmark {id} parameters: {e}")))?;
-        let cfg = cfg.resolved(id);
-        cfg.check()?;
-        match serde_json::to_value(&cfg)? {
+        let cfg = BenchConfig::from_params(id, &json_map(params))?;
+        match serde_json::to_value(&*cfg)? {
             Value::Object(m) => Ok(to_param_map(m)),
             _ => Err("benchmark config did not serialize to a mapping".into()),
         }
