@@ -266,16 +266,12 @@ pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
         report.seconds
     );
     // Reports render what exists, so a run with failures still gets a report with its
-    // missing cells marked.
-    // After a failed run the report's trouble (say, a parameter no finished stage has) must not
-    // hide the failure itself, so it is only a warning then.
-    if !pipeline.reports.is_empty() {
-        match write_reports(g, &pipeline, &graph, &store) {
-            Err(Failure::Usage(e) | Failure::Run(e)) if !failures.is_empty() || skipped > 0 => {
-                eprintln!("warning: reports not written: {e:#}")
-            }
-            other => other?,
-        }
+    // missing cells marked. A report never fails a run: the run's outcome is its stages'
+    // (the entries were checked at plan time; `arlpipe report` re-renders and fails loudly).
+    if !pipeline.reports.is_empty()
+        && let Err(Failure::Usage(e) | Failure::Run(e)) = write_reports(g, &pipeline, &graph, &store)
+    {
+        eprintln!("warning: reports not written: {e:#}");
     }
     match failures.first() {
         None if skipped == 0 => Ok(()),

@@ -55,5 +55,6 @@ impl Registry {
 /// The runners of the `arlpipe` binary: the paper's benchmarks (lf, po, rp) computed by
 /// [`PaperStages`], and `toy`, the engine's own cheap test benchmark.
 pub fn default_registry() -> Registry {
-    Registry::new().with(&["lf", "po", "rp"], Box::new(PaperStages)).with(&["toy"], Box::new(ToyRunner))
+    let paper: Vec<&'static str> = crate::bench::BenchmarkId::ALL.iter().map(|b| b.name()).collect();
+    Registry::new().with(&paper, Box::new(PaperStages)).with(&["toy"], Box::new(ToyRunner))
 }

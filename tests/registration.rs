@@ -1,0 +1,59 @@
+//! Every learner and benchmark is registered everywhere it must be: a kind added to one
+//! list but not another fails here, not in a user's run.
+//!
+//! A learner is registered in `learn::MethodKind` (name, code component), `MethodConfig`
+//! (parsing, defaults), `make_agent` and `load_agent`; a benchmark in `bench::BenchmarkId`
+//! (name, code component, step caps), `bench::env_of`, `BenchConfig::owned_by` and the
+//! engine's `pipeline::default_registry`. (That every source file is in some component is
+//! checked in `src/fingerprint.rs`.)
+
+use arlpipe::bench::{BenchConfig, BenchmarkId, make_env};
+use arlpipe::learn::{MethodConfig, MethodKind, load_agent, make_agent};
+use arlpipe::pipeline::default_registry;
+use arlpipe::protocol::{ParamMap, StageKind};
+use arlpipe::rng::rng_from_seed;
+
+#[test]
+fn every_method_kind_parses_builds_saves_loads_and_is_served_on_every_paper_benchmark() {
+    let registry = default_registry();
+    for kind in MethodKind::ALL {
+        let name = kind.name();
+        assert_eq!(name.parse::<MethodKind>().unwrap(), kind);
+        let cfg = MethodConfig::from_parts(name, &Default::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(cfg.kind(), name);
+        let agent = make_agent(&cfg, 12, 3, &mut rng_from_seed(1)).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        agent.save(dir.path()).unwrap();
+        let back = load_agent(dir.path()).unwrap_or_else(|e| panic!("{name}: load_agent does not know its checkpoint: {e}"));
+        assert_eq!(back.memory_bytes(), agent.memory_bytes(), "{name}");
+        assert!(arlpipe::fingerprint::all_components().contains(&kind.component()), "{name}: its component is not listed");
+        for bench in BenchmarkId::ALL {
+            let runner = registry.get(registry.lookup(bench.name()).unwrap());
+            runner.resolve_method(name, &ParamMap::new()).unwrap_or_else(|e| panic!("{bench}: {name}: {e}"));
+            let code = runner.components(StageKind::Train, bench.name(), Some(name)).unwrap();
+            assert!(code.contains(&kind.component()), "{bench}/{name}: its train stages are not keyed by its code");
+        }
+    }
+    assert!("ppo".parse::<MethodKind>().is_err());
+}
+
+#[test]
+fn every_benchmark_is_served_built_keyed_and_owns_its_parameters() {
+    let registry = default_registry();
+    let served: Vec<&str> = registry.benchmarks().into_iter().filter(|b| *b != "toy").collect();
+    let names: Vec<&str> = BenchmarkId::ALL.iter().map(|b| b.name()).collect();
+    assert_eq!(served, names, "the engine serves exactly the benchmarks bench::BenchmarkId lists");
+    for id in BenchmarkId::ALL {
+        assert_eq!(id.name().parse::<BenchmarkId>().unwrap(), id);
+        let env = make_env(id, &BenchConfig::default()).unwrap();
+        assert_eq!(env.n_actions(), id.n_actions(), "{id}");
+        assert_eq!(env.n_tasks(), 4, "{id}");
+        assert!(id.eval_max_steps() > 0);
+        assert!(BenchConfig::owned_by(id).len() > 9, "{id} owns only the shared parameters");
+        assert!(arlpipe::fingerprint::all_components().contains(&id.component()), "{id}: its component is not listed");
+        let runner = registry.get(registry.lookup(id.name()).unwrap());
+        let code = runner.components(StageKind::Babble, id.name(), None).unwrap();
+        assert!(code.contains(&id.component()), "{id}: its stages are not keyed by its code");
+        runner.resolve_benchmark(id.name(), &ParamMap::new()).unwrap();
+    }
+}
