@@ -145,7 +145,7 @@ impl Graph {
             let bench = runner
                 .resolve_benchmark(bench_name, &raw_bench)
                 .map_err(|e| spec_err(p, at, format!("benchmark `{bench_name}`: {e}")))?;
-            let bench_v = Value::Object(bench.into_iter().collect());
+            let bench_v = Value::Object(crate::protocol::to_json(&bench));
             let components = |kind: StageKind, method_kind: Option<&str>| {
                 runner
                     .components(kind, bench_name, method_kind)
@@ -160,7 +160,7 @@ impl Graph {
                 if steps.is_some() && !mp.params.contains_key("babble_steps") {
                     steps = d.babble_steps.or(steps);
                 }
-                methods.push((mp, Value::Object(resolved.into_iter().collect()), steps));
+                methods.push((mp, Value::Object(crate::protocol::to_json(&resolved)), steps));
             }
             for &seed in &p.seeds {
                 let base = format!("{bench_name}/seed{seed}");

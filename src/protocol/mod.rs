@@ -42,6 +42,16 @@ pub type StageError = Box<dyn std::error::Error + Send + Sync>;
 /// Parameters by name, as written in a pipeline (after grid expansion).
 pub type ParamMap = BTreeMap<String, serde_json::Value>;
 
+/// A parameter map as a JSON object (what typed configs deserialize from).
+pub fn to_json(params: &ParamMap) -> serde_json::Map<String, serde_json::Value> {
+    params.iter().map(|(k, v)| (k.clone(), v.clone())).collect()
+}
+
+/// A JSON object as a parameter map (what a typed config serializes to).
+pub fn from_json(map: serde_json::Map<String, serde_json::Value>) -> ParamMap {
+    map.into_iter().collect()
+}
+
 /// The computing stage kinds of design.md (reports are the engine's own kind).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]

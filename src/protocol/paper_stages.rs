@@ -14,7 +14,7 @@
 use super::logs;
 use super::run::{self, EpisodeRecord, mean_return};
 use super::{
-    BabbleParams, EvalParams, InitParams, Method, ParamMap, Place, ProtocolError, StageError, StageInput, StageKind,
+    from_json, to_json, BabbleParams, EvalParams, InitParams, Method, ParamMap, Place, ProtocolError, StageError, StageInput, StageKind,
     StageRunner, TrainParams,
 };
 use crate::learn::replay::{Store, StoreNames};
@@ -198,32 +198,22 @@ fn eval(p: &EvalParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRn
     write_json(&out_dir.join("returns.json"), &summary)
 }
 
-/// The engine's parameter map as a JSON object (what the typed configs deserialize from).
-fn json_map(params: &ParamMap) -> serde_json::Map<String, Value> {
-    params.iter().map(|(k, v)| (k.clone(), v.clone())).collect()
-}
-
-/// A JSON object as the engine's parameter map.
-fn to_param_map(map: serde_json::Map<String, Value>) -> ParamMap {
-    map.into_iter().collect()
-}
-
 impl StageRunner for PaperStages {
     fn resolve_method(&self, kind: &str, params: &ParamMap) -> Result<ParamMap, StageError> {
-        Ok(to_param_map(MethodConfig::from_parts(kind, &json_map(params))?.to_params()))
+        Ok(from_json(MethodConfig::from_parts(kind, &to_json(params))?.to_params()))
     }
 
     fn resolve_benchmark(&self, name: &str, params: &ParamMap) -> Result<ParamMap, StageError> {
         let id: BenchmarkId = name.parse()?;
-        let cfg = BenchConfig::from_params(id, &json_map(params))?;
+        let cfg = BenchConfig::from_params(id, &to_json(params))?;
         match serde_json::to_value(&*cfg)? {
-            Value::Object(m) => Ok(to_param_map(m)),
+            Value::Object(m) => Ok(from_json(m)),
             _ => Err("benchmark config did not serialize to a mapping".into()),
         }
     }
 
     fn babble_steps(&self, method_kind: &str, method_params: &ParamMap) -> Option<usize> {
-        MethodConfig::from_parts(method_kind, &json_map(method_params)).ok()?.babble_steps()
+        MethodConfig::from_parts(method_kind, &to_json(method_params)).ok()?.babble_steps()
     }
 
     fn components(&self, kind: StageKind, benchmark: &str, method_kind: Option<&str>) -> Result<Vec<&'static Component>, StageError> {

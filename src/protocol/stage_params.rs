@@ -98,14 +98,13 @@ pub enum StageParams {
 
 fn to_map<T: Serialize>(v: &T) -> ParamMap {
     match serde_json::to_value(v) {
-        Ok(Value::Object(m)) => m.into_iter().collect(),
+        Ok(Value::Object(m)) => super::from_json(m),
         _ => unreachable!("stage parameters serialise to an object"),
     }
 }
 
 fn from_map<T: serde::de::DeserializeOwned>(kind: StageKind, params: &ParamMap) -> Result<T, StageError> {
-    let map: serde_json::Map<String, Value> = params.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
-    serde_json::from_value(Value::Object(map)).map_err(|e| format!("{kind:?} stage parameters: {e}").into())
+    serde_json::from_value(Value::Object(super::to_json(params))).map_err(|e| format!("{kind:?} stage parameters: {e}").into())
 }
 
 impl StageParams {

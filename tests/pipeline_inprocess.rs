@@ -1,0 +1,89 @@
+//! The engine's summaries through the library, in one process (no binary): a run on the toy
+//! benchmark, then `status`, `gc` and `accept` as the CLI calls them.
+
+use arlpipe::pipeline::accept;
+use arlpipe::pipeline::exec::{Executor, Job, LocalExecutor, Outcome};
+use arlpipe::pipeline::{
+    Fingerprints, Graph, Pipeline, PlanOptions, StageState, Store, apply_gc, classify, default_registry, plan_gc, status,
+};
+use std::collections::BTreeSet;
+use std::time::Duration;
+
+fn toy(lr2: &str, fail_task: u32) -> Pipeline {
+    let text = format!(
+        "name: inproc\nbenchmarks: [toy]\nseeds: [1]\ndefaults: {{tasks: 2, task_steps: 10, eval_episodes: 2}}\n\
+         bench: {{toy: {{fail_task: {fail_task}}}}}\n\
+         methods:\n  sum:\n    kind: toy_sum\n    grid: {{lr: [0.1, {lr2}]}}\n  max:\n    kind: toy_max\n"
+    );
+    Pipeline::parse("inproc.yaml", &text).unwrap()
+}
+
+fn opts() -> PlanOptions {
+    PlanOptions { verify: true, reasons: false, force: BTreeSet::new(), lease_ttl: Duration::from_secs(30) }
+}
+
+/// Runs every stage of `graph` that is not cached; returns the outcomes.
+fn run(graph: &Graph, store: &Store) -> Vec<Outcome> {
+    let registry = default_registry();
+    let states = classify(graph, store, &opts());
+    let todo: Vec<usize> = (0..states.len()).filter(|&i| states[i] != StageState::Cached).collect();
+    let force = BTreeSet::new();
+    let job = Job { graph, store, registry: &registry, todo: &todo, force: &force, lease_ttl: Duration::from_secs(30) };
+    LocalExecutor { jobs: 2, keep_going: true, progress: false }.execute(&job).unwrap().outcomes
+}
+
+#[test]
+fn status_counts_cached_failed_and_missing_stages_by_kind() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("cache")).unwrap();
+    let graph = Graph::build(&toy("0.2", 2), &default_registry(), &Fingerprints::default()).unwrap();
+    let outcomes = run(&graph, &store);
+    assert_eq!(outcomes.iter().filter(|o| matches!(o, Outcome::Failed(_))).count(), 3, "train2 of 3 chains");
+    let st = status(&graph, &store, &classify(&graph, &store, &opts()), None);
+    let train = st.by_kind["train"];
+    assert_eq!((train.cached, train.failed, train.missing), (3, 3, 0));
+    let eval = st.by_kind["eval"];
+    assert_eq!((eval.cached, eval.missing), (3, 6), "evals of task 1 ran; those after train2 did not");
+    assert_eq!(st.failures.len(), 3);
+    assert!(st.failures.iter().all(|f| f.contains("toy: training task 2 fails")), "{:?}", st.failures);
+}
+
+#[test]
+fn gc_plans_what_no_kept_pipeline_reaches_and_counts_what_other_pipelines_lose() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("cache")).unwrap();
+    let registry = default_registry();
+    let (a, b) = (
+        Graph::build(&toy("0.2", 0), &registry, &Fingerprints::default()).unwrap(),
+        Graph::build(&toy("0.3", 0), &registry, &Fingerprints::default()).unwrap(),
+    );
+    run(&a, &store);
+    run(&b, &store);
+    let keys = |g: &Graph| g.stages.iter().map(|s| s.key).collect::<BTreeSet<_>>();
+    let plan = plan_gc(&store, &keys(&a), &[("b.yaml".to_string(), keys(&b))]);
+    // b's lr = 0.3 chain: init, 2 trains, 3 evals.
+    assert_eq!(plan.remove.len(), 6);
+    assert_eq!(plan.of_others["b.yaml"], 6);
+    assert!(plan.remove.iter().all(|e| e.run_id.contains("lr=0.3") && e.bytes > 0));
+    apply_gc(&store, &plan).unwrap();
+    assert_eq!(store.keys().len(), keys(&a).len());
+    assert!(plan_gc(&store, &keys(&a), &[]).remove.is_empty());
+}
+
+#[test]
+fn accept_carries_a_pure_change_over_and_refuses_nothing_else() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("cache")).unwrap();
+    let registry = default_registry();
+    let old = Graph::build(&toy("0.2", 0), &registry, &Fingerprints::default()).unwrap();
+    run(&old, &store);
+    let mut fp = Fingerprints::default();
+    fp.set_file("src/pipeline/toy/sum.rs", "a refactor");
+    let new = Graph::build(&toy("0.2", 0), &registry, &fp).unwrap();
+    let cands = accept::candidates(&new, &store, None);
+    assert_eq!(cands.len(), 2 * 6, "both sum chains");
+    let report = accept::accept(&new, &store, &registry, &cands, 1, 2, &|_, _| {}).unwrap();
+    assert_eq!((report.accepted, report.verified.len()), (12, 3));
+    assert!(classify(&new, &store, &opts()).iter().all(|s| *s == StageState::Cached));
+    assert!(accept::candidates(&new, &store, None).is_empty());
+}
