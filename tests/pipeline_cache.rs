@@ -329,3 +329,34 @@ fn only_runs_the_matching_stages_and_their_inputs() {
     assert_eq!(bad.code, 2);
     assert!(bad.stderr.contains("--only `toy/seed9/*` matches no stage"), "{}", bad.stderr);
 }
+
+#[test]
+fn reports_cover_the_whole_declared_grid_after_a_partial_run_and_say_when_nothing_ran() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let reports = dir.path().join("reports");
+    let with_summary = |lr2: &str| toy_yaml(lr2, 0) + "  - {kind: summary_table, metrics: [P, F]}\n";
+    let file = write(dir.path(), "p.yaml", &with_summary("0.2"));
+    let r = reports.to_str().unwrap();
+    // Before any run: a clear word, and no report.
+    let before = arlpipe(&cache, &["report", &file, "--reports", r], &[]);
+    assert_eq!(before.code, 1);
+    assert!(before.stderr.contains("nothing of pipeline `toy-test` is computed yet") && before.stderr.contains("run it first"), "{}", before.stderr);
+    assert!(!reports.join("toy-test").exists());
+    // Only `max` ran: the run succeeds and its report has every `sum` cell as missing.
+    let only = arlpipe(&cache, &["run", &file, "--only", "toy/*/max/*", "--reports", r], &[]);
+    assert_eq!(only.code, 0, "{}{}", only.stdout, only.stderr);
+    assert!(!only.stderr.contains("warning"), "{}", only.stderr);
+    let summary = std::fs::read_to_string(reports.join("toy-test/summary.md")).unwrap();
+    for series in ["sum (lr=0.1)", "sum (lr=0.2)"] {
+        let row = summary.lines().find(|l| l.contains(series)).unwrap_or_else(|| panic!("{series} missing from\n{summary}"));
+        assert!(row.contains("*missing*"), "{row}");
+    }
+    assert!(summary.lines().any(|l| l.starts_with("| max") && !l.contains("missing")), "{summary}");
+    // A grid value added later shows as missing too, instead of vanishing.
+    let more = write(dir.path(), "p.yaml", &with_summary("0.2, 0.3"));
+    let again = arlpipe(&cache, &["report", &more, "--reports", r], &[]);
+    assert_eq!(again.code, 0, "{}", again.stderr);
+    let summary = std::fs::read_to_string(reports.join("toy-test/summary.md")).unwrap();
+    assert!(summary.lines().any(|l| l.contains("sum (lr=0.3)") && l.contains("*missing*")), "{summary}");
+}

@@ -80,6 +80,7 @@ fn input() -> ReportInput {
         centroids: vec![grid("after babbling", 9, 3, 0.07), grid("after task 1", 9, 3, 0.11)],
         top_td: vec![grid("wake phase 1", 6, 1, 0.05)],
         seeds: Vec::new(),
+        declared: Vec::new(),
     }
 }
 

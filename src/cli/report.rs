@@ -2,7 +2,7 @@
 
 use super::pipeline::{load_pipeline, write_reports};
 use super::{Failure, Global};
-use arlpipe::pipeline::{Store, default_registry};
+use arlpipe::pipeline::{Presence, Store, default_registry};
 use std::path::PathBuf;
 
 /// Arguments of `arlpipe report`.
@@ -18,5 +18,14 @@ pub fn report(global: &Global, args: ReportArgs) -> Result<(), Failure> {
     if pipeline.reports.is_empty() {
         return Err(Failure::usage(anyhow::anyhow!("{}: the pipeline has no `reports:` entries", args.file.display())));
     }
-    write_reports(global, &pipeline, &graph, &Store::read_only(&global.cache))
+    let store = Store::read_only(&global.cache);
+    if !graph.stages.iter().any(|s| store.presence(&s.key) == Presence::Present) {
+        return Err(Failure::run(anyhow::anyhow!(
+            "nothing of pipeline `{}` is computed yet in {}: run it first (`arlpipe run {}`); no report was written",
+            graph.name,
+            global.cache.display(),
+            args.file.display()
+        )));
+    }
+    write_reports(global, &pipeline, &graph, &store)
 }

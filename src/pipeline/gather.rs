@@ -10,7 +10,7 @@ use super::graph::{Chain, Graph};
 use super::store::{Presence, Store};
 use super::PipelineError;
 use crate::protocol::{EvalSummary, read_images};
-use crate::report::{EvalRecord, ImageGrid, ReportInput, TrainEpisode};
+use crate::report::{DeclaredSeries, EvalRecord, ImageGrid, ReportInput, TrainEpisode};
 use std::path::Path;
 
 fn gather_err(path: &Path, cause: impl std::fmt::Display) -> PipelineError {
@@ -67,6 +67,12 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
     seeds.sort_unstable();
     seeds.dedup();
     let mut input = ReportInput { pipeline_name: graph.name.clone(), pipeline_text, fingerprints, seeds, ..Default::default() };
+    for chain in &graph.chains {
+        let d = DeclaredSeries { benchmark: chain.benchmark.clone(), method: chain.method.clone(), params: chain.grid.clone(), tasks: chain.trains.len() };
+        if !input.declared.contains(&d) {
+            input.declared.push(d);
+        }
+    }
     for chain in &graph.chains {
         for &(n, m, e) in &chain.evals {
             let Some(dir) = cached_dir(graph, store, e) else { continue };

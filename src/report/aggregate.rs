@@ -11,7 +11,7 @@
 //! later cells as missing rather than posing as a shorter run.
 
 use super::error::list;
-use super::input::{EvalRecord, Params, series_label};
+use super::input::{DeclaredSeries, EvalRecord, Params, series_label};
 use super::ReportError;
 use crate::protocol::PerformanceMatrix;
 use polars::prelude::*;
@@ -151,9 +151,22 @@ pub(crate) struct Aggregate {
 
 /// Checks the records and aggregates them; `order` decides the order of the series.
 /// `declared_seeds` is the number of seeds the pipeline runs (0: unknown).
-pub(crate) fn aggregate(evals: &[&EvalRecord], order: &Order, declared_seeds: usize) -> Result<Aggregate, ReportError> {
+/// Every `declared` series is part of the result, with missing cells where no record has
+/// them.
+pub(crate) fn aggregate(
+    evals: &[&EvalRecord],
+    declared: &[&DeclaredSeries],
+    order: &Order,
+    declared_seeds: usize,
+) -> Result<Aggregate, ReportError> {
     // Series, in order.
     let mut series: Vec<SeriesKey> = Vec::new();
+    for d in declared {
+        let key = SeriesKey { benchmark: d.benchmark.clone(), method: d.method.clone(), params: d.params.clone() };
+        if !series.contains(&key) {
+            series.push(key);
+        }
+    }
     for r in evals {
         let key = SeriesKey { benchmark: r.benchmark.clone(), method: r.method.clone(), params: r.params.clone() };
         if !series.contains(&key) {
@@ -186,9 +199,13 @@ pub(crate) fn aggregate(evals: &[&EvalRecord], order: &Order, declared_seeds: us
     let n_tasks: Vec<usize> = series
         .iter()
         .map(|s| {
+            let from_decl = declared
+                .iter()
+                .find(|d| d.benchmark == s.benchmark && d.method == s.method && d.params == s.params)
+                .map(|d| d.tasks);
             let from_grid = s.params.get("tasks").and_then(|v| v.as_u64()).map(|t| t as usize);
             let seen = n_bench.get(s.benchmark.as_str()).copied().unwrap_or(0);
-            from_grid.unwrap_or(seen).max(1)
+            from_decl.or(from_grid).unwrap_or(seen).max(1)
         })
         .collect();
 
@@ -308,6 +325,12 @@ impl Named for super::input::TrainEpisode {
     }
 }
 
+impl Named for super::input::DeclaredSeries {
+    fn names(&self) -> (&str, &str) {
+        (&self.benchmark, &self.method)
+    }
+}
+
 impl Named for super::input::ImageGrid {
     fn names(&self) -> (&str, &str) {
         (&self.benchmark, &self.method)
@@ -315,15 +338,17 @@ impl Named for super::input::ImageGrid {
 }
 
 /// Keeps the records of the named benchmarks and methods (all where a list is empty);
-/// a name no record has is an error listing the names that exist.
+/// a name neither a record nor the `declared` grid has is an error listing the names that
+/// exist.
 pub(crate) fn select<'a, T: Named>(
     items: &'a [T],
+    declared: &[super::input::DeclaredSeries],
     benchmarks: &[String],
     methods: &[String],
     index: usize,
     kind: &'static str,
 ) -> Result<Vec<&'a T>, ReportError> {
-    let order = Order::new(items.iter().map(Named::names));
+    let order = Order::new(declared.iter().map(Named::names).chain(items.iter().map(Named::names)));
     for b in benchmarks {
         if !order.benchmarks.contains(b) {
             return Err(ReportError::Unknown { index, kind, what: "benchmark", name: b.clone(), available: list(&order.benchmarks) });

@@ -80,6 +80,20 @@ pub struct ImageGrid {
     pub images: Vec<Vec<f32>>,
 }
 
+/// One point of the pipeline's grid as declared, whether or not any of its stages ran: a
+/// report covers every declared series, printing `missing` where nothing was computed.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DeclaredSeries {
+    /// Benchmark name as in the pipeline.
+    pub benchmark: String,
+    /// The method's name in the pipeline.
+    pub method: String,
+    /// The grid values of this point.
+    pub params: Params,
+    /// Tasks N of its runs.
+    pub tasks: usize,
+}
+
 /// Everything one report is rendered from.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ReportInput {
@@ -101,6 +115,9 @@ pub struct ReportInput {
     /// the most seeds any series has as complete.
     #[serde(default)]
     pub seeds: Vec<u64>,
+    /// Every series the pipeline declares, in its order (empty: only what the data has).
+    #[serde(default)]
+    pub declared: Vec<DeclaredSeries>,
 }
 
 /// A parameter value as printed in labels: strings without quotes, numbers as JSON writes them.

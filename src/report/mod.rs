@@ -60,7 +60,7 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
 };
 
 pub use error::ReportError;
-pub use input::{EvalRecord, ImageGrid, Params, ReportInput, TrainEpisode, param_text, series_label};
+pub use input::{DeclaredSeries, EvalRecord, ImageGrid, Params, ReportInput, TrainEpisode, param_text, series_label};
 pub use spec::{CurvesSpec, HeatmapsSpec, ImagesSpec, METRICS, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec};
 
 use aggregate::{Order, select};
@@ -155,13 +155,32 @@ fn write_table(dir: &Path, stem: &str, table: &table::Table, frame: &mut DataFra
     Ok(vec![md, csv, tex])
 }
 
+/// What of the declared grid has not been computed, as one sentence (`None`: nothing is
+/// missing, or the input declares nothing).
+fn missing_note(input: &ReportInput) -> Option<String> {
+    let seeds = input.seeds.len().max(1);
+    let expected: usize = input.declared.iter().map(|d| d.tasks * (d.tasks + 1) / 2 * seeds).sum();
+    let have = input
+        .evals
+        .iter()
+        .filter(|r| input.declared.iter().any(|d| d.benchmark == r.benchmark && d.method == r.method && d.params == r.params))
+        .count();
+    (expected > have).then(|| {
+        format!(
+            "{} of the {expected} evaluation cells of the declared grid are not computed yet (their stages have not run): they print `missing`, and a mean over fewer seeds than declared is marked (n=k)",
+            expected - have
+        )
+    })
+}
+
 /// Renders into `dir` and returns the file names written, `report.pdf` last.
 fn render_into(specs: &[ReportSpec], input: &ReportInput, dir: &Path) -> Result<Vec<String>, ReportError> {
     let order = Order::new(
         input
-            .evals
+            .declared
             .iter()
-            .map(|r| (r.benchmark.as_str(), r.method.as_str()))
+            .map(|d| (d.benchmark.as_str(), d.method.as_str()))
+            .chain(input.evals.iter().map(|r| (r.benchmark.as_str(), r.method.as_str())))
             .chain(input.train_episodes.iter().map(|e| (e.benchmark.as_str(), e.method.as_str())))
             .chain(input.centroids.iter().chain(&input.top_td).map(|g| (g.benchmark.as_str(), g.method.as_str()))),
     );
@@ -169,47 +188,52 @@ fn render_into(specs: &[ReportSpec], input: &ReportInput, dir: &Path) -> Result<
     let mut tables: Vec<table::Table> = Vec::new();
     let mut figures: Vec<figure::Written> = Vec::new();
     let mut notes: Vec<String> = Vec::new();
+    if let Some(note) = missing_note(input) {
+        notes.push(note);
+    }
     for (index, spec) in specs.iter().enumerate() {
         let kind = spec.kind();
         let name = spec.name();
         let skipped = |what: &str| format!("entry {index} ({kind}): the data has no {what}; nothing rendered");
         match spec {
             ReportSpec::PnmTable(s) => {
-                let evals = select(&input.evals, &s.benchmarks, &s.methods, index, kind)?;
-                if evals.is_empty() {
+                let evals = select(&input.evals, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
+                let declared = select(&input.declared, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
+                if evals.is_empty() && declared.is_empty() {
                     notes.push(skipped("evaluations"));
                     continue;
                 }
-                let agg = aggregate::aggregate(&evals, &order, input.seeds.len())?;
+                let agg = aggregate::aggregate(&evals, &declared, &order, input.seeds.len())?;
                 let mut built = pnm::build(s, &agg, &order, index)?;
                 files.extend(write_table(dir, &name, &built.table, &mut built.frame)?);
                 tables.push(built.table);
             }
             ReportSpec::SummaryTable(s) => {
-                let evals = select(&input.evals, &s.benchmarks, &s.methods, index, kind)?;
-                if evals.is_empty() {
+                let evals = select(&input.evals, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
+                let declared = select(&input.declared, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
+                if evals.is_empty() && declared.is_empty() {
                     notes.push(skipped("evaluations"));
                     continue;
                 }
-                let agg = aggregate::aggregate(&evals, &order, input.seeds.len())?;
+                let agg = aggregate::aggregate(&evals, &declared, &order, input.seeds.len())?;
                 let mut built = summary::build(s, &agg, &order)?;
                 files.extend(write_table(dir, &name, &built.table, &mut built.frame)?);
                 tables.push(built.table);
             }
             ReportSpec::Heatmaps(s) => {
-                let evals = select(&input.evals, &s.benchmarks, &s.methods, index, kind)?;
+                let evals = select(&input.evals, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
                 if evals.is_empty() {
                     notes.push(skipped("evaluations"));
                     continue;
                 }
-                let agg = aggregate::aggregate(&evals, &order, input.seeds.len())?;
+                let agg = aggregate::aggregate(&evals, &[], &order, input.seeds.len())?;
                 for w in heatmap::render(&agg, order.benchmarks(), dir, &name)? {
                     files.extend(w.paths.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().to_string()));
                     figures.push(w);
                 }
             }
             ReportSpec::Curves(s) => {
-                let eps = select(&input.train_episodes, &s.benchmarks, &s.methods, index, kind)?;
+                let eps = select(&input.train_episodes, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
                 if eps.is_empty() {
                     notes.push(skipped("training episodes"));
                     continue;
@@ -224,7 +248,7 @@ fn render_into(specs: &[ReportSpec], input: &ReportInput, dir: &Path) -> Result<
                     ReportSpec::Centroids(_) => (&input.centroids, "GMM centroids"),
                     _ => (&input.top_td, "highest-|TD| samples"),
                 };
-                let grids = select(source, &s.benchmarks, &s.methods, index, kind)?;
+                let grids = select(source, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
                 let mut seeds: Vec<u64> = grids.iter().map(|g| g.seed).collect();
                 seeds.sort_unstable();
                 seeds.dedup();
