@@ -98,18 +98,18 @@ fn tiny_paper_pipeline_evaluates_every_cell_and_is_byte_identical_across_caches(
     for f in ["report.pdf", "summary.md", "pnm-method.tex", "centroids-po-arl-seed3.png"] {
         assert!(reports.join("tiny").join(f).is_file(), "no {f}");
     }
-    // `arlpipe report` renders from the cache alone, running nothing, and a cache that lacks
-    // every stage renders with the cells marked missing.
+    // `arlpipe report` renders from the cache alone, running nothing; a cache that lacks
+    // every stage says so and leaves the last report as it was.
     let again = dir.path().join("again");
     let r = arlpipe(&a, &["report", &file, "--reports", again.to_str().unwrap()], &[]);
     assert_eq!(r.code, 0, "{}", r.stderr);
     assert_eq!(std::fs::read_to_string(again.join("tiny/pnm-method.md")).unwrap(), table);
     let empty = dir.path().join("empty-cache");
     let r = arlpipe(&empty, &["report", &file, "--reports", again.to_str().unwrap()], &[]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(r.stderr.contains("is computed yet") && r.stderr.contains("run it first"), "{}", r.stderr);
     assert!(!empty.exists(), "report created a cache");
-    let missing = std::fs::read_to_string(again.join("tiny/summary.md")).unwrap_or_default();
-    assert!(!missing.contains("po ·") || missing.contains("missing"), "{missing}");
+    assert_eq!(std::fs::read_to_string(again.join("tiny/pnm-method.md")).unwrap(), table, "the last report was overwritten");
     // ARL's figures' data: centroids after babbling and after each task, top-|TD| samples.
     assert!(oa["po/seed3/arl/init"].iter().any(|(p, _)| p == "centroids.safetensors"));
     assert!(oa["po/seed3/arl/train2"].iter().any(|(p, _)| p == "top_td.safetensors"));
