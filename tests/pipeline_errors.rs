@@ -71,7 +71,11 @@ fn unknown_method_kind_or_benchmark_lists_the_valid_choices() {
     let (_, msg) = plan_error(&format!("{GOOD_HEAD}methods:\n  a:\n    kind: toy_sum\n    params: {{lr: 99}}\n"));
     assert!(msg.contains("invalid parameter `lr` = 99: expected a number in 0..=10"), "{msg}");
     let (_, msg) = plan_error(&format!("{GOOD_HEAD}defaults: {{tasks: 0}}\nmethods: {{a: {{kind: toy_sum}}}}\n"));
-    assert!(msg.ends_with("`defaults.tasks` = 0 is out of range (valid: 1..=64)"), "{msg}");
+    assert!(msg.contains("bad.yaml:4:19: `defaults.tasks` = 0: a run needs at least 1 task"), "{msg}");
+    // More tasks than a benchmark has is caught by plan, not hours later by its train stage.
+    let (code, msg) = plan_error("name: x\nbenchmarks: [po]\nseeds: [1]\ndefaults: {tasks: 5}\nmethods: {a: {kind: dqn}}\n");
+    assert_eq!(code, 2);
+    assert!(msg.ends_with("bad.yaml:4:19: `defaults.tasks` = 5, but benchmark `po` has tasks 1..=4"), "{msg}");
 }
 
 #[test]
@@ -162,4 +166,37 @@ fn a_full_disk_fails_the_run_with_exit_1_and_leaves_nothing_half_written() {
         let expect = if id.contains("/max/") { "cached" } else { "to run" };
         assert_eq!(r["state"], expect, "{id}");
     }
+}
+
+#[test]
+fn zero_jobs_is_a_usage_error_and_a_closed_pipe_ends_quietly() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0));
+    let o = arlpipe(&cache, &["run", &file, "-j", "0"], &[]);
+    assert_eq!(o.code, 2);
+    assert!(o.stderr.contains("0 is not in 1..=4096"), "{}", o.stderr);
+    assert_eq!(arlpipe(&cache, &["run", &file], &[]).code, 0);
+    // `gc --dry-run | head -1` on a cache with many entries: no panic, no message.
+    let other = write(dir.path(), "q.yaml", &toy_yaml("0.3", 0));
+    let bin = env!("CARGO_BIN_EXE_arlpipe");
+    let script = format!("'{bin}' --cache '{}' gc '{other}' --dry-run | head -1", cache.display());
+    let out = std::process::Command::new("sh").arg("-c").arg(&script).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked") && !stderr.contains("Broken pipe"), "{stderr}");
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("would remove "), "{}", String::from_utf8_lossy(&out.stdout));
+}
+
+#[test]
+fn a_run_logging_to_a_file_prints_one_line_per_finished_stage() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0));
+    let o = arlpipe(&cache, &["run", &file, "-j", "2"], &[]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let lines: Vec<&str> = o.stderr.lines().filter(|l| l.contains(" done toy/")).collect();
+    assert_eq!(lines.len(), TOY_STAGES, "{}", o.stderr);
+    let last = lines.iter().find(|l| l.contains(&format!("· {TOY_STAGES}/{TOY_STAGES}"))).expect("a line says all are done");
+    assert!(last.as_bytes()[2] == b':' && last.as_bytes()[5] == b':', "starts with the time: {last}");
+    assert!(lines.iter().all(|l| l.contains(" in ") && l.contains(" s · ")), "{}", o.stderr);
 }

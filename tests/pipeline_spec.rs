@@ -156,3 +156,13 @@ proptest::proptest! {
         }
     }
 }
+
+#[test]
+fn values_print_as_written_not_as_their_widened_floats() {
+    use arlpipe::pipeline::show_value;
+    assert_eq!(show_value(&json!(0.2f32 as f64)), "0.2");
+    assert_eq!(show_value(&json!(0.6f32 as f64)), "0.6");
+    assert_eq!(show_value(&json!(0.1)), "0.1", "an f64 the user wrote stays as written");
+    assert_eq!(show_value(&json!(5000)), "5000");
+    assert_eq!(show_value(&json!({"chi": 0.3f32 as f64, "M": [1, 2]})), "{M: [1, 2], chi: 0.3}");
+}

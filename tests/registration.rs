@@ -47,7 +47,7 @@ fn every_benchmark_is_served_built_keyed_and_owns_its_parameters() {
         assert_eq!(id.name().parse::<BenchmarkId>().unwrap(), id);
         let env = make_env(id, &BenchConfig::default()).unwrap();
         assert_eq!(env.n_actions(), id.n_actions(), "{id}");
-        assert_eq!(env.n_tasks(), 4, "{id}");
+        assert_eq!(env.n_tasks(), id.n_tasks(), "{id}");
         assert!(id.eval_max_steps() > 0);
         assert!(BenchConfig::owned_by(id).len() > 9, "{id} owns only the shared parameters");
         assert!(arlpipe::fingerprint::all_components().contains(&id.component()), "{id}: its component is not listed");

@@ -48,6 +48,13 @@ impl BenchmarkId {
         }
     }
 
+    /// Number of tasks (4 for every benchmark of the paper; `Env::n_tasks` of its env).
+    pub fn n_tasks(&self) -> usize {
+        match self {
+            BenchmarkId::Lf | BenchmarkId::Po | BenchmarkId::Rp => 4,
+        }
+    }
+
     /// Number of discrete actions (LF 5, PO and RP 4).
     pub fn n_actions(&self) -> usize {
         match self {

@@ -18,8 +18,8 @@ use std::time::Duration;
 pub struct RunArgs {
     /// The pipeline file.
     pub file: PathBuf,
-    /// Stages computed at once (default: the number of cores).
-    #[arg(long, short)]
+    /// Stages computed at once (≥ 1; default: the number of cores).
+    #[arg(long, short, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=4096))]
     pub jobs: Option<usize>,
     /// Recompute the stages matching this pattern even when cached (run id, glob such as
     /// `toy/*/train2*`, or key prefix); may be repeated.
@@ -120,11 +120,11 @@ pub struct AcceptArgs {
     pub file: PathBuf,
     /// Only stages matching this pattern (run id glob such as `po/*`, or key prefix).
     pub pattern: Option<String>,
-    /// Stages re-run per stage kind × benchmark × method kind (at least 1).
-    #[arg(long, default_value_t = 1)]
+    /// Stages re-run per stage kind × benchmark × method kind (≥ 1).
+    #[arg(long, default_value_t = 1, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=4096))]
     pub sample: usize,
-    /// Stages re-run at once (default: the number of cores).
-    #[arg(long, short)]
+    /// Stages re-run at once (≥ 1; default: the number of cores).
+    #[arg(long, short, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=4096))]
     pub jobs: Option<usize>,
 }
 /// Arguments of `arlpipe status`.
@@ -390,7 +390,7 @@ pub fn show(g: &Global, a: ShowArgs) -> Result<(), Failure> {
     println!("dir      {}", store.object_dir(&key).display());
     println!("computed {:.3} s on {} (pid {}), arlpipe {}", m.timing.seconds, m.host, m.pid, m.version);
     println!("digests  {}", match store.verify(&key) { Ok(_) => "ok".to_string(), Err(e) => format!("CORRUPT: {e}") });
-    println!("params   {}", serde_json::to_string(&m.record.params).unwrap_or_default());
+    println!("params   {}", arlpipe::pipeline::show_value(&serde_json::Value::Object(arlpipe::protocol::to_json(&m.record.params))));
     for i in &m.record.inputs {
         println!("input    {} {}", i.kind, i.key);
     }

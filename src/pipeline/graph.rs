@@ -145,6 +145,14 @@ impl Graph {
             let bench = runner
                 .resolve_benchmark(bench_name, &raw_bench)
                 .map_err(|e| spec_err(p, at, format!("benchmark `{bench_name}`: {e}")))?;
+            let n_tasks = runner.n_tasks(bench_name).map_err(|e| spec_err(p, *bench_at, format!("benchmark `{bench_name}`: {e}")))?;
+            if d.tasks > n_tasks {
+                return Err(spec_err(
+                    p,
+                    d.tasks_at,
+                    format!("`defaults.tasks` = {}, but benchmark `{bench_name}` has tasks 1..={n_tasks}", d.tasks),
+                ));
+            }
             let bench_v = Value::Object(crate::protocol::to_json(&bench));
             let components = |kind: StageKind, method_kind: Option<&str>| {
                 runner

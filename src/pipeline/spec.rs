@@ -191,8 +191,11 @@ struct RawMethod {
 /// The run protocol's sizes shared by every method of a pipeline.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Defaults {
-    /// Number of tasks N, trained one after the other (1..=64; default 4).
+    /// Number of tasks N, trained one after the other (≥ 1 and at most each benchmark's
+    /// number of tasks, which the graph checks; default 4).
     pub tasks: usize,
+    /// Where `tasks` is written (the file's start when it is not), for the graph's check.
+    pub tasks_at: Loc,
     /// Environment steps T per task (≥ 1; default 5000).
     pub task_steps: usize,
     /// Greedy evaluation episodes E per (trained task, evaluated task) (≥ 1; default 25).
@@ -274,7 +277,22 @@ fn spec_err(file: &str, at: Loc, message: impl Into<String>) -> PipelineError {
 
 /// Compact JSON of a value for labels and messages (`0.2`, `"fifo"`, `[1,2]`).
 pub fn show_value(v: &Value) -> String {
-    serde_json::to_string(v).unwrap_or_else(|_| "?".into())
+    match v {
+        // Most parameters are f32 inside: print the value the user wrote (the f32's shortest
+        // representation), not the f64 it widens to (0.2, not 0.20000000298023224). Keys
+        // still hash the f64 bits.
+        Value::Number(n) if n.is_f64() => {
+            let x = n.as_f64().unwrap_or(f64::NAN);
+            let narrow = x as f32;
+            if narrow as f64 == x { format!("{narrow:?}") } else { format!("{x:?}") }
+        }
+        Value::Array(a) => format!("[{}]", a.iter().map(show_value).collect::<Vec<_>>().join(", ")),
+        Value::Object(o) => {
+            let fields: Vec<String> = o.iter().map(|(k, v)| format!("{k}: {}", show_value(v))).collect();
+            format!("{{{}}}", fields.join(", "))
+        }
+        other => serde_json::to_string(other).unwrap_or_else(|_| "?".into()),
+    }
 }
 
 fn values_equal(a: &Value, b: &Value) -> bool {
@@ -443,8 +461,12 @@ fn check_defaults(file: &str, raw: Option<&Spanned<RawDefaults>>) -> Result<Defa
             format!("`defaults.{name}` = {} is out of range (valid: {min}..={max})", v.value),
         )),
     };
+    if let Some(t) = d.tasks.as_ref().filter(|t| t.value == 0) {
+        return Err(spec_err(file, t.into(), "`defaults.tasks` = 0: a run needs at least 1 task (at most the benchmark's number of tasks, 4 for lf, po and rp)".to_string()));
+    }
     Ok(Defaults {
-        tasks: get(&d.tasks, "tasks", 4, 1, 64)?,
+        tasks: get(&d.tasks, "tasks", 4, 1, u32::MAX as u64)?,
+        tasks_at: d.tasks.as_ref().map(Loc::from).or(raw.map(Loc::from)).unwrap_or(Loc { line: 1, column: 1 }),
         task_steps: get(&d.task_steps, "task_steps", 5000, 1, u32::MAX as u64)?,
         eval_episodes: get(&d.eval_episodes, "eval_episodes", 25, 1, 1_000_000)?,
         babble_steps: match &d.babble_steps {

@@ -212,6 +212,10 @@ impl StageRunner for PaperStages {
         }
     }
 
+    fn n_tasks(&self, name: &str) -> Result<usize, StageError> {
+        Ok(name.parse::<BenchmarkId>()?.n_tasks())
+    }
+
     fn babble_steps(&self, method_kind: &str, method_params: &ParamMap) -> Option<usize> {
         MethodConfig::from_parts(method_kind, &to_json(method_params)).ok()?.babble_steps()
     }

@@ -36,30 +36,38 @@ struct Sched {
     running: Vec<usize>,
     resolved: usize,
     abort: bool,
-    /// Seconds of computed stages by kind (this run's, and a sample of cached ones'), for
-    /// the ETA.
-    durations: BTreeMap<&'static str, (f64, usize)>,
+    /// Seconds of computed stages by class (`kind benchmark method-kind`) and by kind
+    /// (`kind`): this run's, and a sample of cached ones', for the ETA.
+    durations: BTreeMap<String, (f64, usize)>,
+    /// When each running stage started, so the ETA moves between completions.
+    started: HashMap<usize, Instant>,
     /// Compute stages of the graph that were cached before the run.
     cached: usize,
 }
 
-/// Durations of up to 20 cached stages per kind, read from their manifests: the ETA's prior.
-fn past_durations(job: &Job<'_>) -> BTreeMap<&'static str, (f64, usize)> {
+/// The duration classes of stage `i`: its kind, benchmark and method kind, then its kind.
+fn classes(job: &Job<'_>, i: usize) -> [String; 2] {
+    let s = &job.graph.stages[i];
+    let bench = s.record.params.get("benchmark").and_then(|v| v.as_str()).unwrap_or("?");
+    [format!("{} {bench} {}", s.kind.name(), s.method_kind.as_deref().unwrap_or("-")), s.kind.name().to_string()]
+}
+
+/// Durations of up to 20 cached stages per class, read from their manifests: the ETA's prior.
+fn past_durations(job: &Job<'_>) -> BTreeMap<String, (f64, usize)> {
     let todo: std::collections::HashSet<usize> = job.todo.iter().copied().collect();
-    let mut out: BTreeMap<&'static str, (f64, usize)> = BTreeMap::new();
-    for (i, s) in job.graph.stages.iter().enumerate() {
-        if todo.contains(&i) {
+    let mut out: BTreeMap<String, (f64, usize)> = BTreeMap::new();
+    for i in 0..job.graph.stages.len() {
+        if todo.contains(&i) || out.get(&classes(job, i)[0]).is_some_and(|e| e.1 >= 20) {
             continue;
         }
-        let e = out.entry(s.kind.name()).or_insert((0.0, 0));
-        if e.1 < 20
-            && let Ok(Some(m)) = job.store.manifest(&s.key)
-        {
-            e.0 += m.timing.seconds;
-            e.1 += 1;
+        if let Ok(Some(m)) = job.store.manifest(&job.graph.stages[i].key) {
+            for c in classes(job, i) {
+                let e = out.entry(c).or_insert((0.0, 0));
+                e.0 += m.timing.seconds;
+                e.1 += 1;
+            }
         }
     }
-    out.retain(|_, (_, n)| *n > 0);
     out
 }
 
@@ -71,9 +79,11 @@ impl Sched {
         }
         let ok = matches!(outcome, Outcome::Computed(_) | Outcome::ByOther);
         if let Outcome::Computed(s) = outcome {
-            let e = self.durations.entry(job.graph.stages[i].kind.name()).or_insert((0.0, 0));
-            e.0 += s;
-            e.1 += 1;
+            for c in classes(job, i) {
+                let e = self.durations.entry(c).or_insert((0.0, 0));
+                e.0 += s;
+                e.1 += 1;
+            }
         }
         self.outcomes[p] = Some(outcome);
         self.resolved += 1;
@@ -90,16 +100,22 @@ impl Sched {
         }
     }
 
+    /// Seconds left: the estimated duration of every unfinished stage (its class's mean, else
+    /// its kind's, else any's) less what the running ones have already run, over `jobs`.
     fn eta(&self, job: &Job<'_>, jobs: usize) -> Option<f64> {
-        let (total_s, total_n) = self.durations.values().fold((0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        let (total_s, total_n) =
+            self.durations.iter().filter(|(k, _)| !k.contains(' ')).fold((0.0, 0), |a, (_, b)| (a.0 + b.0, a.1 + b.1));
         if total_n == 0 {
             return None;
         }
         let mut left = 0.0;
         for (p, &i) in job.todo.iter().enumerate() {
             if self.outcomes[p].is_none() {
-                let kind = job.graph.stages[i].kind.name();
-                left += self.durations.get(kind).map(|(s, n)| s / *n as f64).unwrap_or(total_s / total_n as f64);
+                let [class, kind] = classes(job, i);
+                let mean = |k: &str| self.durations.get(k).map(|(s, n)| s / *n as f64);
+                let estimate = mean(&class).or_else(|| mean(&kind)).unwrap_or(total_s / total_n as f64);
+                let ran = self.started.get(&i).map_or(0.0, |t| t.elapsed().as_secs_f64());
+                left += (estimate - ran).max(0.0);
             }
         }
         Some(left / jobs as f64)
@@ -169,6 +185,8 @@ impl Executor for LocalExecutor {
             job.todo.iter().map(|&i| job.graph.stages[i].inputs.iter().filter(|j| pos.contains_key(j)).count()).collect();
         let ready: VecDeque<usize> = job.todo.iter().zip(&pending).filter(|(_, n)| **n == 0).map(|(&i, _)| i).collect();
         let n = job.todo.len();
+        // A log (`| tee`, nohup, a Slurm log) gets one line per finished stage instead of a bar.
+        let log_lines = self.progress && n > 0 && !std::io::IsTerminal::is_terminal(&std::io::stderr());
         let bar = if self.progress && n > 0 {
             let b = ProgressBar::with_draw_target(Some(n as u64), ProgressDrawTarget::stderr());
             b.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()));
@@ -186,7 +204,8 @@ impl Executor for LocalExecutor {
                 running: Vec::new(),
                 resolved: 0,
                 abort: false,
-                durations: if self.progress && !bar.is_hidden() { past_durations(job) } else { BTreeMap::new() },
+                durations: if self.progress { past_durations(job) } else { BTreeMap::new() },
+                started: HashMap::new(),
                 cached: job.graph.stages.len() - n,
             }),
             Condvar::new(),
@@ -203,6 +222,7 @@ impl Executor for LocalExecutor {
                                 }
                                 if let Some(i) = s.ready.pop_front() {
                                     s.running.push(i);
+                                    s.started.insert(i, Instant::now());
                                     break i;
                                 }
                                 s = shared.1.wait_timeout(s, Duration::from_millis(200)).map(|r| r.0).unwrap_or_else(|p| p.into_inner().0);
@@ -211,11 +231,26 @@ impl Executor for LocalExecutor {
                         let attempt = Self::attempt(job, i);
                         let mut s = lock(&shared.0);
                         s.running.retain(|&r| r != i);
+                        s.started.remove(&i);
                         match attempt {
                             Attempt::Held => s.waiting.push(i),
                             Attempt::Done(o) => {
                                 let failed = matches!(o, Outcome::Failed(_));
+                                let line = log_lines.then(|| (outcome_word(&o), o.clone()));
                                 s.finish(job, &dependents, i, o);
+                                if let Some((word, o)) = line {
+                                    let secs = match o {
+                                        Outcome::Computed(x) => format!(" in {x:.1} s"),
+                                        _ => String::new(),
+                                    };
+                                    let eta = s.eta(job, jobs).map(|e| format!(" · eta {}", hms(e))).unwrap_or_default();
+                                    eprintln!(
+                                        "{} {word} {}{secs} · {}/{n}{eta}",
+                                        utc_time(),
+                                        job.graph.stages[i].run_id,
+                                        s.resolved
+                                    );
+                                }
                                 if failed && !self.keep_going {
                                     s.abort = true;
                                 }
@@ -262,4 +297,30 @@ impl Executor for LocalExecutor {
         let outcomes = s.outcomes.into_iter().map(|o| o.unwrap_or(Outcome::Skipped)).collect();
         Ok(RunReport { outcomes, seconds: clock.elapsed().as_secs_f64() })
     }
+}
+
+fn outcome_word(o: &Outcome) -> &'static str {
+    match o {
+        Outcome::Computed(_) => "done",
+        Outcome::ByOther => "published by another run:",
+        Outcome::Failed(_) => "FAILED",
+        Outcome::Skipped => "not run",
+        Outcome::Submitted(_) => "submitted",
+    }
+}
+
+/// `1h02m`, `3m05s` or `42s`.
+fn hms(seconds: f64) -> String {
+    let s = seconds.round() as u64;
+    match (s / 3600, s % 3600 / 60, s % 60) {
+        (0, 0, sec) => format!("{sec}s"),
+        (0, m, sec) => format!("{m}m{sec:02}s"),
+        (h, m, _) => format!("{h}h{m:02}m"),
+    }
+}
+
+/// The time of day, UTC, as `HH:MM:SS`.
+fn utc_time() -> String {
+    let s = crate::pipeline::store::now_ms() / 1000;
+    format!("{:02}:{:02}:{:02}", s / 3600 % 24, s / 60 % 60, s % 60)
 }

@@ -130,6 +130,10 @@ impl StageRunner for ToyRunner {
         )
     }
 
+    fn n_tasks(&self, _name: &str) -> Result<usize, StageError> {
+        Ok(64)
+    }
+
     fn babble_steps(&self, method_kind: &str, method_params: &ParamMap) -> Option<usize> {
         match method_kind {
             "toy_sum" => method_params.get("babble_steps").and_then(Value::as_u64).map(|n| n as usize),
