@@ -171,8 +171,11 @@ fn why_names_the_changed_field_and_show_prints_the_manifest() {
     assert!(why.stdout.contains("closest cached: toy/seed1/sum[lr=0.2]/train1@"), "{}", why.stdout);
     assert!(why.stdout.contains("  - params changed: method.lr 0.2 → 0.25"), "{}", why.stdout);
     assert!(why.stdout.contains("  - input changed: init "), "{}", why.stdout);
-    let ambiguous = arlpipe(&cache, &["why", &b, "toy/*/init"], &[]);
-    assert_eq!(ambiguous.code, 2);
+    // A glob that names several stages explains each (2 seeds × 3 methods).
+    let several = arlpipe(&cache, &["why", &b, "toy/*/init"], &[]);
+    assert_eq!(several.code, 0, "{}", several.stderr);
+    assert_eq!(several.stdout.lines().filter(|l| l.starts_with("toy/seed")).count(), 6, "{}", several.stdout);
+    assert_eq!(arlpipe(&cache, &["why", &b, "toy/*/nothing"], &[]).code, 2);
     let show = arlpipe(&cache, &["show", "toy/seed1/babble20"], &[]);
     assert_eq!(show.code, 0, "{}", show.stderr);
     assert!(show.stdout.contains("digests  ok") && show.stdout.contains("output   babble.json"), "{}", show.stdout);
@@ -359,4 +362,27 @@ fn reports_cover_the_whole_declared_grid_after_a_partial_run_and_say_when_nothin
     assert_eq!(again.code, 0, "{}", again.stderr);
     let summary = std::fs::read_to_string(reports.join("toy-test/summary.md")).unwrap();
     assert!(summary.lines().any(|l| l.contains("sum (lr=0.3)") && l.contains("*missing*")), "{summary}");
+}
+
+#[test]
+fn why_explains_every_stage_a_glob_names_and_a_copied_pipeline_is_told_it_shares_the_report_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let reports = dir.path().join("reports");
+    let r = reports.to_str().unwrap();
+    let a = write(dir.path(), "a.yaml", &toy_yaml("0.2", 0));
+    assert_eq!(arlpipe(&cache, &["run", &a, "--reports", r], &[]).code, 0);
+    let b = write(dir.path(), "b.yaml", &toy_yaml("0.3", 0));
+    let why = arlpipe(&cache, &["why", &b, "toy/*/sum[lr=0.3]/train2"], &[]);
+    assert_eq!(why.code, 0, "{}", why.stderr);
+    assert_eq!(why.stdout.matches(": to run; closest cached:").count(), 2, "one per seed: {}", why.stdout);
+    // b.yaml has the same `name:` as a.yaml: its report goes to the same folder, and the run says so.
+    let run = arlpipe(&cache, &["run", &b, "--reports", r], &[]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(run.stdout.contains("this folder held the report of") && run.stdout.contains("a.yaml"), "{}", run.stdout);
+    let again = arlpipe(&cache, &["run", &b, "--reports", r], &[]);
+    assert!(!again.stdout.contains("this folder held"), "{}", again.stdout);
+    // status on a cache that is not there warns.
+    let st = arlpipe(&dir.path().join("nowhere"), &["status", &a], &[]);
+    assert!(st.stderr.contains("warning: there is no cache at"), "{}", st.stderr);
 }

@@ -76,7 +76,7 @@ pub struct PlanArgs {
 pub struct WhyArgs {
     /// The pipeline file.
     pub file: PathBuf,
-    /// The stage (run id, glob or key prefix); it must name exactly one stage.
+    /// The stage (run id, glob or key prefix); a glob that names several explains each.
     pub stage: String,
 }
 /// Arguments of `arlpipe show`.
@@ -150,12 +150,28 @@ pub(super) fn load_pipeline(file: &Path, registry: &Registry) -> Result<(Pipelin
     Ok((p, graph))
 }
 
-/// Renders the pipeline's reports from the cache and prints their paths.
+/// The file in a report folder that names the pipeline file it was rendered from.
+const SOURCE_NOTE: &str = "pipeline-file.txt";
+
+/// Renders the pipeline's reports from the cache and prints their paths. The folder is named
+/// after the pipeline's `name:`, so when it last held the report of another pipeline file
+/// with the same name, the last line says so.
 pub(super) fn write_reports(g: &Global, p: &Pipeline, graph: &Graph, store: &Store) -> Result<(), Failure> {
+    let dir = report_dir(p, &g.reports);
+    let this = std::path::Path::new(&p.file).canonicalize().unwrap_or_else(|_| PathBuf::from(&p.file));
+    let before = std::fs::read_to_string(dir.join(SOURCE_NOTE)).ok().map(|s| s.trim().to_string());
     let paths = render_reports(p, graph, store, &Fingerprints::from_env(), &g.reports).map_err(fail)?;
     if let Some(pdf) = paths.last() {
-        println!("reports: {} files in {}", paths.len(), report_dir(p, &g.reports).display());
-        println!("report: {}", pdf.display());
+        let _ = std::fs::write(dir.join(SOURCE_NOTE), format!("{}\n", this.display()));
+        println!("reports: {} files in {}", paths.len(), dir.display());
+        match before.filter(|b| *b != this.display().to_string()) {
+            Some(other) => println!(
+                "report: {} (this folder held the report of {other}, which is also named `{}`: rename one of them to keep both)",
+                pdf.display(),
+                p.name
+            ),
+            None => println!("report: {}", pdf.display()),
+        }
     }
     Ok(())
 }
@@ -340,31 +356,40 @@ pub fn why(g: &Global, a: WhyArgs) -> Result<(), Failure> {
     let registry = default_registry();
     let graph = load(&a.file, &registry)?;
     let store = open_read(g);
-    let i = one_stage(&graph, &a.stage)?;
-    let s = &graph.stages[i];
-    match store.verify(&s.key) {
-        Ok(_) => {
-            println!("{}: cached (key {}), nothing to run", s.run_id, s.key.hex());
-            return Ok(());
-        }
-        Err(detail) if store.object_dir(&s.key).exists() => {
-            println!("{}: to run: cached entry corrupt ({detail})", s.run_id);
-            return Ok(());
-        }
-        Err(_) => {}
+    let found = graph.find(&a.stage);
+    if found.is_empty() {
+        return Err(fail(PipelineError::NoSuchStage(format!("no stage of pipeline `{}` matches `{}`", graph.name, a.stage))));
     }
-    let index = CacheIndex::load(&store);
-    let (closest, reasons) = index.explain(&s.slot, &s.record);
-    match closest {
-        None => println!("{}: to run: new (no cached {} stage at {})", s.run_id, s.kind.name(), s.slot),
-        Some(m) => {
-            println!("{}: to run; closest cached: {} (key {})", s.run_id, m.run_id, &m.key[..8]);
-            for r in reasons {
-                println!("  - {r}");
+    let mut index: Option<CacheIndex> = None;
+    let mut w = out();
+    let io = |e: std::io::Error| Failure::run(anyhow!("cannot write: {e}"));
+    // Each matching stage in turn (a glob may name several).
+    for i in found {
+        let s = &graph.stages[i];
+        match store.verify(&s.key) {
+            Ok(_) => {
+                writeln!(w, "{}: cached (key {}), nothing to run", s.run_id, s.key.hex()).map_err(io)?;
+                continue;
+            }
+            Err(detail) if store.object_dir(&s.key).exists() => {
+                writeln!(w, "{}: to run: cached entry corrupt ({detail})", s.run_id).map_err(io)?;
+                continue;
+            }
+            Err(_) => {}
+        }
+        let index = index.get_or_insert_with(|| CacheIndex::load(&store));
+        let (closest, reasons) = index.explain(&s.slot, &s.record);
+        match closest {
+            None => writeln!(w, "{}: to run: new (no cached {} stage at {})", s.run_id, s.kind.name(), s.slot).map_err(io)?,
+            Some(m) => {
+                writeln!(w, "{}: to run; closest cached: {} (key {})", s.run_id, m.run_id, &m.key[..8]).map_err(io)?;
+                for r in reasons {
+                    writeln!(w, "  - {r}").map_err(io)?;
+                }
             }
         }
     }
-    Ok(())
+    w.flush().map_err(io)
 }
 
 /// Runs `arlpipe show`.
@@ -525,6 +550,9 @@ pub fn status(g: &Global, a: StatusArgs) -> Result<(), Failure> {
     use arlpipe::pipeline::exec::slurm::{Cluster, queue_view, slurm_dir};
     let registry = default_registry();
     let graph = load(&a.file, &registry)?;
+    if !g.cache.join("objects").is_dir() {
+        eprintln!("warning: there is no cache at {}: nothing of the pipeline is computed there (is --cache right?)", g.cache.display());
+    }
     let store = open_read(g);
     let opts = PlanOptions { verify: false, reasons: false, force: BTreeSet::new(), lease_ttl: Duration::from_secs(30) };
     let states = classify(&graph, &store, &opts);
