@@ -23,7 +23,7 @@ type Line = (String, Vec<(f64, f64, f64, f64)>);
 struct CurvesFigure {
     title: String,
     lines: Vec<Line>,
-    /// (task k, step where task k starts), k ≥ 2.
+    /// (task k, step where task k starts), k ≥ 2 (task 1 starts at 0).
     boundaries: Vec<(usize, f64)>,
     x_max: f64,
     y_range: (f64, f64),
@@ -109,7 +109,7 @@ pub(crate) fn render(
         }
         let pad = ((hi - lo) * 0.05).max(1e-3);
         let fig = CurvesFigure {
-            title: format!("{bench}: training return per episode (mean ± std over seeds, {bins} step bins)"),
+            title: format!("{bench}: training return per episode, mean ± std over seeds, in bins of {width} steps"),
             lines,
             boundaries,
             x_max: (max_step as f64).max(1.0),
@@ -130,8 +130,11 @@ impl Figure for CurvesFigure {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         let area = root.titled(&self.title, ("sans-serif", 18)).map_err(e)?;
+        // The legend gets its own column right of the plot, so it never covers data.
+        let (w, _) = area.dim_in_pixel();
+        let (plot, legend) = area.split_horizontally(w.saturating_sub(230));
         let (y0, y1) = self.y_range;
-        let mut chart = ChartBuilder::on(&area)
+        let mut chart = ChartBuilder::on(&plot)
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(60)
@@ -141,20 +144,24 @@ impl Figure for CurvesFigure {
             .configure_mesh()
             .x_desc("env step")
             .y_desc("episode return")
+            .x_label_formatter(&|x| format!("{x:.0}"))
             .label_style(("sans-serif", 13))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(e)?;
+        // Every task is labelled at its start: task 1 at step 0, the others at their dashed line.
+        let label_at = |x: f64| (x + self.x_max * 0.005, y1 - (y1 - y0) * 0.02);
+        chart.draw_series(std::iter::once(Text::new("task 1".to_string(), label_at(0.0), ("sans-serif", 12)))).map_err(e)?;
         for &(k, x) in &self.boundaries {
             let style = ShapeStyle::from(&RGBColor(90, 90, 90)).stroke_width(1);
             chart
                 .draw_series(DashedLineSeries::new(vec![(x, y0), (x, y1)], 6, 4, style))
                 .map_err(e)?;
             chart
-                .draw_series(std::iter::once(Text::new(format!("task {k}"), (x, y1), ("sans-serif", 12))))
+                .draw_series(std::iter::once(Text::new(format!("task {k}"), label_at(x), ("sans-serif", 12))))
                 .map_err(e)?;
         }
-        for (i, (label, pts)) in self.lines.iter().enumerate() {
+        for (i, (_, pts)) in self.lines.iter().enumerate() {
             let color = series_color(i);
             if pts.len() > 1 {
                 let mut band: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.3)).collect();
@@ -163,18 +170,14 @@ impl Figure for CurvesFigure {
             }
             chart
                 .draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), color.stroke_width(2)))
-                .map_err(e)?
-                .label(label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                .map_err(e)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font(("sans-serif", 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(e)?;
+        for (i, (label, _)) in self.lines.iter().enumerate() {
+            let y = 24 + 22 * i as i32;
+            let color = series_color(i);
+            legend.draw(&PathElement::new(vec![(8, y), (32, y)], color.stroke_width(2))).map_err(e)?;
+            legend.draw(&Text::new(label.clone(), (40, y - 7), ("sans-serif", 13))).map_err(e)?;
+        }
         Ok(())
     }
 }

@@ -105,9 +105,15 @@ impl Cell {
     }
 }
 
-/// Whether two means are the same up to rounding noise (for bolding ties alike).
+/// Whether two means print the same (two decimals, as every table prints them): bolding
+/// compares what a reader sees, so two equal printed values are bold alike, and a column
+/// whose values all print the same bolds nothing.
 pub(crate) fn same(a: f64, b: f64) -> bool {
-    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
+    let printed = |x: f64| {
+        let s = format!("{x:.2}");
+        if s == "-0.00" { "0.00".to_string() } else { s }
+    };
+    printed(a) == printed(b)
 }
 
 /// Escapes LaTeX's special characters in text.
@@ -296,6 +302,13 @@ mod tests {
 
     fn stat(mean: f64, std: Option<f64>, n: usize) -> Stat {
         Stat { mean, std, n }
+    }
+
+    #[test]
+    fn means_are_the_same_when_they_print_the_same() {
+        assert!(same(22.104, 22.096), "both print 22.10");
+        assert!(!same(22.10, 22.12));
+        assert!(same(-0.001, 0.001), "-0.00 and 0.00 are one value");
     }
 
     #[test]
