@@ -81,6 +81,7 @@ fn input() -> ReportInput {
         top_td: vec![grid("wake phase 1", 6, 1, 0.05)],
         seeds: Vec::new(),
         declared: Vec::new(),
+        task_names: [("po".to_string(), vec!["red · heavy".to_string(), "blue · light".to_string()])].into_iter().collect(),
     }
 }
 
@@ -269,8 +270,9 @@ fn missing_cells_render_as_missing_never_zero() {
     let md = read(&out.join("pnm-M.md"));
     assert!(md.contains("*missing*"), "{md}");
     assert!(md.contains(&format!("{expected:.2} (n=1)")), "a partial cell says how many seeds it has");
-    // Row m=1 of the po block: box M=5000 columns n=1..3 are [value, missing, value].
-    let line = md.lines().find(|l| l.starts_with("| ddqn-er | 1 |")).unwrap();
+    // Row m=1 of the po block (its tasks are named): box M=5000 columns n=1..3 are
+    // [value, missing, value].
+    let line = md.lines().find(|l| l.starts_with("| ddqn-er | 1 red · heavy |")).unwrap();
     let cells: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
     assert_eq!(cells[2 + N + 1], "*missing*", "{line}");
     assert_ne!(cells[2 + N], "*missing*");

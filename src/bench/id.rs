@@ -48,6 +48,15 @@ impl BenchmarkId {
         }
     }
 
+    /// What a person calls task `task` (0-based), e.g. PO's `red · heavy`, for reports.
+    pub fn task_name(&self, task: usize) -> String {
+        match self {
+            BenchmarkId::Lf => super::line_following::task_name(task),
+            BenchmarkId::Po => super::pushing_objects::task_name(task),
+            BenchmarkId::Rp => super::robot_pursuit::task_name(task),
+        }
+    }
+
     /// Number of tasks (4 for every benchmark of the paper; `Env::n_tasks` of its env).
     pub fn n_tasks(&self) -> usize {
         match self {

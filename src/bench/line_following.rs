@@ -25,6 +25,11 @@ pub const LF_ACTIONS: [(f32, f32); 5] = [(0.05, 0.35), (0.15, 0.25), (0.2, 0.2),
 /// Ground colours of LF1..LF4: red, green, blue, yellow.
 pub const LF_GROUNDS: [Rgb; 4] = [[0.80, 0.15, 0.12], [0.15, 0.65, 0.20], [0.15, 0.25, 0.80], [0.85, 0.80, 0.15]];
 
+/// What a person calls task `task` (0-based): its ground colour.
+pub fn task_name(task: usize) -> String {
+    ["red", "green", "blue", "yellow"].get(task).map_or_else(|| format!("task {}", task + 1), |s| s.to_string())
+}
+
 /// This benchmark's code, keying its stages (the shared code is `bench::COMPONENT`).
 pub const COMPONENT: crate::fingerprint::Component =
     crate::fingerprint::Component { name: "bench/lf", sources: &[file!()], crates: &[] };

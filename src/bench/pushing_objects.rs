@@ -38,6 +38,14 @@ pub const PO_HEAVY: [bool; 4] = [true, false, false, true];
 /// The gray, unsaturated ground of PO and RP.
 pub const GRAY_GROUND: Rgb = [0.55, 0.55, 0.55];
 
+/// What a person calls task `task` (0-based): the cube's colour and whether it is heavy.
+pub fn task_name(task: usize) -> String {
+    match (["red", "blue", "green", "yellow"].get(task), PO_HEAVY.get(task)) {
+        (Some(c), Some(&heavy)) => format!("{c} · {}", if heavy { "heavy" } else { "light" }),
+        _ => format!("task {}", task + 1),
+    }
+}
+
 /// This benchmark's code, keying its stages (the shared code is `bench::COMPONENT`).
 pub const COMPONENT: crate::fingerprint::Component =
     crate::fingerprint::Component { name: "bench/po", sources: &[file!()], crates: &[] };

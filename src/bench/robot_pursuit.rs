@@ -22,6 +22,11 @@ use rand::Rng;
 /// Runner colours of RP1..RP4: red, green, blue, yellow.
 pub const RP_COLORS: [Rgb; 4] = [[0.85, 0.12, 0.10], [0.12, 0.75, 0.15], [0.12, 0.20, 0.85], [0.85, 0.80, 0.10]];
 
+/// What a person calls task `task` (0-based): the runner's colour and shape.
+pub fn task_name(task: usize) -> String {
+    ["red cube", "green capsule", "blue sphere", "yellow cylinder"].get(task).map_or_else(|| format!("task {}", task + 1), |s| s.to_string())
+}
+
 /// This benchmark's code, keying its stages (the shared code is `bench::COMPONENT`).
 pub const COMPONENT: crate::fingerprint::Component =
     crate::fingerprint::Component { name: "bench/rp", sources: &[file!()], crates: &[] };

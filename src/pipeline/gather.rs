@@ -72,6 +72,9 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
         if !input.declared.contains(&d) {
             input.declared.push(d);
         }
+        if let Ok(id) = chain.benchmark.parse::<crate::bench::BenchmarkId>() {
+            input.task_names.entry(chain.benchmark.clone()).or_insert_with(|| (0..id.n_tasks()).map(|t| id.task_name(t)).collect());
+        }
     }
     for chain in &graph.chains {
         for &(n, m, e) in &chain.evals {

@@ -17,6 +17,8 @@ use std::sync::OnceLock;
 pub(crate) static SANS: &[u8] = include_bytes!("fonts/DejaVuSans.ttf");
 /// DejaVu Sans Mono: PDF tables, pipeline text, fingerprints.
 pub(crate) static MONO: &[u8] = include_bytes!("fonts/DejaVuSansMono.ttf");
+/// DejaVu Sans Bold, for the bold cells and headers of the PDF's tables.
+pub(crate) static SANS_BOLD: &[u8] = include_bytes!("fonts/DejaVuSans-Bold.ttf");
 
 /// Registers the bundled sans font as plotters' `sans-serif` (once per process).
 pub(crate) fn register_fonts() -> Result<(), ReportError> {

@@ -118,6 +118,10 @@ pub struct ReportInput {
     /// Every series the pipeline declares, in its order (empty: only what the data has).
     #[serde(default)]
     pub declared: Vec<DeclaredSeries>,
+    /// Names of the tasks per benchmark (task 1 first), e.g. `po: [red · heavy, …]`; a
+    /// benchmark without names prints its task numbers alone.
+    #[serde(default)]
+    pub task_names: BTreeMap<String, Vec<String>>,
 }
 
 /// A parameter value as printed in labels: strings without quotes, numbers as JSON writes them.

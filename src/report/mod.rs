@@ -55,6 +55,7 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
         "src/report/table.rs",
         "src/report/fonts/DejaVuSans.ttf",
         "src/report/fonts/DejaVuSansMono.ttf",
+        "src/report/fonts/DejaVuSans-Bold.ttf",
     ],
     crates: &["polars", "plotters", "krilla", "krilla-svg", "usvg", "png", "ab_glyph"],
 };
@@ -204,7 +205,7 @@ fn render_into(specs: &[ReportSpec], input: &ReportInput, dir: &Path) -> Result<
                     continue;
                 }
                 let agg = aggregate::aggregate(&evals, &declared, &order, input.seeds.len())?;
-                let mut built = pnm::build(s, &agg, &order, index)?;
+                let mut built = pnm::build(s, &agg, &order, index, &input.task_names)?;
                 files.extend(write_table(dir, &name, &built.table, &mut built.frame)?);
                 tables.push(built.table);
             }

@@ -67,8 +67,14 @@ pub(crate) fn build(
     agg: &Aggregate,
     order: &Order,
     index: usize,
+    task_names: &std::collections::BTreeMap<String, Vec<String>>,
 ) -> Result<PnmTable, ReportError> {
     let kind = "pnm_table";
+    // `1 red · heavy` where the benchmark names its tasks, `1` otherwise.
+    let task_label = |bench: &str, m: usize| match task_names.get(bench).and_then(|n| n.get(m - 1)) {
+        Some(name) => format!("{m} {name}"),
+        None => m.to_string(),
+    };
     // Every named key must exist somewhere.
     let params: BTreeSet<&str> = agg.series.iter().flat_map(|s| s.params.keys().map(String::as_str)).collect();
     for key in &spec.group_by {
@@ -206,7 +212,7 @@ pub(crate) fn build(
         match spec.layout {
             PnmLayout::Paper => {
                 for m in 1..=n_max {
-                    let mut cells = vec![Cell::Text(if m == 1 { label.clone() } else { String::new() }), Cell::Text(m.to_string())];
+                    let mut cells = vec![Cell::Text(if m == 1 { label.clone() } else { String::new() }), Cell::Text(task_label(&key.benchmark, m))];
                     for xi in 0..box_values.len() {
                         for n in 1..=n_max {
                             cells.push(mark(cell(bi, xi, m, n), bench_of(bi, xi), m, n));
@@ -231,7 +237,7 @@ pub(crate) fn build(
                         let mut cells = vec![
                             Cell::Text(if first && first_box { label.clone() } else { String::new() }),
                             Cell::Text(if first { v.clone() } else { String::new() }),
-                            Cell::Text(m.to_string()),
+                            Cell::Text(task_label(&key.benchmark, m)),
                         ];
                         for n in 1..=n_max {
                             cells.push(mark(cell(bi, xi, m, n), bench_of(bi, xi), m, n));

@@ -1,4 +1,4 @@
-//! A small table model and its Markdown, LaTeX and plain-text writers.
+//! A small table model and its Markdown and LaTeX writers (the PDF typesets it in `pdf.rs`).
 //!
 //! The P[m][n] and summary tables are built as a [`Table`] once and written three ways, so
 //! the formats cannot disagree. Values print as `mean ± std` (two decimals; no `±` for a
@@ -223,76 +223,6 @@ impl Table {
         s.push_str("\\bottomrule\n\\end{tabular}\n}\n");
         s.push_str("\\end{table}\n");
         s
-    }
-
-    /// Aligned plain text (for the PDF), one `String` per line; bold cells are marked `*`.
-    pub fn to_text_lines(&self) -> Vec<String> {
-        let w = self.columns.len();
-        let body: Vec<Option<Vec<String>>> = self
-            .rows
-            .iter()
-            .map(|r| match r {
-                Row::Cells(c) => Some(
-                    c.iter()
-                        .map(|c| match c {
-                            Cell::Value { bold: true, .. } => format!("{}*", c.plain()),
-                            _ => c.plain(),
-                        })
-                        .collect(),
-                ),
-                _ => None,
-            })
-            .collect();
-        let mut width: Vec<usize> = self.columns.iter().map(|c| c.chars().count()).collect();
-        for cells in body.iter().flatten() {
-            for (c, t) in cells.iter().enumerate().take(w) {
-                width[c] = width[c].max(t.chars().count());
-            }
-        }
-        // Widen columns so each group label fits over its span.
-        let mut start = self.label_columns;
-        for (label, span) in &self.groups {
-            let have: usize = width[start..start + span].iter().sum::<usize>() + 2 * (span - 1);
-            let need = label.chars().count();
-            if need > have {
-                width[start + span - 1] += need - have;
-            }
-            start += span;
-        }
-        let pad = |t: &str, c: usize| {
-            let n = width[c].saturating_sub(t.chars().count());
-            if c < self.label_columns { format!("{t}{}", " ".repeat(n)) } else { format!("{}{t}", " ".repeat(n)) }
-        };
-        let mut lines = Vec::new();
-        if !self.groups.is_empty() {
-            let mut line: String = (0..self.label_columns).map(|c| " ".repeat(width[c] + 2)).collect();
-            let mut start = self.label_columns;
-            for (label, span) in &self.groups {
-                let total: usize = width[start..start + span].iter().sum::<usize>() + 2 * (span - 1);
-                let n = total.saturating_sub(label.chars().count());
-                line.push_str(&format!("{}{label}{}  ", " ".repeat(n / 2), " ".repeat(n - n / 2)));
-                start += span;
-            }
-            lines.push(line.trim_end().to_string());
-        }
-        let header: Vec<String> = (0..w).map(|c| pad(&self.columns[c], c)).collect();
-        lines.push(header.join("  "));
-        let total: usize = width.iter().sum::<usize>() + 2 * w.saturating_sub(1);
-        lines.push("-".repeat(total));
-        for (row, cells) in self.rows.iter().zip(&body) {
-            match (row, cells) {
-                (Row::Section(t), _) => lines.push(format!("[{t}]")),
-                (_, Some(cells)) => {
-                    let cells: Vec<String> = cells.iter().enumerate().map(|(c, t)| pad(t, c)).collect();
-                    lines.push(cells.join("  ").trim_end().to_string());
-                }
-                _ => lines.push(String::new()),
-            }
-        }
-        lines.push(String::new());
-        lines.push("* best of its comparison group (bold in the Markdown and LaTeX files); missing: no seed has the".into());
-        lines.push("  value; -: not part of the protocol (m > n); (n=k): only k seeds have the value.".into());
-        lines
     }
 }
 
