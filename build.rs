@@ -44,6 +44,31 @@ fn lock_versions(text: &str) -> BTreeMap<String, String> {
     out
 }
 
+/// The documented fields of `pub struct NAME` in `source`: (serde name, doc text), in
+/// declaration order. The doc comment of a config field is its documentation everywhere:
+/// `arlpipe list` prints these.
+fn field_docs(source: &str, name: &str) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let Some(start) = source.find(&format!("pub struct {name} {{")) else { return out };
+    let (mut doc, mut rename): (Vec<String>, Option<String>) = (Vec::new(), None);
+    for line in source[start..].lines().skip(1) {
+        let t = line.trim();
+        if t == "}" {
+            break;
+        }
+        if let Some(d) = t.strip_prefix("///") {
+            doc.push(d.trim().to_string());
+        } else if let Some(r) = t.strip_prefix("#[serde(rename = \"") {
+            rename = r.split('"').next().map(str::to_string);
+        } else if let Some(f) = t.strip_prefix("pub ") {
+            let field = f.split(':').next().unwrap_or("").trim().to_string();
+            out.push((rename.take().unwrap_or(field), doc.join(" ")));
+            doc.clear();
+        }
+    }
+    out
+}
+
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
     let mut files = Vec::new();
@@ -72,6 +97,16 @@ fn main() {
         writeln!(code, "    ({name:?}, {version:?}),").unwrap();
     }
     code.push_str("];\n");
+    let mut docs = String::from("/// The documented parameters of each config: (config, parameter, doc comment).\n");
+    docs.push_str("pub const PARAM_DOCS: &[(&str, &str, &str)] = &[\n");
+    for (file, name) in [("src/learn/dqn.rs", "DqnConfig"), ("src/learn/arl.rs", "ArlConfig"), ("src/bench/config.rs", "BenchConfig")] {
+        let source = std::fs::read_to_string(root.join(file)).unwrap_or_default();
+        for (field, doc) in field_docs(&source, name) {
+            writeln!(docs, "    ({name:?}, {field:?}, {doc:?}),").unwrap();
+        }
+    }
+    docs.push_str("];\n");
+    std::fs::write(PathBuf::from(std::env::var("OUT_DIR").unwrap()).join("param_docs.rs"), docs).unwrap();
     let out = PathBuf::from(std::env::var("OUT_DIR").unwrap()).join("fingerprints.rs");
     std::fs::write(out, code).unwrap();
     println!("cargo:rerun-if-changed=src");

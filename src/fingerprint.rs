@@ -61,6 +61,7 @@ pub const UNKEYED: &[(&str, &str)] = &[
     ("src/main.rs", "front end"),
     ("src/lib.rs", "module declarations"),
     ("src/fingerprint.rs", "computes keys, not results"),
+    ("src/docs.rs", "parameter docs for `arlpipe list`"),
     ("src/cli/", "front end: parses arguments and prints"),
     ("src/pipeline/exec/", "the engine schedules stages; where and when a stage runs does not change its bytes"),
     ("src/pipeline/error.rs", "engine errors"),

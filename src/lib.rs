@@ -1,11 +1,12 @@
 //! arlpipe: declarative pipelines for continual reinforcement learning experiments.
 //!
-//! Data flows one way (design.md): `pipeline` reads a spec, builds the stage graph, asks its
+//! Data flows one way: `pipeline` reads a spec, builds the stage graph, asks its
 //! store what is cached and runs the missing stages; a stage calls `protocol`, which drives
 //! `bench` envs (built on `sim`) and `learn` agents; `report` reads only the store.
 #![warn(missing_docs)]
 
 pub mod bench;
+pub mod docs;
 pub mod fingerprint;
 pub mod learn;
 pub mod pipeline;

@@ -57,3 +57,23 @@ fn every_benchmark_is_served_built_keyed_and_owns_its_parameters() {
         runner.resolve_benchmark(id.name(), &ParamMap::new()).unwrap();
     }
 }
+
+#[test]
+fn arlpipe_list_prints_every_benchmark_method_and_parameter_with_its_meaning() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_arlpipe")).arg("list").output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    for id in BenchmarkId::ALL {
+        assert!(text.contains(&format!("\n  {id}  ")), "{id} missing");
+        for p in BenchConfig::owned_by(id) {
+            assert!(text.contains(&format!("    {p} ")), "{id}: parameter {p} missing");
+        }
+    }
+    assert!(text.contains("tasks: 1 red · heavy, 2 blue · light"), "{text}");
+    for kind in MethodKind::ALL {
+        assert!(text.contains(&format!("\n  {}  ", kind.name())), "{} missing", kind.name());
+    }
+    for (config, p, doc) in arlpipe::docs::PARAM_DOCS {
+        assert!(text.contains(doc), "{config}.{p}: its doc comment is not printed");
+    }
+}

@@ -1,6 +1,7 @@
 //! The clap front end: parses arguments, calls the library, maps errors to exit codes
 //! (0 success, 1 a run failed, 2 usage or input error). One file per group of verbs.
 
+mod list;
 mod pipeline;
 mod report;
 mod sim;
@@ -48,6 +49,8 @@ enum Verb {
     /// After a code change believed pure: re-run a sample of the re-keyed stages, and if
     /// every output is identical, carry the older entries over to the new keys.
     Accept(pipeline::AcceptArgs),
+    /// The benchmarks and methods, with every parameter, its default and its meaning.
+    List(list::ListArgs),
     /// Run one stage from the cache (used by cluster jobs).
     Worker(pipeline::WorkerArgs),
     /// Progress of a pipeline from the store (and the cluster, for detached runs).
@@ -94,6 +97,7 @@ pub fn main() -> i32 {
         Verb::Sim(a) => sim::sim(&cli.global, a),
         Verb::Worker(a) => pipeline::worker(&cli.global, a),
         Verb::Accept(a) => pipeline::accept(&cli.global, a),
+        Verb::List(a) => list::list(a),
         Verb::Status(a) => pipeline::status(&cli.global, a),
     };
     match result {

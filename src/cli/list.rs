@@ -1,0 +1,93 @@
+//! `arlpipe list`: the benchmarks (tasks, observation, actions, parameters) and the methods
+//! (every parameter with its default and meaning), from the code itself.
+
+use super::Failure;
+use anyhow::anyhow;
+use arlpipe::bench::{BenchConfig, BenchmarkId, make_env};
+use arlpipe::docs::params_of;
+use arlpipe::learn::{MethodConfig, MethodKind};
+use arlpipe::pipeline::show_value;
+use std::io::Write;
+
+/// Arguments of `arlpipe list`.
+#[derive(Debug, clap::Args)]
+pub struct ListArgs {}
+
+/// What each method kind is, in a line.
+fn method_line(kind: MethodKind) -> &'static str {
+    match kind {
+        MethodKind::Dqn => "DQN without target network, with a replay buffer (paper 2.2)",
+        MethodKind::Ddqn => "double DQN with uniform (er) or prioritized (per) replay of M transitions (paper 2.2)",
+        MethodKind::Sft => "sequential fine-tuning: double DQN without any buffer, lr / 10 (paper 2.2)",
+        MethodKind::Arl => "adiabatic RL: SGD-trained GMM generator + linear readout, wake/sleep, no buffer across tasks (paper 2.3)",
+    }
+}
+
+/// What each benchmark is, in a line.
+fn bench_line(id: BenchmarkId) -> &'static str {
+    match id {
+        BenchmarkId::Lf => "line following: follow a black line on a coloured ground (paper 2.1.1)",
+        BenchmarkId::Po => "pushing objects: push light cubes, stop in front of heavy ones (paper 2.1.2)",
+        BenchmarkId::Rp => "robot pursuit: catch a moving runner without leaving the arena (paper 2.1.3)",
+    }
+}
+
+/// Prints `(name, default, meaning)` rows as an aligned table.
+fn table(w: &mut impl Write, rows: &[(String, String, String)]) -> std::io::Result<()> {
+    let nw = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(0);
+    let dw = rows.iter().map(|r| r.1.chars().count()).max().unwrap_or(0).min(24);
+    for (n, d, m) in rows {
+        writeln!(w, "    {n:<nw$}  {d:<dw$}  {m}")?;
+    }
+    Ok(())
+}
+
+/// Runs `arlpipe list`.
+pub fn list(_a: ListArgs) -> Result<(), Failure> {
+    let mut w = std::io::BufWriter::new(std::io::stdout().lock());
+    let io = |e: std::io::Error| Failure::run(anyhow!("cannot write: {e}"));
+    let docs = params_of("BenchConfig");
+    writeln!(w, "Benchmarks (pipeline `benchmarks:`; parameters under `bench: {{NAME: {{...}}}}`)").map_err(io)?;
+    for id in BenchmarkId::ALL {
+        let cfg = BenchConfig::default().check_for(id).map_err(Failure::run)?;
+        let env = make_env(id, &BenchConfig::default()).map_err(Failure::run)?;
+        let s = env.obs_shape();
+        let tasks: Vec<String> = (0..id.n_tasks()).map(|t| format!("{} {}", t + 1, id.task_name(t))).collect();
+        writeln!(w, "\n  {id}  {}", bench_line(id)).map_err(io)?;
+        writeln!(w, "    tasks: {}", tasks.join(", ")).map_err(io)?;
+        writeln!(
+            w,
+            "    observation {}×{}×{} (HWC, values in [0, 1]); {} actions; evaluation episodes of at most {} steps",
+            s.height,
+            s.width,
+            s.channels,
+            env.n_actions(),
+            id.eval_max_steps()
+        )
+        .map_err(io)?;
+        let values = serde_json::to_value(&*cfg).unwrap_or_default();
+        let rows: Vec<(String, String, String)> = BenchConfig::owned_by(id)
+            .into_iter()
+            .map(|p| {
+                let default = values.get(p).map(show_value).unwrap_or_default();
+                let doc = docs.iter().find(|(n, _)| *n == p).map(|(_, d)| d.to_string()).unwrap_or_default();
+                (p.to_string(), default, doc)
+            })
+            .collect();
+        table(&mut w, &rows).map_err(io)?;
+    }
+    writeln!(w, "\nMethods (pipeline `methods: {{NAME: {{kind: KIND, params: {{...}}, grid: {{...}}}}}}`)").map_err(io)?;
+    for kind in MethodKind::ALL {
+        let cfg = MethodConfig::from_parts(kind.name(), &Default::default()).map_err(Failure::run)?;
+        let values = serde_json::Value::Object(cfg.to_params());
+        let docs = params_of(if kind == MethodKind::Arl { "ArlConfig" } else { "DqnConfig" });
+        writeln!(w, "\n  {}  {}", kind.name(), method_line(kind)).map_err(io)?;
+        let rows: Vec<(String, String, String)> = docs
+            .iter()
+            .map(|(p, d)| (p.to_string(), values.get(*p).map(show_value).unwrap_or_default(), d.to_string()))
+            .collect();
+        table(&mut w, &rows).map_err(io)?;
+    }
+    writeln!(w, "\nThe engine's own test benchmark `toy` (methods `toy_sum`, `toy_max`) is described in the README.").map_err(io)?;
+    w.flush().map_err(io)
+}
