@@ -88,6 +88,6 @@ pub fn list(_a: ListArgs) -> Result<(), Failure> {
             .collect();
         table(&mut w, &rows).map_err(io)?;
     }
-    writeln!(w, "\nThe engine's own test benchmark `toy` (methods `toy_sum`, `toy_max`) is described in the README.").map_err(io)?;
+    writeln!(w, "\nThe engine's own test benchmark `toy` (methods `toy_sum`, `toy_max`) is described in docs/engine.md.").map_err(io)?;
     w.flush().map_err(io)
 }

@@ -36,7 +36,7 @@ pub struct SimArgs {
     #[arg(long)]
     pub max_steps: Option<usize>,
     /// A benchmark parameter, `NAME=VALUE` (e.g. `supersample=5`, `speed_scale=0.3`);
-    /// repeatable. Names and ranges: see the README.
+    /// repeatable. Names and ranges: `arlpipe list`.
     #[arg(long = "param", value_name = "NAME=VALUE")]
     pub params: Vec<String>,
     /// Output directory (created).
