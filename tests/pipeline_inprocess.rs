@@ -80,10 +80,10 @@ fn accept_carries_a_pure_change_over_and_refuses_nothing_else() {
     let mut fp = Fingerprints::default();
     fp.set_file("src/pipeline/toy/sum.rs", "a refactor");
     let new = Graph::build(&toy("0.2", 0), &registry, &fp).unwrap();
-    let cands = accept::candidates(&new, &store, None);
+    let cands = accept::candidates(&new, &store, None, true);
     assert_eq!(cands.len(), 2 * 6, "both sum chains");
     let report = accept::accept(&new, &store, &registry, &cands, 1, 2, &|_, _| {}).unwrap();
     assert_eq!((report.accepted, report.verified.len()), (12, 3));
     assert!(classify(&new, &store, &opts()).iter().all(|s| *s == StageState::Cached));
-    assert!(accept::candidates(&new, &store, None).is_empty());
+    assert!(accept::candidates(&new, &store, None, true).is_empty());
 }

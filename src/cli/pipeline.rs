@@ -307,7 +307,7 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
     let opts = PlanOptions { verify: false, reasons: true, force: BTreeSet::new(), lease_ttl: Duration::from_secs(30) };
     let states = classify(&graph, &store, &opts);
     let acceptable: std::collections::HashMap<usize, String> =
-        accept::candidates(&graph, &store, None).into_iter().map(|c| (c.stage, c.from.key)).collect();
+        accept::candidates(&graph, &store, None, false).into_iter().map(|c| (c.stage, c.from.key)).collect();
     let mut w = out();
     let io = |e: std::io::Error| Failure::run(anyhow!("cannot write the plan: {e}"));
     if a.json {
@@ -592,7 +592,7 @@ pub fn accept(g: &Global, a: AcceptArgs) -> Result<(), Failure> {
         Some(p) => Some(compute_stages_matching(&graph, std::slice::from_ref(p), "PATTERN")?),
         None => None,
     };
-    let cands = accept::candidates(&graph, &store, only.as_ref());
+    let cands = accept::candidates(&graph, &store, only.as_ref(), true);
     if cands.is_empty() {
         println!("accept: no stage of {} is missing with an entry of older code that means the same; nothing to do", graph.name);
         return Ok(());

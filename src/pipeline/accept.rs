@@ -35,10 +35,11 @@ pub struct Candidate {
 }
 
 /// The stages of `graph` that `accept` could carry over, in graph order: compute stages
-/// that are not published under their key, for which the store holds a verified entry with
-/// the same stream key and key format (the most recently computed one when there are
-/// several). `only`, when given, restricts the answer to those stages.
-pub fn candidates(graph: &Graph, store: &Store, only: Option<&BTreeSet<usize>>) -> Vec<Candidate> {
+/// that are not published under their key, for which the store holds an entry with the same
+/// stream key and key format (the most recently computed one when there are several) that
+/// verifies when `verify` is set (`accept` sets it; `plan` only looks, without reading every
+/// output of the cache). `only`, when given, restricts the answer to those stages.
+pub fn candidates(graph: &Graph, store: &Store, only: Option<&BTreeSet<usize>>, verify: bool) -> Vec<Candidate> {
     let missing: Vec<usize> = (0..graph.stages.len())
         .filter(|i| only.is_none_or(|o| o.contains(i)))
         .filter(|&i| store.presence(&graph.stages[i].key) == Presence::Missing)
@@ -66,7 +67,7 @@ pub fn candidates(graph: &Graph, store: &Store, only: Option<&BTreeSet<usize>>) 
             let m = by_stream.get(&s.stream.hex())?;
             (m.record.kind == s.kind.name()).then(|| Candidate { stage: i, from: m.clone() })
         })
-        .filter(|c| super::key::StageKey::from_hex(&c.from.key).is_some_and(|k| store.verify(&k).is_ok()))
+        .filter(|c| !verify || super::key::StageKey::from_hex(&c.from.key).is_some_and(|k| store.verify(&k).is_ok()))
         .collect()
 }
 
