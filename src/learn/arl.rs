@@ -468,7 +468,7 @@ impl Agent for ArlAgent {
         }
         let pool: Vec<usize> = (0..store.len()).collect();
         let sigma = self.cfg.sigma_babble.unwrap_or(0.4 * 1.41 * (self.cfg.k as f32).sqrt());
-        self.anneal_phase(&store, &pool, false, sigma, self.cfg.babble_max_steps, rng)?;
+        self.anneal_phase(store, &pool, false, sigma, self.cfg.babble_max_steps, rng)?;
         self.l = self.s.clone();
         Ok(())
     }

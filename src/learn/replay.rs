@@ -187,7 +187,7 @@ impl Store {
         let obs = file.u8("obs")?;
         let actions = file.u32(names.action)?;
         let len = actions.len();
-        let obs_len = obs_len.unwrap_or(if len == 0 { 0 } else { obs.len() / len });
+        let obs_len = obs_len.unwrap_or(obs.len().checked_div(len).unwrap_or(0));
         let store = Store {
             obs_len,
             capacity: capacity.unwrap_or(len),

@@ -221,7 +221,7 @@ impl Writer {
                     }
                     Row::Cells(cells) => {
                         y += leading;
-                        for c in 0..cells.len().min(ncol) {
+                        for (c, _) in cells.iter().enumerate().take(ncol) {
                             let (text, b, w) = &widths[k];
                             k += 1;
                             if text.is_empty() {
