@@ -82,7 +82,8 @@ fn accept_carries_a_pure_change_over_and_refuses_nothing_else() {
     let new = Graph::build(&toy("0.2", 0), &registry, &fp).unwrap();
     let cands = accept::candidates(&new, &store, None, true);
     assert_eq!(cands.len(), 2 * 6, "both sum chains");
-    let report = accept::accept(&new, &store, &registry, &cands, 1, 2, &|_, _| {}).unwrap();
+    let sampled = accept::sample(&new, &store, &cands, 1).unwrap();
+    let report = accept::accept(&new, &store, &registry, &cands, &sampled, 2, &|_, _| {}).unwrap();
     assert_eq!((report.accepted, report.verified.len()), (12, 3));
     assert!(classify(&new, &store, &opts()).iter().all(|s| *s == StageState::Cached));
     assert!(accept::candidates(&new, &store, None, true).is_empty());

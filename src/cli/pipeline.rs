@@ -198,6 +198,11 @@ fn one_stage(graph: &Graph, pattern: &str) -> Result<usize, Failure> {
     }
 }
 
+/// `--jobs`, or the number of cores.
+fn jobs_or_cores(jobs: Option<usize>) -> usize {
+    jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1)
+}
+
 fn out() -> std::io::BufWriter<std::io::StdoutLock<'static>> {
     std::io::BufWriter::new(std::io::stdout().lock())
 }
@@ -231,7 +236,7 @@ pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
             }
         }
     }
-    let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
+    let jobs = jobs_or_cores(a.jobs);
     if a.detach && a.executor != ExecutorKind::Slurm {
         return Err(Failure::usage(anyhow!("--detach needs --executor slurm (a local run cannot outlive this process)")));
     }
@@ -597,7 +602,7 @@ pub fn accept(g: &Global, a: AcceptArgs) -> Result<(), Failure> {
         println!("accept: no stage of {} is missing with an entry of older code that means the same; nothing to do", graph.name);
         return Ok(());
     }
-    let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
+    let jobs = jobs_or_cores(a.jobs);
     let sampled = accept::sample(&graph, &store, &cands, a.sample).map_err(|e| Failure::run(anyhow!(e)))?;
     println!(
         "accept: {} stages of {} have an entry of older code with the same meaning; re-running {} to verify ({jobs} jobs)",
@@ -606,7 +611,7 @@ pub fn accept(g: &Global, a: AcceptArgs) -> Result<(), Failure> {
         sampled.len()
     );
     let on_verified = |i: usize, seconds: f64| println!("verified {} ({seconds:.2} s): every output identical", graph.stages[i].run_id);
-    match accept::accept(&graph, &store, &registry, &cands, a.sample, jobs, &on_verified) {
+    match accept::accept(&graph, &store, &registry, &cands, &sampled, jobs, &on_verified) {
         Ok(r) => {
             println!("accepted {} stages (verified {} by re-running them; `arlpipe show KEY` says from where)", r.accepted, r.verified.len());
             Ok(())

@@ -106,13 +106,6 @@ pub struct AcceptReport {
     pub accepted: usize,
 }
 
-/// The group of a stage for sampling: `kind benchmark method-kind`.
-fn group_of(graph: &Graph, i: usize) -> String {
-    let s = &graph.stages[i];
-    let bench = s.record.params.get("benchmark").and_then(|v| v.as_str()).unwrap_or("?");
-    format!("{} {} {}", s.kind.name(), bench, s.method_kind.as_deref().unwrap_or("-"))
-}
-
 /// Where a stage's outputs can be read: its own entry when published, else its candidate's.
 fn readable_dir(graph: &Graph, store: &Store, from: &HashMap<usize, &Manifest>, i: usize) -> Option<PathBuf> {
     let s = &graph.stages[i];
@@ -130,7 +123,7 @@ pub fn sample(graph: &Graph, store: &Store, cands: &[Candidate], per_group: usiz
     let mut groups: BTreeMap<String, Vec<usize>> = BTreeMap::new();
     let mut order: Vec<String> = Vec::new();
     for c in cands {
-        let g = group_of(graph, c.stage);
+        let g = graph.stages[c.stage].class();
         if !groups.contains_key(&g) {
             order.push(g.clone());
         }
@@ -235,15 +228,15 @@ fn link_outputs(outputs: &[OutputDigest], from_dir: &Path, to_dir: &Path) -> Res
     Ok(())
 }
 
-/// Verifies a sample of `cands` and, when every re-run output is identical, publishes all of
-/// them under their new keys (see the module doc). `on_verified` is told of each verified
-/// stage as it finishes.
+/// Re-runs `sampled` (from [`sample`]) and, when every re-run output is identical, publishes
+/// all of `cands` under their new keys (see the module doc). `on_verified` is told of each
+/// verified stage as it finishes.
 pub fn accept(
     graph: &Graph,
     store: &Store,
     registry: &Registry,
     cands: &[Candidate],
-    per_group: usize,
+    sampled: &[usize],
     jobs: usize,
     on_verified: &(dyn Fn(usize, f64) + Sync),
 ) -> Result<AcceptReport, AcceptError> {
@@ -251,8 +244,7 @@ pub fn accept(
     if cands.is_empty() {
         return Ok(report);
     }
-    let sampled = sample(graph, store, cands, per_group)?;
-    report.verified = verify(graph, store, registry, cands, &sampled, jobs, on_verified)?;
+    report.verified = verify(graph, store, registry, cands, sampled, jobs, on_verified)?;
     let verified: Vec<String> = report.verified.iter().map(|&(i, _)| graph.stages[i].run_id.clone()).collect();
     let at = now_ms();
     for c in cands {

@@ -88,6 +88,15 @@ struct NewStage {
     method_kind: Option<String>,
 }
 
+impl Stage {
+    /// Its class, `kind benchmark method-kind` (`-` for babble): the stages `accept` samples
+    /// one of, and whose past durations estimate a run's remaining time.
+    pub fn class(&self) -> String {
+        let bench = self.record.params.get("benchmark").and_then(|v| v.as_str()).unwrap_or("?");
+        format!("{} {bench} {}", self.kind.name(), self.method_kind.as_deref().unwrap_or("-"))
+    }
+}
+
 impl Builder<'_> {
     /// Adds `s` unless a stage with its key exists; returns the stage's index either way.
     fn add(&mut self, s: NewStage) -> usize {

@@ -48,8 +48,7 @@ struct Sched {
 /// The duration classes of stage `i`: its kind, benchmark and method kind, then its kind.
 fn classes(job: &Job<'_>, i: usize) -> [String; 2] {
     let s = &job.graph.stages[i];
-    let bench = s.record.params.get("benchmark").and_then(|v| v.as_str()).unwrap_or("?");
-    [format!("{} {bench} {}", s.kind.name(), s.method_kind.as_deref().unwrap_or("-")), s.kind.name().to_string()]
+    [s.class(), s.kind.name().to_string()]
 }
 
 /// Durations of up to 20 cached stages per class, read from their manifests: the ETA's prior.
