@@ -6,8 +6,12 @@
 //! 90 % of the episodes (LF: the line is never lost; PO light cube: it is pushed; PO heavy
 //! cube: it is never touched and the robot ends within 2 forward steps of it; RP: the runner
 //! is caught) and (b) a mean shaping reward (r of the steps that are neither terminal nor
-//! stop actions, at most 1 each) of at least 0.8. A return can be negative, so "3× the
-//! random policy's" is checked as `scripted ≥ 3 · |random|` with `scripted > 0`.
+//! stop actions, at most 1 each) of at least 0.8 on LF. On PO and RP a turning action turns
+//! the robot by more than half the camera's aperture (34° of 50° at the default speed), so
+//! no controller can hold the object near the image centre: there (b) asks for the A that
+//! a bearing held within half a turn step gives, 1 − tan(turn/2) / tan(aperture/2) (0.34
+//! by default). A return can be negative, so "3× the random policy's" is checked as
+//! `scripted ≥ 3 · |random|` with `scripted > 0`.
 
 use arlpipe::bench::{make_env, rollout, BenchConfig, BenchmarkId, Env, Episode, Policy, RandomPolicy, ScriptedPolicy};
 use arlpipe::rng::rng_from_seed;
@@ -37,7 +41,7 @@ fn evaluate(env: &mut dyn Env, policy: &mut dyn Policy, id: BenchmarkId, task: u
         let scene = env.scene().unwrap();
         let ok = match (id, task) {
             (BenchmarkId::Lf, _) => n == id.eval_max_steps() && last >= 0.0,
-            (BenchmarkId::Po, 0 | 3) => {
+            (BenchmarkId::Po, t) if BenchConfig::default().is_heavy(t) => {
                 let c = &scene.objects[0];
                 let gap = (c.pose.x - scene.robot.x).hypot(c.pose.y - scene.robot.y) - scene.robot_radius - c.shape.footprint_radius();
                 n == id.eval_max_steps() && last > -5.0 && gap <= 2.0 * scene.forward_step
@@ -51,6 +55,14 @@ fn evaluate(env: &mut dyn Env, policy: &mut dyn Policy, id: BenchmarkId, task: u
 
 fn scripted_solves_every_task(id: BenchmarkId) {
     let mut env = make_env(id, &BenchConfig::default()).unwrap();
+    let cfg = BenchConfig::default().resolved(id);
+    let min_shaping = match id {
+        BenchmarkId::Lf => 0.8,
+        _ => {
+            let half_turn = 0.5 * env.scene().unwrap().turn_step;
+            (1.0 - half_turn.tan() / (0.5 * cfg.fov_deg.unwrap().to_radians()).tan()).min(0.8)
+        }
+    };
     for task in 0..env.n_tasks() {
         env.set_task(task).unwrap();
         let s = evaluate(env.as_mut(), &mut ScriptedPolicy::new(id), id, task, 100 + task as u64);
@@ -66,7 +78,7 @@ fn scripted_solves_every_task(id: BenchmarkId) {
             100.0 * r.best_share
         );
         assert!(s.best_share >= 0.9, "{name}: best outcome in {:.0} % of episodes", 100.0 * s.best_share);
-        assert!(s.shaping >= 0.8, "{name}: mean shaping reward {:.2}", s.shaping);
+        assert!(s.shaping >= min_shaping, "{name}: mean shaping reward {:.2} < {min_shaping:.2}", s.shaping);
         assert!(s.mean_return > 0.0 && s.mean_return >= 3.0 * r.mean_return.abs(), "{name}: scripted {} vs random {}", s.mean_return, r.mean_return);
     }
 }

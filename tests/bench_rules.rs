@@ -1,9 +1,11 @@
 //! Reward and terminal rules of LF, PO and RP on constructed states, observation shapes and
-//! the 8-bit quantisation, bit-exact replay, and errors for bad inputs.
+//! the 8-bit quantisation, what the cameras show, bit-exact replay, and errors for bad
+//! inputs.
 
 use arlpipe::bench::vision::{approach_term, object_pixels};
 use arlpipe::bench::{
-    make_env, BenchConfig, BenchError, BenchmarkId, Env, LineFollowing, PushingObjects, RandomPolicy, RobotPursuit,
+    make_env, rollout, BenchConfig, BenchError, BenchmarkId, Env, LineFollowing, PushingObjects, RandomPolicy, RobotPursuit,
+    ScriptedPolicy, PURE_GROUNDS,
 };
 use arlpipe::rng::rng_from_seed;
 use arlpipe::sim::Pose2;
@@ -89,12 +91,13 @@ fn po_touch(task: usize) -> (f32, bool, f32) {
 
 #[test]
 fn po_touching_a_light_cube_pays_10_and_moves_it_a_heavy_one_costs_10_and_stays() {
-    for light in [1, 2] {
+    let cfg = BenchConfig::default();
+    for light in (0..4).filter(|&t| !cfg.is_heavy(t)) {
         let (r, terminal, moved) = po_touch(light);
         assert!(terminal && r > 9.0 && r <= 11.0, "PO{}: r = {r}", light + 1);
         assert!(moved > 2e-3, "PO{}: the light cube moved {moved} m", light + 1);
     }
-    for heavy in [0, 3] {
+    for heavy in (0..4).filter(|&t| cfg.is_heavy(t)) {
         let (r, terminal, moved) = po_touch(heavy);
         assert!(terminal && (-10.0..=-9.0).contains(&r), "PO{}: r = {r}", heavy + 1);
         assert!(moved.abs() < 5e-4, "PO{}: the heavy cube moved {moved} m", heavy + 1);
@@ -124,17 +127,20 @@ fn rp_catching_pays_10_leaving_the_arena_costs_1_and_80_actions_cost_10() {
     let cfg = resolved(BenchmarkId::Rp, BenchConfig::default());
     let mut env = RobotPursuit::new(&cfg).unwrap();
     // the runner comes towards the robot, just ahead of it
-    env.reset_to(Pose2::new(-0.1, 0.0, 0.0), Pose2::new(0.0, 0.0, std::f32::consts::PI), 1);
+    let gap = cfg.runner_size * 0.5 + 0.0475 + 0.05;
+    env.reset_to(Pose2::new(-gap, 0.0, 0.0), Pose2::new(0.0, 0.0, std::f32::consts::PI), 1);
     let step = env.step(FORWARD).unwrap();
     assert!(step.terminal && step.reward > 9.0, "{step:?}");
     // one forward step carries the body onto the border line while the runner is in view
-    env.reset_to(Pose2::new(0.3, 0.515, FRAC_PI_2), Pose2::new(0.3, 0.75, FRAC_PI_2), 1);
+    let step_len = 1.2 * cfg.speed_scale.unwrap() / 15.0;
+    let y = cfg.arena_half_size - cfg.border_width - 0.0475 - 0.5 * step_len;
+    env.reset_to(Pose2::new(0.3, y, FRAC_PI_2), Pose2::new(0.3, y + 0.3, FRAC_PI_2), 1);
     let step = env.step(FORWARD).unwrap();
     let (n, mu) = object_pixels(&step.obs, 20, cfg.saturation_threshold);
     assert!(n >= cfg.min_object_pixels, "the runner is in sight ({n} pixels)");
     assert!(step.terminal && (step.reward - (approach_term(n, mu, 20) - 1.0)).abs() < 1e-5, "{}", step.reward);
     // a runner that stands still, watched for 80 actions
-    let cfg = resolved(BenchmarkId::Rp, BenchConfig { runner_speed_ratio: 0.0, ..BenchConfig::default() });
+    let cfg = resolved(BenchmarkId::Rp, BenchConfig { runner_speed: 0.0, ..BenchConfig::default() });
     let mut env = RobotPursuit::new(&cfg).unwrap();
     env.reset_to(Pose2::new(-0.45, 0.0, 0.0), Pose2::default(), 1);
     for t in 1..=80 {
@@ -212,4 +218,46 @@ fn bad_inputs_are_errors_that_name_the_valid_choices() {
     assert!(e.contains("action 4") && e.contains("0..4"), "{e}");
     let mut lf = make_env(BenchmarkId::Lf, &BenchConfig::default()).unwrap();
     assert!(lf.step(5).is_err() && lf.step(4).is_ok());
+}
+
+#[test]
+fn lf_pure_grounds_light_only_their_own_channels_and_the_line_is_black() {
+    let cfg = resolved(BenchmarkId::Lf, BenchConfig::default());
+    let mut env = LineFollowing::new(&cfg).unwrap();
+    for (task, ground) in PURE_GROUNDS.iter().enumerate() {
+        env.set_task(task).unwrap();
+        let obs = env.reset_to(Pose2::new(cfg.track_radius, 0.0, FRAC_PI_2));
+        let (mut lit, mut black) = (0, 0);
+        for p in obs.chunks_exact(3) {
+            for c in 0..3 {
+                if ground[c] == 0.0 {
+                    assert_eq!(p[c], 0.0, "LF{}: channel {c} leaks into the {ground:?} ground", task + 1);
+                }
+            }
+            lit += (p.iter().sum::<f32>() > 0.0) as usize;
+            black += (p.iter().all(|&v| v == 0.0)) as usize;
+        }
+        assert!(lit > 0 && black > 0, "LF{}: the view shows ground ({lit}) and line ({black})", task + 1);
+    }
+}
+
+#[test]
+fn po_every_observation_differs_until_the_cube_is_touched() {
+    // the old camera showed the last 4 frames before contact identical: no policy could tell
+    // when to stop before a heavy cube
+    let mut env = make_env(BenchmarkId::Po, &BenchConfig::default()).unwrap();
+    let cfg = BenchConfig::default();
+    for task in 0..4 {
+        env.set_task(task).unwrap();
+        let mut frames: Vec<Vec<f32>> = Vec::new();
+        let mut rng = rng_from_seed(7);
+        let ep = rollout(env.as_mut(), &mut ScriptedPolicy::new(BenchmarkId::Po), &mut rng, 30, |_, obs, _| frames.push(obs.to_vec())).unwrap();
+        // up to the touch (light) or the stop in front of the cube (heavy)
+        let moving = ep.actions.iter().position(|&a| a == STOP).unwrap_or(ep.actions.len());
+        assert!(moving >= 8, "PO{}: {moving} moving steps", task + 1);
+        for t in 1..=moving {
+            assert_ne!(frames[t], frames[t - 1], "PO{}: observations {} and {t} are identical", task + 1, t - 1);
+        }
+        assert_eq!(ep.total() > 10.0, !cfg.is_heavy(task), "PO{}: return {}", task + 1, ep.total());
+    }
 }

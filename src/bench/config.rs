@@ -1,7 +1,8 @@
 //! The parameters of the benchmarks: one struct for all three, with per-benchmark defaults.
 //!
-//! Parameters whose default depends on the benchmark (`speed_scale`, `camera_pitch_deg`,
-//! `spawn_tilt_deg`, `yaw_jitter_deg`) are `Option`s: absent means "the benchmark's default".
+//! Parameters whose default depends on the benchmark (`speed_scale`, `fov_deg`,
+//! `camera_forward`, `camera_pitch_deg`, `spawn_tilt_deg`) are `Option`s: absent means "the
+//! benchmark's default".
 //! [`BenchConfig::resolved`] fills them in, so the resolved config serializes every value a
 //! stage key needs. Each benchmark owns a subset of the parameters ([`BenchConfig::owned_by`]):
 //! setting another's in a pipeline is an error that names the owned ones.
@@ -11,71 +12,106 @@
 use super::{BenchError, BenchmarkId};
 
 /// Every parameter of the benchmarks (spec-notes "Robot and world", "Line following",
-/// "Pushing objects", "Robot pursuit").
+/// "Pushing objects", "Robot pursuit"). Each default says where it comes from: the paper, or
+/// the authors' public implementation (aidagroup/adiabatic-rl, file and line) where the
+/// paper is silent; docs/simulator.md lists the values they replaced.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BenchConfig {
-    /// Factor on the paper's wheel-speed tables (m/s). Default: LF 1.0, PO 0.2, RP 0.2
-    /// (calibrated so the scripted controllers solve every task).
+    /// Factor on the paper's wheel-speed tables (m/s). Default: LF 1.5 (the authors'
+    /// `1.5*` on the table, LineFollowing.py:16), PO and RP 0.5 (their robot model drives at
+    /// half the commanded speed: wheel_radius 0.032 on 0.016 m wheels).
     pub speed_scale: Option<f32>,
     /// PO/RP: s, the number of rays per pixel side when rendering the 20×20 observation
     /// directly (s = 5 is exactly the 100×100 image area-downsampled).
     pub supersample: usize,
-    /// Side of the camera image in pixels (LF observes its middle 4 rows; `arlpipe sim`
-    /// writes frames of this size).
+    /// Side of the camera image in pixels (paper: 100; LF observes its middle 4 rows;
+    /// `arlpipe sim` writes frames of this size).
     pub camera_size: usize,
     /// PO/RP: side of the observation in pixels (the paper's 20).
     pub obs_size: usize,
-    /// Horizontal aperture of the camera (degrees).
-    pub fov_deg: f32,
-    /// Height of the camera above the ground (m).
+    /// Horizontal aperture of the camera (degrees). Default: PO/RP 50 (paper 2.1: the front
+    /// camera's aperture), LF 171.887 = 3 rad (the authors' downward camera,
+    /// 3pi_robot/model.sdf).
+    pub fov_deg: Option<f32>,
+    /// Height of the camera above the ground (m; the authors' 1.3 cm for both cameras).
     pub camera_height: f32,
-    /// Distance of the camera ahead of the robot's centre (m).
-    pub camera_forward: f32,
-    /// Camera pitch below the horizon (degrees). Default: LF 25, PO/RP 0 (level).
+    /// Distance of the camera ahead of the robot's centre (m). Default: LF 0.04, PO/RP
+    /// 0.048 (the authors' models).
+    pub camera_forward: Option<f32>,
+    /// Camera pitch below the horizon (degrees). Default: LF 90 (straight down, the
+    /// authors'), PO/RP 0 (level).
     pub camera_pitch_deg: Option<f32>,
-    /// Physics sub-steps per control step of 1/15 s.
+    /// Physics sub-steps per control step of 1/15 s (paper: 15 Hz).
     pub substeps: u32,
-    /// Spawn yaw tilt away from the target (degrees, random sign). Default: LF 0, PO/RP 15.
+    /// Spawn yaw tilt away from the target (degrees, random sign). Default: PO/RP 15
+    /// (paper), LF 25 from the line's tangent (the authors' two LF spawns,
+    /// LineFollowing.py:9-13).
     pub spawn_tilt_deg: Option<f32>,
-    /// Uniform spawn yaw jitter ± this (degrees). Default: LF 15, PO/RP 3.
-    pub yaw_jitter_deg: Option<f32>,
-    /// LF: radius of the circle line (m).
+    /// Uniform spawn yaw jitter ± this (degrees; 0: the authors' exact spawn poses).
+    pub yaw_jitter_deg: f32,
+    /// LF: radius of the circle line (m; the authors' 4).
     pub track_radius: f32,
-    /// LF: width of the line (m).
+    /// LF: width of the line (m; the authors' 0.2).
     pub line_width: f32,
-    /// LF: gray value below which a pixel counts as the black line.
+    /// LF/RP: gray value of the black lines (0: the authors' black line).
+    pub line_gray: f32,
+    /// LF: the ground colours of LF1..LF4, linear RGB (the authors' pure (1,0,0),
+    /// (0,0.5,0), (0,0,1), (1,1,0), colored_line_following.sdf:40-52): each task lights its
+    /// own channels.
+    pub ground_colors: Vec<[f32; 3]>,
+    /// LF: spawn points on the circle, 1 (angle 0, the authors' one point per task) or 2
+    /// (angles 0 and π, drawn at random).
+    pub spawn_points: usize,
+    /// LF: gray value below which a pixel counts as the black line (the authors' 0.1).
     pub black_threshold: f32,
     /// LF: training episodes are truncated after this many steps (the paper's 25000).
     pub max_episode_steps: usize,
-    /// PO/RP: saturation above which a pixel belongs to the object.
+    /// PO/RP: saturation above which a pixel belongs to the object (the authors' 0.3).
     pub saturation_threshold: f32,
-    /// PO/RP: fewer object pixels than this means the object is out of sight.
+    /// PO/RP: fewer object pixels than this means the object is out of sight (the
+    /// authors' 5).
     pub min_object_pixels: usize,
-    /// PO: side of the cube (m).
+    /// PO: side of the cube (m; the authors' 0.1).
     pub cube_size: f32,
-    /// PO: distance from the robot's centre to the cube's centre at spawn (m).
+    /// PO: distance from the robot's centre to the cube's centre at spawn (m; the
+    /// authors' 0.6: robot x 0.4, cube x 1.0).
     pub cube_distance: f32,
-    /// PO: relative uniform jitter of `cube_distance` at spawn (0.1 = ±10 %).
+    /// PO: relative uniform jitter of `cube_distance` at spawn (0.1 = ±10 %; 0: the
+    /// authors' fixed distance).
     pub cube_distance_jitter: f32,
     /// PO: mass of the "massless" cubes (kg): light enough to be pushed away freely.
     pub light_mass: f32,
-    /// PO: mass of the massive cubes (kg): the robot cannot move them.
+    /// PO: mass of the massive cubes (kg; paper: 20): the robot cannot move them.
     pub heavy_mass: f32,
-    /// RP: half the side of the square arena, to the outer edge of its border (m).
+    /// PO: the tasks (1-based) whose cube is heavy. Default [1, 3]: heavy, light, heavy,
+    /// light, as the authors' code (PushingObjects.py:13-17) and the paper's own Tables 1
+    /// and 3 have it; the paper's text says [1, 4].
+    pub heavy_tasks: Vec<usize>,
+    /// RP: half the side of the square arena, to the outer edge of its border (m; the
+    /// authors' 2.5).
     pub arena_half_size: f32,
     /// RP: width of the black border line (m).
     pub border_width: f32,
-    /// RP: distance from the arena's centre to the robot at spawn (m).
+    /// RP: distance from the arena's centre to the robot at spawn (m; the authors' 1.2).
     pub start_distance: f32,
-    /// RP: size of the runner (side of the cube, diameter of the other shapes) (m).
+    /// RP: size of the runner (side of the cube, diameter of the other shapes) (m; the
+    /// authors' 0.2).
     pub runner_size: f32,
-    /// RP: the runner's speed as a fraction of the robot's forward speed.
-    pub runner_speed_ratio: f32,
+    /// RP: the runner's speed (m/s; the authors' 0.25).
+    pub runner_speed: f32,
+    /// RP: the runner's initial heading, ± this from the direction away from the robot
+    /// (degrees, random sign; the authors' ±60).
+    pub runner_heading_deg: f32,
+    /// RP: draw the runner's initial heading uniformly from all directions instead.
+    pub runner_heading_uniform: bool,
     /// RP: at the boundary the runner heads back to the centre turned by a uniform random
-    /// angle of at most this (degrees).
+    /// angle of at most this (degrees; the authors' ±60).
     pub runner_turn_deg: f32,
 }
+
+/// The LF ground colours of the authors' world (colored_line_following.sdf:40-52).
+pub const PURE_GROUNDS: [[f32; 3]; 4] = [[1.0, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 0.0]];
 
 impl Default for BenchConfig {
     fn default() -> Self {
@@ -84,31 +120,65 @@ impl Default for BenchConfig {
             supersample: 2,
             camera_size: 100,
             obs_size: 20,
-            fov_deg: 50.0,
-            camera_height: 0.05,
-            camera_forward: 0.04,
+            fov_deg: None,
+            camera_height: 0.013,
+            camera_forward: None,
             camera_pitch_deg: None,
             substeps: 4,
             spawn_tilt_deg: None,
-            yaw_jitter_deg: None,
-            track_radius: 0.6,
-            line_width: 0.02,
+            yaw_jitter_deg: 0.0,
+            track_radius: 4.0,
+            line_width: 0.2,
+            line_gray: 0.0,
+            ground_colors: PURE_GROUNDS.to_vec(),
+            spawn_points: 1,
             black_threshold: 0.1,
             max_episode_steps: 25_000,
             saturation_threshold: 0.3,
             min_object_pixels: 5,
-            cube_size: 0.08,
-            cube_distance: 0.3,
-            cube_distance_jitter: 0.1,
+            cube_size: 0.1,
+            cube_distance: 0.6,
+            cube_distance_jitter: 0.0,
             light_mass: 0.02,
             heavy_mass: 20.0,
-            arena_half_size: 0.6,
+            heavy_tasks: vec![1, 3],
+            arena_half_size: 2.5,
             border_width: 0.03,
-            start_distance: 0.45,
-            runner_size: 0.1,
-            runner_speed_ratio: 0.7,
+            start_distance: 1.2,
+            runner_size: 0.2,
+            runner_speed: 0.25,
+            runner_heading_deg: 60.0,
+            runner_heading_uniform: false,
             runner_turn_deg: 60.0,
         }
+    }
+}
+
+/// The defaults that differ per benchmark (the `Option` fields of [`BenchConfig`]).
+struct PerBenchmark {
+    speed_scale: f32,
+    fov_deg: f32,
+    camera_forward: f32,
+    camera_pitch_deg: f32,
+    spawn_tilt_deg: f32,
+}
+
+fn per_benchmark(id: BenchmarkId) -> PerBenchmark {
+    match id {
+        BenchmarkId::Lf => PerBenchmark {
+            speed_scale: 1.5,
+            fov_deg: 3.0f32.to_degrees(),
+            camera_forward: 0.04,
+            camera_pitch_deg: 90.0,
+            spawn_tilt_deg: 25.0,
+        },
+        BenchmarkId::Po | BenchmarkId::Rp => PerBenchmark {
+            speed_scale: 0.5,
+            fov_deg: 50.0,
+            camera_forward: 0.048,
+            camera_pitch_deg: 0.0,
+            spawn_tilt_deg: 15.0,
+        },
     }
 }
 
@@ -145,7 +215,8 @@ const SHARED: &[&str] = &[
     "yaw_jitter_deg",
 ];
 /// LF's own parameters.
-const LF_OWN: &[&str] = &["track_radius", "line_width", "black_threshold", "max_episode_steps"];
+const LF_OWN: &[&str] =
+    &["track_radius", "line_width", "line_gray", "ground_colors", "spawn_points", "black_threshold", "max_episode_steps"];
 /// PO's own parameters.
 const PO_OWN: &[&str] = &[
     "supersample",
@@ -157,6 +228,7 @@ const PO_OWN: &[&str] = &[
     "cube_distance_jitter",
     "light_mass",
     "heavy_mass",
+    "heavy_tasks",
 ];
 /// RP's own parameters.
 const RP_OWN: &[&str] = &[
@@ -166,9 +238,12 @@ const RP_OWN: &[&str] = &[
     "min_object_pixels",
     "arena_half_size",
     "border_width",
+    "line_gray",
     "start_distance",
     "runner_size",
-    "runner_speed_ratio",
+    "runner_speed",
+    "runner_heading_deg",
+    "runner_heading_uniform",
     "runner_turn_deg",
 ];
 
@@ -226,16 +301,13 @@ impl BenchConfig {
 
     /// The config with every benchmark-dependent default of `id` filled in.
     pub fn resolved(&self, id: BenchmarkId) -> BenchConfig {
-        let (scale, pitch, tilt, jitter) = match id {
-            BenchmarkId::Lf => (1.0, 25.0, 0.0, 15.0),
-            BenchmarkId::Po => (0.2, 0.0, 15.0, 3.0),
-            BenchmarkId::Rp => (0.2, 0.0, 15.0, 3.0),
-        };
+        let d = per_benchmark(id);
         BenchConfig {
-            speed_scale: Some(self.speed_scale.unwrap_or(scale)),
-            camera_pitch_deg: Some(self.camera_pitch_deg.unwrap_or(pitch)),
-            spawn_tilt_deg: Some(self.spawn_tilt_deg.unwrap_or(tilt)),
-            yaw_jitter_deg: Some(self.yaw_jitter_deg.unwrap_or(jitter)),
+            speed_scale: Some(self.speed_scale.unwrap_or(d.speed_scale)),
+            fov_deg: Some(self.fov_deg.unwrap_or(d.fov_deg)),
+            camera_forward: Some(self.camera_forward.unwrap_or(d.camera_forward)),
+            camera_pitch_deg: Some(self.camera_pitch_deg.unwrap_or(d.camera_pitch_deg)),
+            spawn_tilt_deg: Some(self.spawn_tilt_deg.unwrap_or(d.spawn_tilt_deg)),
             ..self.clone()
         }
     }
@@ -249,23 +321,30 @@ impl BenchConfig {
         count("supersample", self.supersample, 1, 16)?;
         count("camera_size", self.camera_size, 4, 4096)?;
         count("obs_size", self.obs_size, 2, 1024)?;
-        in_range("fov_deg", self.fov_deg, 1.0, 170.0)?;
+        if let Some(f) = self.fov_deg {
+            in_range("fov_deg", f, 1.0, 175.0)?;
+        }
         in_range("camera_height", self.camera_height, 0.001, 1.0)?;
-        in_range("camera_forward", self.camera_forward, 0.0, 0.2)?;
+        if let Some(f) = self.camera_forward {
+            in_range("camera_forward", f, 0.0, 0.2)?;
+        }
         if let Some(p) = self.camera_pitch_deg {
-            in_range("camera_pitch_deg", p, -60.0, 89.0)?;
+            in_range("camera_pitch_deg", p, -60.0, 90.0)?;
         }
         count("substeps", self.substeps as usize, 1, 100)?;
         if let Some(t) = self.spawn_tilt_deg {
             in_range("spawn_tilt_deg", t, 0.0, 90.0)?;
         }
-        if let Some(j) = self.yaw_jitter_deg {
-            in_range("yaw_jitter_deg", j, 0.0, 90.0)?;
-        }
+        in_range("yaw_jitter_deg", self.yaw_jitter_deg, 0.0, 90.0)?;
         positive("track_radius", self.track_radius)?;
         if !(self.line_width.is_finite() && self.line_width > 0.0 && self.line_width < self.track_radius) {
             return Err(invalid("line_width", self.line_width, "must be > 0 and below track_radius"));
         }
+        in_range("line_gray", self.line_gray, 0.0, 1.0)?;
+        if self.ground_colors.len() != 4 || self.ground_colors.iter().flatten().any(|c| !(0.0..=1.0).contains(c)) {
+            return Err(invalid("ground_colors", format!("{:?}", self.ground_colors), "must be 4 colours [r, g, b], each channel in [0, 1]"));
+        }
+        count("spawn_points", self.spawn_points, 1, 2)?;
         in_range("black_threshold", self.black_threshold, 0.0, 1.0)?;
         count("max_episode_steps", self.max_episode_steps, 1, usize::MAX)?;
         in_range("saturation_threshold", self.saturation_threshold, 0.0, 1.0)?;
@@ -275,6 +354,9 @@ impl BenchConfig {
         in_range("cube_distance_jitter", self.cube_distance_jitter, 0.0, 0.9)?;
         positive("light_mass", self.light_mass)?;
         positive("heavy_mass", self.heavy_mass)?;
+        if let Some(t) = self.heavy_tasks.iter().find(|t| !(1..=4).contains(*t)) {
+            return Err(invalid("heavy_tasks", t, "must list tasks in 1..=4"));
+        }
         positive("arena_half_size", self.arena_half_size)?;
         if !(self.border_width.is_finite() && self.border_width > 0.0 && self.border_width < self.arena_half_size) {
             return Err(invalid("border_width", self.border_width, "must be > 0 and below arena_half_size"));
@@ -283,7 +365,8 @@ impl BenchConfig {
             return Err(invalid("start_distance", self.start_distance, "must be >= 0 and below arena_half_size"));
         }
         positive("runner_size", self.runner_size)?;
-        in_range("runner_speed_ratio", self.runner_speed_ratio, 0.0, 10.0)?;
+        in_range("runner_speed", self.runner_speed, 0.0, 10.0)?;
+        in_range("runner_heading_deg", self.runner_heading_deg, 0.0, 180.0)?;
         in_range("runner_turn_deg", self.runner_turn_deg, 0.0, 180.0)?;
         Ok(())
     }
@@ -291,6 +374,11 @@ impl BenchConfig {
     /// The resolved speed scale (call on a [`BenchConfig::resolved`] config).
     pub(crate) fn scale(&self) -> f32 {
         self.speed_scale.unwrap_or(1.0)
+    }
+
+    /// PO: is the cube of task `task` (0-based) heavy?
+    pub fn is_heavy(&self, task: usize) -> bool {
+        self.heavy_tasks.contains(&(task + 1))
     }
 }
 
@@ -301,7 +389,8 @@ mod tests {
     #[test]
     fn resolved_defaults_differ_per_benchmark_and_serialize_fully() {
         let c = BenchConfig::default();
-        assert_eq!(c.resolved(BenchmarkId::Lf).speed_scale, Some(1.0));
+        assert_eq!(c.resolved(BenchmarkId::Lf).speed_scale, Some(1.5));
+        assert_eq!(c.resolved(BenchmarkId::Lf).camera_pitch_deg, Some(90.0));
         assert_eq!(c.resolved(BenchmarkId::Po).camera_pitch_deg, Some(0.0));
         let json = serde_json::to_value(c.resolved(BenchmarkId::Rp)).unwrap();
         assert!(json.as_object().unwrap().values().all(|v| !v.is_null()));

@@ -48,11 +48,12 @@ impl BenchmarkId {
         }
     }
 
-    /// What a person calls task `task` (0-based), e.g. PO's `red · heavy`, for reports.
-    pub fn task_name(&self, task: usize) -> String {
+    /// What a person calls task `task` (0-based) of `cfg`, e.g. PO's `red · heavy`, for
+    /// reports.
+    pub fn task_name(&self, task: usize, cfg: &super::BenchConfig) -> String {
         match self {
             BenchmarkId::Lf => super::line_following::task_name(task),
-            BenchmarkId::Po => super::pushing_objects::task_name(task),
+            BenchmarkId::Po => super::pushing_objects::task_name(task, cfg),
             BenchmarkId::Rp => super::robot_pursuit::task_name(task),
         }
     }

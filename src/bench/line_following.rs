@@ -1,10 +1,14 @@
 //! Line following (LF, paper 2.1.1): keep the left edge of a black circle line centred in
-//! the camera image while driving along it. Tasks LF1..LF4: red, green, blue, yellow ground.
+//! the camera image while driving along it. Tasks LF1..LF4: red, green, blue, yellow ground
+//! (`ground_colors`, by default the authors' pure colours, so that each task shows the line
+//! against its own channels).
 //!
-//! - Spawn: on the line (radius `track_radius`), tangent to it heading counter-clockwise, at
-//!   one of two spawn points (angle 0 or π) chosen at random, yaw jittered by
-//!   ±`yaw_jitter_deg`.
-//! - Observation: the middle 4 rows of the `camera_size`² image (camera pitched down); the
+//! - Spawn: on the line's centre (radius `track_radius`), heading counter-clockwise along
+//!   its tangent turned ±`spawn_tilt_deg` (random sign; the authors' ±25°) plus a jitter of
+//!   ±`yaw_jitter_deg`, at angle 0 of the circle (or, with `spawn_points: 2`, at 0 or π
+//!   drawn at random).
+//! - Observation: the middle 4 rows of the `camera_size`² image (by default the authors'
+//!   camera looking straight down with a 3 rad aperture, ≈ 0.37 m of ground across); the
 //!   last 3 such slices stacked along the row axis, oldest first → 12 × W × 3 (the first
 //!   slice of an episode is repeated).
 //! - Reward: d = column of the first black pixel (gray < `black_threshold`) from the left,
@@ -22,8 +26,10 @@ use rand::Rng;
 /// The paper's LF wheel-speed table (m/s, before `speed_scale`).
 pub const LF_ACTIONS: [(f32, f32); 5] = [(0.05, 0.35), (0.15, 0.25), (0.2, 0.2), (0.25, 0.15), (0.35, 0.05)];
 
-/// Ground colours of LF1..LF4: red, green, blue, yellow.
-pub const LF_GROUNDS: [Rgb; 4] = [[0.80, 0.15, 0.12], [0.15, 0.65, 0.20], [0.15, 0.25, 0.80], [0.85, 0.80, 0.15]];
+/// The shaded ground colours this project used before the authors' pure ones (each shows
+/// the line in every channel, so one colour-blind line detector solves all four tasks):
+/// `bench: {lf: {ground_colors: ...}}` brings them back.
+pub const SHADED_GROUNDS: [Rgb; 4] = [[0.80, 0.15, 0.12], [0.15, 0.65, 0.20], [0.15, 0.25, 0.80], [0.85, 0.80, 0.15]];
 
 /// What a person calls task `task` (0-based): its ground colour.
 pub fn task_name(task: usize) -> String {
@@ -67,7 +73,8 @@ impl LineFollowing {
     }
 
     fn build(cfg: &BenchConfig, task: usize, pose: Pose2) -> World {
-        let ground = Ground::CircleLine { color: LF_GROUNDS[task], radius: cfg.track_radius, width: cfg.line_width };
+        let ground =
+            Ground::CircleLine { color: cfg.ground_colors[task], line: [cfg.line_gray; 3], radius: cfg.track_radius, width: cfg.line_width };
         let mut w = World::new(ground, DiffDrive::default(), pose, cfg.substeps);
         w.refresh();
         w
@@ -108,8 +115,8 @@ impl LineFollowing {
 
 impl Env for LineFollowing {
     fn reset(&mut self, rng: &mut StageRng) -> Vec<f32> {
-        let phi = if rng.random_bool(0.5) { 0.0 } else { std::f32::consts::PI };
-        let j = self.cfg.yaw_jitter_deg.unwrap_or(0.0).to_radians();
+        let phi = if self.cfg.spawn_points == 2 && rng.random_bool(0.5) { std::f32::consts::PI } else { 0.0 };
+        let j = self.cfg.yaw_jitter_deg.to_radians();
         let tilt = self.cfg.spawn_tilt_deg.unwrap_or(0.0).to_radians();
         let sign = if tilt > 0.0 && rng.random_bool(0.5) { -1.0 } else { 1.0 };
         let jitter = if j > 0.0 { rng.random_range(-j..=j) } else { 0.0 };
@@ -150,6 +157,7 @@ impl Env for LineFollowing {
         let facts = SceneFacts {
             forward: LF_ACTIONS[2],
             turn: LF_ACTIONS[0],
+            actions: &LF_ACTIONS,
             object_velocities: Vec::new(),
             touch_bonus: 0.0,
             steps: self.steps,

@@ -18,10 +18,10 @@ mod robot_pursuit;
 mod scene;
 pub mod vision;
 
-pub use config::{BenchConfig, ValidBench};
+pub use config::{BenchConfig, PURE_GROUNDS, ValidBench};
 pub use error::BenchError;
 pub use id::BenchmarkId;
-pub use line_following::LineFollowing;
+pub use line_following::{LineFollowing, SHADED_GROUNDS};
 pub use map::top_down_map;
 pub use policy::{rollout, Episode, Policy, RandomPolicy, ScriptedPolicy};
 pub use pushing_objects::PushingObjects;

@@ -19,10 +19,10 @@ impl OnboardCamera {
     /// The camera a resolved config describes (`camera_*`, `fov_deg`).
     pub fn new(cfg: &BenchConfig) -> OnboardCamera {
         let mount = CameraMount {
-            forward: cfg.camera_forward,
+            forward: cfg.camera_forward.unwrap_or(0.0),
             height: cfg.camera_height,
             pitch: cfg.camera_pitch_deg.unwrap_or(0.0).to_radians(),
-            fov: cfg.fov_deg.to_radians(),
+            fov: cfg.fov_deg.unwrap_or(50.0).to_radians(),
         };
         OnboardCamera { mount, renderer: RayCaster::default() }
     }
@@ -46,7 +46,7 @@ impl OnboardCamera {
 /// ±`yaw_jitter_deg`, in that order of draws.
 pub(crate) fn tilted_yaw(cfg: &BenchConfig, rng: &mut StageRng) -> f32 {
     let tilt = cfg.spawn_tilt_deg.unwrap_or(0.0).to_radians();
-    let j = cfg.yaw_jitter_deg.unwrap_or(0.0).to_radians();
+    let j = cfg.yaw_jitter_deg.to_radians();
     let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
     let jitter = if j > 0.0 { rng.random_range(-j..=j) } else { 0.0 };
     sign * tilt + jitter
@@ -66,6 +66,8 @@ pub(crate) struct SceneFacts {
     /// Wheel speeds of the forward action and of a turning action (before `speed_scale`).
     pub forward: (f32, f32),
     pub turn: (f32, f32),
+    /// The benchmark's whole action table (before `speed_scale`).
+    pub actions: &'static [(f32, f32)],
     /// Planar velocity of every object.
     pub object_velocities: Vec<(f32, f32)>,
     /// B of touching the object.
@@ -87,6 +89,8 @@ pub(crate) fn scene(world: &World, cfg: &BenchConfig, facts: SceneFacts) -> Scen
         touch_bonus: facts.touch_bonus,
         forward_step: facts.forward.0 * k * CONTROL_DT,
         turn_step: d.twist(facts.turn.0 * k, facts.turn.1 * k).1 * CONTROL_DT,
+        action_turns: facts.actions.iter().map(|&(l, r)| d.twist(l * k, r * k).1 * CONTROL_DT).collect(),
+        camera_ahead: cfg.camera_forward.unwrap_or(0.0),
         steps: facts.steps,
     }
 }

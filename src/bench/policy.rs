@@ -1,9 +1,9 @@
 //! Non-learning policies: a random one (the babbling phase, the "not trivial" baseline) and a
 //! hand-written scripted controller per benchmark (the "solvable" proof), plus [`rollout`].
 
-use super::{vision, BenchError, BenchmarkId, Env, Scene};
+use super::{BenchError, BenchmarkId, Env, Scene};
 use crate::rng::StageRng;
-use crate::sim::Pose2;
+use crate::sim::{Ground, Pose2};
 use rand::Rng;
 
 /// Something that picks an action from what the env shows.
@@ -40,8 +40,9 @@ impl Policy for RandomPolicy {
 
 /// The hand-written controller of a benchmark.
 ///
-/// - LF reads only the observation: the left line edge of the newest slice, and steers by
-///   thresholds on its offset from the image centre.
+/// - LF reads the privileged scene: the camera point's offset from the line's left edge
+///   and the heading relative to the line; it wants a heading that closes the offset over 8
+///   steps (at most ~24° off the line) and picks the action whose turn comes closest.
 /// - PO reads the privileged scene: it turns towards the cube when its bearing exceeds half a
 ///   turning step, else drives forward; for a heavy cube (negative touch bonus) it stops as
 ///   soon as one more forward step could touch it.
@@ -59,17 +60,18 @@ impl ScriptedPolicy {
         ScriptedPolicy { benchmark }
     }
 
-    fn line_following(obs: &[f32], width: usize) -> usize {
-        let slice = &obs[obs.len() - 4 * width * 3..];
-        let Some(d) = vision::left_edge(slice, width, 0.1) else { return 2 };
-        let e = (d - width as f32 * 0.5) / width as f32;
-        match e {
-            e if e < -0.15 => 0,
-            e if e < -0.03 => 1,
-            e if e <= 0.03 => 2,
-            e if e <= 0.15 => 3,
-            _ => 4,
-        }
+    fn line_following(s: &Scene) -> usize {
+        let Ground::CircleLine { radius, width, .. } = s.ground else { return 2 };
+        let (c, sn) = s.robot.heading();
+        let (cx, cy) = (s.robot.x + c * s.camera_ahead, s.robot.y + sn * s.camera_ahead);
+        // e > 0: the camera point lies outside the line's left (inner) edge: go left
+        let e = cx.hypot(cy) - (radius - 0.5 * width);
+        // ψ: heading relative to the counter-clockwise tangent, left positive
+        let psi = wrap_angle(s.robot.yaw - (cy.atan2(cx) + std::f32::consts::FRAC_PI_2));
+        // close the offset over 8 steps, never more than ~24° off the line
+        let want = (e / (8.0 * s.forward_step)).clamp(-0.4, 0.4).asin();
+        let turns = &s.action_turns;
+        (0..turns.len()).min_by(|&a, &b| (psi + turns[a] - want).abs().total_cmp(&(psi + turns[b] - want).abs())).unwrap_or(2)
     }
 
     /// Steers towards ground point `(x, y)`: left (2), right (1) or forward (3).
@@ -101,13 +103,20 @@ impl ScriptedPolicy {
 }
 
 impl Policy for ScriptedPolicy {
-    fn act(&mut self, env: &dyn Env, obs: &[f32], _rng: &mut StageRng) -> usize {
+    fn act(&mut self, env: &dyn Env, _obs: &[f32], _rng: &mut StageRng) -> usize {
         match self.benchmark {
-            BenchmarkId::Lf => Self::line_following(obs, env.obs_shape().width),
+            BenchmarkId::Lf => env.scene().map_or(2, |s| Self::line_following(&s)),
             BenchmarkId::Po => env.scene().map_or(3, |s| Self::pushing(&s)),
             BenchmarkId::Rp => env.scene().map_or(3, |s| Self::pursuit(&s)),
         }
     }
+}
+
+/// `a` wrapped into (−π, π].
+fn wrap_angle(a: f32) -> f32 {
+    let t = std::f32::consts::TAU;
+    let w = a.rem_euclid(t);
+    if w > std::f32::consts::PI { w - t } else { w }
 }
 
 /// One episode as [`rollout`] records it.

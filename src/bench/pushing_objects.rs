@@ -1,9 +1,10 @@
 //! Pushing objects (PO, paper 2.1.2): approach a cube; push it if it is light, stop in front
-//! of it if it is heavy. Tasks PO1..PO4: red 20 kg, blue light, green light, yellow 20 kg.
+//! of it if it is heavy. Tasks PO1..PO4: red, blue, green, yellow cubes; the tasks in
+//! `heavy_tasks` (default 1 and 3) have a 20 kg cube, the others a light one.
 //!
 //! - Spawn: robot at the origin, the cube `cube_distance` (± `cube_distance_jitter`) ahead;
 //!   the robot's yaw tilted ±`spawn_tilt_deg` away from it (random sign) plus a uniform
-//!   jitter of ±`yaw_jitter_deg`.
+//!   jitter of ±`yaw_jitter_deg` (default 0: the authors' two exact spawn poses).
 //! - Observation: `obs_size`² × 3 rendered directly with `supersample`² rays per pixel
 //!   (level camera).
 //! - Reward r = A + B. Object pixels: saturation > `saturation_threshold`; μx their mean
@@ -32,17 +33,15 @@ pub const FORWARD: usize = 3;
 /// Cube colours of PO1..PO4: red, blue, green, yellow.
 pub const PO_COLORS: [Rgb; 4] = [[0.85, 0.12, 0.10], [0.12, 0.20, 0.85], [0.12, 0.75, 0.15], [0.85, 0.80, 0.10]];
 
-/// Which PO tasks have a heavy cube: PO1 and PO4.
-pub const PO_HEAVY: [bool; 4] = [true, false, false, true];
-
 /// The gray, unsaturated ground of PO and RP.
 pub const GRAY_GROUND: Rgb = [0.55, 0.55, 0.55];
 
-/// What a person calls task `task` (0-based): the cube's colour and whether it is heavy.
-pub fn task_name(task: usize) -> String {
-    match (["red", "blue", "green", "yellow"].get(task), PO_HEAVY.get(task)) {
-        (Some(c), Some(&heavy)) => format!("{c} · {}", if heavy { "heavy" } else { "light" }),
-        _ => format!("task {}", task + 1),
+/// What a person calls task `task` (0-based) of `cfg`: the cube's colour and whether it is
+/// heavy.
+pub fn task_name(task: usize, cfg: &BenchConfig) -> String {
+    match ["red", "blue", "green", "yellow"].get(task) {
+        Some(c) => format!("{c} · {}", if cfg.is_heavy(task) { "heavy" } else { "light" }),
+        None => format!("task {}", task + 1),
     }
 }
 
@@ -84,7 +83,7 @@ impl PushingObjects {
     /// observation.
     pub fn reset_to(&mut self, robot: Pose2, distance: f32) -> Vec<f32> {
         let mut w = World::new(Ground::Plain { color: GRAY_GROUND }, DiffDrive::default(), robot, self.cfg.substeps);
-        let mass = if PO_HEAVY[self.task] { self.cfg.heavy_mass } else { self.cfg.light_mass };
+        let mass = if self.cfg.is_heavy(self.task) { self.cfg.heavy_mass } else { self.cfg.light_mass };
         w.add_object(ObjectSpec {
             shape: ObjectShape::Cube { size: self.cfg.cube_size },
             color: PO_COLORS[self.task],
@@ -109,7 +108,7 @@ impl PushingObjects {
     }
 
     fn touch_bonus(&self) -> f32 {
-        if PO_HEAVY[self.task] { -10.0 } else { 10.0 }
+        if self.cfg.is_heavy(self.task) { -10.0 } else { 10.0 }
     }
 }
 
@@ -159,6 +158,7 @@ impl Env for PushingObjects {
         let facts = SceneFacts {
             forward: PO_ACTIONS[FORWARD],
             turn: PO_ACTIONS[LEFT],
+            actions: &PO_ACTIONS,
             object_velocities: vec![(0.0, 0.0)],
             touch_bonus: self.touch_bonus(),
             steps: self.steps,

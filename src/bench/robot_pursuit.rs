@@ -2,10 +2,11 @@
 //! leaving the arena. Tasks RP1..RP4: red cube, green capsule, blue sphere, yellow cylinder.
 //!
 //! - Arena: a gray square of half side `arena_half_size` with a black border line of width
-//!   `border_width` inside its edge. The runner starts at the centre heading in a uniform
-//!   random direction at `runner_speed_ratio` × the robot's forward speed; when it reaches
-//!   the border it heads back towards the centre, turned by a uniform random angle of at
-//!   most ±`runner_turn_deg`.
+//!   `border_width` inside its edge. The runner starts at the centre heading away from the
+//!   robot turned by ±`runner_heading_deg` (random sign; or in a uniform random direction
+//!   with `runner_heading_uniform`), at `runner_speed` m/s; when it reaches the border it
+//!   heads back towards the centre, turned by a uniform random angle of at most
+//!   ±`runner_turn_deg`.
 //! - Spawn: the robot at `start_distance` left of the centre, facing it, tilted
 //!   ±`spawn_tilt_deg` (random sign) plus a jitter of ±`yaw_jitter_deg`.
 //! - Observation, A and actions as in PO. Terminals, first that applies: touching the runner
@@ -77,14 +78,15 @@ impl RobotPursuit {
     }
 
     fn runner_speed(&self) -> f32 {
-        1.2 * self.cfg.scale() * self.cfg.runner_speed_ratio
+        self.cfg.runner_speed
     }
 
     /// Starts an episode with the robot at `robot`, the runner at `runner` heading along its
     /// yaw, and the runner's later turns drawn from a generator seeded by `turn_seed`
     /// (privileged; tests use it to construct states). Returns the first observation.
     pub fn reset_to(&mut self, robot: Pose2, runner: Pose2, turn_seed: u64) -> Vec<f32> {
-        let ground = Ground::Arena { color: GRAY_GROUND, half_size: self.cfg.arena_half_size, border: self.cfg.border_width };
+        let line = [self.cfg.line_gray; 3];
+        let ground = Ground::Arena { color: GRAY_GROUND, line, half_size: self.cfg.arena_half_size, border: self.cfg.border_width };
         let mut w = World::new(ground, DiffDrive::default(), robot, self.cfg.substeps);
         let id = w.add_object(ObjectSpec {
             shape: self.shape(),
@@ -141,7 +143,14 @@ impl RobotPursuit {
 impl Env for RobotPursuit {
     fn reset(&mut self, rng: &mut StageRng) -> Vec<f32> {
         let yaw = onboard::tilted_yaw(&self.cfg, rng);
-        let heading = rng.random_range(0.0..std::f32::consts::TAU);
+        // away from the robot (+x), turned ±runner_heading_deg; or any direction
+        let heading = if self.cfg.runner_heading_uniform {
+            rng.random_range(0.0..std::f32::consts::TAU)
+        } else if rng.random_bool(0.5) {
+            self.cfg.runner_heading_deg.to_radians()
+        } else {
+            -self.cfg.runner_heading_deg.to_radians()
+        };
         let turn_seed: u64 = rng.random();
         let robot = Pose2::new(-self.cfg.start_distance, 0.0, yaw);
         self.reset_to(robot, Pose2::new(0.0, 0.0, heading), turn_seed)
@@ -186,6 +195,7 @@ impl Env for RobotPursuit {
         let facts = SceneFacts {
             forward: PO_ACTIONS[FORWARD],
             turn: PO_ACTIONS[LEFT],
+            actions: &PO_ACTIONS,
             object_velocities: vec![self.runner_vel],
             touch_bonus: 10.0,
             steps: self.steps,

@@ -22,6 +22,10 @@ pub struct Scene {
     pub forward_step: f32,
     /// How far a turning action rotates the robot in one step (radians).
     pub turn_step: f32,
+    /// How far each action rotates the robot in one step (radians, left positive).
+    pub action_turns: Vec<f32>,
+    /// Distance of the camera ahead of the robot's centre (m).
+    pub camera_ahead: f32,
     /// Steps taken in the current episode.
     pub steps: usize,
 }

@@ -75,8 +75,8 @@ impl MethodConfig {
             MethodConfig::Dqn(c) | MethodConfig::Ddqn(c) => c.check(),
             MethodConfig::Sft(c) => {
                 c.check()?;
-                if c.replay != ReplayKind::None {
-                    return Err(invalid("replay", format!("{:?}", c.replay).to_lowercase(), "none for sft (use ddqn for a buffer)"));
+                if !matches!(c.replay, ReplayKind::None | ReplayKind::Window) {
+                    return Err(invalid("replay", format!("{:?}", c.replay).to_lowercase(), "none or window for sft (use ddqn for a buffer)"));
                 }
                 Ok(())
             }

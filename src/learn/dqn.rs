@@ -18,8 +18,13 @@ use std::path::Path;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ReplayKind {
-    /// No buffer: each step trains on the latest `batch` transitions (SFT).
+    /// No buffer (SFT): every `batch` env steps one update on the `batch` transitions of
+    /// those steps, so each transition is trained on exactly once (with the SFT default
+    /// `batch: 1`, one online update per env step).
     None,
+    /// A sliding window: each step trains on the latest `batch` transitions, so each is
+    /// trained on `batch` times (this project's SFT before; a small buffer in effect).
+    Window,
     /// Uniform experience replay of M transitions.
     Er,
     /// Proportional prioritized experience replay of M transitions.
@@ -38,11 +43,13 @@ pub struct DqnConfig {
     pub gamma: f32,
     /// Widths of the hidden ReLU layers (paper: three of 256).
     pub hidden: Vec<usize>,
-    /// TD loss: `huber` (default; error clipping as in Mnih et al. 2015) or `mse`.
+    /// TD loss: `mse` (default: the authors' squared TD error, DQNLearner.py:204-205; the
+    /// paper names none) or `huber` (error clipping as in Mnih et al. 2015).
     pub loss: Loss,
     /// Env steps between syncs of the target network (ddqn, sft; paper: 200).
     pub target_sync: usize,
-    /// Buffer: `er` (uniform), `per` (prioritized) or `none` (latest `batch` transitions).
+    /// Buffer: `er` (uniform), `per` (prioritized), `none` (SFT: each transition trained on
+    /// once) or `window` (the latest `batch` transitions at every step).
     pub replay: ReplayKind,
     /// Buffer capacity M in transitions (paper: 1000, 5000, 15000, 50000).
     #[serde(rename = "M")]
@@ -74,7 +81,7 @@ impl Default for DqnConfig {
             batch: 32,
             gamma: 0.8,
             hidden: vec![256, 256, 256],
-            loss: Loss::Huber,
+            loss: Loss::Mse,
             target_sync: 200,
             replay: ReplayKind::Er,
             m: 5000,
@@ -106,9 +113,10 @@ impl DqnConfig {
         explore::per_task(self.eps_first, self.eps_later, self.eps_end, task, step_in_task, task_steps)
     }
 
-    /// The SFT defaults: no buffer, lr / 10.
+    /// The SFT defaults (paper 2.2: no buffer, lr / 10): one online update per env step on
+    /// that step's transition, each trained on once (`batch: 1`, `warmup: 1`).
     pub fn sft_default() -> DqnConfig {
-        DqnConfig { lr: 1e-4, replay: ReplayKind::None, ..DqnConfig::default() }
+        DqnConfig { lr: 1e-4, replay: ReplayKind::None, batch: 1, warmup: 1, ..DqnConfig::default() }
     }
 
     /// Rejects every value outside its valid range, naming it.
@@ -149,6 +157,7 @@ pub enum DqnVariant {
 }
 
 enum Memory {
+    /// `none` and `window`: the latest `batch` transitions.
     Window(ReplayBuffer),
     Uniform(ReplayBuffer),
     Prioritized(PrioritizedReplay),
@@ -213,7 +222,7 @@ impl DqnAgent {
         let online = Mlp::new(&sizes, rng);
         let target = (variant != DqnVariant::Dqn).then(|| online.clone());
         let memory = match cfg.replay {
-            ReplayKind::None => Memory::Window(ReplayBuffer::new(cfg.batch, obs_len, Insertion::Fifo)),
+            ReplayKind::None | ReplayKind::Window => Memory::Window(ReplayBuffer::new(cfg.batch, obs_len, Insertion::Fifo)),
             ReplayKind::Er => Memory::Uniform(ReplayBuffer::new(cfg.m, obs_len, cfg.insertion)),
             ReplayKind::Per => Memory::Prioritized(PrioritizedReplay::new(cfg.m, obs_len, cfg.alpha, cfg.per_eps)),
         };
@@ -255,7 +264,13 @@ impl DqnAgent {
 
     fn ready(&self) -> bool {
         let len = self.memory.store().len();
-        len >= self.cfg.warmup.max(1) && (!matches!(self.memory, Memory::Window(_)) || len >= self.cfg.batch)
+        let fresh_window = match self.cfg.replay {
+            // every transition of the window is new once per `batch` steps
+            ReplayKind::None => len >= self.cfg.batch && self.steps.is_multiple_of(self.cfg.batch as u64),
+            ReplayKind::Window => len >= self.cfg.batch,
+            ReplayKind::Er | ReplayKind::Per => true,
+        };
+        len >= self.cfg.warmup.max(1) && fresh_window
     }
 
     /// One gradient step on a minibatch; returns the mean weighted loss.

@@ -241,7 +241,8 @@ impl Graph {
                             method_kind: mk.clone(),
                         });
                         chain_record.trains.push(parent);
-                        for m in 1..=task {
+                        let evaluated = if d.eval_all_tasks { n_tasks } else { task };
+                        for m in 1..=evaluated {
                             let params =
                                 StageParams::Eval(EvalParams { place: place.clone(), task: m, episodes: d.eval_episodes }).to_map();
                             let e = b.add(NewStage {

@@ -172,6 +172,7 @@ struct RawDefaults {
     task_steps: Option<Spanned<u64>>,
     eval_episodes: Option<Spanned<u64>>,
     babble_steps: Option<Spanned<u64>>,
+    eval_tasks: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -202,6 +203,10 @@ pub struct Defaults {
     pub eval_episodes: usize,
     /// Babbling steps for methods that babble and do not set `babble_steps` themselves.
     pub babble_steps: Option<usize>,
+    /// Evaluate every task of the benchmark after each training (`eval_tasks: all`, a
+    /// transfer probe: how a policy trained on task n does on tasks it never saw) instead
+    /// of only the tasks trained so far (`seen`, the paper's protocol and the default).
+    pub eval_all_tasks: bool,
 }
 
 /// One point of a method's grid: a method name, its kind and its (unresolved) parameters.
@@ -472,6 +477,12 @@ fn check_defaults(file: &str, raw: Option<&Spanned<RawDefaults>>) -> Result<Defa
         babble_steps: match &d.babble_steps {
             None => None,
             Some(_) => Some(get(&d.babble_steps, "babble_steps", 0, 1, u32::MAX as u64)?),
+        },
+        eval_all_tasks: match &d.eval_tasks {
+            None => false,
+            Some(v) if v.value == "seen" => false,
+            Some(v) if v.value == "all" => true,
+            Some(v) => return Err(spec_err(file, v.into(), format!("`defaults.eval_tasks` = `{}`: valid values are `seen` (default) and `all`", v.value))),
         },
     })
 }

@@ -141,7 +141,11 @@ pub(crate) struct Aggregate {
     /// N of each series.
     pub n_tasks: Vec<usize>,
     /// Per (series, m, n), 1-based: the cell's statistics; absent where no seed has it.
+    /// Cells with m > n come from a transfer probe (`eval_tasks: all`): a task evaluated
+    /// before it was trained; no measure uses them.
     pub cells: HashMap<(usize, usize, usize), Stat>,
+    /// The highest task m evaluated in any series (N, or more in a transfer probe).
+    pub eval_rows: usize,
     /// Per (series, metric `P` or `F`): the measure's statistics over the runs that have it.
     pub measures: HashMap<(usize, &'static str), Stat>,
     /// How many seeds a complete cell averages: the pipeline's seeds, or where the input does
@@ -213,6 +217,8 @@ pub(crate) fn aggregate(
     // Per (series, seed): the run's matrix and the run id behind each (m, n), for messages.
     type Run<'a> = (PerformanceMatrix, HashMap<(usize, usize), &'a str>);
     let mut runs: BTreeMap<(usize, u64), Run> = BTreeMap::new();
+    // (series, seed, m, n, value) of the cells with m > n
+    let mut unseen: Vec<(usize, u64, usize, usize, f64)> = Vec::new();
     for r in evals {
         let s = index_of(r).ok_or_else(|| ReportError::Input("series lookup failed".into()))?;
         let n = n_tasks[s];
@@ -229,7 +235,11 @@ pub(crate) fn aggregate(
                 r.benchmark, series[s].label(), r.seed, r.eval_task, r.trained_task, r.run_id
             )));
         }
-        matrix.set(r.eval_task - 1, r.trained_task - 1, r.mean_return);
+        if r.eval_task > r.trained_task {
+            unseen.push((s, r.seed, r.eval_task, r.trained_task, r.mean_return));
+        } else {
+            matrix.set(r.eval_task - 1, r.trained_task - 1, r.mean_return);
+        }
     }
 
     let mut seeds = vec![Vec::new(); series.len()];
@@ -248,6 +258,12 @@ pub(crate) fn aggregate(
                     c_v.push(v);
                 }
             }
+        }
+        for &(us, _, m, n, v) in unseen.iter().filter(|u| u.0 == s && u.1 == seed) {
+            c_series.push(us as u32);
+            c_m.push(m as u32);
+            c_n.push(n as u32);
+            c_v.push(v);
         }
         for (code, value) in [(0u32, matrix.final_performance()), (1u32, matrix.forgetting())] {
             if let Some(v) = value {
@@ -270,7 +286,8 @@ pub(crate) fn aggregate(
         measures.insert((keys[0] as usize, metric), stat);
     }
     let expected_seeds = seeds.iter().map(Vec::len).max().unwrap_or(0).max(declared_seeds);
-    Ok(Aggregate { series, seeds, n_tasks, cells, measures, expected_seeds })
+    let eval_rows = cells.keys().map(|&(_, m, _)| m).chain(n_tasks.iter().copied()).max().unwrap_or(1);
+    Ok(Aggregate { series, seeds, n_tasks, cells, measures, eval_rows, expected_seeds })
 }
 
 /// Mean, std (ddof 1) and count of `value` per group of the u32 columns `by`.

@@ -131,6 +131,8 @@ pub(crate) fn build(
         o.then_with(|| order.cmp_method(&a.method, &b.method)).then_with(|| cmp_params(&a.params, &b.params))
     });
     let n_max = series.iter().map(|&s| agg.n_tasks[s]).max().unwrap_or(1);
+    // rows: the tasks trained, or every task a transfer probe evaluated
+    let m_max = n_max.max(agg.eval_rows);
 
     // Cell contents per (block, box, m, n) before bolding.
     let block_label = |k: &SeriesKey| {
@@ -146,7 +148,9 @@ pub(crate) fn build(
     };
     let cell = |bi: usize, xi: usize, m: usize, n: usize| -> Cell {
         if m > n {
-            return Cell::Dash;
+            // a transfer probe's task evaluated before training on it, else not part of
+            // the protocol
+            return member(bi, xi).and_then(|s| agg.cells.get(&(s, m, n))).map_or(Cell::Dash, |stat| Cell::Value { stat: *stat, bold: false, of: expected });
         }
         // A block without a series for this box: a grid point that has not run (Missing)
         // where the boxes are a parameter's values; where they are methods or benchmarks,
@@ -211,7 +215,7 @@ pub(crate) fn build(
         let label = block_label(key);
         match spec.layout {
             PnmLayout::Paper => {
-                for m in 1..=n_max {
+                for m in 1..=m_max {
                     let mut cells = vec![Cell::Text(if m == 1 { label.clone() } else { String::new() }), Cell::Text(task_label(&key.benchmark, m))];
                     for xi in 0..box_values.len() {
                         for n in 1..=n_max {
@@ -232,7 +236,7 @@ pub(crate) fn build(
                     if !first_box {
                         rows.push(Row::Rule);
                     }
-                    for m in 1..=n_max {
+                    for m in 1..=m_max {
                         let first = m == 1;
                         let mut cells = vec![
                             Cell::Text(if first && first_box { label.clone() } else { String::new() }),

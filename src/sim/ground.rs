@@ -4,9 +4,6 @@
 /// A linear RGB colour, each channel in [0, 1].
 pub type Rgb = [f32; 3];
 
-/// Colour of the black lines; its gray value is well below LF's "black" threshold 0.1.
-pub const LINE_BLACK: Rgb = [0.03, 0.03, 0.03];
-
 /// What the ground plane looks like.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Ground {
@@ -19,6 +16,8 @@ pub enum Ground {
     CircleLine {
         /// The plane's colour.
         color: Rgb,
+        /// The line's colour.
+        line: Rgb,
         /// Radius of the line's centre (m).
         radius: f32,
         /// Width of the line (m).
@@ -28,6 +27,8 @@ pub enum Ground {
     Arena {
         /// The plane's colour.
         color: Rgb,
+        /// The border's colour.
+        line: Rgb,
         /// Half the side of the arena, measured to the outer edge of the border (m).
         half_size: f32,
         /// Width of the border line, drawn inside the arena (m).
@@ -41,13 +42,13 @@ impl Ground {
     pub fn color_at(&self, x: f32, y: f32) -> Rgb {
         match *self {
             Ground::Plain { color } => color,
-            Ground::CircleLine { color, radius, width } => {
+            Ground::CircleLine { color, line, radius, width } => {
                 let r = (x * x + y * y).sqrt();
-                if (r - radius).abs() <= width * 0.5 { LINE_BLACK } else { color }
+                if (r - radius).abs() <= width * 0.5 { line } else { color }
             }
-            Ground::Arena { color, half_size, border } => {
+            Ground::Arena { color, line, half_size, border } => {
                 let m = x.abs().max(y.abs());
-                if m <= half_size && m >= half_size - border { LINE_BLACK } else { color }
+                if m <= half_size && m >= half_size - border { line } else { color }
             }
         }
     }

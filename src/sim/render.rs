@@ -249,7 +249,7 @@ mod tests {
     use crate::sim::{CameraMount, DiffDrive, Ground, ObjectShape, ObjectSpec, Pose2, World};
 
     fn scene(shape: ObjectShape, yaw: f32) -> World {
-        let ground = Ground::Arena { color: [0.55; 3], half_size: 0.6, border: 0.03 };
+        let ground = Ground::Arena { color: [0.55; 3], line: [0.0; 3], half_size: 0.6, border: 0.03 };
         let mut w = World::new(ground, DiffDrive::default(), Pose2::new(-0.1, 0.0, 0.05), 1);
         w.add_object(ObjectSpec { shape, color: [0.85, 0.8, 0.1], mass: 1.0, pose: Pose2::new(0.15, 0.02, yaw), kinematic: true });
         w.refresh();
