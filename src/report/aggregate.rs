@@ -185,9 +185,10 @@ pub(crate) fn aggregate(
     // N per benchmark, then per series.
     let mut n_bench: BTreeMap<&str, usize> = BTreeMap::new();
     for r in evals {
-        if r.eval_task == 0 || r.eval_task > r.trained_task {
+        // m > n: a transfer probe (`eval_tasks: all`) evaluated a task not trained yet
+        if r.eval_task == 0 || r.trained_task == 0 {
             return Err(ReportError::Input(format!(
-                "{} {} seed {} (run {}): evaluated task m = {} after task n = {}: need 1 ≤ m ≤ n",
+                "{} {} seed {} (run {}): evaluated task m = {} after task n = {}: need m, n ≥ 1",
                 r.benchmark, series_label(&r.method, &r.params), r.seed, r.run_id, r.eval_task, r.trained_task
             )));
         }
