@@ -51,3 +51,27 @@ fn sim_bad_input_exits_2_and_names_the_choices() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("camera_sise"));
 }
+
+#[test]
+fn sim_help_lists_only_its_own_flags_and_cache_flags_work_before_or_after_a_verb() {
+    let help = String::from_utf8_lossy(&arlpipe(&["sim", "--help"]).stdout).into_owned();
+    assert!(help.contains("--benchmark") && !help.contains("--cache") && !help.contains("--reports"), "{help}");
+    let help = String::from_utf8_lossy(&arlpipe(&["status", "--help"]).stdout).into_owned();
+    assert!(help.contains("--cache"), "{help}");
+    // the same cache named before the verb, after it, or by the environment
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("toy.yaml");
+    std::fs::write(&file, "name: t\nbenchmarks: [toy]\nseeds: [1]\ndefaults: {tasks: 1}\nmethods:\n  sum: {kind: toy_sum}\nreports: []\n").unwrap();
+    let (f, cache) = (file.to_str().unwrap(), dir.path().join("c"));
+    let c = cache.to_str().unwrap();
+    let o = arlpipe(&["--cache", c, "run", f]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for args in [vec!["plan", f, "--cache", c], vec!["--cache", "elsewhere", "plan", f, "--cache", c]] {
+        let o = arlpipe(&args);
+        let out = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(o.status.success() && out.contains("cached") && !out.contains("to run"), "{args:?}: {out}");
+    }
+    let o = Command::new(env!("CARGO_BIN_EXE_arlpipe")).args(["plan", f]).env("ARLPIPE_CACHE", c).output().unwrap();
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success() && !out.contains("to run"), "{out}");
+}

@@ -9,15 +9,37 @@ mod sim;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
-/// Options every verb takes.
-#[derive(Debug, clap::Args)]
+/// Where a verb finds the cache and writes reports, resolved from its own flags, the
+/// top-level flags (`arlpipe --cache DIR VERB`), the environment, then the defaults.
+#[derive(Debug)]
 pub struct Global {
     /// Cache directory (stage outputs, manifests, leases).
-    #[arg(long, global = true, env = "ARLPIPE_CACHE", default_value = "cache")]
     pub cache: PathBuf,
     /// Report output directory.
-    #[arg(long, global = true, env = "ARLPIPE_REPORTS", default_value = "reports")]
     pub reports: PathBuf,
+}
+
+/// The cache and report flags of the verbs that use them (not `sim`, not `list`, whose
+/// `--help` would otherwise list flags that do nothing there).
+#[derive(Debug, Default, clap::Args)]
+pub struct Places {
+    /// Cache directory (stage outputs, manifests, leases) [env: ARLPIPE_CACHE] [default: cache]
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
+    /// Report output directory [env: ARLPIPE_REPORTS] [default: reports]
+    #[arg(long)]
+    pub reports: Option<PathBuf>,
+}
+
+/// The same flags before the verb, for every verb.
+#[derive(Debug, clap::Args)]
+struct TopPlaces {
+    /// Cache directory (stage outputs, manifests, leases).
+    #[arg(long, env = "ARLPIPE_CACHE", default_value = "cache")]
+    cache: PathBuf,
+    /// Report output directory.
+    #[arg(long, env = "ARLPIPE_REPORTS", default_value = "reports")]
+    reports: PathBuf,
 }
 
 /// arlpipe: declarative pipelines for continual reinforcement learning experiments.
@@ -25,7 +47,7 @@ pub struct Global {
 #[command(name = "arlpipe", version, about)]
 struct Cli {
     #[command(flatten)]
-    global: Global,
+    top: TopPlaces,
     #[command(subcommand)]
     verb: Verb,
 }
@@ -87,18 +109,35 @@ pub fn main() -> i32 {
             return code;
         }
     };
+    let places = match &cli.verb {
+        Verb::Run(a) => Some(&a.places),
+        Verb::Plan(a) => Some(&a.places),
+        Verb::Why(a) => Some(&a.places),
+        Verb::Show(a) => Some(&a.places),
+        Verb::Report(a) => Some(&a.places),
+        Verb::Gc(a) => Some(&a.places),
+        Verb::Worker(a) => Some(&a.places),
+        Verb::Accept(a) => Some(&a.places),
+        Verb::Status(a) => Some(&a.places),
+        Verb::Sim(_) | Verb::List(_) => None,
+    };
+    // a verb's own flag wins over the top-level one, which is the env or the default
+    let global = Global {
+        cache: places.and_then(|p| p.cache.clone()).unwrap_or_else(|| cli.top.cache.clone()),
+        reports: places.and_then(|p| p.reports.clone()).unwrap_or_else(|| cli.top.reports.clone()),
+    };
     let result = match cli.verb {
-        Verb::Run(a) => pipeline::run(&cli.global, a),
-        Verb::Plan(a) => pipeline::plan(&cli.global, a),
-        Verb::Why(a) => pipeline::why(&cli.global, a),
-        Verb::Show(a) => pipeline::show(&cli.global, a),
-        Verb::Report(a) => report::report(&cli.global, a),
-        Verb::Gc(a) => pipeline::gc(&cli.global, a),
-        Verb::Sim(a) => sim::sim(&cli.global, a),
-        Verb::Worker(a) => pipeline::worker(&cli.global, a),
-        Verb::Accept(a) => pipeline::accept(&cli.global, a),
+        Verb::Run(a) => pipeline::run(&global, a),
+        Verb::Plan(a) => pipeline::plan(&global, a),
+        Verb::Why(a) => pipeline::why(&global, a),
+        Verb::Show(a) => pipeline::show(&global, a),
+        Verb::Report(a) => report::report(&global, a),
+        Verb::Gc(a) => pipeline::gc(&global, a),
+        Verb::Sim(a) => sim::sim(&global, a),
+        Verb::Worker(a) => pipeline::worker(&global, a),
+        Verb::Accept(a) => pipeline::accept(&global, a),
         Verb::List(a) => list::list(a),
-        Verb::Status(a) => pipeline::status(&cli.global, a),
+        Verb::Status(a) => pipeline::status(&global, a),
     };
     match result {
         Ok(()) => 0,

@@ -16,6 +16,8 @@ use std::time::Duration;
 /// Arguments of `arlpipe run`.
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
+    #[command(flatten)]
+    pub places: super::Places,
     /// The pipeline file.
     pub file: PathBuf,
     /// Stages computed at once (≥ 1; default: the number of cores).
@@ -65,6 +67,8 @@ pub enum ExecutorKind {
 /// Arguments of `arlpipe plan`.
 #[derive(Debug, clap::Args)]
 pub struct PlanArgs {
+    #[command(flatten)]
+    pub places: super::Places,
     /// The pipeline file.
     pub file: PathBuf,
     /// Print the plan as JSON (one object per stage).
@@ -74,6 +78,8 @@ pub struct PlanArgs {
 /// Arguments of `arlpipe why`.
 #[derive(Debug, clap::Args)]
 pub struct WhyArgs {
+    #[command(flatten)]
+    pub places: super::Places,
     /// The pipeline file.
     pub file: PathBuf,
     /// The stage (run id, glob or key prefix); a glob that names several explains each.
@@ -82,6 +88,8 @@ pub struct WhyArgs {
 /// Arguments of `arlpipe show`.
 #[derive(Debug, clap::Args)]
 pub struct ShowArgs {
+    #[command(flatten)]
+    pub places: super::Places,
     /// The stage (key prefix, run id or glob over run ids) among the cached ones.
     pub stage: String,
     /// Print the manifest as stored (JSON).
@@ -91,6 +99,8 @@ pub struct ShowArgs {
 /// Arguments of `arlpipe gc`.
 #[derive(Debug, clap::Args)]
 pub struct GcArgs {
+    #[command(flatten)]
+    pub places: super::Places,
     /// Pipelines whose stages are kept (besides the keys listed in `CACHE/pins/*.txt`).
     pub files: Vec<PathBuf>,
     /// List what would be removed, removing nothing.
@@ -104,6 +114,8 @@ pub struct GcArgs {
 /// Arguments of `arlpipe worker`.
 #[derive(Debug, clap::Args)]
 pub struct WorkerArgs {
+    #[command(flatten)]
+    pub places: super::Places,
     /// The pipeline file.
     pub file: PathBuf,
     /// The stage to compute (run id, glob or key prefix; exactly one stage).
@@ -116,6 +128,8 @@ pub struct WorkerArgs {
 /// Arguments of `arlpipe accept`.
 #[derive(Debug, clap::Args)]
 pub struct AcceptArgs {
+    #[command(flatten)]
+    pub places: super::Places,
     /// The pipeline file.
     pub file: PathBuf,
     /// Only stages matching this pattern (run id glob such as `po/*`, or key prefix).
@@ -130,6 +144,8 @@ pub struct AcceptArgs {
 /// Arguments of `arlpipe status`.
 #[derive(Debug, clap::Args)]
 pub struct StatusArgs {
+    #[command(flatten)]
+    pub places: super::Places,
     /// The pipeline file.
     pub file: PathBuf,
 }

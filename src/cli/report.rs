@@ -8,6 +8,8 @@ use std::path::PathBuf;
 /// Arguments of `arlpipe report`.
 #[derive(Debug, clap::Args)]
 pub struct ReportArgs {
+    #[command(flatten)]
+    pub places: super::Places,
     /// The pipeline file.
     pub file: PathBuf,
 }
