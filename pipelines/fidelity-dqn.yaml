@@ -15,6 +15,8 @@ methods:
     params: {replay: er}
     grid: {M: [1000, 50000]}
 reports:
-  - {kind: pnm_table, name: pnm, group_by: [benchmark, method, M], layout: stacked}
+  # P[m][n] of DDQN+ER, one box per buffer size; then the methods without a buffer
+  - {kind: pnm_table, name: pnm-er, group_by: [benchmark, method, M], methods: [ddqn-er], layout: stacked}
+  - {kind: pnm_table, name: pnm-other, group_by: [benchmark, method], methods: [sft], layout: stacked}
   - {kind: summary_table, name: pf, metrics: [P, F]}
   - {kind: curves}

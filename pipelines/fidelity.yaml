@@ -18,6 +18,8 @@ methods:
     kind: arl
     params: {K: 324, sigma0: 1.0, C: 2500, chi: 0.1, gen_ratio: 2, babble_steps: 10000}
 reports:
-  - {kind: pnm_table, name: pnm, group_by: [benchmark, method, M], layout: stacked}
+  # P[m][n] of DDQN+ER, one box per buffer size; then the methods without a buffer
+  - {kind: pnm_table, name: pnm-er, group_by: [benchmark, method, M], methods: [ddqn-er], layout: stacked}
+  - {kind: pnm_table, name: pnm-other, group_by: [benchmark, method], methods: [sft, arl], layout: stacked}
   - {kind: summary_table, name: pf, metrics: [P, F]}
   - {kind: curves}

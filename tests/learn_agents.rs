@@ -280,3 +280,29 @@ fn arl_learns_new_contexts_after_an_unannounced_task_switch() {
     assert_eq!(after[0], 1.0, "task 1 learned");
     assert!(after[1] >= 0.75, "task 2 learned after the switch: {}", after[1]);
 }
+
+/// Number of env steps of `steps` after which the agent made a gradient step.
+fn updates_of(kind: &str, p: Value, steps: usize) -> usize {
+    let cfg = MethodConfig::from_parts(kind, &params(p)).unwrap();
+    let mut rng = rng_from_seed(3);
+    let mut agent = make_agent(&cfg, 4, 2, &mut rng).unwrap();
+    (0..steps)
+        .filter(|&i| {
+            let (o, o2) = (one_hot(i % 4, 4), one_hot((i + 1) % 4, 4));
+            let t = Transition { obs: &o, action: i % 2, reward: 1.0, next_obs: &o2, terminal: false };
+            agent.observe(&t, &mut rng).unwrap().loss.is_some()
+        })
+        .count()
+}
+
+#[test]
+fn sft_trains_on_each_transition_once_and_the_old_window_on_each_batch_times() {
+    // default: one online update per env step on that step's transition
+    assert_eq!(updates_of("sft", json!({}), 100), 100);
+    // `batch: 4`: one update every 4 steps on those 4 transitions
+    assert_eq!(updates_of("sft", json!({"batch": 4, "warmup": 4}), 100), 25);
+    // `replay: window`: every step once the window is full, so each transition 4 times
+    assert_eq!(updates_of("sft", json!({"replay": "window", "batch": 4, "warmup": 4}), 100), 97);
+    let sft = MethodConfig::from_parts("sft", &Map::new()).unwrap().to_params();
+    assert_eq!((sft["batch"].as_u64(), sft["loss"].as_str()), (Some(1), Some("mse")));
+}
