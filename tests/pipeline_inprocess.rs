@@ -88,3 +88,36 @@ fn accept_carries_a_pure_change_over_and_refuses_nothing_else() {
     assert!(classify(&new, &store, &opts()).iter().all(|s| *s == StageState::Cached));
     assert!(accept::candidates(&new, &store, None, true).is_empty());
 }
+
+#[test]
+fn the_schedule_starts_the_longest_remaining_path_first_and_plan_estimates_its_wall_time() {
+    use arlpipe::pipeline::exec::schedule::{Durations, estimate_wall, pop_longest, remaining_paths};
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("cache")).unwrap();
+    let graph = Graph::build(&toy("0.2", 0), &default_registry(), &Fingerprints::default()).unwrap();
+    let todo: Vec<usize> = (0..graph.stages.len()).collect();
+    // 1 babble + 3 chains × (init, train1, train2, 3 evals); nothing has run: 1 s each
+    assert_eq!(todo.len(), 19);
+    let d = Durations::from_store(&graph, &store, &todo);
+    assert!(d.is_empty());
+    let path = remaining_paths(&graph, &todo, &d);
+    let kind_of = |i: usize| graph.stages[i].kind.name();
+    let babble = todo.iter().copied().find(|&i| kind_of(i) == "babble").unwrap();
+    // babble → init → train1 → train2 → eval
+    assert_eq!(path[&babble], 5.0);
+    let eval = todo.iter().copied().find(|&i| kind_of(i) == "eval").unwrap();
+    assert_eq!(path[&eval], 1.0);
+    // of a ready train1 and an eval, the train (more work after it) goes first
+    let train1 = todo.iter().copied().find(|&i| graph.stages[i].run_id.contains("train1@")).unwrap();
+    let mut ready = vec![eval, train1];
+    assert_eq!(pop_longest(&mut ready, &path), Some(train1));
+    let one = estimate_wall(&graph, &todo, &d, 1);
+    assert_eq!((one.seconds, one.cpu_seconds), (19.0, 19.0));
+    assert_eq!(estimate_wall(&graph, &todo, &d, 64).seconds, 5.0);
+    // after a run, the estimates come from the stages' own classes
+    run(&graph, &store);
+    let d = Durations::from_store(&graph, &store, &[]);
+    let (secs, known) = d.estimate(&graph, train1);
+    assert!(known && secs >= 0.0 && secs < 10.0, "{secs}");
+    assert!(estimate_wall(&graph, &todo, &d, 2).unknown_classes.is_empty());
+}

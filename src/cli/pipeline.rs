@@ -1,6 +1,7 @@
 //! The pipeline verbs: `run`, `plan`, `why`, `show`, `gc`, `worker`, `status`.
 
 use super::{Failure, Global};
+use arlpipe::pipeline::exec::schedule;
 use anyhow::anyhow;
 use arlpipe::pipeline::accept::{self, AcceptError};
 use arlpipe::pipeline::exec::{Executor, Job, Leased, LocalExecutor, Outcome, SlurmExecutor, compute_leased};
@@ -74,6 +75,9 @@ pub struct PlanArgs {
     /// Print the plan as JSON (one object per stage).
     #[arg(long)]
     pub json: bool,
+    /// Cores to estimate the run's wall time for (default: this machine's).
+    #[arg(short = 'j', long)]
+    pub jobs: Option<usize>,
 }
 /// Arguments of `arlpipe why`.
 #[derive(Debug, clap::Args)]
@@ -369,8 +373,23 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
         summary.push(format!("{} of those to run acceptable from older code (`arlpipe accept`)", acceptable.len()));
     }
     writeln!(w, "{} stages: {}", graph.stages.len(), summary.join(", ")).map_err(io)?;
+    let todo: Vec<usize> = states.iter().enumerate().filter(|(_, st)| matches!(st, StageState::ToRun(_))).map(|(i, _)| i).collect();
+    if !todo.is_empty() {
+        let jobs = jobs_or_cores(a.jobs);
+        let d = schedule::Durations::from_store(&graph, &store, &todo);
+        let e = schedule::estimate_wall(&graph, &todo, &d, jobs);
+        let basis = if e.unknown_classes.is_empty() {
+            "from past durations of the same kind, benchmark and method".to_string()
+        } else if d.is_empty() {
+            "no stage has run on this cache yet: every stage counted as 1 s".to_string()
+        } else {
+            format!("no past durations for {}: guessed from their kind", e.unknown_classes.join(", "))
+        };
+        writeln!(w, "estimated: {} on {jobs} cores ({} of work; {basis})", schedule::hms(e.seconds), schedule::hms(e.cpu_seconds)).map_err(io)?;
+    }
     w.flush().map_err(io)
 }
+
 
 /// Runs `arlpipe why`.
 pub fn why(g: &Global, a: WhyArgs) -> Result<(), Failure> {

@@ -1,13 +1,14 @@
-//! The local executor: runs ready stages on `jobs` threads (one stage per core), in graph
-//! order among the ready ones, taking each stage's lease first so that another `arlpipe run`
-//! on the same cache never computes it too; a stage whose lease another live process holds
+//! The local executor: runs ready stages on `jobs` threads (one stage per core), the one
+//! with the longest expected remaining path first (`schedule.rs`), taking each stage's lease
+//! first so that another `arlpipe run` on the same cache never computes it too; a stage whose lease another live process holds
 //! waits until that process publishes it (or dies, and the lease goes stale).
 
+use super::schedule::{Durations, hms, pop_longest, remaining_paths};
 use super::{Executor, Job, Leased, Outcome, RunReport, compute_leased};
 use crate::pipeline::lease;
 use crate::pipeline::PipelineError;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::collections::{BTreeMap, HashMap, VecDeque};
+use std::collections::{BTreeMap, HashMap};
 use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
 
@@ -29,7 +30,10 @@ struct Sched {
     /// Unfinished inputs of each todo stage.
     pending: Vec<usize>,
     outcomes: Vec<Option<Outcome>>,
-    ready: VecDeque<usize>,
+    ready: Vec<usize>,
+    /// Expected seconds from a stage's start to the end of its longest chain of dependents:
+    /// the ready stage with the most goes first.
+    path: HashMap<usize, f64>,
     /// Waiting for another process's lease.
     waiting: Vec<usize>,
     /// Stages being computed here (graph index), for the heartbeat.
@@ -37,37 +41,12 @@ struct Sched {
     resolved: usize,
     abort: bool,
     /// Seconds of computed stages by class (`kind benchmark method-kind`) and by kind
-    /// (`kind`): this run's, and a sample of cached ones', for the ETA.
-    durations: BTreeMap<String, (f64, usize)>,
+    /// (`kind`): this run's, and cached ones', for the ETA.
+    durations: Durations,
     /// When each running stage started, so the ETA moves between completions.
     started: HashMap<usize, Instant>,
     /// Compute stages of the graph that were cached before the run.
     cached: usize,
-}
-
-/// The duration classes of stage `i`: its kind, benchmark and method kind, then its kind.
-fn classes(job: &Job<'_>, i: usize) -> [String; 2] {
-    let s = &job.graph.stages[i];
-    [s.class(), s.kind.name().to_string()]
-}
-
-/// Durations of up to 20 cached stages per class, read from their manifests: the ETA's prior.
-fn past_durations(job: &Job<'_>) -> BTreeMap<String, (f64, usize)> {
-    let todo: std::collections::HashSet<usize> = job.todo.iter().copied().collect();
-    let mut out: BTreeMap<String, (f64, usize)> = BTreeMap::new();
-    for i in 0..job.graph.stages.len() {
-        if todo.contains(&i) || out.get(&classes(job, i)[0]).is_some_and(|e| e.1 >= 20) {
-            continue;
-        }
-        if let Ok(Some(m)) = job.store.manifest(&job.graph.stages[i].key) {
-            for c in classes(job, i) {
-                let e = out.entry(c).or_insert((0.0, 0));
-                e.0 += m.timing.seconds;
-                e.1 += 1;
-            }
-        }
-    }
-    out
 }
 
 impl Sched {
@@ -78,11 +57,7 @@ impl Sched {
         }
         let ok = matches!(outcome, Outcome::Computed(_) | Outcome::ByOther);
         if let Outcome::Computed(s) = outcome {
-            for c in classes(job, i) {
-                let e = self.durations.entry(c).or_insert((0.0, 0));
-                e.0 += s;
-                e.1 += 1;
-            }
+            self.durations.add(job.graph, i, s);
         }
         self.outcomes[p] = Some(outcome);
         self.resolved += 1;
@@ -91,7 +66,7 @@ impl Sched {
             if ok {
                 self.pending[dp] -= 1;
                 if self.pending[dp] == 0 && self.outcomes[dp].is_none() {
-                    self.ready.push_back(d);
+                    self.ready.push(d);
                 }
             } else {
                 self.finish(job, dependents, d, Outcome::Skipped);
@@ -102,17 +77,13 @@ impl Sched {
     /// Seconds left: the estimated duration of every unfinished stage (its class's mean, else
     /// its kind's, else any's) less what the running ones have already run, over `jobs`.
     fn eta(&self, job: &Job<'_>, jobs: usize) -> Option<f64> {
-        let (total_s, total_n) =
-            self.durations.iter().filter(|(k, _)| !k.contains(' ')).fold((0.0, 0), |a, (_, b)| (a.0 + b.0, a.1 + b.1));
-        if total_n == 0 {
+        if self.durations.is_empty() {
             return None;
         }
         let mut left = 0.0;
         for (p, &i) in job.todo.iter().enumerate() {
             if self.outcomes[p].is_none() {
-                let [class, kind] = classes(job, i);
-                let mean = |k: &str| self.durations.get(k).map(|(s, n)| s / *n as f64);
-                let estimate = mean(&class).or_else(|| mean(&kind)).unwrap_or(total_s / total_n as f64);
+                let estimate = self.durations.estimate(job.graph, i).0;
                 let ran = self.started.get(&i).map_or(0.0, |t| t.elapsed().as_secs_f64());
                 left += (estimate - ran).max(0.0);
             }
@@ -182,7 +153,9 @@ impl Executor for LocalExecutor {
         let pos: HashMap<usize, usize> = job.todo.iter().enumerate().map(|(p, &i)| (i, p)).collect();
         let pending: Vec<usize> =
             job.todo.iter().map(|&i| job.graph.stages[i].inputs.iter().filter(|j| pos.contains_key(j)).count()).collect();
-        let ready: VecDeque<usize> = job.todo.iter().zip(&pending).filter(|(_, n)| **n == 0).map(|(&i, _)| i).collect();
+        let ready: Vec<usize> = job.todo.iter().zip(&pending).filter(|(_, n)| **n == 0).map(|(&i, _)| i).collect();
+        let durations = Durations::from_store(job.graph, job.store, job.todo);
+        let path = remaining_paths(job.graph, job.todo, &durations);
         let n = job.todo.len();
         // A log (`| tee`, nohup, a Slurm log) gets one line per finished stage instead of a bar.
         let log_lines = self.progress && n > 0 && !std::io::IsTerminal::is_terminal(&std::io::stderr());
@@ -199,11 +172,12 @@ impl Executor for LocalExecutor {
                 pending,
                 outcomes: vec![None; n],
                 ready,
+                path,
                 waiting: Vec::new(),
                 running: Vec::new(),
                 resolved: 0,
                 abort: false,
-                durations: if self.progress { past_durations(job) } else { BTreeMap::new() },
+                durations,
                 started: HashMap::new(),
                 cached: job.graph.stages.len() - n,
             }),
@@ -219,7 +193,8 @@ impl Executor for LocalExecutor {
                                 if s.resolved == n || s.abort {
                                     return;
                                 }
-                                if let Some(i) = s.ready.pop_front() {
+                                let sched = &mut *s;
+                                if let Some(i) = pop_longest(&mut sched.ready, &sched.path) {
                                     s.running.push(i);
                                     s.started.insert(i, Instant::now());
                                     break i;
@@ -277,7 +252,7 @@ impl Executor for LocalExecutor {
                         if job.store.verify(key).is_ok() && !job.force.contains(&i) {
                             s.finish(job, &dependents, i, Outcome::ByOther);
                         } else if lease::holder(&job.store.lease_dir(), key, job.lease_ttl).is_none() {
-                            s.ready.push_back(i);
+                            s.ready.push(i);
                         } else {
                             s.waiting.push(i);
                         }
@@ -308,15 +283,6 @@ fn outcome_word(o: &Outcome) -> &'static str {
     }
 }
 
-/// `1h02m`, `3m05s` or `42s`.
-fn hms(seconds: f64) -> String {
-    let s = seconds.round() as u64;
-    match (s / 3600, s % 3600 / 60, s % 60) {
-        (0, 0, sec) => format!("{sec}s"),
-        (0, m, sec) => format!("{m}m{sec:02}s"),
-        (h, m, _) => format!("{h}h{m:02}m"),
-    }
-}
 
 /// The time of day, UTC, as `HH:MM:SS`.
 fn utc_time() -> String {

@@ -4,6 +4,7 @@
 //! [`compute_stage`], so every stage's outputs, manifest and rng are the same wherever it ran.
 
 mod local;
+pub mod schedule;
 pub mod slurm;
 
 pub use local::LocalExecutor;

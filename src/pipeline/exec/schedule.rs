@@ -1,0 +1,171 @@
+//! Which ready stage starts first, and how long a run will take.
+//!
+//! Both come from past durations: a stage is expected to take the mean of the computed
+//! stages of its class (`kind benchmark method-kind`, e.g. `train lf arl`), else of its kind,
+//! else of any stage. The history is the graph's own cached stages (up to 20 per class),
+//! and, for classes the graph has none of, every manifest in the cache.
+//!
+//! Ready stages start longest remaining path first: the stage whose chain of dependents
+//! still needs the most time goes before a short side branch, so a multi-seed run keeps
+//! every core busy until its end instead of leaving one long ARL chain for last.
+//! [`estimate_wall`] simulates exactly that list schedule on N cores for `plan`.
+
+use super::super::graph::Graph;
+use super::super::store::Store;
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
+
+/// Seconds of computed stages, summed with their count, by class and by kind.
+#[derive(Debug, Clone, Default)]
+pub struct Durations {
+    by: BTreeMap<String, (f64, usize)>,
+}
+
+/// The duration classes of stage `i`: its class, then its kind.
+fn classes(graph: &Graph, i: usize) -> [String; 2] {
+    let s = &graph.stages[i];
+    [s.class(), s.kind.name().to_string()]
+}
+
+impl Durations {
+    /// The history for `graph`: its cached stages outside `todo`, then the whole cache for
+    /// the classes of `todo` that still have none.
+    pub fn from_store(graph: &Graph, store: &Store, todo: &[usize]) -> Durations {
+        let todo_set: HashSet<usize> = todo.iter().copied().collect();
+        let mut d = Durations::default();
+        for i in 0..graph.stages.len() {
+            let [class, _] = classes(graph, i);
+            if todo_set.contains(&i) || d.by.get(&class).is_some_and(|e| e.1 >= 20) {
+                continue;
+            }
+            if let Ok(Some(m)) = store.manifest(&graph.stages[i].key) {
+                d.add(graph, i, m.timing.seconds);
+            }
+        }
+        let missing: BTreeSet<String> = todo.iter().map(|&i| classes(graph, i)[0].clone()).filter(|c| !d.by.contains_key(c)).collect();
+        if !missing.is_empty() {
+            for m in store.manifests() {
+                let bench = m.record.params.get("benchmark").and_then(|v| v.as_str()).unwrap_or("?");
+                let method = m.record.params.get("method_kind").and_then(|v| v.as_str()).unwrap_or("-");
+                let class = format!("{} {bench} {method}", m.record.kind);
+                if missing.contains(&class) {
+                    for c in [class, m.record.kind.clone()] {
+                        let e = d.by.entry(c).or_insert((0.0, 0));
+                        e.0 += m.timing.seconds;
+                        e.1 += 1;
+                    }
+                }
+            }
+        }
+        d
+    }
+
+    /// Records that stage `i` took `seconds`.
+    pub fn add(&mut self, graph: &Graph, i: usize, seconds: f64) {
+        for c in classes(graph, i) {
+            let e = self.by.entry(c).or_insert((0.0, 0));
+            e.0 += seconds;
+            e.1 += 1;
+        }
+    }
+
+    /// Is there any history at all?
+    pub fn is_empty(&self) -> bool {
+        self.by.is_empty()
+    }
+
+    /// The expected seconds of stage `i`, and whether they come from its own class.
+    pub fn estimate(&self, graph: &Graph, i: usize) -> (f64, bool) {
+        let [class, kind] = classes(graph, i);
+        let mean = |k: &str| self.by.get(k).map(|(s, n)| s / *n as f64);
+        if let Some(m) = mean(&class) {
+            return (m, true);
+        }
+        let (total, n) = self.by.iter().filter(|(k, _)| !k.contains(' ')).fold((0.0, 0), |a, (_, b)| (a.0 + b.0, a.1 + b.1));
+        (mean(&kind).unwrap_or(if n > 0 { total / n as f64 } else { 1.0 }), false)
+    }
+}
+
+/// For every stage of `todo`: its expected seconds plus the longest expected path through
+/// its dependents in `todo` (the time the run needs after it starts, on unlimited cores).
+pub fn remaining_paths(graph: &Graph, todo: &[usize], d: &Durations) -> HashMap<usize, f64> {
+    let in_todo: HashSet<usize> = todo.iter().copied().collect();
+    let dependents = graph.dependents();
+    let mut path: HashMap<usize, f64> = HashMap::with_capacity(todo.len());
+    // inputs come before the stages that read them, so walk the graph backwards
+    for &i in todo.iter().rev() {
+        let after = dependents[i].iter().filter(|j| in_todo.contains(j)).filter_map(|j| path.get(j)).fold(0.0f64, |a, &b| a.max(b));
+        path.insert(i, d.estimate(graph, i).0 + after);
+    }
+    path
+}
+
+/// Takes the ready stage with the longest remaining path (ties: the earliest in the graph).
+pub fn pop_longest(ready: &mut Vec<usize>, path: &HashMap<usize, f64>) -> Option<usize> {
+    let best = (0..ready.len()).max_by(|&a, &b| {
+        let (pa, pb) = (path.get(&ready[a]).copied().unwrap_or(0.0), path.get(&ready[b]).copied().unwrap_or(0.0));
+        pa.total_cmp(&pb).then(ready[b].cmp(&ready[a]))
+    })?;
+    Some(ready.remove(best))
+}
+
+/// What [`estimate_wall`] predicts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WallEstimate {
+    /// Seconds from start to the last stage's end on `jobs` cores.
+    pub seconds: f64,
+    /// Sum of the stages' expected seconds (one core's work).
+    pub cpu_seconds: f64,
+    /// Classes of stages to run without any history of their own (their estimate is their
+    /// kind's mean or any stage's).
+    pub unknown_classes: Vec<String>,
+}
+
+/// Simulates the local executor's schedule (longest remaining path first) of `todo` on
+/// `jobs` cores with the expected durations.
+pub fn estimate_wall(graph: &Graph, todo: &[usize], d: &Durations, jobs: usize) -> WallEstimate {
+    let path = remaining_paths(graph, todo, d);
+    let in_todo: HashSet<usize> = todo.iter().copied().collect();
+    let dependents = graph.dependents();
+    let mut pending: HashMap<usize, usize> =
+        todo.iter().map(|&i| (i, graph.stages[i].inputs.iter().filter(|j| in_todo.contains(j)).count())).collect();
+    let mut ready: Vec<usize> = todo.iter().copied().filter(|i| pending[i] == 0).collect();
+    // running: (end time, stage)
+    let mut running: Vec<(f64, usize)> = Vec::new();
+    let (mut now, mut cpu) = (0.0f64, 0.0f64);
+    let mut unknown = BTreeSet::new();
+    loop {
+        while running.len() < jobs.max(1) {
+            let Some(i) = pop_longest(&mut ready, &path) else { break };
+            let (secs, known) = d.estimate(graph, i);
+            if !known {
+                unknown.insert(graph.stages[i].class());
+            }
+            cpu += secs;
+            running.push((now + secs, i));
+        }
+        let Some(k) = (0..running.len()).min_by(|&a, &b| running[a].0.total_cmp(&running[b].0).then(running[a].1.cmp(&running[b].1))) else {
+            break;
+        };
+        let (end, i) = running.remove(k);
+        now = end;
+        for &j in &dependents[i] {
+            if let Some(p) = pending.get_mut(&j) {
+                *p -= 1;
+                if *p == 0 {
+                    ready.push(j);
+                }
+            }
+        }
+    }
+    WallEstimate { seconds: now, cpu_seconds: cpu, unknown_classes: unknown.into_iter().collect() }
+}
+
+/// `1h02m`, `3m05s` or `42s`.
+pub fn hms(seconds: f64) -> String {
+    let s = seconds.round() as u64;
+    match (s / 3600, s % 3600 / 60, s % 60) {
+        (0, 0, sec) => format!("{sec}s"),
+        (0, m, sec) => format!("{m}m{sec:02}s"),
+        (h, m, _) => format!("{h}h{m:02}m"),
+    }
+}
