@@ -120,4 +120,10 @@ fn the_schedule_starts_the_longest_remaining_path_first_and_plan_estimates_its_w
     let (secs, known) = d.estimate(&graph, train1);
     assert!(known && secs >= 0.0 && secs < 10.0, "{secs}");
     assert!(estimate_wall(&graph, &todo, &d, 2).unknown_classes.is_empty());
+    // every computed stage records its on-CPU time beside its wall time
+    for s in &graph.stages {
+        let t = store.manifest(&s.key).unwrap().unwrap().timing;
+        let cpu = t.cpu_seconds.expect("cpu_seconds recorded");
+        assert!(cpu >= 0.0 && cpu <= t.seconds + 0.01, "{}: {cpu} s on a CPU in {} s", s.run_id, t.seconds);
+    }
 }

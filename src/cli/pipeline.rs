@@ -453,7 +453,8 @@ pub fn show(g: &Global, a: ShowArgs) -> Result<(), Failure> {
     println!("key      {}", m.key);
     println!("kind     {}", m.record.kind);
     println!("dir      {}", store.object_dir(&key).display());
-    println!("computed {:.3} s on {} (pid {}), arlpipe {}", m.timing.seconds, m.host, m.pid, m.version);
+    let cpu = m.timing.cpu_seconds.map(|c| format!(" ({c:.3} s on a CPU)")).unwrap_or_default();
+    println!("computed {:.3} s{cpu} on {} (pid {}), arlpipe {}", m.timing.seconds, m.host, m.pid, m.version);
     println!("digests  {}", match store.verify(&key) { Ok(_) => "ok".to_string(), Err(e) => format!("CORRUPT: {e}") });
     println!("params   {}", arlpipe::pipeline::show_value(&serde_json::Value::Object(arlpipe::protocol::to_json(&m.record.params))));
     for i in &m.record.inputs {

@@ -189,7 +189,7 @@ fn verify(
         let inputs: Vec<PathBuf> = s.inputs.iter().filter_map(|&j| readable_dir(graph, store, &from, j)).collect();
         let staging = store.staging(&s.key)?;
         let result = (|| {
-            let seconds = run_stage(graph, registry, i, &inputs, &staging)?;
+            let seconds = run_stage(graph, registry, i, &inputs, &staging)?.seconds;
             let outputs = digest_dir(&staging)?;
             match first_difference(&from[&i].outputs, &outputs) {
                 None => Ok(seconds),

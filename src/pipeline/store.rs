@@ -46,6 +46,10 @@ pub struct Timing {
     pub started_unix_ms: u64,
     /// Wall-clock seconds of the computation (without publishing).
     pub seconds: f64,
+    /// Seconds on a CPU (the stage's thread), where recorded (entries computed before
+    /// 2026-12-15 have none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cpu_seconds: Option<f64>,
 }
 
 /// The `manifest.json` of a cache entry: what was computed, from what, by whom.

@@ -75,7 +75,7 @@ pub trait Executor {
 
 /// Runs stage `i` of `graph` into `out_dir` (an empty directory), reading its inputs from
 /// `input_dirs` (one per input, in order), drawing from a generator seeded by its stream key.
-/// Returns the seconds it took; a panicking stage is a failed stage, not a dead scheduler.
+/// Returns the time it took; a panicking stage is a failed stage, not a dead scheduler.
 /// Nothing is published: [`compute_stage`] and `arlpipe accept` decide what happens next.
 pub fn run_stage(
     graph: &Graph,
@@ -83,7 +83,7 @@ pub fn run_stage(
     i: usize,
     input_dirs: &[std::path::PathBuf],
     out_dir: &std::path::Path,
-) -> Result<f64, PipelineError> {
+) -> Result<Spent, PipelineError> {
     let stage = &graph.stages[i];
     let kind = stage.kind;
     let inputs: Vec<StageInput> = stage
@@ -95,6 +95,7 @@ pub fn run_stage(
         })
         .collect();
     let clock = std::time::Instant::now();
+    let cpu = thread_cpu_seconds();
     // Seeded by what the stage means, never by its key: a pure refactor re-keys the stage
     // and must still reproduce its bytes (key.rs, "Random streams").
     let mut rng = crate::rng::rng_from_key(&stage.stream.0);
@@ -112,7 +113,25 @@ pub fn run_stage(
         Err(format!("the stage panicked: {what}").into())
     });
     result.map_err(|cause| PipelineError::StageFailed { run_id: stage.run_id.clone(), cause })?;
-    Ok(clock.elapsed().as_secs_f64())
+    Ok(Spent { seconds: clock.elapsed().as_secs_f64(), cpu_seconds: thread_cpu_seconds() - cpu })
+}
+
+/// The time a stage took.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spent {
+    /// Wall-clock seconds.
+    pub seconds: f64,
+    /// Seconds on a CPU (the stage runs on one thread, so this is the thread's CPU time; less
+    /// than `seconds` when the machine was busy with other work).
+    pub cpu_seconds: f64,
+}
+
+/// CPU time of the calling thread (seconds).
+fn thread_cpu_seconds() -> f64 {
+    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `t` is a valid timespec for clock_gettime to write.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    if rc == 0 { t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9 } else { 0.0 }
 }
 
 /// Computes stage `i` of `job.graph` into a staging dir and publishes it (see [`run_stage`]);
@@ -122,7 +141,7 @@ pub fn compute_stage(job: &Job<'_>, i: usize, replace: bool) -> Result<f64, Pipe
     let input_dirs: Vec<_> = stage.inputs.iter().map(|&j| job.store.object_dir(&job.graph.stages[j].key)).collect();
     let staging = job.store.staging(&stage.key)?;
     let started = now_ms();
-    let seconds = match run_stage(job.graph, job.registry, i, &input_dirs, &staging) {
+    let spent = match run_stage(job.graph, job.registry, i, &input_dirs, &staging) {
         Ok(s) => s,
         Err(e) => {
             let _ = std::fs::remove_dir_all(&staging);
@@ -137,13 +156,13 @@ pub fn compute_stage(job: &Job<'_>, i: usize, replace: bool) -> Result<f64, Pipe
         stream: Some(stage.stream.hex()),
         accepted: None,
         outputs: Vec::new(),
-        timing: Timing { started_unix_ms: started, seconds },
+        timing: Timing { started_unix_ms: started, seconds: spent.seconds, cpu_seconds: Some(spent.cpu_seconds) },
         host: host_name(),
         pid: std::process::id(),
         version: env!("CARGO_PKG_VERSION").to_string(),
     };
     job.store.publish(&stage.key, &staging, manifest, replace)?;
-    Ok(seconds)
+    Ok(spent.seconds)
 }
 
 /// How one leased attempt at a stage ended ([`compute_leased`]).
