@@ -64,6 +64,7 @@ pub const UNKEYED: &[(&str, &str)] = &[
     ("src/docs.rs", "parameter docs for `arlpipe list`"),
     ("src/cli/", "front end: parses arguments and prints"),
     ("src/pipeline/exec/", "the engine schedules stages; where and when a stage runs does not change its bytes"),
+    ("src/pipeline/calibrate.rs", "measures the machine's yardstick; keys nothing"),
     ("src/pipeline/error.rs", "engine errors"),
     ("src/pipeline/gather.rs", "reads the store for reports"),
     ("src/pipeline/gc.rs", "removes cache entries"),

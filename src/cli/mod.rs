@@ -1,6 +1,7 @@
 //! The clap front end: parses arguments, calls the library, maps errors to exit codes
 //! (0 success, 1 a run failed, 2 usage or input error). One file per group of verbs.
 
+mod calibrate;
 mod list;
 mod pipeline;
 mod report;
@@ -73,6 +74,9 @@ enum Verb {
     Accept(pipeline::AcceptArgs),
     /// The benchmarks and methods, with every parameter, its default and its meaning.
     List(list::ListArgs),
+    /// Measure this machine's yardstick (single-thread f32 product, GFLOP/s) and keep it in
+    /// the cache.
+    Calibrate(calibrate::CalibrateArgs),
     /// Run one stage from the cache (used by cluster jobs).
     Worker(pipeline::WorkerArgs),
     /// Progress of a pipeline from the store (and the cluster, for detached runs).
@@ -119,6 +123,7 @@ pub fn main() -> i32 {
         Verb::Worker(a) => Some(&a.places),
         Verb::Accept(a) => Some(&a.places),
         Verb::Status(a) => Some(&a.places),
+        Verb::Calibrate(a) => Some(&a.places),
         Verb::Sim(_) | Verb::List(_) => None,
     };
     // a verb's own flag wins over the top-level one, which is the env or the default
@@ -137,6 +142,7 @@ pub fn main() -> i32 {
         Verb::Worker(a) => pipeline::worker(&global, a),
         Verb::Accept(a) => pipeline::accept(&global, a),
         Verb::List(a) => list::list(a),
+        Verb::Calibrate(a) => calibrate::calibrate(&global, a),
         Verb::Status(a) => pipeline::status(&global, a),
     };
     match result {

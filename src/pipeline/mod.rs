@@ -9,6 +9,7 @@
 //! ```
 
 pub mod accept;
+pub mod calibrate;
 mod error;
 pub mod exec;
 mod gather;

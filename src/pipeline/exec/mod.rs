@@ -95,7 +95,7 @@ pub fn run_stage(
         })
         .collect();
     let clock = std::time::Instant::now();
-    let cpu = thread_cpu_seconds();
+    let cpu = super::calibrate::thread_cpu_seconds();
     // Seeded by what the stage means, never by its key: a pure refactor re-keys the stage
     // and must still reproduce its bytes (key.rs, "Random streams").
     let mut rng = crate::rng::rng_from_key(&stage.stream.0);
@@ -113,7 +113,7 @@ pub fn run_stage(
         Err(format!("the stage panicked: {what}").into())
     });
     result.map_err(|cause| PipelineError::StageFailed { run_id: stage.run_id.clone(), cause })?;
-    Ok(Spent { seconds: clock.elapsed().as_secs_f64(), cpu_seconds: thread_cpu_seconds() - cpu })
+    Ok(Spent { seconds: clock.elapsed().as_secs_f64(), cpu_seconds: super::calibrate::thread_cpu_seconds() - cpu })
 }
 
 /// The time a stage took.
@@ -126,13 +126,6 @@ pub struct Spent {
     pub cpu_seconds: f64,
 }
 
-/// CPU time of the calling thread (seconds).
-fn thread_cpu_seconds() -> f64 {
-    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: `t` is a valid timespec for clock_gettime to write.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
-    if rc == 0 { t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9 } else { 0.0 }
-}
 
 /// Computes stage `i` of `job.graph` into a staging dir and publishes it (see [`run_stage`]);
 /// its inputs are their published directories. The caller holds the lease.
