@@ -82,6 +82,13 @@ fn input() -> ReportInput {
         seeds: Vec::new(),
         declared: Vec::new(),
         task_names: [("po".to_string(), vec!["red · heavy".to_string(), "blue · light".to_string()])].into_iter().collect(),
+        stage_costs: vec![arlpipe::report::StageCost {
+            kind: "train".into(),
+            benchmark: "po".into(),
+            method_kind: "ddqn".into(),
+            wall_seconds: 11.7,
+            cpu_seconds: Some(11.5),
+        }],
     }
 }
 
@@ -481,7 +488,9 @@ fn entries_whose_data_is_absent_are_skipped_and_the_rest_renders() {
     ];
     let paths = render(&specs, &inp, &out).unwrap();
     let names: Vec<String> = paths.iter().map(|p| p.file_name().unwrap().to_string_lossy().to_string()).collect();
-    assert_eq!(names, ["top-td-po-arl-seed1.png", "top-td-po-arl-seed1.svg", "report.pdf"]);
+    assert_eq!(names, ["top-td-po-arl-seed1.png", "top-td-po-arl-seed1.svg", "costs.md", "costs.csv", "costs.tex", "report.pdf"]);
+    // the costs table sums what the stages took
+    assert!(read(&out.join("costs.md")).contains("| train | po | ddqn | 1 | 11.7 s | 11.7 s | 11.5 s |"));
 }
 
 #[test]

@@ -13,6 +13,21 @@ use std::collections::BTreeMap;
 /// Grid values of one point, by parameter name (e.g. `{"M": 5000}`).
 pub type Params = BTreeMap<String, serde_json::Value>;
 
+/// What one cached stage took (from its manifest), for the costs table.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StageCost {
+    /// Stage kind (`babble`, `init`, `train`, `eval`).
+    pub kind: String,
+    /// Benchmark name.
+    pub benchmark: String,
+    /// Method kind (`-` for babbling).
+    pub method_kind: String,
+    /// Wall-clock seconds.
+    pub wall_seconds: f64,
+    /// Seconds on a CPU, where recorded.
+    pub cpu_seconds: Option<f64>,
+}
+
 /// One cell of one run's matrix P[m][n]: the greedy policy after training task n, evaluated
 /// on task m.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -122,6 +137,9 @@ pub struct ReportInput {
     /// benchmark without names prints its task numbers alone.
     #[serde(default)]
     pub task_names: BTreeMap<String, Vec<String>>,
+    /// What each cached stage of the pipeline took, in graph order (the costs table).
+    #[serde(default)]
+    pub stage_costs: Vec<StageCost>,
 }
 
 /// A parameter value as printed in labels: strings without quotes, numbers as JSON writes them.

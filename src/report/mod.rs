@@ -23,6 +23,7 @@
 //! lacks is an error listing what exists.
 
 mod aggregate;
+mod costs;
 mod curves;
 mod error;
 mod figure;
@@ -42,6 +43,7 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
     sources: &[
         "src/report/mod.rs",
         "src/report/aggregate.rs",
+        "src/report/costs.rs",
         "src/report/curves.rs",
         "src/report/error.rs",
         "src/report/figure.rs",
@@ -61,7 +63,7 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
 };
 
 pub use error::ReportError;
-pub use input::{DeclaredSeries, EvalRecord, ImageGrid, Params, ReportInput, TrainEpisode, param_text, series_label};
+pub use input::{DeclaredSeries, EvalRecord, ImageGrid, Params, ReportInput, StageCost, TrainEpisode, param_text, series_label};
 pub use spec::{CurvesSpec, HeatmapsSpec, ImagesSpec, METRICS, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec};
 
 use aggregate::{Order, select};
@@ -276,9 +278,19 @@ fn render_into(specs: &[ReportSpec], input: &ReportInput, dir: &Path) -> Result<
         }
     }
 
-    // The PDF: tables, figures, then what the numbers rest on.
+    // What the stages took: the last table, written as `costs.*` beside the others.
+    let costs = if input.stage_costs.is_empty() {
+        None
+    } else {
+        let mut built = costs::build(&input.stage_costs)?;
+        files.extend(write_table(dir, "costs", &built.table, &mut built.frame)?);
+        Some(built.table)
+    };
+
+    // The PDF: tables, figures, the costs, then what the numbers rest on.
     let mut parts: Vec<Part> = tables.iter().map(Part::Table).collect();
     parts.extend(figures.iter().map(Part::Figure));
+    parts.extend(costs.iter().map(Part::Table));
     parts.push(Part::Text {
         title: format!("Pipeline file: {}", input.pipeline_name),
         lines: input.pipeline_text.lines().map(str::to_string).collect(),
