@@ -92,9 +92,15 @@ impl Stage {
     /// Its class, `kind benchmark method-kind` (`-` for babble): the stages `accept` samples
     /// one of, and whose past durations estimate a run's remaining time.
     pub fn class(&self) -> String {
-        let bench = self.record.params.get("benchmark").and_then(|v| v.as_str()).unwrap_or("?");
-        format!("{} {bench} {}", self.kind.name(), self.method_kind.as_deref().unwrap_or("-"))
+        class_of(&self.record)
     }
+}
+
+/// The class of the stage a key record describes (see [`Stage::class`]); a manifest's record
+/// gives the same class as the stage it was computed for.
+pub fn class_of(record: &KeyRecord) -> String {
+    let text = |name: &str, none: &'static str| record.params.get(name).and_then(|v| v.as_str()).unwrap_or(none).to_string();
+    format!("{} {} {}", record.kind, text("benchmark", "?"), text("method_kind", "-"))
 }
 
 impl Builder<'_> {

@@ -44,9 +44,7 @@ impl Durations {
         let missing: BTreeSet<String> = todo.iter().map(|&i| classes(graph, i)[0].clone()).filter(|c| !d.by.contains_key(c)).collect();
         if !missing.is_empty() {
             for m in store.manifests() {
-                let bench = m.record.params.get("benchmark").and_then(|v| v.as_str()).unwrap_or("?");
-                let method = m.record.params.get("method_kind").and_then(|v| v.as_str()).unwrap_or("-");
-                let class = format!("{} {bench} {method}", m.record.kind);
+                let class = super::super::graph::class_of(&m.record);
                 if missing.contains(&class) {
                     for c in [class, m.record.kind.clone()] {
                         let e = d.by.entry(c).or_insert((0.0, 0));
