@@ -100,7 +100,7 @@ fn the_schedule_starts_the_longest_remaining_path_first_and_plan_estimates_its_w
     assert_eq!(todo.len(), 19);
     let d = Durations::from_store(&graph, &store, &todo);
     assert!(d.is_empty());
-    let path = remaining_paths(&graph, &todo, &d);
+    let path = remaining_paths(&graph, &graph.dependents(), &todo, &d);
     let kind_of = |i: usize| graph.stages[i].kind.name();
     let babble = todo.iter().copied().find(|&i| kind_of(i) == "babble").unwrap();
     // babble → init → train1 → train2 → eval

@@ -1,7 +1,8 @@
 //! The local executor: runs ready stages on `jobs` threads (one stage per core), the one
 //! with the longest expected remaining path first (`schedule.rs`), taking each stage's lease
-//! first so that another `arlpipe run` on the same cache never computes it too; a stage whose lease another live process holds
-//! waits until that process publishes it (or dies, and the lease goes stale).
+//! first so that another `arlpipe run` on the same cache never computes it too; a stage
+//! whose lease another live process holds waits until that process publishes it (or dies,
+//! and the lease goes stale).
 
 use super::schedule::{Durations, hms, pop_longest, remaining_paths};
 use super::{Executor, Job, Leased, Outcome, RunReport, compute_leased};
@@ -155,7 +156,7 @@ impl Executor for LocalExecutor {
             job.todo.iter().map(|&i| job.graph.stages[i].inputs.iter().filter(|j| pos.contains_key(j)).count()).collect();
         let ready: Vec<usize> = job.todo.iter().zip(&pending).filter(|(_, n)| **n == 0).map(|(&i, _)| i).collect();
         let durations = Durations::from_store(job.graph, job.store, job.todo);
-        let path = remaining_paths(job.graph, job.todo, &durations);
+        let path = remaining_paths(job.graph, &dependents, job.todo, &durations);
         let n = job.todo.len();
         // A log (`| tee`, nohup, a Slurm log) gets one line per finished stage instead of a bar.
         let log_lines = self.progress && n > 0 && !std::io::IsTerminal::is_terminal(&std::io::stderr());

@@ -85,9 +85,9 @@ impl Durations {
 
 /// For every stage of `todo`: its expected seconds plus the longest expected path through
 /// its dependents in `todo` (the time the run needs after it starts, on unlimited cores).
-pub fn remaining_paths(graph: &Graph, todo: &[usize], d: &Durations) -> HashMap<usize, f64> {
+/// `dependents` is `graph.dependents()`.
+pub fn remaining_paths(graph: &Graph, dependents: &[Vec<usize>], todo: &[usize], d: &Durations) -> HashMap<usize, f64> {
     let in_todo: HashSet<usize> = todo.iter().copied().collect();
-    let dependents = graph.dependents();
     let mut path: HashMap<usize, f64> = HashMap::with_capacity(todo.len());
     // inputs come before the stages that read them, so walk the graph backwards
     for &i in todo.iter().rev() {
@@ -121,9 +121,9 @@ pub struct WallEstimate {
 /// Simulates the local executor's schedule (longest remaining path first) of `todo` on
 /// `jobs` cores with the expected durations.
 pub fn estimate_wall(graph: &Graph, todo: &[usize], d: &Durations, jobs: usize) -> WallEstimate {
-    let path = remaining_paths(graph, todo, d);
-    let in_todo: HashSet<usize> = todo.iter().copied().collect();
     let dependents = graph.dependents();
+    let path = remaining_paths(graph, &dependents, todo, d);
+    let in_todo: HashSet<usize> = todo.iter().copied().collect();
     let mut pending: HashMap<usize, usize> =
         todo.iter().map(|&i| (i, graph.stages[i].inputs.iter().filter(|j| in_todo.contains(j)).count())).collect();
     let mut ready: Vec<usize> = todo.iter().copied().filter(|i| pending[i] == 0).collect();
