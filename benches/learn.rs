@@ -3,7 +3,7 @@
 //! batch 64, 128 generated samples from L) and an ARL sleep generator step on 192 rows.
 //! Throughput is reported in FLOP (criterion's "elements"), so `Gelem/s` reads GFLOP/s.
 
-use arlpipe::learn::{Agent, ArlAgent, ArlConfig, DqnAgent, DqnConfig, DqnVariant, Gmm, GmmGrad, GmmScratch, Transition};
+use arlpipe::learn::{Agent, ArlAgent, ArlConfig, DqnAgent, DqnConfig, DqnVariant, Gmm, GmmScratch, Transition};
 use arlpipe::rng::{StageRng, rng_from_seed};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::Rng;
@@ -92,13 +92,13 @@ fn bench_arl(c: &mut Criterion) {
     let rows = 192;
     let x: Vec<f32> = (0..rows).flat_map(|r| pool[r % 64].clone()).collect();
     let w = vec![1.0 / rows as f32; rows];
-    let (mut s, mut grad) = (GmmScratch::default(), GmmGrad::default());
+    let mut s = GmmScratch::default();
     group.throughput(Throughput::Elements(g.step_flops(rows)));
     report_cpu_time("arl/sleep_generator_step_po_k324_rows192", g.step_flops(rows), 50, || {
-        black_box(g.sgd_step(&x, rows, &w, 1.0, 0.011, [0.0, 1.0, 0.1], &mut s, &mut grad));
+        black_box(g.sgd_step(&x, rows, &w, 1.0, 0.011, [0.0, 1.0, 0.1], &mut s));
     });
     group.bench_function("sleep_generator_step_po_k324_rows192", |b| {
-        b.iter(|| black_box(g.sgd_step(&x, rows, &w, 1.0, 0.011, [0.0, 1.0, 0.1], &mut s, &mut grad)))
+        b.iter(|| black_box(g.sgd_step(&x, rows, &w, 1.0, 0.011, [0.0, 1.0, 0.1], &mut s)))
     });
     group.finish();
 }

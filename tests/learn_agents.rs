@@ -2,7 +2,7 @@
 //! mixture, DQN/DDQN learn a chain MDP and ARL a contextual bandit to near-optimal greedy
 //! return, and bad parameters and diverged training are errors.
 
-use arlpipe::learn::{Agent, Annealer, ArlAgent, ArlConfig, Gmm, GmmGrad, GmmScratch, LearnError, MethodConfig, Transition, make_agent};
+use arlpipe::learn::{Agent, Annealer, ArlAgent, ArlConfig, Gmm, GmmScratch, LearnError, MethodConfig, Transition, make_agent};
 use arlpipe::rng::{StageRng, rng_from_seed};
 use rand::Rng;
 use serde_json::{Map, Value, json};
@@ -33,7 +33,7 @@ fn gmm_recovers_the_means_of_a_separated_mixture() {
         level: vec![],
     };
     ann.start(1.5, 0.05);
-    let (b, mut s, mut grad) = (32, GmmScratch::default(), GmmGrad::default());
+    let (b, mut s) = (32, GmmScratch::default());
     let w = vec![1.0 / b as f32; b];
     let mut x = vec![0.0f32; b * 2];
     for _ in 0..20000 {
@@ -42,7 +42,7 @@ fn gmm_recovers_the_means_of_a_separated_mixture() {
             x[2 * r] = c[0] + rng.random_range(-0.05..0.05);
             x[2 * r + 1] = c[1] + rng.random_range(-0.05..0.05);
         }
-        let loss = g.sgd_step(&x, b, &w, ann.sigma, ann.lr, [0.0, 1.0, 0.1], &mut s, &mut grad);
+        let loss = g.sgd_step(&x, b, &w, ann.sigma, ann.lr, [0.0, 1.0, 0.1], &mut s);
         ann.record(loss);
         if ann.done() {
             break;

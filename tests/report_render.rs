@@ -88,6 +88,8 @@ fn input() -> ReportInput {
             method_kind: "ddqn".into(),
             wall_seconds: 11.7,
             cpu_seconds: Some(11.5),
+            flops: Some(700_000_000_000),
+            yardstick_gflops: Some(112.0),
         }],
     }
 }

@@ -234,6 +234,19 @@ fn compute_stages_matching(graph: &Graph, patterns: &[String], flag: &str) -> Re
 }
 
 /// Runs `arlpipe run`.
+/// Measures this host's yardstick (`arlpipe calibrate`, half a CPU second) when the cache
+/// has none, before any stage starts, so that the costs table and `show` can say how close
+/// the stages came to it. A cache that cannot be written keeps no yardstick: the run goes on.
+pub(crate) fn calibrate_if_missing(store: &arlpipe::pipeline::Store) {
+    use arlpipe::pipeline::calibrate;
+    if calibrate::load(store.root(), &arlpipe::pipeline::host_name()).is_none() {
+        let y = calibrate::measure(0.5);
+        if calibrate::save(store.root(), &y).is_ok() {
+            println!("yardstick of {}: {:.1} GFLOP/s (measured once per host; `arlpipe calibrate` measures it again)", y.host, y.gflops);
+        }
+    }
+}
+
 pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
     let registry = default_registry();
     let (pipeline, graph) = load_pipeline(&a.file, &registry)?;
@@ -268,6 +281,9 @@ pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
         ExecutorKind::Slurm => "on slurm".to_string(),
     };
     println!("pipeline {}: {} stages: {cached} cached, {} to run ({where_})", graph.name, states.len(), todo.len());
+    if a.executor == ExecutorKind::Local && !todo.is_empty() {
+        calibrate_if_missing(&store);
+    }
     let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
     let report = match a.executor {
         ExecutorKind::Local => LocalExecutor { jobs, keep_going: a.keep_going, progress: true }.execute(&job),
@@ -455,6 +471,13 @@ pub fn show(g: &Global, a: ShowArgs) -> Result<(), Failure> {
     println!("dir      {}", store.object_dir(&key).display());
     let cpu = m.timing.cpu_seconds.map(|c| format!(" ({c:.3} s on a CPU)")).unwrap_or_default();
     println!("computed {:.3} s{cpu} on {} (pid {}), arlpipe {}", m.timing.seconds, m.host, m.pid, m.version);
+    if let (Some(flops), Some(cpu)) = (m.timing.flops, m.timing.cpu_seconds) {
+        let rate = flops as f64 / cpu.max(1e-9) / 1e9;
+        let share = arlpipe::pipeline::calibrate::load(store.root(), &m.host)
+            .map(|y| format!(" = {:.0} % of {}'s yardstick ({:.1} GFLOP/s)", 100.0 * rate / y.gflops, m.host, y.gflops))
+            .unwrap_or_else(|| format!(" (no yardstick for {}: `arlpipe calibrate` there measures it)", m.host));
+        println!("work     {:.1} GFLOP of products, {rate:.1} GFLOP/s on a CPU{share}", flops as f64 / 1e9);
+    }
     println!("digests  {}", match store.verify(&key) { Ok(_) => "ok".to_string(), Err(e) => format!("CORRUPT: {e}") });
     println!("params   {}", arlpipe::pipeline::show_value(&serde_json::Value::Object(arlpipe::protocol::to_json(&m.record.params))));
     for i in &m.record.inputs {
@@ -565,6 +588,7 @@ pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
     let ttl = Duration::from_secs(a.lease_ttl.max(1));
     let todo = [i];
     let force = BTreeSet::new();
+    calibrate_if_missing(&store);
     let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
     loop {
         if store.verify(&s.key).is_ok() {

@@ -84,7 +84,6 @@ pub struct ArScratch {
     pub resp: Vec<f32>,
     /// Q values of the last batch (B×A).
     pub q: Vec<f32>,
-    best: Vec<usize>,
 }
 
 impl ArLearner {
@@ -106,16 +105,29 @@ impl ArLearner {
         self.solver.forward(scratch, 1, q);
     }
 
-    /// Selective replay (this learner as the frozen L): for generated row i, query row
-    /// i mod B of `queries` (B×D) picks its best-matching component, jittered on the grid;
-    /// a sample of that component goes to `out_x` and L's Q value for the query's action to
-    /// `out_y` (pseudo-target), the action to `out_a`.
+    /// The component with the largest log-score for one observation (`scratch` holds the K
+    /// log-scores): a selective-replay query's component (see [`ArLearner::selective_sample`]).
+    pub fn best_component_one(&self, x: &[f32], scratch: &mut Vec<f32>) -> usize {
+        self.generator.log_scores_one(x, scratch);
+        super::nn::argmax(scratch)
+    }
+
+    /// The best components of `b` rows of `x` into `out`, batched (`s` is scratch).
+    pub fn best_components(&self, x: &[f32], b: usize, s: &mut ArScratch, out: &mut Vec<usize>) {
+        self.generator.log_scores(x, b, &mut s.gmm);
+        self.generator.best_components(b, &s.gmm, out);
+    }
+
+    /// Selective replay (this learner as the frozen L): generated row i takes query i mod B,
+    /// whose best-matching component under this learner is `best[i mod B]`, jittered on the
+    /// grid; a sample of that component goes to `out_x` and L's Q value for the query's
+    /// action to `out_y` (pseudo-target), the action to `out_a`. The caller keeps each
+    /// query's component, since L does not change between sleeps.
     #[allow(clippy::too_many_arguments)]
     pub fn selective_sample(
         &self,
-        queries: &[f32],
+        best: &[usize],
         actions: &[usize],
-        b: usize,
         n_gen: usize,
         clip: bool,
         rng: &mut StageRng,
@@ -124,22 +136,18 @@ impl ArLearner {
         out_a: &mut Vec<usize>,
         out_y: &mut Vec<f32>,
     ) {
-        let d = self.generator.dim;
+        let (d, b) = (self.generator.dim, best.len());
         out_x.resize(n_gen * d, 0.0);
         out_a.clear();
         out_y.clear();
         if n_gen == 0 || b == 0 {
             return;
         }
-        self.generator.log_scores(queries, b, &mut s.gmm);
-        let mut best = std::mem::take(&mut s.best);
-        self.generator.best_components(b, &s.gmm, &mut best);
         for i in 0..n_gen {
             let c = self.generator.jitter(best[i % b], rng);
             self.generator.sample(c, clip, rng, &mut out_x[i * d..(i + 1) * d]);
             out_a.push(actions[i % b]);
         }
-        s.best = best;
         self.q_values(out_x, n_gen, s);
         let na = self.solver.n_actions;
         out_y.extend((0..n_gen).map(|i| s.q[i * na + out_a[i]]));
@@ -190,7 +198,9 @@ mod tests {
         let q = [2.0f32, 2.0];
         let n = 2000;
         let (mut x, mut a, mut y) = (Vec::new(), Vec::new(), Vec::new());
-        l.selective_sample(&q, &[1], 1, n, false, &mut rng, &mut ArScratch::default(), &mut x, &mut a, &mut y);
+        let best = l.best_component_one(&q, &mut Vec::new());
+        assert_eq!(best, 2 * 5 + 2, "the query (2, 2) matches component (2, 2)");
+        l.selective_sample(&[best], &[1], n, false, &mut rng, &mut ArScratch::default(), &mut x, &mut a, &mut y);
         let comp = |s: &[f32]| (s[0].round() as i64, s[1].round() as i64);
         let own = x.chunks(2).filter(|s| comp(s) == (2, 2)).count() as f64 / n as f64;
         let near = x.chunks(2).filter(|s| (comp(s).0 - 2).abs() <= 1 && (comp(s).1 - 2).abs() <= 1).count() as f64 / n as f64;

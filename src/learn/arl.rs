@@ -10,7 +10,7 @@
 
 use super::ar::{ArLearner, ArScratch, Readout};
 use super::checkpoint::{self, Loaded, TensorSet};
-use super::gmm::{Annealer, Gmm, GmmGrad};
+use super::gmm::{Annealer, Gmm};
 use super::replay::{Store, StoreNames, decode};
 use super::{Agent, LearnError, LearnStats, Transition, argmax, check_transition, explore, invalid};
 use crate::rng::StageRng;
@@ -199,12 +199,12 @@ struct Work {
     actions: Vec<usize>,
     targets: Vec<f32>,
     weights: Vec<f32>,
+    best: Vec<usize>,
     gx: Vec<f32>,
     ga: Vec<usize>,
     gy: Vec<f32>,
     dq: Vec<f32>,
     wgrad: Vec<f32>,
-    ggrad: GmmGrad,
     one: (Vec<f32>, Vec<f32>),
 }
 
@@ -217,6 +217,11 @@ pub struct ArlAgent {
     l: ArLearner,
     buf: Store,
     td: Vec<f32>,
+    /// L's best-matching component of each buffered observation: selective replay's query
+    /// components. L changes only when a sleep starts, so a row's component is found once,
+    /// when the row enters the buffer (and for the sleep's pool when L changes), instead of
+    /// by a product over the minibatch at every step.
+    l_best: Vec<u32>,
     ann: Annealer,
     steps: u64,
     sleeps: u64,
@@ -257,6 +262,7 @@ impl ArlAgent {
             s,
             buf: Store::new(cfg.c, obs_len),
             td: Vec::new(),
+            l_best: Vec::new(),
             ann,
             steps: 0,
             sleeps: 0,
@@ -304,7 +310,9 @@ impl ArlAgent {
         }
         w.gy.clear();
         if g > 0 {
-            self.l.selective_sample(&w.x[..b * d], &w.actions, b, g, self.cfg.clip_samples, rng, &mut self.ls, &mut w.gx, &mut w.ga, &mut w.gy);
+            w.best.clear();
+            w.best.extend(w.idx.iter().map(|&i| self.l_best[i] as usize));
+            self.l.selective_sample(&w.best, &w.actions, g, self.cfg.clip_samples, rng, &mut self.ls, &mut w.gx, &mut w.ga, &mut w.gy);
             w.x[b * d..(b + g) * d].copy_from_slice(&w.gx);
             w.actions.extend_from_slice(&w.ga);
         }
@@ -331,7 +339,7 @@ impl ArlAgent {
             w.weights.resize(b, 1.0 / ((ratio + 1.0) * b as f32));
             w.weights.resize(b + g, ratio / ((ratio + 1.0) * g.max(1) as f32));
             let scales = [self.cfg.scale_pi, self.cfg.scale_mu, self.cfg.scale_prec];
-            gen_loss = self.s.generator.sgd_step_from_scores(&w.x, b + g, &w.weights, self.ann.sigma, self.ann.lr, scales, &mut self.ss.gmm, &mut w.ggrad);
+            gen_loss = self.s.generator.sgd_step_from_scores(b + g, &w.weights, self.ann.sigma, self.ann.lr, scales, &mut self.ss.gmm);
             if !gen_loss.is_finite() {
                 return Err(LearnError::Diverged { step: self.steps, what: "generator loss", value: gen_loss });
             }
@@ -368,11 +376,22 @@ impl ArlAgent {
             self.top_obs.extend_from_slice(&self.buf.obs[i * n..(i + 1) * n]);
         }
         let n_top = ((self.cfg.chi * order.len() as f32).floor() as usize).max(1);
+        // The new L's components of the pool's observations, in one product.
+        let w = &mut self.w;
+        w.x.resize(n_top * n, 0.0);
+        for (r, &i) in order[..n_top].iter().enumerate() {
+            self.buf.decode_obs(i, false, &mut w.x[r * n..(r + 1) * n]);
+        }
+        self.l.best_components(&w.x, n_top, &mut self.ls, &mut w.best);
+        for (&i, &c) in order[..n_top].iter().zip(&w.best) {
+            self.l_best[i] = c as u32;
+        }
         let store = std::mem::replace(&mut self.buf, Store::new(0, 0));
         let result = self.anneal_phase(&store, &order[..n_top], true, self.cfg.sigma0, self.cfg.sleep_max_steps, rng);
         self.buf = store;
         self.buf.clear();
         self.td.clear();
+        self.l_best.clear();
         self.sleeps += 1;
         result
     }
@@ -415,6 +434,13 @@ impl ArlAgent {
         if a.td.len() != a.buf.len() {
             return Err(bad("buffer columns have inconsistent lengths"));
         }
+        // Found again as `observe` found them: every buffered row entered under this L.
+        let mut x = vec![0.0; meta.obs_len];
+        for i in 0..a.buf.len() {
+            a.buf.decode_obs(i, false, &mut x);
+            let c = a.l.best_component_one(&x, &mut a.w.one.0);
+            a.l_best.push(c as u32);
+        }
         a.steps = meta.steps;
         a.sleeps = meta.sleeps;
         a.updates = meta.updates;
@@ -441,6 +467,11 @@ impl Agent for ArlAgent {
         let slot = self.buf.len();
         self.buf.put(slot, t);
         self.td.push(td.abs());
+        // The row as stored (u8), so that a reloaded agent finds the same component.
+        let (x, scores) = (&mut self.w.gx, &mut self.w.one.0);
+        x.resize(self.obs_len, 0.0);
+        self.buf.decode_obs(slot, false, x);
+        self.l_best.push(self.l.best_component_one(x, scores) as u32);
         self.steps += 1;
         let mut loss = None;
         if self.buf.len() >= self.cfg.batch {
@@ -516,7 +547,7 @@ impl Agent for ArlAgent {
         let learner = 4 * (k + 4 * k * d + k + k * na + na);
         let rows = 2 * self.cfg.batch + self.cfg.generated();
         let scratch = 4 * (2 * rows * d + 4 * rows * k + k * k + 4 * k * d);
-        2 * learner + self.buf.memory_bytes() + 4 * self.cfg.c + 64 * d + scratch
+        2 * learner + self.buf.memory_bytes() + 8 * self.cfg.c + 64 * d + scratch
     }
 
     fn centroids(&self) -> Option<Vec<Vec<f32>>> {

@@ -6,8 +6,15 @@
 //! Parameters: mixing logits π (K), means μ (K×D) and σ_kd (K×D), the square roots of the
 //! diagonal precisions. Log-score of component k:
 //! log s_k(x) = log π_k + Σ_d log σ_kd − ½ Σ_d (x_d − μ_kd)² σ_kd².
-//! Expanded, the batch of log-scores is two products, X·(μσ²)ᵀ and X²·(σ²)ᵀ, plus a constant
-//! per component, and the gradients are two more (Γᵀ·X and Γᵀ·X²), all through `nn::gemm`.
+//! Expanded, it is one product of the row [x | x²] (2D) with the component's row
+//! [μσ² | −½σ²] (2D), plus a constant per component: a batch of log-scores is one `gemm`
+//! over an inner dimension of 2D, and the gradient one more (Γᵀ·[X | X²]).
+//!
+//! A step is two products and one pass over the K×D parameters: the gradient of each
+//! component's row, its SGD update and the derived row and constant are computed together
+//! (`update_component`), so the parameters go through the caches once per step rather than
+//! once per derived array. Σ_d log σ_kd is taken as the log of f64 products of 64 values
+//! (σ ∈ [1e-3, √20] keeps such a product inside f64's range), one log per 64 values.
 
 use super::nn::gemm;
 use crate::rng::StageRng;
@@ -31,22 +38,24 @@ pub struct Gmm {
     pub prec: Vec<f32>,
     /// Largest allowed σ_kd (also its initial value; authors: √20).
     pub prec_cap: f32,
-    // Derived from the parameters by `refresh` (not state): σ², μσ², constants.
-    p2: Vec<f32>,
-    mp: Vec<f32>,
+    // Derived from the parameters (not state): per component the row [μσ² | −½σ²] (K×2D)
+    // and the constant log π_k + Σ log σ_kd − ½ Σ μ²σ² (K).
+    w2: Vec<f32>,
     cst: Vec<f32>,
 }
 
 /// Scratch of one batch for a [`Gmm`] (reused, so steps allocate nothing).
 #[derive(Debug, Clone, Default)]
 pub struct GmmScratch {
-    x2: Vec<f32>,
+    /// Rows [x | x²] of the last batch (B×2D).
+    xx: Vec<f32>,
     /// Log-scores of the last batch (B×K).
     pub scores: Vec<f32>,
     smooth: Vec<f32>,
     ds: Vec<f32>,
-    a1: Vec<f32>,
-    a2: Vec<f32>,
+    /// Γᵀ·[X | X²] (K×2D).
+    a12: Vec<f32>,
+    colsum: Vec<f32>,
     g: Vec<f32>,
     g_sigma: f32,
 }
@@ -54,59 +63,174 @@ pub struct GmmScratch {
 /// Smallest σ_kd kept after a step (so log σ stays finite).
 const PREC_FLOOR: f32 = 1e-3;
 
+/// One SGD update of a component's row: c = Σ_b ds_bj, the row's moments a1 = Σ_b ds_bj·x,
+/// a2 = Σ_b ds_bj·x², and the step sizes of μ and σ (σ clipped to [PREC_FLOOR, cap]).
+#[derive(Clone, Copy)]
+struct RowUpdate<'a> {
+    c: f32,
+    a1: &'a [f32],
+    a2: &'a [f32],
+    mu_lr: f32,
+    prec_lr: f32,
+    cap: f32,
+}
+
+/// Values per block of a log-determinant product, 64 per lane: 64 factors σ ∈ [1e-3, √20]
+/// stay within 1e-192 ..= 1e42, inside f64's normal range (1e-308 ..= 1e308).
+const LN_BLOCK: usize = 16 * 64;
+
+/// Derives a component's row [μσ² | −½σ²] into `mp`, `half_p2` and returns (Σ log σ,
+/// Σ μ²σ²), after applying `update` to μ and σ when given: one pass over the row. Sums run
+/// in 16 lanes (ordered, so the same inputs give the same bits); Σ log σ is the log of f64
+/// products of 64 values per lane, one log per 64 values instead of one per value.
+#[inline(always)]
+fn update_and_derive(mu: &mut [f32], prec: &mut [f32], mp: &mut [f32], half_p2: &mut [f32], update: Option<RowUpdate<'_>>) -> (f32, f32) {
+    let d = mu.len();
+    // Equal lengths up front let the compiler drop the per-element bounds checks.
+    assert!(prec.len() == d && mp.len() == d && half_p2.len() == d, "update_and_derive: rows of unequal length");
+    if let Some(u) = update {
+        assert!(u.a1.len() == d && u.a2.len() == d, "update_and_derive: moments of another length");
+    }
+    let (mut logdet, mut quad, mut prod) = (0.0f64, [0.0f32; 16], [1.0f64; 16]);
+    // Full chunks of 16 as fixed-size arrays (which the compiler keeps in vector
+    // registers), then the remainder; both through the same per-element functions.
+    let full = d / 16 * 16;
+    let chunks = mu[..full].chunks_exact_mut(16).zip(prec[..full].chunks_exact_mut(16)).zip(mp[..full].chunks_exact_mut(16)).zip(half_p2[..full].chunks_exact_mut(16));
+    for (c, (((m, p), o1), o2)) in chunks.enumerate() {
+        let (m, p): (&mut [f32; 16], &mut [f32; 16]) = (m.try_into().unwrap(), p.try_into().unwrap());
+        let (o1, o2): (&mut [f32; 16], &mut [f32; 16]) = (o1.try_into().unwrap(), o2.try_into().unwrap());
+        if let Some(u) = update {
+            let (a1, a2): (&[f32; 16], &[f32; 16]) = (u.a1[c * 16..c * 16 + 16].try_into().unwrap(), u.a2[c * 16..c * 16 + 16].try_into().unwrap());
+            for l in 0..16 {
+                (m[l], p[l]) = step_one(m[l], p[l], a1[l], a2[l], &u);
+            }
+        }
+        for l in 0..16 {
+            (o1[l], o2[l]) = derive_one(m[l], p[l]);
+            quad[l] += m[l] * o1[l];
+            prod[l] *= p[l] as f64;
+        }
+        if (c + 1) % (LN_BLOCK / 16) == 0 {
+            logdet += prod.iter().map(|p| p.ln()).sum::<f64>();
+            prod = [1.0; 16];
+        }
+    }
+    for (l, i) in (full..d).enumerate() {
+        if let Some(u) = update {
+            (mu[i], prec[i]) = step_one(mu[i], prec[i], u.a1[i], u.a2[i], &u);
+        }
+        (mp[i], half_p2[i]) = derive_one(mu[i], prec[i]);
+        quad[l] += mu[i] * mp[i];
+        prod[l] *= prec[i] as f64;
+    }
+    logdet += prod.iter().map(|p| p.ln()).sum::<f64>();
+    (logdet as f32, quad.iter().sum())
+}
+
+/// One parameter's SGD step: (μ, σ) after it.
+#[inline(always)]
+fn step_one(m: f32, sg: f32, a1: f32, a2: f32, u: &RowUpdate<'_>) -> (f32, f32) {
+    let (gm, gs) = grad_one(m, sg, u.c, a1, a2);
+    (m - u.mu_lr * gm, (sg - u.prec_lr * gs).clamp(PREC_FLOOR, u.cap))
+}
+
+/// One parameter's derived pair (μσ², −½σ²).
+#[inline(always)]
+fn derive_one(m: f32, sg: f32) -> (f32, f32) {
+    let p2 = sg * sg;
+    (m * p2, -0.5 * p2)
+}
+
+/// The gradient of the loss in (μ, σ) of one parameter, from c = Σ_b ds_bj, a1 = Σ_b ds_bj·x
+/// and a2 = Σ_b ds_bj·x² (see [`Gmm::loss_from_scores`]).
+#[inline(always)]
+fn grad_one(m: f32, sg: f32, c: f32, a1: f32, a2: f32) -> (f32, f32) {
+    (sg * sg * (a1 - m * c), c / sg - sg * (a2 - 2.0 * m * a1 + m * m * c))
+}
+
 impl Gmm {
     /// K components of dimension D: π uniform, μ ~ U(−mu_init, mu_init), σ_kd = prec_cap.
     pub fn new(k: usize, dim: usize, mu_init: f32, prec_cap: f32, rng: &mut StageRng) -> Gmm {
         let side = (k as f64).sqrt().round() as usize;
         assert!(side * side == k && k > 0, "Gmm::new: K = {k} is not a perfect square (ArlConfig::check rejects it)");
         let mu = (0..k * dim).map(|_| if mu_init > 0.0 { rng.random_range(-mu_init..mu_init) } else { 0.0 }).collect();
-        let mut g = Gmm { k, side, dim, logits: vec![0.0; k], mu, prec: vec![prec_cap; k * dim], prec_cap, p2: vec![], mp: vec![], cst: vec![] };
+        let mut g = Gmm { k, side, dim, logits: vec![0.0; k], mu, prec: vec![prec_cap; k * dim], prec_cap, w2: vec![], cst: vec![] };
         g.refresh();
         g
     }
 
-    /// Recomputes the derived products after the parameters changed (steps, loading).
-    pub fn refresh(&mut self) {
-        let d = self.dim;
-        self.p2 = self.prec.iter().map(|s| s * s).collect();
-        self.mp = self.mu.iter().zip(&self.p2).map(|(m, p)| m * p).collect();
+    /// log Σ_k exp(logits_k).
+    fn log_sum_exp(&self) -> f32 {
         let lmax = self.logits.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
-        let lse = lmax + self.logits.iter().map(|l| (l - lmax).exp()).sum::<f32>().ln();
-        self.cst = (0..self.k)
-            .map(|k| {
-                let r = k * d..(k + 1) * d;
-                let logdet: f32 = self.prec[r.clone()].iter().map(|s| s.ln()).sum();
-                let quad: f32 = self.mu[r.clone()].iter().zip(&self.mp[r]).map(|(m, mp)| m * mp).sum();
-                (self.logits[k] - lse) + logdet - 0.5 * quad
-            })
-            .collect();
+        lmax + self.logits.iter().map(|l| (l - lmax).exp()).sum::<f32>().ln()
     }
 
-    /// Log-scores of `b` rows of `x` (B×D) into `s.scores` (B×K).
+    /// Applies `update` to component `j` (when given) and recomputes its derived row and
+    /// constant, with `lse` the log-normaliser of the (updated) logits.
+    #[inline(always)]
+    fn update_component(&mut self, j: usize, lse: f32, update: Option<RowUpdate<'_>>) {
+        let d = self.dim;
+        let (mu, prec) = (&mut self.mu[j * d..(j + 1) * d], &mut self.prec[j * d..(j + 1) * d]);
+        let (mp, half_p2) = self.w2[j * 2 * d..(j + 1) * 2 * d].split_at_mut(d);
+        let (logdet, quad) = update_and_derive(mu, prec, mp, half_p2, update);
+        self.cst[j] = (self.logits[j] - lse) + logdet - 0.5 * quad;
+    }
+
+    /// Recomputes the derived rows and constants after the parameters changed (loading,
+    /// edits in tests).
+    pub fn refresh(&mut self) {
+        self.w2.resize(self.k * 2 * self.dim, 0.0);
+        self.cst.resize(self.k, 0.0);
+        let lse = self.log_sum_exp();
+        super::nn::wide(#[inline(always)] || {
+            for j in 0..self.k {
+                self.update_component(j, lse, None);
+            }
+        });
+    }
+
+    /// Log-scores of `b` rows of `x` (B×D) into `s.scores` (B×K); `s` keeps their rows
+    /// [x | x²] for a following [`Gmm::loss_from_scores`].
     pub fn log_scores(&self, x: &[f32], b: usize, s: &mut GmmScratch) {
         let (d, k) = (self.dim, self.k);
-        s.x2.clear();
-        s.x2.extend(x[..b * d].iter().map(|v| v * v));
+        s.xx.resize(b * 2 * d, 0.0);
+        for (row, xr) in s.xx.chunks_exact_mut(2 * d).zip(x[..b * d].chunks_exact(d)) {
+            let (lin, sq) = row.split_at_mut(d);
+            lin.copy_from_slice(xr);
+            for (q, v) in sq.iter_mut().zip(xr) {
+                *q = v * v;
+            }
+        }
         s.scores.resize(b * k, 0.0);
         for row in s.scores.chunks_exact_mut(k) {
             row.copy_from_slice(&self.cst);
         }
-        gemm(b, d, k, 1.0, x, false, &self.mp, true, 1.0, &mut s.scores);
-        gemm(b, d, k, -0.5, &s.x2, false, &self.p2, true, 1.0, &mut s.scores);
+        gemm(b, 2 * d, k, 1.0, &s.xx, false, &self.w2, true, 1.0, &mut s.scores);
     }
 
     /// Log-scores of one observation into `out` (K), with direct dot products (no packing).
     pub fn log_scores_one(&self, x: &[f32], out: &mut Vec<f32>) {
         let d = self.dim;
+        let x = &x[..d];
+        super::nn::count_flops(4 * self.k * d);
         out.clear();
-        for k in 0..self.k {
-            let (mp, p2) = (&self.mp[k * d..(k + 1) * d], &self.p2[k * d..(k + 1) * d]);
-            let mut acc = 0.0f32;
-            for i in 0..d {
-                acc += x[i] * (mp[i] - 0.5 * x[i] * p2[i]);
+        super::nn::wide(#[inline(always)] || {
+            for (row, c) in self.w2.chunks_exact(2 * d).zip(&self.cst) {
+                let (mp, half_p2) = row.split_at(d);
+                let mut acc = [0.0f32; 16];
+                let full = d / 16 * 16;
+                for start in (0..full).step_by(16) {
+                    for l in 0..16 {
+                        let v = x[start + l];
+                        acc[l] += v * (mp[start + l] + v * half_p2[start + l]);
+                    }
+                }
+                for (l, i) in (full..d).enumerate() {
+                    acc[l] += x[i] * (mp[i] + x[i] * half_p2[i]);
+                }
+                out.push(c + acc.iter().sum::<f32>());
             }
-            out.push(self.cst[k] + acc);
-        }
+        });
     }
 
     /// Responsibilities: softmax over components of each row of log-scores, in place.
@@ -155,15 +279,32 @@ impl Gmm {
     /// and, when `grad` is given, its gradient (∂π, ∂μ, ∂σ) written there.
     pub fn loss(&self, x: &[f32], b: usize, w: &[f32], sigma: f32, s: &mut GmmScratch, grad: Option<&mut GmmGrad>) -> f32 {
         self.log_scores(x, b, s);
-        self.loss_from_scores(x, b, w, sigma, s, grad)
+        let loss = self.loss_and_moments(b, w, sigma, s, grad.is_some());
+        if let Some(grad) = grad {
+            let (k, d) = (self.k, self.dim);
+            let total: f32 = s.colsum.iter().sum();
+            let lse = self.log_sum_exp();
+            grad.logits.clear();
+            grad.logits.extend((0..k).map(|j| s.colsum[j] - (self.logits[j] - lse).exp() * total));
+            grad.mu.resize(k * d, 0.0);
+            grad.prec.resize(k * d, 0.0);
+            for j in 0..k {
+                let (a1, a2) = s.a12[j * 2 * d..(j + 1) * 2 * d].split_at(d);
+                for i in 0..d {
+                    (grad.mu[j * d + i], grad.prec[j * d + i]) = grad_one(self.mu[j * d + i], self.prec[j * d + i], s.colsum[j], a1[i], a2[i]);
+                }
+            }
+        }
+        loss
     }
 
-    /// [`Gmm::loss`] where `s` already holds the log-scores (and squares) of at least the
-    /// first `b` rows of `x` under the current parameters (the solver's forward pass made
-    /// them), so they are not computed twice.
-    pub fn loss_from_scores(&self, x: &[f32], b: usize, w: &[f32], sigma: f32, s: &mut GmmScratch, grad: Option<&mut GmmGrad>) -> f32 {
+    /// The loss of the first `b` rows whose log-scores (and rows [x | x²]) `s` holds under
+    /// the current parameters (the solver's forward pass made them, so they are not computed
+    /// twice); with `moments`, also the column sums c_j = Σ_b ds_bj and the product
+    /// Γᵀ·[X | X²] (a1, a2) that the gradient is made of, where ds = ∂loss/∂log s.
+    fn loss_and_moments(&self, b: usize, w: &[f32], sigma: f32, s: &mut GmmScratch, moments: bool) -> f32 {
         let (d, k) = (self.dim, self.k);
-        assert!(s.scores.len() >= b * k && s.x2.len() >= b * d, "loss_from_scores: scores of {b} rows missing");
+        assert!(s.scores.len() >= b * k && s.xx.len() >= b * 2 * d, "loss_from_scores: scores of {b} rows missing");
         if s.g.len() != k * k || s.g_sigma != sigma {
             self.smoothing(sigma, &mut s.g);
             s.g_sigma = sigma;
@@ -172,62 +313,60 @@ impl Gmm {
         gemm(b, k, k, 1.0, &s.scores[..b * k], false, &s.g, true, 0.0, &mut s.smooth);
         s.ds.clear();
         s.ds.resize(b * k, 0.0);
+        s.colsum.clear();
+        s.colsum.resize(k, 0.0);
         let mut loss = 0.0f32;
         for r in 0..b {
             let row = &s.smooth[r * k..(r + 1) * k];
             let best = super::nn::argmax(row);
             loss -= w[r] * row[best];
-            for (dv, gv) in s.ds[r * k..(r + 1) * k].iter_mut().zip(&s.g[best * k..(best + 1) * k]) {
+            for ((dv, gv), c) in s.ds[r * k..(r + 1) * k].iter_mut().zip(&s.g[best * k..(best + 1) * k]).zip(s.colsum.iter_mut()) {
                 *dv = -w[r] * gv;
+                *c += *dv;
             }
         }
-        let Some(grad) = grad else { return loss };
-        s.a1.resize(k * d, 0.0);
-        s.a2.resize(k * d, 0.0);
-        gemm(k, b, d, 1.0, &s.ds, true, x, false, 0.0, &mut s.a1);
-        gemm(k, b, d, 1.0, &s.ds, true, &s.x2, false, 0.0, &mut s.a2);
-        let colsum: Vec<f32> = (0..k).map(|j| (0..b).map(|r| s.ds[r * k + j]).sum()).collect();
-        let total: f32 = colsum.iter().sum();
-        let lmax = self.logits.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
-        let z: f32 = self.logits.iter().map(|l| (l - lmax).exp()).sum();
-        grad.logits.clear();
-        grad.logits.extend((0..k).map(|j| colsum[j] - (self.logits[j] - lmax).exp() / z * total));
-        grad.mu.resize(k * d, 0.0);
-        grad.prec.resize(k * d, 0.0);
-        for j in 0..k {
-            let c = colsum[j];
-            for i in j * d..(j + 1) * d {
-                let (m, sg, p2) = (self.mu[i], self.prec[i], self.p2[i]);
-                grad.mu[i] = p2 * (s.a1[i] - m * c);
-                grad.prec[i] = c / sg - sg * (s.a2[i] - 2.0 * m * s.a1[i] + m * m * c);
-            }
+        if moments {
+            s.a12.resize(k * 2 * d, 0.0);
+            gemm(k, b, 2 * d, 1.0, &s.ds, true, &s.xx, false, 0.0, &mut s.a12);
         }
         loss
+    }
+
+    /// The loss of [`Gmm::loss`] on log-scores already in `s` (see `loss_and_moments`).
+    pub fn loss_from_scores(&self, b: usize, w: &[f32], sigma: f32, s: &mut GmmScratch) -> f32 {
+        self.loss_and_moments(b, w, sigma, s, false)
     }
 
     /// One SGD step on the loss: μ by lr·mu_scale, σ by lr·prec_scale (clipped to
     /// [1e-3, prec_cap]), π by lr·pi_scale. Returns the loss before the step.
     #[allow(clippy::too_many_arguments)]
-    pub fn sgd_step(&mut self, x: &[f32], b: usize, w: &[f32], sigma: f32, lr: f32, scales: [f32; 3], s: &mut GmmScratch, grad: &mut GmmGrad) -> f32 {
+    pub fn sgd_step(&mut self, x: &[f32], b: usize, w: &[f32], sigma: f32, lr: f32, scales: [f32; 3], s: &mut GmmScratch) -> f32 {
         self.log_scores(x, b, s);
-        self.sgd_step_from_scores(x, b, w, sigma, lr, scales, s, grad)
+        self.sgd_step_from_scores(b, w, sigma, lr, scales, s)
     }
 
-    /// [`Gmm::sgd_step`] on log-scores already in `s` (see [`Gmm::loss_from_scores`]).
-    #[allow(clippy::too_many_arguments)]
-    pub fn sgd_step_from_scores(&mut self, x: &[f32], b: usize, w: &[f32], sigma: f32, lr: f32, scales: [f32; 3], s: &mut GmmScratch, grad: &mut GmmGrad) -> f32 {
-        let loss = self.loss_from_scores(x, b, w, sigma, s, Some(grad));
+    /// [`Gmm::sgd_step`] on log-scores already in `s` (see [`Gmm::loss_from_scores`]): the
+    /// gradient, update and derived values of each component in one pass over its row.
+    pub fn sgd_step_from_scores(&mut self, b: usize, w: &[f32], sigma: f32, lr: f32, scales: [f32; 3], s: &mut GmmScratch) -> f32 {
+        let loss = self.loss_and_moments(b, w, sigma, s, true);
         let [pi_s, mu_s, prec_s] = scales;
-        for (p, g) in self.logits.iter_mut().zip(&grad.logits) {
-            *p -= lr * pi_s * g;
+        let total: f32 = s.colsum.iter().sum();
+        let lse = self.log_sum_exp();
+        for (l, c) in self.logits.iter_mut().zip(&s.colsum) {
+            let g = c - (*l - lse).exp() * total;
+            *l -= lr * pi_s * g;
         }
-        for (p, g) in self.mu.iter_mut().zip(&grad.mu) {
-            *p -= lr * mu_s * g;
-        }
-        for (p, g) in self.prec.iter_mut().zip(&grad.prec) {
-            *p = (*p - lr * prec_s * g).clamp(PREC_FLOOR, self.prec_cap);
-        }
-        self.refresh();
+        let lse = self.log_sum_exp();
+        let d = self.dim;
+        let a12 = std::mem::take(&mut s.a12);
+        super::nn::wide(#[inline(always)] || {
+            for (j, row) in a12.chunks_exact(2 * d).enumerate().take(self.k) {
+                let (a1, a2) = row.split_at(d);
+                let u = RowUpdate { c: s.colsum[j], a1, a2, mu_lr: lr * mu_s, prec_lr: lr * prec_s, cap: self.prec_cap };
+                self.update_component(j, lse, Some(u));
+            }
+        });
+        s.a12 = a12;
         loss
     }
 
@@ -267,9 +406,10 @@ impl Gmm {
         self.mu.chunks_exact(self.dim).map(|c| c.to_vec()).collect()
     }
 
-    /// Floating-point operations of one loss+gradient step of `b` rows.
+    /// Floating-point operations of one step of `b` rows: the log-scores and the gradient
+    /// (each a product over 2D), the smoothing (K×K).
     pub fn step_flops(&self, b: usize) -> u64 {
-        (4 * 2 * b * self.dim * self.k + 2 * b * self.k * self.k) as u64
+        (2 * 2 * 2 * b * self.dim * self.k + 2 * b * self.k * self.k) as u64
     }
 }
 
@@ -401,6 +541,89 @@ mod tests {
         check("logits", &grad.logits, 0);
         check("mu", &grad.mu, 1);
         check("prec", &grad.prec, 2);
+    }
+
+    /// The fused step (gradient, update and derived values per component) moves every
+    /// parameter by −lr·scale·∂ of the unfused gradient, and leaves the derived values equal
+    /// to a fresh `refresh`.
+    #[test]
+    fn a_step_moves_each_parameter_along_its_gradient_and_keeps_the_derived_values_fresh() {
+        let mut rng = rng_from_seed(21);
+        let mut g = Gmm::new(9, 40, 0.3, 3.0, &mut rng);
+        for p in &mut g.prec {
+            *p = rng.random_range(0.8..2.5);
+        }
+        for l in &mut g.logits {
+            *l = rng.random_range(-0.5..0.5);
+        }
+        g.refresh();
+        let b = 7;
+        let x: Vec<f32> = (0..b * 40).map(|_| rng.random_range(0.0..1.0)).collect();
+        let w = vec![1.0 / b as f32; b];
+        let mut grad = GmmGrad::default();
+        let before = g.clone();
+        let loss = before.loss(&x, b, &w, 0.8, &mut GmmScratch::default(), Some(&mut grad));
+        let (lr, scales) = (0.05, [0.5, 1.0, 0.1]);
+        let stepped = g.sgd_step(&x, b, &w, 0.8, lr, scales, &mut GmmScratch::default());
+        assert_eq!(loss.to_bits(), stepped.to_bits(), "the step returns the loss before it");
+        let close = |a: f32, e: f32| (a - e).abs() <= 1e-5 * (1.0 + e.abs());
+        for i in 0..g.k {
+            assert!(close(g.logits[i], before.logits[i] - lr * scales[0] * grad.logits[i]), "logits[{i}]");
+        }
+        for i in 0..g.mu.len() {
+            assert!(close(g.mu[i], before.mu[i] - lr * scales[1] * grad.mu[i]), "mu[{i}]");
+            let want = (before.prec[i] - lr * scales[2] * grad.prec[i]).clamp(PREC_FLOOR, g.prec_cap);
+            assert!(close(g.prec[i], want), "prec[{i}]");
+        }
+        let mut fresh = g.clone();
+        fresh.refresh();
+        assert_eq!(fresh, g, "derived rows and constants after the step equal a refresh");
+    }
+
+    /// The log of products equals the sum of logs over σ's whole range, at every length
+    /// around the lanes and blocks.
+    #[test]
+    fn the_log_determinant_of_products_matches_the_sum_of_logs() {
+        let mut rng = rng_from_seed(22);
+        for n in [1, 15, 16, 17, 1023, 1024, 1025, 3600] {
+            let mut prec: Vec<f32> = (0..n).map(|_| rng.random_range(PREC_FLOOR..20f32.sqrt())).collect();
+            let mut mu: Vec<f32> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let want: f64 = prec.iter().map(|x| (*x as f64).ln()).sum();
+            let want_quad: f64 = mu.iter().zip(&prec).map(|(m, s)| (*m as f64 * *s as f64).powi(2)).sum();
+            let (mut mp, mut hp) = (vec![0.0; n], vec![0.0; n]);
+            let (logdet, quad) = update_and_derive(&mut mu, &mut prec, &mut mp, &mut hp, None);
+            assert!((logdet as f64 - want).abs() <= 1e-5 * (1.0 + want.abs()), "n = {n}");
+            assert!((quad as f64 - want_quad).abs() <= 1e-4 * (1.0 + want_quad), "n = {n}");
+        }
+        // A whole block at either end of σ's range stays finite.
+        for v in [PREC_FLOOR, 20f32.sqrt()] {
+            let n = LN_BLOCK;
+            let (mut mu, mut prec, mut mp, mut hp) = (vec![0.5; n], vec![v; n], vec![0.0; n], vec![0.0; n]);
+            let (logdet, _) = update_and_derive(&mut mu, &mut prec, &mut mp, &mut hp, None);
+            let want = n as f64 * (v as f64).ln();
+            assert!((logdet as f64 - want).abs() <= 1e-5 * want.abs(), "σ = {v}: {logdet} vs {want}");
+        }
+    }
+
+    /// The one-row scores equal the batched ones.
+    #[test]
+    fn one_row_scores_equal_the_batched_product() {
+        let mut rng = rng_from_seed(23);
+        let mut g = Gmm::new(16, 37, 0.5, 3.0, &mut rng);
+        for p in &mut g.prec {
+            *p = rng.random_range(0.8..2.5);
+        }
+        g.refresh();
+        let x: Vec<f32> = (0..3 * 37).map(|_| rng.random_range(0.0..1.0)).collect();
+        let mut s = GmmScratch::default();
+        g.log_scores(&x, 3, &mut s);
+        let mut one = Vec::new();
+        for r in 0..3 {
+            g.log_scores_one(&x[r * 37..(r + 1) * 37], &mut one);
+            for (a, e) in one.iter().zip(&s.scores[r * 16..(r + 1) * 16]) {
+                assert!((a - e).abs() <= 1e-4 * (1.0 + e.abs()), "row {r}: {a} vs {e}");
+            }
+        }
     }
 
     #[test]

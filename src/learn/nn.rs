@@ -9,6 +9,27 @@
 
 use crate::rng::StageRng;
 use rand::Rng;
+use std::cell::Cell;
+
+thread_local! {
+    /// Floating-point operations of the products done on this thread (see [`flops_done`]).
+    static FLOPS: Cell<u64> = const { Cell::new(0) };
+}
+
+/// The floating-point operations of every product the learners did on this thread so far:
+/// 2 per multiply-add of [`gemm`] and of the one-row products (acting, TD errors), the same
+/// count as the learn bench's `step_flops`. Elementwise work (activations, exp, log,
+/// optimiser updates) is not counted: it is the part of a stage's time that does no
+/// product. A stage runs on one thread, so the difference of two readings around it is the
+/// stage's work.
+pub fn flops_done() -> u64 {
+    FLOPS.with(Cell::get)
+}
+
+/// Adds `n` operations to this thread's count (see [`flops_done`]).
+pub(crate) fn count_flops(n: usize) {
+    FLOPS.with(|c| c.set(c.get() + n as u64));
+}
 
 /// C (m×n) ← alpha·op(A)·op(B) + beta·C for row-major slices; `ta`/`tb` say that A is stored
 /// as k×m (B as n×k) and is used transposed.
@@ -31,6 +52,7 @@ pub fn gemm(
     if m == 0 || n == 0 {
         return;
     }
+    count_flops(2 * m * k * n);
     let (rsa, csa) = if ta { (1, m as isize) } else { (k as isize, 1) };
     let (rsb, csb) = if tb { (1, k as isize) } else { (n as isize, 1) };
     // SAFETY: the lengths were checked above against the strides chosen for the shapes.
@@ -40,6 +62,27 @@ pub fn gemm(
             n as isize, 1,
         );
     }
+}
+
+/// Runs `f` compiled for AVX-512 where the CPU has it (elementwise passes over large
+/// parameter arrays: the crate is built for baseline x86-64, whose 2-lane SSE made such a
+/// pass a fifth of an ARL step). Without fused multiply-add contraction (Rust never
+/// contracts), IEEE arithmetic gives the same bits in any register width, so results do not
+/// depend on the machine; sums stay in their written order.
+#[inline(always)]
+pub(crate) fn wide<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx512f")]
+        fn avx512<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has the feature the function is compiled for.
+            return unsafe { avx512(f) };
+        }
+    }
+    f()
 }
 
 /// Index of the first largest value (greedy actions, best-matching components).
@@ -186,6 +229,7 @@ impl Mlp {
     /// streams each weight row once instead of packing the matrix as gemm would.
     pub fn forward_one(&self, x: &[f32], scratch: &mut Vec<f32>, out: &mut Vec<f32>) {
         let n_layers = self.sizes.len() - 1;
+        count_flops(self.forward_flops(1) as usize);
         out.clear();
         out.extend_from_slice(x);
         for l in 0..n_layers {

@@ -79,14 +79,20 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
             input.task_names.entry(chain.benchmark.clone()).or_insert_with(|| (0..id.n_tasks()).map(|t| id.task_name(t, &cfg)).collect());
         }
     }
+    let mut yardsticks: std::collections::BTreeMap<String, Option<f64>> = Default::default();
     for s in &graph.stages {
         if let Ok(Some(m)) = store.manifest(&s.key) {
+            let yardstick = *yardsticks
+                .entry(m.host.clone())
+                .or_insert_with(|| super::calibrate::load(store.root(), &m.host).map(|y| y.gflops));
             input.stage_costs.push(crate::report::StageCost {
                 kind: s.kind.name().to_string(),
                 benchmark: s.record.params.get("benchmark").and_then(|v| v.as_str()).unwrap_or("?").to_string(),
                 method_kind: s.method_kind.clone().unwrap_or_else(|| "-".into()),
                 wall_seconds: m.timing.seconds,
                 cpu_seconds: m.timing.cpu_seconds,
+                flops: m.timing.flops,
+                yardstick_gflops: yardstick,
             });
         }
     }

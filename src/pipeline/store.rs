@@ -50,6 +50,11 @@ pub struct Timing {
     /// 2026-12-15 have none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cpu_seconds: Option<f64>,
+    /// Floating-point operations of the learners' products in the stage (2 per
+    /// multiply-add, `learn::nn::flops_done`), where recorded (not before 2026-12-15's
+    /// second session).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flops: Option<u64>,
 }
 
 /// The `manifest.json` of a cache entry: what was computed, from what, by whom.

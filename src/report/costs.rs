@@ -1,7 +1,9 @@
 //! What a pipeline's stages cost: one row per stage class (kind × benchmark × method kind),
-//! with the stages computed, their wall time and their time on a CPU, from the manifests of
-//! the cached stages. Every report ends with it, so a reader sees what a result took and
-//! where the time of a run went (e.g. `train lf arl`).
+//! with the stages computed, their wall time, their time on a CPU, the learners' products'
+//! FLOP rate on that CPU time and its share of the yardstick (`arlpipe calibrate`: the
+//! single-thread f32 product of the host that computed the stage), from the manifests of
+//! the cached stages. Every report ends with it, so a reader sees what a result took, where
+//! the time of a run went (e.g. `train lf arl`) and how close it came to the machine's limit.
 
 use super::input::StageCost;
 use super::table::{Cell, Row, Table};
@@ -27,70 +29,117 @@ fn duration(s: f64) -> String {
     }
 }
 
+/// Sums of one stage class.
+#[derive(Debug, Clone, Copy, Default)]
+struct ClassSums {
+    stages: usize,
+    wall: f64,
+    /// On-CPU seconds of the stages that recorded one, and their count.
+    cpu: f64,
+    with_cpu: usize,
+    /// FLOPs and on-CPU seconds of the stages that recorded both, and that CPU time
+    /// weighted by its host's yardstick (GFLOP) where calibrated.
+    flops: f64,
+    flops_cpu: f64,
+    with_flops: usize,
+    possible: f64,
+    possible_cpu: f64,
+}
+
+impl ClassSums {
+    fn add(&mut self, c: &StageCost) {
+        self.stages += 1;
+        self.wall += c.wall_seconds;
+        if let Some(cpu) = c.cpu_seconds {
+            self.cpu += cpu;
+            self.with_cpu += 1;
+            if let Some(f) = c.flops {
+                self.flops += f as f64;
+                self.flops_cpu += cpu;
+                self.with_flops += 1;
+                if let Some(y) = c.yardstick_gflops {
+                    self.possible += cpu * y * 1e9;
+                    self.possible_cpu += cpu;
+                }
+            }
+        }
+    }
+
+    /// GFLOP/s on a CPU, where any stage recorded its FLOPs.
+    fn gflops(&self) -> Option<f64> {
+        (self.with_flops > 0 && self.flops_cpu > 0.0).then(|| self.flops / self.flops_cpu / 1e9)
+    }
+
+    /// Share of the yardstick, where every stage with FLOPs had a calibrated host.
+    fn share(&self) -> Option<f64> {
+        (self.with_flops > 0 && self.possible > 0.0 && self.possible_cpu == self.flops_cpu).then(|| self.flops / self.possible)
+    }
+
+    fn cells(&self) -> [Cell; 4] {
+        let cpu = match self.with_cpu {
+            0 => "not recorded".to_string(),
+            k if k == self.stages => duration(self.cpu),
+            k => format!("{} ({k} of {})", duration(self.cpu), self.stages),
+        };
+        let rate = self.gflops().map(|g| format!("{g:.1}")).unwrap_or_else(|| "not recorded".into());
+        let share = match (self.share(), self.gflops()) {
+            (Some(s), _) => format!("{:.0} %", 100.0 * s),
+            (None, Some(_)) => "not calibrated".into(),
+            (None, None) => String::new(),
+        };
+        [Cell::Text(duration(self.wall)), Cell::Text(cpu), Cell::Text(rate), Cell::Text(share)]
+    }
+}
+
 /// The table of `costs`, classes in the order they first appear.
 pub(crate) fn build(costs: &[StageCost]) -> Result<CostsTable, ReportError> {
-    // (kind, benchmark, method) → (stages, wall, cpu, stages with a cpu time)
-    let mut classes: Vec<((&str, &str, &str), (usize, f64, f64, usize))> = Vec::new();
+    let mut classes: Vec<((&str, &str, &str), ClassSums)> = Vec::new();
+    let mut all = ClassSums::default();
     for c in costs {
         let key = (c.kind.as_str(), c.benchmark.as_str(), c.method_kind.as_str());
         let i = match classes.iter().position(|(k, _)| *k == key) {
             Some(i) => i,
             None => {
-                classes.push((key, (0, 0.0, 0.0, 0)));
+                classes.push((key, ClassSums::default()));
                 classes.len() - 1
             }
         };
-        let e = &mut classes[i].1;
-        e.0 += 1;
-        e.1 += c.wall_seconds;
-        if let Some(cpu) = c.cpu_seconds {
-            e.2 += cpu;
-            e.3 += 1;
-        }
+        classes[i].1.add(c);
+        all.add(c);
     }
-    let columns: Vec<String> =
-        ["stage kind", "benchmark", "method kind", "stages", "wall, sum", "wall per stage", "on a CPU, sum"].iter().map(|s| s.to_string()).collect();
+    let columns: Vec<String> = ["stage kind", "benchmark", "method kind", "stages", "wall per stage", "wall, sum", "on a CPU, sum", "GFLOP/s on a CPU", "of the yardstick"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     let mut rows = Vec::new();
-    let (mut total_wall, mut total_cpu, mut any_cpu) = (0.0, 0.0, false);
-    for ((kind, bench, method), (n, wall, cpu, n_cpu)) in &classes {
-        total_wall += wall;
-        total_cpu += cpu;
-        any_cpu |= *n_cpu > 0;
-        let cpu_text = match *n_cpu {
-            0 => "not recorded".to_string(),
-            k if k == *n => duration(*cpu),
-            k => format!("{} ({k} of {n})", duration(*cpu)),
-        };
-        rows.push(Row::Cells(vec![
+    for ((kind, bench, method), sums) in &classes {
+        let mut cells = vec![
             Cell::Text(kind.to_string()),
             Cell::Text(bench.to_string()),
             Cell::Text(method.to_string()),
-            Cell::Text(n.to_string()),
-            Cell::Text(duration(*wall)),
-            Cell::Text(duration(wall / *n as f64)),
-            Cell::Text(cpu_text),
-        ]));
+            Cell::Text(sums.stages.to_string()),
+            Cell::Text(duration(sums.wall / sums.stages as f64)),
+        ];
+        cells.extend(sums.cells());
+        rows.push(Row::Cells(cells));
     }
     rows.push(Row::Rule);
-    rows.push(Row::Cells(vec![
-        Cell::Text("all".into()),
-        Cell::Text(String::new()),
-        Cell::Text(String::new()),
-        Cell::Text(costs.len().to_string()),
-        Cell::Text(duration(total_wall)),
-        Cell::Text(String::new()),
-        Cell::Text(if any_cpu { duration(total_cpu) } else { "not recorded".into() }),
-    ]));
-    let title = "What the cached stages took: per stage kind, benchmark and method, the stages computed, their wall time and their time on a CPU (one thread each)".to_string();
+    let mut cells = vec![Cell::Text("all".into()), Cell::Text(String::new()), Cell::Text(String::new()), Cell::Text(costs.len().to_string()), Cell::Text(String::new())];
+    cells.extend(all.cells());
+    rows.push(Row::Cells(cells));
+    let title = "What the cached stages took: per stage kind, benchmark and method, the stages computed, their wall time, their time on a CPU (one thread each), the FLOP rate of the learners' products on that time, and its share of the host's yardstick (`arlpipe calibrate`)".to_string();
     let table = Table { title, columns, groups: Vec::new(), label_columns: 3, rows };
     let frame = df!(
         "kind" => classes.iter().map(|(k, _)| k.0).collect::<Vec<_>>(),
         "benchmark" => classes.iter().map(|(k, _)| k.1).collect::<Vec<_>>(),
         "method_kind" => classes.iter().map(|(k, _)| k.2).collect::<Vec<_>>(),
-        "stages" => classes.iter().map(|(_, v)| v.0 as u64).collect::<Vec<_>>(),
-        "wall_seconds" => classes.iter().map(|(_, v)| v.1).collect::<Vec<_>>(),
-        "cpu_seconds" => classes.iter().map(|(_, v)| (v.3 > 0).then_some(v.2)).collect::<Vec<_>>(),
-        "stages_with_cpu" => classes.iter().map(|(_, v)| v.3 as u64).collect::<Vec<_>>(),
+        "stages" => classes.iter().map(|(_, v)| v.stages as u64).collect::<Vec<_>>(),
+        "wall_seconds" => classes.iter().map(|(_, v)| v.wall).collect::<Vec<_>>(),
+        "cpu_seconds" => classes.iter().map(|(_, v)| (v.with_cpu > 0).then_some(v.cpu)).collect::<Vec<_>>(),
+        "stages_with_cpu" => classes.iter().map(|(_, v)| v.with_cpu as u64).collect::<Vec<_>>(),
+        "flops" => classes.iter().map(|(_, v)| (v.with_flops > 0).then_some(v.flops)).collect::<Vec<_>>(),
+        "gflops_on_cpu" => classes.iter().map(|(_, v)| v.gflops()).collect::<Vec<_>>(),
+        "yardstick_share" => classes.iter().map(|(_, v)| v.share()).collect::<Vec<_>>(),
     )?;
     Ok(CostsTable { table, frame })
 }
@@ -99,17 +148,46 @@ pub(crate) fn build(costs: &[StageCost]) -> Result<CostsTable, ReportError> {
 mod tests {
     use super::*;
 
-    fn cost(kind: &str, method: &str, wall: f64, cpu: Option<f64>) -> StageCost {
-        StageCost { kind: kind.into(), benchmark: "po".into(), method_kind: method.into(), wall_seconds: wall, cpu_seconds: cpu }
+    fn cost(kind: &str, method: &str, wall: f64, cpu: Option<f64>, flops: Option<u64>, yardstick: Option<f64>) -> StageCost {
+        StageCost {
+            kind: kind.into(),
+            benchmark: "po".into(),
+            method_kind: method.into(),
+            wall_seconds: wall,
+            cpu_seconds: cpu,
+            flops,
+            yardstick_gflops: yardstick,
+        }
     }
 
     #[test]
     fn classes_sum_their_stages_and_say_where_cpu_time_is_missing() {
-        let t = build(&[cost("train", "arl", 130.0, Some(128.0)), cost("eval", "arl", 0.5, None), cost("train", "arl", 126.0, Some(125.0))]).unwrap();
+        let t = build(&[
+            cost("train", "arl", 130.0, Some(128.0), None, None),
+            cost("eval", "arl", 0.5, None, None, None),
+            cost("train", "arl", 126.0, Some(125.0), None, None),
+        ])
+        .unwrap();
         let md = t.table.to_markdown();
-        assert!(md.contains("| train | po | arl | 2 | 4.3 min | 2.1 min | 4.2 min |"), "{md}");
-        assert!(md.contains("| eval | po | arl | 1 | 0.5 s | 0.5 s | not recorded |"), "{md}");
-        assert!(md.contains("| all |  |  | 3 | 4.3 min |  | 4.2 min |"), "{md}");
+        assert!(md.contains("| train | po | arl | 2 | 2.1 min | 4.3 min | 4.2 min | not recorded |  |"), "{md}");
+        assert!(md.contains("| eval | po | arl | 1 | 0.5 s | 0.5 s | not recorded | not recorded |  |"), "{md}");
+        assert!(md.contains("| all |  |  | 3 |  | 4.3 min | 4.2 min (2 of 3) | not recorded |  |"), "{md}");
         assert_eq!(t.frame.height(), 2);
+    }
+
+    /// 100 GFLOP in 2 s on a 100 GFLOP/s host and 60 GFLOP in 1 s on a 120 GFLOP/s host:
+    /// 53.3 GFLOP/s, 160 of the 320 GFLOP those CPU seconds could have done.
+    #[test]
+    fn the_rate_is_flops_over_cpu_time_and_the_share_weights_each_host_by_its_yardstick() {
+        let t = build(&[
+            cost("train", "ddqn", 2.5, Some(2.0), Some(100_000_000_000), Some(100.0)),
+            cost("train", "ddqn", 1.5, Some(1.0), Some(60_000_000_000), Some(120.0)),
+            cost("init", "arl", 1.0, Some(1.0), Some(50_000_000_000), None),
+        ])
+        .unwrap();
+        let md = t.table.to_markdown();
+        assert!(md.contains("| train | po | ddqn | 2 | 2.0 s | 4.0 s | 3.0 s | 53.3 | 50 % |"), "{md}");
+        assert!(md.contains("| init | po | arl | 1 | 1.0 s | 1.0 s | 1.0 s | 50.0 | not calibrated |"), "{md}");
+        assert!(md.contains("| all |  |  | 3 |  | 5.0 s | 4.0 s | 52.5 | not calibrated |"), "{md}");
     }
 }

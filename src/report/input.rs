@@ -26,6 +26,13 @@ pub struct StageCost {
     pub wall_seconds: f64,
     /// Seconds on a CPU, where recorded.
     pub cpu_seconds: Option<f64>,
+    /// Floating-point operations of the learners' products, where recorded.
+    #[serde(default)]
+    pub flops: Option<u64>,
+    /// The yardstick (GFLOP/s of one thread) of the host that computed the stage, where
+    /// `arlpipe calibrate` measured it.
+    #[serde(default)]
+    pub yardstick_gflops: Option<f64>,
 }
 
 /// One cell of one run's matrix P[m][n]: the greedy policy after training task n, evaluated

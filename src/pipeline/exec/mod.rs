@@ -96,6 +96,7 @@ pub fn run_stage(
         .collect();
     let clock = std::time::Instant::now();
     let cpu = super::calibrate::thread_cpu_seconds();
+    let flops = crate::learn::nn::flops_done();
     // Seeded by what the stage means, never by its key: a pure refactor re-keys the stage
     // and must still reproduce its bytes (key.rs, "Random streams").
     let mut rng = crate::rng::rng_from_key(&stage.stream.0);
@@ -113,7 +114,11 @@ pub fn run_stage(
         Err(format!("the stage panicked: {what}").into())
     });
     result.map_err(|cause| PipelineError::StageFailed { run_id: stage.run_id.clone(), cause })?;
-    Ok(Spent { seconds: clock.elapsed().as_secs_f64(), cpu_seconds: super::calibrate::thread_cpu_seconds() - cpu })
+    Ok(Spent {
+        seconds: clock.elapsed().as_secs_f64(),
+        cpu_seconds: super::calibrate::thread_cpu_seconds() - cpu,
+        flops: crate::learn::nn::flops_done() - flops,
+    })
 }
 
 /// The time a stage took.
@@ -124,6 +129,8 @@ pub struct Spent {
     /// Seconds on a CPU (the stage runs on one thread, so this is the thread's CPU time; less
     /// than `seconds` when the machine was busy with other work).
     pub cpu_seconds: f64,
+    /// Floating-point operations of the learners' products (`learn::nn::flops_done`).
+    pub flops: u64,
 }
 
 
@@ -149,7 +156,7 @@ pub fn compute_stage(job: &Job<'_>, i: usize, replace: bool) -> Result<f64, Pipe
         stream: Some(stage.stream.hex()),
         accepted: None,
         outputs: Vec::new(),
-        timing: Timing { started_unix_ms: started, seconds: spent.seconds, cpu_seconds: Some(spent.cpu_seconds) },
+        timing: Timing { started_unix_ms: started, seconds: spent.seconds, cpu_seconds: Some(spent.cpu_seconds), flops: Some(spent.flops) },
         host: host_name(),
         pid: std::process::id(),
         version: env!("CARGO_PKG_VERSION").to_string(),
