@@ -118,7 +118,7 @@ fn the_schedule_starts_the_longest_remaining_path_first_and_plan_estimates_its_w
     run(&graph, &store);
     let d = Durations::from_store(&graph, &store, &[]);
     let (secs, known) = d.estimate(&graph, train1);
-    assert!(known && secs >= 0.0 && secs < 10.0, "{secs}");
+    assert!(known && (0.0..10.0).contains(&secs), "{secs}");
     assert!(estimate_wall(&graph, &todo, &d, 2).unknown_classes.is_empty());
     // every computed stage records its on-CPU time beside its wall time
     for s in &graph.stages {

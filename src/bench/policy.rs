@@ -3,7 +3,7 @@
 
 use super::{BenchError, BenchmarkId, Env, Scene};
 use crate::rng::StageRng;
-use crate::sim::{Ground, Pose2};
+use crate::sim::{Ground, Pose2, wrap_angle};
 use rand::Rng;
 
 /// Something that picks an action from what the env shows.
@@ -110,13 +110,6 @@ impl Policy for ScriptedPolicy {
             BenchmarkId::Rp => env.scene().map_or(3, |s| Self::pursuit(&s)),
         }
     }
-}
-
-/// `a` wrapped into (−π, π].
-fn wrap_angle(a: f32) -> f32 {
-    let t = std::f32::consts::TAU;
-    let w = a.rem_euclid(t);
-    if w > std::f32::consts::PI { w - t } else { w }
 }
 
 /// One episode as [`rollout`] records it.

@@ -172,14 +172,14 @@ mod tests {
         let (mut dq, mut grad) = (Vec::new(), Vec::new());
         ro.loss_grad(&resp, b, &actions, &targets, &weights, &mut dq, &mut grad);
         let h = 1e-3;
-        for i in 0..ro.w.len() {
+        for (i, &g) in grad.iter().enumerate() {
             let f = |d: f32| {
                 let mut r = ro.clone();
                 r.w[i] += d;
                 r.loss_grad(&resp, b, &actions, &targets, &weights, &mut Vec::new(), &mut Vec::new()) as f64
             };
             let n = (f(h) - f(-h)) / (2.0 * h as f64);
-            assert!((n - grad[i] as f64).abs() < 1e-2 * (1.0 + n.abs()), "W[{i}]: {n} vs {}", grad[i]);
+            assert!((n - g as f64).abs() < 1e-2 * (1.0 + n.abs()), "W[{i}]: {n} vs {g}");
         }
     }
 

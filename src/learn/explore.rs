@@ -31,6 +31,12 @@ pub fn per_cycle(eps_first: f32, eps_start: f32, eps_end: f32, cycle: usize, ste
     linear(eps0, eps_end, (step % cycle) as f32 / last as f32)
 }
 
+/// ε-greedy action selection: a uniformly random action of `n_actions` with probability
+/// `epsilon`, else the one `greedy` picks (called only then).
+pub fn epsilon_greedy(epsilon: f32, n_actions: usize, rng: &mut StageRng, greedy: impl FnOnce() -> usize) -> usize {
+    if rng.random::<f32>() < epsilon { rng.random_range(0..n_actions) } else { greedy() }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -51,10 +57,4 @@ mod tests {
         assert_eq!(per_cycle(1.0, 0.5, 0.2, 100, 100), 0.5);
         assert_eq!(per_cycle(1.0, 0.5, 0.2, 100, 300), 0.5);
     }
-}
-
-/// ε-greedy action selection: a uniformly random action of `n_actions` with probability
-/// `epsilon`, else the one `greedy` picks (called only then).
-pub fn epsilon_greedy(epsilon: f32, n_actions: usize, rng: &mut StageRng, greedy: impl FnOnce() -> usize) -> usize {
-    if rng.random::<f32>() < epsilon { rng.random_range(0..n_actions) } else { greedy() }
 }

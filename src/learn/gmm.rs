@@ -316,12 +316,11 @@ impl Gmm {
         s.colsum.clear();
         s.colsum.resize(k, 0.0);
         let mut loss = 0.0f32;
-        for r in 0..b {
-            let row = &s.smooth[r * k..(r + 1) * k];
+        for ((row, ds), &wr) in s.smooth.chunks_exact(k).zip(s.ds.chunks_exact_mut(k)).zip(&w[..b]) {
             let best = super::nn::argmax(row);
-            loss -= w[r] * row[best];
-            for ((dv, gv), c) in s.ds[r * k..(r + 1) * k].iter_mut().zip(&s.g[best * k..(best + 1) * k]).zip(s.colsum.iter_mut()) {
-                *dv = -w[r] * gv;
+            loss -= wr * row[best];
+            for ((dv, gv), c) in ds.iter_mut().zip(&s.g[best * k..(best + 1) * k]).zip(s.colsum.iter_mut()) {
+                *dv = -wr * gv;
                 *c += *dv;
             }
         }

@@ -405,14 +405,14 @@ mod tests {
             net.backward(&x, batch, &dout, &mut ws, &mut grad);
             let h = 1e-3;
             let mut worst: f64 = 0.0;
-            for p in 0..net.params.len() {
+            for (p, &g) in grad.iter().enumerate() {
                 let mut plus = net.clone();
                 plus.params[p] += h;
                 let mut minus = net.clone();
                 minus.params[p] -= h;
                 let numeric = (loss_of(&plus, &x, batch, &target, loss) - loss_of(&minus, &x, batch, &target, loss))
                     / (2.0 * h as f64);
-                let err = (numeric - grad[p] as f64).abs() / (1e-2 + numeric.abs().max(grad[p].abs() as f64));
+                let err = (numeric - g as f64).abs() / (1e-2 + numeric.abs().max(g.abs() as f64));
                 worst = worst.max(err);
             }
             assert!(worst < 2e-2, "{loss:?}: worst relative gradient error {worst}");

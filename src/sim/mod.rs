@@ -39,5 +39,5 @@ pub const COMPONENT: Component = Component {
 pub use camera::{Camera, CameraMount};
 pub use ground::{Ground, Rgb};
 pub use render::{quantise, ImageRequest, RayCaster, Renderer};
-pub use robot::{DiffDrive, Pose2};
+pub use robot::{DiffDrive, Pose2, wrap_angle};
 pub use world::{ObjectId, ObjectShape, ObjectSpec, ObjectState, World, WorldStep};

@@ -30,7 +30,7 @@ impl Pose2 {
 }
 
 /// Wraps an angle to (−π, π].
-pub(crate) fn wrap_angle(a: f32) -> f32 {
+pub fn wrap_angle(a: f32) -> f32 {
     let tau = std::f32::consts::TAU;
     let mut a = a % tau;
     if a > std::f32::consts::PI {
