@@ -306,3 +306,48 @@ fn sft_trains_on_each_transition_once_and_the_old_window_on_each_batch_times() {
     let sft = MethodConfig::from_parts("sft", &Map::new()).unwrap().to_params();
     assert_eq!((sft["batch"].as_u64(), sft["loss"].as_str()), (Some(1), Some("mse")));
 }
+
+/// Runs `steps` observations of random transitions on `agent` and returns the FLOPs its
+/// products did (`nn::flops_done` on this thread).
+fn flops_of_observing(agent: &mut dyn Agent, obs_len: usize, n_actions: usize, steps: usize, rng: &mut StageRng) -> u64 {
+    let pool: Vec<Vec<f32>> = (0..8).map(|_| (0..obs_len).map(|_| rng.random_range(0.0..1.0)).collect()).collect();
+    let before = arlpipe::learn::nn::flops_done();
+    for i in 0..steps {
+        let t = Transition { obs: &pool[i % 8], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 3) % 8], terminal: false };
+        agent.observe(&t, rng).unwrap();
+    }
+    arlpipe::learn::nn::flops_done() - before
+}
+
+/// The stage's work figure is the learners' own count of their products: a DDQN step is
+/// the online forward pass of 2B rows, the target's of B, and the backward pass (each
+/// layer's weight gradient, and the delta of every layer but the first).
+#[test]
+fn the_flop_counter_counts_every_product_of_a_ddqn_step() {
+    let mut rng = rng_from_seed(31);
+    let (obs_len, n_actions, b) = (12, 3, 4);
+    let mut agent = make_agent(&MethodConfig::from_parts("ddqn", &params(json!({"hidden": [8, 6], "batch": b, "warmup": 1, "M": 100}))).unwrap(), obs_len, n_actions, &mut rng).unwrap();
+    let sizes = [obs_len, 8, 6, n_actions];
+    let fwd = |rows: usize| sizes.windows(2).map(|w| 2 * rows * w[0] * w[1]).sum::<usize>();
+    let backward = fwd(b) + sizes.windows(2).skip(1).map(|w| 2 * b * w[0] * w[1]).sum::<usize>();
+    let per_step = (fwd(2 * b) + fwd(b) + backward) as u64;
+    assert_eq!(flops_of_observing(agent.as_mut(), obs_len, n_actions, 50, &mut rng), 50 * per_step);
+}
+
+/// An ARL wake step: per observation S's one-row scores of o_t and o_{t+1} (TD error) and L's
+/// of o_t (its selective-replay component); per update L's scores and Q of the G generated
+/// rows, S's scores and Q of the 2B + G rows, and the solver's loss and gradient on B + G.
+#[test]
+fn the_flop_counter_counts_every_product_of_an_arl_wake_step() {
+    let mut rng = rng_from_seed(32);
+    let (d, na, k, b, g) = (12, 3, 9, 4, 8);
+    let cfg = json!({"K": k, "batch": b, "gen_ratio": 2.0, "C": 100000, "babble_steps": 0});
+    let mut agent = make_agent(&MethodConfig::from_parts("arl", &params(cfg)).unwrap(), d, na, &mut rng).unwrap();
+    // the first B − 1 observations only fill the buffer
+    flops_of_observing(agent.as_mut(), d, na, b - 1, &mut rng);
+    let scores = |rows: usize| 2 * rows * 2 * d * k;
+    let readout = |rows: usize| 2 * rows * k * na;
+    let per_observation = 3 * 4 * d * k + 2 * readout(1);
+    let per_update = scores(g) + readout(g) + scores(2 * b + g) + readout(2 * b + g) + readout(b + g) + 2 * k * (b + g) * na;
+    assert_eq!(flops_of_observing(agent.as_mut(), d, na, 20, &mut rng), 20 * (per_observation + per_update) as u64);
+}

@@ -168,6 +168,8 @@ fn report_contains_every_table_cell_and_every_figure_file() {
     let csv = read(&out.join("pnm-M.csv"));
     let stacked = read(&out.join("pnm-stacked.md"));
     let tex = read(&out.join("pnm-M.tex"));
+    // ARL has no M: the caption names it instead of dropping it silently.
+    assert!(md.contains("not shown, lacking a group_by key: arl (no M)"), "{md}");
     for (b, bench) in BENCHES.iter().enumerate() {
         for (s, (method, params)) in series().into_iter().enumerate() {
             for n in 1..=N {
@@ -191,7 +193,8 @@ fn report_contains_every_table_cell_and_every_figure_file() {
             }
         }
     }
-    assert!(!md.contains("arl"), "arl has no M and must not be in a table grouped by M");
+    let body: String = md.lines().filter(|l| l.starts_with('|')).collect();
+    assert!(!body.contains("arl"), "arl has no M and must not be in a table grouped by M");
     // Boxes by method: arl's block (no grid) has no ddqn-er box, which is not "missing".
     assert!(!stacked.contains("missing"), "{stacked}");
     let arl_block = stacked.lines().filter(|l| l.contains("| arl |")).count();

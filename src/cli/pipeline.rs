@@ -399,7 +399,7 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
         } else if d.is_empty() {
             "no stage has run on this cache yet: every stage counted as 1 s".to_string()
         } else {
-            format!("no past durations for {}: guessed from their kind", e.unknown_classes.join(", "))
+            format!("no past durations for {}: guessed from the same kind and method on another benchmark, else from their kind", e.unknown_classes.join(", "))
         };
         writeln!(w, "estimated: {} on {jobs} cores ({} of work; {basis})", schedule::hms(e.seconds), schedule::hms(e.cpu_seconds)).map_err(io)?;
     }

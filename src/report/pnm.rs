@@ -252,8 +252,23 @@ pub(crate) fn build(
             }
         }
     }
+    // Series that lack a group_by key are left out: say which, so no method vanishes silently.
+    let mut left_out: Vec<(String, Vec<&str>)> = Vec::new();
+    for s in (0..agg.series.len()).filter(|s| !series.contains(s)) {
+        let missing: Vec<&str> = spec.group_by.iter().map(String::as_str).filter(|k| key_value(&agg.series[s], k).is_none()).collect();
+        let method = agg.series[s].method.clone();
+        if !left_out.iter().any(|(m, _)| *m == method) {
+            left_out.push((method, missing));
+        }
+    }
+    let not_shown = if left_out.is_empty() {
+        String::new()
+    } else {
+        let parts: Vec<String> = left_out.iter().map(|(m, keys)| format!("{m} (no {})", keys.join(", "))).collect();
+        format!("; not shown, lacking a group_by key: {}", parts.join(", "))
+    };
     let title = format!(
-        "P[m][n]: return on task m (rows) after training task n (columns), one box per {}; mean ± std over seeds",
+        "P[m][n]: return on task m (rows) after training task n (columns), one box per {}; mean ± std over seeds{not_shown}",
         box_key
     );
     let table = Table { title, columns, groups, label_columns, rows };

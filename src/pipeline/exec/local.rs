@@ -59,6 +59,10 @@ impl Sched {
         let ok = matches!(outcome, Outcome::Computed(_) | Outcome::ByOther);
         if let Outcome::Computed(s) = outcome {
             self.durations.add(job.graph, i, s);
+            // What the run learns re-ranks what is still to run: on a cold cache every
+            // stage starts at the same guess, and the first finished ARL stage tells the
+            // scheduler that ARL chains, not DDQN ones, are the long paths.
+            self.path = remaining_paths(job.graph, dependents, job.todo, &self.durations);
         }
         self.outcomes[p] = Some(outcome);
         self.resolved += 1;

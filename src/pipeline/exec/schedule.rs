@@ -20,10 +20,17 @@ pub struct Durations {
     by: BTreeMap<String, (f64, usize)>,
 }
 
-/// The duration classes of stage `i`: its class, then its kind.
-fn classes(graph: &Graph, i: usize) -> [String; 2] {
+/// The duration classes of stage `i`: its class (kind, benchmark, method kind), the same kind
+/// and method kind on any benchmark, then its kind. The middle one lets a cold cache rank
+/// LF's ARL stages with the ARL stages that finished on PO, not with DDQN's.
+fn classes(graph: &Graph, i: usize) -> [String; 3] {
     let s = &graph.stages[i];
-    [s.class(), s.kind.name().to_string()]
+    [s.class(), any_benchmark(s.kind.name(), s.method_kind.as_deref()), s.kind.name().to_string()]
+}
+
+/// The class name of a kind and method kind on any benchmark.
+fn any_benchmark(kind: &str, method_kind: Option<&str>) -> String {
+    format!("{kind} * {}", method_kind.unwrap_or("-"))
 }
 
 impl Durations {
@@ -33,7 +40,7 @@ impl Durations {
         let todo_set: HashSet<usize> = todo.iter().copied().collect();
         let mut d = Durations::default();
         for i in 0..graph.stages.len() {
-            let [class, _] = classes(graph, i);
+            let [class, ..] = classes(graph, i);
             if todo_set.contains(&i) || d.by.get(&class).is_some_and(|e| e.1 >= 20) {
                 continue;
             }
@@ -46,7 +53,8 @@ impl Durations {
             for m in store.manifests() {
                 let class = super::super::graph::class_of(&m.record);
                 if missing.contains(&class) {
-                    for c in [class, m.record.kind.clone()] {
+                    let method = m.record.params.get("method_kind").and_then(|v| v.as_str());
+                    for c in [class, any_benchmark(&m.record.kind, method), m.record.kind.clone()] {
                         let e = d.by.entry(c).or_insert((0.0, 0));
                         e.0 += m.timing.seconds;
                         e.1 += 1;
@@ -73,13 +81,21 @@ impl Durations {
 
     /// The expected seconds of stage `i`, and whether they come from its own class.
     pub fn estimate(&self, graph: &Graph, i: usize) -> (f64, bool) {
-        let [class, kind] = classes(graph, i);
+        let [class, any_bench, kind] = classes(graph, i);
         let mean = |k: &str| self.by.get(k).map(|(s, n)| s / *n as f64);
         if let Some(m) = mean(&class) {
             return (m, true);
         }
-        let (total, n) = self.by.iter().filter(|(k, _)| !k.contains(' ')).fold((0.0, 0), |a, (_, b)| (a.0 + b.0, a.1 + b.1));
-        (mean(&kind).unwrap_or(if n > 0 { total / n as f64 } else { 1.0 }), false)
+        if let Some(m) = mean(&any_bench) {
+            return (m, false);
+        }
+        // Any stage's mean (over the kind entries, which hold every stage once), only where
+        // the kind has no history either.
+        let any_stage = || {
+            let (total, n) = self.by.iter().filter(|(k, _)| !k.contains(' ')).fold((0.0, 0), |a, (_, b)| (a.0 + b.0, a.1 + b.1));
+            if n > 0 { total / n as f64 } else { 1.0 }
+        };
+        (mean(&kind).unwrap_or_else(any_stage), false)
     }
 }
 
