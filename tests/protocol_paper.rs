@@ -23,6 +23,7 @@ reports:
   - {kind: pnm_table, group_by: [benchmark, method]}
   - {kind: summary_table, metrics: [P, F]}
   - {kind: centroids}
+  - {kind: task_costs}
 ";
 
 /// run id (without the hash) → bytes of every output file of that stage.
@@ -110,6 +111,16 @@ fn tiny_paper_pipeline_evaluates_every_cell_and_is_byte_identical_across_caches(
     assert!(r.stderr.contains("is computed yet") && r.stderr.contains("run it first"), "{}", r.stderr);
     assert!(!empty.exists(), "report created a cache");
     assert_eq!(std::fs::read_to_string(again.join("tiny/pnm-method.md")).unwrap(), table, "the last report was overwritten");
+    // Each train stage's time and memory, one CSV row per stage.
+    let costs = std::fs::read_to_string(reports.join("tiny/task-costs.csv")).unwrap();
+    assert_eq!(costs.lines().count(), 1 + 2 * 2, "{costs}");
+    assert!(reports.join("tiny/task-costs-po.png").is_file());
+    // A computed stage records the learners' FLOPs; `show` prints its rate and, the run
+    // having measured this host's yardstick, the share of it.
+    assert!(a.join("calibration").read_dir().unwrap().count() == 1, "the run measured the yardstick once");
+    let show = arlpipe(&a, &["show", "po/seed3/arl/train2"], &[]);
+    assert_eq!(show.code, 0, "{}", show.stderr);
+    assert!(show.stdout.contains("GFLOP of products") && show.stdout.contains("yardstick"), "{}", show.stdout);
     // ARL's figures' data: centroids after babbling and after each task, top-|TD| samples.
     assert!(oa["po/seed3/arl/init"].iter().any(|(p, _)| p == "centroids.safetensors"));
     assert!(oa["po/seed3/arl/train2"].iter().any(|(p, _)| p == "top_td.safetensors"));

@@ -91,6 +91,23 @@ fn input() -> ReportInput {
             flops: Some(700_000_000_000),
             yardstick_gflops: Some(112.0),
         }],
+        task_costs: BENCHES
+            .iter()
+            .flat_map(|b| {
+                (1..=N).flat_map(move |task| {
+                    SEEDS.iter().map(move |&seed| arlpipe::report::TaskCost {
+                        benchmark: b.to_string(),
+                        method: "arl".into(),
+                        params: BTreeMap::new(),
+                        seed,
+                        task,
+                        wall_seconds: 120.0 + task as f64,
+                        cpu_seconds: Some(119.0),
+                        memory_bytes: 29_000_000,
+                    })
+                })
+            })
+            .collect(),
     }
 }
 
@@ -107,6 +124,7 @@ fn all_specs() -> Vec<ReportSpec> {
         ReportSpec::Heatmaps(Default::default()),
         ReportSpec::Centroids(ImagesSpec::default()),
         ReportSpec::TopTd(ImagesSpec::default()),
+        ReportSpec::TaskCosts(Default::default()),
     ]
 }
 
@@ -157,11 +175,19 @@ fn report_contains_every_table_cell_and_every_figure_file() {
     }
     expected.extend(["png", "svg"].map(|e| format!("centroids-po-arl-seed1.{e}")));
     expected.extend(["png", "svg"].map(|e| format!("top-td-po-arl-seed1.{e}")));
+    for b in BENCHES {
+        expected.extend(["png", "svg"].map(|e| format!("task-costs-{b}.{e}")));
+    }
+    expected.push("task-costs.csv".into());
     expected.push("report.pdf".into());
     for e in &expected {
         assert!(names.contains(e), "{e} missing from {names:?}");
     }
     assert_eq!(names.last().map(String::as_str), Some("report.pdf"));
+    // One CSV row per train stage of the time-per-task figure.
+    let task_csv = read(&out.join("task-costs.csv"));
+    assert_eq!(task_csv.lines().count(), 1 + BENCHES.len() * N * SEEDS.len(), "{task_csv}");
+    assert!(task_csv.lines().next().unwrap().contains("wall_seconds") && task_csv.contains(",123.0,"), "{task_csv}");
 
     // Every P[m][n] cell of the Table 1 layout (ddqn-er boxes by M), as mean ± std.
     let md = read(&out.join("pnm-M.md"));

@@ -9,8 +9,8 @@
 use super::graph::{Chain, Graph};
 use super::store::{Presence, Store};
 use super::PipelineError;
-use crate::protocol::{EvalSummary, read_images};
-use crate::report::{DeclaredSeries, EvalRecord, ImageGrid, ReportInput, TrainEpisode};
+use crate::protocol::{EvalSummary, TrainSummary, read_images};
+use crate::report::{DeclaredSeries, EvalRecord, ImageGrid, ReportInput, TaskCost, TrainEpisode};
 use std::path::Path;
 
 fn gather_err(path: &Path, cause: impl std::fmt::Display) -> PipelineError {
@@ -131,6 +131,21 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
                 }
                 input.centroids.extend(images(chain, &dir.join("centroids.safetensors"), format!("after task {task}"))?);
                 input.top_td.extend(images(chain, &dir.join("top_td.safetensors"), format!("wake phase of task {task}"))?);
+                let summary = dir.join("summary.json");
+                if let (true, Ok(Some(m))) = (summary.is_file(), store.manifest(&graph.stages[i].key)) {
+                    let bytes = std::fs::read(&summary).map_err(|err| gather_err(&summary, err))?;
+                    let s: TrainSummary = serde_json::from_slice(&bytes).map_err(|err| gather_err(&summary, err))?;
+                    input.task_costs.push(TaskCost {
+                        benchmark: chain.benchmark.clone(),
+                        method: chain.method.clone(),
+                        params: chain.grid.clone(),
+                        seed: chain.seed,
+                        task,
+                        wall_seconds: m.timing.seconds,
+                        cpu_seconds: m.timing.cpu_seconds,
+                        memory_bytes: s.memory_bytes as u64,
+                    });
+                }
             }
             offset += task_steps;
         }

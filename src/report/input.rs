@@ -147,6 +147,31 @@ pub struct ReportInput {
     /// What each cached stage of the pipeline took, in graph order (the costs table).
     #[serde(default)]
     pub stage_costs: Vec<StageCost>,
+    /// What each cached train stage took and the agent's memory after it (`task_costs`).
+    #[serde(default)]
+    pub task_costs: Vec<TaskCost>,
+}
+
+/// One train stage's time and the agent's memory after it: a point of the `task_costs`
+/// figure (time and memory per task against the task index).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TaskCost {
+    /// Benchmark name.
+    pub benchmark: String,
+    /// The method's name in the pipeline.
+    pub method: String,
+    /// The grid values of this point.
+    pub params: Params,
+    /// Seed.
+    pub seed: u64,
+    /// The trained task (1-based).
+    pub task: usize,
+    /// Wall-clock seconds of the train stage.
+    pub wall_seconds: f64,
+    /// Its seconds on a CPU, where recorded.
+    pub cpu_seconds: Option<f64>,
+    /// `memory_bytes()` of the agent after the task.
+    pub memory_bytes: u64,
 }
 
 /// A parameter value as printed in labels: strings without quotes, numbers as JSON writes them.

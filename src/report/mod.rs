@@ -24,6 +24,7 @@
 
 mod aggregate;
 mod costs;
+mod task_costs;
 mod curves;
 mod error;
 mod figure;
@@ -44,6 +45,7 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
         "src/report/mod.rs",
         "src/report/aggregate.rs",
         "src/report/costs.rs",
+        "src/report/task_costs.rs",
         "src/report/curves.rs",
         "src/report/error.rs",
         "src/report/figure.rs",
@@ -63,8 +65,8 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
 };
 
 pub use error::ReportError;
-pub use input::{DeclaredSeries, EvalRecord, ImageGrid, Params, ReportInput, StageCost, TrainEpisode, param_text, series_label};
-pub use spec::{CurvesSpec, HeatmapsSpec, ImagesSpec, METRICS, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec};
+pub use input::{DeclaredSeries, EvalRecord, ImageGrid, Params, ReportInput, StageCost, TaskCost, TrainEpisode, param_text, series_label};
+pub use spec::{CurvesSpec, HeatmapsSpec, ImagesSpec, METRICS, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec, TaskCostsSpec};
 
 use aggregate::{Order, select};
 use error::list;
@@ -242,6 +244,22 @@ fn render_into(specs: &[ReportSpec], input: &ReportInput, dir: &Path) -> Result<
                     continue;
                 }
                 for w in curves::render(&eps, s.bins, &order, dir, &name)? {
+                    files.extend(w.paths.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().to_string()));
+                    figures.push(w);
+                }
+            }
+            ReportSpec::TaskCosts(s) => {
+                let points = select(&input.task_costs, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
+                if points.is_empty() {
+                    notes.push(skipped("train stage costs"));
+                    continue;
+                }
+                let (written, mut frame) = task_costs::render(&points, &order, dir, &name)?;
+                let p = dir.join(format!("{name}.csv"));
+                let mut file = std::fs::File::create(&p).map_err(|e| ReportError::io(&p, e))?;
+                CsvWriter::new(&mut file).include_header(true).finish(&mut frame)?;
+                files.push(format!("{name}.csv"));
+                for w in written {
                     files.extend(w.paths.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().to_string()));
                     figures.push(w);
                 }

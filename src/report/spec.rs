@@ -8,6 +8,7 @@
 //!   - {kind: heatmaps}
 //!   - {kind: centroids}
 //!   - {kind: top_td}
+//!   - {kind: task_costs}
 //! ```
 //!
 //! Every entry may restrict itself to some `benchmarks` and `methods` (empty: all) and may
@@ -33,6 +34,21 @@ pub enum ReportSpec {
     Centroids(ImagesSpec),
     /// The highest-|TD| samples of a wake phase as image grids (paper Fig. 7).
     TopTd(ImagesSpec),
+    /// Time and memory per task against the task index, one line per method (the scale
+    /// check of the paper's claim that ARL needs constant time and memory per task).
+    TaskCosts(TaskCostsSpec),
+}
+
+/// Time per train stage and the agent's memory after it, one figure per benchmark.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TaskCostsSpec {
+    /// File stem prefix (default `task-costs`; the benchmark is appended).
+    pub name: Option<String>,
+    /// Benchmarks to include (empty: all).
+    pub benchmarks: Vec<String>,
+    /// Methods to include (empty: all).
+    pub methods: Vec<String>,
 }
 
 /// How the boxes of a P[m][n] table are arranged.
@@ -77,7 +93,7 @@ impl Default for PnmTableSpec {
 }
 
 /// Every report kind a pipeline may name, as written in YAML.
-pub const REPORT_KINDS: [&str; 6] = ["pnm_table", "summary_table", "curves", "heatmaps", "centroids", "top_td"];
+pub const REPORT_KINDS: [&str; 7] = ["pnm_table", "summary_table", "curves", "heatmaps", "centroids", "top_td", "task_costs"];
 
 /// The metrics a summary table can show.
 pub const METRICS: [&str; 2] = ["P", "F"];
@@ -167,6 +183,7 @@ impl ReportSpec {
             ReportSpec::Heatmaps(_) => "heatmaps",
             ReportSpec::Centroids(_) => "centroids",
             ReportSpec::TopTd(_) => "top_td",
+            ReportSpec::TaskCosts(_) => "task_costs",
         }
     }
 
@@ -181,6 +198,7 @@ impl ReportSpec {
             ReportSpec::Heatmaps(s) => (&s.name, "heatmap".to_string()),
             ReportSpec::Centroids(s) => (&s.name, "centroids".to_string()),
             ReportSpec::TopTd(s) => (&s.name, "top-td".to_string()),
+            ReportSpec::TaskCosts(s) => (&s.name, "task-costs".to_string()),
         };
         name.clone().unwrap_or_else(|| super::slug(&default))
     }
@@ -202,6 +220,7 @@ impl ReportSpec {
             ReportSpec::Curves(s) => (&s.benchmarks, &s.methods),
             ReportSpec::Heatmaps(s) => (&s.benchmarks, &s.methods),
             ReportSpec::Centroids(s) | ReportSpec::TopTd(s) => (&s.benchmarks, &s.methods),
+            ReportSpec::TaskCosts(s) => (&s.benchmarks, &s.methods),
         };
         let unknown = |what, name: &String, available: String| ReportError::Unknown {
             index,
@@ -236,6 +255,7 @@ impl ReportSpec {
             ReportSpec::Curves(s) => &s.name,
             ReportSpec::Heatmaps(s) => &s.name,
             ReportSpec::Centroids(s) | ReportSpec::TopTd(s) => &s.name,
+            ReportSpec::TaskCosts(s) => &s.name,
         };
         if let Some(n) = name {
             let ok = !n.is_empty()
@@ -284,7 +304,7 @@ impl ReportSpec {
                     return Err(err(format!("bins = {}: must be in 2 ..= 10000", s.bins)));
                 }
             }
-            ReportSpec::Heatmaps(_) => {}
+            ReportSpec::Heatmaps(_) | ReportSpec::TaskCosts(_) => {}
             ReportSpec::Centroids(s) | ReportSpec::TopTd(s) => {
                 if s.columns > 1000 {
                     return Err(err(format!("columns = {}: must be in 0 ..= 1000 (0: square)", s.columns)));
