@@ -29,7 +29,13 @@ mod tests {
                 let doc = docs.iter().find(|(p, _)| p == f).map(|(_, d)| *d);
                 assert!(doc.is_some_and(|d| !d.is_empty()), "{name}.{f} has no doc comment for `arlpipe list`");
             }
-            assert_eq!(docs.len(), fields.len(), "{name}: docs of fields that do not serialize: {docs:?}");
+            // A field may be left out of the serialized config at its default (so adding it
+            // keeps older stages' records); its doc comment must say so.
+            let omitted: Vec<&(&str, &str)> = docs.iter().filter(|(p, _)| !fields.iter().any(|f| f == p)).collect();
+            assert!(
+                omitted.iter().all(|(_, d)| d.contains("Left out of a stage's parameters at its default")),
+                "{name}: docs of fields that do not serialize: {omitted:?}"
+            );
         }
     }
 }

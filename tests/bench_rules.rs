@@ -261,3 +261,40 @@ fn po_every_observation_differs_until_the_cube_is_touched() {
         assert_eq!(ep.total() > 10.0, !cfg.is_heavy(task), "PO{}: return {}", task + 1, ep.total());
     }
 }
+
+/// PO's tasks are its cube colours: more colours make more tasks, each showing its own
+/// colour, with heavy tasks among any of them; the default (the paper's four) stays out of
+/// the resolved parameters, so the four-task stages keep their keys' records.
+#[test]
+fn po_has_one_task_per_cube_colour_and_the_default_four_serialize_as_before() {
+    let default = serde_json::to_value(BenchConfig::default().resolved(BenchmarkId::Po)).unwrap();
+    assert!(default.get("cube_colors").is_none(), "the paper's four colours are not written into a record");
+    let purple = [0.55, 0.12, 0.85];
+    let cfg = BenchConfig {
+        cube_colors: vec![[0.85, 0.12, 0.10], [0.12, 0.20, 0.85], [0.12, 0.75, 0.15], [0.85, 0.80, 0.10], [0.90, 0.45, 0.08], purple],
+        heavy_tasks: vec![1, 3, 6],
+        ..BenchConfig::default()
+    };
+    assert_eq!(cfg.n_tasks(BenchmarkId::Po), 6);
+    assert_eq!(cfg.n_tasks(BenchmarkId::Lf), 4);
+    assert!(serde_json::to_value(cfg.resolved(BenchmarkId::Po)).unwrap().get("cube_colors").is_some());
+    assert_eq!(BenchmarkId::Po.task_name(5, &cfg), "rgb(0.55, 0.12, 0.85) · heavy");
+    assert_eq!(BenchmarkId::Po.task_name(1, &cfg), "blue · light");
+    let mut env = make_env(BenchmarkId::Po, &cfg).unwrap();
+    assert_eq!(env.n_tasks(), 6);
+    env.set_task(5).unwrap();
+    let obs = env.reset(&mut rng_from_seed(3));
+    // the purple cube: the most saturated pixel is blue-dominant with red above green
+    let px = obs.chunks_exact(3).max_by(|a, b| {
+        let s = |p: &[f32]| p.iter().cloned().fold(0.0f32, f32::max) - p.iter().cloned().fold(1.0f32, f32::min);
+        s(a).total_cmp(&s(b))
+    });
+    let px = px.unwrap();
+    assert!(px[2] > px[0] && px[0] > px[1], "task 6 shows its purple cube: {px:?}");
+    assert!(matches!(env.set_task(6), Err(BenchError::TaskOutOfRange { n_tasks: 6, .. })));
+    // a heavy task beyond the colours, or no colour at all, is an error naming the parameter
+    let bad = BenchConfig { heavy_tasks: vec![7], ..cfg.clone() };
+    assert!(bad.check_for(BenchmarkId::Po).unwrap_err().to_string().contains("heavy_tasks"));
+    let none = BenchConfig { cube_colors: vec![], ..cfg };
+    assert!(none.check_for(BenchmarkId::Po).unwrap_err().to_string().contains("cube_colors"));
+}

@@ -76,6 +76,17 @@ fn unknown_method_kind_or_benchmark_lists_the_valid_choices() {
     let (code, msg) = plan_error("name: x\nbenchmarks: [po]\nseeds: [1]\ndefaults: {tasks: 5}\nmethods: {a: {kind: dqn}}\n");
     assert_eq!(code, 2);
     assert!(msg.ends_with("bad.yaml:4:19: `defaults.tasks` = 5, but benchmark `po` has tasks 1..=4"), "{msg}");
+    // PO has one task per cube colour: five colours allow five tasks, and plan lists them.
+    let five = "name: x\nbenchmarks: [po]\nseeds: [1]\ndefaults: {tasks: 5}\n\
+                bench: {po: {cube_colors: [[0.9, 0.1, 0.1], [0.1, 0.2, 0.9], [0.1, 0.8, 0.1], [0.9, 0.8, 0.1], [0.6, 0.1, 0.9]]}}\n\
+                methods: {a: {kind: dqn}}\n";
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "five.yaml", five);
+    let o = arlpipe(&dir.path().join("cache"), &["plan", &file], &[]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(o.stdout.contains("po/seed1/a/train5@") && o.stdout.contains("po/seed1/a/train5/eval5@"), "{}", o.stdout);
+    let (_, msg) = plan_error(&five.replace("tasks: 5", "tasks: 6"));
+    assert!(msg.contains("`defaults.tasks` = 6, but benchmark `po` has tasks 1..=5"), "{msg}");
 }
 
 #[test]

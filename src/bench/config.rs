@@ -9,7 +9,13 @@
 //! [`BenchConfig::check_for`] resolves and checks a config once into a [`ValidBench`], which
 //! is what the envs are built from.
 
+use super::pushing_objects::PO_COLORS;
 use super::{BenchError, BenchmarkId};
+
+/// Is `c` PO's default, the paper's four cube colours?
+fn is_paper_cubes(c: &[[f32; 3]]) -> bool {
+    c == PO_COLORS
+}
 
 /// Every parameter of the benchmarks (spec-notes "Robot and world", "Line following",
 /// "Pushing objects", "Robot pursuit"). Each default says where it comes from: the paper, or
@@ -84,6 +90,13 @@ pub struct BenchConfig {
     pub light_mass: f32,
     /// PO: mass of the massive cubes (kg; paper: 20): the robot cannot move them.
     pub heavy_mass: f32,
+    /// PO: the cube colour of each task, linear RGB, one per task: their number is PO's
+    /// number of tasks. Default the paper's four, red, blue, green and yellow (PO_COLORS);
+    /// more colours make longer task streams (the held-out scale check's 8 and 16 tasks,
+    /// `pipelines/scale-check.yaml`). Left out of a stage's parameters at its default, so
+    /// the stages of the four paper tasks keep their keys' records and random streams.
+    #[serde(skip_serializing_if = "is_paper_cubes")]
+    pub cube_colors: Vec<[f32; 3]>,
     /// PO: the tasks (1-based) whose cube is heavy. Default [1, 3]: heavy, light, heavy,
     /// light, as the authors' code (PushingObjects.py:13-17) and the paper's own Tables 1
     /// and 3 have it; the paper's text says [1, 4].
@@ -141,6 +154,7 @@ impl Default for BenchConfig {
             cube_distance_jitter: 0.0,
             light_mass: 0.02,
             heavy_mass: 20.0,
+            cube_colors: PO_COLORS.to_vec(),
             heavy_tasks: vec![1, 3],
             arena_half_size: 2.5,
             border_width: 0.03,
@@ -228,6 +242,7 @@ const PO_OWN: &[&str] = &[
     "cube_distance_jitter",
     "light_mass",
     "heavy_mass",
+    "cube_colors",
     "heavy_tasks",
 ];
 /// RP's own parameters.
@@ -354,8 +369,12 @@ impl BenchConfig {
         in_range("cube_distance_jitter", self.cube_distance_jitter, 0.0, 0.9)?;
         positive("light_mass", self.light_mass)?;
         positive("heavy_mass", self.heavy_mass)?;
-        if let Some(t) = self.heavy_tasks.iter().find(|t| !(1..=4).contains(*t)) {
-            return Err(invalid("heavy_tasks", t, "must list tasks in 1..=4"));
+        if !(1..=64).contains(&self.cube_colors.len()) || self.cube_colors.iter().flatten().any(|c| !(0.0..=1.0).contains(c)) {
+            return Err(invalid("cube_colors", format!("{:?}", self.cube_colors), "must be 1 to 64 colours [r, g, b], each channel in [0, 1]"));
+        }
+        let n = self.cube_colors.len();
+        if let Some(t) = self.heavy_tasks.iter().find(|t| !(1..=n).contains(*t)) {
+            return Err(invalid("heavy_tasks", t, &format!("must list tasks in 1..={n} (one per cube colour)")));
         }
         positive("arena_half_size", self.arena_half_size)?;
         if !(self.border_width.is_finite() && self.border_width > 0.0 && self.border_width < self.arena_half_size) {
@@ -374,6 +393,15 @@ impl BenchConfig {
     /// The resolved speed scale (call on a [`BenchConfig::resolved`] config).
     pub(crate) fn scale(&self) -> f32 {
         self.speed_scale.unwrap_or(1.0)
+    }
+
+    /// The number of tasks of benchmark `id` under this config: PO has one per cube colour,
+    /// LF and RP the paper's four.
+    pub fn n_tasks(&self, id: BenchmarkId) -> usize {
+        match id {
+            BenchmarkId::Po => self.cube_colors.len(),
+            BenchmarkId::Lf | BenchmarkId::Rp => id.n_tasks(),
+        }
     }
 
     /// PO: is the cube of task `task` (0-based) heavy?

@@ -58,7 +58,8 @@ impl BenchmarkId {
         }
     }
 
-    /// Number of tasks (4 for every benchmark of the paper; `Env::n_tasks` of its env).
+    /// The paper's number of tasks (4 for every benchmark); PO's grows with its
+    /// `cube_colors` (`BenchConfig::n_tasks`, `Env::n_tasks` of its env).
     pub fn n_tasks(&self) -> usize {
         match self {
             BenchmarkId::Lf | BenchmarkId::Po | BenchmarkId::Rp => 4,

@@ -36,13 +36,15 @@ pub const PO_COLORS: [Rgb; 4] = [[0.85, 0.12, 0.10], [0.12, 0.20, 0.85], [0.12, 
 /// The gray, unsaturated ground of PO and RP.
 pub const GRAY_GROUND: Rgb = [0.55, 0.55, 0.55];
 
-/// What a person calls task `task` (0-based) of `cfg`: the cube's colour and whether it is
-/// heavy.
+/// What a person calls task `task` (0-based) of `cfg`: the cube's colour (a paper colour's
+/// name, else its RGB) and whether it is heavy.
 pub fn task_name(task: usize, cfg: &BenchConfig) -> String {
-    match ["red", "blue", "green", "yellow"].get(task) {
-        Some(c) => format!("{c} · {}", if cfg.is_heavy(task) { "heavy" } else { "light" }),
-        None => format!("task {}", task + 1),
-    }
+    let Some(rgb) = cfg.cube_colors.get(task) else { return format!("task {}", task + 1) };
+    let colour = match PO_COLORS.iter().position(|c| c == rgb) {
+        Some(i) => ["red", "blue", "green", "yellow"][i].to_string(),
+        None => format!("rgb({}, {}, {})", rgb[0], rgb[1], rgb[2]),
+    };
+    format!("{colour} · {}", if cfg.is_heavy(task) { "heavy" } else { "light" })
 }
 
 /// This benchmark's code, keying its stages (the shared code is `bench::COMPONENT`).
@@ -86,7 +88,7 @@ impl PushingObjects {
         let mass = if self.cfg.is_heavy(self.task) { self.cfg.heavy_mass } else { self.cfg.light_mass };
         w.add_object(ObjectSpec {
             shape: ObjectShape::Cube { size: self.cfg.cube_size },
-            color: PO_COLORS[self.task],
+            color: self.cfg.cube_colors[self.task],
             mass,
             pose: Pose2::new(distance, 0.0, 0.0),
             kinematic: false,
@@ -141,7 +143,7 @@ impl Env for PushingObjects {
     }
 
     fn set_task(&mut self, task: usize) -> Result<(), BenchError> {
-        check_task("po", task, 4)?;
+        check_task("po", task, self.cfg.cube_colors.len())?;
         self.task = task;
         Ok(())
     }
@@ -152,6 +154,10 @@ impl Env for PushingObjects {
 
     fn n_actions(&self) -> usize {
         PO_ACTIONS.len()
+    }
+
+    fn n_tasks(&self) -> usize {
+        self.cfg.cube_colors.len()
     }
 
     fn scene(&self) -> Option<Scene> {

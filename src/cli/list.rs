@@ -52,7 +52,7 @@ pub fn list(_a: ListArgs) -> Result<(), Failure> {
         let cfg = BenchConfig::default().check_for(id).map_err(Failure::run)?;
         let env = make_env(id, &BenchConfig::default()).map_err(Failure::run)?;
         let s = env.obs_shape();
-        let tasks: Vec<String> = (0..id.n_tasks()).map(|t| format!("{} {}", t + 1, id.task_name(t, &cfg))).collect();
+        let tasks: Vec<String> = (0..cfg.n_tasks(id)).map(|t| format!("{} {}", t + 1, id.task_name(t, &cfg))).collect();
         writeln!(w, "\n  {id}  {}", bench_line(id)).map_err(io)?;
         writeln!(w, "    tasks: {}", tasks.join(", ")).map_err(io)?;
         writeln!(

@@ -76,7 +76,7 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
             // the names follow the chain's benchmark parameters (PO's heavy tasks)
             let cfg: crate::bench::BenchConfig =
                 graph.stages[chain.init].record.params.get("bench").and_then(|v| serde_json::from_value(v.clone()).ok()).unwrap_or_default();
-            input.task_names.entry(chain.benchmark.clone()).or_insert_with(|| (0..id.n_tasks()).map(|t| id.task_name(t, &cfg)).collect());
+            input.task_names.entry(chain.benchmark.clone()).or_insert_with(|| (0..cfg.n_tasks(id)).map(|t| id.task_name(t, &cfg)).collect());
         }
     }
     let mut yardsticks: std::collections::BTreeMap<String, Option<f64>> = Default::default();

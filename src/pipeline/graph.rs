@@ -160,7 +160,7 @@ impl Graph {
             let bench = runner
                 .resolve_benchmark(bench_name, &raw_bench)
                 .map_err(|e| spec_err(p, at, format!("benchmark `{bench_name}`: {e}")))?;
-            let n_tasks = runner.n_tasks(bench_name).map_err(|e| spec_err(p, *bench_at, format!("benchmark `{bench_name}`: {e}")))?;
+            let n_tasks = runner.n_tasks(bench_name, &bench).map_err(|e| spec_err(p, *bench_at, format!("benchmark `{bench_name}`: {e}")))?;
             if d.tasks > n_tasks {
                 return Err(spec_err(
                     p,

@@ -94,8 +94,9 @@ pub trait StageRunner: Sync {
     fn resolve_method(&self, kind: &str, params: &ParamMap) -> Result<ParamMap, StageError>;
     /// The same for a benchmark (`lf`, `po`, `rp`) and its parameters.
     fn resolve_benchmark(&self, name: &str, params: &ParamMap) -> Result<ParamMap, StageError>;
-    /// How many tasks benchmark `name` has (a pipeline's `tasks` may not exceed it).
-    fn n_tasks(&self, name: &str) -> Result<usize, StageError>;
+    /// How many tasks benchmark `name` has under its resolved parameters `bench` (a
+    /// pipeline's `tasks` may not exceed it).
+    fn n_tasks(&self, name: &str, bench: &ParamMap) -> Result<usize, StageError>;
     /// Babbling steps of a method (resolved parameters), or `None` when the method does not
     /// babble; the engine then gives its `init` stage no `babble` input. Default: no babbling.
     fn babble_steps(&self, _method_kind: &str, _method_params: &ParamMap) -> Option<usize> {

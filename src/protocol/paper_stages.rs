@@ -212,8 +212,11 @@ impl StageRunner for PaperStages {
         }
     }
 
-    fn n_tasks(&self, name: &str) -> Result<usize, StageError> {
-        Ok(name.parse::<BenchmarkId>()?.n_tasks())
+    fn n_tasks(&self, name: &str, bench: &ParamMap) -> Result<usize, StageError> {
+        let id: BenchmarkId = name.parse()?;
+        // `bench` is resolved (`resolve_benchmark`): every parameter, checked already.
+        let cfg: BenchConfig = serde_json::from_value(Value::Object(to_json(bench)))?;
+        Ok(cfg.n_tasks(id))
     }
 
     fn babble_steps(&self, method_kind: &str, method_params: &ParamMap) -> Option<usize> {

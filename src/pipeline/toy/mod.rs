@@ -130,7 +130,7 @@ impl StageRunner for ToyRunner {
         )
     }
 
-    fn n_tasks(&self, _name: &str) -> Result<usize, StageError> {
+    fn n_tasks(&self, _name: &str, _bench: &ParamMap) -> Result<usize, StageError> {
         Ok(64)
     }
 
