@@ -17,6 +17,9 @@ use std::path::Path;
 /// One line: label and, per task, (task, mean wall seconds, mean memory in MB).
 type Line = (String, Vec<(f64, f64, f64)>);
 
+/// Which value of a line's point a panel plots.
+type Value = fn(&(f64, f64, f64)) -> f64;
+
 /// The two panels of one benchmark.
 struct TaskCostsFigure {
     title: String,
@@ -104,7 +107,7 @@ impl Figure for TaskCostsFigure {
         let (plots, legend) = area.split_horizontally(w.saturating_sub(230));
         let (top, bottom) = plots.split_vertically(h / 2);
         let x_range = 0.5f64..self.max_task + 0.5;
-        let panels: [(&DrawingArea<DB, Shift>, &str, f64, fn(&(f64, f64, f64)) -> f64); 2] = [
+        let panels: [(&DrawingArea<DB, Shift>, &str, f64, Value); 2] = [
             (&top, "train stage, wall seconds", self.max_seconds, |p| p.1),
             (&bottom, "memory after the task, MB", self.max_mb, |p| p.2),
         ];
