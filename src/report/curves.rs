@@ -8,7 +8,7 @@
 //! a gap in the line, not a zero.
 
 use super::aggregate::{Order, SeriesKey, group_stats};
-use super::figure::{Figure, Written, series_color, write_figure};
+use super::figure::{Figure, Written, draw_legend, series_color, titled_with_legend, write_figure};
 use super::input::TrainEpisode;
 use super::ReportError;
 use plotters::coord::Shift;
@@ -129,10 +129,7 @@ impl Figure for CurvesFigure {
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-        let area = root.titled(&self.title, ("sans-serif", 18)).map_err(e)?;
-        // The legend gets its own column right of the plot, so it never covers data.
-        let (w, _) = area.dim_in_pixel();
-        let (plot, legend) = area.split_horizontally(w.saturating_sub(230));
+        let (plot, legend) = titled_with_legend(root, &self.title)?;
         let (y0, y1) = self.y_range;
         let mut chart = ChartBuilder::on(&plot)
             .margin(12)
@@ -172,12 +169,6 @@ impl Figure for CurvesFigure {
                 .draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), color.stroke_width(2)))
                 .map_err(e)?;
         }
-        for (i, (label, _)) in self.lines.iter().enumerate() {
-            let y = 24 + 22 * i as i32;
-            let color = series_color(i);
-            legend.draw(&PathElement::new(vec![(8, y), (32, y)], color.stroke_width(2))).map_err(e)?;
-            legend.draw(&Text::new(label.clone(), (40, y - 7), ("sans-serif", 13))).map_err(e)?;
-        }
-        Ok(())
+        draw_legend(&legend, self.lines.iter().map(|(label, _)| label.as_str()))
     }
 }

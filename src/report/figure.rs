@@ -48,6 +48,28 @@ pub(crate) fn series_color(i: usize) -> RGBColor {
     RGBColor(r, g, b)
 }
 
+/// A plot area and the legend column beside it.
+pub(crate) type PlotAndLegend<DB> = (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>);
+
+/// The figure under its `title`, split into the plot area and a legend column on the right,
+/// so the legend never covers data.
+pub(crate) fn titled_with_legend<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str) -> Result<PlotAndLegend<DB>, String> {
+    let area = root.titled(title, ("sans-serif", 18)).map_err(|e| e.to_string())?;
+    let (w, _) = area.dim_in_pixel();
+    Ok(area.split_horizontally(w.saturating_sub(230)))
+}
+
+/// One legend entry per label in the legend column: a line in the series colour, the label.
+pub(crate) fn draw_legend<'a, DB: DrawingBackend>(legend: &DrawingArea<DB, Shift>, labels: impl Iterator<Item = &'a str>) -> Result<(), String> {
+    for (i, label) in labels.enumerate() {
+        let y = 24 + 22 * i as i32;
+        let color = series_color(i);
+        legend.draw(&PathElement::new(vec![(8, y), (32, y)], color.stroke_width(2))).map_err(|e| e.to_string())?;
+        legend.draw(&Text::new(label.to_string(), (40, y - 7), ("sans-serif", 13))).map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
 /// An RGB bitmap placed on a figure at (x, y), pixel for pixel.
 pub(crate) struct Bitmap<'a> {
     /// Left edge.

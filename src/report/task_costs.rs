@@ -5,7 +5,7 @@
 //! grows until it is full.
 
 use super::aggregate::{Order, SeriesKey};
-use super::figure::{Figure, Written, series_color, write_figure};
+use super::figure::{Figure, Written, draw_legend, series_color, titled_with_legend, write_figure};
 use super::input::TaskCost;
 use super::ReportError;
 use plotters::coord::Shift;
@@ -102,9 +102,8 @@ impl Figure for TaskCostsFigure {
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-        let area = root.titled(&self.title, ("sans-serif", 18)).map_err(e)?;
-        let (w, h) = area.dim_in_pixel();
-        let (plots, legend) = area.split_horizontally(w.saturating_sub(230));
+        let (plots, legend) = titled_with_legend(root, &self.title)?;
+        let (_, h) = plots.dim_in_pixel();
         let (top, bottom) = plots.split_vertically(h / 2);
         let x_range = 0.5f64..self.max_task + 0.5;
         let panels: [(&DrawingArea<DB, Shift>, &str, f64, Value); 2] = [
@@ -134,13 +133,7 @@ impl Figure for TaskCostsFigure {
                 chart.draw_series(pts.iter().map(|p| Circle::new((p.0, value(p)), 3, color.filled()))).map_err(e)?;
             }
         }
-        for (i, (label, _)) in self.lines.iter().enumerate() {
-            let y = 24 + 22 * i as i32;
-            let color = series_color(i);
-            legend.draw(&PathElement::new(vec![(8, y), (32, y)], color.stroke_width(2))).map_err(e)?;
-            legend.draw(&Text::new(label.clone(), (40, y - 7), ("sans-serif", 13))).map_err(e)?;
-        }
-        Ok(())
+        draw_legend(&legend, self.lines.iter().map(|(label, _)| label.as_str()))
     }
 }
 
