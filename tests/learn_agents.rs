@@ -2,7 +2,9 @@
 //! mixture, DQN/DDQN learn a chain MDP and ARL a contextual bandit to near-optimal greedy
 //! return, and bad parameters and diverged training are errors.
 
-use arlpipe::learn::{Agent, Annealer, ArlAgent, ArlConfig, Gmm, GmmScratch, LearnError, MethodConfig, Transition, make_agent};
+use arlpipe::learn::{
+    Agent, Annealer, ArlAgent, ArlConfig, DqnAgent, DqnConfig, DqnVariant, Gmm, GmmScratch, LearnError, MethodConfig, Transition, make_agent,
+};
 use arlpipe::rng::{StageRng, rng_from_seed};
 use rand::Rng;
 use serde_json::{Map, Value, json};
@@ -332,6 +334,9 @@ fn the_flop_counter_counts_every_product_of_a_ddqn_step() {
     let backward = fwd(b) + sizes.windows(2).skip(1).map(|w| 2 * b * w[0] * w[1]).sum::<usize>();
     let per_step = (fwd(2 * b) + fwd(b) + backward) as u64;
     assert_eq!(flops_of_observing(agent.as_mut(), obs_len, n_actions, 50, &mut rng), 50 * per_step);
+    // the learn bench's figure is the same count
+    let cfg = DqnConfig { hidden: vec![8, 6], batch: b, warmup: 1, m: 100, ..DqnConfig::default() };
+    assert_eq!(DqnAgent::new(DqnVariant::Ddqn, &cfg, obs_len, n_actions, &mut rng).unwrap().step_flops(), per_step);
 }
 
 /// An ARL wake step: per observation S's one-row scores of o_t and o_{t+1} (TD error) and L's
@@ -350,4 +355,7 @@ fn the_flop_counter_counts_every_product_of_an_arl_wake_step() {
     let per_observation = 3 * 4 * d * k + 2 * readout(1);
     let per_update = scores(g) + readout(g) + scores(2 * b + g) + readout(2 * b + g) + readout(b + g) + 2 * k * (b + g) * na;
     assert_eq!(flops_of_observing(agent.as_mut(), d, na, 20, &mut rng), 20 * (per_observation + per_update) as u64);
+    // the learn bench's figure is the same count
+    let cfg = ArlConfig { k, batch: b, gen_ratio: 2.0, c: 100000, babble_steps: 0, ..ArlConfig::default() };
+    assert_eq!(ArlAgent::new(&cfg, d, na, &mut rng).unwrap().wake_step_flops(), (per_observation + per_update) as u64);
 }

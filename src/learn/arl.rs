@@ -284,12 +284,26 @@ impl ArlAgent {
         self.sleeps
     }
 
-    /// Floating-point operations of one wake training step (S on real, generated and next
-    /// rows; L on the queries and on the generated rows).
+    /// Floating-point operations of one wake step, exactly as `nn::flops_done` counts them:
+    /// per observation S's one-row scores of o_t and o_{t+1} (with its readout) and L's
+    /// component of o_t; per update L's scores and Q of the G generated rows, S's of the
+    /// 2B + G rows, and the solver's loss and gradient on B + G rows.
     pub fn wake_step_flops(&self) -> u64 {
-        let (b, g) = (self.cfg.batch, self.cfg.generated());
-        let fwd = |rows: usize| 2 * 2 * (rows * self.obs_len * self.cfg.k) as u64;
-        fwd(2 * b + g) + fwd(b) + fwd(g)
+        let (b, g, d, k, na) = (self.cfg.batch, self.cfg.generated(), self.obs_len, self.cfg.k, self.n_actions);
+        let scores = |rows: usize| 2 * rows * 2 * d * k;
+        let readout = |rows: usize| 2 * rows * k * na;
+        let per_observation = 3 * 4 * d * k + 2 * readout(1);
+        let per_update = scores(g) + readout(g) + scores(2 * b + g) + readout(2 * b + g) + readout(b + g) + 2 * k * (b + g) * na;
+        (per_observation + per_update) as u64
+    }
+
+    /// Finds L's component of buffered row `slot` from the row as stored (u8), so that a
+    /// reloaded agent finds the same one.
+    fn l_component(&mut self, slot: usize) -> u32 {
+        let (x, scores) = (&mut self.w.gx, &mut self.w.one.0);
+        x.resize(self.obs_len, 0.0);
+        self.buf.decode_obs(slot, false, x);
+        self.l.best_component_one(x, scores) as u32
     }
 
     /// One step on the transitions `self.w.idx` of `store`: the solver always (TD targets from
@@ -435,11 +449,9 @@ impl ArlAgent {
             return Err(bad("buffer columns have inconsistent lengths"));
         }
         // Found again as `observe` found them: every buffered row entered under this L.
-        let mut x = vec![0.0; meta.obs_len];
         for i in 0..a.buf.len() {
-            a.buf.decode_obs(i, false, &mut x);
-            let c = a.l.best_component_one(&x, &mut a.w.one.0);
-            a.l_best.push(c as u32);
+            let c = a.l_component(i);
+            a.l_best.push(c);
         }
         a.steps = meta.steps;
         a.sleeps = meta.sleeps;
@@ -467,11 +479,8 @@ impl Agent for ArlAgent {
         let slot = self.buf.len();
         self.buf.put(slot, t);
         self.td.push(td.abs());
-        // The row as stored (u8), so that a reloaded agent finds the same component.
-        let (x, scores) = (&mut self.w.gx, &mut self.w.one.0);
-        x.resize(self.obs_len, 0.0);
-        self.buf.decode_obs(slot, false, x);
-        self.l_best.push(self.l.best_component_one(x, scores) as u32);
+        let c = self.l_component(slot);
+        self.l_best.push(c);
         self.steps += 1;
         let mut loss = None;
         if self.buf.len() >= self.cfg.batch {

@@ -249,12 +249,12 @@ impl DqnAgent {
         })
     }
 
-    /// Floating-point operations of one training step (forward 2B online rows, B target
-    /// rows for double DQN, backward ≈ 2× a forward of B rows).
+    /// Floating-point operations of one training step, exactly as `nn::flops_done` counts
+    /// them: forward 2B online rows, B target rows for double DQN, backward of B rows.
     pub fn step_flops(&self) -> u64 {
         let b = self.cfg.batch;
         let target = if self.target.is_some() { self.online.forward_flops(b) } else { 0 };
-        self.online.forward_flops(2 * b) + target + 2 * self.online.forward_flops(b)
+        self.online.forward_flops(2 * b) + target + self.online.backward_flops(b)
     }
 
     /// The online network (tests, reports).

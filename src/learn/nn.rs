@@ -198,6 +198,12 @@ impl Mlp {
         self.sizes.windows(2).map(|w| 2 * (batch * w[0] * w[1]) as u64).sum()
     }
 
+    /// Floating-point operations of one backward pass of `batch` rows: every layer's weight
+    /// gradient, and the delta of every layer but the first.
+    pub fn backward_flops(&self, batch: usize) -> u64 {
+        self.forward_flops(batch) + self.sizes.windows(2).skip(1).map(|w| 2 * (batch * w[0] * w[1]) as u64).sum::<u64>()
+    }
+
     /// Forward pass of `batch` rows of `x` (batch × inputs); returns the outputs
     /// (batch × outputs), kept in `ws` for [`Mlp::backward`].
     pub fn forward<'w>(&self, x: &[f32], batch: usize, ws: &'w mut Workspace) -> &'w [f32] {
