@@ -27,3 +27,4 @@ reports:
   - {kind: summary_table, metrics: [P, F]}
   - {kind: pnm_table, group_by: [benchmark, method]}
   - {kind: curves}
+  - {kind: task_costs}

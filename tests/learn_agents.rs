@@ -3,7 +3,7 @@
 //! return, and bad parameters and diverged training are errors.
 
 use arlpipe::learn::{
-    Agent, Annealer, ArlAgent, ArlConfig, DqnAgent, DqnConfig, DqnVariant, Gmm, GmmScratch, LearnError, MethodConfig, Transition, make_agent,
+    Agent, Annealer, ArlAgent, ArlConfig, DqnAgent, DqnConfig, DqnVariant, Gmm, GmmScratch, LearnError, MethodConfig, Transition, load_agent, make_agent,
 };
 use arlpipe::rng::{StageRng, rng_from_seed};
 use rand::Rng;
@@ -140,6 +140,43 @@ fn arl_learns_a_contextual_bandit_to_near_optimal_greedy_return() {
     assert_eq!(agent.centroids().map(|c| c.len()), Some(9));
     let top = agent.top_td_observations().unwrap();
     assert!(!top.is_empty() && top.len() <= 64 && top[0].len() == 4);
+}
+
+/// Fig. 7 shows the highest-|TD| samples of the first wake phase of each task: an agent keeps
+/// those of its first sleep until it is saved and loaded again (a train stage is one task).
+#[test]
+fn arl_keeps_the_top_td_samples_of_its_first_sleep_since_made_or_loaded() {
+    let p = params(json!({
+        "K": 9, "C": 100, "batch": 16, "babble_steps": 0, "sleep_max_steps": 200, "anneal_window": 20
+    }));
+    let cfg = MethodConfig::from_parts("arl", &p).unwrap();
+    let mut rng = rng_from_seed(29);
+    let mut agent = make_agent(&cfg, 4, 3, &mut rng).unwrap();
+    // Every observation distinct, so two sleeps' top samples cannot coincide.
+    let mut run = |agent: &mut Box<dyn Agent>, steps: usize, rng: &mut StageRng| {
+        for _ in 0..steps {
+            let c = rng.random_range(0..4);
+            let mut obs = one_hot(c, 4);
+            obs.iter_mut().for_each(|v| *v = (*v * 0.8 + rng.random_range(0.0..0.2f32)).clamp(0.0, 1.0));
+            let a = agent.act(&obs, 0.5, rng);
+            let t = Transition { obs: &obs, action: a, reward: if a == c % 3 { 1.0 } else { 0.0 }, next_obs: &obs, terminal: true };
+            agent.observe(&t, rng).unwrap();
+        }
+    };
+    assert_eq!(agent.top_td_observations().unwrap().len(), 0, "nothing before the first sleep");
+    run(&mut agent, 100, &mut rng);
+    let first = agent.top_td_observations().unwrap();
+    assert_eq!(first.len(), 64, "the first sleep (after C = 100 steps) records its 64 highest-|TD| rows");
+    run(&mut agent, 300, &mut rng);
+    assert_eq!(agent.top_td_observations().unwrap(), first, "three more sleeps keep the first one's samples");
+    let dir = tempfile::tempdir().unwrap();
+    agent.save(dir.path()).unwrap();
+    let mut loaded = load_agent(dir.path()).unwrap();
+    assert_eq!(loaded.top_td_observations().unwrap(), first, "a checkpoint keeps them");
+    run(&mut loaded, 100, &mut rng);
+    let next = loaded.top_td_observations().unwrap();
+    assert_eq!(next.len(), 64);
+    assert_ne!(next, first, "the loaded agent's first sleep records its own");
 }
 
 fn err_name(e: LearnError) -> String {

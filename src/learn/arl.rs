@@ -226,7 +226,13 @@ pub struct ArlAgent {
     steps: u64,
     sleeps: u64,
     updates: u64,
+    /// The 64 highest-|TD| observations of the first sleep since this agent was made or
+    /// loaded: Fig. 7 shows "the 60 highest TD-error samples collected during the first wake
+    /// phase" of each task, and a train stage is one task that starts from its parent's
+    /// checkpoint. Only recorded: nothing learns from it.
     top_obs: Vec<u8>,
+    /// Whether the next sleep records `top_obs` (true until the first one).
+    top_pending: bool,
     ss: ArScratch,
     ls: ArScratch,
     w: Work,
@@ -268,6 +274,7 @@ impl ArlAgent {
             sleeps: 0,
             updates: 0,
             top_obs: Vec::new(),
+            top_pending: true,
             ss: ArScratch::default(),
             ls: ArScratch::default(),
             w: Work::default(),
@@ -385,9 +392,11 @@ impl ArlAgent {
         let mut order: Vec<usize> = (0..self.buf.len()).collect();
         order.sort_by(|&a, &b| self.td[b].total_cmp(&self.td[a]).then(a.cmp(&b)));
         let n = self.obs_len;
-        self.top_obs.clear();
-        for &i in order.iter().take(64) {
-            self.top_obs.extend_from_slice(&self.buf.obs[i * n..(i + 1) * n]);
+        if std::mem::take(&mut self.top_pending) {
+            self.top_obs.clear();
+            for &i in order.iter().take(64) {
+                self.top_obs.extend_from_slice(&self.buf.obs[i * n..(i + 1) * n]);
+            }
         }
         let n_top = ((self.cfg.chi * order.len() as f32).floor() as usize).max(1);
         // The new L's components of the pool's observations, in one product.

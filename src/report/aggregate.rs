@@ -120,6 +120,19 @@ impl Order {
             .then_with(|| cmp_params(&a.params, &b.params))
     }
 
+    /// The distinct series of `items` (benchmark, method, grid values), each once, in this
+    /// order: the lines of a figure and their legend.
+    pub fn series<'a>(&self, items: impl IntoIterator<Item = (&'a str, &'a str, &'a Params)>) -> Vec<SeriesKey> {
+        let mut series: Vec<SeriesKey> = Vec::new();
+        for (benchmark, method, params) in items {
+            if !series.iter().any(|k| k.benchmark == benchmark && k.method == method && &k.params == params) {
+                series.push(SeriesKey { benchmark: benchmark.to_string(), method: method.to_string(), params: params.clone() });
+            }
+        }
+        series.sort_by(|a, b| self.cmp(a, b));
+        series
+    }
+
     /// Compares two method names by rank.
     pub fn cmp_method(&self, a: &str, b: &str) -> Ordering {
         Self::rank(&self.methods, a).cmp(&Self::rank(&self.methods, b)).then_with(|| a.cmp(b))

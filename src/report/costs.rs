@@ -81,8 +81,16 @@ impl ClassSums {
             k if k == self.stages => duration(self.cpu),
             k => format!("{} ({k} of {})", duration(self.cpu), self.stages),
         };
-        let rate = self.gflops().map(|g| format!("{g:.1}")).unwrap_or_else(|| "not recorded".into());
+        // Babbling and a DDQN's init do no products: a rate of 0.0 and a share of 0 % would
+        // read as a stage that ran slowly.
+        let no_products = self.with_flops > 0 && self.flops == 0.0;
+        let rate = match self.gflops() {
+            _ if no_products => "no products".into(),
+            Some(g) => format!("{g:.1}"),
+            None => "not recorded".into(),
+        };
         let share = match (self.share(), self.gflops()) {
+            _ if no_products => String::new(),
             (Some(s), _) => format!("{:.0} %", 100.0 * s),
             (None, Some(_)) => "not calibrated".into(),
             (None, None) => String::new(),
@@ -183,11 +191,13 @@ mod tests {
             cost("train", "ddqn", 2.5, Some(2.0), Some(100_000_000_000), Some(100.0)),
             cost("train", "ddqn", 1.5, Some(1.0), Some(60_000_000_000), Some(120.0)),
             cost("init", "arl", 1.0, Some(1.0), Some(50_000_000_000), None),
+            cost("babble", "-", 0.5, Some(0.5), Some(0), Some(100.0)),
         ])
         .unwrap();
         let md = t.table.to_markdown();
         assert!(md.contains("| train | po | ddqn | 2 | 2.0 s | 4.0 s | 3.0 s | 53.3 | 50 % |"), "{md}");
         assert!(md.contains("| init | po | arl | 1 | 1.0 s | 1.0 s | 1.0 s | 50.0 | not calibrated |"), "{md}");
-        assert!(md.contains("| all |  |  | 3 |  | 5.0 s | 4.0 s | 52.5 | not calibrated |"), "{md}");
+        assert!(md.contains("| babble | po | - | 1 | 0.5 s | 0.5 s | 0.5 s | no products |  |"), "{md}");
+        assert!(md.contains("| all |  |  | 4 |  | 5.5 s | 4.5 s | 46.7 | not calibrated |"), "{md}");
     }
 }

@@ -7,7 +7,7 @@
 //! over the seeds that have episodes there (polars, as for the tables). A bin no seed has is
 //! a gap in the line, not a zero.
 
-use super::aggregate::{Order, SeriesKey, group_stats};
+use super::aggregate::{Order, group_stats};
 use super::figure::{Figure, Written, draw_legend, series_color, titled_with_legend, write_figure};
 use super::input::TrainEpisode;
 use super::ReportError;
@@ -49,14 +49,7 @@ pub(crate) fn render(
                 bad.benchmark, bad.method, bad.seed, bad.task, bad.end_step, bad.episode_return
             )));
         }
-        let mut series: Vec<SeriesKey> = Vec::new();
-        for e in &eps {
-            let k = SeriesKey { benchmark: e.benchmark.clone(), method: e.method.clone(), params: e.params.clone() };
-            if !series.contains(&k) {
-                series.push(k);
-            }
-        }
-        series.sort_by(|a, b| order.cmp(a, b));
+        let series = order.series(eps.iter().map(|e| (e.benchmark.as_str(), e.method.as_str(), &e.params)));
         let mut seeds: Vec<u64> = eps.iter().map(|e| e.seed).collect();
         seeds.sort_unstable();
         seeds.dedup();

@@ -1,5 +1,6 @@
-//! Time and memory per task: for each benchmark, the wall time of every train stage and the
-//! agent's `memory_bytes()` after it, against the task index, one line per method and grid
+//! Time and memory per task: for each benchmark, the time of every train stage (on a CPU,
+//! where every stage recorded it: wall time counts whatever else ran beside the stage) and
+//! the agent's `memory_bytes()` after it, against the task index, one line per method and grid
 //! point (mean over seeds). The figure of the held-out scale check (`pipelines/scale-check.yaml`):
 //! the paper claims ARL needs constant time and memory per task, where a replay buffer
 //! grows until it is full.
@@ -14,7 +15,7 @@ use polars::prelude::*;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// One line: label and, per task, (task, mean wall seconds, mean memory in MB).
+/// One line: label and, per task, (task, mean seconds, mean memory in MB).
 type Line = (String, Vec<(f64, f64, f64)>);
 
 /// Which value of a line's point a panel plots.
@@ -23,6 +24,8 @@ type Value = fn(&(f64, f64, f64)) -> f64;
 /// The two panels of one benchmark.
 struct TaskCostsFigure {
     title: String,
+    /// The top panel's axis: which time it plots.
+    time_desc: &'static str,
     lines: Vec<Line>,
     max_task: f64,
     max_seconds: f64,
@@ -44,16 +47,13 @@ pub(crate) fn render(points: &[&TaskCost], order: &Order, dir: &Path, prefix: &s
         if pts.is_empty() {
             continue;
         }
-        let mut series: Vec<SeriesKey> = Vec::new();
-        for p in &pts {
-            let k = SeriesKey { benchmark: p.benchmark.clone(), method: p.method.clone(), params: p.params.clone() };
-            if !series.contains(&k) {
-                series.push(k);
-            }
-        }
-        series.sort_by(|a, b| order.cmp(a, b));
-        let lines = lines(&pts, &series);
+        let series = order.series(pts.iter().map(|p| (p.benchmark.as_str(), p.method.as_str(), &p.params)));
+        let on_cpu = pts.iter().all(|p| p.cpu_seconds.is_some());
+        let (time, time_desc): (Time, _) =
+            if on_cpu { (|p| p.cpu_seconds.unwrap_or(p.wall_seconds), "train stage, seconds on a CPU") } else { (|p| p.wall_seconds, "train stage, wall seconds") };
+        let lines = lines(&pts, &series, time);
         let fig = TaskCostsFigure {
+            time_desc,
             title: format!("{bench}: time of each train stage and the agent's memory after it, mean over seeds"),
             max_task: pts.iter().map(|p| p.task).max().unwrap_or(1) as f64,
             max_seconds: lines.iter().flat_map(|l| l.1.iter().map(|p| p.1)).fold(0.0, f64::max),
@@ -61,7 +61,10 @@ pub(crate) fn render(points: &[&TaskCost], order: &Order, dir: &Path, prefix: &s
             lines,
         };
         let stem = format!("{prefix}-{}", super::slug(bench));
-        let caption = format!("Time per task and memory on {bench}: wall time of the train stage of each task (top) and memory_bytes() of the agent after it (bottom).");
+        let caption = format!(
+            "Time per task and memory on {bench}: {} of the train stage of each task (top) and memory_bytes() of the agent after it (bottom).",
+            if on_cpu { "time on a CPU" } else { "wall time" }
+        );
         out.push(write_figure(&fig, dir, &stem, caption)?);
     }
     let frame = df!(
@@ -76,15 +79,18 @@ pub(crate) fn render(points: &[&TaskCost], order: &Order, dir: &Path, prefix: &s
     Ok((out, frame))
 }
 
-/// The line of each series: per task, the means over seeds of the wall seconds and the
+/// Which time of a train stage the top panel plots.
+type Time = fn(&TaskCost) -> f64;
+
+/// The line of each series: per task, the means over seeds of the stage's `time` and the
 /// memory (MB).
-fn lines(pts: &[&TaskCost], series: &[SeriesKey]) -> Vec<Line> {
+fn lines(pts: &[&TaskCost], series: &[SeriesKey], time: Time) -> Vec<Line> {
     // (series, task) → (Σ seconds, Σ bytes, seeds)
     let mut sums: BTreeMap<(usize, usize), (f64, f64, usize)> = BTreeMap::new();
     for p in pts {
         let s = series.iter().position(|k| k.method == p.method && k.params == p.params).unwrap_or(0);
         let e = sums.entry((s, p.task)).or_insert((0.0, 0.0, 0));
-        e.0 += p.wall_seconds;
+        e.0 += time(p);
         e.1 += p.memory_bytes as f64;
         e.2 += 1;
     }
@@ -107,7 +113,7 @@ impl Figure for TaskCostsFigure {
         let (top, bottom) = plots.split_vertically(h / 2);
         let x_range = 0.5f64..self.max_task + 0.5;
         let panels: [(&DrawingArea<DB, Shift>, &str, f64, Value); 2] = [
-            (&top, "train stage, wall seconds", self.max_seconds, |p| p.1),
+            (&top, self.time_desc, self.max_seconds, |p| p.1),
             (&bottom, "memory after the task, MB", self.max_mb, |p| p.2),
         ];
         for (panel, y_desc, y_max, value) in panels {
@@ -165,8 +171,10 @@ mod tests {
         assert!(dir.path().join("task-costs-po.png").is_file() && dir.path().join("task-costs-po.svg").is_file());
         assert_eq!(frame.height(), 4);
         let series: Vec<SeriesKey> = ["arl", "ddqn"].iter().map(|m| SeriesKey { benchmark: "po".into(), method: m.to_string(), params: Default::default() }).collect();
-        let l = lines(&refs, &series);
+        let l = lines(&refs, &series, |p| p.wall_seconds);
         assert_eq!(l[0].1, vec![(1.0, 125.0, 29.0)], "arl: the mean of its two seeds");
+        let on_cpu = lines(&refs, &series, |p| p.cpu_seconds.unwrap() / 2.0);
+        assert_eq!(on_cpu[0].1, vec![(1.0, 62.5, 29.0)], "the time the caller picks");
         assert_eq!(l[1].1, vec![(1.0, 10.0, 40.0), (2.0, 11.0, 80.0)], "ddqn: one point per task");
         let bad = [cost("arl", 1, 0, 1.0, 1)];
         assert!(render(&bad.iter().collect::<Vec<_>>(), &order, dir.path(), "x").is_err(), "task 0 is an error");
