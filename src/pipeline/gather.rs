@@ -130,7 +130,7 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
                     train_episodes(chain, task, offset, &episodes, &mut input.train_episodes)?;
                 }
                 input.centroids.extend(images(chain, &dir.join("centroids.safetensors"), format!("after task {task}"))?);
-                input.top_td.extend(images(chain, &dir.join("top_td.safetensors"), format!("wake phase of task {task}"))?);
+                input.top_td.extend(images(chain, &dir.join("top_td.safetensors"), format!("first wake phase of task {task}"))?);
                 let summary = dir.join("summary.json");
                 if let (true, Ok(Some(m))) = (summary.is_file(), store.manifest(&graph.stages[i].key)) {
                     let bytes = std::fs::read(&summary).map_err(|err| gather_err(&summary, err))?;
