@@ -3,8 +3,10 @@
 # against DDQN with uniform replay of 50000 transitions. Tasks 1-4 are the paper's cubes
 # (red, blue, green, yellow); tasks 5-16 add twelve more saturated colours (`cube_colors`, a
 # benchmark parameter); odd tasks are heavy, even ones light, as in the paper's order.
-# This is the first half of `pipelines/scale-check.yaml` (16 tasks): the same stream and
-# parameters stopped after task 8, so its stages are that file's (same keys).
+# This is the first half of `pipelines/scale-check.yaml` (16 tasks), for a check at half the
+# cost. A train stage's key holds the run's task count, so these stages are not that file's:
+# they are computed anew (about 20 CPU-minutes on 2026's 2-core VM); the 16-task run's
+# figure covers tasks 1-8 as well.
 name: scale-check-8
 benchmarks: [po]
 seeds: [1]

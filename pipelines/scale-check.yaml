@@ -3,8 +3,9 @@
 # against DDQN with uniform replay of 50000 transitions. Tasks 1-4 are the paper's cubes
 # (red, blue, green, yellow); tasks 5-16 add twelve more saturated colours (`cube_colors`, a
 # benchmark parameter); odd tasks are heavy, even ones light, as in the paper's order.
-# `pipelines/scale-check-8.yaml` is its first half: the same stream stopped after task 8,
-# whose stages are this file's (same keys), so it costs nothing once this one ran.
+# `pipelines/scale-check-8.yaml` is its first half (8 tasks; its own stages, since a train
+# stage's key holds the run's task count). This file ran once: 38.6 min on 2 cores with
+# `-j 1` beside another run (README, "The held-out scale check").
 name: scale-check
 benchmarks: [po]
 seeds: [1]
