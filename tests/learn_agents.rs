@@ -143,9 +143,10 @@ fn arl_learns_a_contextual_bandit_to_near_optimal_greedy_return() {
 }
 
 /// Fig. 7 shows the highest-|TD| samples of the first wake phase of each task: an agent keeps
-/// those of its first sleep until it is saved and loaded again (a train stage is one task).
+/// those of its first sleep since it was made, loaded or saved (a train stage loads, trains one
+/// task and saves).
 #[test]
-fn arl_keeps_the_top_td_samples_of_its_first_sleep_since_made_or_loaded() {
+fn arl_keeps_the_top_td_samples_of_its_first_sleep_since_made_loaded_or_saved() {
     let p = params(json!({
         "K": 9, "C": 100, "batch": 16, "babble_steps": 0, "sleep_max_steps": 200, "anneal_window": 20
     }));
@@ -153,7 +154,7 @@ fn arl_keeps_the_top_td_samples_of_its_first_sleep_since_made_or_loaded() {
     let mut rng = rng_from_seed(29);
     let mut agent = make_agent(&cfg, 4, 3, &mut rng).unwrap();
     // Every observation distinct, so two sleeps' top samples cannot coincide.
-    let mut run = |agent: &mut Box<dyn Agent>, steps: usize, rng: &mut StageRng| {
+    let run = |agent: &mut Box<dyn Agent>, steps: usize, rng: &mut StageRng| {
         for _ in 0..steps {
             let c = rng.random_range(0..4);
             let mut obs = one_hot(c, 4);
@@ -173,10 +174,13 @@ fn arl_keeps_the_top_td_samples_of_its_first_sleep_since_made_or_loaded() {
     agent.save(dir.path()).unwrap();
     let mut loaded = load_agent(dir.path()).unwrap();
     assert_eq!(loaded.top_td_observations().unwrap(), first, "a checkpoint keeps them");
+    let mut rng2 = rng.clone();
     run(&mut loaded, 100, &mut rng);
     let next = loaded.top_td_observations().unwrap();
     assert_eq!(next.len(), 64);
     assert_ne!(next, first, "the loaded agent's first sleep records its own");
+    run(&mut agent, 100, &mut rng2);
+    assert_eq!(agent.top_td_observations().unwrap(), next, "so does the saved one that went on: a reload changes nothing");
 }
 
 fn err_name(e: LearnError) -> String {

@@ -16,6 +16,7 @@ use super::{Agent, LearnError, LearnStats, Transition, argmax, check_transition,
 use crate::rng::StageRng;
 use rand::Rng;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Parameters of ARL (kind `arl`); defaults of spec-notes.md.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -226,13 +227,15 @@ pub struct ArlAgent {
     steps: u64,
     sleeps: u64,
     updates: u64,
-    /// The 64 highest-|TD| observations of the first sleep since this agent was made or
-    /// loaded: Fig. 7 shows "the 60 highest TD-error samples collected during the first wake
-    /// phase" of each task, and a train stage is one task that starts from its parent's
-    /// checkpoint. Only recorded: nothing learns from it.
+    /// The 64 highest-|TD| observations of the first sleep since this agent was made, loaded
+    /// or saved: Fig. 7 shows "the 60 highest TD-error samples collected during the first
+    /// wake phase" of each task, and a train stage loads its parent's checkpoint, trains one
+    /// task and saves. Only recorded: nothing learns from it.
     top_obs: Vec<u8>,
-    /// Whether the next sleep records `top_obs` (true until the first one).
-    top_pending: bool,
+    /// Whether the next sleep records `top_obs`. `save` re-arms it (hence atomic: `save`
+    /// takes `&self`), so that an agent that goes on after a save records what one loaded
+    /// from that checkpoint does, and a reload changes no byte.
+    top_pending: AtomicBool,
     ss: ArScratch,
     ls: ArScratch,
     w: Work,
@@ -274,7 +277,7 @@ impl ArlAgent {
             sleeps: 0,
             updates: 0,
             top_obs: Vec::new(),
-            top_pending: true,
+            top_pending: AtomicBool::new(true),
             ss: ArScratch::default(),
             ls: ArScratch::default(),
             w: Work::default(),
@@ -392,7 +395,7 @@ impl ArlAgent {
         let mut order: Vec<usize> = (0..self.buf.len()).collect();
         order.sort_by(|&a, &b| self.td[b].total_cmp(&self.td[a]).then(a.cmp(&b)));
         let n = self.obs_len;
-        if std::mem::take(&mut self.top_pending) {
+        if self.top_pending.swap(false, Ordering::Relaxed) {
             self.top_obs.clear();
             for &i in order.iter().take(64) {
                 self.top_obs.extend_from_slice(&self.buf.obs[i * n..(i + 1) * n]);
@@ -529,6 +532,7 @@ impl Agent for ArlAgent {
     }
 
     fn save(&self, dir: &Path) -> Result<(), LearnError> {
+        self.top_pending.store(true, Ordering::Relaxed);
         let meta = Meta {
             kind: "arl".into(),
             params: self.cfg.clone(),
