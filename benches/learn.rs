@@ -1,6 +1,7 @@
 //! One training step of the learners, single thread: a double-DQN step (batch 32, 3×256) on
-//! the LF (12×100×3) and PO/RP (20×20×3) observation sizes, an ARL wake step (K = 324,
-//! batch 64, 128 generated samples from L) and an ARL sleep generator step on 192 rows.
+//! the LF (12×100×3) and PO/RP (20×20×3) observation sizes, and on both sizes an ARL wake
+//! step (K = 324, batch 64, 128 generated samples from L) and an ARL sleep generator step on
+//! 192 rows.
 //! Throughput is reported in FLOP (criterion's "elements"), so `Gelem/s` reads GFLOP/s.
 
 use arlpipe::learn::{Agent, ArlAgent, ArlConfig, DqnAgent, DqnConfig, DqnVariant, Gmm, GmmScratch, Transition};
@@ -9,22 +10,24 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::Rng;
 use std::hint::black_box;
 
-/// Nanoseconds this thread has spent on a CPU (Linux `schedstat`), or None elsewhere. Under
-/// load (other processes sharing the cores) wall time overstates a step's cost; on-CPU time
-/// does not count the time the thread waited for a core.
-fn thread_cpu_ns() -> Option<u64> {
-    std::fs::read_to_string("/proc/thread-self/schedstat").ok()?.split_whitespace().next()?.parse().ok()
-}
-
-/// Runs `step` `n` times and prints its on-CPU time per call and the GFLOP/s that gives.
+/// Runs `step` in 5 rounds of at least 0.1 s of this thread's CPU time (and `n` calls) each
+/// and prints the best round's on-CPU time per call and the GFLOP/s that gives: a round can
+/// only be slowed down by the rest of the machine (this VM's speed drifts by ±20 % from
+/// minute to minute). The thread's CPU clock (`CLOCK_THREAD_CPUTIME_ID`, nanoseconds) does
+/// not count the time the thread waited for a core.
 fn report_cpu_time(name: &str, flops: u64, n: u32, mut step: impl FnMut()) {
-    let Some(t0) = thread_cpu_ns() else { return };
-    for _ in 0..n {
-        step();
+    use arlpipe::pipeline::calibrate::thread_cpu_seconds;
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let t0 = thread_cpu_seconds();
+        let mut done = 0u32;
+        while done < n.div_ceil(5) || thread_cpu_seconds() - t0 < 0.1 {
+            step();
+            done += 1;
+        }
+        best = best.min((thread_cpu_seconds() - t0) / done as f64);
     }
-    let Some(t1) = thread_cpu_ns() else { return };
-    let per = (t1 - t0) as f64 / n as f64;
-    eprintln!("{name}: {:.3} ms on-CPU per step, {:.1} GFLOP/s ({:.1} MFLOP per step)", per / 1e6, flops as f64 / per, flops as f64 / 1e6);
+    eprintln!("{name}: {:.3} ms on-CPU per step, {:.1} GFLOP/s ({:.1} MFLOP per step)", best * 1e3, flops as f64 / best / 1e9, flops as f64 / 1e6);
 }
 
 fn random_obs(n: usize, rng: &mut StageRng) -> Vec<f32> {
@@ -64,42 +67,52 @@ fn bench_dqn(c: &mut Criterion) {
 fn bench_arl(c: &mut Criterion) {
     let mut group = c.benchmark_group("arl");
     group.sample_size(20).measurement_time(std::time::Duration::from_secs(4));
-    let (obs_len, n_actions) = (1200, 4);
-    let mut rng = rng_from_seed(2);
-    // C large so the benchmark stays in one wake phase.
-    let cfg = ArlConfig { c: 1_000_000, ..ArlConfig::default() };
-    let mut agent = ArlAgent::new(&cfg, obs_len, n_actions, &mut rng).unwrap();
-    let pool: Vec<Vec<f32>> = (0..64).map(|_| random_obs(obs_len, &mut rng)).collect();
-    for i in 0..200 {
-        let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 1) % 64], terminal: false };
-        agent.observe(&t, &mut rng).unwrap();
-    }
-    group.throughput(Throughput::Elements(agent.wake_step_flops()));
-    let mut i = 0;
-    report_cpu_time("arl/wake_step_po_k324_b64_gen128", agent.wake_step_flops(), 50, || {
-        i += 1;
-        let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 5) % 64], terminal: false };
-        black_box(agent.observe(&t, &mut rng).unwrap());
-    });
-    group.bench_function("wake_step_po_k324_b64_gen128", |b| {
-        b.iter(|| {
+    for (name, obs_len, n_actions) in [("po", 1200, 4), ("lf", 3600, 5)] {
+        let mut rng = rng_from_seed(2);
+        // C large so the benchmark stays in one wake phase.
+        let cfg = ArlConfig { c: 1_000_000, ..ArlConfig::default() };
+        let mut agent = ArlAgent::new(&cfg, obs_len, n_actions, &mut rng).unwrap();
+        let pool: Vec<Vec<f32>> = (0..64).map(|_| random_obs(obs_len, &mut rng)).collect();
+        for i in 0..200 {
+            let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 1) % 64], terminal: false };
+            agent.observe(&t, &mut rng).unwrap();
+        }
+        let wake = format!("wake_step_{name}_k324_b64_gen128");
+        group.throughput(Throughput::Elements(agent.wake_step_flops()));
+        let mut i = 0;
+        report_cpu_time(&format!("arl/{wake}"), agent.wake_step_flops(), 50, || {
             i += 1;
             let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 5) % 64], terminal: false };
-            black_box(agent.observe(&t, &mut rng).unwrap())
-        })
-    });
-    let mut g = Gmm::new(324, obs_len, 0.01, 20f32.sqrt(), &mut rng);
-    let rows = 192;
-    let x: Vec<f32> = (0..rows).flat_map(|r| pool[r % 64].clone()).collect();
-    let w = vec![1.0 / rows as f32; rows];
-    let mut s = GmmScratch::default();
-    group.throughput(Throughput::Elements(g.step_flops(rows)));
-    report_cpu_time("arl/sleep_generator_step_po_k324_rows192", g.step_flops(rows), 50, || {
-        black_box(g.sgd_step(&x, rows, &w, 1.0, 0.011, [0.0, 1.0, 0.1], &mut s));
-    });
-    group.bench_function("sleep_generator_step_po_k324_rows192", |b| {
-        b.iter(|| black_box(g.sgd_step(&x, rows, &w, 1.0, 0.011, [0.0, 1.0, 0.1], &mut s)))
-    });
+            black_box(agent.observe(&t, &mut rng).unwrap());
+        });
+        group.bench_function(&wake, |b| {
+            b.iter(|| {
+                i += 1;
+                let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 5) % 64], terminal: false };
+                black_box(agent.observe(&t, &mut rng).unwrap())
+            })
+        });
+        let mut g = Gmm::new(324, obs_len, 0.01, 20f32.sqrt(), &mut rng);
+        let mut one = Vec::new();
+        report_cpu_time(&format!("arl/scores_one_{name}_k324"), 4 * 324 * obs_len as u64, 50, || {
+            g.log_scores_one(&pool[0], &mut one);
+            black_box(&one);
+        });
+        report_cpu_time(&format!("arl/refresh_{name}_k324"), 0, 5, || {
+            g.refresh();
+            black_box(&g);
+        });
+        let rows = 192;
+        let x: Vec<f32> = (0..rows).flat_map(|r| pool[r % 64].clone()).collect();
+        let w = vec![1.0 / rows as f32; rows];
+        let mut s = GmmScratch::default();
+        let sleep = format!("sleep_generator_step_{name}_k324_rows192");
+        group.throughput(Throughput::Elements(g.step_flops(rows)));
+        report_cpu_time(&format!("arl/{sleep}"), g.step_flops(rows), 50, || {
+            black_box(g.sgd_step(&x, rows, &w, 1.0, 0.011, [0.0, 1.0, 0.1], &mut s));
+        });
+        group.bench_function(&sleep, |b| b.iter(|| black_box(g.sgd_step(&x, rows, &w, 1.0, 0.011, [0.0, 1.0, 0.1], &mut s))));
+    }
     group.finish();
 }
 
@@ -130,5 +143,60 @@ fn bench_reference(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_reference, bench_dqn, bench_arl);
+/// The learners' product shapes, read in place (`learn::product`) against matrixmultiply
+/// (which packs both operands at each call): the GMM's scores (B rows × 2D × K, weights in
+/// panels), its gradient (K × B × 2D) and the first layer of a DQN (32 × 3600 × 256).
+fn bench_product(c: &mut Criterion) {
+    use arlpipe::learn::product::{Cols, product};
+    let mut group = c.benchmark_group("product");
+    group.sample_size(10).measurement_time(std::time::Duration::from_secs(2));
+    let mut rng = rng_from_seed(4);
+    // (name, m, k, n, A transposed)
+    let shapes = [
+        ("scores_lf_256x7200x324", 256, 7200, 324, false),
+        ("scores_po_256x2400x324", 256, 2400, 324, false),
+        ("gradient_lf_324x192x7200", 324, 192, 7200, true),
+        ("dqn_forward_lf_32x3600x256", 32, 3600, 256, false),
+        ("dqn_weights_lf_3600x32x256", 3600, 32, 256, true),
+    ];
+    for (name, m, k, n, ta) in shapes {
+        let a = random_obs(m * k, &mut rng);
+        let b = random_obs(k * n, &mut rng);
+        let mut out = vec![0.0f32; m * n];
+        let flops = 2 * (m * k * n) as u64;
+        let (rsa, csa) = if ta { (1, m) } else { (k, 1) };
+        group.throughput(Throughput::Elements(flops));
+        report_cpu_time(&format!("product/{name}/in_place"), flops, 20, || {
+            product(m, k, n, &a, rsa, csa, &b, Cols::RowMajor { ld: n }, 0.0, &mut out, n);
+            black_box(&out);
+        });
+        if !ta {
+            let mut panels = vec![0.0f32; n.div_ceil(16) * 16 * k];
+            for kk in 0..k {
+                for j in 0..n {
+                    panels[(j / 16) * 16 * k + kk * 16 + j % 16] = b[kk * n + j];
+                }
+            }
+            report_cpu_time(&format!("product/{name}/in_place_panels"), flops, 20, || {
+                product(m, k, n, &a, rsa, csa, &panels, Cols::Panels, 0.0, &mut out, n);
+                black_box(&out);
+            });
+        }
+        report_cpu_time(&format!("product/{name}/matrixmultiply"), flops, 20, || {
+            unsafe {
+                matrixmultiply::sgemm(m, k, n, 1.0, a.as_ptr(), rsa as isize, csa as isize, b.as_ptr(), n as isize, 1, 0.0, out.as_mut_ptr(), n as isize, 1);
+            }
+            black_box(&out);
+        });
+        group.bench_function(name, |bch| {
+            bch.iter(|| {
+                product(m, k, n, &a, rsa, csa, &b, Cols::RowMajor { ld: n }, 0.0, &mut out, n);
+                black_box(&out);
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_reference, bench_product, bench_dqn, bench_arl);
 criterion_main!(benches);

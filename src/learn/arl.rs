@@ -201,6 +201,8 @@ struct Work {
     targets: Vec<f32>,
     weights: Vec<f32>,
     best: Vec<usize>,
+    /// Buffered rows of a wake minibatch drawn for the first time this wake phase.
+    fresh: Vec<usize>,
     gx: Vec<f32>,
     ga: Vec<usize>,
     gy: Vec<f32>,
@@ -223,6 +225,14 @@ pub struct ArlAgent {
     /// when the row enters the buffer (and for the sleep's pool when L changes), instead of
     /// by a product over the minibatch at every step.
     l_best: Vec<u32>,
+    /// S's responsibilities of each buffered row's o_t and o_{t+1} (2K per row), kept from
+    /// the first wake minibatch that drew the row (`wake_resp_known`). S's generator does not
+    /// change during a wake phase, and a row's responsibilities do not depend on the rows
+    /// beside it in a product, so a row drawn again (each is drawn about 2·B times a phase)
+    /// gets the same values without its two rows of the 2D×K product. Emptied with the
+    /// buffer at each sleep, the only place S's generator changes.
+    wake_resp: Vec<f32>,
+    wake_resp_known: Vec<bool>,
     ann: Annealer,
     steps: u64,
     sleeps: u64,
@@ -272,6 +282,8 @@ impl ArlAgent {
             buf: Store::new(cfg.c, obs_len),
             td: Vec::new(),
             l_best: Vec::new(),
+            wake_resp: Vec::new(),
+            wake_resp_known: Vec::new(),
             ann,
             steps: 0,
             sleeps: 0,
@@ -298,12 +310,16 @@ impl ArlAgent {
     /// per observation S's one-row scores of o_t and o_{t+1} (with its readout) and L's
     /// component of o_t; per update L's scores and Q of the G generated rows, S's of the
     /// 2B + G rows, and the solver's loss and gradient on B + G rows.
+    ///
+    /// This is the steady state, where every buffered row in the minibatch was drawn before
+    /// in this wake phase, so S scores only the G generated rows (see `wake_resp`); a row's
+    /// first draw adds 2·2·2D·K.
     pub fn wake_step_flops(&self) -> u64 {
         let (b, g, d, k, na) = (self.cfg.batch, self.cfg.generated(), self.obs_len, self.cfg.k, self.n_actions);
         let scores = |rows: usize| 2 * rows * 2 * d * k;
         let readout = |rows: usize| 2 * rows * k * na;
         let per_observation = 3 * 4 * d * k + 2 * readout(1);
-        let per_update = scores(g) + readout(g) + scores(2 * b + g) + readout(2 * b + g) + readout(b + g) + 2 * k * (b + g) * na;
+        let per_update = scores(g) + readout(g) + scores(g) + readout(2 * b + g) + readout(b + g) + 2 * k * (b + g) * na;
         (per_observation + per_update) as u64
     }
 
@@ -324,23 +340,29 @@ impl ArlAgent {
         let b = self.w.idx.len();
         let g = if with_gen { self.cfg.generated() } else { 0 };
         let w = &mut self.w;
-        // Rows: b real o_t, then g generated, then b real o_{t+1}.
-        w.x.resize((2 * b + g) * d, 0.0);
         w.actions.clear();
-        for (r, &i) in w.idx.iter().enumerate() {
-            store.decode_obs(i, false, &mut w.x[r * d..(r + 1) * d]);
-            store.decode_obs(i, true, &mut w.x[(b + g + r) * d..(b + g + r + 1) * d]);
-            w.actions.push(store.actions[i] as usize);
-        }
+        w.actions.extend(w.idx.iter().map(|&i| store.actions[i] as usize));
         w.gy.clear();
         if g > 0 {
             w.best.clear();
             w.best.extend(w.idx.iter().map(|&i| self.l_best[i] as usize));
             self.l.selective_sample(&w.best, &w.actions, g, self.cfg.clip_samples, rng, &mut self.ls, &mut w.gx, &mut w.ga, &mut w.gy);
-            w.x[b * d..(b + g) * d].copy_from_slice(&w.gx);
             w.actions.extend_from_slice(&w.ga);
         }
-        self.s.q_values(&w.x, 2 * b + g, &mut self.ss);
+        if train_gen {
+            // Rows: b real o_t, then g generated, then b real o_{t+1}; the generator's step
+            // below reads their log-scores.
+            w.x.resize((2 * b + g) * d, 0.0);
+            for (r, &i) in w.idx.iter().enumerate() {
+                store.decode_obs(i, false, &mut w.x[r * d..(r + 1) * d]);
+                store.decode_obs(i, true, &mut w.x[(b + g + r) * d..(b + g + r + 1) * d]);
+            }
+            w.x[b * d..(b + g) * d].copy_from_slice(&w.gx[..g * d]);
+            self.s.q_values(&w.x, 2 * b + g, &mut self.ss);
+        } else {
+            self.wake_q_values(store, g);
+        }
+        let w = &mut self.w;
         w.targets.clear();
         for (r, &i) in w.idx.iter().enumerate() {
             let qn = &self.ss.q[(b + g + r) * na..(b + g + r + 1) * na];
@@ -372,9 +394,54 @@ impl ArlAgent {
         Ok((loss, gen_loss))
     }
 
+    /// S's Q values of the wake minibatch's rows (b real o_t, g generated, b real o_{t+1},
+    /// as `step` lays them out) into `self.ss`: the responsibilities of rows drawn before in
+    /// this wake phase come from `wake_resp`, the rest (first draws and the generated rows)
+    /// from one product.
+    fn wake_q_values(&mut self, store: &Store, g: usize) {
+        let (d, k) = (self.obs_len, self.cfg.k);
+        let b = self.w.idx.len();
+        let w = &mut self.w;
+        if self.wake_resp_known.len() < store.len() {
+            self.wake_resp_known.resize(store.len(), false);
+            self.wake_resp.resize(store.len() * 2 * k, 0.0);
+        }
+        // Rows to score: each first-drawn buffered row's o_t and o_{t+1}, then the generated.
+        w.fresh.clear();
+        for &i in &w.idx {
+            if !self.wake_resp_known[i] {
+                self.wake_resp_known[i] = true;
+                w.fresh.push(i);
+            }
+        }
+        let f = w.fresh.len();
+        w.x.resize((2 * f + g) * d, 0.0);
+        for (r, &i) in w.fresh.iter().enumerate() {
+            store.decode_obs(i, false, &mut w.x[2 * r * d..(2 * r + 1) * d]);
+            store.decode_obs(i, true, &mut w.x[(2 * r + 1) * d..(2 * r + 2) * d]);
+        }
+        w.x[2 * f * d..(2 * f + g) * d].copy_from_slice(&w.gx[..g * d]);
+        self.s.generator.log_scores(&w.x, 2 * f + g, &mut self.ss.gmm);
+        let scored = &mut self.ss.gmm.scores[..(2 * f + g) * k];
+        Gmm::softmax_rows(scored, k);
+        for (r, &i) in w.fresh.iter().enumerate() {
+            self.wake_resp[2 * i * k..(2 * i + 2) * k].copy_from_slice(&scored[2 * r * k..(2 * r + 2) * k]);
+        }
+        let resp = &mut self.ss.resp;
+        resp.resize((2 * b + g) * k, 0.0);
+        for (r, &i) in w.idx.iter().enumerate() {
+            resp[r * k..(r + 1) * k].copy_from_slice(&self.wake_resp[2 * i * k..(2 * i + 1) * k]);
+            resp[(b + g + r) * k..(b + g + r + 1) * k].copy_from_slice(&self.wake_resp[(2 * i + 1) * k..(2 * i + 2) * k]);
+        }
+        resp[b * k..(b + g) * k].copy_from_slice(&scored[2 * f * k..]);
+        self.s.solver.forward(resp, 2 * b + g, &mut self.ss.q);
+    }
+
     /// Trains the generator (and solver) on `store` rows `pool` until σ reaches its floor or
     /// `max_steps`, annealing from `sigma_start`.
     fn anneal_phase(&mut self, store: &Store, pool: &[usize], with_gen: bool, sigma_start: f32, max_steps: usize, rng: &mut StageRng) -> Result<(), LearnError> {
+        // The generator changes at every step from here: no wake responsibilities hold.
+        self.wake_resp_known.clear();
         self.ann.start(sigma_start, self.cfg.gen_lr);
         for _ in 0..max_steps {
             self.w.idx.clear();
@@ -418,6 +485,7 @@ impl ArlAgent {
         self.buf.clear();
         self.td.clear();
         self.l_best.clear();
+        self.wake_resp_known.clear();
         self.sleeps += 1;
         result
     }
@@ -569,7 +637,9 @@ impl Agent for ArlAgent {
         let learner = 4 * (k + 4 * k * d + k + k * na + na);
         let rows = 2 * self.cfg.batch + self.cfg.generated();
         let scratch = 4 * (2 * rows * d + 4 * rows * k + k * k + 4 * k * d);
-        2 * learner + self.buf.memory_bytes() + 8 * self.cfg.c + 64 * d + scratch
+        // The wake phase's responsibilities of o_t and o_{t+1} per buffered row.
+        let wake_resp = self.cfg.c * (4 * 2 * k + 1);
+        2 * learner + self.buf.memory_bytes() + 8 * self.cfg.c + 64 * d + scratch + wake_resp
     }
 
     fn centroids(&self) -> Option<Vec<Vec<f32>>> {

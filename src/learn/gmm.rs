@@ -7,8 +7,11 @@
 //! diagonal precisions. Log-score of component k:
 //! log s_k(x) = log π_k + Σ_d log σ_kd − ½ Σ_d (x_d − μ_kd)² σ_kd².
 //! Expanded, it is one product of the row [x | x²] (2D) with the component's row
-//! [μσ² | −½σ²] (2D), plus a constant per component: a batch of log-scores is one `gemm`
-//! over an inner dimension of 2D, and the gradient one more (Γᵀ·[X | X²]).
+//! [μσ² | −½σ²] (2D), plus a constant per component: a batch of log-scores is one product
+//! over an inner dimension of 2D, and the gradient one more (Γᵀ·[X | X²]). The rows
+//! [μσ² | −½σ²] are kept in the panel layout of [`product`](super::product), 16 components
+//! side by side, so the scores' product reads them in place instead of copying 2D×K values
+//! at every call.
 //!
 //! A step is two products and one pass over the K×D parameters: the gradient of each
 //! component's row, its SGD update and the derived row and constant are computed together
@@ -17,6 +20,7 @@
 //! (σ ∈ [1e-3, √20] keeps such a product inside f64's range), one log per 64 values.
 
 use super::nn::gemm;
+use super::product::{Cols, PANEL, product, to_panel};
 use crate::rng::StageRng;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -38,7 +42,8 @@ pub struct Gmm {
     pub prec: Vec<f32>,
     /// Largest allowed σ_kd (also its initial value; authors: √20).
     pub prec_cap: f32,
-    // Derived from the parameters (not state): per component the row [μσ² | −½σ²] (K×2D)
+    // Derived from the parameters (not state): per component the row [μσ² | −½σ²] (2D), in
+    // panels of 16 components (`product::Cols::Panels`, K rounded up to 16, the padding 0),
     // and the constant log π_k + Σ log σ_kd − ½ Σ μ²σ² (K).
     w2: Vec<f32>,
     cst: Vec<f32>,
@@ -52,10 +57,14 @@ pub struct GmmScratch {
     /// Log-scores of the last batch (B×K).
     pub scores: Vec<f32>,
     smooth: Vec<f32>,
+    /// The smoothing matrix's transpose (the product reads its operand's rows).
+    gt: Vec<f32>,
     ds: Vec<f32>,
     /// Γᵀ·[X | X²] (K×2D).
     a12: Vec<f32>,
     colsum: Vec<f32>,
+    /// 16 components' derived rows on their way to their panel.
+    rows: Vec<f32>,
     g: Vec<f32>,
     g_sigma: f32,
 }
@@ -165,28 +174,39 @@ impl Gmm {
         lmax + self.logits.iter().map(|l| (l - lmax).exp()).sum::<f32>().ln()
     }
 
-    /// Applies `update` to component `j` (when given) and recomputes its derived row and
-    /// constant, with `lse` the log-normaliser of the (updated) logits.
+    /// Applies `update(j)` to each component j (where it gives one) and recomputes the
+    /// derived rows and constants, with `lse` the log-normaliser of the (updated) logits:
+    /// 16 components at a time, their rows derived into `rows` (16 × 2D scratch) and then
+    /// transposed into their panel.
     #[inline(always)]
-    fn update_component(&mut self, j: usize, lse: f32, update: Option<RowUpdate<'_>>) {
+    fn update_components<'u>(&mut self, lse: f32, mut update: impl FnMut(usize) -> Option<RowUpdate<'u>>, rows: &mut Vec<f32>) {
         let d = self.dim;
-        let (mu, prec) = (&mut self.mu[j * d..(j + 1) * d], &mut self.prec[j * d..(j + 1) * d]);
-        let (mp, half_p2) = self.w2[j * 2 * d..(j + 1) * 2 * d].split_at_mut(d);
-        let (logdet, quad) = update_and_derive(mu, prec, mp, half_p2, update);
-        self.cst[j] = (self.logits[j] - lse) + logdet - 0.5 * quad;
+        rows.resize(PANEL * 2 * d, 0.0);
+        for (p, panel) in self.w2.chunks_exact_mut(PANEL * 2 * d).enumerate() {
+            for (c, row) in rows.chunks_exact_mut(2 * d).enumerate() {
+                let j = p * PANEL + c;
+                if j >= self.k {
+                    row.fill(0.0);
+                    continue;
+                }
+                let (mu, prec) = (&mut self.mu[j * d..(j + 1) * d], &mut self.prec[j * d..(j + 1) * d]);
+                let (mp, half_p2) = row.split_at_mut(d);
+                let (logdet, quad) = update_and_derive(mu, prec, mp, half_p2, update(j));
+                self.cst[j] = (self.logits[j] - lse) + logdet - 0.5 * quad;
+            }
+            to_panel(rows, 2 * d, panel);
+        }
     }
 
     /// Recomputes the derived rows and constants after the parameters changed (loading,
     /// edits in tests).
     pub fn refresh(&mut self) {
-        self.w2.resize(self.k * 2 * self.dim, 0.0);
+        self.w2.clear();
+        self.w2.resize(self.k.div_ceil(PANEL) * PANEL * 2 * self.dim, 0.0);
         self.cst.resize(self.k, 0.0);
         let lse = self.log_sum_exp();
-        super::nn::wide(#[inline(always)] || {
-            for j in 0..self.k {
-                self.update_component(j, lse, None);
-            }
-        });
+        let mut rows = Vec::new();
+        super::nn::wide(#[inline(always)] || self.update_components(lse, |_| None, &mut rows));
     }
 
     /// Log-scores of `b` rows of `x` (B×D) into `s.scores` (B×K); `s` keeps their rows
@@ -205,30 +225,42 @@ impl Gmm {
         for row in s.scores.chunks_exact_mut(k) {
             row.copy_from_slice(&self.cst);
         }
-        gemm(b, 2 * d, k, 1.0, &s.xx, false, &self.w2, true, 1.0, &mut s.scores);
+        product(b, 2 * d, k, &s.xx, 2 * d, 1, &self.w2, Cols::Panels, 1.0, &mut s.scores, k);
     }
 
-    /// Log-scores of one observation into `out` (K), with direct dot products (no packing).
+    /// Log-scores of one observation into `out` (K), with direct dot products (no packing):
+    /// 16 components at a time from their panel, each summed in 16 lanes over d (lane d mod
+    /// 16) and the lanes then in order, as a row-by-row loop over [μσ² | −½σ²] would.
     pub fn log_scores_one(&self, x: &[f32], out: &mut Vec<f32>) {
         let d = self.dim;
         let x = &x[..d];
         super::nn::count_flops(4 * self.k * d);
         out.clear();
         super::nn::wide(#[inline(always)] || {
-            for (row, c) in self.w2.chunks_exact(2 * d).zip(&self.cst) {
-                let (mp, half_p2) = row.split_at(d);
-                let mut acc = [0.0f32; 16];
+            for (p, panel) in self.w2.chunks_exact(PANEL * 2 * d).enumerate() {
+                let (mp, half_p2) = panel.split_at(PANEL * d);
+                // acc[lane of d][component in the panel]: 16 registers of 16 components.
+                let mut acc = [[0.0f32; PANEL]; 16];
                 let full = d / 16 * 16;
+                let one = |acc: &mut [f32; PANEL], i: usize| {
+                    let v = x[i];
+                    let (m, h): (&[f32; PANEL], &[f32; PANEL]) = (mp[i * PANEL..(i + 1) * PANEL].try_into().unwrap(), half_p2[i * PANEL..(i + 1) * PANEL].try_into().unwrap());
+                    for c in 0..PANEL {
+                        acc[c] += v * (m[c] + v * h[c]);
+                    }
+                };
                 for start in (0..full).step_by(16) {
-                    for l in 0..16 {
-                        let v = x[start + l];
-                        acc[l] += v * (mp[start + l] + v * half_p2[start + l]);
+                    for (l, a) in acc.iter_mut().enumerate() {
+                        one(a, start + l);
                     }
                 }
                 for (l, i) in (full..d).enumerate() {
-                    acc[l] += x[i] * (mp[i] + x[i] * half_p2[i]);
+                    one(&mut acc[l], i);
                 }
-                out.push(c + acc.iter().sum::<f32>());
+                for (c, cst) in self.cst.iter().enumerate().skip(p * PANEL).take(PANEL) {
+                    let lanes: [f32; 16] = std::array::from_fn(|l| acc[l][c - p * PANEL]);
+                    out.push(cst + lanes.iter().sum::<f32>());
+                }
             }
         });
     }
@@ -308,9 +340,15 @@ impl Gmm {
         if s.g.len() != k * k || s.g_sigma != sigma {
             self.smoothing(sigma, &mut s.g);
             s.g_sigma = sigma;
+            s.gt.resize(k * k, 0.0);
+            for (i, row) in s.g.chunks_exact(k).enumerate() {
+                for (j, v) in row.iter().enumerate() {
+                    s.gt[j * k + i] = *v;
+                }
+            }
         }
         s.smooth.resize(b * k, 0.0);
-        gemm(b, k, k, 1.0, &s.scores[..b * k], false, &s.g, true, 0.0, &mut s.smooth);
+        gemm(b, k, k, 1.0, &s.scores[..b * k], false, &s.gt, false, 0.0, &mut s.smooth);
         s.ds.clear();
         s.ds.resize(b * k, 0.0);
         s.colsum.clear();
@@ -357,15 +395,15 @@ impl Gmm {
         }
         let lse = self.log_sum_exp();
         let d = self.dim;
-        let a12 = std::mem::take(&mut s.a12);
-        super::nn::wide(#[inline(always)] || {
-            for (j, row) in a12.chunks_exact(2 * d).enumerate().take(self.k) {
-                let (a1, a2) = row.split_at(d);
-                let u = RowUpdate { c: s.colsum[j], a1, a2, mu_lr: lr * mu_s, prec_lr: lr * prec_s, cap: self.prec_cap };
-                self.update_component(j, lse, Some(u));
-            }
-        });
-        s.a12 = a12;
+        let (a12, colsum) = (std::mem::take(&mut s.a12), std::mem::take(&mut s.colsum));
+        let mut rows = std::mem::take(&mut s.rows);
+        let cap = self.prec_cap;
+        let update = |j: usize| {
+            let (a1, a2) = a12[j * 2 * d..(j + 1) * 2 * d].split_at(d);
+            Some(RowUpdate { c: colsum[j], a1, a2, mu_lr: lr * mu_s, prec_lr: lr * prec_s, cap })
+        };
+        super::nn::wide(#[inline(always)] || self.update_components(lse, update, &mut rows));
+        (s.a12, s.colsum, s.rows) = (a12, colsum, rows);
         loss
     }
 
@@ -601,6 +639,29 @@ mod tests {
             let (logdet, _) = update_and_derive(&mut mu, &mut prec, &mut mp, &mut hp, None);
             let want = n as f64 * (v as f64).ln();
             assert!((logdet as f64 - want).abs() <= 1e-5 * want.abs(), "σ = {v}: {logdet} vs {want}");
+        }
+    }
+
+    /// The panels hold each component's [μσ² | −½σ²] in the layout the product reads.
+    #[test]
+    fn the_panels_hold_each_components_derived_row() {
+        let mut rng = rng_from_seed(24);
+        let mut g = Gmm::new(25, 37, 0.5, 3.0, &mut rng);
+        for p in &mut g.prec {
+            *p = rng.random_range(0.8..2.5);
+        }
+        g.refresh();
+        let d = 37;
+        assert_eq!(g.w2.len(), 2 * PANEL * 2 * d, "25 components take two panels");
+        for j in 0..32 {
+            for e in 0..2 * d {
+                let want = match (j < 25, e < d) {
+                    (false, _) => 0.0,
+                    (true, true) => derive_one(g.mu[j * d + e], g.prec[j * d + e]).0,
+                    (true, false) => derive_one(g.mu[j * d + e - d], g.prec[j * d + e - d]).1,
+                };
+                assert_eq!(g.w2[(j / PANEL) * PANEL * 2 * d + e * PANEL + j % PANEL], want, "component {j}, column {e}");
+            }
         }
     }
 

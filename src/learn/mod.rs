@@ -11,6 +11,7 @@ mod dqn;
 pub mod explore;
 mod gmm;
 pub mod nn;
+pub mod product;
 pub mod replay;
 
 pub use ar::{ArLearner, Readout};
@@ -23,7 +24,7 @@ pub use config::{MethodConfig, MethodKind, load_agent, make_agent};
 /// nothing: adding a learner must not re-key the others.
 pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Component {
     name: "learn",
-    sources: &["src/learn/nn.rs", "src/learn/replay.rs", "src/learn/explore.rs", "src/learn/checkpoint.rs"],
+    sources: &["src/learn/nn.rs", "src/learn/product.rs", "src/learn/replay.rs", "src/learn/explore.rs", "src/learn/checkpoint.rs"],
     crates: &["matrixmultiply", "rand_distr", "safetensors", "zstd", "zstd-sys", "serde_json"],
 };
 pub use dqn::{DqnAgent, DqnConfig, DqnVariant, ReplayKind};

@@ -1,10 +1,10 @@
 //! Dense networks with hand-derived gradients: a multi-layer perceptron (ReLU hidden layers,
 //! linear output), MSE and Huber losses, Adam and plain SGD.
 //!
-//! Matrices are row-major `f32` slices. Every product goes through [`gemm`], a thin wrapper
-//! of `matrixmultiply::sgemm` that expresses transposed operands by strides, so the
-//! backward pass runs at the speed of the forward one (nalgebra's `tr_mul`/`gemm_tr` run
-//! about 10× slower here). A [`Workspace`] holds the activations and deltas of one batch and
+//! Matrices are row-major `f32` slices. Every product goes through [`gemm`], which expresses
+//! transposed operands by strides, so the backward pass runs at the speed of the forward one
+//! (nalgebra's `tr_mul`/`gemm_tr` run about 10× slower here), and which reads the operands
+//! in place where it can ([`super::product`]). A [`Workspace`] holds the activations and deltas of one batch and
 //! grows only when a larger batch comes, so a training step allocates nothing.
 
 use crate::rng::StageRng;
@@ -34,6 +34,11 @@ pub(crate) fn count_flops(n: usize) {
 /// C (m×n) ← alpha·op(A)·op(B) + beta·C for row-major slices; `ta`/`tb` say that A is stored
 /// as k×m (B as n×k) and is used transposed.
 ///
+/// With B used as stored (`tb` false), α = 1 and β ∈ {0, 1} (every product of the learners
+/// but the backward pass's δ·Wᵀ), it goes to [`product`](super::product::product), which
+/// reads the operands in place and gives matrixmultiply's bits; the rest goes to
+/// matrixmultiply, which packs B's transpose.
+///
 /// Panics (a programming error, never user input) when a slice is shorter than its shape.
 #[allow(clippy::too_many_arguments)]
 pub fn gemm(
@@ -52,8 +57,12 @@ pub fn gemm(
     if m == 0 || n == 0 {
         return;
     }
-    count_flops(2 * m * k * n);
     let (rsa, csa) = if ta { (1, m as isize) } else { (k as isize, 1) };
+    if !tb && alpha == 1.0 && (beta == 0.0 || beta == 1.0) {
+        let cols = super::product::Cols::RowMajor { ld: n };
+        return super::product::product(m, k, n, a, rsa as usize, csa as usize, b, cols, beta, c, n);
+    }
+    count_flops(2 * m * k * n);
     let (rsb, csb) = if tb { (1, k as isize) } else { (n as isize, 1) };
     // SAFETY: the lengths were checked above against the strides chosen for the shapes.
     unsafe {

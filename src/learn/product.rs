@@ -1,0 +1,411 @@
+//! f32 products that read their operands where they lie, bit-identical to matrixmultiply.
+//!
+//! `matrixmultiply::sgemm` copies ("packs") both operands into panels at every call. The
+//! learners' products are thin (32 to 256 rows) against wide weights (up to 7200 × 324), so
+//! at LF's sizes the copies were a sixth of an ARL stage (perf, 2026-12-15). Here the
+//! weight operand B is read in place, either row-major or in a panel layout that its owner
+//! keeps up to date ([`Gmm`](super::Gmm) stores its score weights so), and A is broadcast
+//! element by element from wherever it lies.
+//!
+//! **Same bits.** Every output element is computed as matrixmultiply's FMA kernels compute
+//! it, whatever the blocking: k is cut at multiples of [`KC`] (256, its `S_KC`); within a
+//! block the products are summed by a chain of fused multiply-adds from 0 in k order; the
+//! block's sum is then added to C (the first block replaces C when β = 0). With α = 1 and
+//! β ∈ {0, 1}, the only values the learners use, matrixmultiply's masked and unmasked
+//! kernels give exactly that (its masked path rounds α·AB before adding, which is exact for
+//! α = 1). So results, checkpoints and cached stages did not move when this replaced it;
+//! `tests` check the bits against matrixmultiply itself.
+//!
+//! The kernel holds a tile of [`MR`] rows × 32 columns of C in 24 AVX-512 registers and
+//! streams B's block of 256 rows once per tile from L1. Without AVX-512 the same products
+//! go to matrixmultiply (row-major B) or a scalar loop of `mul_add` in the same order
+//! (panel B), which give the same bits on any CPU with FMA.
+
+/// Rows of k summed per block before the block's sum is added to C (matrixmultiply's
+/// `S_KC`): it fixes the rounding, so it is not a tuning knob.
+pub const KC: usize = 256;
+
+/// Rows of C per register tile.
+const MR: usize = 12;
+
+/// Columns per panel of a [`Cols::Panels`] operand (one AVX-512 register of f32).
+pub const PANEL: usize = 16;
+
+/// Where B's element (k, j) lies in its slice.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cols {
+    /// Row-major with `ld` values per row: `b[k * ld + j]`.
+    RowMajor {
+        /// Values per row.
+        ld: usize,
+    },
+    /// Panels of [`PANEL`] columns, each k rows of 16 values, panel after panel:
+    /// `b[(j / 16) * 16 * k_rows + k * 16 + j % 16]`, with `k_rows` the product's inner
+    /// dimension. The last panel is padded to 16 columns.
+    Panels,
+}
+
+impl Cols {
+    /// (row stride, panel stride) of B for an inner dimension of `k` rows.
+    fn strides(self, k: usize) -> (usize, usize) {
+        match self {
+            Cols::RowMajor { ld } => (ld, PANEL),
+            Cols::Panels => (PANEL, PANEL * k),
+        }
+    }
+
+    /// The shortest slice that holds a k × n operand in this layout.
+    fn len(self, k: usize, n: usize) -> usize {
+        match self {
+            Cols::RowMajor { ld } if k > 0 && n > 0 => (k - 1) * ld + n,
+            Cols::RowMajor { .. } => 0,
+            Cols::Panels => n.div_ceil(PANEL) * PANEL * k,
+        }
+    }
+}
+
+/// C (m×n, row-major with `ldc` values per row) ← A·B + β·C, for β ∈ {0, 1}; A's element
+/// (i, k) is `a[i * rsa + k * csa]`, B's lies as `cols` says.
+///
+/// Panics (a programming error, never user input) on another β or a slice shorter than its
+/// shape.
+#[allow(clippy::too_many_arguments)]
+pub fn product(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, b: &[f32], cols: Cols, beta: f32, c: &mut [f32], ldc: usize) {
+    assert!(beta == 0.0 || beta == 1.0, "product: β = {beta}, only 0 and 1 are supported");
+    if m == 0 || n == 0 {
+        return;
+    }
+    assert!(k == 0 || a.len() > (m - 1) * rsa + (k - 1) * csa, "product: A too short");
+    assert!(b.len() >= cols.len(k, n), "product: B too short");
+    assert!(ldc >= n && c.len() >= (m - 1) * ldc + n, "product: C too short");
+    if k == 0 {
+        if beta == 0.0 {
+            for row in c.chunks_mut(ldc).take(m) {
+                row[..n].fill(0.0);
+            }
+        }
+        return;
+    }
+    super::nn::count_flops(2 * m * k * n);
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU has AVX-512F, and the slices were checked against the shapes.
+        unsafe { avx512::product(m, k, n, a, rsa, csa, b, cols, beta, c, ldc) };
+        return;
+    }
+    match cols {
+        Cols::RowMajor { ld } => {
+            // SAFETY: the slices were checked against the shapes and strides above.
+            unsafe {
+                matrixmultiply::sgemm(
+                    m, k, n, 1.0, a.as_ptr(), rsa as isize, csa as isize, b.as_ptr(), ld as isize, 1, beta,
+                    c.as_mut_ptr(), ldc as isize, 1,
+                )
+            }
+        }
+        Cols::Panels => scalar(m, k, n, a, rsa, csa, b, cols, beta, c, ldc),
+    }
+}
+
+/// Writes 16 rows of `n` values (`rows`, row-major, 16 × n) into one panel (`panel`,
+/// n × 16): `panel[e * 16 + c] = rows[c * n + e]`, the layout [`Cols::Panels`] reads.
+/// Blocks of 16 × 16 are transposed in registers: value by value, this was three quarters of
+/// the GMM's pass over its K × D parameters.
+pub fn to_panel(rows: &[f32], n: usize, panel: &mut [f32]) {
+    assert!(rows.len() >= PANEL * n && panel.len() >= PANEL * n, "to_panel: slices too short");
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU has AVX-512F; the lengths were checked.
+        unsafe { avx512::to_panel(rows, n, panel) };
+        done = n / PANEL * PANEL;
+    }
+    for e in done..n {
+        for c in 0..PANEL {
+            panel[e * PANEL + c] = rows[c * n + e];
+        }
+    }
+}
+
+/// The reference order of every element, one at a time (`mul_add` is a fused multiply-add).
+#[allow(clippy::too_many_arguments)]
+fn scalar(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, b: &[f32], cols: Cols, beta: f32, c: &mut [f32], ldc: usize) {
+    let (rsb, psb) = cols.strides(k);
+    for i in 0..m {
+        for j in 0..n {
+            let bj = (j / PANEL) * psb + j % PANEL;
+            let mut out = c[i * ldc + j];
+            for k0 in (0..k).step_by(KC) {
+                let mut acc = 0.0f32;
+                for kk in k0..(k0 + KC).min(k) {
+                    acc = a[i * rsa + kk * csa].mul_add(b[bj + kk * rsb], acc);
+                }
+                out = if k0 == 0 && beta == 0.0 { acc } else { out + acc };
+            }
+            c[i * ldc + j] = out;
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{Cols, KC, MR, PANEL};
+    use std::arch::x86_64::*;
+
+    /// See [`super::product`]; the caller checked the shapes and the CPU.
+    #[target_feature(enable = "avx512f")]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) unsafe fn product(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, b: &[f32], cols: Cols, beta: f32, c: &mut [f32], ldc: usize) {
+        let (rsb, psb) = cols.strides(k);
+        let (a, b, c) = (a.as_ptr(), b.as_ptr(), c.as_mut_ptr());
+        // A row-major B whose rows lie far apart (the GMM gradient's [X | X²], 28.8 KB per
+        // row on LF) makes every step of k touch another page: when enough row tiles share
+        // a stripe, it is first copied into two contiguous panels, which L1 then serves.
+        // Copying moves no value, so the bits are the same.
+        let copy_stripes = matches!(cols, Cols::RowMajor { .. }) && m >= 4 * MR;
+        let mut stripe = Stripe([0.0; 2 * KC * PANEL]);
+        // Blocks of k outermost: a tile adds its block's sums to C, so C holds the running
+        // total between blocks exactly as matrixmultiply's does. Within a block, B's 256 ×
+        // 32 stripe is read from L1 by every row tile.
+        for k0 in (0..k).step_by(KC) {
+            let kc = KC.min(k - k0);
+            let replace = k0 == 0 && beta == 0.0;
+            for j0 in (0..n).step_by(2 * PANEL) {
+                let cols_left = n - j0;
+                let mask = |from: usize| -> __mmask16 {
+                    let w = cols_left.saturating_sub(from).min(PANEL);
+                    if w == PANEL { 0xffff } else { (1u16 << w) - 1 }
+                };
+                let (m0, m1) = (mask(0), mask(PANEL));
+                let panel = |p: usize| (j0 / PANEL + p) * psb + k0 * rsb;
+                // SAFETY (all pointer offsets below): inside the slices the caller checked.
+                let (mut b0, mut b1) = unsafe { (b.add(panel(0)), if m1 != 0 { b.add(panel(1)) } else { b.add(panel(0)) }) };
+                let mut rsb = rsb;
+                if copy_stripes {
+                    let (s0, s1) = stripe.0.split_at_mut(KC * PANEL);
+                    for kk in 0..kc {
+                        unsafe {
+                            _mm512_storeu_ps(s0.as_mut_ptr().add(kk * PANEL), _mm512_maskz_loadu_ps(m0, b0.add(kk * rsb)));
+                            _mm512_storeu_ps(s1.as_mut_ptr().add(kk * PANEL), _mm512_maskz_loadu_ps(m1, b1.add(kk * rsb)));
+                        }
+                    }
+                    (b0, b1, rsb) = (s0.as_ptr(), s1.as_ptr(), PANEL);
+                }
+                for i0 in (0..m).step_by(MR) {
+                    let rows = MR.min(m - i0);
+                    let t = Tile { a: unsafe { a.add(i0 * rsa + k0 * csa) }, rsa, csa, b0, b1, rsb, m0, m1, kc, replace, c: unsafe { c.add(i0 * ldc + j0) }, ldc };
+                    unsafe {
+                        if m1 != 0 { t.run_rows::<2>(rows) } else { t.run_rows::<1>(rows) }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Blocks of 16 × 16 of [`super::to_panel`]; the caller does the last n mod 16 columns.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn to_panel(rows: &[f32], n: usize, panel: &mut [f32]) {
+        let (src, dst) = (rows.as_ptr(), panel.as_mut_ptr());
+        let (lo, hi) = (|a: __m512, b: __m512| _mm512_unpacklo_ps(a, b), |a: __m512, b: __m512| _mm512_unpackhi_ps(a, b));
+        let (lo2, hi2) = (
+            |a: __m512, b: __m512| _mm512_castpd_ps(_mm512_unpacklo_pd(_mm512_castps_pd(a), _mm512_castps_pd(b))),
+            |a: __m512, b: __m512| _mm512_castpd_ps(_mm512_unpackhi_pd(_mm512_castps_pd(a), _mm512_castps_pd(b))),
+        );
+        for e0 in (0..n / PANEL * PANEL).step_by(PANEL) {
+            // SAFETY: rows c < 16 at columns e0..e0 + 16 ≤ n, inside the checked slices.
+            let r: [__m512; 16] = std::array::from_fn(|c| unsafe { _mm512_loadu_ps(src.add(c * n + e0)) });
+            // 32-bit interleave of row pairs, then 64-bit of pair pairs: per 128-bit lane q,
+            // u[4g + i] holds column 4q + i of rows 4g..4g + 4.
+            let t: [__m512; 16] = std::array::from_fn(|i| if i % 2 == 0 { lo(r[i], r[i + 1]) } else { hi(r[i - 1], r[i]) });
+            let u: [__m512; 16] = std::array::from_fn(|i| {
+                let (g, w) = (i / 4 * 4, i % 4);
+                let (a, b) = (t[g + w / 2], t[g + 2 + w / 2]);
+                if w % 2 == 0 { lo2(a, b) } else { hi2(a, b) }
+            });
+            // 128-bit lanes: v[i] (i < 4) holds columns i and i + 8 of rows 0..8, v[4 + i]
+            // columns 4 + i and 12 + i; v[8..] the same of rows 8..16.
+            let v: [__m512; 16] = std::array::from_fn(|i| {
+                let (half, w) = (i / 8, i % 8);
+                let (a, b) = (u[8 * half + w % 4], u[8 * half + 4 + w % 4]);
+                if w < 4 { _mm512_shuffle_f32x4::<0x88>(a, b) } else { _mm512_shuffle_f32x4::<0xdd>(a, b) }
+            });
+            for col in 0..8 {
+                // Column col of all 16 rows from the even lanes of v[col] and v[8 + col],
+                // column col + 8 from their odd lanes.
+                let (a, b) = (v[col], v[8 + col]);
+                let (first, second) = (_mm512_shuffle_f32x4::<0x88>(a, b), _mm512_shuffle_f32x4::<0xdd>(a, b));
+                // SAFETY: columns e0 + col and e0 + col + 8 < n, inside the checked panel.
+                unsafe {
+                    _mm512_storeu_ps(dst.add((e0 + col) * PANEL), first);
+                    _mm512_storeu_ps(dst.add((e0 + col + 8) * PANEL), second);
+                }
+            }
+        }
+    }
+
+    /// Two panels of one block of k, aligned to cache lines.
+    #[repr(align(64))]
+    struct Stripe([f32; 2 * KC * PANEL]);
+
+    /// One tile of C: `ROWS` rows × `NV` registers of 16 columns, over one block of k.
+    struct Tile {
+        a: *const f32,
+        rsa: usize,
+        csa: usize,
+        b0: *const f32,
+        b1: *const f32,
+        rsb: usize,
+        m0: __mmask16,
+        m1: __mmask16,
+        kc: usize,
+        replace: bool,
+        c: *mut f32,
+        ldc: usize,
+    }
+
+    impl Tile {
+        #[target_feature(enable = "avx512f")]
+        unsafe fn run_rows<const NV: usize>(&self, rows: usize) {
+            unsafe {
+                match rows {
+                    12 => self.run::<12, NV>(),
+                    11 => self.run::<11, NV>(),
+                    10 => self.run::<10, NV>(),
+                    9 => self.run::<9, NV>(),
+                    8 => self.run::<8, NV>(),
+                    7 => self.run::<7, NV>(),
+                    6 => self.run::<6, NV>(),
+                    5 => self.run::<5, NV>(),
+                    4 => self.run::<4, NV>(),
+                    3 => self.run::<3, NV>(),
+                    2 => self.run::<2, NV>(),
+                    _ => self.run::<1, NV>(),
+                }
+            }
+        }
+
+        #[target_feature(enable = "avx512f")]
+        #[inline]
+        unsafe fn run<const ROWS: usize, const NV: usize>(&self) {
+            let mut acc = [[_mm512_setzero_ps(); NV]; ROWS];
+            let (mut a, mut b0, mut b1) = (self.a, self.b0, self.b1);
+            for _ in 0..self.kc {
+                // SAFETY: the masked loads touch only the columns inside B; every pointer
+                // stays inside the operands (checked by `product`).
+                unsafe {
+                    let bv = [_mm512_maskz_loadu_ps(self.m0, b0), _mm512_maskz_loadu_ps(self.m1, b1)];
+                    for (r, acc_r) in acc.iter_mut().enumerate() {
+                        let av = _mm512_set1_ps(*a.add(r * self.rsa));
+                        for v in 0..NV {
+                            acc_r[v] = _mm512_fmadd_ps(av, bv[v], acc_r[v]);
+                        }
+                    }
+                    a = a.add(self.csa);
+                    b0 = b0.add(self.rsb);
+                    b1 = b1.add(self.rsb);
+                }
+            }
+            let masks = [self.m0, self.m1];
+            for (r, acc_r) in acc.iter().enumerate() {
+                for v in 0..NV {
+                    // SAFETY: row r < ROWS of C's tile; the masks keep to its n columns.
+                    unsafe {
+                        let p = self.c.add(r * self.ldc + v * PANEL);
+                        let out = if self.replace { acc_r[v] } else { _mm512_add_ps(_mm512_maskz_loadu_ps(masks[v], p), acc_r[v]) };
+                        _mm512_mask_storeu_ps(p, masks[v], out);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::rng_from_seed;
+    use rand::Rng;
+
+    /// matrixmultiply's product of the same operands (B row-major).
+    fn reference(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, b: &[f32], beta: f32, c: &mut [f32]) {
+        unsafe {
+            matrixmultiply::sgemm(m, k, n, 1.0, a.as_ptr(), rsa as isize, csa as isize, b.as_ptr(), n as isize, 1, beta, c.as_mut_ptr(), n as isize, 1);
+        }
+    }
+
+    /// B (k×n, row-major) in the panel layout.
+    fn to_panels(b: &[f32], k: usize, n: usize) -> Vec<f32> {
+        let mut p = vec![0.0; n.div_ceil(PANEL) * PANEL * k];
+        for kk in 0..k {
+            for j in 0..n {
+                p[(j / PANEL) * PANEL * k + kk * PANEL + j % PANEL] = b[kk * n + j];
+            }
+        }
+        p
+    }
+
+    fn bits(v: &[f32]) -> Vec<u32> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// Shapes around every edge (rows around 12, columns around 16 and 32, k around 256,
+    /// transposed and plain A, both β) give matrixmultiply's bits, in both layouts of B
+    /// and through the scalar fallback.
+    #[test]
+    fn products_give_the_bits_of_matrixmultiply() {
+        let mut rng = rng_from_seed(5);
+        let shapes = [(1, 1, 1), (3, 5, 4), (12, 256, 32), (13, 257, 33), (25, 700, 17), (64, 1200, 40), (7, 513, 324), (40, 32, 5), (11, 255, 16)];
+        for &(m, k, n) in &shapes {
+            for transposed_a in [false, true] {
+                for beta in [0.0, 1.0] {
+                    let a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0..1.0)).collect();
+                    let b: Vec<f32> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+                    let c0: Vec<f32> = (0..m * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+                    let (rsa, csa) = if transposed_a { (1, m) } else { (k, 1) };
+                    let mut want = c0.clone();
+                    reference(m, k, n, &a, rsa, csa, &b, beta, &mut want);
+                    let mut got = c0.clone();
+                    product(m, k, n, &a, rsa, csa, &b, Cols::RowMajor { ld: n }, beta, &mut got, n);
+                    assert_eq!(bits(&got), bits(&want), "row-major B, {m}×{k}×{n}, Aᵀ {transposed_a}, β {beta}");
+                    let panels = to_panels(&b, k, n);
+                    let mut got = c0.clone();
+                    product(m, k, n, &a, rsa, csa, &panels, Cols::Panels, beta, &mut got, n);
+                    assert_eq!(bits(&got), bits(&want), "panel B, {m}×{k}×{n}, Aᵀ {transposed_a}, β {beta}");
+                    let mut got = c0.clone();
+                    scalar(m, k, n, &a, rsa, csa, &panels, Cols::Panels, beta, &mut got, n);
+                    assert_eq!(bits(&got), bits(&want), "scalar, {m}×{k}×{n}, Aᵀ {transposed_a}, β {beta}");
+                }
+            }
+        }
+    }
+
+    /// Rows go to the panel transposed, in the vector blocks and the scalar tail.
+    #[test]
+    fn rows_go_to_their_panel_transposed() {
+        for n in [1, 15, 16, 17, 48, 53] {
+            let rows: Vec<f32> = (0..PANEL * n).map(|i| i as f32).collect();
+            let mut panel = vec![-1.0; PANEL * n];
+            to_panel(&rows, n, &mut panel);
+            for e in 0..n {
+                for c in 0..PANEL {
+                    assert_eq!(panel[e * PANEL + c], rows[c * n + e], "n {n}, column {e}, row {c}");
+                }
+            }
+        }
+    }
+
+    /// A product into the middle of a wider C leaves the columns beside it alone.
+    #[test]
+    fn a_product_writes_only_its_columns_of_c() {
+        let mut rng = rng_from_seed(6);
+        let (m, k, n, ldc) = (13, 300, 20, 37);
+        let a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let b: Vec<f32> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let mut c = vec![7.0f32; m * ldc];
+        product(m, k, n, &a, k, 1, &b, Cols::RowMajor { ld: n }, 0.0, &mut c, ldc);
+        for i in 0..m {
+            assert!(c[i * ldc + n..(i + 1) * ldc].iter().all(|&v| v == 7.0), "row {i}");
+            assert!(c[i * ldc..i * ldc + n].iter().all(|&v| v != 7.0), "row {i}");
+        }
+    }
+}
