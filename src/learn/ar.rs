@@ -98,13 +98,6 @@ impl ArLearner {
         self.solver.forward(&s.resp, b, &mut s.q);
     }
 
-    /// Q values of one observation into `q` (`scratch` holds the K responsibilities).
-    pub fn q_one(&self, x: &[f32], scratch: &mut Vec<f32>, q: &mut Vec<f32>) {
-        self.generator.log_scores_one(x, scratch);
-        Gmm::softmax_rows(scratch, self.generator.k);
-        self.solver.forward(scratch, 1, q);
-    }
-
     /// The component with the largest log-score for one observation (`scratch` holds the K
     /// log-scores): a selective-replay query's component (see [`ArLearner::selective_sample`]).
     pub fn best_component_one(&self, x: &[f32], scratch: &mut Vec<f32>) -> usize {

@@ -211,6 +211,19 @@ struct Work {
     one: (Vec<f32>, Vec<f32>),
 }
 
+/// S's responsibilities of the last two observations it scored one at a time. Acting scores
+/// o_t, the TD error of (o_t, o_{t+1}) scores both, and o_{t+1} is the next step's o_t: with
+/// these two kept, each observation goes through the one-row 2D×K product once instead of
+/// three times. Valid only while S's generator does not change (emptied when it does).
+#[derive(Debug, Clone, Default)]
+struct RecentScores {
+    obs: [Vec<f32>; 2],
+    resp: [Vec<f32>; 2],
+    valid: [bool; 2],
+    /// The entry used last (the other one is replaced next).
+    last: usize,
+}
+
 /// The ARL agent.
 pub struct ArlAgent {
     cfg: ArlConfig,
@@ -233,6 +246,7 @@ pub struct ArlAgent {
     /// buffer at each sleep, the only place S's generator changes.
     wake_resp: Vec<f32>,
     wake_resp_known: Vec<bool>,
+    recent: RecentScores,
     ann: Annealer,
     steps: u64,
     sleeps: u64,
@@ -284,6 +298,7 @@ impl ArlAgent {
             l_best: Vec::new(),
             wake_resp: Vec::new(),
             wake_resp_known: Vec::new(),
+            recent: RecentScores::default(),
             ann,
             steps: 0,
             sleeps: 0,
@@ -321,6 +336,27 @@ impl ArlAgent {
         let per_observation = 3 * 4 * d * k + 2 * readout(1);
         let per_update = scores(g) + readout(g) + scores(g) + readout(2 * b + g) + readout(b + g) + 2 * k * (b + g) * na;
         (per_observation + per_update) as u64
+    }
+
+    /// S's Q values of one observation into `self.w.one.1`, its responsibilities taken from
+    /// `recent` when S scored the same observation last or the time before.
+    fn s_q_one(&mut self, x: &[f32]) {
+        let r = &mut self.recent;
+        let same = |o: &[f32]| o.len() == x.len() && o.iter().zip(x).all(|(a, b)| a.to_bits() == b.to_bits());
+        let i = match (0..2).find(|&i| r.valid[i] && same(&r.obs[i])) {
+            Some(i) => i,
+            None => {
+                let i = 1 - r.last;
+                self.s.generator.log_scores_one(x, &mut r.resp[i]);
+                Gmm::softmax_rows(&mut r.resp[i], self.cfg.k);
+                r.obs[i].clear();
+                r.obs[i].extend_from_slice(x);
+                r.valid[i] = true;
+                i
+            }
+        };
+        r.last = i;
+        self.s.solver.forward(&r.resp[i], 1, &mut self.w.one.1);
     }
 
     /// Finds L's component of buffered row `slot` from the row as stored (u8), so that a
@@ -440,8 +476,9 @@ impl ArlAgent {
     /// Trains the generator (and solver) on `store` rows `pool` until σ reaches its floor or
     /// `max_steps`, annealing from `sigma_start`.
     fn anneal_phase(&mut self, store: &Store, pool: &[usize], with_gen: bool, sigma_start: f32, max_steps: usize, rng: &mut StageRng) -> Result<(), LearnError> {
-        // The generator changes at every step from here: no wake responsibilities hold.
+        // The generator changes at every step from here: no kept responsibilities hold.
         self.wake_resp_known.clear();
+        self.recent.valid = [false; 2];
         self.ann.start(sigma_start, self.cfg.gen_lr);
         for _ in 0..max_steps {
             self.w.idx.clear();
@@ -548,10 +585,11 @@ impl Agent for ArlAgent {
 
     fn observe(&mut self, t: &Transition<'_>, rng: &mut StageRng) -> Result<LearnStats, LearnError> {
         check_transition(t, self.obs_len, self.n_actions)?;
-        let (s, q) = &mut self.w.one;
-        self.s.q_one(t.next_obs, s, q);
+        self.s_q_one(t.next_obs);
+        let q = &self.w.one.1;
         let boot = q[argmax(q)];
-        self.s.q_one(t.obs, s, q);
+        self.s_q_one(t.obs);
+        let q = &self.w.one.1;
         let td = t.reward + self.cfg.gamma * (1.0 - t.terminal as u8 as f32) * boot - q[t.action];
         if !td.is_finite() {
             return Err(LearnError::Diverged { step: self.steps, what: "TD error", value: td });
@@ -594,9 +632,8 @@ impl Agent for ArlAgent {
     }
 
     fn greedy(&mut self, obs: &[f32]) -> usize {
-        let (s, q) = &mut self.w.one;
-        self.s.q_one(obs, s, q);
-        argmax(q)
+        self.s_q_one(obs);
+        argmax(&self.w.one.1)
     }
 
     fn save(&self, dir: &Path) -> Result<(), LearnError> {
