@@ -164,12 +164,29 @@ mod avx512 {
         // Copying moves no value, so the bits are the same.
         let copy_stripes = matches!(cols, Cols::RowMajor { .. }) && m >= 4 * MR;
         let mut stripe = Stripe([0.0; 2 * KC * PANEL]);
+        // A's rows far apart too (the scores' [X | X²]: 12 pages per step of k): when B has
+        // several stripes, each block of A is first copied tile by tile, k-major, so that
+        // the broadcasts read one stream.
+        let copy_a = csa == 1 && rsa > 64 && n > 2 * PANEL;
+        let mut a_block = if copy_a { A_BLOCK.take() } else { Vec::new() };
+        a_block.resize(if copy_a { m.div_ceil(MR) * MR * KC } else { 0 }, 0.0);
         // Blocks of k outermost: a tile adds its block's sums to C, so C holds the running
         // total between blocks exactly as matrixmultiply's does. Within a block, B's 256 ×
         // 32 stripe is read from L1 by every row tile.
         for k0 in (0..k).step_by(KC) {
             let kc = KC.min(k - k0);
             let replace = k0 == 0 && beta == 0.0;
+            if copy_a {
+                for (t, tile) in a_block.chunks_exact_mut(MR * KC).enumerate() {
+                    for r in 0..MR.min(m - t * MR) {
+                        // SAFETY: row t·MR + r < m, columns k0..k0 + kc ≤ k of the checked A.
+                        let row = unsafe { std::slice::from_raw_parts(a.add((t * MR + r) * rsa + k0), kc) };
+                        for (kk, v) in row.iter().enumerate() {
+                            tile[kk * MR + r] = *v;
+                        }
+                    }
+                }
+            }
             for j0 in (0..n).step_by(2 * PANEL) {
                 let cols_left = n - j0;
                 let mask = |from: usize| -> __mmask16 {
@@ -193,13 +210,22 @@ mod avx512 {
                 }
                 for i0 in (0..m).step_by(MR) {
                     let rows = MR.min(m - i0);
-                    let t = Tile { a: unsafe { a.add(i0 * rsa + k0 * csa) }, rsa, csa, b0, b1, rsb, m0, m1, kc, replace, c: unsafe { c.add(i0 * ldc + j0) }, ldc };
+                    let (ta, trsa, tcsa) = if copy_a { (unsafe { a_block.as_ptr().add(i0 * KC) }, 1, MR) } else { (unsafe { a.add(i0 * rsa + k0 * csa) }, rsa, csa) };
+                    let t = Tile { a: ta, rsa: trsa, csa: tcsa, b0, b1, rsb, m0, m1, kc, replace, c: unsafe { c.add(i0 * ldc + j0) }, ldc };
                     unsafe {
                         if m1 != 0 { t.run_rows::<2>(rows) } else { t.run_rows::<1>(rows) }
                     }
                 }
             }
         }
+        if copy_a {
+            A_BLOCK.set(a_block);
+        }
+    }
+
+    thread_local! {
+        /// The copied block of A, kept between products so that its pages stay mapped.
+        static A_BLOCK: std::cell::Cell<Vec<f32>> = const { std::cell::Cell::new(Vec::new()) };
     }
 
     /// Blocks of 16 × 16 of [`super::to_panel`]; the caller does the last n mod 16 columns.
