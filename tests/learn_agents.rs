@@ -382,7 +382,8 @@ fn the_flop_counter_counts_every_product_of_a_ddqn_step() {
 
 /// An ARL wake step: per observation S's one-row scores of o_t and o_{t+1} (TD error) and L's
 /// of o_t (its selective-replay component); per update L's scores and Q of the G generated
-/// rows, S's scores and Q of the 2B + G rows, and the solver's loss and gradient on B + G.
+/// rows, S's scores of the G generated rows and of the buffered rows drawn for the first time
+/// in the phase, its Q of the 2B + G rows, and the solver's loss and gradient on B + G.
 #[test]
 fn the_flop_counter_counts_every_product_of_an_arl_wake_step() {
     let mut rng = rng_from_seed(32);
@@ -393,9 +394,15 @@ fn the_flop_counter_counts_every_product_of_an_arl_wake_step() {
     flops_of_observing(agent.as_mut(), d, na, b - 1, &mut rng);
     let scores = |rows: usize| 2 * rows * 2 * d * k;
     let readout = |rows: usize| 2 * rows * k * na;
+    // o_t and o_{t+1} are never one of the two observations S scored last: each is scored
     let per_observation = 3 * 4 * d * k + 2 * readout(1);
-    let per_update = scores(g) + readout(g) + scores(2 * b + g) + readout(2 * b + g) + readout(b + g) + 2 * k * (b + g) * na;
-    assert_eq!(flops_of_observing(agent.as_mut(), d, na, 20, &mut rng), 20 * (per_observation + per_update) as u64);
+    // S scores the generated rows, and a buffered row's o_t and o_{t+1} at its first draw
+    let per_update = scores(g) + readout(g) + scores(g) + readout(2 * b + g) + readout(b + g) + 2 * k * (b + g) * na;
+    let done = flops_of_observing(agent.as_mut(), d, na, 20, &mut rng) as usize;
+    let first_draws = done - 20 * (per_observation + per_update);
+    assert_eq!(first_draws % scores(2), 0, "beyond the steady state, only whole first draws: {first_draws}");
+    let (buffered, drawn) = (b - 1 + 20, first_draws / scores(2));
+    assert!((b..=buffered).contains(&drawn), "{drawn} rows drawn for the first time, of {buffered} buffered");
     // the learn bench's figure is the same count
     let cfg = ArlConfig { k, batch: b, gen_ratio: 2.0, c: 100000, babble_steps: 0, ..ArlConfig::default() };
     assert_eq!(ArlAgent::new(&cfg, d, na, &mut rng).unwrap().wake_step_flops(), (per_observation + per_update) as u64);
