@@ -156,6 +156,9 @@ fn bench_product(c: &mut Criterion) {
         ("scores_lf_256x7200x324", 256, 7200, 324, false),
         ("scores_po_256x2400x324", 256, 2400, 324, false),
         ("gradient_lf_324x192x7200", 324, 192, 7200, true),
+        ("scores_babble_lf_128x7200x324", 128, 7200, 324, false),
+        ("gradient_babble_lf_324x64x7200", 324, 64, 7200, true),
+        ("smoothing_192x324x324", 192, 324, 324, false),
         ("dqn_forward_lf_32x3600x256", 32, 3600, 256, false),
         ("dqn_weights_lf_3600x32x256", 3600, 32, 256, true),
     ];

@@ -37,7 +37,7 @@ pub(crate) fn count_flops(n: usize) {
 /// With B used as stored (`tb` false), α = 1 and β ∈ {0, 1} (every product of the learners
 /// but the backward pass's δ·Wᵀ), it goes to [`product`](super::product::product), which
 /// reads the operands in place and gives matrixmultiply's bits; the rest goes to
-/// matrixmultiply, which packs B's transpose.
+/// matrixmultiply, which packs both operands (B's transpose too).
 ///
 /// Panics (a programming error, never user input) when a slice is shorter than its shape.
 #[allow(clippy::too_many_arguments)]
@@ -58,7 +58,11 @@ pub fn gemm(
         return;
     }
     let (rsa, csa) = if ta { (1, m as isize) } else { (k as isize, 1) };
-    if !tb && alpha == 1.0 && (beta == 0.0 || beta == 1.0) {
+    // A transposed over a short k (a DQN layer's weight gradient, k = the batch of 32) runs
+    // faster through matrixmultiply (138 against 118 GFLOP/s, learn bench `product/`); both
+    // give the same bits, so this is a choice of speed only.
+    let packs_faster = ta && k < 64;
+    if !tb && !packs_faster && alpha == 1.0 && (beta == 0.0 || beta == 1.0) {
         let cols = super::product::Cols::RowMajor { ld: n };
         return super::product::product(m, k, n, a, rsa as usize, csa as usize, b, cols, beta, c, n);
     }
