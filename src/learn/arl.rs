@@ -674,8 +674,9 @@ impl Agent for ArlAgent {
         let learner = 4 * (k + 4 * k * d + k + k * na + na);
         let rows = 2 * self.cfg.batch + self.cfg.generated();
         let scratch = 4 * (2 * rows * d + 4 * rows * k + k * k + 4 * k * d);
-        // The wake phase's responsibilities of o_t and o_{t+1} per buffered row.
-        let wake_resp = self.cfg.c * (4 * 2 * k + 1);
+        // The wake phase's responsibilities of o_t and o_{t+1} per buffered row, and the last
+        // two observations scored one at a time with theirs.
+        let wake_resp = self.cfg.c * (4 * 2 * k + 1) + 2 * 4 * (d + k);
         2 * learner + self.buf.memory_bytes() + 8 * self.cfg.c + 64 * d + scratch + wake_resp
     }
 

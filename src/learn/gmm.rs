@@ -642,16 +642,23 @@ mod tests {
         }
     }
 
-    /// The panels hold each component's [μσ² | −½σ²] in the layout the product reads.
-    #[test]
-    fn the_panels_hold_each_components_derived_row() {
-        let mut rng = rng_from_seed(24);
-        let mut g = Gmm::new(25, 37, 0.5, 3.0, &mut rng);
+    /// A mixture of K components of dimension D with σ_kd uniform in [0.8, 2.5), and the
+    /// random stream that drew them.
+    fn with_random_precisions(k: usize, d: usize, seed: u64) -> (Gmm, StageRng) {
+        let mut rng = rng_from_seed(seed);
+        let mut g = Gmm::new(k, d, 0.5, 3.0, &mut rng);
         for p in &mut g.prec {
             *p = rng.random_range(0.8..2.5);
         }
         g.refresh();
+        (g, rng)
+    }
+
+    /// The panels hold each component's [μσ² | −½σ²] in the layout the product reads.
+    #[test]
+    fn the_panels_hold_each_components_derived_row() {
         let d = 37;
+        let (g, _) = with_random_precisions(25, d, 24);
         assert_eq!(g.w2.len(), 2 * PANEL * 2 * d, "25 components take two panels");
         for j in 0..32 {
             for e in 0..2 * d {
@@ -668,12 +675,7 @@ mod tests {
     /// The one-row scores equal the batched ones.
     #[test]
     fn one_row_scores_equal_the_batched_product() {
-        let mut rng = rng_from_seed(23);
-        let mut g = Gmm::new(16, 37, 0.5, 3.0, &mut rng);
-        for p in &mut g.prec {
-            *p = rng.random_range(0.8..2.5);
-        }
-        g.refresh();
+        let (g, mut rng) = with_random_precisions(16, 37, 23);
         let x: Vec<f32> = (0..3 * 37).map(|_| rng.random_range(0.0..1.0)).collect();
         let mut s = GmmScratch::default();
         g.log_scores(&x, 3, &mut s);
