@@ -241,8 +241,8 @@ pub struct ArlAgent {
     /// S's responsibilities of each buffered row's o_t and o_{t+1} (2K per row), kept from
     /// the first wake minibatch that drew the row (`wake_resp_known`). S's generator does not
     /// change during a wake phase, and a row's responsibilities do not depend on the rows
-    /// beside it in a product, so a row drawn again (each is drawn about 2·B times a phase)
-    /// gets the same values without its two rows of the 2D×K product. Emptied with the
+    /// beside it in a product, so a row drawn again (a row is drawn about B times a phase, on
+    /// average) gets the same values without its two rows of the 2D×K product. Emptied with the
     /// buffer at each sleep, the only place S's generator changes.
     wake_resp: Vec<f32>,
     wake_resp_known: Vec<bool>,
@@ -323,12 +323,11 @@ impl ArlAgent {
 
     /// Floating-point operations of one wake step, exactly as `nn::flops_done` counts them:
     /// per observation S's one-row scores of o_t and o_{t+1} (with its readout) and L's
-    /// component of o_t; per update L's scores and Q of the G generated rows, S's of the
-    /// 2B + G rows, and the solver's loss and gradient on B + G rows.
-    ///
-    /// This is the steady state, where every buffered row in the minibatch was drawn before
-    /// in this wake phase, so S scores only the G generated rows (see `wake_resp`); a row's
-    /// first draw adds 2·2·2D·K.
+    /// component of o_t; per update L's scores and Q of the G generated rows, S's scores of
+    /// the G generated rows and its Q of the 2B + G rows, and the solver's loss and gradient
+    /// on B + G rows. This is the steady state, where every buffered row of the minibatch was
+    /// drawn before in the wake phase (see `wake_resp`); a row's first draw adds S's scores
+    /// of its o_t and o_{t+1}, 2·2·2D·K.
     pub fn wake_step_flops(&self) -> u64 {
         let (b, g, d, k, na) = (self.cfg.batch, self.cfg.generated(), self.obs_len, self.cfg.k, self.n_actions);
         let scores = |rows: usize| 2 * rows * 2 * d * k;
