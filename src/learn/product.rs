@@ -370,6 +370,13 @@ mod tests {
         p
     }
 
+    fn has_fma() -> bool {
+        #[cfg(target_arch = "x86_64")]
+        return std::arch::is_x86_feature_detected!("fma");
+        #[cfg(not(target_arch = "x86_64"))]
+        return true;
+    }
+
     fn bits(v: &[f32]) -> Vec<u32> {
         v.iter().map(|x| x.to_bits()).collect()
     }
@@ -397,9 +404,12 @@ mod tests {
                     let mut got = c0.clone();
                     product(m, k, n, &a, rsa, csa, &panels, Cols::Panels, beta, &mut got, n);
                     assert_eq!(bits(&got), bits(&want), "panel B, {m}×{k}×{n}, Aᵀ {transposed_a}, β {beta}");
-                    let mut got = c0.clone();
-                    scalar(m, k, n, &a, rsa, csa, &panels, Cols::Panels, beta, &mut got, n);
-                    assert_eq!(bits(&got), bits(&want), "scalar, {m}×{k}×{n}, Aᵀ {transposed_a}, β {beta}");
+                    // matrixmultiply fuses multiply and add only where the CPU can.
+                    if has_fma() {
+                        let mut got = c0.clone();
+                        scalar(m, k, n, &a, rsa, csa, &panels, Cols::Panels, beta, &mut got, n);
+                        assert_eq!(bits(&got), bits(&want), "scalar, {m}×{k}×{n}, Aᵀ {transposed_a}, β {beta}");
+                    }
                 }
             }
         }
