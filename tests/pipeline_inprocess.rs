@@ -89,6 +89,43 @@ fn accept_carries_a_pure_change_over_and_refuses_nothing_else() {
     assert!(accept::candidates(&new, &store, None, true).is_empty());
 }
 
+/// On a cold cache one stage of each kind without history starts before the longest path,
+/// once per kind; a kind with history is not probed.
+#[test]
+fn a_stage_of_each_kind_without_history_starts_first_once() {
+    use arlpipe::pipeline::exec::schedule::{Durations, pop_next, remaining_paths};
+    use std::collections::BTreeSet;
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("cache")).unwrap();
+    let graph = Graph::build(&toy("0.2", 0), &default_registry(), &Fingerprints::default()).unwrap();
+    let todo: Vec<usize> = (0..graph.stages.len()).collect();
+    let find = |pat: &str| todo.iter().copied().filter(|&i| graph.stages[i].run_id.contains(pat)).collect::<Vec<_>>();
+    let (train1, train2) = (find("train1@"), find("train2@"));
+    let evals: Vec<usize> = todo.iter().copied().filter(|&i| graph.stages[i].kind.name() == "eval").collect();
+    assert!(train1.len() >= 2 && evals.len() >= 2, "{} trains, {} evals", train1.len(), evals.len());
+    let cold = Durations::from_store(&graph, &store, &todo);
+    let path = remaining_paths(&graph, &graph.dependents(), &todo, &cold);
+    let mut probed = BTreeSet::new();
+    let mut ready = vec![evals[0], train1[0], train1[1]];
+    // the train kind's probe (the longest path of the unknown kinds), then the eval kind's
+    // although the other train1 has more work after it, then the longest path
+    assert_eq!(pop_next(&mut ready, &path, &graph, &cold, &mut probed), Some(train1[0]));
+    assert_eq!(pop_next(&mut ready, &path, &graph, &cold, &mut probed), Some(evals[0]));
+    assert_eq!(pop_next(&mut ready, &path, &graph, &cold, &mut probed), Some(train1[1]));
+    // with trains known and evaluations not, the evaluation goes first
+    let mut trains_known = Durations::default();
+    trains_known.add(&graph, train2[0], 5.0);
+    let path = remaining_paths(&graph, &graph.dependents(), &todo, &trains_known);
+    let mut ready = vec![train1[0], evals[1]];
+    assert_eq!(pop_next(&mut ready, &path, &graph, &trains_known, &mut BTreeSet::new()), Some(evals[1]));
+    // with both known, nothing is probed: the longest path first
+    let mut both_known = trains_known.clone();
+    both_known.add(&graph, evals[0], 0.1);
+    let path = remaining_paths(&graph, &graph.dependents(), &todo, &both_known);
+    let mut ready = vec![evals[1], train1[0]];
+    assert_eq!(pop_next(&mut ready, &path, &graph, &both_known, &mut BTreeSet::new()), Some(train1[0]));
+}
+
 #[test]
 fn the_schedule_starts_the_longest_remaining_path_first_and_plan_estimates_its_wall_time() {
     use arlpipe::pipeline::exec::schedule::{Durations, estimate_wall, pop_longest, remaining_paths};

@@ -4,12 +4,12 @@
 //! whose lease another live process holds waits until that process publishes it (or dies,
 //! and the lease goes stale).
 
-use super::schedule::{Durations, hms, pop_longest, remaining_paths};
+use super::schedule::{Durations, hms, pop_next, remaining_paths};
 use super::{Executor, Job, Leased, Outcome, RunReport, compute_leased};
 use crate::pipeline::lease;
 use crate::pipeline::PipelineError;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
 
@@ -46,6 +46,8 @@ struct Sched {
     durations: Durations,
     /// When each running stage started, so the ETA moves between completions.
     started: HashMap<usize, Instant>,
+    /// Stage kinds of which this run has started a stage (`schedule::pop_next`).
+    probed: BTreeSet<String>,
     /// Compute stages of the graph that were cached before the run.
     cached: usize,
 }
@@ -184,6 +186,7 @@ impl Executor for LocalExecutor {
                 abort: false,
                 durations,
                 started: HashMap::new(),
+                probed: BTreeSet::new(),
                 cached: job.graph.stages.len() - n,
             }),
             Condvar::new(),
@@ -199,7 +202,7 @@ impl Executor for LocalExecutor {
                                     return;
                                 }
                                 let sched = &mut *s;
-                                if let Some(i) = pop_longest(&mut sched.ready, &sched.path) {
+                                if let Some(i) = pop_next(&mut sched.ready, &sched.path, job.graph, &sched.durations, &mut sched.probed) {
                                     s.running.push(i);
                                     s.started.insert(i, Instant::now());
                                     break i;

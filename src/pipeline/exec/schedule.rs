@@ -7,7 +7,9 @@
 //!
 //! Ready stages start longest remaining path first: the stage whose chain of dependents
 //! still needs the most time goes before a short side branch, so a multi-seed run keeps
-//! every core busy until its end instead of leaving one long ARL chain for last.
+//! every core busy until its end instead of leaving one long ARL chain for last. Before
+//! that, one stage of each kind that has no history at all starts first ([`pop_next`]), so
+//! that every kind's estimate comes from a measured stage early in a cold run.
 //! [`estimate_wall`] simulates exactly that list schedule on N cores for `plan`.
 
 use super::super::graph::Graph;
@@ -74,6 +76,11 @@ impl Durations {
         }
     }
 
+    /// Has any stage of this kind (`train`, `eval`, …) a duration?
+    pub fn knows_kind(&self, kind: &str) -> bool {
+        self.by.contains_key(kind)
+    }
+
     /// Is there any history at all?
     pub fn is_empty(&self) -> bool {
         self.by.is_empty()
@@ -115,11 +122,35 @@ pub fn remaining_paths(graph: &Graph, dependents: &[Vec<usize>], todo: &[usize],
 
 /// Takes the ready stage with the longest remaining path (ties: the earliest in the graph).
 pub fn pop_longest(ready: &mut Vec<usize>, path: &HashMap<usize, f64>) -> Option<usize> {
-    let best = (0..ready.len()).max_by(|&a, &b| {
+    let best = longest(ready, path, |_| true)?;
+    Some(ready.remove(best))
+}
+
+/// The position in `ready` of the stage with the longest remaining path among those `keep`
+/// keeps (ties: the earliest in the graph).
+fn longest(ready: &[usize], path: &HashMap<usize, f64>, keep: impl Fn(usize) -> bool) -> Option<usize> {
+    (0..ready.len()).filter(|&p| keep(ready[p])).max_by(|&a, &b| {
         let (pa, pb) = (path.get(&ready[a]).copied().unwrap_or(0.0), path.get(&ready[b]).copied().unwrap_or(0.0));
         pa.total_cmp(&pb).then(ready[b].cmp(&ready[a]))
-    })?;
-    Some(ready.remove(best))
+    })
+}
+
+/// Takes the next ready stage to start: first, once per stage kind, a stage of a kind with
+/// no history at all (a probe, the longest path among them), then the longest remaining
+/// path. `probed` keeps the kinds probed so far. On a cold cache the evaluations, whose
+/// paths are the shortest, would otherwise start last, and until then every estimate of
+/// them, and with it the run's eta, is the mean of the long stages that finished: a
+/// paper-main run that had 55 minutes left showed an eta of 6 hours. One evaluation started
+/// early costs a second.
+pub fn pop_next(ready: &mut Vec<usize>, path: &HashMap<usize, f64>, graph: &Graph, d: &Durations, probed: &mut BTreeSet<String>) -> Option<usize> {
+    let kind = |i: usize| graph.stages[i].kind.name();
+    let probe = longest(ready, path, |i| !d.knows_kind(kind(i)) && !probed.contains(kind(i)));
+    let i = match probe {
+        Some(p) => ready.remove(p),
+        None => pop_longest(ready, path)?,
+    };
+    probed.insert(kind(i).to_string());
+    Some(i)
 }
 
 /// What [`estimate_wall`] predicts.
@@ -146,10 +177,10 @@ pub fn estimate_wall(graph: &Graph, todo: &[usize], d: &Durations, jobs: usize) 
     // running: (end time, stage)
     let mut running: Vec<(f64, usize)> = Vec::new();
     let (mut now, mut cpu) = (0.0f64, 0.0f64);
-    let mut unknown = BTreeSet::new();
+    let (mut unknown, mut probed) = (BTreeSet::new(), BTreeSet::new());
     loop {
         while running.len() < jobs.max(1) {
-            let Some(i) = pop_longest(&mut ready, &path) else { break };
+            let Some(i) = pop_next(&mut ready, &path, graph, d, &mut probed) else { break };
             let (secs, known) = d.estimate(graph, i);
             if !known {
                 unknown.insert(graph.stages[i].class());
