@@ -89,15 +89,20 @@ fn accept_carries_a_pure_change_over_and_refuses_nothing_else() {
     assert!(accept::candidates(&new, &store, None, true).is_empty());
 }
 
+/// The toy pipeline's graph on an empty cache (the folder lives as long as the first value).
+fn cold_toy() -> (tempfile::TempDir, Store, Graph) {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("cache")).unwrap();
+    let graph = Graph::build(&toy("0.2", 0), &default_registry(), &Fingerprints::default()).unwrap();
+    (dir, store, graph)
+}
+
 /// On a cold cache one stage of each kind without history starts before the longest path,
 /// once per kind; a kind with history is not probed.
 #[test]
 fn a_stage_of_each_kind_without_history_starts_first_once() {
     use arlpipe::pipeline::exec::schedule::{Durations, pop_next, remaining_paths};
-    use std::collections::BTreeSet;
-    let dir = tempfile::tempdir().unwrap();
-    let store = Store::open(&dir.path().join("cache")).unwrap();
-    let graph = Graph::build(&toy("0.2", 0), &default_registry(), &Fingerprints::default()).unwrap();
+    let (_dir, store, graph) = cold_toy();
     let todo: Vec<usize> = (0..graph.stages.len()).collect();
     let find = |pat: &str| todo.iter().copied().filter(|&i| graph.stages[i].run_id.contains(pat)).collect::<Vec<_>>();
     let (train1, train2) = (find("train1@"), find("train2@"));
@@ -129,9 +134,7 @@ fn a_stage_of_each_kind_without_history_starts_first_once() {
 #[test]
 fn the_schedule_starts_the_longest_remaining_path_first_and_plan_estimates_its_wall_time() {
     use arlpipe::pipeline::exec::schedule::{Durations, estimate_wall, pop_longest, remaining_paths};
-    let dir = tempfile::tempdir().unwrap();
-    let store = Store::open(&dir.path().join("cache")).unwrap();
-    let graph = Graph::build(&toy("0.2", 0), &default_registry(), &Fingerprints::default()).unwrap();
+    let (_dir, store, graph) = cold_toy();
     let todo: Vec<usize> = (0..graph.stages.len()).collect();
     // 1 babble + 3 chains × (init, train1, train2, 3 evals); nothing has run: 1 s each
     assert_eq!(todo.len(), 19);
