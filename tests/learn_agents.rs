@@ -394,7 +394,8 @@ fn the_flop_counter_counts_every_product_of_an_arl_wake_step() {
     flops_of_observing(agent.as_mut(), d, na, b - 1, &mut rng);
     let scores = |rows: usize| 2 * rows * 2 * d * k;
     let readout = |rows: usize| 2 * rows * k * na;
-    // o_t and o_{t+1} are never one of the two observations S scored last: each is scored
+    // the pool's o_t and o_{t+1} are never one of the two observations S scored last, so
+    // each step scores both, and L its o_t, one row at a time
     let per_observation = 3 * 4 * d * k + 2 * readout(1);
     // S scores the generated rows, and a buffered row's o_t and o_{t+1} at its first draw
     let per_update = scores(g) + readout(g) + scores(g) + readout(2 * b + g) + readout(b + g) + 2 * k * (b + g) * na;

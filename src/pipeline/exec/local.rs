@@ -47,7 +47,7 @@ struct Sched {
     /// When each running stage started, so the ETA moves between completions.
     started: HashMap<usize, Instant>,
     /// Stage kinds of which this run has started a stage (`schedule::pop_next`).
-    probed: BTreeSet<String>,
+    probed: BTreeSet<&'static str>,
     /// Compute stages of the graph that were cached before the run.
     cached: usize,
 }

@@ -140,16 +140,13 @@ fn longest(ready: &[usize], path: &HashMap<usize, f64>, keep: impl Fn(usize) -> 
 /// path. `probed` keeps the kinds probed so far. On a cold cache the evaluations, whose
 /// paths are the shortest, would otherwise start last, and until then every estimate of
 /// them, and with it the run's eta, is the mean of the long stages that finished: a
-/// paper-main run that had 55 minutes left showed an eta of 6 hours. One evaluation started
+/// paper-main run with 47 minutes left showed an eta of 6 hours. One evaluation started
 /// early costs a second.
-pub fn pop_next(ready: &mut Vec<usize>, path: &HashMap<usize, f64>, graph: &Graph, d: &Durations, probed: &mut BTreeSet<String>) -> Option<usize> {
+pub fn pop_next(ready: &mut Vec<usize>, path: &HashMap<usize, f64>, graph: &Graph, d: &Durations, probed: &mut BTreeSet<&'static str>) -> Option<usize> {
     let kind = |i: usize| graph.stages[i].kind.name();
     let probe = longest(ready, path, |i| !d.knows_kind(kind(i)) && !probed.contains(kind(i)));
-    let i = match probe {
-        Some(p) => ready.remove(p),
-        None => pop_longest(ready, path)?,
-    };
-    probed.insert(kind(i).to_string());
+    let i = ready.remove(probe.or_else(|| longest(ready, path, |_| true))?);
+    probed.insert(kind(i));
     Some(i)
 }
 
