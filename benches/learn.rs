@@ -1,7 +1,9 @@
 //! One training step of the learners, single thread: a double-DQN step (batch 32, 3×256) on
 //! the LF (12×100×3) and PO/RP (20×20×3) observation sizes, and on both sizes an ARL wake
 //! step (K = 324, batch 64, 128 generated samples from L) and an ARL sleep generator step on
-//! 192 rows.
+//! 192 rows. `bounds/` (printed only) times what caps a DDQN stage's share of the yardstick:
+//! Adam's pass over the parameters, and the DQN forward products after the caches were
+//! flushed.
 //! Throughput is reported in FLOP (criterion's "elements"), so `Gelem/s` reads GFLOP/s.
 
 use arlpipe::learn::{Agent, ArlAgent, ArlConfig, DqnAgent, DqnConfig, DqnVariant, Gmm, GmmScratch, Transition};
@@ -201,5 +203,59 @@ fn bench_product(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_reference, bench_product, bench_dqn, bench_arl);
+/// What bounds a DDQN stage's share of the yardstick (printed only, no criterion group):
+/// Adam's pass over the parameters, whose time does not depend on its arithmetic but on the
+/// memory it streams (p, g, m, v read, p, m, v written: 28 bytes per parameter), at the
+/// parameter counts of the PO/RP and LF networks and at one that fits the 2 MB L2; and the
+/// DQN products with their operands first pushed out of the caches by a 32 MB pass, as
+/// Adam's pass and the environment leave them in a train stage (the yardstick's operands
+/// stay in L2 from call to call).
+fn bench_bounds(_: &mut Criterion) {
+    use arlpipe::learn::nn::{Adam, gemm};
+    use arlpipe::pipeline::calibrate::thread_cpu_seconds;
+    let mut rng = rng_from_seed(7);
+    for (name, n) in [("l2_100k", 100_000usize), ("po_440k", 440_068), ("lf_1055k", 1_054_725)] {
+        let mut params: Vec<f32> = (0..n).map(|_| rng.random_range(-0.1..0.1)).collect();
+        let grad: Vec<f32> = (0..n).map(|_| rng.random_range(-1e-3..1e-3)).collect();
+        let mut opt = Adam::new(1e-4, n);
+        let mut best = f64::INFINITY;
+        for _ in 0..5 {
+            let (t0, mut done) = (thread_cpu_seconds(), 0u32);
+            while done < 10 || thread_cpu_seconds() - t0 < 0.1 {
+                opt.step(&mut params, &grad);
+                done += 1;
+            }
+            best = best.min((thread_cpu_seconds() - t0) / done as f64);
+        }
+        black_box(&params);
+        eprintln!("bounds/adam_{name}: {:.3} ms on-CPU per step, {:.2} ns per parameter, {:.1} GB/s of its 28 bytes per parameter", best * 1e3, best * 1e9 / n as f64, 28.0 * n as f64 / best / 1e9);
+    }
+    let mut junk = vec![1.0f32; 8 << 20];
+    for (name, m, k, n) in [("32x1200x256", 32, 1200, 256), ("64x1200x256", 64, 1200, 256), ("32x3600x256", 32, 3600, 256), ("64x3600x256", 64, 3600, 256)] {
+        let a = random_obs(m * k, &mut rng);
+        let b = random_obs(k * n, &mut rng);
+        let mut out = vec![0.0f32; m * n];
+        for cold in [false, true] {
+            let mut best = f64::INFINITY;
+            for _ in 0..5 {
+                let (mut spent, mut done) = (0.0, 0u32);
+                while done < 20 || spent < 0.05 {
+                    if cold {
+                        junk.iter_mut().for_each(|v| *v += 1.0);
+                    }
+                    let t0 = thread_cpu_seconds();
+                    gemm(m, k, n, 1.0, &a, false, &b, false, 0.0, &mut out);
+                    spent += thread_cpu_seconds() - t0;
+                    done += 1;
+                }
+                best = best.min(spent / done as f64);
+            }
+            black_box((&out, &junk));
+            let flops = 2.0 * (m * k * n) as f64;
+            eprintln!("bounds/dqn_forward_{name}_{}: {:.3} ms on-CPU per product, {:.1} GFLOP/s", if cold { "caches_flushed" } else { "operands_in_cache" }, best * 1e3, flops / best / 1e9);
+        }
+    }
+}
+
+criterion_group!(benches, bench_reference, bench_product, bench_dqn, bench_arl, bench_bounds);
 criterion_main!(benches);
