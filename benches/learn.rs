@@ -17,19 +17,28 @@ use std::hint::black_box;
 /// only be slowed down by the rest of the machine (this VM's speed drifts by ±20 % from
 /// minute to minute). The thread's CPU clock (`CLOCK_THREAD_CPUTIME_ID`, nanoseconds) does
 /// not count the time the thread waited for a core.
-fn report_cpu_time(name: &str, flops: u64, n: u32, mut step: impl FnMut()) {
+fn report_cpu_time(name: &str, flops: u64, n: u32, step: impl FnMut()) {
+    let best = best_cpu_time(n, || {}, step);
+    eprintln!("{name}: {:.3} ms on-CPU per step, {:.1} GFLOP/s ({:.1} MFLOP per step)", best * 1e3, flops as f64 / best / 1e9, flops as f64 / 1e6);
+}
+
+/// The best of 5 rounds (see [`report_cpu_time`]) of `step`'s on-CPU time per call, with
+/// `before` run ahead of each call and left out of the time.
+fn best_cpu_time(n: u32, mut before: impl FnMut(), mut step: impl FnMut()) -> f64 {
     use arlpipe::pipeline::calibrate::thread_cpu_seconds;
     let mut best = f64::INFINITY;
     for _ in 0..5 {
-        let t0 = thread_cpu_seconds();
-        let mut done = 0u32;
-        while done < n.div_ceil(5) || thread_cpu_seconds() - t0 < 0.1 {
+        let (mut spent, mut done) = (0.0, 0u32);
+        while done < n.div_ceil(5) || spent < 0.1 {
+            before();
+            let t0 = thread_cpu_seconds();
             step();
+            spent += thread_cpu_seconds() - t0;
             done += 1;
         }
-        best = best.min((thread_cpu_seconds() - t0) / done as f64);
+        best = best.min(spent / done as f64);
     }
-    eprintln!("{name}: {:.3} ms on-CPU per step, {:.1} GFLOP/s ({:.1} MFLOP per step)", best * 1e3, flops as f64 / best / 1e9, flops as f64 / 1e6);
+    best
 }
 
 fn random_obs(n: usize, rng: &mut StageRng) -> Vec<f32> {
@@ -212,47 +221,32 @@ fn bench_product(c: &mut Criterion) {
 /// stay in L2 from call to call).
 fn bench_bounds(_: &mut Criterion) {
     use arlpipe::learn::nn::{Adam, gemm};
-    use arlpipe::pipeline::calibrate::thread_cpu_seconds;
     let mut rng = rng_from_seed(7);
-    for (name, n) in [("l2_100k", 100_000usize), ("po_440k", 440_068), ("lf_1055k", 1_054_725)] {
+    // Parameters of bench_dqn's networks (3×256 hidden), and a count that fits L2.
+    let count = |sizes: &[usize]| sizes.windows(2).map(|w| w[0] * w[1] + w[1]).sum::<usize>();
+    for (name, n) in [("l2", 100_000), ("po", count(&[1200, 256, 256, 256, 4])), ("lf", count(&[3600, 256, 256, 256, 5]))] {
         let mut params: Vec<f32> = (0..n).map(|_| rng.random_range(-0.1..0.1)).collect();
         let grad: Vec<f32> = (0..n).map(|_| rng.random_range(-1e-3..1e-3)).collect();
         let mut opt = Adam::new(1e-4, n);
-        let mut best = f64::INFINITY;
-        for _ in 0..5 {
-            let (t0, mut done) = (thread_cpu_seconds(), 0u32);
-            while done < 10 || thread_cpu_seconds() - t0 < 0.1 {
-                opt.step(&mut params, &grad);
-                done += 1;
-            }
-            best = best.min((thread_cpu_seconds() - t0) / done as f64);
-        }
+        let best = best_cpu_time(50, || {}, || opt.step(&mut params, &grad));
         black_box(&params);
-        eprintln!("bounds/adam_{name}: {:.3} ms on-CPU per step, {:.2} ns per parameter, {:.1} GB/s of its 28 bytes per parameter", best * 1e3, best * 1e9 / n as f64, 28.0 * n as f64 / best / 1e9);
+        eprintln!("bounds/adam_{name}_{n}: {:.3} ms on-CPU per step, {:.2} ns per parameter, {:.1} GB/s of its 28 bytes per parameter", best * 1e3, best * 1e9 / n as f64, 28.0 * n as f64 / best / 1e9);
     }
     let mut junk = vec![1.0f32; 8 << 20];
-    for (name, m, k, n) in [("32x1200x256", 32, 1200, 256), ("64x1200x256", 64, 1200, 256), ("32x3600x256", 32, 3600, 256), ("64x3600x256", 64, 3600, 256)] {
+    for (m, k, n) in [(32, 1200, 256), (64, 1200, 256), (32, 3600, 256), (64, 3600, 256)] {
         let a = random_obs(m * k, &mut rng);
         let b = random_obs(k * n, &mut rng);
         let mut out = vec![0.0f32; m * n];
-        for cold in [false, true] {
-            let mut best = f64::INFINITY;
-            for _ in 0..5 {
-                let (mut spent, mut done) = (0.0, 0u32);
-                while done < 20 || spent < 0.05 {
-                    if cold {
-                        junk.iter_mut().for_each(|v| *v += 1.0);
-                    }
-                    let t0 = thread_cpu_seconds();
-                    gemm(m, k, n, 1.0, &a, false, &b, false, 0.0, &mut out);
-                    spent += thread_cpu_seconds() - t0;
-                    done += 1;
+        for flushed in [false, true] {
+            let flush = || {
+                if flushed {
+                    junk.iter_mut().for_each(|v| *v += 1.0);
                 }
-                best = best.min(spent / done as f64);
-            }
+            };
+            let best = best_cpu_time(100, flush, || gemm(m, k, n, 1.0, &a, false, &b, false, 0.0, &mut out));
             black_box((&out, &junk));
-            let flops = 2.0 * (m * k * n) as f64;
-            eprintln!("bounds/dqn_forward_{name}_{}: {:.3} ms on-CPU per product, {:.1} GFLOP/s", if cold { "caches_flushed" } else { "operands_in_cache" }, best * 1e3, flops / best / 1e9);
+            let when = if flushed { "caches_flushed" } else { "operands_in_cache" };
+            eprintln!("bounds/dqn_forward_{m}x{k}x{n}_{when}: {:.3} ms on-CPU per product, {:.1} GFLOP/s", best * 1e3, 2.0 * (m * k * n) as f64 / best / 1e9);
         }
     }
 }
