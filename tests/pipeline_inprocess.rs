@@ -133,7 +133,7 @@ fn a_stage_of_each_kind_without_history_starts_first_once() {
 
 #[test]
 fn the_schedule_starts_the_longest_remaining_path_first_and_plan_estimates_its_wall_time() {
-    use arlpipe::pipeline::exec::schedule::{Durations, estimate_wall, pop_longest, remaining_paths};
+    use arlpipe::pipeline::exec::schedule::{Durations, estimate_wall, pop_next, remaining_paths};
     let (_dir, store, graph) = cold_toy();
     let todo: Vec<usize> = (0..graph.stages.len()).collect();
     // 1 babble + 3 chains × (init, train1, train2, 3 evals); nothing has run: 1 s each
@@ -147,10 +147,12 @@ fn the_schedule_starts_the_longest_remaining_path_first_and_plan_estimates_its_w
     assert_eq!(path[&babble], 5.0);
     let eval = todo.iter().copied().find(|&i| kind_of(i) == "eval").unwrap();
     assert_eq!(path[&eval], 1.0);
-    // of a ready train1 and an eval, the train (more work after it) goes first
+    // of a ready train1 and an eval, once both kinds were probed, the train (more work
+    // after it) goes first
     let train1 = todo.iter().copied().find(|&i| graph.stages[i].run_id.contains("train1@")).unwrap();
     let mut ready = vec![eval, train1];
-    assert_eq!(pop_longest(&mut ready, &path), Some(train1));
+    let mut probed = BTreeSet::from(["eval", "train"]);
+    assert_eq!(pop_next(&mut ready, &path, &graph, &d, &mut probed), Some(train1));
     let one = estimate_wall(&graph, &todo, &d, 1);
     assert_eq!((one.seconds, one.cpu_seconds), (19.0, 19.0));
     assert_eq!(estimate_wall(&graph, &todo, &d, 64).seconds, 5.0);

@@ -120,12 +120,6 @@ pub fn remaining_paths(graph: &Graph, dependents: &[Vec<usize>], todo: &[usize],
     path
 }
 
-/// Takes the ready stage with the longest remaining path (ties: the earliest in the graph).
-pub fn pop_longest(ready: &mut Vec<usize>, path: &HashMap<usize, f64>) -> Option<usize> {
-    let best = longest(ready, path, |_| true)?;
-    Some(ready.remove(best))
-}
-
 /// The position in `ready` of the stage with the longest remaining path among those `keep`
 /// keeps (ties: the earliest in the graph).
 fn longest(ready: &[usize], path: &HashMap<usize, f64>, keep: impl Fn(usize) -> bool) -> Option<usize> {
