@@ -81,7 +81,7 @@ fn bench_arl(c: &mut Criterion) {
     for (name, obs_len, n_actions) in [("po", 1200, 4), ("lf", 3600, 5)] {
         let mut rng = rng_from_seed(2);
         // C large so the benchmark stays in one wake phase.
-        let cfg = ArlConfig { c: 1_000_000, ..ArlConfig::default() };
+        let cfg = ArlConfig { c: 1_000_000, sleeps_per_task: None, ..ArlConfig::default() };
         let mut agent = ArlAgent::new(&cfg, obs_len, n_actions, &mut rng).unwrap();
         let pool: Vec<Vec<f32>> = (0..64).map(|_| random_obs(obs_len, &mut rng)).collect();
         for i in 0..200 {

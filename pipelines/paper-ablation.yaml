@@ -1,6 +1,7 @@
 # The paper's ARL ablation (section 2.8, Table 3): each parameter varied alone, the others
 # at the paper's values: the initial adaptation radius sigma0, the replay fraction chi, the
-# number of sleep phases per task T/C (C = 5000, 2500, 1667 for T = 5000), the ratio of
+# number of sleep phases per task (each task of T = 5000 cut into that many cycles of wake
+# min(C, T/n), sleep, wake to the cycle's end; C = 2500), the ratio of
 # generated to real samples, and the discount gamma (the paper's 0.8 against the 0.1 of the
 # authors' ARL code).
 name: paper-ablation
@@ -16,7 +17,7 @@ methods:
     grid: {chi: [0.1, 0.2, 0.3, 0.5]}
   arl-sleeps:
     kind: arl
-    grid: {C: [5000, 2500, 1667]}
+    grid: {sleeps_per_task: [1, 2, 3]}
   arl-ratio:
     kind: arl
     grid: {gen_ratio: [2, 3, 1]}
@@ -26,7 +27,7 @@ methods:
 reports:
   - {kind: pnm_table, name: table3-sigma0, group_by: [benchmark, sigma0], methods: [arl-sigma0]}
   - {kind: pnm_table, name: table3-chi, group_by: [benchmark, chi], methods: [arl-chi]}
-  - {kind: pnm_table, name: table3-sleeps, group_by: [benchmark, C], methods: [arl-sleeps]}
+  - {kind: pnm_table, name: table3-sleeps, group_by: [benchmark, sleeps_per_task], methods: [arl-sleeps]}
   - {kind: pnm_table, name: table3-ratio, group_by: [benchmark, gen_ratio], methods: [arl-ratio]}
   - {kind: pnm_table, name: table3-gamma, group_by: [benchmark, gamma], methods: [arl-gamma]}
   - {kind: summary_table, metrics: [P, F]}

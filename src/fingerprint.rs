@@ -69,6 +69,7 @@ pub const UNKEYED: &[(&str, &str)] = &[
     ("src/pipeline/gather.rs", "reads the store for reports"),
     ("src/pipeline/gc.rs", "removes cache entries"),
     ("src/pipeline/status.rs", "counts stages"),
+    ("src/pipeline/profile.rs", "lays a profile's parameters over a pipeline; they reach the keys as parameters"),
     ("src/pipeline/graph.rs", "builds the DAG; what a stage computes is in its parameters"),
     ("src/pipeline/key.rs", "computes keys; a change of the encoding bumps KEY_FORMAT"),
     ("src/pipeline/lease.rs", "engine locking"),

@@ -30,6 +30,8 @@ fn gmm_recovers_the_means_of_a_separated_mixture() {
         factor: 0.9,
         window: 20,
         delta: 0.3,
+        carry_loop: false,
+        keep_state: false,
         loop_sum: 0.0,
         loop_n: 0,
         level: vec![],
@@ -81,6 +83,7 @@ fn greedy_chain_return(agent: &mut dyn Agent) -> f32 {
 }
 
 fn train_chain(agent: &mut dyn Agent, steps: usize, rng: &mut StageRng) -> Result<(), LearnError> {
+    agent.set_task_length(steps);
     let (mut s, mut t) = (0, 0);
     for i in 0..steps {
         let eps = 1.0 - 0.8 * i as f32 / steps as f32;
@@ -130,6 +133,7 @@ fn arl_learns_a_contextual_bandit_to_near_optimal_greedy_return() {
     let greedy_return = |agent: &mut Box<dyn Agent>| (0..4).map(|c| reward(c, agent.greedy(&ctx[c]))).sum::<f32>() / 4.0;
     assert!(greedy_return(&mut agent) < 1.0, "the untrained agent is not already optimal");
     agent.babble(&arlpipe::learn::replay::Store::from_transitions(&babble), &mut rng).unwrap();
+    agent.set_task_length(1000);
     for step in 0..1000 {
         let c = rng.random_range(0..4);
         let a = agent.act(&ctx[c], cfg.epsilon(0, step, 1000), &mut rng);
@@ -155,6 +159,7 @@ fn arl_keeps_the_top_td_samples_of_its_first_sleep_since_made_loaded_or_saved() 
     let mut agent = make_agent(&cfg, 4, 3, &mut rng).unwrap();
     // Every observation distinct, so two sleeps' top samples cannot coincide.
     let run = |agent: &mut Box<dyn Agent>, steps: usize, rng: &mut StageRng| {
+        agent.set_task_length(100);
         for _ in 0..steps {
             let c = rng.random_range(0..4);
             let mut obs = one_hot(c, 4);
@@ -271,17 +276,41 @@ fn nan_or_infinite_loss_is_a_diverged_error_naming_the_step() {
     assert!(diverged);
 }
 
-#[test]
-fn arl_sleeps_every_c_steps_without_being_told_task_onsets() {
-    let cfg = ArlConfig { k: 4, c: 20, batch: 4, sleep_max_steps: 5, ..Default::default() };
+/// The steps (1-based) after which `cfg`'s agent had slept, over `steps` observations with
+/// tasks of `task_steps` (never told where one starts).
+fn sleep_steps(cfg: ArlConfig, task_steps: usize, steps: usize) -> Vec<usize> {
     let mut rng = rng_from_seed(26);
     let mut agent = ArlAgent::new(&cfg, 3, 2, &mut rng).unwrap();
+    agent.set_task_length(task_steps);
     let obs = [0.2f32, 0.4, 0.6];
-    for i in 0..60 {
+    let mut at = Vec::new();
+    for i in 0..steps {
         let t = Transition { obs: &obs, action: i % 2, reward: 0.5, next_obs: &obs, terminal: false };
+        let before = agent.sleeps();
         agent.observe(&t, &mut rng).unwrap();
+        if agent.sleeps() > before {
+            at.push(i + 1);
+        }
     }
-    assert_eq!(agent.sleeps(), 3);
+    at
+}
+
+#[test]
+fn arl_sleeps_once_per_task_after_c_steps_and_the_old_schedule_every_c() {
+    let cfg = ArlConfig { k: 4, c: 20, batch: 4, sleep_max_steps: 5, ..Default::default() };
+    // The paper's default block and the authors' cycles: wake C, sleep, wake to the task's end.
+    assert_eq!(sleep_steps(cfg.clone(), 40, 120), vec![20, 60, 100]);
+    assert_eq!(sleep_steps(ArlConfig { sleeps_per_task: Some(2), ..cfg.clone() }, 80, 160), vec![20, 60, 100, 140]);
+    // A cycle shorter than C sleeps at its end.
+    assert_eq!(sleep_steps(ArlConfig { sleeps_per_task: Some(4), ..cfg.clone() }, 40, 40), vec![10, 20, 30, 40]);
+    // null: a sleep whenever the buffer holds C.
+    assert_eq!(sleep_steps(ArlConfig { sleeps_per_task: None, ..cfg.clone() }, 40, 60), vec![20, 40, 60]);
+    // Without the task length the clock cannot run: an error naming the parameter.
+    let mut agent = ArlAgent::new(&cfg, 3, 2, &mut rng_from_seed(1)).unwrap();
+    let obs = [0.2f32, 0.4, 0.6];
+    let t = Transition { obs: &obs, action: 0, reward: 0.5, next_obs: &obs, terminal: false };
+    let e = agent.observe(&t, &mut rng_from_seed(1)).unwrap_err().to_string();
+    assert!(e.contains("sleeps_per_task"), "{e}");
 }
 
 /// Two tasks with disjoint contexts (one-hot over 8): babbling and task 1 see contexts 0-3,
@@ -307,6 +336,7 @@ fn arl_learns_new_contexts_after_an_unannounced_task_switch() {
         .map(|&(c, a)| Transition { obs: &ctx[c], action: a, reward: reward(c, a), next_obs: &ctx[c], terminal: true })
         .collect();
     agent.babble(&arlpipe::learn::replay::Store::from_transitions(&babble), &mut rng).unwrap();
+    agent.set_task_length(1000);
     let mut after = [0.0; 2];
     for (task, slot) in after.iter_mut().enumerate() {
         for step in 0..1000 {
@@ -388,7 +418,7 @@ fn the_flop_counter_counts_every_product_of_a_ddqn_step() {
 fn the_flop_counter_counts_every_product_of_an_arl_wake_step() {
     let mut rng = rng_from_seed(32);
     let (d, na, k, b, g) = (12, 3, 9, 4, 8);
-    let cfg = json!({"K": k, "batch": b, "gen_ratio": 2.0, "C": 100000, "babble_steps": 0});
+    let cfg = json!({"K": k, "batch": b, "gen_ratio": 2.0, "C": 100000, "babble_steps": 0, "sleeps_per_task": null});
     let mut agent = make_agent(&MethodConfig::from_parts("arl", &params(cfg)).unwrap(), d, na, &mut rng).unwrap();
     // the first B − 1 observations only fill the buffer
     flops_of_observing(agent.as_mut(), d, na, b - 1, &mut rng);
@@ -405,6 +435,6 @@ fn the_flop_counter_counts_every_product_of_an_arl_wake_step() {
     let (buffered, drawn) = (b - 1 + 20, first_draws / scores(2));
     assert!((b..=buffered).contains(&drawn), "{drawn} rows drawn for the first time, of {buffered} buffered");
     // the learn bench's figure is the same count
-    let cfg = ArlConfig { k, batch: b, gen_ratio: 2.0, c: 100000, babble_steps: 0, ..ArlConfig::default() };
+    let cfg = ArlConfig { k, batch: b, gen_ratio: 2.0, c: 100000, babble_steps: 0, sleeps_per_task: None, ..ArlConfig::default() };
     assert_eq!(ArlAgent::new(&cfg, d, na, &mut rng).unwrap().wake_step_flops(), (per_observation + per_update) as u64);
 }

@@ -12,6 +12,8 @@ const OBS: usize = 6;
 /// A toy environment: observations are random multiples of 1/255, rewards depend on the
 /// action and the first value.
 fn run(agent: &mut dyn Agent, steps: usize, env: &mut StageRng, rng: &mut StageRng, trace: &mut Vec<u32>) {
+    // As a train stage does: ARL's sleep clock cuts tasks of 60 steps into its cycles.
+    agent.set_task_length(60);
     let mut obs: Vec<f32> = (0..OBS).map(|_| env.random_range(0..=255u8) as f32 / 255.0).collect();
     for i in 0..steps {
         let a = agent.act(&obs, 0.3, rng);
@@ -90,8 +92,15 @@ fn sft_continues_bit_exactly_after_reload() {
 fn arl_continues_bit_exactly_after_reload_mid_wake_and_across_a_sleep() {
     let p = json!({"K": 4, "C": 30, "batch": 4, "babble_steps": 40, "babble_max_steps": 60, "sleep_max_steps": 50,
                    "anneal_window": 5, "sigma_babble": 1.5});
-    // Saved 15 steps into the second wake phase; the continuation crosses the second sleep.
-    check_kind("arl", p, 45, 40);
+    // One sleep per task of 60 (after 30 steps): saved at step 70, when the ring of 30 has
+    // wrapped (40 rows written since the first sleep); the continuation crosses the second
+    // sleep (step 90).
+    check_kind("arl", p.clone(), 70, 40);
+    // The earlier schedule (a sleep whenever C are buffered): saved 15 steps into the second
+    // wake phase; the continuation crosses the second sleep.
+    let mut legacy = p;
+    legacy["sleeps_per_task"] = Value::Null;
+    check_kind("arl", legacy, 45, 40);
 }
 
 #[test]

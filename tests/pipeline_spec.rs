@@ -166,3 +166,39 @@ fn values_print_as_written_not_as_their_widened_floats() {
     assert_eq!(show_value(&json!(5000)), "5000");
     assert_eq!(show_value(&json!({"chi": 0.3f32 as f64, "M": [1, 2]})), "{M: [1, 2], chi: 0.3}");
 }
+
+/// `profile: as-run` is the one line between "as the paper states" and "as its code ran":
+/// fidelity-as-run.yaml differs from fidelity.yaml in its name and that line, and every
+/// method and benchmark the profile names gets its values, over the pipeline's own.
+#[test]
+fn the_as_run_profile_sets_its_values_over_the_pipelines_own_and_nothing_else() {
+    let paper = Pipeline::load(std::path::Path::new("pipelines/fidelity.yaml")).unwrap();
+    let as_run = Pipeline::load(std::path::Path::new("pipelines/fidelity-as-run.yaml")).unwrap();
+    let profile = as_run.profile.as_ref().expect("the profile is recorded");
+    assert_eq!(paper.methods.len(), as_run.methods.len());
+    for (p, r) in paper.methods.iter().zip(&as_run.methods) {
+        assert_eq!((&p.label, &p.kind), (&r.label, &r.kind));
+        let set = profile.methods.get(&r.kind).expect("the profile covers every method kind of fidelity.yaml");
+        for (k, v) in &r.params {
+            match set.get(k) {
+                Some(pv) => assert_eq!(v, pv, "{}: {k} from the profile", r.label),
+                None => assert_eq!(p.params.get(k), Some(v), "{}: {k} unchanged", r.label),
+            }
+        }
+        assert!(set.keys().all(|k| r.params.contains_key(k)));
+    }
+    // fidelity.yaml's own `gen_ratio: 2` and `babble_steps: 10000` give way to the profile's.
+    let arl = as_run.methods.iter().find(|m| m.kind == "arl").unwrap();
+    assert_eq!((arl.params["gen_ratio"].as_f64(), arl.params["babble_steps"].as_u64()), (Some(3.0), Some(15000)));
+    assert_eq!(as_run.bench_params["po"].0["lost_sight_reward"], json!(0.0));
+    assert!(paper.bench_params.get("po").is_none_or(|b| !b.0.contains_key("lost_sight_reward")));
+}
+
+#[test]
+fn a_profile_that_would_flatten_a_grid_or_does_not_exist_is_an_error_with_its_line() {
+    let text = format!("{HEAD}profile: as-run\nmethods:\n  a:\n    kind: arl\n    grid: {{gamma: [0.1, 0.8]}}\n");
+    let err = Pipeline::parse("t.yaml", &text).unwrap_err().to_string();
+    assert!(err.starts_with("t.yaml:8:5:") && err.contains("`gamma`") && err.contains("as-run"), "{err}");
+    let err = Pipeline::parse("t.yaml", &format!("{HEAD}profile: as-ran\nmethods:\n  s:\n    kind: toy_sum\n")).unwrap_err().to_string();
+    assert!(err.starts_with("t.yaml:5:10:") && err.contains("unknown profile `as-ran`") && err.contains("as-run"), "{err}");
+}

@@ -1,12 +1,19 @@
 //! Adiabatic reinforcement learning (paper 2.3): an AR learner S acts ε-greedily on its Q
-//! values; wake phases of C steps store each transition with its |TD error| and train S's
+//! values; wake phases store each transition with its |TD error| in a ring of C and train S's
 //! solver only, on buffer minibatches mixed with samples that the frozen long-term memory L
 //! generates; each sleep copies S to L, resets σ to σ0 and trains S's generator and solver on
 //! the top χ fraction of the buffer by |TD| mixed with L's samples until σ reaches its floor
-//! (or a step limit); then the buffer is cleared. ARL is never told task onsets.
+//! (or a step limit); then the buffer is emptied. ARL is never told task onsets.
+//!
+//! When it sleeps: `sleeps_per_task` (default 1, the paper's Table 3 default and the
+//! authors' cycles) cuts the protocol's task length into cycles, each wake C, sleep, wake to
+//! the cycle's end; `sleeps_per_task: null` sleeps whenever C transitions are buffered.
+//! Selective replay's query component is L's best match of a real sample, unless no
+//! component explains it (`query_gate`): then a uniformly random one.
 //!
 //! Babbling (`Agent::babble`) initialises S from random-policy transitions (σ annealed from
-//! `sigma_babble`), and L is this babbled model from the start.
+//! `sigma_babble`), as one pool or online through a ring (`babble_ring`); L is this babbled
+//! model from the start, or the untrained one until the first sleep (`l_from_babble`).
 
 use super::ar::{ArLearner, ArScratch, Readout};
 use super::checkpoint::{self, Loaded, TensorSet};
@@ -48,12 +55,48 @@ pub struct ArlConfig {
     pub sigma_babble: Option<f32>,
     /// Most SGD steps of the babbling initialisation.
     pub babble_max_steps: usize,
+    /// Babbling as the authors ran it: one SGD step (generator and solver) per babbled
+    /// transition, on a minibatch from a ring of the last this many (the authors' 2500,
+    /// XLearner.py:81-104), σ annealed along. null: the babbled transitions are one pool,
+    /// trained on until σ reaches its floor or `babble_max_steps` (this project's reading).
+    pub babble_ring: Option<usize>,
+    /// L starts as the babbled model (this project's fix of the authors' slip). false: L
+    /// stays the untrained initial model until the first sleep (the authors' runs).
+    pub l_from_babble: bool,
+    /// Sleeps per task (paper Table 3, "nr of sleep phases": 1 is its default block, and its
+    /// text calls 1 the best; the authors' `cycles_per_task` 2 is wake, sleep, wake,
+    /// XLearner.py:91-100). Each task of T steps is cut into this many cycles of T / n steps;
+    /// a sleep follows the first min(C, T / n) steps of each cycle, none ends a task. The
+    /// cycles are a fixed clock of the global step count, known before the run: ARL is still
+    /// told no task onset. null: a sleep whenever the buffer holds C transitions (this
+    /// project's earlier schedule: two per task of 5000 steps at C = 2500, the second right
+    /// before P[n][n] is measured).
+    pub sleeps_per_task: Option<usize>,
+    /// The wake buffer is a ring of C that carries across a cycle's (with one sleep per task:
+    /// a task's) boundary, emptied only by a sleep (the authors: XLearner.py:53-55,
+    /// ReplayBuffer.py:72-73). false: it is also emptied where a cycle starts.
+    pub buffer_carry: bool,
+    /// Novelty gate of selective replay: a real sample whose best log-score under L is at
+    /// most this gets a uniformly random query component, drawn at each use, instead of L's
+    /// best-matching one (the authors clip the log-scores to [1e-6, 11000] before a top-1
+    /// categorical draw, GMM_Layer.py:263-282, DCGMM.py:258-267: an input no component
+    /// explains replays the frozen GMM non-selectively). null: always the argmax.
+    pub query_gate: Option<f32>,
     /// Most SGD steps of one sleep phase (authors: 2500).
     pub sleep_max_steps: usize,
     /// Floor of σ: a sleep ends when σ reaches it (0.01).
     pub sigma_floor: f32,
-    /// Factor applied to σ and the generator rate at each stationary point (0.9).
+    /// Factor applied to σ and the generator rate at each stationary point (the authors'
+    /// `--qgmm_gamma 0.85`, x-po.bash:171; this project's earlier 0.9).
     pub sigma_factor: f32,
+    /// The loop whose mean triggered a cut is the first loop of the next σ level, so a cut
+    /// can follow two loops later (the authors, NewReg.py:95-109). false: each level starts
+    /// empty and needs three loops.
+    pub anneal_carry_loop: bool,
+    /// The annealer's loop record survives the σ reset at a sleep (the authors: the
+    /// regularizer's state is never reset, GMM_Layer.py:227-238). false: each sleep starts a
+    /// fresh record.
+    pub anneal_keep_state: bool,
     /// Steps per loop of the stationarity test (authors: 90).
     pub anneal_window: usize,
     /// Stationarity threshold δ (authors: 0.3).
@@ -95,9 +138,16 @@ impl Default for ArlConfig {
             babble_steps: 10000,
             sigma_babble: None,
             babble_max_steps: 20000,
+            babble_ring: None,
+            l_from_babble: true,
+            sleeps_per_task: Some(1),
+            buffer_carry: true,
+            query_gate: Some(1e-6),
             sleep_max_steps: 2500,
             sigma_floor: 0.01,
-            sigma_factor: 0.9,
+            sigma_factor: 0.85,
+            anneal_carry_loop: true,
+            anneal_keep_state: true,
             anneal_window: 90,
             anneal_delta: 0.3,
             gen_lr_floor: 0.01,
@@ -111,6 +161,18 @@ impl Default for ArlConfig {
             eps_start: 0.5,
             eps_end: 0.2,
         }
+    }
+}
+
+/// `l_best` of a real sample that no component of L explains (see `query_gate`).
+const GATED: u32 = u32::MAX;
+
+/// L's component `best` of a real sample as `l_best` keeps it, or [`GATED`] when its
+/// log-score `score` does not pass the novelty gate `query_gate`.
+fn gated_component(query_gate: Option<f32>, best: usize, score: f32) -> u32 {
+    match query_gate {
+        Some(gate) if score <= gate => GATED,
+        _ => best as u32,
     }
 }
 
@@ -157,6 +219,19 @@ impl ArlConfig {
         if let Some(s) = self.sigma_babble {
             pos("sigma_babble", s)?;
         }
+        if let Some(r) = self.babble_ring {
+            if r < self.batch {
+                return Err(invalid("babble_ring", r, format!("null or ≥ batch ({})", self.batch)));
+            }
+        }
+        if let Some(n) = self.sleeps_per_task {
+            count("sleeps_per_task", n)?;
+        }
+        if let Some(g) = self.query_gate {
+            if !g.is_finite() {
+                return Err(invalid("query_gate", g, "null (argmax) or a finite log-score"));
+            }
+        }
         pos("sigma_floor", self.sigma_floor)?;
         if !(self.sigma_factor > 0.0 && self.sigma_factor < 1.0) {
             return Err(invalid("sigma_factor", self.sigma_factor, "in (0, 1)"));
@@ -190,6 +265,10 @@ struct Meta {
     steps: u64,
     sleeps: u64,
     updates: u64,
+    /// Transitions written into the wake buffer since it was last emptied (the ring's
+    /// position is this mod C).
+    #[serde(default)]
+    ring_writes: u64,
 }
 
 /// Reused buffers of one minibatch.
@@ -248,9 +327,15 @@ pub struct ArlAgent {
     wake_resp_known: Vec<bool>,
     recent: RecentScores,
     ann: Annealer,
+    /// Wake steps observed (the global step count since babbling: the sleep clock).
     steps: u64,
     sleeps: u64,
     updates: u64,
+    /// Transitions written into the buffer since it was last emptied.
+    ring_writes: u64,
+    /// The protocol's task length T (`Agent::set_task_length`): `sleeps_per_task` cuts it
+    /// into cycles.
+    task_steps: Option<usize>,
     /// The 64 highest-|TD| observations of the first sleep since this agent was made, loaded
     /// or saved: Fig. 7 shows "the 60 highest TD-error samples collected during the first
     /// wake phase" of each task, and a train stage loads its parent's checkpoint, trains one
@@ -283,6 +368,8 @@ impl ArlAgent {
             factor: cfg.sigma_factor,
             window: cfg.anneal_window,
             delta: cfg.anneal_delta,
+            carry_loop: cfg.anneal_carry_loop,
+            keep_state: cfg.anneal_keep_state,
             loop_sum: 0.0,
             loop_n: 0,
             level: Vec::new(),
@@ -303,6 +390,8 @@ impl ArlAgent {
             steps: 0,
             sleeps: 0,
             updates: 0,
+            ring_writes: 0,
+            task_steps: None,
             top_obs: Vec::new(),
             top_pending: AtomicBool::new(true),
             ss: ArScratch::default(),
@@ -364,7 +453,8 @@ impl ArlAgent {
         let (x, scores) = (&mut self.w.gx, &mut self.w.one.0);
         x.resize(self.obs_len, 0.0);
         self.buf.decode_obs(slot, false, x);
-        self.l.best_component_one(x, scores) as u32
+        let best = self.l.best_component_one(x, scores);
+        gated_component(self.cfg.query_gate, best, scores[best])
     }
 
     /// One step on the transitions `self.w.idx` of `store`: the solver always (TD targets from
@@ -380,7 +470,15 @@ impl ArlAgent {
         w.gy.clear();
         if g > 0 {
             w.best.clear();
-            w.best.extend(w.idx.iter().map(|&i| self.l_best[i] as usize));
+            let k = self.cfg.k;
+            for &i in &w.idx {
+                // A gated row draws a uniformly random component at each use (the authors'
+                // categorical over equal clipped scores).
+                w.best.push(match self.l_best[i] {
+                    GATED => rng.random_range(0..k),
+                    c => c as usize,
+                });
+            }
             self.l.selective_sample(&w.best, &w.actions, g, self.cfg.clip_samples, rng, &mut self.ls, &mut w.gx, &mut w.ga, &mut w.gy);
             w.actions.extend_from_slice(&w.ga);
         }
@@ -493,6 +591,29 @@ impl ArlAgent {
         Ok(())
     }
 
+    /// Babbling as the authors ran it: after each babbled transition t, once `batch` are
+    /// stored, one SGD step of generator and solver on a minibatch drawn from the ring of the
+    /// last `ring` transitions, annealing σ from `sigma_start` (the policy is random, so this
+    /// equals learning while babbling).
+    fn babble_online(&mut self, store: &Store, ring: usize, sigma_start: f32, rng: &mut StageRng) -> Result<(), LearnError> {
+        self.wake_resp_known.clear();
+        self.recent.valid = [false; 2];
+        self.ann.start(sigma_start, self.cfg.gen_lr);
+        for t in 0..store.len() {
+            let lo = (t + 1).saturating_sub(ring);
+            if t + 1 - lo < self.cfg.batch {
+                continue;
+            }
+            self.w.idx.clear();
+            for _ in 0..self.cfg.batch {
+                self.w.idx.push(rng.random_range(lo..=t));
+            }
+            let (_, gen_loss) = self.step(store, false, true, rng)?;
+            self.ann.record(gen_loss);
+        }
+        Ok(())
+    }
+
     fn sleep(&mut self, rng: &mut StageRng) -> Result<(), LearnError> {
         self.l = self.s.clone();
         let mut order: Vec<usize> = (0..self.buf.len()).collect();
@@ -512,18 +633,36 @@ impl ArlAgent {
             self.buf.decode_obs(i, false, &mut w.x[r * n..(r + 1) * n]);
         }
         self.l.best_components(&w.x, n_top, &mut self.ls, &mut w.best);
-        for (&i, &c) in order[..n_top].iter().zip(&w.best) {
-            self.l_best[i] = c as u32;
+        let k = self.cfg.k;
+        for (r, (&i, &c)) in order[..n_top].iter().zip(&w.best).enumerate() {
+            self.l_best[i] = gated_component(self.cfg.query_gate, c, self.ls.gmm.scores[r * k + c]);
         }
         let store = std::mem::replace(&mut self.buf, Store::new(0, 0));
         let result = self.anneal_phase(&store, &order[..n_top], true, self.cfg.sigma0, self.cfg.sleep_max_steps, rng);
         self.buf = store;
+        self.empty_buffer();
+        self.sleeps += 1;
+        result
+    }
+
+    /// Empties the wake buffer and everything kept per buffered row.
+    fn empty_buffer(&mut self) {
         self.buf.clear();
         self.td.clear();
         self.l_best.clear();
         self.wake_resp_known.clear();
-        self.sleeps += 1;
-        result
+        self.ring_writes = 0;
+    }
+
+    /// The sleep clock: (steps per cycle, wake steps before the cycle's sleep) when
+    /// `sleeps_per_task` is set, from the task length the protocol gave.
+    fn cycle(&self) -> Result<Option<(u64, u64)>, LearnError> {
+        let Some(n) = self.cfg.sleeps_per_task else { return Ok(None) };
+        let Some(t) = self.task_steps else {
+            return Err(invalid("sleeps_per_task", n, "null, unless the task length is known (Agent::set_task_length)"));
+        };
+        let period = (t / n).max(1) as u64;
+        Ok(Some((period, (self.cfg.c as u64).min(period))))
     }
 
     /// Restores an agent from the checkpoint directory `dir`.
@@ -572,6 +711,7 @@ impl ArlAgent {
         a.steps = meta.steps;
         a.sleeps = meta.sleeps;
         a.updates = meta.updates;
+        a.ring_writes = meta.ring_writes;
         Ok(a)
     }
 }
@@ -593,11 +733,27 @@ impl Agent for ArlAgent {
         if !td.is_finite() {
             return Err(LearnError::Diverged { step: self.steps, what: "TD error", value: td });
         }
-        let slot = self.buf.len();
+        let cycle = self.cycle()?;
+        if let Some((period, _)) = cycle {
+            if !self.cfg.buffer_carry && self.steps > 0 && self.steps % period == 0 {
+                self.empty_buffer();
+            }
+        }
+        // A ring of C: appended until full, then the oldest row is overwritten.
+        let slot = if self.buf.len() < self.cfg.c { self.buf.len() } else { (self.ring_writes % self.cfg.c as u64) as usize };
         self.buf.put(slot, t);
-        self.td.push(td.abs());
+        self.ring_writes += 1;
         let c = self.l_component(slot);
-        self.l_best.push(c);
+        if slot == self.td.len() {
+            self.td.push(td.abs());
+            self.l_best.push(c);
+        } else {
+            self.td[slot] = td.abs();
+            self.l_best[slot] = c;
+            if let Some(known) = self.wake_resp_known.get_mut(slot) {
+                *known = false;
+            }
+        }
         self.steps += 1;
         let mut loss = None;
         if self.buf.len() >= self.cfg.batch {
@@ -610,7 +766,11 @@ impl Agent for ArlAgent {
             self.buf = store;
             loss = Some(r?.0);
         }
-        if self.buf.len() >= self.cfg.c {
+        let sleep_now = match cycle {
+            None => self.buf.len() >= self.cfg.c,
+            Some((period, wake)) => (self.steps - 1) % period + 1 == wake,
+        };
+        if sleep_now {
             self.sleep(rng)?;
         }
         Ok(LearnStats { loss, td_abs: Some(td.abs()), sigma: Some(self.ann.sigma) })
@@ -623,11 +783,22 @@ impl Agent for ArlAgent {
         if let Some(i) = store.actions.iter().position(|&a| a as usize >= self.n_actions).or((store.obs_len != self.obs_len).then_some(0)) {
             return Err(invalid("babble transition", i, format!("observations of {} values, actions < {}", self.obs_len, self.n_actions)));
         }
-        let pool: Vec<usize> = (0..store.len()).collect();
         let sigma = self.cfg.sigma_babble.unwrap_or(0.4 * 1.41 * (self.cfg.k as f32).sqrt());
-        self.anneal_phase(store, &pool, false, sigma, self.cfg.babble_max_steps, rng)?;
-        self.l = self.s.clone();
+        match self.cfg.babble_ring {
+            None => {
+                let pool: Vec<usize> = (0..store.len()).collect();
+                self.anneal_phase(store, &pool, false, sigma, self.cfg.babble_max_steps, rng)?;
+            }
+            Some(ring) => self.babble_online(store, ring, sigma, rng)?,
+        }
+        if self.cfg.l_from_babble {
+            self.l = self.s.clone();
+        }
         Ok(())
+    }
+
+    fn set_task_length(&mut self, task_steps: usize) {
+        self.task_steps = Some(task_steps);
     }
 
     fn greedy(&mut self, obs: &[f32]) -> usize {
@@ -645,6 +816,7 @@ impl Agent for ArlAgent {
             steps: self.steps,
             sleeps: self.sleeps,
             updates: self.updates,
+            ring_writes: self.ring_writes,
         };
         checkpoint::write_meta(dir, &meta)?;
         let mut w = TensorSet::default();

@@ -481,6 +481,11 @@ pub struct Annealer {
     pub window: usize,
     /// Stationarity threshold δ.
     pub delta: f32,
+    /// The loop that triggered a cut starts the next level (the authors' NewReg.py): a cut
+    /// can follow two loops later. false: a level starts empty (three loops).
+    pub carry_loop: bool,
+    /// `start` keeps the loop record (the authors never reset it); false: clears it.
+    pub keep_state: bool,
     /// Sum of the losses of the current loop.
     pub loop_sum: f64,
     /// Steps in the current loop.
@@ -490,13 +495,16 @@ pub struct Annealer {
 }
 
 impl Annealer {
-    /// Starts a schedule at radius `sigma` and learning rate `lr`.
+    /// Starts a schedule at radius `sigma` and learning rate `lr`; the loop record goes on
+    /// from where it was when `keep_state` is set.
     pub fn start(&mut self, sigma: f32, lr: f32) {
         self.sigma = sigma.max(self.sigma_floor);
         self.lr = lr;
-        self.loop_sum = 0.0;
-        self.loop_n = 0;
-        self.level.clear();
+        if !self.keep_state {
+            self.loop_sum = 0.0;
+            self.loop_n = 0;
+            self.level.clear();
+        }
     }
 
     /// True once σ is at its floor.
@@ -526,6 +534,9 @@ impl Annealer {
         self.sigma = (self.sigma * self.factor).max(self.sigma_floor);
         self.lr = (self.lr * self.factor).max(self.lr_floor);
         self.level.clear();
+        if self.carry_loop {
+            self.level.push(l);
+        }
         true
     }
 }
@@ -706,7 +717,7 @@ mod tests {
     #[test]
     fn annealer_shrinks_sigma_on_a_flat_loss_and_stops_at_the_floor() {
         let mut a = Annealer { sigma: 1.0, lr: 0.011, sigma_floor: 0.5, lr_floor: 0.01, factor: 0.9, window: 2,
-            delta: 0.3, loop_sum: 0.0, loop_n: 0, level: vec![] };
+            delta: 0.3, carry_loop: false, keep_state: false, loop_sum: 0.0, loop_n: 0, level: vec![] };
         a.start(1.0, 0.011);
         let mut shrinks = 0;
         for _ in 0..200 {
@@ -718,6 +729,30 @@ mod tests {
         a.start(1.0, 0.011);
         for i in 0..40 {
             assert!(!a.record(100.0 - i as f32));
+        }
+    }
+
+    /// The steps (1-based) at which σ was cut in `steps` steps of a flat loss.
+    fn cuts(a: &mut Annealer, steps: usize) -> Vec<usize> {
+        (1..=steps).filter(|_| a.record(1.0)).collect()
+    }
+
+    #[test]
+    fn annealer_as_the_authors_cuts_two_loops_after_a_cut_and_keeps_its_record_across_starts() {
+        let fresh = |carry_loop, keep_state| Annealer { sigma: 1.0, lr: 0.011, sigma_floor: 0.01, lr_floor: 0.01, factor: 0.85,
+            window: 2, delta: 0.3, carry_loop, keep_state, loop_sum: 0.0, loop_n: 0, level: vec![] };
+        // Loops of 2 steps: the first level needs three loops either way; after a cut the
+        // authors' next level starts from the loop that cut, so two more loops suffice.
+        assert_eq!(cuts(&mut fresh(true, true), 14), vec![6, 10, 14]);
+        assert_eq!(cuts(&mut fresh(false, true), 18), vec![6, 12, 18]);
+        // A restart at a sleep keeps the record (σ is reset all the same) or clears it.
+        for keep in [true, false] {
+            let mut a = fresh(true, keep);
+            cuts(&mut a, 7);
+            a.start(1.0, 0.011);
+            assert_eq!(a.sigma, 1.0);
+            assert_eq!((a.loop_n, a.level.len()), if keep { (1, 1) } else { (0, 0) }, "keep_state {keep}");
+            assert_eq!(cuts(&mut a, 6), if keep { vec![3] } else { vec![6] }, "keep_state {keep}");
         }
     }
 }

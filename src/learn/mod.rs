@@ -75,6 +75,10 @@ pub trait Agent: Send {
     }
     /// Told at a task onset, only for methods the protocol informs (never ARL).
     fn on_task_start(&mut self, _task: usize) {}
+    /// Told the protocol's task length T before training, every agent alike: a fixed clock
+    /// known before the run, not a task onset (ARL's `sleeps_per_task` cuts it into cycles,
+    /// as the authors' `cycles_per_task` does).
+    fn set_task_length(&mut self, _task_steps: usize) {}
     /// The greedy action (no exploration) for `obs`.
     fn greedy(&mut self, obs: &[f32]) -> usize;
     /// Writes everything needed to continue bit-exactly into directory `dir`.

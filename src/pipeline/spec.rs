@@ -67,6 +67,8 @@ struct RawPipeline {
     reports: Vec<Spanned<BTreeMap<String, Spanned<Value>>>>,
     #[serde(default)]
     slurm: Option<Spanned<RawSlurm>>,
+    #[serde(default)]
+    profile: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -274,6 +276,9 @@ pub struct Pipeline {
     pub reports: Vec<ReportSpec>,
     /// How stages run on a Slurm cluster (`arlpipe run --executor slurm`).
     pub slurm: SlurmSpec,
+    /// The profile laid over the methods and benchmarks (`profile: as-run`), already
+    /// applied to `methods` and `bench_params`.
+    pub profile: Option<super::Profile>,
 }
 
 fn spec_err(file: &str, at: Loc, message: impl Into<String>) -> PipelineError {
@@ -367,6 +372,14 @@ impl Pipeline {
         for (mname, m) in &raw.methods.value {
             methods.extend(expand_method(file, mname, m)?);
         }
+        let profile = match &raw.profile {
+            None => None,
+            Some(p) => {
+                let profile = super::Profile::find(file, p.into(), &p.value)?;
+                profile.apply(file, p.into(), &mut methods, &benchmarks, &mut bench_params)?;
+                Some(profile)
+            }
+        };
         let method_names: BTreeSet<String> = raw.methods.value.keys().cloned().collect();
         let mut axes: BTreeSet<String> = REPORT_AXES.iter().map(|s| s.to_string()).collect();
         for m in &methods {
@@ -378,7 +391,7 @@ impl Pipeline {
             None => SlurmSpec::default(),
             Some(s) => check_slurm(file, s)?,
         };
-        Ok(Pipeline { file: file.to_string(), name, benchmarks, seeds, defaults, bench_params, methods, reports, slurm })
+        Ok(Pipeline { file: file.to_string(), name, benchmarks, seeds, defaults, bench_params, methods, reports, slurm, profile })
     }
 }
 

@@ -82,6 +82,7 @@ pub fn train_task(
     rng: &mut StageRng,
 ) -> Result<TrainLog, ProtocolError> {
     env.set_task(task)?;
+    agent.set_task_length(task_steps);
     if method.informed_of_task_onsets() {
         agent.on_task_start(task);
     }

@@ -1,0 +1,27 @@
+# Do the benchmarks show what the paper is about (section 2.6)? SFT, DDQN+ER with a small
+# (M = 1000) and a large (M = 50000) buffer, and ARL with the paper's parameters, at the
+# paper's settings (4 tasks of T = 5000 steps, 25 evaluation episodes), seeds 1 and 2.
+# The README's "Fidelity" section says which of the paper's claims hold. This is
+# pipelines/fidelity.yaml with `profile: as-run` (pipelines/profiles/as-run.yaml: the authors'
+# runs where the paper states another value) and another name, nothing else.
+name: fidelity-as-run
+profile: as-run
+benchmarks: [po, lf, rp]
+seeds: [1, 2]
+defaults: {tasks: 4, task_steps: 5000, eval_episodes: 25}
+methods:
+  sft:
+    kind: sft
+  ddqn-er:
+    kind: ddqn
+    params: {replay: er}
+    grid: {M: [1000, 50000]}
+  arl:
+    kind: arl
+    params: {K: 324, sigma0: 1.0, C: 2500, chi: 0.1, gen_ratio: 2, babble_steps: 10000}
+reports:
+  # P[m][n] of DDQN+ER, one box per buffer size; then the methods without a buffer
+  - {kind: pnm_table, name: pnm-er, group_by: [benchmark, method, M], methods: [ddqn-er], layout: stacked}
+  - {kind: pnm_table, name: pnm-other, group_by: [benchmark, method], methods: [sft, arl], layout: stacked}
+  - {kind: summary_table, name: pf, metrics: [P, F]}
+  - {kind: curves}
