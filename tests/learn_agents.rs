@@ -323,11 +323,12 @@ fn arl_learns_new_contexts_after_an_unannounced_task_switch() {
         "sleep_max_steps": 600, "anneal_window": 20, "sigma_babble": 2.0
     }));
     let cfg = MethodConfig::from_parts("arl", &p).unwrap();
+    let MethodConfig::Arl(arl_cfg) = &cfg else { unreachable!() };
     let mut rng = rng_from_seed(24);
-    let mut agent = make_agent(&cfg, 8, 3, &mut rng).unwrap();
+    let mut agent = ArlAgent::new(arl_cfg, 8, 3, &mut rng).unwrap();
     let ctx: Vec<Vec<f32>> = (0..8).map(|c| one_hot(c, 8)).collect();
     let reward = |c: usize, a: usize| if a == c % 3 { 1.0 } else { 0.0 };
-    let greedy_return = |agent: &mut Box<dyn Agent>, first: usize| {
+    let greedy_return = |agent: &mut ArlAgent, first: usize| {
         (first..first + 4).map(|c| reward(c, agent.greedy(&ctx[c]))).sum::<f32>() / 4.0
     };
     let data: Vec<(usize, usize)> = (0..300).map(|_| (rng.random_range(0..4), rng.random_range(0..3))).collect();
@@ -337,7 +338,7 @@ fn arl_learns_new_contexts_after_an_unannounced_task_switch() {
         .collect();
     agent.babble(&arlpipe::learn::replay::Store::from_transitions(&babble), &mut rng).unwrap();
     agent.set_task_length(1000);
-    let mut after = [0.0; 2];
+    let (mut after, mut gated) = ([0.0; 2], [0u64; 2]);
     for (task, slot) in after.iter_mut().enumerate() {
         for step in 0..1000 {
             let c = 4 * task + rng.random_range(0..4);
@@ -349,7 +350,12 @@ fn arl_learns_new_contexts_after_an_unannounced_task_switch() {
             }
         }
         *slot = greedy_return(&mut agent, 4 * task);
+        gated[task] = agent.replay_counts().gated;
     }
+    // The novelty gate: the babbled contexts always have a component that explains them;
+    // the new ones, before the sleep that learns them, none, so their replay is non-selective.
+    assert_eq!(gated[0], 0, "task 1's queries all selective");
+    assert!(gated[1] > 0, "task 2's unfamiliar queries gated: {:?}", agent.replay_counts());
     assert_eq!(after[0], 1.0, "task 1 learned");
     assert!(after[1] >= 0.75, "task 2 learned after the switch: {}", after[1]);
 }

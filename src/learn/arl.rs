@@ -269,6 +269,23 @@ struct Meta {
     /// position is this mod C).
     #[serde(default)]
     ring_writes: u64,
+    /// What selective replay did, for reading a run (see [`ReplayCounts`]).
+    #[serde(default)]
+    replay: ReplayCounts,
+}
+
+/// Counters of selective replay and the sleeps, kept in the checkpoint's JSON so that a run
+/// can be read afterwards (where ARL's learning fails): nothing learns from them.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ReplayCounts {
+    /// Real samples whose L component was queried for generated samples.
+    pub queries: u64,
+    /// Of those, the ones the novelty gate sent to a uniformly random component.
+    pub gated: u64,
+    /// σ at the end of each sleep, in order.
+    pub sleep_sigma_end: Vec<f32>,
+    /// Generator SGD steps of each sleep, in order.
+    pub sleep_steps: Vec<u32>,
 }
 
 /// Reused buffers of one minibatch.
@@ -333,6 +350,7 @@ pub struct ArlAgent {
     updates: u64,
     /// Transitions written into the buffer since it was last emptied.
     ring_writes: u64,
+    replay: ReplayCounts,
     /// The protocol's task length T (`Agent::set_task_length`): `sleeps_per_task` cuts it
     /// into cycles.
     task_steps: Option<usize>,
@@ -391,6 +409,7 @@ impl ArlAgent {
             sleeps: 0,
             updates: 0,
             ring_writes: 0,
+            replay: ReplayCounts::default(),
             task_steps: None,
             top_obs: Vec::new(),
             top_pending: AtomicBool::new(true),
@@ -408,6 +427,11 @@ impl ArlAgent {
     /// Sleep phases completed.
     pub fn sleeps(&self) -> u64 {
         self.sleeps
+    }
+
+    /// What selective replay and the sleeps did so far.
+    pub fn replay_counts(&self) -> &ReplayCounts {
+        &self.replay
     }
 
     /// Floating-point operations of one wake step, exactly as `nn::flops_done` counts them:
@@ -475,10 +499,14 @@ impl ArlAgent {
                 // A gated row draws a uniformly random component at each use (the authors'
                 // categorical over equal clipped scores).
                 w.best.push(match self.l_best[i] {
-                    GATED => rng.random_range(0..k),
+                    GATED => {
+                        self.replay.gated += 1;
+                        rng.random_range(0..k)
+                    }
                     c => c as usize,
                 });
             }
+            self.replay.queries += w.idx.len() as u64;
             self.l.selective_sample(&w.best, &w.actions, g, self.cfg.clip_samples, rng, &mut self.ls, &mut w.gx, &mut w.ga, &mut w.gy);
             w.actions.extend_from_slice(&w.ga);
         }
@@ -572,12 +600,15 @@ impl ArlAgent {
 
     /// Trains the generator (and solver) on `store` rows `pool` until σ reaches its floor or
     /// `max_steps`, annealing from `sigma_start`.
-    fn anneal_phase(&mut self, store: &Store, pool: &[usize], with_gen: bool, sigma_start: f32, max_steps: usize, rng: &mut StageRng) -> Result<(), LearnError> {
+    /// Returns the steps it took.
+    fn anneal_phase(&mut self, store: &Store, pool: &[usize], with_gen: bool, sigma_start: f32, max_steps: usize, rng: &mut StageRng) -> Result<u32, LearnError> {
         // The generator changes at every step from here: no kept responsibilities hold.
         self.wake_resp_known.clear();
         self.recent.valid = [false; 2];
         self.ann.start(sigma_start, self.cfg.gen_lr);
+        let mut steps = 0;
         for _ in 0..max_steps {
+            steps += 1;
             self.w.idx.clear();
             for _ in 0..self.cfg.batch {
                 self.w.idx.push(pool[rng.random_range(0..pool.len())]);
@@ -588,7 +619,7 @@ impl ArlAgent {
                 break;
             }
         }
-        Ok(())
+        Ok(steps)
     }
 
     /// Babbling as the authors ran it: after each babbled transition t, once `batch` are
@@ -642,7 +673,10 @@ impl ArlAgent {
         self.buf = store;
         self.empty_buffer();
         self.sleeps += 1;
-        result
+        self.replay.sleep_sigma_end.push(self.ann.sigma);
+        let steps = result?;
+        self.replay.sleep_steps.push(steps);
+        Ok(())
     }
 
     /// Empties the wake buffer and everything kept per buffered row.
@@ -710,6 +744,7 @@ impl ArlAgent {
         }
         a.steps = meta.steps;
         a.sleeps = meta.sleeps;
+        a.replay = meta.replay;
         a.updates = meta.updates;
         a.ring_writes = meta.ring_writes;
         Ok(a)
@@ -817,6 +852,7 @@ impl Agent for ArlAgent {
             sleeps: self.sleeps,
             updates: self.updates,
             ring_writes: self.ring_writes,
+            replay: self.replay.clone(),
         };
         checkpoint::write_meta(dir, &meta)?;
         let mut w = TensorSet::default();

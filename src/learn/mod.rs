@@ -15,7 +15,7 @@ pub mod product;
 pub mod replay;
 
 pub use ar::{ArLearner, Readout};
-pub use arl::{ArlAgent, ArlConfig};
+pub use arl::{ArlAgent, ArlConfig, ReplayCounts};
 pub use config::{MethodConfig, MethodKind, load_agent, make_agent};
 
 /// The code every learner runs: networks, replay stores, exploration, checkpoints, and the
