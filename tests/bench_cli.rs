@@ -75,3 +75,55 @@ fn sim_help_lists_only_its_own_flags_and_cache_flags_work_before_or_after_a_verb
     let out = String::from_utf8_lossy(&o.stdout).into_owned();
     assert!(o.status.success() && !out.contains("to run"), "{out}");
 }
+
+/// The yaw change of every non-terminal step after the first of each episode of
+/// `rewards.csv`, with the step's action.
+fn turns_of(csv: &str) -> Vec<(usize, f32)> {
+    let rows: Vec<Vec<String>> = csv.lines().skip(1).map(|l| l.split(',').map(str::to_string).collect()).collect();
+    let mut out = Vec::new();
+    for w in rows.windows(2) {
+        let (prev, row) = (&w[0], &w[1]);
+        if prev[0] != row[0] || row[5] == "1" {
+            continue;
+        }
+        let yaw = |r: &Vec<String>| r[8].parse::<f32>().unwrap();
+        let d = (yaw(row) - yaw(prev) + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI;
+        out.push((row[2].parse().unwrap(), d));
+    }
+    out
+}
+
+#[test]
+fn sim_shows_every_turning_action_turning_3_8_degrees_per_step_and_max_turn_rate_0_lifts_it() {
+    let dir = tempfile::tempdir().unwrap();
+    // (benchmark, its turning actions, the turn per step without a limit)
+    for (bench, turning, unlimited) in [("po", &[1usize, 2][..], 0.593f32), ("lf", &[0, 1, 3, 4][..], 0.111)] {
+        for param in ["max_turn_rate=1", "max_turn_rate=0"] {
+            let out = dir.path().join(format!("{bench}-{param}"));
+            let o = arlpipe(&[
+                "sim", "--benchmark", bench, "--policy", "random", "--episodes", "3", "--seed", "3", "--max-steps", "30",
+                "--param", param, "--out", out.to_str().unwrap(),
+            ]);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let turns = turns_of(&std::fs::read_to_string(out.join("rewards.csv")).unwrap());
+            let turned: Vec<f32> = turns.iter().filter(|(a, _)| turning.contains(a)).map(|(_, d)| d.abs()).collect();
+            assert!(turned.len() >= 5, "{bench}: {} turning steps", turned.len());
+            for d in &turned {
+                if param.ends_with("=1") {
+                    // 1 rad/s for 1/15 s: 3.82°, whatever the wheel speeds ask for
+                    assert!((d - 1.0 / 15.0).abs() < 3e-4, "{bench}: a turning step turned {}°", d.to_degrees());
+                } else if bench == "po" {
+                    assert!((d - unlimited).abs() < 0.01, "{bench} without a limit: {}°", d.to_degrees());
+                } else {
+                    // LF's soft turns (6.4°) and hard ones (19.1°)
+                    assert!(*d > unlimited - 0.01, "{bench} without a limit: {}°", d.to_degrees());
+                }
+            }
+            for (a, d) in &turns {
+                if !turning.contains(a) {
+                    assert!(d.abs() < 3e-4, "{bench}: action {a} turned {d} rad");
+                }
+            }
+        }
+    }
+}

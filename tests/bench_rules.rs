@@ -5,10 +5,10 @@
 use arlpipe::bench::vision::{approach_term, object_pixels};
 use arlpipe::bench::{
     make_env, rollout, BenchConfig, BenchError, BenchmarkId, Env, LineFollowing, PushingObjects, RandomPolicy, RobotPursuit,
-    ScriptedPolicy, PURE_GROUNDS,
+    ScriptedPolicy, PO_COLORS, PURE_GROUNDS, RP_COLORS, RP_SHAPES,
 };
 use arlpipe::rng::rng_from_seed;
-use arlpipe::sim::Pose2;
+use arlpipe::sim::{ObjectShape, Pose2, quantise};
 use std::f32::consts::FRAC_PI_2;
 
 fn resolved(id: BenchmarkId, cfg: BenchConfig) -> BenchConfig {
@@ -127,7 +127,7 @@ fn rp_catching_pays_10_leaving_the_arena_costs_1_and_80_actions_cost_10() {
     let cfg = resolved(BenchmarkId::Rp, BenchConfig::default());
     let mut env = RobotPursuit::new(&cfg).unwrap();
     // the runner comes towards the robot, just ahead of it
-    let gap = cfg.runner_size * 0.5 + 0.0475 + 0.05;
+    let gap = cfg.runner_shapes[0].footprint_radius() + 0.0475 + 0.05;
     env.reset_to(Pose2::new(-gap, 0.0, 0.0), Pose2::new(0.0, 0.0, std::f32::consts::PI), 1);
     let step = env.step(FORWARD).unwrap();
     assert!(step.terminal && step.reward > 9.0, "{step:?}");
@@ -258,17 +258,24 @@ fn po_every_observation_differs_until_the_cube_is_touched() {
         for t in 1..=moving {
             assert_ne!(frames[t], frames[t - 1], "PO{}: observations {} and {t} are identical", task + 1, t - 1);
         }
-        assert_eq!(ep.total() > 10.0, !cfg.is_heavy(task), "PO{}: return {}", task + 1, ep.total());
+        // a light cube is pushed (B = +10 ends the episode), a heavy one never touched
+        let last = *ep.rewards.last().unwrap();
+        if cfg.is_heavy(task) {
+            assert!(ep.rewards.len() == 30 && last > -5.0, "PO{}: {} steps, last reward {last}", task + 1, ep.rewards.len());
+        } else {
+            assert!(ep.terminal && last > 5.0, "PO{}: last reward {last}", task + 1);
+        }
     }
 }
 
 /// PO's tasks are its cube colours: more colours make more tasks, each showing its own
-/// colour, with heavy tasks among any of them; the default (the paper's four) stays out of
-/// the resolved parameters, so the four-task stages keep their keys' records.
+/// colour, with heavy tasks among any of them; the resolved parameters hold the colours,
+/// the default four too.
 #[test]
-fn po_has_one_task_per_cube_colour_and_the_default_four_serialize_as_before() {
+fn po_has_one_task_per_cube_colour_and_the_resolved_parameters_hold_them() {
     let default = serde_json::to_value(BenchConfig::default().resolved(BenchmarkId::Po)).unwrap();
-    assert!(default.get("cube_colors").is_none(), "the paper's four colours are not written into a record");
+    assert_eq!(default["cube_colors"], serde_json::json!(PO_COLORS), "the authors' four colours are written into a record");
+    assert_eq!(BenchmarkId::Po.task_name(1, &BenchConfig::default()), "blue · light");
     let purple = [0.55, 0.12, 0.85];
     let cfg = BenchConfig {
         cube_colors: vec![[0.85, 0.12, 0.10], [0.12, 0.20, 0.85], [0.12, 0.75, 0.15], [0.85, 0.80, 0.10], [0.90, 0.45, 0.08], purple],
@@ -297,4 +304,163 @@ fn po_has_one_task_per_cube_colour_and_the_default_four_serialize_as_before() {
     assert!(bad.check_for(BenchmarkId::Po).unwrap_err().to_string().contains("heavy_tasks"));
     let none = BenchConfig { cube_colors: vec![], ..cfg };
     assert!(none.check_for(BenchmarkId::Po).unwrap_err().to_string().contains("cube_colors"));
+}
+
+#[test]
+fn every_turning_action_turns_at_most_1_rad_per_s_and_0_lifts_the_limit() {
+    // LF's four turns (the hard and the soft ones alike) and PO/RP's two: 1 rad/s × 1/15 s
+    for (id, turns) in [(BenchmarkId::Lf, vec![0, 1, 3, 4]), (BenchmarkId::Po, vec![1, 2]), (BenchmarkId::Rp, vec![1, 2])] {
+        for limit in [1.0f32, 0.0] {
+            let mut env = make_env(id, &BenchConfig { max_turn_rate: limit, ..BenchConfig::default() }).unwrap();
+            let scene = env.scene().unwrap();
+            for &a in &turns {
+                env.reset(&mut rng_from_seed(2));
+                let before = env.scene().unwrap().robot;
+                env.step(a).unwrap();
+                let after = env.scene().unwrap().robot;
+                let turned = arlpipe::sim::wrap_angle(after.yaw - before.yaw).abs().to_degrees();
+                let moved = (after.x - before.x).hypot(after.y - before.y);
+                if limit > 0.0 {
+                    assert!((turned - 3.82).abs() < 0.02, "{id} action {a}: {turned}° per step");
+                } else {
+                    assert!(turned > 6.0, "{id} action {a}: {turned}° per step without a limit");
+                }
+                // the forward speed is kept: every turning action of the paper's tables has the
+                // forward action's mean wheel speed, so it moves as far (along a short arc)
+                assert!((moved - scene.forward_step).abs() < 0.05 * scene.forward_step, "{id} action {a}: moved {moved} m");
+                assert!((scene.action_turns[a].abs().to_degrees() - turned).abs() < 0.05, "{id}: the scene reports the turn");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_authors_lights_floor_and_sky_show_in_the_images() {
+    // a PO view: the bottom row is floor, the top row sky (the 10 cm cube, 0.6 m ahead,
+    // fills neither)
+    let cfg = resolved(BenchmarkId::Po, BenchConfig::default());
+    let mut env = PushingObjects::new(&cfg).unwrap();
+    let obs = env.reset_to(Pose2::default(), 0.6);
+    let n = cfg.obs_size;
+    let l = arlpipe::sim::towards_light(cfg.light_direction.unwrap()).unwrap();
+    let floor = quantise(0.3 * (0.4 + 0.8 * l[1]));
+    assert_eq!(obs[(n - 1) * n * 3..(n - 1) * n * 3 + 3], [floor; 3], "the floor: gray 0.3 under ambient 0.4 + diffuse 0.8");
+    assert_eq!(obs[..3], [quantise(0.7); 3], "the sky: 0.7 gray");
+    // the cube's face towards the robot faces the sun (it shines from behind the robot):
+    // the red cube's brightest pixel is its albedo times more than 1
+    let red = obs.chunks_exact(3).map(|p| p[0]).fold(0.0f32, f32::max);
+    assert!(red > 0.8 && red <= 1.0, "{red}");
+    // the earlier lighting and floor are parameters
+    let before = BenchConfig {
+        light_direction: Some(arlpipe::sim::SUN_BEFORE),
+        light_diffuse: 0.65,
+        ambient: 0.35,
+        sky_color: arlpipe::bench::SKY_BEFORE,
+        floor_gray: arlpipe::bench::FLOOR_GRAY_BEFORE,
+        ..BenchConfig::default()
+    };
+    let mut env = PushingObjects::new(&resolved(BenchmarkId::Po, before)).unwrap();
+    let obs = env.reset_to(Pose2::default(), 0.6);
+    let up = 1.0 / (0.16f32 + 1.0 + 0.09).sqrt();
+    assert_eq!(obs[(n - 1) * n * 3..(n - 1) * n * 3 + 3], [quantise(0.55 * (0.35 + 0.65 * up)); 3]);
+    assert_eq!(obs[..3], [quantise(0.78), quantise(0.80), quantise(0.84)]);
+}
+
+#[test]
+fn rp_runners_are_the_authors_shapes_and_colours_standing_on_the_floor() {
+    let cfg = resolved(BenchmarkId::Rp, BenchConfig::default());
+    let mut env = RobotPursuit::new(&cfg).unwrap();
+    let tall = [0.2, 0.4, 0.2, 0.2];
+    for task in 0..4 {
+        env.set_task(task).unwrap();
+        env.reset_to(Pose2::new(-1.2, 0.0, 0.0), Pose2::default(), 1);
+        let r = env.runner();
+        assert_eq!((r.shape, r.color), (RP_SHAPES[task], RP_COLORS[task]));
+        assert!((r.height - 0.5 * tall[task]).abs() < 1e-4, "RP{}: centre at {} m", task + 1, r.height);
+    }
+    let names: Vec<String> = (0..4).map(|t| BenchmarkId::Rp.task_name(t, &cfg)).collect();
+    assert_eq!(names, ["red cube", "green capsule", "blue sphere", "yellow cylinder"]);
+    // names follow the colours and shapes
+    let mut swapped = cfg.clone();
+    swapped.runner_colors.swap(0, 2);
+    swapped.runner_shapes[0] = ObjectShape::Sphere { radius: 0.05 };
+    assert_eq!(BenchmarkId::Rp.task_name(0, &swapped), "blue sphere");
+    assert_eq!(BenchmarkId::Rp.task_name(2, &swapped), "red sphere");
+}
+
+#[test]
+fn lf_task_names_follow_the_ground_colours() {
+    let paper = BenchConfig::default();
+    let names = |c: &BenchConfig| (0..4).map(|t| BenchmarkId::Lf.task_name(t, c)).collect::<Vec<_>>();
+    assert_eq!(names(&paper), ["red", "green", "blue", "yellow"]);
+    // the authors' order: red, blue, green, yellow
+    let g = PURE_GROUNDS;
+    let authors = BenchConfig { ground_colors: vec![g[0], g[2], g[1], g[3]], ..BenchConfig::default() };
+    assert_eq!(names(&authors), ["red", "blue", "green", "yellow"]);
+    let mut env = LineFollowing::new(&authors).unwrap();
+    env.set_task(1).unwrap();
+    let obs = env.reset_to(Pose2::new(4.0, 0.0, FRAC_PI_2));
+    assert!(obs.chunks_exact(3).all(|p| p[0] == 0.0 && p[1] == 0.0), "LF2 of the authors' order is blue");
+    let odd = BenchConfig { ground_colors: vec![[0.5, 0.25, 1.0]; 4], ..BenchConfig::default() };
+    assert_eq!(BenchmarkId::Lf.task_name(0, &odd), "rgb(0.5, 0.25, 1)");
+}
+
+#[test]
+fn po_losing_sight_pays_lost_sight_reward() {
+    let cfg = resolved(BenchmarkId::Po, BenchConfig { lost_sight_reward: 0.0, ..BenchConfig::default() });
+    let mut env = PushingObjects::new(&cfg).unwrap();
+    env.reset_to(Pose2::new(0.0, 0.0, std::f32::consts::PI), 0.3);
+    let step = env.step(FORWARD).unwrap();
+    assert!(step.terminal);
+    assert_eq!(step.reward, 0.0, "the authors' PO: losing sight pays 0");
+}
+
+#[test]
+fn rp_the_authors_rules_catch_box_terminal_rewards_replacing_a() {
+    let authors = BenchConfig {
+        leave_reward: -10.0,
+        lost_sight_reward: -10.0,
+        catch_box: 0.21,
+        terminal_replaces_a: true,
+        ..BenchConfig::default()
+    };
+    let cfg = resolved(BenchmarkId::Rp, authors.clone());
+    let mut env = RobotPursuit::new(&cfg).unwrap();
+    // a still runner, the robot's centre 0.22 m behind its centre: no catch; one forward step
+    // (4 cm) brings the centres within the ±0.21 m box while the bodies do not touch (the
+    // cube's face at 0.1 m, the robot's front at 0.18 − 0.0475): caught, B = 10 replaces A
+    let still = resolved(BenchmarkId::Rp, BenchConfig { runner_speed: 0.0, ..authors.clone() });
+    let mut env_still = RobotPursuit::new(&still).unwrap();
+    env_still.reset_to(Pose2::new(-0.22, 0.0, 0.0), Pose2::default(), 1);
+    let step = env_still.step(STOP).unwrap();
+    assert!(!step.terminal, "{step:?}");
+    let step = env_still.step(FORWARD).unwrap();
+    assert!(step.terminal && step.reward == 10.0, "the catch box, B replacing A: {step:?}");
+    // physics contact (the paper's rule, the default) does not catch there
+    let contact = resolved(BenchmarkId::Rp, BenchConfig { runner_speed: 0.0, ..BenchConfig::default() });
+    let mut env_contact = RobotPursuit::new(&contact).unwrap();
+    env_contact.reset_to(Pose2::new(-0.22, 0.0, 0.0), Pose2::default(), 1);
+    let step = env_contact.step(FORWARD).unwrap();
+    assert!(!step.terminal && step.reward > 0.9, "{step:?}");
+    // leaving the arena costs leave_reward, without A
+    let step_len = 1.2 * cfg.speed_scale.unwrap() / 15.0;
+    let y = cfg.arena_half_size - cfg.border_width - 0.0475 - 0.5 * step_len;
+    env.reset_to(Pose2::new(0.3, y, FRAC_PI_2), Pose2::new(0.3, y + 0.5, FRAC_PI_2), 1);
+    let step = env.step(FORWARD).unwrap();
+    assert!(step.terminal && step.reward == -10.0, "{step:?}");
+    // losing sight costs lost_sight_reward, without A
+    env.reset_to(Pose2::new(-1.2, 0.0, std::f32::consts::PI), Pose2::default(), 1);
+    let step = env.step(STOP).unwrap();
+    assert!(step.terminal && step.reward == -10.0, "{step:?}");
+    // the timeout: timeout_reward alone
+    let slow = resolved(BenchmarkId::Rp, BenchConfig { runner_speed: 0.0, timeout_reward: -7.0, ..authors });
+    let mut env = RobotPursuit::new(&slow).unwrap();
+    env.reset_to(Pose2::new(-0.6, 0.0, 0.0), Pose2::default(), 1);
+    for t in 1..=80 {
+        let step = env.step(STOP).unwrap();
+        assert_eq!(step.terminal, t == 80);
+        if t == 80 {
+            assert_eq!(step.reward, -7.0);
+        }
+    }
 }

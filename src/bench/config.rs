@@ -1,21 +1,17 @@
 //! The parameters of the benchmarks: one struct for all three, with per-benchmark defaults.
 //!
 //! Parameters whose default depends on the benchmark (`speed_scale`, `fov_deg`,
-//! `camera_forward`, `camera_pitch_deg`, `spawn_tilt_deg`) are `Option`s: absent means "the
-//! benchmark's default".
+//! `camera_forward`, `camera_pitch_deg`, `spawn_tilt_deg`, `light_direction`) are `Option`s:
+//! absent means "the benchmark's default".
 //! [`BenchConfig::resolved`] fills them in, so the resolved config serializes every value a
 //! stage key needs. Each benchmark owns a subset of the parameters ([`BenchConfig::owned_by`]):
 //! setting another's in a pipeline is an error that names the owned ones.
 //! [`BenchConfig::check_for`] resolves and checks a config once into a [`ValidBench`], which
 //! is what the envs are built from.
 
-use super::pushing_objects::PO_COLORS;
+use super::palette::{PO_COLORS, PURE_GROUNDS, RP_COLORS, RP_SHAPES};
 use super::{BenchError, BenchmarkId};
-
-/// Is `c` PO's default, the paper's four cube colours?
-fn is_paper_cubes(c: &[[f32; 3]]) -> bool {
-    c == PO_COLORS
-}
+use crate::sim::{ObjectShape, SUN_LF, SUN_PO_RP, towards_light};
 
 /// Every parameter of the benchmarks (spec-notes "Robot and world", "Line following",
 /// "Pushing objects", "Robot pursuit"). Each default says where it comes from: the paper, or
@@ -50,6 +46,29 @@ pub struct BenchConfig {
     pub camera_pitch_deg: Option<f32>,
     /// Physics sub-steps per control step of 1/15 s (paper: 15 Hz).
     pub substeps: u32,
+    /// Largest yaw rate of the robot (rad/s): the wheel speeds give the body twist (v, ω),
+    /// ω is clamped to ±this, v is kept. Default 1.0, all three benchmarks: gz-sim's
+    /// DiffDrive limits the angular velocity of every robot of the authors to 1 rad/s
+    /// (models/3pi_robot/model.sdf:888-902, models/po_models/3pi_front_cam_robot/
+    /// model.sdf:918-932, models/cr_models/catcher_robot/model.sdf:889-903), so every
+    /// turning action turns 3.82° per step. 0: no limit (this project before 2026-12-17:
+    /// PO/RP turns 34°, LF 19° and 6.4° per step).
+    pub max_turn_rate: f32,
+    /// Direction the sun's light travels, as an sdf `<direction>` (z-up: planar x, y, then
+    /// height). Default: PO/RP (1, 0, −0.7), from behind a robot facing +x, 35° high
+    /// (catching_robot.sdf:40-52, pushing_objects.sdf); LF (−0.5, 0.1, −0.9)
+    /// (colored_line_following.sdf:40-52). Before 2026-12-17: (0.4, 0.3, −1.0).
+    pub light_direction: Option<[f32; 3]>,
+    /// The sun's diffuse intensity: a surface of albedo c with normal n shows
+    /// c·(`ambient` + `light_diffuse`·max(0, n·l)), each channel at most 1 (the authors'
+    /// sun, diffuse 0.8, catching_robot.sdf:40-52; before 2026-12-17: 0.65).
+    pub light_diffuse: f32,
+    /// The ambient light (the authors' scene ambient 0.4, catching_robot.sdf,
+    /// colored_line_following.sdf; before 2026-12-17: 0.35).
+    pub ambient: f32,
+    /// Colour of what no ray hits, unlit (sdformat's default background 0.7 gray: the
+    /// authors' worlds have no `<scene>` element; before 2026-12-17: (0.78, 0.80, 0.84)).
+    pub sky_color: [f32; 3],
     /// Spawn yaw tilt away from the target (degrees, random sign). Default: PO/RP 15
     /// (paper), LF 25 from the line's tangent (the authors' two LF spawns,
     /// LineFollowing.py:9-13).
@@ -63,8 +82,9 @@ pub struct BenchConfig {
     /// LF/RP: gray value of the black lines (0: the authors' black line).
     pub line_gray: f32,
     /// LF: the ground colours of LF1..LF4, linear RGB (the authors' pure (1,0,0),
-    /// (0,0.5,0), (0,0,1), (1,1,0), colored_line_following.sdf:40-52): each task lights its
-    /// own channels.
+    /// (0,0.5,0), (0,0,1), (1,1,0), colored_line_following.sdf:40-52, in the paper's task
+    /// order red, green, blue, yellow; the authors ran red, blue, green, yellow,
+    /// x-lf.bash): each task lights its own channels. Task names follow the colours.
     pub ground_colors: Vec<[f32; 3]>,
     /// LF: spawn points on the circle, 1 (angle 0, the authors' one point per task) or 2
     /// (angles 0 and π, drawn at random).
@@ -78,6 +98,12 @@ pub struct BenchConfig {
     /// PO/RP: fewer object pixels than this means the object is out of sight (the
     /// authors' 5).
     pub min_object_pixels: usize,
+    /// PO/RP: gray albedo of the floor (the authors' 0.3, models/po_models/*/model.sdf,
+    /// models/cr_models/arena_ground_plane/model.sdf; before 2026-12-17: 0.55).
+    pub floor_gray: f32,
+    /// PO/RP: B of the step that loses sight of the object (paper: −1; the authors' PO
+    /// paid 0, PushingObjects.py:129-132, their RP −10, CatchingRobot.py:179-182).
+    pub lost_sight_reward: f32,
     /// PO: side of the cube (m; the authors' 0.1).
     pub cube_size: f32,
     /// PO: distance from the robot's centre to the cube's centre at spawn (m; the
@@ -90,12 +116,11 @@ pub struct BenchConfig {
     pub light_mass: f32,
     /// PO: mass of the massive cubes (kg; paper: 20): the robot cannot move them.
     pub heavy_mass: f32,
-    /// PO: the cube colour of each task, linear RGB, one per task: their number is PO's
-    /// number of tasks. Default the paper's four, red, blue, green and yellow (PO_COLORS);
-    /// more colours make longer task streams (the held-out scale check's 8 and 16 tasks,
-    /// `pipelines/scale-check.yaml`). Left out of a stage's parameters at its default, so
-    /// the stages of the four paper tasks keep their keys' records and random streams.
-    #[serde(skip_serializing_if = "is_paper_cubes")]
+    /// PO: the cube albedo of each task, linear RGB, one per task: their number is PO's
+    /// number of tasks. Default the authors' four, red (0.8, .1, .1), blue (.1, .1, .8),
+    /// green (.1, .8, .1), yellow (.8, .8, .1) (models/po_models/*/model.sdf); more colours
+    /// make longer task streams (the held-out scale check's 8 and 16 tasks,
+    /// `pipelines/scale-check.yaml`). Before 2026-12-17: `PO_COLORS_BEFORE`.
     pub cube_colors: Vec<[f32; 3]>,
     /// PO: the tasks (1-based) whose cube is heavy. Default [1, 3]: heavy, light, heavy,
     /// light, as the authors' code (PushingObjects.py:13-17) and the paper's own Tables 1
@@ -108,9 +133,30 @@ pub struct BenchConfig {
     pub border_width: f32,
     /// RP: distance from the arena's centre to the robot at spawn (m; the authors' 1.2).
     pub start_distance: f32,
-    /// RP: size of the runner (side of the cube, diameter of the other shapes) (m; the
-    /// authors' 0.2).
-    pub runner_size: f32,
+    /// RP: the runner albedo of RP1..RP4, linear RGB: the authors' red (1, .1, .1), green
+    /// (.1, 1, .1), blue (.1, .1, 1), yellow (1, 1, .1) (models/cr_models/*_runner_robot/
+    /// model.sdf:676-703). Task names follow the colours and shapes.
+    pub runner_colors: Vec<[f32; 3]>,
+    /// RP: the runner shape of RP1..RP4, each standing on the floor: the authors' 0.2 m
+    /// cube, capsule of radius 0.1 and length 0.2 (0.4 m tall), sphere of radius 0.1,
+    /// cylinder of radius 0.1 and length 0.2 (models/cr_models/*_runner_robot/
+    /// model.sdf:676-703). YAML: `[{cube: {size: 0.2}}, {capsule: {radius: 0.1,
+    /// half_height: 0.1}}, {sphere: {radius: 0.1}}, {cylinder: {radius: 0.1, half_height:
+    /// 0.1}}]`. Before 2026-12-17: `RP_SHAPES_BEFORE`.
+    pub runner_shapes: Vec<ObjectShape>,
+    /// RP: B of the step that leaves the arena (paper: −1; the authors' −10,
+    /// CatchingRobot.py:175-178).
+    pub leave_reward: f32,
+    /// RP: B of the 80th action without a catch (paper and the authors: −10).
+    pub timeout_reward: f32,
+    /// RP: the catch rule. 0 (default): the robot's body touches the runner (physics
+    /// contact). > 0: the robot's and the runner's centres lie within ±this (m) of each
+    /// other in x and in y (the authors' 0.21: `runner_collision_thickness` 0.42 / 2,
+    /// CatchingRobot.py:53,169-171; their runners are visuals without collision).
+    pub catch_box: f32,
+    /// RP: on a terminal step the reward is B alone instead of A + B (false: the paper's
+    /// r = A + B; true: the authors' RP, CatchingRobot.py:171-186).
+    pub terminal_replaces_a: bool,
     /// RP: the runner's speed (m/s; the authors' 0.25).
     pub runner_speed: f32,
     /// RP: the runner's initial heading, ± this from the direction away from the robot
@@ -122,9 +168,6 @@ pub struct BenchConfig {
     /// angle of at most this (degrees; the authors' ±60).
     pub runner_turn_deg: f32,
 }
-
-/// The LF ground colours of the authors' world (colored_line_following.sdf:40-52).
-pub const PURE_GROUNDS: [[f32; 3]; 4] = [[1.0, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 0.0]];
 
 impl Default for BenchConfig {
     fn default() -> Self {
@@ -138,6 +181,11 @@ impl Default for BenchConfig {
             camera_forward: None,
             camera_pitch_deg: None,
             substeps: 4,
+            max_turn_rate: 1.0,
+            light_direction: None,
+            light_diffuse: 0.8,
+            ambient: 0.4,
+            sky_color: [0.7; 3],
             spawn_tilt_deg: None,
             yaw_jitter_deg: 0.0,
             track_radius: 4.0,
@@ -149,6 +197,8 @@ impl Default for BenchConfig {
             max_episode_steps: 25_000,
             saturation_threshold: 0.3,
             min_object_pixels: 5,
+            floor_gray: 0.3,
+            lost_sight_reward: -1.0,
             cube_size: 0.1,
             cube_distance: 0.6,
             cube_distance_jitter: 0.0,
@@ -159,7 +209,12 @@ impl Default for BenchConfig {
             arena_half_size: 2.5,
             border_width: 0.03,
             start_distance: 1.2,
-            runner_size: 0.2,
+            runner_colors: RP_COLORS.to_vec(),
+            runner_shapes: RP_SHAPES.to_vec(),
+            leave_reward: -1.0,
+            timeout_reward: -10.0,
+            catch_box: 0.0,
+            terminal_replaces_a: false,
             runner_speed: 0.25,
             runner_heading_deg: 60.0,
             runner_heading_uniform: false,
@@ -175,6 +230,7 @@ struct PerBenchmark {
     camera_forward: f32,
     camera_pitch_deg: f32,
     spawn_tilt_deg: f32,
+    light_direction: [f32; 3],
 }
 
 fn per_benchmark(id: BenchmarkId) -> PerBenchmark {
@@ -185,6 +241,7 @@ fn per_benchmark(id: BenchmarkId) -> PerBenchmark {
             camera_forward: 0.04,
             camera_pitch_deg: 90.0,
             spawn_tilt_deg: 25.0,
+            light_direction: SUN_LF,
         },
         BenchmarkId::Po | BenchmarkId::Rp => PerBenchmark {
             speed_scale: 0.5,
@@ -192,6 +249,7 @@ fn per_benchmark(id: BenchmarkId) -> PerBenchmark {
             camera_forward: 0.048,
             camera_pitch_deg: 0.0,
             spawn_tilt_deg: 15.0,
+            light_direction: SUN_PO_RP,
         },
     }
 }
@@ -225,6 +283,11 @@ const SHARED: &[&str] = &[
     "camera_forward",
     "camera_pitch_deg",
     "substeps",
+    "max_turn_rate",
+    "light_direction",
+    "light_diffuse",
+    "ambient",
+    "sky_color",
     "spawn_tilt_deg",
     "yaw_jitter_deg",
 ];
@@ -237,6 +300,8 @@ const PO_OWN: &[&str] = &[
     "obs_size",
     "saturation_threshold",
     "min_object_pixels",
+    "floor_gray",
+    "lost_sight_reward",
     "cube_size",
     "cube_distance",
     "cube_distance_jitter",
@@ -251,11 +316,18 @@ const RP_OWN: &[&str] = &[
     "obs_size",
     "saturation_threshold",
     "min_object_pixels",
+    "floor_gray",
+    "lost_sight_reward",
     "arena_half_size",
     "border_width",
     "line_gray",
     "start_distance",
-    "runner_size",
+    "runner_colors",
+    "runner_shapes",
+    "leave_reward",
+    "timeout_reward",
+    "catch_box",
+    "terminal_replaces_a",
     "runner_speed",
     "runner_heading_deg",
     "runner_heading_uniform",
@@ -323,6 +395,7 @@ impl BenchConfig {
             camera_forward: Some(self.camera_forward.unwrap_or(d.camera_forward)),
             camera_pitch_deg: Some(self.camera_pitch_deg.unwrap_or(d.camera_pitch_deg)),
             spawn_tilt_deg: Some(self.spawn_tilt_deg.unwrap_or(d.spawn_tilt_deg)),
+            light_direction: Some(self.light_direction.unwrap_or(d.light_direction)),
             ..self.clone()
         }
     }
@@ -347,6 +420,17 @@ impl BenchConfig {
             in_range("camera_pitch_deg", p, -60.0, 90.0)?;
         }
         count("substeps", self.substeps as usize, 1, 100)?;
+        in_range("max_turn_rate", self.max_turn_rate, 0.0, 1000.0)?;
+        if let Some(l) = self.light_direction
+            && towards_light(l).is_none()
+        {
+            return Err(invalid("light_direction", format!("{l:?}"), "must be a nonzero vector [x, y, z] of finite numbers"));
+        }
+        in_range("light_diffuse", self.light_diffuse, 0.0, 1.0)?;
+        in_range("ambient", self.ambient, 0.0, 1.0)?;
+        if self.sky_color.iter().any(|c| !(0.0..=1.0).contains(c)) {
+            return Err(invalid("sky_color", format!("{:?}", self.sky_color), "must be a colour [r, g, b], each channel in [0, 1]"));
+        }
         if let Some(t) = self.spawn_tilt_deg {
             in_range("spawn_tilt_deg", t, 0.0, 90.0)?;
         }
@@ -364,6 +448,8 @@ impl BenchConfig {
         count("max_episode_steps", self.max_episode_steps, 1, usize::MAX)?;
         in_range("saturation_threshold", self.saturation_threshold, 0.0, 1.0)?;
         count("min_object_pixels", self.min_object_pixels, 0, self.obs_size * self.obs_size)?;
+        in_range("floor_gray", self.floor_gray, 0.0, 1.0)?;
+        in_range("lost_sight_reward", self.lost_sight_reward, -100.0, 100.0)?;
         positive("cube_size", self.cube_size)?;
         positive("cube_distance", self.cube_distance)?;
         in_range("cube_distance_jitter", self.cube_distance_jitter, 0.0, 0.9)?;
@@ -383,7 +469,20 @@ impl BenchConfig {
         if !(self.start_distance.is_finite() && self.start_distance >= 0.0 && self.start_distance < self.arena_half_size) {
             return Err(invalid("start_distance", self.start_distance, "must be >= 0 and below arena_half_size"));
         }
-        positive("runner_size", self.runner_size)?;
+        if self.runner_colors.len() != 4 || self.runner_colors.iter().flatten().any(|c| !(0.0..=1.0).contains(c)) {
+            return Err(invalid("runner_colors", format!("{:?}", self.runner_colors), "must be 4 colours [r, g, b], each channel in [0, 1]"));
+        }
+        let too_big = |s: &ObjectShape| s.dimensions().iter().any(|d| !(d.is_finite() && *d > 0.0 && *d <= 1.0));
+        if self.runner_shapes.len() != 4 || self.runner_shapes.iter().any(too_big) {
+            return Err(invalid(
+                "runner_shapes",
+                format!("{:?}", self.runner_shapes),
+                "must be 4 shapes ({cube: {size}}, {capsule: {radius, half_height}}, {sphere: {radius}} or {cylinder: {radius, half_height}}), every dimension in (0, 1] m",
+            ));
+        }
+        in_range("leave_reward", self.leave_reward, -100.0, 100.0)?;
+        in_range("timeout_reward", self.timeout_reward, -100.0, 100.0)?;
+        in_range("catch_box", self.catch_box, 0.0, self.arena_half_size)?;
         in_range("runner_speed", self.runner_speed, 0.0, 10.0)?;
         in_range("runner_heading_deg", self.runner_heading_deg, 0.0, 180.0)?;
         in_range("runner_turn_deg", self.runner_turn_deg, 0.0, 180.0)?;
@@ -437,6 +536,45 @@ mod tests {
         assert!(e.to_string().contains("supersample"), "{e}");
         assert!(serde_json::from_str::<BenchConfig>(r#"{"speed_scal": 1.0}"#).is_err());
         assert!(BenchConfig::default().check().is_ok());
+    }
+
+    #[test]
+    fn each_new_parameter_is_checked_and_named_in_its_error() {
+        let d = BenchConfig::default;
+        let cases = [
+            (BenchConfig { max_turn_rate: -1.0, ..d() }, "max_turn_rate"),
+            (BenchConfig { max_turn_rate: f32::NAN, ..d() }, "max_turn_rate"),
+            (BenchConfig { light_direction: Some([0.0; 3]), ..d() }, "light_direction"),
+            (BenchConfig { light_direction: Some([f32::INFINITY, 0.0, -1.0]), ..d() }, "light_direction"),
+            (BenchConfig { light_diffuse: 1.5, ..d() }, "light_diffuse"),
+            (BenchConfig { ambient: -0.1, ..d() }, "ambient"),
+            (BenchConfig { sky_color: [1.2, 0.0, 0.0], ..d() }, "sky_color"),
+            (BenchConfig { floor_gray: 2.0, ..d() }, "floor_gray"),
+            (BenchConfig { lost_sight_reward: f32::NAN, ..d() }, "lost_sight_reward"),
+            (BenchConfig { runner_colors: RP_COLORS[..3].to_vec(), ..d() }, "runner_colors"),
+            (BenchConfig { runner_shapes: vec![ObjectShape::Sphere { radius: 0.0 }; 4], ..d() }, "runner_shapes"),
+            (BenchConfig { runner_shapes: RP_SHAPES[..2].to_vec(), ..d() }, "runner_shapes"),
+            (BenchConfig { leave_reward: 1000.0, ..d() }, "leave_reward"),
+            (BenchConfig { timeout_reward: f32::INFINITY, ..d() }, "timeout_reward"),
+            (BenchConfig { catch_box: -0.1, ..d() }, "catch_box"),
+        ];
+        for (cfg, name) in cases {
+            let e = cfg.check().unwrap_err();
+            assert!(matches!(e, BenchError::InvalidParam { name: n, .. } if n == name), "{name}: {e}");
+            assert!(e.to_string().contains("must"), "{e}");
+        }
+        // 0 switches the turn limit off, a catch box of 0 is physics contact
+        assert!(BenchConfig { max_turn_rate: 0.0, catch_box: 0.21, ..d() }.check().is_ok());
+        // the sun per benchmark; shapes read as YAML/JSON writes them, unknown fields are errors
+        assert_eq!(d().resolved(BenchmarkId::Lf).light_direction, Some(SUN_LF));
+        assert_eq!(d().resolved(BenchmarkId::Rp).light_direction, Some(SUN_PO_RP));
+        let c: BenchConfig = serde_json::from_str(
+            r#"{"runner_shapes": [{"cube": {"size": 0.1}}, {"capsule": {"radius": 0.04, "half_height": 0.03}}, {"sphere": {"radius": 0.05}}, {"cylinder": {"radius": 0.045, "half_height": 0.05}}]}"#,
+        )
+        .unwrap();
+        assert_eq!(c.runner_shapes[1], ObjectShape::Capsule { radius: 0.04, half_height: 0.03 });
+        assert!(serde_json::from_str::<BenchConfig>(r#"{"runner_shapes": [{"cube": {"side": 0.1}}]}"#).is_err());
+        assert!(serde_json::from_str::<BenchConfig>(r#"{"runner_shapes": [{"cone": {"radius": 0.1}}]}"#).is_err());
     }
 
     #[test]

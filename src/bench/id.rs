@@ -52,9 +52,9 @@ impl BenchmarkId {
     /// reports.
     pub fn task_name(&self, task: usize, cfg: &super::BenchConfig) -> String {
         match self {
-            BenchmarkId::Lf => super::line_following::task_name(task),
+            BenchmarkId::Lf => super::line_following::task_name(task, cfg),
             BenchmarkId::Po => super::pushing_objects::task_name(task, cfg),
-            BenchmarkId::Rp => super::robot_pursuit::task_name(task),
+            BenchmarkId::Rp => super::robot_pursuit::task_name(task, cfg),
         }
     }
 

@@ -1,7 +1,7 @@
 //! Line following (LF, paper 2.1.1): keep the left edge of a black circle line centred in
 //! the camera image while driving along it. Tasks LF1..LF4: red, green, blue, yellow ground
 //! (`ground_colors`, by default the authors' pure colours, so that each task shows the line
-//! against its own channels).
+//! against its own channels; the task names follow the colours).
 //!
 //! - Spawn: on the line's centre (radius `track_radius`), heading counter-clockwise along
 //!   its tangent turned ±`spawn_tilt_deg` (random sign; the authors' ±25°) plus a jitter of
@@ -20,20 +20,16 @@
 use super::onboard::{self, OnboardCamera, SceneFacts};
 use super::{check_action, check_task, vision, BenchConfig, ValidBench, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
 use crate::rng::StageRng;
-use crate::sim::{DiffDrive, Ground, Pose2, Rgb, World};
+use crate::sim::{Ground, Pose2, World};
 use rand::Rng;
 
 /// The paper's LF wheel-speed table (m/s, before `speed_scale`).
 pub const LF_ACTIONS: [(f32, f32); 5] = [(0.05, 0.35), (0.15, 0.25), (0.2, 0.2), (0.25, 0.15), (0.35, 0.05)];
 
-/// The shaded ground colours this project used before the authors' pure ones (each shows
-/// the line in every channel, so one colour-blind line detector solves all four tasks):
-/// `bench: {lf: {ground_colors: ...}}` brings them back.
-pub const SHADED_GROUNDS: [Rgb; 4] = [[0.80, 0.15, 0.12], [0.15, 0.65, 0.20], [0.15, 0.25, 0.80], [0.85, 0.80, 0.15]];
-
-/// What a person calls task `task` (0-based): its ground colour.
-pub fn task_name(task: usize) -> String {
-    ["red", "green", "blue", "yellow"].get(task).map_or_else(|| format!("task {}", task + 1), |s| s.to_string())
+/// What a person calls task `task` (0-based) of `cfg`: its ground colour's name
+/// (`bench::colour_name`), so reordered `ground_colors` keep their names.
+pub fn task_name(task: usize, cfg: &BenchConfig) -> String {
+    cfg.ground_colors.get(task).map_or_else(|| format!("task {}", task + 1), super::palette::colour_name)
 }
 
 /// This benchmark's code, keying its stages (the shared code is `bench::COMPONENT`).
@@ -75,7 +71,7 @@ impl LineFollowing {
     fn build(cfg: &BenchConfig, task: usize, pose: Pose2) -> World {
         let ground =
             Ground::CircleLine { color: cfg.ground_colors[task], line: [cfg.line_gray; 3], radius: cfg.track_radius, width: cfg.line_width };
-        let mut w = World::new(ground, DiffDrive::default(), pose, cfg.substeps);
+        let mut w = World::new(ground, onboard::drive(cfg), pose, cfg.substeps);
         w.refresh();
         w
     }

@@ -12,16 +12,21 @@ mod id;
 mod line_following;
 mod map;
 mod onboard;
+mod palette;
 mod policy;
 mod pushing_objects;
 mod robot_pursuit;
 mod scene;
 pub mod vision;
 
-pub use config::{BenchConfig, PURE_GROUNDS, ValidBench};
+pub use config::{BenchConfig, ValidBench};
 pub use error::BenchError;
 pub use id::BenchmarkId;
-pub use line_following::{LineFollowing, SHADED_GROUNDS};
+pub use line_following::LineFollowing;
+pub use palette::{
+    colour_name, FLOOR_GRAY_BEFORE, PO_COLORS, PO_COLORS_BEFORE, PURE_GROUNDS, RP_COLORS, RP_COLORS_BEFORE, RP_SHAPES,
+    RP_SHAPES_BEFORE, SHADED_GROUNDS, SKY_BEFORE,
+};
 pub use map::top_down_map;
 pub use policy::{rollout, Episode, Policy, RandomPolicy, ScriptedPolicy};
 pub use pushing_objects::PushingObjects;
@@ -35,7 +40,7 @@ use crate::rng::StageRng;
 /// Each benchmark's own file is its own component ([`BenchmarkId::component`]).
 pub const COMPONENT: Component = Component {
     name: "bench",
-    sources: &["src/bench/mod.rs", "src/bench/config.rs", "src/bench/id.rs", "src/bench/onboard.rs", "src/bench/scene.rs", "src/bench/vision.rs"],
+    sources: &["src/bench/mod.rs", "src/bench/config.rs", "src/bench/id.rs", "src/bench/onboard.rs", "src/bench/palette.rs", "src/bench/scene.rs", "src/bench/vision.rs"],
     crates: &[],
 };
 

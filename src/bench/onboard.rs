@@ -5,7 +5,7 @@
 
 use super::{BenchConfig, CONTROL_DT, Scene, vision};
 use crate::rng::StageRng;
-use crate::sim::{Camera, CameraMount, ImageRequest, RayCaster, Renderer, World};
+use crate::sim::{Camera, CameraMount, DiffDrive, ImageRequest, RayCaster, Renderer, World};
 use rand::Rng;
 use std::ops::Range;
 
@@ -16,7 +16,8 @@ pub(crate) struct OnboardCamera {
 }
 
 impl OnboardCamera {
-    /// The camera a resolved config describes (`camera_*`, `fov_deg`).
+    /// The camera a resolved config describes (`camera_*`, `fov_deg`) and the light of its
+    /// world (`light_direction`, `light_diffuse`, `ambient`, `sky_color`).
     pub fn new(cfg: &BenchConfig) -> OnboardCamera {
         let mount = CameraMount {
             forward: cfg.camera_forward.unwrap_or(0.0),
@@ -24,7 +25,8 @@ impl OnboardCamera {
             pitch: cfg.camera_pitch_deg.unwrap_or(0.0).to_radians(),
             fov: cfg.fov_deg.unwrap_or(50.0).to_radians(),
         };
-        OnboardCamera { mount, renderer: RayCaster::default() }
+        let sun = cfg.light_direction.and_then(|l| RayCaster::sun(l, cfg.light_diffuse, cfg.ambient, cfg.sky_color));
+        OnboardCamera { mount, renderer: sun.unwrap_or_default() }
     }
 
     /// Rows `rows` of a `size`×`size` view of `world` with `supersample`² rays per pixel
@@ -40,6 +42,12 @@ impl OnboardCamera {
     pub fn full_image(&self, world: &World, size: usize) -> (usize, usize, Vec<f32>) {
         (size, size, self.render(world, size, 0..size, 1))
     }
+}
+
+/// The robot's drive under a resolved config: the default geometry with the turn-rate limit
+/// `max_turn_rate` (0: none).
+pub(crate) fn drive(cfg: &BenchConfig) -> DiffDrive {
+    DiffDrive { max_turn_rate: (cfg.max_turn_rate > 0.0).then_some(cfg.max_turn_rate), ..DiffDrive::default() }
 }
 
 /// PO's and RP's spawn yaw: tilted ±`spawn_tilt_deg` (random sign) plus a uniform jitter of

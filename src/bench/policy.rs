@@ -40,9 +40,13 @@ impl Policy for RandomPolicy {
 
 /// The hand-written controller of a benchmark.
 ///
-/// - LF reads the privileged scene: the camera point's offset from the line's left edge
-///   and the heading relative to the line; it wants a heading that closes the offset over 8
-///   steps (at most ~24° off the line) and picks the action whose turn comes closest.
+/// - LF reads the privileged scene: the camera point's offset e from the line's left edge
+///   and the heading relative to the line; it wants the heading from which turning back at
+///   the largest turning step lands on the edge (a Dubins turn of radius ρ = forward step /
+///   turn step: acos(1 − |e|/ρ), at most 1 rad) and picks the action whose turn comes
+///   closest. Under the turn-rate limit (3.82° a step) this converges fastest without
+///   overshoot; the earlier rule (close e over 8 steps, at most 24° off) lost 1.6-1.8 of a
+///   30-step return.
 /// - PO reads the privileged scene: it turns towards the cube when its bearing exceeds half a
 ///   turning step, else drives forward; for a heavy cube (negative touch bonus) it stops as
 ///   soon as one more forward step could touch it.
@@ -68,8 +72,12 @@ impl ScriptedPolicy {
         let e = cx.hypot(cy) - (radius - 0.5 * width);
         // ψ: heading relative to the counter-clockwise tangent, left positive
         let psi = wrap_angle(s.robot.yaw - (cy.atan2(cx) + std::f32::consts::FRAC_PI_2));
-        // close the offset over 8 steps, never more than ~24° off the line
-        let want = (e / (8.0 * s.forward_step)).clamp(-0.4, 0.4).asin();
+        // the heading from which turning back at the largest turning step lands on the edge
+        // (a Dubins turn of radius ρ = forward step / turn step: ψ* = acos(1 − |e|/ρ)), at
+        // most 1 rad off the line
+        let theta = s.action_turns.iter().fold(0.0f32, |m, t| m.max(t.abs()));
+        let rho = s.forward_step / theta.max(1e-6);
+        let want = e.signum() * (1.0 - e.abs() / rho).clamp(-1.0, 1.0).acos().min(1.0);
         let turns = &s.action_turns;
         (0..turns.len()).min_by(|&a, &b| (psi + turns[a] - want).abs().total_cmp(&(psi + turns[b] - want).abs())).unwrap_or(2)
     }

@@ -10,14 +10,17 @@
 //! - Reward r = A + B. Object pixels: saturation > `saturation_threshold`; μx their mean
 //!   column; A = 1 − |μx − W/2| / (W/2) (0 when none is seen), and 0.1·A for the stop action.
 //!   Terminals, first that applies: touching the cube B = +10 (light) or −10 (heavy); fewer
-//!   than `min_object_pixels` object pixels B = −1; 30 actions B = 0.
+//!   than `min_object_pixels` object pixels B = `lost_sight_reward` (paper −1); 30 actions
+//!   B = 0.
+//! - World: a floor of gray albedo `floor_gray` lit by the authors' sun (see
+//!   `BenchConfig`); cube albedos `cube_colors`.
 //! - Actions (v_L, v_R) × `speed_scale`: stop (0, 0), right (2, 0.4), left (0.4, 2),
 //!   forward (1.2, 1.2).
 
 use super::onboard::{self, OnboardCamera, SceneFacts};
 use super::{check_action, check_task, BenchConfig, ValidBench, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
 use crate::rng::StageRng;
-use crate::sim::{DiffDrive, Ground, ObjectId, ObjectShape, ObjectSpec, Pose2, Rgb, World};
+use crate::sim::{Ground, ObjectId, ObjectShape, ObjectSpec, Pose2, World};
 use rand::Rng;
 
 /// The paper's PO/RP wheel-speed table (m/s, before `speed_scale`): stop, right, left, forward.
@@ -30,21 +33,16 @@ pub const LEFT: usize = 2;
 /// Index of the forward action.
 pub const FORWARD: usize = 3;
 
-/// Cube colours of PO1..PO4: red, blue, green, yellow.
-pub const PO_COLORS: [Rgb; 4] = [[0.85, 0.12, 0.10], [0.12, 0.20, 0.85], [0.12, 0.75, 0.15], [0.85, 0.80, 0.10]];
-
-/// The gray, unsaturated ground of PO and RP.
-pub const GRAY_GROUND: Rgb = [0.55, 0.55, 0.55];
-
-/// What a person calls task `task` (0-based) of `cfg`: the cube's colour (a paper colour's
-/// name, else its RGB) and whether it is heavy.
+/// What a person calls task `task` (0-based) of `cfg`: the cube's colour (a known colour's
+/// name, `bench::colour_name`, else its RGB) and whether it is heavy.
 pub fn task_name(task: usize, cfg: &BenchConfig) -> String {
     let Some(rgb) = cfg.cube_colors.get(task) else { return format!("task {}", task + 1) };
-    let colour = match PO_COLORS.iter().position(|c| c == rgb) {
-        Some(i) => ["red", "blue", "green", "yellow"][i].to_string(),
-        None => format!("rgb({}, {}, {})", rgb[0], rgb[1], rgb[2]),
-    };
-    format!("{colour} · {}", if cfg.is_heavy(task) { "heavy" } else { "light" })
+    format!("{} · {}", super::palette::colour_name(rgb), if cfg.is_heavy(task) { "heavy" } else { "light" })
+}
+
+/// The unsaturated gray floor of PO and RP (`floor_gray`).
+pub(crate) fn floor(cfg: &BenchConfig) -> Ground {
+    Ground::Plain { color: [cfg.floor_gray; 3] }
 }
 
 /// This benchmark's code, keying its stages (the shared code is `bench::COMPONENT`).
@@ -72,7 +70,7 @@ impl PushingObjects {
         let mut env = PushingObjects {
             cfg: BenchConfig::clone(cfg),
             task: 0,
-            world: World::new(Ground::Plain { color: GRAY_GROUND }, DiffDrive::default(), Pose2::default(), 1),
+            world: World::new(floor(cfg), onboard::drive(cfg), Pose2::default(), 1),
             camera: OnboardCamera::new(cfg),
             steps: 0,
         };
@@ -84,7 +82,7 @@ impl PushingObjects {
     /// of the origin (privileged; tests use it to construct states). Returns the first
     /// observation.
     pub fn reset_to(&mut self, robot: Pose2, distance: f32) -> Vec<f32> {
-        let mut w = World::new(Ground::Plain { color: GRAY_GROUND }, DiffDrive::default(), robot, self.cfg.substeps);
+        let mut w = World::new(floor(&self.cfg), onboard::drive(&self.cfg), robot, self.cfg.substeps);
         let mass = if self.cfg.is_heavy(self.task) { self.cfg.heavy_mass } else { self.cfg.light_mass };
         w.add_object(ObjectSpec {
             shape: ObjectShape::Cube { size: self.cfg.cube_size },
@@ -133,7 +131,7 @@ impl Env for PushingObjects {
         let (b, terminal) = if contact.touched[0] {
             (self.touch_bonus(), true)
         } else if count < self.cfg.min_object_pixels {
-            (-1.0, true)
+            (self.cfg.lost_sight_reward, true)
         } else if self.steps >= BenchmarkId::Po.eval_max_steps() {
             (0.0, true)
         } else {

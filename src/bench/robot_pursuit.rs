@@ -1,7 +1,9 @@
 //! Robot pursuit (RP, paper 2.1.3): catch a runner that moves inside a square arena without
-//! leaving the arena. Tasks RP1..RP4: red cube, green capsule, blue sphere, yellow cylinder.
+//! leaving the arena. Tasks RP1..RP4: red cube, green capsule, blue sphere, yellow cylinder
+//! (`runner_colors`, `runner_shapes`: the authors' albedos and sizes, each shape standing on
+//! the floor; the task names follow them).
 //!
-//! - Arena: a gray square of half side `arena_half_size` with a black border line of width
+//! - Arena: a gray (`floor_gray`) square of half side `arena_half_size` with a black border line of width
 //!   `border_width` inside its edge. The runner starts at the centre heading away from the
 //!   robot turned by ±`runner_heading_deg` (random sign; or in a uniform random direction
 //!   with `runner_heading_uniform`), at `runner_speed` m/s; when it reaches the border it
@@ -9,23 +11,27 @@
 //!   ±`runner_turn_deg`.
 //! - Spawn: the robot at `start_distance` left of the centre, facing it, tilted
 //!   ±`spawn_tilt_deg` (random sign) plus a jitter of ±`yaw_jitter_deg`.
-//! - Observation, A and actions as in PO. Terminals, first that applies: touching the runner
-//!   B = +10; the robot's body touching the border line (leaving the arena) B = −1; fewer
-//!   than `min_object_pixels` object pixels B = −1; 80 actions without a catch B = −10.
+//! - Observation, A and actions as in PO. Terminals, first that applies: a catch B = +10
+//!   (the robot's body touching the runner, or with `catch_box` > 0 the two centres within
+//!   ±`catch_box` in x and y); the robot's body touching the border line (leaving the arena)
+//!   B = `leave_reward` (paper −1); fewer than `min_object_pixels` object pixels B =
+//!   `lost_sight_reward` (paper −1); 80 actions without a catch B = `timeout_reward` (−10).
+//!   r = A + B, or B alone on a terminal step with `terminal_replaces_a` (the authors').
 
 use super::onboard::{self, OnboardCamera, SceneFacts};
-use super::pushing_objects::{FORWARD, GRAY_GROUND, LEFT, PO_ACTIONS, STOP};
+use super::pushing_objects::{FORWARD, LEFT, PO_ACTIONS, STOP};
 use super::{check_action, check_task, BenchConfig, ValidBench, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
 use crate::rng::StageRng;
-use crate::sim::{DiffDrive, Ground, ObjectId, ObjectShape, ObjectSpec, Pose2, Rgb, World};
+use crate::sim::{Ground, ObjectId, ObjectShape, ObjectSpec, Pose2, World};
 use rand::Rng;
 
-/// Runner colours of RP1..RP4: red, green, blue, yellow.
-pub const RP_COLORS: [Rgb; 4] = [[0.85, 0.12, 0.10], [0.12, 0.75, 0.15], [0.12, 0.20, 0.85], [0.85, 0.80, 0.10]];
-
-/// What a person calls task `task` (0-based): the runner's colour and shape.
-pub fn task_name(task: usize) -> String {
-    ["red cube", "green capsule", "blue sphere", "yellow cylinder"].get(task).map_or_else(|| format!("task {}", task + 1), |s| s.to_string())
+/// What a person calls task `task` (0-based) of `cfg`: the runner's colour
+/// (`bench::colour_name`) and shape, e.g. `red cube`.
+pub fn task_name(task: usize, cfg: &BenchConfig) -> String {
+    match (cfg.runner_colors.get(task), cfg.runner_shapes.get(task)) {
+        (Some(c), Some(s)) => format!("{} {}", super::palette::colour_name(c), s.name()),
+        _ => format!("task {}", task + 1),
+    }
 }
 
 /// This benchmark's code, keying its stages (the shared code is `bench::COMPONENT`).
@@ -56,7 +62,7 @@ impl RobotPursuit {
         let mut env = RobotPursuit {
             cfg: BenchConfig::clone(cfg),
             task: 0,
-            world: World::new(Ground::Plain { color: GRAY_GROUND }, DiffDrive::default(), Pose2::default(), 1),
+            world: World::new(super::pushing_objects::floor(cfg), onboard::drive(cfg), Pose2::default(), 1),
             camera: OnboardCamera::new(cfg),
             steps: 0,
             runner_vel: (0.0, 0.0),
@@ -66,15 +72,9 @@ impl RobotPursuit {
         env
     }
 
-    /// The runner's shape in task `task`.
+    /// The runner's shape in the current task.
     fn shape(&self) -> ObjectShape {
-        let s = self.cfg.runner_size;
-        match self.task {
-            0 => ObjectShape::Cube { size: s },
-            1 => ObjectShape::Capsule { radius: s * 0.4, half_height: s * 0.3 },
-            2 => ObjectShape::Sphere { radius: s * 0.5 },
-            _ => ObjectShape::Cylinder { radius: s * 0.45, half_height: s * 0.5 },
-        }
+        self.cfg.runner_shapes[self.task]
     }
 
     fn runner_speed(&self) -> f32 {
@@ -86,11 +86,12 @@ impl RobotPursuit {
     /// (privileged; tests use it to construct states). Returns the first observation.
     pub fn reset_to(&mut self, robot: Pose2, runner: Pose2, turn_seed: u64) -> Vec<f32> {
         let line = [self.cfg.line_gray; 3];
-        let ground = Ground::Arena { color: GRAY_GROUND, line, half_size: self.cfg.arena_half_size, border: self.cfg.border_width };
-        let mut w = World::new(ground, DiffDrive::default(), robot, self.cfg.substeps);
+        let color = [self.cfg.floor_gray; 3];
+        let ground = Ground::Arena { color, line, half_size: self.cfg.arena_half_size, border: self.cfg.border_width };
+        let mut w = World::new(ground, onboard::drive(&self.cfg), robot, self.cfg.substeps);
         let id = w.add_object(ObjectSpec {
             shape: self.shape(),
-            color: RP_COLORS[self.task],
+            color: self.cfg.runner_colors[self.task],
             mass: 1.0,
             pose: Pose2::new(runner.x, runner.y, 0.0),
             kinematic: true,
@@ -132,6 +133,18 @@ impl RobotPursuit {
         }
     }
 
+    /// Has the robot caught the runner in the last step: its body touched the runner
+    /// (`touched`), or with `catch_box` > 0 their centres lie within ±`catch_box` in x and y.
+    fn caught(&self, touched: bool) -> bool {
+        let b = self.cfg.catch_box;
+        if b > 0.0 {
+            let (p, q) = (self.world.robot_pose(), self.world.object(ObjectId(0)).pose);
+            (p.x - q.x).abs() <= b && (p.y - q.y).abs() <= b
+        } else {
+            touched
+        }
+    }
+
     /// True when the robot's body touches the border line (has left the arena).
     fn left_arena(&self) -> bool {
         let p = self.world.robot_pose();
@@ -165,16 +178,19 @@ impl Env for RobotPursuit {
         self.steps += 1;
         let obs = self.render();
         let (count, a) = onboard::approach(&self.cfg, &obs, action == STOP);
-        let (b, terminal) = if contact.touched[0] {
+        let (b, terminal) = if self.caught(contact.touched[0]) {
             (10.0, true)
-        } else if self.left_arena() || count < self.cfg.min_object_pixels {
-            (-1.0, true)
+        } else if self.left_arena() {
+            (self.cfg.leave_reward, true)
+        } else if count < self.cfg.min_object_pixels {
+            (self.cfg.lost_sight_reward, true)
         } else if self.steps >= BenchmarkId::Rp.eval_max_steps() {
-            (-10.0, true)
+            (self.cfg.timeout_reward, true)
         } else {
             (0.0, false)
         };
-        Ok(Step { obs, reward: a + b, terminal, truncated: false })
+        let reward = if terminal && self.cfg.terminal_replaces_a { b } else { a + b };
+        Ok(Step { obs, reward, terminal, truncated: false })
     }
 
     fn set_task(&mut self, task: usize) -> Result<(), BenchError> {

@@ -38,6 +38,6 @@ pub const COMPONENT: Component = Component {
 
 pub use camera::{Camera, CameraMount};
 pub use ground::{Ground, Rgb};
-pub use render::{quantise, ImageRequest, RayCaster, Renderer};
+pub use render::{quantise, towards_light, ImageRequest, RayCaster, Renderer, SUN_BEFORE, SUN_LF, SUN_PO_RP};
 pub use robot::{DiffDrive, Pose2, wrap_angle};
 pub use world::{ObjectId, ObjectShape, ObjectSpec, ObjectState, World, WorldStep};

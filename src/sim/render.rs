@@ -1,7 +1,8 @@
 //! Renderers: turn a camera view of a [`World`] into an RGB image.
 //!
 //! [`RayCaster`] casts one ray per sample against the objects' colliders and intersects the
-//! ground plane analytically; shading is Lambert plus ambient under one directional light.
+//! ground plane analytically; shading is Lambert plus ambient under one directional light
+//! (by default the authors' sun, see [`RayCaster`]).
 //! Objects are intersected by the closed forms of `sim::shapes` in each collider's frame, or
 //! (`closed_form = false`) by parry's `cast_ray_and_get_normal` through rapier's query
 //! pipeline, the reference the closed forms are tested against. A query pipeline is a
@@ -44,12 +45,20 @@ pub trait Renderer {
 }
 
 /// The CPU ray caster (always built, the default renderer).
+///
+/// Shading: one directional light (a sun, no shadows) plus an ambient term, as gz-sim
+/// lights a scene whose materials have ambient = diffuse = albedo: a surface of albedo c
+/// with unit normal n shows c·(`ambient` + `diffuse`·max(0, n·l)), each channel clamped to
+/// at most 1 (`l` the unit direction towards the light). Rays that hit nothing show `sky`
+/// unlit, as a rendering background does.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RayCaster {
     /// Unit direction towards the light (world, y-up).
     pub light: [f32; 3],
-    /// Ambient share of the shading (0..1).
+    /// Ambient light (the scene's ambient times a material's ambient albedo).
     pub ambient: f32,
+    /// Diffuse intensity of the light.
+    pub diffuse: f32,
     /// Colour of rays that hit nothing.
     pub sky: Rgb,
     /// Farthest distance a ray looks (m).
@@ -60,20 +69,54 @@ pub struct RayCaster {
     pub closed_form: bool,
 }
 
+/// The sun of the authors' PO and RP worlds, as an sdf `<direction>` (the direction the
+/// light travels, z-up: planar x, y, then height): from behind a robot facing +x, 35° above
+/// the horizon (catching_robot.sdf:40-52, pushing_objects.sdf).
+pub const SUN_PO_RP: [f32; 3] = [1.0, 0.0, -0.7];
+/// The sun of the authors' LF world, as an sdf `<direction>` (colored_line_following.sdf:40-52).
+pub const SUN_LF: [f32; 3] = [-0.5, 0.1, -0.9];
+/// The light of this project's worlds before the authors' (until 2026-12-17), as an sdf
+/// `<direction>`: towards the light (−0.4, 1, 0.3) in the renderer's y-up world.
+pub const SUN_BEFORE: [f32; 3] = [0.4, 0.3, -1.0];
+
+/// The unit direction towards a light that travels along `direction` (sdf convention: z-up,
+/// planar x and y), in the renderer's y-up world where the planar point (x, y) is
+/// (x, 0, −y); `None` for a zero or non-finite direction.
+pub fn towards_light(direction: [f32; 3]) -> Option<[f32; 3]> {
+    // travel (x, y, z) is world (x, z, −y); towards the light is its opposite
+    let l = [-direction[0], -direction[2], direction[1]];
+    let n = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
+    (n.is_finite() && n > 0.0).then(|| [l[0] / n, l[1] / n, l[2] / n])
+}
+
 impl Default for RayCaster {
+    /// The authors' PO/RP lighting: the sun [`SUN_PO_RP`] of diffuse 0.8, ambient 0.4 (the
+    /// scene's ambient, catching_robot.sdf, pushing_objects.sdf) and sdformat's default
+    /// background, 0.7 gray (their worlds have no `<scene>` element).
     fn default() -> Self {
-        let l = [-0.4f32, 1.0, 0.3];
-        let n = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
-        RayCaster { light: [l[0] / n, l[1] / n, l[2] / n], ambient: 0.35, sky: [0.78, 0.80, 0.84], max_distance: 50.0, closed_form: true }
+        RayCaster::sun(SUN_PO_RP, 0.8, 0.4, [0.7; 3]).expect("a nonzero direction")
     }
 }
 
 impl RayCaster {
+    /// A ray caster lit by a sun travelling along `direction` (sdf convention, see
+    /// [`towards_light`]) of intensity `diffuse`, plus `ambient`, with background `sky`;
+    /// `None` for a zero direction.
+    pub fn sun(direction: [f32; 3], diffuse: f32, ambient: f32, sky: Rgb) -> Option<Self> {
+        Some(RayCaster { light: towards_light(direction)?, ambient, diffuse, sky, max_distance: 50.0, closed_form: true })
+    }
+
     #[inline]
     fn shade(&self, n: [f32; 3]) -> f32 {
         let d = n[0] * self.light[0] + n[1] * self.light[1] + n[2] * self.light[2];
-        self.ambient + (1.0 - self.ambient) * d.max(0.0)
+        self.ambient + self.diffuse * d.max(0.0)
     }
+}
+
+/// Colour `c` under shade `k`, each channel clamped to at most 1.
+#[inline]
+fn lit(c: Rgb, k: f32) -> Rgb {
+    [(c[0] * k).min(1.0), (c[1] * k).min(1.0), (c[2] * k).min(1.0)]
 }
 
 /// Does the ray from `o` along `d` (not necessarily unit; `n2` = |d|²) meet the sphere
@@ -219,13 +262,11 @@ impl Renderer for RayCaster {
                             }
                         }
                         let c = if let Some((_, n, col)) = hit {
-                            let k = self.shade(n);
-                            [col[0] * k, col[1] * k, col[2] * k]
+                            lit(col, self.shade(n))
                         } else if ground {
                             let px = o[0] + d[0] * t_ground;
                             let pz = o[2] + d[2] * t_ground;
-                            let g = world.ground.color_at(px, -pz);
-                            [g[0] * ground_shade, g[1] * ground_shade, g[2] * ground_shade]
+                            lit(world.ground.color_at(px, -pz), ground_shade)
                         } else {
                             self.sky
                         };
@@ -274,7 +315,8 @@ mod tests {
             RayCaster::default().render(&w, &cam, &req, &mut fast);
             RayCaster { closed_form: false, ..RayCaster::default() }.render(&w, &cam, &req, &mut reference);
             assert_eq!(fast.len(), 20 * 20 * 3);
-            let object = fast.iter().zip(&reference).filter(|(a, _)| **a > 0.7).count();
+            // brighter than the 0.7 sky and the object's lit top: its face towards the robot
+            let object = fast.iter().zip(&reference).filter(|(a, _)| **a > 0.75).count();
             assert!(object > 30, "{shape:?}: the object is in view");
             let same = fast.iter().zip(&reference).filter(|(a, b)| (*a - *b).abs() <= 1.5 / 255.0).count();
             assert!(same as f32 >= share * fast.len() as f32, "{shape:?}: {same} of {} values agree", fast.len());
@@ -303,6 +345,57 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn sdf_light_directions_convert_to_the_y_up_world() {
+        // the authors' PO/RP sun travels along +x and down: it shines from −x, above
+        let l = towards_light(SUN_PO_RP).unwrap();
+        let n = (1.0f32 + 0.49).sqrt();
+        assert!((l[0] + 1.0 / n).abs() < 1e-6 && (l[1] - 0.7 / n).abs() < 1e-6 && l[2] == 0.0, "{l:?}");
+        // planar +y is world −z: a light travelling along planar +y comes from world +z
+        let l = towards_light([0.0, 1.0, 0.0]).unwrap();
+        assert_eq!(l, [0.0, 0.0, 1.0]);
+        // the light before the authors': towards (−0.4, 1, 0.3), normalised
+        let l = towards_light(SUN_BEFORE).unwrap();
+        let n = (0.16f32 + 1.0 + 0.09).sqrt();
+        assert!((l[0] + 0.4 / n).abs() < 1e-6 && (l[1] - 1.0 / n).abs() < 1e-6 && (l[2] - 0.3 / n).abs() < 1e-6);
+        assert!(towards_light([0.0; 3]).is_none() && RayCaster::sun([0.0; 3], 0.8, 0.4, [0.7; 3]).is_none());
+    }
+
+    #[test]
+    fn shading_is_ambient_plus_diffuse_clamped_at_1_and_the_sky_is_unlit() {
+        // a camera looking down at a plain floor, level with the horizon at the top rows
+        let floor = |g: Rgb| {
+            let mut w = World::new(Ground::Plain { color: g }, DiffDrive::default(), Pose2::default(), 1);
+            w.refresh();
+            w
+        };
+        let mount = CameraMount { forward: 0.0, height: 0.05, pitch: 0.3, fov: 50f32.to_radians() };
+        let cam = Camera::on_robot(Pose2::default(), &mount);
+        let req = ImageRequest { width: 8, height: 8, rows: 0..8, supersample: 1 };
+        let rc = RayCaster::default();
+        let up = rc.light[1];
+        let mut out = Vec::new();
+        rc.render(&floor([0.3; 3]), &cam, &req, &mut out);
+        let bottom = &out[out.len() - 3..];
+        assert_eq!(bottom, [quantise(0.3 * (0.4 + 0.8 * up)); 3], "the floor's shade");
+        // under the LF sun (almost overhead: shade 1.10) a bright colour saturates at 1
+        // instead of overflowing, channel by channel
+        let lf = RayCaster::sun(SUN_LF, 0.8, 0.4, [0.7; 3]).unwrap();
+        let k = 0.4 + 0.8 * lf.light[1];
+        assert!(k > 1.09, "{k}");
+        lf.render(&floor([1.0, 0.5, 0.0]), &cam, &req, &mut out);
+        let bottom = &out[out.len() - 3..];
+        assert_eq!(bottom, [1.0, quantise(0.5 * k), 0.0]);
+        // a camera looking up sees the unlit sky
+        let sky_cam = Camera::on_robot(Pose2::default(), &CameraMount { pitch: -0.8, ..mount });
+        rc.render(&floor([0.3; 3]), &sky_cam, &req, &mut out);
+        assert_eq!(&out[..3], [quantise(0.7); 3]);
+        // the faces of a cube towards the PO/RP sun are lit, those away from it ambient only
+        let lit_face = rc.shade([-1.0, 0.0, 0.0]);
+        let dark_face = rc.shade([1.0, 0.0, 0.0]);
+        assert!((dark_face - 0.4).abs() < 1e-6 && lit_face > 1.0, "{lit_face} {dark_face}");
     }
 
     #[test]

@@ -44,7 +44,9 @@ pub fn wrap_angle(a: f32) -> f32 {
 /// Geometry of the differential drive (paper section 2.1, spec-notes "Robot and world").
 ///
 /// Wheel commands act quasi-instantaneously: the body twist is `v = (v_L + v_R)/2` and
-/// `ω = (v_R − v_L)/separation`.
+/// `ω = (v_R − v_L)/separation`, then ω is clamped to ±`max_turn_rate` (gz-sim's DiffDrive
+/// limits the angular velocity of the commanded twist; the linear limit of the authors'
+/// robots lies above every speed of the paper's tables, so v is left as it is).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DiffDrive {
     /// Wheel radius (m); documents the robot, the twist does not need it.
@@ -59,6 +61,12 @@ pub struct DiffDrive {
     pub body_centre_height: f32,
     /// Mass of the robot (kg).
     pub mass: f32,
+    /// Largest yaw rate of the body (rad/s); `None`: no limit. Default 1.0: gz-sim's
+    /// DiffDrive applies `<max_velocity>` to the angular limiter too, and every robot of the
+    /// authors really turns at most 1 rad/s (models/3pi_robot/model.sdf:888-902,
+    /// models/po_models/3pi_front_cam_robot/model.sdf:918-932,
+    /// models/cr_models/catcher_robot/model.sdf:889-903; spec-notes, second reading).
+    pub max_turn_rate: Option<f32>,
 }
 
 impl Default for DiffDrive {
@@ -70,14 +78,21 @@ impl Default for DiffDrive {
             body_half_height: 0.015,
             body_centre_height: 0.022,
             mass: 0.25,
+            max_turn_rate: Some(1.0),
         }
     }
 }
 
 impl DiffDrive {
-    /// Body twist `(v, ω)` of wheel speeds `(v_L, v_R)` in m/s.
+    /// Body twist `(v, ω)` of wheel speeds `(v_L, v_R)` in m/s, ω clamped to
+    /// ±`max_turn_rate`.
     pub fn twist(&self, v_left: f32, v_right: f32) -> (f32, f32) {
-        ((v_left + v_right) * 0.5, (v_right - v_left) / self.separation)
+        let w = (v_right - v_left) / self.separation;
+        let w = match self.max_turn_rate {
+            Some(m) => w.clamp(-m, m),
+            None => w,
+        };
+        ((v_left + v_right) * 0.5, w)
     }
 }
 
@@ -87,10 +102,26 @@ mod tests {
 
     #[test]
     fn twist_follows_the_differential_drive_formula() {
-        let d = DiffDrive::default();
+        let d = DiffDrive { max_turn_rate: None, ..DiffDrive::default() };
         let (v, w) = d.twist(0.1, 0.3);
         assert!((v - 0.2).abs() < 1e-6);
         assert!((w - 0.2 / 0.09).abs() < 1e-5);
+    }
+
+    #[test]
+    fn the_turn_rate_is_clamped_and_the_forward_speed_kept() {
+        let d = DiffDrive::default();
+        assert_eq!(d.max_turn_rate, Some(1.0));
+        // PO's left turn at speed_scale 0.5: ω = 0.8 / 0.09 = 8.9 rad/s before the clamp
+        let (v, w) = d.twist(0.2, 1.0);
+        assert!((v - 0.6).abs() < 1e-6 && w == 1.0, "({v}, {w})");
+        let (v, w) = d.twist(1.0, 0.2);
+        assert!((v - 0.6).abs() < 1e-6 && w == -1.0, "({v}, {w})");
+        // below the limit nothing changes
+        let (_, w) = d.twist(0.0, 0.045);
+        assert!((w - 0.5).abs() < 1e-6);
+        let (_, w) = DiffDrive { max_turn_rate: Some(0.25), ..d }.twist(0.0, 0.045);
+        assert_eq!(w, 0.25);
     }
 
     #[test]

@@ -15,8 +15,11 @@ use rapier3d::prelude::*;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ObjectId(pub usize);
 
-/// The shape of an object; all stand upright on the ground.
+/// The shape of an object; all stand upright on the ground. Written in YAML/JSON as
+/// `{cube: {size: 0.2}}`, `{capsule: {radius: 0.1, half_height: 0.1}}`,
+/// `{sphere: {radius: 0.1}}` or `{cylinder: {radius: 0.1, half_height: 0.1}}`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum ObjectShape {
     /// A cube of the given side (m).
     Cube {
@@ -45,6 +48,25 @@ pub enum ObjectShape {
 }
 
 impl ObjectShape {
+    /// The shape's kind in a word (`cube`, `capsule`, `sphere`, `cylinder`), for task names.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ObjectShape::Cube { .. } => "cube",
+            ObjectShape::Capsule { .. } => "capsule",
+            ObjectShape::Sphere { .. } => "sphere",
+            ObjectShape::Cylinder { .. } => "cylinder",
+        }
+    }
+
+    /// Its dimensions (size, radius, half height), for checks.
+    pub fn dimensions(&self) -> Vec<f32> {
+        match *self {
+            ObjectShape::Cube { size } => vec![size],
+            ObjectShape::Sphere { radius } => vec![radius],
+            ObjectShape::Capsule { radius, half_height } | ObjectShape::Cylinder { radius, half_height } => vec![radius, half_height],
+        }
+    }
+
     /// Height of the shape's centre when it stands on the ground.
     pub fn rest_height(&self) -> f32 {
         match *self {
