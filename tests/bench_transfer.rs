@@ -8,11 +8,16 @@
 //! something to transfer), and task 2 must stay below 80 % of its scripted return.
 //! `pipelines/transfer-probe.yaml` runs the same probe on all four tasks and after task 2.
 //!
-//! RP is not asserted: its tasks share what a pursuit needs (every runner is darker than the
-//! gray ground in the blue channel but the blue sphere), and whether a policy trained on
-//! the red cube catches the green capsule depends on the seed (measured: 34 of the scripted
-//! 36 with `tasks: 1`, 6 with `tasks: 2`; README, "Fidelity"). That is a finding about the
-//! benchmark, not something to tune away.
+//! RP is measured and printed but not asserted: its tasks share what a pursuit needs. With
+//! the authors' runner albedos (red (1, .1, .1), green (.1, 1, .1), blue (.1, .1, 1),
+//! yellow (1, 1, .1)) every runner but the blue sphere is still darker than the lit floor
+//! (0.26) and the sky (0.7) in the blue channel, and the policy trained on the red cube
+//! catches the green capsule zero-shot: measured 2026-12-17, task 1 44.29 (scripted
+//! 43.08), task 2 zero-shot 42.15 (scripted 48.89: 86 %), the blue sphere 33.69, the yellow
+//! cylinder 45.04 (PO then: 11.60 of 11.99, task 2 2.80 of 21.19; LF 19.02 of 24.65, task 2
+//! 13.68 of 24.65). Before, with this project's
+//! colours, it depended on the seed (34 of the scripted 36 with `tasks: 1`, 6 with
+//! `tasks: 2`). That is a finding about the benchmark, not something to tune away.
 
 mod common;
 
@@ -22,7 +27,7 @@ use common::*;
 
 const PROBE: &str = "\
 name: probe
-benchmarks: [po, lf]
+benchmarks: [po, lf, rp]
 seeds: [1]
 defaults: {tasks: 1, task_steps: 5000, eval_episodes: 25, eval_tasks: all}
 methods:
@@ -60,11 +65,18 @@ fn a_policy_trained_on_task_1_does_not_solve_task_2_zero_shot() {
             returns.insert(run_id, r["mean_return"].as_f64().unwrap() as f32);
         }
     }
-    for id in [BenchmarkId::Po, BenchmarkId::Lf] {
+    for id in [BenchmarkId::Po, BenchmarkId::Lf, BenchmarkId::Rp] {
         let p = |m: usize| returns[&format!("{id}/seed1/ddqn-er/train1/eval{m}")];
         let (own, other) = (p(1), p(2));
         let (s1, s2) = (scripted_return(id, 0), scripted_return(id, 1));
-        println!("{id}: task 1 {own:.2} (scripted {s1:.2}), task 2 zero-shot {other:.2} (scripted {s2:.2})");
+        println!(
+            "{id}: task 1 {own:.2} (scripted {s1:.2}), task 2 zero-shot {other:.2} (scripted {s2:.2}), tasks 3, 4 zero-shot {:.2}, {:.2}",
+            p(3),
+            p(4)
+        );
+        if id == BenchmarkId::Rp {
+            continue;
+        }
         assert!(own >= 0.5 * s1, "{id}: the probe did not learn task 1: {own} against the scripted {s1}");
         assert!(other < 0.8 * s2, "{id}: a policy trained on task 1 solves task 2 zero-shot: {other} against the scripted {s2}");
     }
