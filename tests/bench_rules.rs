@@ -4,8 +4,8 @@
 
 use arlpipe::bench::vision::{approach_term, object_pixels};
 use arlpipe::bench::{
-    make_env, rollout, BenchConfig, BenchError, BenchmarkId, Env, LineFollowing, PushingObjects, RandomPolicy, RobotPursuit,
-    ScriptedPolicy, PO_COLORS, PURE_GROUNDS, RP_COLORS, RP_SHAPES,
+    make_env, rollout, BenchConfig, BenchError, BenchmarkId, Env, LineFollowing, Policy, PushingObjects, RandomPolicy,
+    RobotPursuit, ScriptedPolicy, PO_COLORS, PURE_GROUNDS, RP_COLORS, RP_SHAPES,
 };
 use arlpipe::rng::rng_from_seed;
 use arlpipe::sim::{ObjectShape, Pose2, quantise};
@@ -461,6 +461,68 @@ fn rp_the_authors_rules_catch_box_terminal_rewards_replacing_a() {
         assert_eq!(step.terminal, t == 80);
         if t == 80 {
             assert_eq!(step.reward, -7.0);
+        }
+    }
+}
+
+/// FNV-1a (64 bit) of a byte string: a digest the frames' pixels are pinned by.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+}
+
+/// LF's scripted rule before the turn-rate limit (close the offset from the line's left edge
+/// over 8 steps, at most ~24° off the line), which drove the README's old LF frames.
+struct OldLfRule;
+
+impl Policy for OldLfRule {
+    fn act(&mut self, env: &dyn Env, _obs: &[f32], _rng: &mut arlpipe::rng::StageRng) -> usize {
+        let s = env.scene().unwrap();
+        let arlpipe::sim::Ground::CircleLine { radius, width, .. } = s.ground else { unreachable!() };
+        let (c, sn) = s.robot.heading();
+        let (cx, cy) = (s.robot.x + c * s.camera_ahead, s.robot.y + sn * s.camera_ahead);
+        let e = cx.hypot(cy) - (radius - 0.5 * width);
+        let psi = arlpipe::sim::wrap_angle(s.robot.yaw - (cy.atan2(cx) + FRAC_PI_2));
+        let want = (e / (8.0 * s.forward_step)).clamp(-0.4, 0.4).asin();
+        let t = &s.action_turns;
+        (0..t.len()).min_by(|&a, &b| (psi + t[a] - want).abs().total_cmp(&(psi + t[b] - want).abs())).unwrap()
+    }
+}
+
+/// The `bench:` block of docs/simulator.md's "The worlds before the second reading", read
+/// as a pipeline reads it, brings the code before the authors' turn rate, lights and colours
+/// back byte for byte: it renders the README's twelve frames of that code (commit 2c3a24d,
+/// docs/images/sim; `arlpipe sim --benchmark B --task T --seed 1`, frames 5, 6, 25), whose
+/// pixels are pinned here by their digests (LF driven by its old rule, [`OldLfRule`]; the
+/// PO and RP controllers are unchanged).
+#[test]
+fn the_worlds_before_the_second_reading_are_the_documented_bench_block_away() {
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/simulator.md")).unwrap();
+    let section = &doc[doc.find("**The worlds before the second reading").expect("the section")..];
+    let start = section.find("```yaml\n").unwrap() + 8;
+    let block = &section[start..start + section[start..].find("```").unwrap()];
+    let yaml: serde_json::Value = serde_saphyr::from_str(block).unwrap();
+    let old: [(BenchmarkId, usize, [u64; 4]); 3] = [
+        (BenchmarkId::Lf, 5, [0xd9f45a05baa19a45, 0x5335a6f1bfa4f417, 0x12574f60873549c5, 0x2f822df876e353c5]),
+        (BenchmarkId::Po, 6, [0xb88eb8288bf0085b, 0x04d5b44bde8c30c6, 0x0f8827e8900a5d55, 0x20afe4019a3a3fa0]),
+        (BenchmarkId::Rp, 25, [0xc0a6db05bbc6592f, 0xd25bb7e281993647, 0x96c969b083aa2438, 0x225641c0929f0525]),
+    ];
+    for (id, frame, digests) in old {
+        let params = yaml["bench"][id.name()].as_object().unwrap_or_else(|| panic!("{id} in the block"));
+        let cfg = BenchConfig::from_params(id, params).unwrap();
+        for (task, digest) in digests.iter().enumerate() {
+            let mut env = arlpipe::bench::env_of(&cfg);
+            env.set_task(task).unwrap();
+            let mut t = 0;
+            let mut pixels = Vec::new();
+            let mut policy: Box<dyn Policy> = if id == BenchmarkId::Lf { Box::new(OldLfRule) } else { Box::new(ScriptedPolicy::new(id)) };
+            rollout(env.as_mut(), policy.as_mut(), &mut rng_from_seed(1), id.eval_max_steps(), |env, _, _| {
+                if t == frame {
+                    pixels = env.camera_image().unwrap().2.iter().map(|v| (v * 255.0).round() as u8).collect();
+                }
+                t += 1;
+            })
+            .unwrap();
+            assert_eq!(fnv1a(&pixels), *digest, "{id}{}: frame {frame} differs from the code before", task + 1);
         }
     }
 }
