@@ -3,8 +3,8 @@
 //! (`runner_colors`, `runner_shapes`: the authors' albedos and sizes, each shape standing on
 //! the floor; the task names follow them).
 //!
-//! - Arena: a gray (`floor_gray`) square of half side `arena_half_size` with a black border line of width
-//!   `border_width` inside its edge. The runner starts at the centre heading away from the
+//! - Arena: a gray (`floor_gray`) square of half side `arena_half_size` with a black border
+//!   line of width `border_width` inside its edge. The runner starts at the centre heading away from the
 //!   robot turned by ±`runner_heading_deg` (random sign; or in a uniform random direction
 //!   with `runner_heading_uniform`), at `runner_speed` m/s; when it reaches the border it
 //!   heads back towards the centre, turned by a uniform random angle of at most
