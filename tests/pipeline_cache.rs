@@ -386,3 +386,44 @@ fn why_explains_every_stage_a_glob_names_and_a_copied_pipeline_is_told_it_shares
     let st = arlpipe(&dir.path().join("nowhere"), &["status", &a], &[]);
     assert!(st.stderr.contains("warning: there is no cache at"), "{}", st.stderr);
 }
+
+/// Issue 25: a stage's key holds only what changes its bytes. The run's total task count is
+/// not among them, so extending `tasks: 2` to `tasks: 3` computes the third task's stages
+/// only; adding a seed or a method then computes that seed's or method's stages only.
+#[test]
+fn extending_tasks_seeds_or_methods_reuses_every_stage_already_computed() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let log = dir.path().join("log");
+    let env = [("ARLPIPE_TOY_LOG", log.to_str().unwrap())];
+    let two = write(dir.path(), "two.yaml", &toy_yaml("0.2", 0).replace("tasks: 3", "tasks: 2"));
+    let first = arlpipe(&cache, &["run", &two], &env);
+    assert_eq!(first.code, 0, "{}", first.stderr);
+    // 2 babble + 3 grid points × 2 seeds × (init + 2 train + 3 eval)
+    let computed: std::collections::BTreeSet<String> = log_lines(&log).iter().map(|l| l.split(' ').nth(1).unwrap().to_string()).collect();
+    assert_eq!(computed.len(), 38);
+    let three = write(dir.path(), "three.yaml", &toy_yaml("0.2", 0));
+    let plan = plan_json(&cache, &three, &[]);
+    let cached: std::collections::BTreeSet<String> =
+        plan.iter().filter(|r| r["state"] == "cached").map(|r| r["key"].as_str().unwrap().to_string()).collect();
+    let to_run: Vec<&serde_json::Value> = plan.iter().filter(|r| r["state"] == "to run").collect();
+    let hits = computed.iter().filter(|k| cached.contains(*k)).count();
+    assert_eq!(hits, computed.len(), "{hits} of the 2-task run's {} stages are cache hits, {} to run", computed.len(), to_run.len());
+    assert_eq!(cached, computed);
+    // Per chain: train3 and its evals of tasks 1..3.
+    assert_eq!(to_run.len(), 6 * 4);
+    assert!(to_run.iter().all(|r| r["run_id"].as_str().unwrap().contains("/train3")), "{to_run:?}");
+    let before = log_lines(&log).len();
+    let second = arlpipe(&cache, &["run", &three], &env);
+    assert_eq!(second.code, 0, "{}", second.stderr);
+    assert!(second.stdout.contains("38 cached, 24 to run"), "{}", second.stdout);
+    assert_eq!(log_lines(&log).len() - before, 24, "only the third task's stages ran");
+    // One more seed and one more method: the 62 stages so far are all cache hits.
+    let more = toy_yaml("0.2", 0)
+        .replace("seeds: [1, 2]", "seeds: [1, 2, 3]")
+        .replace("  max:\n    kind: toy_max\n", "  max:\n    kind: toy_max\n  max2:\n    kind: toy_max\n    params: {lr: 0.7}\n");
+    let more = write(dir.path(), "more.yaml", &more);
+    let third = arlpipe(&cache, &["run", &more], &env);
+    assert_eq!(third.code, 0, "{}", third.stderr);
+    assert!(third.stdout.contains(&format!("{TOY_STAGES} cached, ")), "{}", third.stdout);
+}

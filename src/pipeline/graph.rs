@@ -232,7 +232,6 @@ impl Graph {
                             place: place.clone(),
                             method: method.clone(),
                             task,
-                            tasks: d.tasks,
                             task_steps: d.task_steps,
                         })
                         .to_map();

@@ -16,6 +16,7 @@
 //! | `crates`: the `Cargo.lock` version of every dependency those components name (rapier3d, parry3d, matrixmultiply, rand_chacha, polars, zstd, …) | yes | a new physics engine or BLAS kernel can change the bytes |
 //! | `ARLPIPE_FINGERPRINT_OVERRIDE` (`path-prefix=value,…`, `crate:name=version`) | replaces those entries | tests fake a code or dependency change without editing sources |
 //! | the stage's random stream ([`StreamKey`]) | through kind, parameters and inputs | it is derived from those alone, never from code: see below |
+//! | the run's number of tasks (`defaults.tasks`), `eval_tasks`, the other seeds and methods of the pipeline | **no** | they add stages but change none: a train stage computes task k the same whether 2 or 4 follow (the ε schedules restart per task; ARL is not told of tasks), so extending a run reuses every stage it has |
 //! | pipeline name, method name, grid label, run id | **no** | renaming a method must not re-run it; equal stages of two pipelines share one entry |
 //! | file paths, mtimes, host, time, thread count, executor | **no** | a key names what is computed, not where or when |
 //! | the engine's own source (`src/pipeline` except the toy benchmark) | **no** | scheduling does not change results; bump `format` when it would |

@@ -159,11 +159,11 @@ fn init(p: &InitParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRn
 }
 
 fn train(p: &TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
-    if p.task == 0 || p.task > p.tasks {
-        return Err(ProtocolError::Params(format!("train: task {} outside 1..={}", p.task, p.tasks)));
-    }
     let cfg = bench_of(&p.place)?;
     let mut env = env_of(&cfg);
+    if p.task == 0 || p.task > env.n_tasks() {
+        return Err(ProtocolError::Params(format!("train: task {} outside 1..={}", p.task, env.n_tasks())));
+    }
     let method = method_config(&p.method)?;
     let parent = inputs
         .iter()

@@ -52,7 +52,11 @@ pub struct InitParams {
     pub method: Method,
 }
 
-/// `train`: the agent after training task `task` of `tasks`.
+/// `train`: the agent after training task `task`.
+///
+/// The run's total number of tasks is not a parameter: nothing a train stage computes
+/// depends on it (the ε schedules restart per task, ARL is not told of tasks at all), so a
+/// run extended from `tasks: 2` to `tasks: 3` reuses every stage it computed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainParams {
@@ -64,8 +68,6 @@ pub struct TrainParams {
     pub method: Method,
     /// The task trained (1-based).
     pub task: usize,
-    /// Tasks of the run.
-    pub tasks: usize,
     /// Env steps per task.
     pub task_steps: usize,
 }
@@ -161,7 +163,7 @@ mod tests {
         let all = [
             StageParams::Babble(BabbleParams { place: place.clone(), steps: 10 }),
             StageParams::Init(InitParams { place: place.clone(), method: method.clone() }),
-            StageParams::Train(TrainParams { place: place.clone(), method, task: 2, tasks: 4, task_steps: 5 }),
+            StageParams::Train(TrainParams { place: place.clone(), method, task: 2, task_steps: 5 }),
             StageParams::Eval(EvalParams { place, task: 1, episodes: 25 }),
         ];
         for p in all {
