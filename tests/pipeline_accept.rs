@@ -42,7 +42,7 @@ fn a_pure_edit_is_accepted_after_rerunning_only_the_sample_and_the_next_run_runs
     let after = published(&cache);
     assert_eq!(after.len(), before.len() + 20);
     let plan = plan_json(&cache, &file, &[EDIT]);
-    let eval = plan.iter().find(|r| r["run_id"].as_str().unwrap().starts_with("toy/seed2/max/train3/eval2@")).unwrap();
+    let eval = plan.iter().find(|r| arlpipe::pipeline::matches_run_id("toy/seed2/max/train3/eval2", r["run_id"].as_str().unwrap())).unwrap();
     let key = eval["key"].as_str().unwrap();
     let shown = arlpipe(&cache, &["show", key, "--json"], &[]);
     let m: serde_json::Value = serde_json::from_str(&shown.stdout).unwrap();
@@ -67,7 +67,7 @@ fn an_edit_that_changes_a_result_is_refused_and_the_cache_is_untouched() {
     let refused = arlpipe(&cache, &["accept", &file, "--sample", "2"], &[EDIT, ("ARLPIPE_TOY_PERTURB", "toy_max")]);
     assert_eq!(refused.code, 1, "{}{}", refused.stdout, refused.stderr);
     assert!(refused.stderr.contains("refused: toy/seed"), "{}", refused.stderr);
-    assert!(refused.stderr.contains("/max/train"), "the train stage differs: {}", refused.stderr);
+    assert!(refused.stderr.contains("/max~04bf27/train"), "the train stage differs: {}", refused.stderr);
     assert!(refused.stderr.contains("output agent.json differs"), "{}", refused.stderr);
     assert!(refused.stderr.contains("nothing was accepted"), "{}", refused.stderr);
     assert_eq!(published(&cache), before, "a refused accept changed the cache");

@@ -3,6 +3,7 @@
 
 mod common;
 
+use arlpipe::pipeline::matches_run_id;
 use common::*;
 
 #[test]
@@ -66,7 +67,7 @@ fn a_learner_fingerprint_change_reruns_that_learners_stages_only() {
     let to_run: Vec<&serde_json::Value> = plan.iter().filter(|r| r["state"] == "to run").collect();
     assert_eq!(to_run.len(), 20, "2 seeds × (init + 3 train + 6 eval) of `max`");
     for r in &to_run {
-        assert!(r["run_id"].as_str().unwrap().contains("/max/"), "{r}");
+        assert!(matches_run_id("toy/*/max/*", r["run_id"].as_str().unwrap()), "{r}");
         assert!(r["why"].as_array().unwrap().iter().any(|w| w == "code of src/pipeline/toy/max.rs changed"), "{r}");
     }
     let before = log_lines(&log).len();
@@ -84,7 +85,7 @@ fn a_flipped_byte_in_a_cached_object_is_detected_and_recomputed() {
     let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0));
     assert_eq!(arlpipe(&cache, &["run", &file], &[]).code, 0);
     let plan = plan_json(&cache, &file, &[]);
-    let row = plan.iter().find(|r| r["run_id"].as_str().unwrap().starts_with("toy/seed2/max/train3/eval2@")).unwrap();
+    let row = plan.iter().find(|r| matches_run_id("toy/seed2/max/train3/eval2", r["run_id"].as_str().unwrap())).unwrap();
     let key = row["key"].as_str().unwrap();
     let path = cache.join("objects").join(&key[..2]).join(key).join("returns.json");
     let original = std::fs::read(&path).unwrap();
@@ -168,7 +169,9 @@ fn why_names_the_changed_field_and_show_prints_the_manifest() {
     let b = write(dir.path(), "b.yaml", &toy_yaml("0.25", 0));
     let why = arlpipe(&cache_c, &["why", &b, "toy/seed1/sum[lr=0.25]/train1"], &[]);
     assert_eq!(why.code, 0, "{}", why.stderr);
-    assert!(why.stdout.contains("closest cached: toy/seed1/sum[lr=0.2]/train1@"), "{}", why.stdout);
+    // Grid values are in the method's label; the rest of the toy run's configuration
+    // (task_steps 50, eval_episodes 4) is in its tag, which both grid points share.
+    assert!(why.stdout.contains("closest cached: toy/seed1/sum[lr=0.2]~16b246/train1@"), "{}", why.stdout);
     assert!(why.stdout.contains("  - params changed: method.lr 0.2 → 0.25"), "{}", why.stdout);
     assert!(why.stdout.contains("  - input changed: init "), "{}", why.stdout);
     // A glob that names several stages explains each (2 seeds × 3 methods).
@@ -211,7 +214,7 @@ fn worker_computes_one_stage_whose_inputs_are_cached() {
     std::fs::create_dir_all(cache.join("objects")).unwrap();
     let early = arlpipe(&cache, &["worker", &file, "--stage", "toy/seed1/max/train1"], &[]);
     assert_eq!(early.code, 1);
-    assert!(early.stderr.contains("its input toy/seed1/max/init@"), "{}", early.stderr);
+    assert!(early.stderr.contains("its input toy/seed1/max~04bf27/init@"), "{}", early.stderr);
     let init = arlpipe(&cache, &["worker", &file, "--stage", "toy/seed1/max/init"], &[]);
     assert!(init.code == 0 && init.stdout.contains("computed"), "{}", init.stderr);
     let train = arlpipe(&cache, &["worker", &file, "--stage", "toy/seed1/max/train1"], &[]);
@@ -309,7 +312,7 @@ fn renaming_a_method_reruns_nothing_and_why_still_finds_its_old_stages() {
     assert!(run.stdout.contains("0 to run"), "method names are not part of keys: {}", run.stdout);
     let changed = write(dir.path(), "c.yaml", &toy_yaml("0.2", 0).replace("  max:\n    kind: toy_max\n", "  maxi:\n    kind: toy_max\n    params: {lr: 0.6}\n"));
     let why = arlpipe(&cache, &["why", &changed, "toy/seed1/maxi/init"], &[]);
-    assert!(why.stdout.contains("closest cached: toy/seed1/max/init@"), "{}", why.stdout);
+    assert!(why.stdout.contains("closest cached: toy/seed1/max~04bf27/init@"), "{}", why.stdout);
     assert!(why.stdout.contains("  - params changed: method.lr 0.5 → 0.6"), "{}", why.stdout);
 }
 
@@ -426,4 +429,49 @@ fn extending_tasks_seeds_or_methods_reuses_every_stage_already_computed() {
     let third = arlpipe(&cache, &["run", &more], &env);
     assert_eq!(third.code, 0, "{}", third.stderr);
     assert!(third.stdout.contains(&format!("{TOY_STAGES} cached, ")), "{}", third.stdout);
+}
+
+/// Issue 25: two pipelines whose `max` chains differ in a parameter outside any grid get
+/// different run ids in one cache; `show FILE STAGE` scopes a pattern to one pipeline, and
+/// `why` explains a stage against its own configuration's older entry first.
+#[test]
+fn run_ids_tell_configurations_apart_and_show_takes_a_pipeline_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let a = write(dir.path(), "a.yaml", &toy_yaml("0.2", 0));
+    let b = write(dir.path(), "b.yaml", &toy_yaml("0.2", 0).replace("    kind: toy_max\n", "    kind: toy_max\n    params: {lr: 0.7}\n"));
+    // `a` is computed by older code of the `max` learner, `b` by this code, after it.
+    let old_code = [("ARLPIPE_FINGERPRINT_OVERRIDE", "src/pipeline/toy/max.rs=older")];
+    assert_eq!(arlpipe(&cache, &["run", &a], &old_code).code, 0);
+    assert_eq!(arlpipe(&cache, &["run", &b], &[]).code, 0);
+    let id = |file: &str| -> String {
+        let plan = plan_json(&cache, file, &[]);
+        let row = plan.iter().find(|r| matches_run_id("toy/seed1/max/init", r["run_id"].as_str().unwrap())).unwrap();
+        row["run_id"].as_str().unwrap().split('@').next().unwrap().to_string()
+    };
+    let (id_a, id_b) = (id(&a), id(&b));
+    assert_ne!(id_a, id_b, "lr 0.5 and lr 0.7 share a run id");
+    assert!(id_a.starts_with("toy/seed1/max~") && id_b.starts_with("toy/seed1/max~"), "{id_a} {id_b}");
+    // Over the whole cache the plain id names both; the message says how to pick.
+    let both = arlpipe(&cache, &["show", "toy/seed1/max/init"], &[]);
+    assert_eq!(both.code, 2);
+    assert!(both.stderr.contains("matches 2 cached stages") && both.stderr.contains("arlpipe show FILE STAGE"), "{}", both.stderr);
+    // The tag names one; so does the pipeline file.
+    let tagged = arlpipe(&cache, &["show", &id_b], &[]);
+    assert_eq!(tagged.code, 0, "{}", tagged.stderr);
+    let scoped = arlpipe(&cache, &["show", &b, "toy/seed1/max/init"], &[]);
+    assert_eq!(scoped.code, 0, "{}", scoped.stderr);
+    assert!(scoped.stdout.starts_with(&format!("run id   {id_b}@")), "{}", scoped.stdout);
+    assert!(scoped.stdout.contains("\"lr\": 0.7") || scoped.stdout.contains("lr: 0.7"), "{}", scoped.stdout);
+    // A glob scoped by the file shows every cached stage it names: init, 3 trains, 6 evals.
+    let glob = arlpipe(&cache, &["show", &b, "toy/seed1/max/*"], &[]);
+    assert_eq!(glob.code, 0, "{}", glob.stderr);
+    assert_eq!(glob.stdout.matches("run id   ").count(), 10, "{}", glob.stdout);
+    assert_eq!(arlpipe(&cache, &["show", &b, "toy/seed9/*"], &[]).code, 2);
+    // `a` under this code: its own older entry explains it (code changed), not `b`'s
+    // entry at the same place, which is as close (one parameter) and more recent.
+    let why = arlpipe(&cache, &["why", &a, "toy/seed1/max/init"], &[]);
+    assert_eq!(why.code, 0, "{}", why.stderr);
+    assert!(why.stdout.contains(&format!("closest cached: {id_a}@")), "{}", why.stdout);
+    assert!(why.stdout.contains("  - code of src/pipeline/toy/max.rs changed"), "{}", why.stdout);
 }

@@ -174,7 +174,7 @@ fn a_full_disk_fails_the_run_with_exit_1_and_leaves_nothing_half_written() {
     let rows: Vec<serde_json::Value> = serde_json::from_str(&plan.stdout).unwrap();
     for r in rows.iter().filter(|r| r["kind"] != "report") {
         let id = r["run_id"].as_str().unwrap();
-        let expect = if id.contains("/max/") { "cached" } else { "to run" };
+        let expect = if arlpipe::pipeline::matches_run_id("toy/*/max/*", id) { "cached" } else { "to run" };
         assert_eq!(r["state"], expect, "{id}");
     }
 }

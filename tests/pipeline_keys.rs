@@ -120,3 +120,40 @@ fn every_stage_records_the_crates_its_code_uses() {
         assert!(s.record.code.keys().all(|f| !f.starts_with("src/pipeline/") && !f.starts_with("src/cli/")), "{}", s.run_id);
     }
 }
+
+fn run_ids(text: &str) -> Vec<String> {
+    let p = Pipeline::parse("ids.yaml", text).unwrap();
+    let g = Graph::build(&p, &default_registry(), &Fingerprints::default()).unwrap();
+    g.stages.iter().map(|s| s.run_id.split('@').next().unwrap().to_string()).collect()
+}
+
+/// Issue 25: `M: 5000` (the default) and `M: 2000` outside any grid gave both chains the run
+/// id `po/seed1/ddqn-er/train2`. A run at the defaults keeps its plain ids; one that differs
+/// anywhere but its grid (method, benchmark, task steps, episodes) carries a tag; the number
+/// of tasks changes no id of the stages both runs have.
+#[test]
+fn run_ids_differ_for_different_configurations_and_stay_plain_at_the_defaults() {
+    let pipeline = |params: &str, defaults: &str, bench: &str| {
+        format!(
+            "name: ids\nbenchmarks: [po]\nseeds: [1]\ndefaults: {{{defaults}}}\n{bench}methods:\n  ddqn-er:\n    kind: ddqn\n    params: {{{params}}}\nreports: []\n"
+        )
+    };
+    let default = run_ids(&pipeline("replay: er, M: 5000", "tasks: 2", ""));
+    assert!(default.contains(&"po/seed1/ddqn-er/train2".to_string()), "{default:?}");
+    assert!(default.contains(&"po/seed1/ddqn-er/train2/eval1".to_string()), "{default:?}");
+    let others = [
+        run_ids(&pipeline("replay: er, M: 2000", "tasks: 2", "")),
+        run_ids(&pipeline("replay: er, M: 5000", "tasks: 2, task_steps: 1000", "")),
+        run_ids(&pipeline("replay: er, M: 5000", "tasks: 2, eval_episodes: 10", "")),
+        run_ids(&pipeline("replay: er, M: 5000", "tasks: 2", "bench: {po: {supersample: 2}}\n")),
+    ];
+    let mut seen = std::collections::BTreeSet::new();
+    for ids in &others {
+        let train2 = ids.iter().find(|id| id.ends_with("/train2")).unwrap();
+        assert!(train2.starts_with("po/seed1/ddqn-er~"), "{train2}");
+        assert!(!default.contains(train2), "{train2} is also the default run's id");
+        assert!(seen.insert(train2.clone()), "{train2} names two configurations");
+    }
+    let longer = run_ids(&pipeline("replay: er, M: 5000", "tasks: 3", ""));
+    assert!(default.iter().all(|id| longer.contains(id)), "tasks: 3 renamed a stage of tasks: 2");
+}

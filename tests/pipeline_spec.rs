@@ -1,7 +1,7 @@
 //! Pipeline files and the stage graph through the library: grid expansion (product, `zip`,
 //! `exclude`), shared prefixes, stage counts, the shipped pipelines, and the manifest format.
 
-use arlpipe::pipeline::{Fingerprints, Graph, Pipeline, default_registry};
+use arlpipe::pipeline::{Fingerprints, Graph, Pipeline, default_registry, matches_run_id};
 use serde_json::json;
 
 const HEAD: &str = "name: t\nbenchmarks: [toy]\nseeds: [1, 2]\ndefaults: {tasks: 2, task_steps: 5, eval_episodes: 2}\n";
@@ -55,9 +55,9 @@ fn grid_points_share_babbling_and_each_chain_has_init_trains_and_evals() {
             assert!(i < g.index_of(&s.key).unwrap(), "inputs come first");
         }
     }
-    let m_init = g.stages.iter().find(|s| s.run_id.starts_with("toy/seed1/m/init@")).unwrap();
+    let m_init = g.stages.iter().find(|s| matches_run_id("toy/seed1/m/init", &s.run_id)).unwrap();
     assert!(m_init.inputs.is_empty());
-    let s_init = g.stages.iter().find(|s| s.run_id.starts_with("toy/seed1/s[lr=0.2]/init@")).unwrap();
+    let s_init = g.stages.iter().find(|s| matches_run_id("toy/seed1/s[lr=0.2]/init", &s.run_id)).unwrap();
     assert_eq!(g.stages[s_init.inputs[0]].kind, arlpipe::protocol::StageKind::Babble);
     // Equal methods under two names are one chain (names are not part of keys).
     let twice = parse("  a:\n    kind: toy_max\n  b:\n    kind: toy_max\n");

@@ -33,7 +33,7 @@ fn outputs(cache: &Path) -> BTreeMap<String, Vec<(String, Vec<u8>)>> {
         let dir = cache.join("objects").join(&key[..2]).join(&key);
         let manifest: serde_json::Value =
             serde_json::from_slice(&std::fs::read(dir.join("manifest.json")).unwrap()).unwrap();
-        let run_id = manifest["run_id"].as_str().unwrap().split('@').next().unwrap().to_string();
+        let run_id = arlpipe::pipeline::plain_run_id(manifest["run_id"].as_str().unwrap());
         let mut files = Vec::new();
         let mut stack = vec![dir.clone()];
         while let Some(d) = stack.pop() {

@@ -94,9 +94,12 @@ pub struct WhyArgs {
 pub struct ShowArgs {
     #[command(flatten)]
     pub places: super::Places,
-    /// The stage (key prefix, run id or glob over run ids) among the cached ones.
-    pub stage: String,
-    /// Print the manifest as stored (JSON).
+    /// `[FILE] STAGE`: the stage (key prefix, run id or glob over run ids) among the cached
+    /// ones; with a pipeline file first, among that pipeline's stages (a glob then shows
+    /// every cached stage it names).
+    #[arg(num_args = 1..=2, required = true, value_names = ["FILE", "STAGE"])]
+    pub args: Vec<String>,
+    /// Print the manifest as stored (JSON; the pattern must name one stage).
     #[arg(long)]
     pub json: bool,
 }
@@ -434,7 +437,7 @@ pub fn why(g: &Global, a: WhyArgs) -> Result<(), Failure> {
             Err(_) => {}
         }
         let index = index.get_or_insert_with(|| CacheIndex::load(&store));
-        let (closest, reasons) = index.explain(&s.slot, &s.record);
+        let (closest, reasons) = index.explain(&s.slot, &s.run_id, &s.record);
         match closest {
             None => writeln!(w, "{}: to run: new (no cached {} stage at {})", s.run_id, s.kind.name(), s.slot).map_err(io)?,
             Some(m) => {
@@ -448,24 +451,74 @@ pub fn why(g: &Global, a: WhyArgs) -> Result<(), Failure> {
     w.flush().map_err(io)
 }
 
-/// Runs `arlpipe show`.
+/// Runs `arlpipe show`: `show STAGE` over every cached stage, `show FILE STAGE` over the
+/// stages of one pipeline (which tells apart configurations of other pipelines that share
+/// run ids up to their tags, and shows the stage under this pipeline's run id).
 pub fn show(g: &Global, a: ShowArgs) -> Result<(), Failure> {
     let store = open_read(g);
-    let found: Vec<_> = store.manifests().into_iter().filter(|m| matches_stage(&a.stage, &m.key, &m.run_id)).collect();
-    let m = match found.len() {
-        1 => &found[0],
-        0 => return Err(fail(PipelineError::NoSuchStage(format!("no cached stage matches `{}`", a.stage)))),
-        n => {
-            let some: Vec<&str> = found.iter().take(5).map(|m| m.run_id.as_str()).collect();
-            return Err(fail(PipelineError::NoSuchStage(format!("`{}` matches {n} cached stages ({}, …): name one", a.stage, some.join(", ")))));
+    let (file, pattern) = match a.args.as_slice() {
+        [pattern] => (None, pattern.as_str()),
+        [file, pattern] => (Some(PathBuf::from(file)), pattern.as_str()),
+        _ => return Err(Failure::usage(anyhow!("usage: arlpipe show [FILE] STAGE"))),
+    };
+    // (run id to print, manifest) of every cached stage the pattern names
+    let found: Vec<(String, arlpipe::pipeline::Manifest)> = match &file {
+        None => store.manifests().into_iter().filter(|m| matches_stage(pattern, &m.key, &m.run_id)).map(|m| (m.run_id.clone(), m)).collect(),
+        Some(file) => {
+            let graph = load(file, &default_registry())?;
+            let stages = graph.find(pattern);
+            if stages.is_empty() {
+                return Err(fail(PipelineError::NoSuchStage(format!("no stage of pipeline `{}` matches `{pattern}`", graph.name))));
+            }
+            let cached: Vec<(String, arlpipe::pipeline::Manifest)> = stages
+                .iter()
+                .filter_map(|&i| store.manifest(&graph.stages[i].key).ok().flatten().map(|m| (graph.stages[i].run_id.clone(), m)))
+                .collect();
+            if cached.is_empty() {
+                let first = &graph.stages[stages[0]].run_id;
+                return Err(fail(PipelineError::NoSuchStage(format!(
+                    "`{pattern}` names {} stage(s) of pipeline `{}` ({first}, …), none cached: `arlpipe why {} '{pattern}'` says why",
+                    stages.len(),
+                    graph.name,
+                    file.display()
+                ))));
+            }
+            cached
         }
     };
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(m).unwrap_or_default());
-        return Ok(());
+    if found.is_empty() {
+        return Err(fail(PipelineError::NoSuchStage(format!("no cached stage matches `{pattern}`"))));
     }
+    if found.len() > 1 && (file.is_none() || a.json) {
+        let some: Vec<&str> = found.iter().take(5).map(|(id, _)| id.as_str()).collect();
+        let hint = if file.is_none() { ", or name a pipeline file first (`arlpipe show FILE STAGE`) to show its stages" } else { "" };
+        return Err(fail(PipelineError::NoSuchStage(format!(
+            "`{pattern}` matches {} cached stages ({}, …): name one{hint}",
+            found.len(),
+            some.join(", ")
+        ))));
+    }
+    for (n, (run_id, m)) in found.iter().enumerate() {
+        if a.json {
+            println!("{}", serde_json::to_string_pretty(m).unwrap_or_default());
+        } else {
+            if n > 0 {
+                println!();
+            }
+            show_one(&store, run_id, m)?;
+        }
+    }
+    Ok(())
+}
+
+/// Prints one cached stage under `run_id` (its manifest holds the run id it was computed
+/// under, which another pipeline may name otherwise: `computed as` then says so).
+fn show_one(store: &Store, run_id: &str, m: &arlpipe::pipeline::Manifest) -> Result<(), Failure> {
     let key = arlpipe::pipeline::StageKey::from_hex(&m.key).ok_or_else(|| Failure::run(anyhow!("bad key in manifest")))?;
-    println!("run id   {}", m.run_id);
+    println!("run id   {run_id}");
+    if m.run_id != run_id {
+        println!("first as {} (the pipeline that computed it names it so)", m.run_id);
+    }
     println!("key      {}", m.key);
     println!("kind     {}", m.record.kind);
     println!("dir      {}", store.object_dir(&key).display());

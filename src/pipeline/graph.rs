@@ -3,6 +3,16 @@
 //! nothing else: reports are not stages (they are rendered from the cache after every run,
 //! `pipeline::reports`). Stages with equal keys are one node, so grid points that agree on
 //! benchmark, seed and babbling share those stages.
+//!
+//! **Run ids** name stages for people: `po/seed1/ddqn-er[M=1000]/train2@8cc1222c`. The part
+//! before `@` names a configuration, so two pipelines of one cache that differ in anything
+//! but code get different ids: the method's name carries its grid values (`[M=1000]`), and
+//! a tag `~` + 6 hex digits ([`config_tag`]) when anything else of its run differs from the
+//! defaults: benchmark parameters, method parameters outside the grid, babbling steps, task
+//! steps, evaluation episodes (`po/seed1/ddqn-er~3fa2c1/train2`). Babbling stages carry the
+//! tag of their benchmark parameters (`po/seed1/babble2000~9b0e41`). A run at the defaults
+//! has no tag, so its ids read as before. The number of tasks and `eval_tasks` are not in
+//! the tag: they add stages but change none.
 
 use super::key::{Fingerprints, InputRef, KEY_FORMAT, KeyRecord, StageKey, StreamKey};
 use crate::fingerprint::Component;
@@ -169,6 +179,8 @@ impl Graph {
                 ));
             }
             let bench_v = Value::Object(crate::protocol::to_json(&bench));
+            let bench_dev = deviations(&bench, runner.resolve_benchmark(bench_name, &ParamMap::new()).ok().as_ref(), &ParamMap::new());
+            let babble_tag = config_tag(&config(&[("bench", object(bench_dev.clone()))]));
             let components = |kind: StageKind, method_kind: Option<&str>| {
                 runner
                     .components(kind, bench_name, method_kind)
@@ -183,12 +195,22 @@ impl Graph {
                 if steps.is_some() && !mp.params.contains_key("babble_steps") {
                     steps = d.babble_steps.or(steps);
                 }
-                methods.push((mp, Value::Object(crate::protocol::to_json(&resolved)), steps));
+                let defaults = runner.resolve_method(&mp.kind, &ParamMap::new()).ok();
+                let default_steps = defaults.as_ref().and_then(|m| runner.babble_steps(&mp.kind, m));
+                let differs = |v: usize, default: usize| (v != default).then(|| Value::from(v as u64));
+                let tag = config_tag(&config(&[
+                    ("bench", object(bench_dev.clone())),
+                    ("method", object(deviations(&resolved, defaults.as_ref(), &mp.grid))),
+                    ("babble_steps", if steps == default_steps { None } else { steps.map(|s| Value::from(s as u64)) }),
+                    ("task_steps", differs(d.task_steps, super::spec::DEFAULT_TASK_STEPS)),
+                    ("eval_episodes", differs(d.eval_episodes, super::spec::DEFAULT_EVAL_EPISODES)),
+                ]));
+                methods.push((mp, Value::Object(crate::protocol::to_json(&resolved)), steps, tag));
             }
             for &seed in &p.seeds {
                 let base = format!("{bench_name}/seed{seed}");
                 let place = Place { benchmark: bench_name.clone(), bench: bench_v.clone(), seed };
-                for (mp, method_v, babble_steps) in &methods {
+                for (mp, method_v, babble_steps, tag) in &methods {
                     let mut inputs = Vec::new();
                     if let Some(steps) = babble_steps {
                         let params = StageParams::Babble(BabbleParams { place: place.clone(), steps: *steps }).to_map();
@@ -197,14 +219,14 @@ impl Graph {
                             params,
                             inputs: vec![],
                             components: components(StageKind::Babble, None)?,
-                            path: format!("{base}/babble{steps}"),
+                            path: format!("{base}/babble{steps}{babble_tag}"),
                             slot: format!("babble/{bench_name}/{seed}"),
                             runner: ri,
                             method_kind: None,
                         }));
                     }
                     let mk = Some(mp.kind.clone());
-                    let chain = format!("{base}/{}", mp.label);
+                    let chain = format!("{base}/{}{tag}", mp.label);
                     let method = Method { method_kind: mp.kind.clone(), method: method_v.clone() };
                     let mut parent = b.add(NewStage {
                         kind: StageKind::Init,
@@ -320,6 +342,38 @@ impl Graph {
     }
 }
 
+/// The entries of `resolved` that differ from `defaults` (every entry when the defaults are
+/// unknown), leaving out the names in `skip` (grid axes, which the run id shows itself).
+fn deviations(resolved: &ParamMap, defaults: Option<&ParamMap>, skip: &ParamMap) -> ParamMap {
+    resolved
+        .iter()
+        .filter(|(k, v)| !skip.contains_key(*k) && defaults.and_then(|d| d.get(*k)) != Some(*v))
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect()
+}
+
+/// `map` as a JSON object, `None` when empty.
+fn object(map: ParamMap) -> Option<Value> {
+    (!map.is_empty()).then(|| Value::Object(crate::protocol::to_json(&map)))
+}
+
+/// The present parts of a configuration, by name.
+fn config(parts: &[(&str, Option<Value>)]) -> ParamMap {
+    parts.iter().filter_map(|(k, v)| v.clone().map(|v| (k.to_string(), v))).collect()
+}
+
+/// The run-id tag of a configuration given as its settings that differ from the defaults:
+/// empty when there are none, else `~` and the first 6 hex digits of blake3 over their
+/// canonical JSON (object keys sorted, numbers as written by `serde_json`). It only tells
+/// configurations apart in names; keys are computed from the full record.
+pub fn config_tag(non_default: &ParamMap) -> String {
+    if non_default.is_empty() {
+        return String::new();
+    }
+    let text = serde_json::to_string(non_default).unwrap_or_default();
+    format!("~{}", &blake3::hash(text.as_bytes()).to_hex()[..6])
+}
+
 /// Whether `pattern` names the stage of key `key_hex` and run id `run_id`: a key prefix of
 /// at least 4 hex digits, or a run id (see [`matches_run_id`]). `Graph::find` and
 /// `arlpipe show` (over the cache) both match with it.
@@ -328,14 +382,29 @@ pub fn matches_stage(pattern: &str, key_hex: &str, run_id: &str) -> bool {
     (is_hex && key_hex.starts_with(&pattern.to_ascii_lowercase())) || matches_run_id(pattern, run_id)
 }
 
-/// Whether `pattern` names `run_id`: exactly, without the `@hash` suffix, or as a glob.
+/// Whether `pattern` names `run_id`: exactly, without the `@hash` suffix, without its
+/// configuration tags (`~3fa2c1`, see [`config_tag`]), or as a glob over any of these. So
+/// within one pipeline nobody has to type a tag; over a whole cache, `po/seed1/arl/init`
+/// names the `arl` init of every configuration there, and the tag picks one.
 pub fn matches_run_id(pattern: &str, run_id: &str) -> bool {
     let base = run_id.split('@').next().unwrap_or(run_id);
-    if pattern == run_id || pattern == base {
+    let plain = plain_run_id(run_id);
+    if pattern == run_id || pattern == base || pattern == plain {
         return true;
     }
     (pattern.contains('*') || pattern.contains('?'))
-        && (glob(pattern.as_bytes(), run_id.as_bytes()) || glob(pattern.as_bytes(), base.as_bytes()))
+        && [run_id, base, plain.as_str()].iter().any(|id| glob(pattern.as_bytes(), id.as_bytes()))
+}
+
+/// A run id without its `@key` and its configuration tags: `po/seed1/arl~3fa2c1/init@ab12cd34`
+/// → `po/seed1/arl/init` (what names the stage within one pipeline).
+pub fn plain_run_id(id: &str) -> String {
+    let id = id.split('@').next().unwrap_or(id);
+    let untag = |seg: &str| match seg.rsplit_once('~') {
+        Some((head, tag)) if tag.len() == 6 && tag.bytes().all(|b| b.is_ascii_hexdigit()) => head.to_string(),
+        _ => seg.to_string(),
+    };
+    id.split('/').map(untag).collect::<Vec<_>>().join("/")
 }
 
 fn glob(p: &[u8], s: &[u8]) -> bool {
@@ -376,5 +445,21 @@ mod tests {
         assert!(matches_run_id("toy/seed1/babble16", "toy/seed1/babble16@0123abcd"));
         assert!(matches_run_id("toy/*/train2", "toy/seed1/sum/train2@0123abcd"));
         assert!(!matches_run_id("toy/*/train2", "toy/seed1/sum/train2/eval1@0123abcd"));
+    }
+
+    #[test]
+    fn run_ids_match_with_or_without_their_configuration_tags() {
+        let id = "po/seed1/ddqn-er[M=1000]~3fa2c1/train2@0123abcd";
+        for pattern in ["po/seed1/ddqn-er[M=1000]/train2", "po/seed1/ddqn-er[M=1000]~3fa2c1/train2", "po/*/ddqn-er*/train2", "po/seed1/*/train2"] {
+            assert!(matches_run_id(pattern, id), "{pattern}");
+        }
+        assert!(!matches_run_id("po/seed1/ddqn-er[M=1000]~000000/train2", id), "another configuration's tag");
+        assert_eq!(plain_run_id("po/seed1/babble2000~9b0e41@0123abcd"), "po/seed1/babble2000");
+        assert_eq!(plain_run_id("po/seed1/my~name/init"), "po/seed1/my~name/init", "a `~` in a method name is no tag");
+        assert_eq!(config_tag(&ParamMap::new()), "", "defaults: no tag");
+        let m: ParamMap = [("method".to_string(), serde_json::json!({"M": 2000}))].into_iter().collect();
+        let n: ParamMap = [("method".to_string(), serde_json::json!({"M": 5001}))].into_iter().collect();
+        assert!(config_tag(&m).starts_with('~') && config_tag(&m).len() == 7);
+        assert_ne!(config_tag(&m), config_tag(&n));
     }
 }

@@ -28,7 +28,7 @@ mod toy;
 pub use error::PipelineError;
 pub use gather::gather;
 pub use gc::{GcEntry, GcPlan, apply_gc, plan_gc};
-pub use graph::{Chain, Graph, Stage, matches_run_id, matches_stage};
+pub use graph::{Chain, Graph, Stage, config_tag, matches_run_id, matches_stage, plain_run_id};
 pub use status::{Status, StatusCounts, status};
 pub use key::{FINGERPRINT_OVERRIDE_ENV, Fingerprints, InputRef, KEY_FORMAT, KeyRecord, StageKey, StaleReason, StreamKey, compare};
 pub use lease::{Acquire, Lease, LeaseInfo};

@@ -74,7 +74,8 @@ pub fn classify(graph: &Graph, store: &Store, opts: &PlanOptions) -> Vec<StageSt
         if !missing.is_empty() {
             let index = CacheIndex::load(store);
             for i in missing {
-                states[i] = StageState::ToRun(index.explain(&graph.stages[i].slot, &graph.stages[i].record).1);
+                let s = &graph.stages[i];
+                states[i] = StageState::ToRun(index.explain(&s.slot, &s.run_id, &s.record).1);
             }
         }
     }
@@ -111,10 +112,15 @@ impl CacheIndex {
         CacheIndex { manifests, by_slot, by_loose }
     }
 
-    /// The cached stage at `slot` whose record differs least from `record` (ties: the most
-    /// recently computed; none at `slot`: the same place under another method name), and the
-    /// differences (`[New]` when there is none).
-    pub fn explain(&self, slot: &str, record: &KeyRecord) -> (Option<&Manifest>, Vec<StaleReason>) {
+    /// The cached stage at `slot` whose record differs least from `record`, and the
+    /// differences (`[New]` when there is none). A cached stage of the same configuration
+    /// (the same run id up to its `@key`: older code, or changed inputs) comes first; then
+    /// any at `slot` (ties: the most recently computed); then the same place under another
+    /// method name.
+    pub fn explain(&self, slot: &str, run_id: &str, record: &KeyRecord) -> (Option<&Manifest>, Vec<StaleReason>) {
+        let base = |id: &str| id.split('@').next().unwrap_or(id).to_string();
+        let same_config: Vec<usize> =
+            self.by_slot.get(slot).into_iter().flatten().copied().filter(|&i| base(&self.manifests[i].run_id) == base(run_id)).collect();
         let closest = |candidates: Option<&Vec<usize>>| {
             candidates
                 .into_iter()
@@ -124,7 +130,9 @@ impl CacheIndex {
                 // Fewest differences; among equals, the most recently computed (then by key).
                 .min_by_key(|(d, m)| (d.len(), std::cmp::Reverse(m.timing.started_unix_ms), m.key.clone()))
         };
-        let best = closest(self.by_slot.get(slot)).or_else(|| closest(self.by_loose.get(&loose(slot))));
+        let best = closest(Some(&same_config))
+            .or_else(|| closest(self.by_slot.get(slot)))
+            .or_else(|| closest(self.by_loose.get(&loose(slot))));
         match best {
             Some((d, m)) => (Some(m), d),
             None => (None, vec![StaleReason::New]),

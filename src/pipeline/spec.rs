@@ -454,6 +454,11 @@ fn first_line_without_location(msg: &str) -> String {
     }
 }
 
+/// `defaults.task_steps` when a pipeline does not set it (the paper's T).
+pub const DEFAULT_TASK_STEPS: usize = 5000;
+/// `defaults.eval_episodes` when a pipeline does not set it.
+pub const DEFAULT_EVAL_EPISODES: usize = 25;
+
 fn check_defaults(file: &str, raw: Option<&Spanned<RawDefaults>>) -> Result<Defaults, PipelineError> {
     let none = RawDefaults::default();
     let d = raw.map(|s| &s.value).unwrap_or(&none);
@@ -472,8 +477,8 @@ fn check_defaults(file: &str, raw: Option<&Spanned<RawDefaults>>) -> Result<Defa
     Ok(Defaults {
         tasks: get(&d.tasks, "tasks", 4, 1, u32::MAX as u64)?,
         tasks_at: d.tasks.as_ref().map(Loc::from).or(raw.map(Loc::from)).unwrap_or(Loc { line: 1, column: 1 }),
-        task_steps: get(&d.task_steps, "task_steps", 5000, 1, u32::MAX as u64)?,
-        eval_episodes: get(&d.eval_episodes, "eval_episodes", 25, 1, 1_000_000)?,
+        task_steps: get(&d.task_steps, "task_steps", DEFAULT_TASK_STEPS as u64, 1, u32::MAX as u64)?,
+        eval_episodes: get(&d.eval_episodes, "eval_episodes", DEFAULT_EVAL_EPISODES as u64, 1, 1_000_000)?,
         babble_steps: match &d.babble_steps {
             None => None,
             Some(_) => Some(get(&d.babble_steps, "babble_steps", 0, 1, u32::MAX as u64)?),
