@@ -84,7 +84,8 @@ fn unknown_method_kind_or_benchmark_lists_the_valid_choices() {
     let file = write(dir.path(), "five.yaml", five);
     let o = arlpipe(&dir.path().join("cache"), &["plan", &file], &[]);
     assert_eq!(o.code, 0, "{}", o.stderr);
-    assert!(o.stdout.contains("po/seed1/a/train5@") && o.stdout.contains("po/seed1/a/train5/eval5@"), "{}", o.stdout);
+    // (the colours are not PO's defaults: the run ids carry the configuration's tag)
+    assert!(o.stdout.contains("po/seed1/a~") && o.stdout.contains("/train5@") && o.stdout.contains("/train5/eval5@"), "{}", o.stdout);
     let (_, msg) = plan_error(&five.replace("tasks: 5", "tasks: 6"));
     assert!(msg.contains("`defaults.tasks` = 6, but benchmark `po` has tasks 1..=5"), "{msg}");
 }
