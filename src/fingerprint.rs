@@ -2,16 +2,19 @@
 //! outputs.
 //!
 //! `build.rs` hashes every file under `src/` ([`SOURCE_FILES`]) and reads every package
-//! version of `Cargo.lock` ([`CRATE_VERSIONS`]). A [`Component`] is a named unit of code
-//! that stages run (the simulator, one benchmark, one learner, the protocol, the reports):
-//! it lists its own files, each module naming itself with `file!()` beside its code, and the
-//! crates whose versions can change its output bytes. A stage's key holds the hash of every
-//! file and the version of every crate of the components it runs, and nothing else of the
-//! code, so:
+//! of `Cargo.lock`: its version(s) ([`CRATE_VERSIONS`]) and its dependencies
+//! ([`LOCK_PACKAGES`]). A [`Component`] is a named unit of code that stages run (the simulator,
+//! one benchmark, one learner, the protocol, the reports): it lists its own files, each
+//! module naming itself with `file!()` beside its code, and the crates it calls whose
+//! versions can change its output bytes. A stage's key holds the hash of every file of the
+//! components it runs and the version of every crate those crates link, transitively by the
+//! lock's dependency graph ([`linked_crates`]: `rapier3d` brings `nalgebra`, `simba`, `wide`,
+//! …), and nothing else of the code, so:
 //! - editing `src/learn/arl.rs` re-keys ARL stages only;
 //! - adding a learner file, or a match arm in a dispatch-only file ([`UNKEYED`]), re-keys
 //!   nothing that exists;
-//! - a new rapier3d in `Cargo.lock` re-keys every stage that simulates, and only those.
+//! - a new rapier3d, or a new `wide` under it, in `Cargo.lock` re-keys every stage that
+//!   simulates, and only those.
 //!
 //! `tests` below check that every file under `src/` is either in a component or listed in
 //! [`UNKEYED`] with the reason it cannot change a result, and that every crate a component
@@ -26,7 +29,8 @@ pub struct Component {
     pub name: &'static str,
     /// Its files, relative to the crate root (`src/learn/arl.rs`), as `file!()` gives them.
     pub sources: &'static [&'static str],
-    /// Crates (Cargo.lock package names) whose version can change what it computes.
+    /// Crates (Cargo.lock package names) it calls whose version can change what it
+    /// computes; the crates they depend on are keyed with them ([`linked_crates`]).
     pub crates: &'static [&'static str],
 }
 
@@ -100,6 +104,43 @@ pub fn crate_version(name: &str) -> Option<&'static str> {
     CRATE_VERSIONS.binary_search_by(|(p, _)| (*p).cmp(name)).ok().map(|i| CRATE_VERSIONS[i].1)
 }
 
+/// `roots` and every package they depend on, transitively, by `Cargo.lock`'s dependency
+/// graph, as `name → version(s)` (several reached versions of one name joined with `+`):
+/// the crates whose code a component that names `roots` links. A root is the version
+/// arlpipe itself depends on where it does (`rand` 0.9, not another crate's `rand` 0.10);
+/// a root it does not depend on directly (`parry3d`, `glam` under `rapier3d`) is keyed at
+/// the versions the direct roots reach, else at every version of the lock. An
+/// over-approximation: the lock lists the dependencies
+/// of every platform and feature it resolved, and build-time ones such as proc macros
+/// (which shape the compiled code too).
+pub fn linked_crates(roots: &[&str]) -> std::collections::BTreeMap<&'static str, String> {
+    let mut seen = vec![false; LOCK_PACKAGES.len()];
+    let close = |seen: &mut Vec<bool>, mut stack: Vec<usize>| {
+        while let Some(i) = stack.pop() {
+            if !std::mem::replace(&mut seen[i], true) {
+                stack.extend(LOCK_PACKAGES[i].2.iter().copied());
+            }
+        }
+    };
+    let is_direct = |root: &str| DIRECT_DEPENDENCIES.iter().any(|&i| LOCK_PACKAGES[i].0 == root);
+    close(&mut seen, DIRECT_DEPENDENCIES.iter().copied().filter(|&i| roots.contains(&LOCK_PACKAGES[i].0)).collect());
+    for root in roots.iter().filter(|r| !is_direct(r)) {
+        let versions: Vec<usize> = (0..LOCK_PACKAGES.len()).filter(|&i| LOCK_PACKAGES[i].0 == *root).collect();
+        if !versions.iter().any(|&i| seen[i]) {
+            close(&mut seen, versions);
+        }
+    }
+    // LOCK_PACKAGES is in the lock's order, so a name's versions join as in CRATE_VERSIONS.
+    let mut out: std::collections::BTreeMap<&'static str, String> = std::collections::BTreeMap::new();
+    for (name, version, _) in LOCK_PACKAGES.iter().zip(&seen).filter(|(_, s)| **s).map(|(p, _)| p) {
+        out.entry(name).and_modify(|v| {
+            v.push('+');
+            v.push_str(version)
+        }).or_insert_with(|| version.to_string());
+    }
+    out
+}
+
 /// Whether `path` is listed in [`UNKEYED`] (exactly, or under a listed folder).
 pub fn is_unkeyed(path: &str) -> bool {
     UNKEYED.iter().any(|(p, _)| if p.ends_with('/') { path.starts_with(p) } else { path == *p })
@@ -140,6 +181,21 @@ mod tests {
         let names: Vec<&str> = all_components().iter().map(|c| c.name).collect();
         let set: BTreeSet<&str> = names.iter().copied().collect();
         assert_eq!(set.len(), names.len(), "{names:?}");
+    }
+
+    #[test]
+    fn the_simulators_crates_link_nalgebra_simba_and_wide_by_the_lock() {
+        let linked = linked_crates(crate::sim::COMPONENT.crates);
+        for c in ["rapier3d", "parry3d", "nalgebra", "simba", "wide", "matrixmultiply"] {
+            assert_eq!(linked.get(c).map(String::as_str), crate_version(c), "{c}: the lock's version(s)");
+        }
+        assert!(!linked.contains_key("plotters") && !linked.contains_key("clap"), "{linked:?}");
+        // A root is the version arlpipe depends on, not every `rand` of the lock; `glam`
+        // (four versions in the lock) the one(s) rapier3d reaches.
+        let rng = linked_crates(RNG.crates);
+        assert!(!rng["rand"].contains('+') && crate_version("rand").is_some_and(|v| v.contains(&rng["rand"])), "{rng:?}");
+        let glam = &linked["glam"];
+        assert!(glam.split('+').all(|v| crate_version("glam").is_some_and(|all| all.split('+').any(|a| a == v))), "{glam}");
     }
 
     #[test]

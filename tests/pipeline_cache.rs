@@ -429,6 +429,12 @@ fn extending_tasks_seeds_or_methods_reuses_every_stage_already_computed() {
     let third = arlpipe(&cache, &["run", &more], &env);
     assert_eq!(third.code, 0, "{}", third.stderr);
     assert!(third.stdout.contains(&format!("{TOY_STAGES} cached, ")), "{}", third.stdout);
+    // More evaluation episodes change the evaluations only: 18 per seed of the 3-task run.
+    let episodes = write(dir.path(), "episodes.yaml", &toy_yaml("0.2", 0).replace("eval_episodes: 4", "eval_episodes: 6"));
+    let plan = plan_json(&cache, &episodes, &[]);
+    let to_run: Vec<&serde_json::Value> = plan.iter().filter(|r| r["state"] == "to run").collect();
+    assert_eq!(to_run.len(), 2 * 3 * 6, "{to_run:?}");
+    assert!(to_run.iter().all(|r| r["kind"] == "eval"), "{to_run:?}");
 }
 
 /// Issue 25: two pipelines whose `max` chains differ in a parameter outside any grid get

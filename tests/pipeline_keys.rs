@@ -93,30 +93,52 @@ fn dependency_versions_rekey_the_stages_of_the_components_that_use_them() {
     fp.set_crate("rapier3d", "0.99.0");
     let changed = rekeyed(&fp);
     assert_eq!(changed.len(), compute);
-    // The BLAS kernel: every stage that runs a learner; babbling does not.
-    let mut fp = Fingerprints::default();
-    fp.set_crate("matrixmultiply", "0.4.0");
-    let changed = rekeyed(&fp);
-    assert!(changed.iter().all(|(_, k, _)| k != "babble"), "{changed:?}");
-    let learners = all.values().filter(|(k, ..)| k == "init" || k == "train" || k == "eval").count();
-    assert_eq!(changed.len(), learners);
-    // A crate no component names re-keys nothing.
-    let mut fp = Fingerprints::default();
-    fp.set_crate("indicatif", "9.9.9");
-    assert_eq!(rekeyed(&fp), vec![]);
+    // Crates no component names but the named ones link: `wide` (SIMD, under simba under
+    // nalgebra under rapier3d) and the BLAS kernel under nalgebra key every stage that
+    // simulates (issue 25: `cargo install` compiled wide 1.8.0 and no key said so).
+    for (linked, version) in [("wide", "9.0.0"), ("simba", "0.99.0"), ("matrixmultiply", "0.4.0")] {
+        let mut fp = Fingerprints::default();
+        fp.set_crate(linked, version);
+        assert_eq!(rekeyed(&fp).len(), compute, "{linked}");
+    }
+    // A crate only the front end or the reports link re-keys nothing.
+    for unlinked in ["indicatif", "clap", "plotters", "krilla"] {
+        let mut fp = Fingerprints::default();
+        fp.set_crate(unlinked, "9.9.9");
+        assert_eq!(rekeyed(&fp), vec![], "{unlinked}");
+    }
 }
 
+/// The version of `name` in the source tree's Cargo.lock, read here independently of build.rs.
+fn lock_version(name: &str) -> String {
+    let lock = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.lock")).unwrap();
+    let versions: Vec<&str> = lock
+        .split("[[package]]")
+        .filter(|p| p.contains(&format!("\nname = \"{name}\"\n")))
+        .filter_map(|p| p.lines().find_map(|l| l.strip_prefix("version = ")))
+        .map(|v| v.trim_matches('"'))
+        .collect();
+    assert!(!versions.is_empty(), "{name} not in Cargo.lock");
+    versions.join("+")
+}
+
+/// Issue 25: a key record lists every crate the stage's code links, by the lock's dependency
+/// graph, with the lock's version: `wide` and `simba` (under rapier3d's nalgebra) were keyed
+/// nowhere.
 #[test]
-fn every_stage_records_the_crates_its_code_uses() {
+fn every_stage_records_the_crates_its_code_links_with_the_locks_versions() {
     let p = Pipeline::parse("keys.yaml", PAPER).unwrap();
     let g = Graph::build(&p, &default_registry(), &Fingerprints::default()).unwrap();
     for s in &g.stages {
         let crates = &s.record.crates;
-        for c in ["rapier3d", "parry3d", "rand_chacha", "polars"] {
-            assert!(crates.contains_key(c), "{}: {c} missing", s.run_id);
+        for c in ["rapier3d", "parry3d", "rand_chacha", "polars", "nalgebra", "simba", "wide", "matrixmultiply", "safetensors", "zstd"] {
+            assert_eq!(crates.get(c), Some(&lock_version(c)), "{}: {c}", s.run_id);
         }
-        assert_eq!(crates.contains_key("matrixmultiply"), s.kind.name() != "babble", "{}", s.run_id);
+        // glam has four versions in the lock: the ones rapier3d links, each the lock's.
+        let glam = crates.get("glam").unwrap_or_else(|| panic!("{}: glam", s.run_id));
+        assert!(glam.split('+').all(|v| lock_version("glam").split('+').any(|l| l == v)), "{glam}");
         assert!(!crates.contains_key("plotters"), "{}: the report's crates key no stage", s.run_id);
+        assert!(!crates.contains_key("clap"), "{}: the front end's crates key no stage", s.run_id);
         assert!(s.record.code.keys().all(|f| !f.starts_with("src/pipeline/") && !f.starts_with("src/cli/")), "{}", s.run_id);
     }
 }
@@ -145,7 +167,7 @@ fn run_ids_differ_for_different_configurations_and_stay_plain_at_the_defaults() 
         run_ids(&pipeline("replay: er, M: 2000", "tasks: 2", "")),
         run_ids(&pipeline("replay: er, M: 5000", "tasks: 2, task_steps: 1000", "")),
         run_ids(&pipeline("replay: er, M: 5000", "tasks: 2, eval_episodes: 10", "")),
-        run_ids(&pipeline("replay: er, M: 5000", "tasks: 2", "bench: {po: {supersample: 2}}\n")),
+        run_ids(&pipeline("replay: er, M: 5000", "tasks: 2", "bench: {po: {supersample: 3}}\n")),
     ];
     let mut seen = std::collections::BTreeSet::new();
     for ids in &others {
@@ -154,6 +176,8 @@ fn run_ids_differ_for_different_configurations_and_stay_plain_at_the_defaults() 
         assert!(!default.contains(train2), "{train2} is also the default run's id");
         assert!(seen.insert(train2.clone()), "{train2} names two configurations");
     }
+    // Naming a default changes nothing: PO's supersample is 2.
+    assert_eq!(run_ids(&pipeline("replay: er, M: 5000", "tasks: 2", "bench: {po: {supersample: 2}}\n")), default);
     let longer = run_ids(&pipeline("replay: er, M: 5000", "tasks: 3", ""));
     assert!(default.iter().all(|id| longer.contains(id)), "tasks: 3 renamed a stage of tasks: 2");
 }

@@ -545,8 +545,10 @@ fn show_one(store: &Store, run_id: &str, m: &arlpipe::pipeline::Manifest) -> Res
     for (c, f) in &m.record.code {
         println!("code     {c} {}", &f[..f.len().min(16)]);
     }
-    for (c, v) in &m.record.crates {
-        println!("crate    {c} {v}");
+    // Every crate the stage's code links (a paper stage: ~360), a few to a line.
+    let crates: Vec<String> = m.record.crates.iter().map(|(c, v)| format!("{c} {v}")).collect();
+    for (i, line) in crates.chunks(6).enumerate() {
+        println!("{}{}", if i == 0 { "crates   " } else { "         " }, line.join(", "));
     }
     for o in &m.outputs {
         println!("output   {} ({} bytes, blake3 {})", o.path, o.bytes, &o.blake3[..16]);

@@ -13,7 +13,8 @@
 //! | floats | by their f64 bits | `0.1` and `0.1000000001` differ; no text formatting is involved |
 //! | keys of the input stages, in order | yes | a changed upstream stage changes every stage below it |
 //! | `code`: the blake3 of every file of the components the stage runs (`crate::fingerprint`) | yes, one entry per file | editing `src/learn/arl.rs` re-runs ARL stages only; dispatch-only files and report-only code (the P/F measures, the fonts) key no stage |
-//! | `crates`: the `Cargo.lock` version of every dependency those components name (rapier3d, parry3d, matrixmultiply, rand_chacha, polars, zstd, …) | yes | a new physics engine or BLAS kernel can change the bytes |
+//! | `crates`: the `Cargo.lock` version of every crate those components name (rapier3d, parry3d, matrixmultiply, rand_chacha, polars, zstd, …) **and of every crate these depend on**, transitively by the lock's dependency graph (nalgebra, simba, wide, glam under rapier3d; polars' parquet writer and compressors; ~360 crates for a paper stage) | yes | a new physics engine, SIMD layer or BLAS kernel can change the bytes, wherever it sits in the graph; the lock's graph over-approximates what is linked (other platforms' crates, proc macros), which costs a re-run, never a wrong hit |
+//! | that the binary was compiled from those versions | by refusing builds that are not | cargo builds the lock's versions for `build`, `test`, `run`, `install --locked` (it rewrites the lock first when `Cargo.toml` asks for more; `build.rs` re-runs on a changed lock). `cargo install` without `--locked` re-resolves, compiles newer versions (seen: wide 1.7.1 → 1.8.0, serde-saphyr 3.0.0 → 3.1.0) and leaves the lock alone, and no build script can learn which: cargo gives build scripts no dependency versions (`DEP_*` variables come only from crates with a `links` key, to their direct dependents), `cargo metadata` from inside a build reads the same stale lock, and pinning `=` versions of ~360 crates in `Cargo.toml` would freeze `cargo update`. So `build.rs` refuses a build without `Cargo.lock`, and refuses a `cargo install` without `--locked`/`--frozen`, read from the command line of the cargo that runs it (Linux `/proc`; elsewhere unchecked). A build script that cargo does not re-run (a shared `CARGO_TARGET_DIR` that already holds its output) checks nothing: hence README's `cargo install --locked --path .` |
 //! | `ARLPIPE_FINGERPRINT_OVERRIDE` (`path-prefix=value,…`, `crate:name=version`) | replaces those entries | tests fake a code or dependency change without editing sources |
 //! | the stage's random stream ([`StreamKey`]) | through kind, parameters and inputs | it is derived from those alone, never from code: see below |
 //! | the run's number of tasks (`defaults.tasks`), `eval_tasks`, the other seeds and methods of the pipeline | **no** | they add stages but change none: a train stage computes task k the same whether 2 or 4 follow (the ε schedules restart per task; ARL is not told of tasks), so extending a run reuses every stage it has |
@@ -231,12 +232,19 @@ fn put_value(h: &mut blake3::Hasher, v: &Value) {
 pub struct Fingerprints {
     files: BTreeMap<String, String>,
     crates: BTreeMap<String, String>,
+    /// Whether a component's crates bring the crates they link (`crate::fingerprint::linked_crates`,
+    /// this build's lock) or only themselves (tables given without a graph).
+    linked: bool,
+    /// Crates whose version an override or [`Fingerprints::set_crate`] replaced.
+    replaced: std::collections::BTreeSet<String>,
 }
 
 impl Default for Fingerprints {
     /// This build's tables, without overrides.
     fn default() -> Fingerprints {
-        Fingerprints::from_tables(crate::fingerprint::SOURCE_FILES, crate::fingerprint::CRATE_VERSIONS)
+        let mut fp = Fingerprints::from_tables(crate::fingerprint::SOURCE_FILES, crate::fingerprint::CRATE_VERSIONS);
+        fp.linked = true;
+        fp
     }
 }
 
@@ -250,11 +258,14 @@ impl Fingerprints {
         fp
     }
 
-    /// Fingerprints of given `(path, blake3)` and `(crate, version)` tables.
+    /// Fingerprints of given `(path, blake3)` and `(crate, version)` tables, without a
+    /// dependency graph (a stage then keys the crates its components name, only).
     pub fn from_tables(files: &[(&str, &str)], crates: &[(&str, &str)]) -> Fingerprints {
         Fingerprints {
             files: files.iter().map(|(p, h)| (p.to_string(), h.to_string())).collect(),
             crates: crates.iter().map(|(n, v)| (n.to_string(), v.to_string())).collect(),
+            linked: false,
+            replaced: Default::default(),
         }
     }
 
@@ -265,7 +276,7 @@ impl Fingerprints {
             let Some((k, v)) = part.split_once('=') else { continue };
             let (k, v) = (k.trim(), v.trim());
             if let Some(name) = k.strip_prefix("crate:") {
-                self.crates.insert(name.to_string(), v.to_string());
+                self.set_crate(name, v);
             } else {
                 for (path, hash) in self.files.iter_mut() {
                     if path.starts_with(k) {
@@ -284,21 +295,34 @@ impl Fingerprints {
     /// Sets the version of one crate, as a `cargo update` would.
     pub fn set_crate(&mut self, name: &str, version: &str) {
         self.crates.insert(name.to_string(), version.to_string());
+        self.replaced.insert(name.to_string());
     }
 
-    /// The `code` and `crates` of a key record for a stage that runs `components`.
+    /// The `code` and `crates` of a key record for a stage that runs `components`: their
+    /// files, and the crates they name with every crate these depend on (transitively).
     /// A file or crate missing from the tables keys as `(missing)` (the completeness test of
     /// `crate::fingerprint` keeps that from happening in a real build).
     pub fn record_of(&self, components: &[&crate::fingerprint::Component]) -> (BTreeMap<String, String>, BTreeMap<String, String>) {
         let missing = || "(missing)".to_string();
         let mut code = BTreeMap::new();
-        let mut crates = BTreeMap::new();
         for c in components {
             for s in c.sources {
                 code.insert(s.to_string(), self.files.get(*s).cloned().unwrap_or_else(missing));
             }
-            for k in c.crates {
-                crates.insert(k.to_string(), self.crates.get(*k).cloned().unwrap_or_else(missing));
+        }
+        let roots: Vec<&str> = components.iter().flat_map(|c| c.crates.iter().copied()).collect();
+        // Named crates first (a named crate the lock lacks keys as `(missing)`), then what
+        // they link, at the versions reached.
+        let mut crates: BTreeMap<String, String> =
+            roots.iter().map(|k| (k.to_string(), self.crates.get(*k).cloned().unwrap_or_else(missing))).collect();
+        if self.linked {
+            for (k, version) in crate::fingerprint::linked_crates(&roots) {
+                crates.insert(k.to_string(), version);
+            }
+        }
+        for k in &self.replaced {
+            if let Some(v) = crates.get_mut(k) {
+                v.clone_from(&self.crates[k]);
             }
         }
         (code, crates)
