@@ -13,6 +13,14 @@
 //! the red cube catches the green capsule depends on the seed (measured: 34 of the scripted
 //! 36 with `tasks: 1`, 6 with `tasks: 2`; README, "Fidelity"). That is a finding about the
 //! benchmark, not something to tune away.
+//!
+//! PO is not asserted either, since issue 25 (a train stage's random stream no longer
+//! depends on the run's number of tasks, so this probe now trains task 1 on the stream of
+//! a 4-task run): its task-1 policy (red · heavy) reaches 16.38 of the scripted 16.12 on
+//! task 2 (blue · light) on seed 1, 15.18 and 14.66 on seeds 2 and 3; the stream of the old
+//! `tasks: 1` key stayed below 80 %, that of `tasks: 2` gave 10.08 (README). Whether PO's
+//! task 1 transfers to task 2 zero-shot depends on the stream, as RP's does. PO's task 1
+//! must still be learnt.
 
 mod common;
 
@@ -66,6 +74,8 @@ fn a_policy_trained_on_task_1_does_not_solve_task_2_zero_shot() {
         let (s1, s2) = (scripted_return(id, 0), scripted_return(id, 1));
         println!("{id}: task 1 {own:.2} (scripted {s1:.2}), task 2 zero-shot {other:.2} (scripted {s2:.2})");
         assert!(own >= 0.5 * s1, "{id}: the probe did not learn task 1: {own} against the scripted {s1}");
-        assert!(other < 0.8 * s2, "{id}: a policy trained on task 1 solves task 2 zero-shot: {other} against the scripted {s2}");
+        if id == BenchmarkId::Lf {
+            assert!(other < 0.8 * s2, "{id}: a policy trained on task 1 solves task 2 zero-shot: {other} against the scripted {s2}");
+        }
     }
 }

@@ -254,6 +254,7 @@ impl Graph {
                             place: place.clone(),
                             method: method.clone(),
                             task,
+                            tasks: n_tasks,
                             task_steps: d.task_steps,
                         })
                         .to_map();

@@ -52,11 +52,11 @@ pub struct InitParams {
     pub method: Method,
 }
 
-/// `train`: the agent after training task `task`.
+/// `train`: the agent after training task `task` of the benchmark's `tasks`.
 ///
-/// The run's total number of tasks is not a parameter: nothing a train stage computes
-/// depends on it (the ε schedules restart per task, ARL is not told of tasks at all), so a
-/// run extended from `tasks: 2` to `tasks: 3` reuses every stage it computed.
+/// The run's number of tasks is not a parameter: nothing a train stage computes depends on
+/// it (the ε schedules restart per task, ARL is not told of tasks at all), so a run
+/// extended from `tasks: 2` to `tasks: 3` reuses every stage it computed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainParams {
@@ -68,6 +68,12 @@ pub struct TrainParams {
     pub method: Method,
     /// The task trained (1-based).
     pub task: usize,
+    /// The benchmark's number of tasks under its parameters (4 for lf, po and rp), which
+    /// every run length shares. It held the run's number of tasks until that was found to
+    /// re-key every stage of an extended run; it is kept, with the benchmark's count, so that
+    /// the stages of runs over all of a benchmark's tasks (the paper's) keep their keys'
+    /// random streams, and `arlpipe accept` can carry their cache over.
+    pub tasks: usize,
     /// Env steps per task.
     pub task_steps: usize,
 }
@@ -163,7 +169,7 @@ mod tests {
         let all = [
             StageParams::Babble(BabbleParams { place: place.clone(), steps: 10 }),
             StageParams::Init(InitParams { place: place.clone(), method: method.clone() }),
-            StageParams::Train(TrainParams { place: place.clone(), method, task: 2, task_steps: 5 }),
+            StageParams::Train(TrainParams { place: place.clone(), method, task: 2, tasks: 4, task_steps: 5 }),
             StageParams::Eval(EvalParams { place, task: 1, episodes: 25 }),
         ];
         for p in all {
