@@ -181,3 +181,18 @@ fn run_ids_differ_for_different_configurations_and_stay_plain_at_the_defaults() 
     let longer = run_ids(&pipeline("replay: er, M: 5000", "tasks: 3", ""));
     assert!(default.iter().all(|id| longer.contains(id)), "tasks: 3 renamed a stage of tasks: 2");
 }
+
+/// Issue 25: a train stage's `tasks` is the benchmark's number of tasks whatever the run's,
+/// which is what the paper's 4-task runs keyed, so their random streams did not move when
+/// the run's count left the key.
+#[test]
+fn a_train_stage_keys_the_benchmarks_task_count_not_the_runs() {
+    let p = Pipeline::parse("keys.yaml", PAPER).unwrap();
+    assert_eq!(p.defaults.tasks, 2);
+    let g = Graph::build(&p, &default_registry(), &Fingerprints::default()).unwrap();
+    let trains: Vec<_> = g.stages.iter().filter(|s| s.kind.name() == "train").collect();
+    assert!(!trains.is_empty());
+    for s in trains {
+        assert_eq!(s.record.params["tasks"], serde_json::json!(4), "{}", s.run_id);
+    }
+}
