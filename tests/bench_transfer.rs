@@ -11,13 +11,15 @@
 //! RP is measured and printed but not asserted: its tasks share what a pursuit needs. With
 //! the authors' runner albedos (red (1, .1, .1), green (.1, 1, .1), blue (.1, .1, 1),
 //! yellow (1, 1, .1)) every runner but the blue sphere is still darker than the lit floor
-//! (0.26) and the sky (0.7) in the blue channel, and the policy trained on the red cube
-//! catches the green capsule zero-shot: measured 2026-12-17, task 1 44.29 (scripted
-//! 43.08), task 2 zero-shot 42.15 (scripted 48.89: 86 %), the blue sphere 33.69, the yellow
-//! cylinder 45.04 (PO then: 11.60 of 11.99, task 2 2.80 of 21.19; LF 19.02 of 24.65, task 2
-//! 13.68 of 24.65). Before, with this project's
-//! colours, it depended on the seed (34 of the scripted 36 with `tasks: 1`, 6 with
-//! `tasks: 2`). That is a finding about the benchmark, not something to tune away.
+//! (0.26) and the sky (0.7) in the blue channel, and whether the policy trained on the red
+//! cube catches the green capsule zero-shot depends on the random stream: 42.15 of the
+//! scripted 48.89 when a train stage's stream held the run's number of tasks (`tasks: 1`),
+//! 0.90 since it holds the benchmark's (issue 25; measured 2026-12-17: task 1 44.02 of
+//! 43.08, the blue sphere 32.94, the yellow cylinder 44.84). PO and LF on the same run: PO
+//! task 1 11.69 of 11.99, task 2 10.07 of 21.19 (48 %); LF task 1 24.40 of 24.65, task 2
+//! 8.04 of 24.65. Before the authors' colours RP also depended on the seed (34 of the
+//! scripted 36 with `tasks: 1`, 6 with `tasks: 2`). That is a finding about the benchmark,
+//! not something to tune away.
 
 mod common;
 

@@ -3,6 +3,7 @@
 
 mod common;
 
+use arlpipe::pipeline::matches_run_id;
 use common::*;
 
 #[test]
@@ -66,7 +67,7 @@ fn a_learner_fingerprint_change_reruns_that_learners_stages_only() {
     let to_run: Vec<&serde_json::Value> = plan.iter().filter(|r| r["state"] == "to run").collect();
     assert_eq!(to_run.len(), 20, "2 seeds × (init + 3 train + 6 eval) of `max`");
     for r in &to_run {
-        assert!(r["run_id"].as_str().unwrap().contains("/max/"), "{r}");
+        assert!(matches_run_id("toy/*/max/*", r["run_id"].as_str().unwrap()), "{r}");
         assert!(r["why"].as_array().unwrap().iter().any(|w| w == "code of src/pipeline/toy/max.rs changed"), "{r}");
     }
     let before = log_lines(&log).len();
@@ -84,7 +85,7 @@ fn a_flipped_byte_in_a_cached_object_is_detected_and_recomputed() {
     let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 0));
     assert_eq!(arlpipe(&cache, &["run", &file], &[]).code, 0);
     let plan = plan_json(&cache, &file, &[]);
-    let row = plan.iter().find(|r| r["run_id"].as_str().unwrap().starts_with("toy/seed2/max/train3/eval2@")).unwrap();
+    let row = plan.iter().find(|r| matches_run_id("toy/seed2/max/train3/eval2", r["run_id"].as_str().unwrap())).unwrap();
     let key = row["key"].as_str().unwrap();
     let path = cache.join("objects").join(&key[..2]).join(key).join("returns.json");
     let original = std::fs::read(&path).unwrap();
@@ -168,7 +169,9 @@ fn why_names_the_changed_field_and_show_prints_the_manifest() {
     let b = write(dir.path(), "b.yaml", &toy_yaml("0.25", 0));
     let why = arlpipe(&cache_c, &["why", &b, "toy/seed1/sum[lr=0.25]/train1"], &[]);
     assert_eq!(why.code, 0, "{}", why.stderr);
-    assert!(why.stdout.contains("closest cached: toy/seed1/sum[lr=0.2]/train1@"), "{}", why.stdout);
+    // Grid values are in the method's label; the rest of the toy run's configuration
+    // (task_steps 50, eval_episodes 4) is in its tag, which both grid points share.
+    assert!(why.stdout.contains("closest cached: toy/seed1/sum[lr=0.2]~16b246/train1@"), "{}", why.stdout);
     assert!(why.stdout.contains("  - params changed: method.lr 0.2 → 0.25"), "{}", why.stdout);
     assert!(why.stdout.contains("  - input changed: init "), "{}", why.stdout);
     // A glob that names several stages explains each (2 seeds × 3 methods).
@@ -211,7 +214,7 @@ fn worker_computes_one_stage_whose_inputs_are_cached() {
     std::fs::create_dir_all(cache.join("objects")).unwrap();
     let early = arlpipe(&cache, &["worker", &file, "--stage", "toy/seed1/max/train1"], &[]);
     assert_eq!(early.code, 1);
-    assert!(early.stderr.contains("its input toy/seed1/max/init@"), "{}", early.stderr);
+    assert!(early.stderr.contains("its input toy/seed1/max~04bf27/init@"), "{}", early.stderr);
     let init = arlpipe(&cache, &["worker", &file, "--stage", "toy/seed1/max/init"], &[]);
     assert!(init.code == 0 && init.stdout.contains("computed"), "{}", init.stderr);
     let train = arlpipe(&cache, &["worker", &file, "--stage", "toy/seed1/max/train1"], &[]);
@@ -309,7 +312,7 @@ fn renaming_a_method_reruns_nothing_and_why_still_finds_its_old_stages() {
     assert!(run.stdout.contains("0 to run"), "method names are not part of keys: {}", run.stdout);
     let changed = write(dir.path(), "c.yaml", &toy_yaml("0.2", 0).replace("  max:\n    kind: toy_max\n", "  maxi:\n    kind: toy_max\n    params: {lr: 0.6}\n"));
     let why = arlpipe(&cache, &["why", &changed, "toy/seed1/maxi/init"], &[]);
-    assert!(why.stdout.contains("closest cached: toy/seed1/max/init@"), "{}", why.stdout);
+    assert!(why.stdout.contains("closest cached: toy/seed1/max~04bf27/init@"), "{}", why.stdout);
     assert!(why.stdout.contains("  - params changed: method.lr 0.5 → 0.6"), "{}", why.stdout);
 }
 
@@ -385,4 +388,96 @@ fn why_explains_every_stage_a_glob_names_and_a_copied_pipeline_is_told_it_shares
     // status on a cache that is not there warns.
     let st = arlpipe(&dir.path().join("nowhere"), &["status", &a], &[]);
     assert!(st.stderr.contains("warning: there is no cache at"), "{}", st.stderr);
+}
+
+/// Issue 25: a stage's key holds only what changes its bytes. The run's total task count is
+/// not among them, so extending `tasks: 2` to `tasks: 3` computes the third task's stages
+/// only; adding a seed or a method then computes that seed's or method's stages only.
+#[test]
+fn extending_tasks_seeds_or_methods_reuses_every_stage_already_computed() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let log = dir.path().join("log");
+    let env = [("ARLPIPE_TOY_LOG", log.to_str().unwrap())];
+    let two = write(dir.path(), "two.yaml", &toy_yaml("0.2", 0).replace("tasks: 3", "tasks: 2"));
+    let first = arlpipe(&cache, &["run", &two], &env);
+    assert_eq!(first.code, 0, "{}", first.stderr);
+    // 2 babble + 3 grid points × 2 seeds × (init + 2 train + 3 eval)
+    let computed: std::collections::BTreeSet<String> = log_lines(&log).iter().map(|l| l.split(' ').nth(1).unwrap().to_string()).collect();
+    assert_eq!(computed.len(), 38);
+    let three = write(dir.path(), "three.yaml", &toy_yaml("0.2", 0));
+    let plan = plan_json(&cache, &three, &[]);
+    let cached: std::collections::BTreeSet<String> =
+        plan.iter().filter(|r| r["state"] == "cached").map(|r| r["key"].as_str().unwrap().to_string()).collect();
+    let to_run: Vec<&serde_json::Value> = plan.iter().filter(|r| r["state"] == "to run").collect();
+    let hits = computed.iter().filter(|k| cached.contains(*k)).count();
+    assert_eq!(hits, computed.len(), "{hits} of the 2-task run's {} stages are cache hits, {} to run", computed.len(), to_run.len());
+    assert_eq!(cached, computed);
+    // Per chain: train3 and its evals of tasks 1..3.
+    assert_eq!(to_run.len(), 6 * 4);
+    assert!(to_run.iter().all(|r| r["run_id"].as_str().unwrap().contains("/train3")), "{to_run:?}");
+    let before = log_lines(&log).len();
+    let second = arlpipe(&cache, &["run", &three], &env);
+    assert_eq!(second.code, 0, "{}", second.stderr);
+    assert!(second.stdout.contains("38 cached, 24 to run"), "{}", second.stdout);
+    assert_eq!(log_lines(&log).len() - before, 24, "only the third task's stages ran");
+    // One more seed and one more method: the 62 stages so far are all cache hits.
+    let more = toy_yaml("0.2", 0)
+        .replace("seeds: [1, 2]", "seeds: [1, 2, 3]")
+        .replace("  max:\n    kind: toy_max\n", "  max:\n    kind: toy_max\n  max2:\n    kind: toy_max\n    params: {lr: 0.7}\n");
+    let more = write(dir.path(), "more.yaml", &more);
+    let third = arlpipe(&cache, &["run", &more], &env);
+    assert_eq!(third.code, 0, "{}", third.stderr);
+    assert!(third.stdout.contains(&format!("{TOY_STAGES} cached, ")), "{}", third.stdout);
+    // More evaluation episodes change the evaluations only: 18 per seed of the 3-task run.
+    let episodes = write(dir.path(), "episodes.yaml", &toy_yaml("0.2", 0).replace("eval_episodes: 4", "eval_episodes: 6"));
+    let plan = plan_json(&cache, &episodes, &[]);
+    let to_run: Vec<&serde_json::Value> = plan.iter().filter(|r| r["state"] == "to run").collect();
+    assert_eq!(to_run.len(), 2 * 3 * 6, "{to_run:?}");
+    assert!(to_run.iter().all(|r| r["kind"] == "eval"), "{to_run:?}");
+}
+
+/// Issue 25: two pipelines whose `max` chains differ in a parameter outside any grid get
+/// different run ids in one cache; `show FILE STAGE` scopes a pattern to one pipeline, and
+/// `why` explains a stage against its own configuration's older entry first.
+#[test]
+fn run_ids_tell_configurations_apart_and_show_takes_a_pipeline_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let a = write(dir.path(), "a.yaml", &toy_yaml("0.2", 0));
+    let b = write(dir.path(), "b.yaml", &toy_yaml("0.2", 0).replace("    kind: toy_max\n", "    kind: toy_max\n    params: {lr: 0.7}\n"));
+    // `a` is computed by older code of the `max` learner, `b` by this code, after it.
+    let old_code = [("ARLPIPE_FINGERPRINT_OVERRIDE", "src/pipeline/toy/max.rs=older")];
+    assert_eq!(arlpipe(&cache, &["run", &a], &old_code).code, 0);
+    assert_eq!(arlpipe(&cache, &["run", &b], &[]).code, 0);
+    let id = |file: &str| -> String {
+        let plan = plan_json(&cache, file, &[]);
+        let row = plan.iter().find(|r| matches_run_id("toy/seed1/max/init", r["run_id"].as_str().unwrap())).unwrap();
+        row["run_id"].as_str().unwrap().split('@').next().unwrap().to_string()
+    };
+    let (id_a, id_b) = (id(&a), id(&b));
+    assert_ne!(id_a, id_b, "lr 0.5 and lr 0.7 share a run id");
+    assert!(id_a.starts_with("toy/seed1/max~") && id_b.starts_with("toy/seed1/max~"), "{id_a} {id_b}");
+    // Over the whole cache the plain id names both; the message says how to pick.
+    let both = arlpipe(&cache, &["show", "toy/seed1/max/init"], &[]);
+    assert_eq!(both.code, 2);
+    assert!(both.stderr.contains("matches 2 cached stages") && both.stderr.contains("arlpipe show FILE STAGE"), "{}", both.stderr);
+    // The tag names one; so does the pipeline file.
+    let tagged = arlpipe(&cache, &["show", &id_b], &[]);
+    assert_eq!(tagged.code, 0, "{}", tagged.stderr);
+    let scoped = arlpipe(&cache, &["show", &b, "toy/seed1/max/init"], &[]);
+    assert_eq!(scoped.code, 0, "{}", scoped.stderr);
+    assert!(scoped.stdout.starts_with(&format!("run id   {id_b}@")), "{}", scoped.stdout);
+    assert!(scoped.stdout.contains("\"lr\": 0.7") || scoped.stdout.contains("lr: 0.7"), "{}", scoped.stdout);
+    // A glob scoped by the file shows every cached stage it names: init, 3 trains, 6 evals.
+    let glob = arlpipe(&cache, &["show", &b, "toy/seed1/max/*"], &[]);
+    assert_eq!(glob.code, 0, "{}", glob.stderr);
+    assert_eq!(glob.stdout.matches("run id   ").count(), 10, "{}", glob.stdout);
+    assert_eq!(arlpipe(&cache, &["show", &b, "toy/seed9/*"], &[]).code, 2);
+    // `a` under this code: its own older entry explains it (code changed), not `b`'s
+    // entry at the same place, which is as close (one parameter) and more recent.
+    let why = arlpipe(&cache, &["why", &a, "toy/seed1/max/init"], &[]);
+    assert_eq!(why.code, 0, "{}", why.stderr);
+    assert!(why.stdout.contains(&format!("closest cached: {id_a}@")), "{}", why.stdout);
+    assert!(why.stdout.contains("  - code of src/pipeline/toy/max.rs changed"), "{}", why.stdout);
 }

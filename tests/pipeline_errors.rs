@@ -84,7 +84,8 @@ fn unknown_method_kind_or_benchmark_lists_the_valid_choices() {
     let file = write(dir.path(), "five.yaml", five);
     let o = arlpipe(&dir.path().join("cache"), &["plan", &file], &[]);
     assert_eq!(o.code, 0, "{}", o.stderr);
-    assert!(o.stdout.contains("po/seed1/a/train5@") && o.stdout.contains("po/seed1/a/train5/eval5@"), "{}", o.stdout);
+    // (the colours are not PO's defaults: the run ids carry the configuration's tag)
+    assert!(o.stdout.contains("po/seed1/a~") && o.stdout.contains("/train5@") && o.stdout.contains("/train5/eval5@"), "{}", o.stdout);
     let (_, msg) = plan_error(&five.replace("tasks: 5", "tasks: 6"));
     assert!(msg.contains("`defaults.tasks` = 6, but benchmark `po` has tasks 1..=5"), "{msg}");
 }
@@ -174,7 +175,7 @@ fn a_full_disk_fails_the_run_with_exit_1_and_leaves_nothing_half_written() {
     let rows: Vec<serde_json::Value> = serde_json::from_str(&plan.stdout).unwrap();
     for r in rows.iter().filter(|r| r["kind"] != "report") {
         let id = r["run_id"].as_str().unwrap();
-        let expect = if id.contains("/max/") { "cached" } else { "to run" };
+        let expect = if arlpipe::pipeline::matches_run_id("toy/*/max/*", id) { "cached" } else { "to run" };
         assert_eq!(r["state"], expect, "{id}");
     }
 }
