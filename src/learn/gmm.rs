@@ -136,18 +136,29 @@ fn update_and_derive(mu: &mut [f32], prec: &mut [f32], mp: &mut [f32], half_p2: 
     (logdet as f32, quad.iter().sum())
 }
 
-/// One parameter's SGD step: (μ, σ) after it.
+/// One parameter's SGD step: (μ, σ) after it. A mean that falls below f32's normal range is
+/// flushed to zero: on an input dimension that is always 0 (an empty colour channel) μ decays
+/// geometrically towards 0, and once subnormal, every product that reads it takes the CPU's
+/// slow path (an as-run LF train stage ran 3× slower with 2008 such means). The threshold is
+/// the edge of the normal range, so a run whose means stay normal keeps every byte.
 #[inline(always)]
 fn step_one(m: f32, sg: f32, a1: f32, a2: f32, u: &RowUpdate<'_>) -> (f32, f32) {
     let (gm, gs) = grad_one(m, sg, u.c, a1, a2);
-    (m - u.mu_lr * gm, (sg - u.prec_lr * gs).clamp(PREC_FLOOR, u.cap))
+    (flush_subnormal(m - u.mu_lr * gm), (sg - u.prec_lr * gs).clamp(PREC_FLOOR, u.cap))
 }
 
-/// One parameter's derived pair (μσ², −½σ²).
+/// One parameter's derived pair (μσ², −½σ²); μσ² flushed as in [`step_one`] (a normal μ
+/// times σ² ≥ 1e-6 can still fall below the normal range).
 #[inline(always)]
 fn derive_one(m: f32, sg: f32) -> (f32, f32) {
     let p2 = sg * sg;
-    (m * p2, -0.5 * p2)
+    (flush_subnormal(m * p2), -0.5 * p2)
+}
+
+/// `v`, or 0 where `v` is subnormal.
+#[inline(always)]
+fn flush_subnormal(v: f32) -> f32 {
+    if v.abs() < f32::MIN_POSITIVE { 0.0 } else { v }
 }
 
 /// The gradient of the loss in (μ, σ) of one parameter, from c = Σ_b ds_bj, a1 = Σ_b ds_bj·x
@@ -626,6 +637,28 @@ mod tests {
         let mut fresh = g.clone();
         fresh.refresh();
         assert_eq!(fresh, g, "derived rows and constants after the step equal a refresh");
+    }
+
+    /// On a dimension whose data is always 0, a mean decays towards 0 and lands on exactly 0,
+    /// never on a subnormal value (nor does its derived μσ²).
+    #[test]
+    fn a_mean_on_an_always_zero_dimension_decays_to_zero_not_to_a_subnormal() {
+        let mut rng = rng_from_seed(23);
+        let mut g = Gmm::new(4, 16, 0.3, 3.0, &mut rng);
+        let b = 8;
+        // Dimension 0 is always 0; the others carry data.
+        let x: Vec<f32> = (0..b * 16).map(|i| if i % 16 == 0 { 0.0 } else { rng.random_range(0.2..1.0) }).collect();
+        let w = vec![1.0 / b as f32; b];
+        let mut s = GmmScratch::default();
+        let mut reached_zero = false;
+        for _ in 0..20_000 {
+            g.sgd_step(&x, b, &w, 0.5, 0.02, [0.0, 1.0, 0.0], &mut s);
+            for v in g.mu.iter().chain(&g.w2) {
+                assert!(!v.is_subnormal(), "a subnormal parameter or derived value: {v:e}");
+            }
+            reached_zero |= (0..g.k).any(|j| g.mu[j * 16] == 0.0);
+        }
+        assert!(reached_zero, "the mean of the all-zero dimension never decayed to 0 (the test must reach the underflow)");
     }
 
     /// The log of products equals the sum of logs over σ's whole range, at every length
