@@ -229,7 +229,11 @@ impl Gmm {
             let (lin, sq) = row.split_at_mut(d);
             lin.copy_from_slice(xr);
             for (q, v) in sq.iter_mut().zip(xr) {
-                *q = v * v;
+                // A generated row repeats L's means where σ is at its cap, and a decaying
+                // mean can sit anywhere down to 1e-38, so x² can be subnormal: flushed, or
+                // every product that reads it takes the CPU's slow path (as-run LF train
+                // stages ran 3× slower). A subnormal term cannot change a normal sum.
+                *q = flush_subnormal(v * v);
             }
         }
         s.scores.resize(b * k, 0.0);
@@ -659,6 +663,26 @@ mod tests {
             reached_zero |= (0..g.k).any(|j| g.mu[j * 16] == 0.0);
         }
         assert!(reached_zero, "the mean of the all-zero dimension never decayed to 0 (the test must reach the underflow)");
+    }
+
+    /// A row holding values whose squares would be subnormal (a generated row repeating a
+    /// decayed mean) is scored from [x | x²] without a subnormal, and to the same bits as the
+    /// row with those values set to 0.
+    #[test]
+    fn rows_with_tiny_values_are_scored_without_subnormal_squares() {
+        let (g, mut rng) = with_random_precisions(16, 37, 24);
+        let mut x: Vec<f32> = (0..2 * 37).map(|_| rng.random_range(0.0..1.0)).collect();
+        let mut zeroed = x.clone();
+        for i in (0..2 * 37).step_by(3) {
+            x[i] = if i % 2 == 0 { 3e-25 } else { -4e-30 };
+            zeroed[i] = 0.0;
+        }
+        let (mut s, mut z) = (GmmScratch::default(), GmmScratch::default());
+        g.log_scores(&x, 2, &mut s);
+        g.log_scores(&zeroed, 2, &mut z);
+        assert!(s.xx.iter().all(|v| !v.is_subnormal()), "[x | x²] holds a subnormal square");
+        let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&s.scores[..2 * 16]), bits(&z.scores[..2 * 16]), "tiny values change no score");
     }
 
     /// The log of products equals the sum of logs over σ's whole range, at every length
