@@ -674,7 +674,7 @@ mod tests {
         let mut x: Vec<f32> = (0..2 * 37).map(|_| rng.random_range(0.0..1.0)).collect();
         let mut zeroed = x.clone();
         for i in (0..2 * 37).step_by(3) {
-            x[i] = if i % 2 == 0 { 3e-25 } else { -4e-30 };
+            x[i] = if i % 2 == 0 { 3e-21 } else { -5e-22 };
             zeroed[i] = 0.0;
         }
         let (mut s, mut z) = (GmmScratch::default(), GmmScratch::default());
