@@ -21,6 +21,7 @@
 
 use super::nn::gemm;
 use super::product::{Cols, PANEL, product, to_panel};
+use super::threads::{Shared, split};
 use crate::rng::StageRng;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -63,10 +64,14 @@ pub struct GmmScratch {
     /// Γᵀ·[X | X²] (K×2D).
     a12: Vec<f32>,
     colsum: Vec<f32>,
-    /// 16 components' derived rows on their way to their panel.
-    rows: Vec<f32>,
     g: Vec<f32>,
     g_sigma: f32,
+}
+
+thread_local! {
+    /// 16 components' derived rows on their way to their panel (one scratch per thread of
+    /// a split pass, kept so that a step allocates nothing).
+    static ROWS: std::cell::RefCell<Vec<f32>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// Smallest σ_kd kept after a step (so log σ stays finite).
@@ -186,27 +191,51 @@ impl Gmm {
     }
 
     /// Applies `update(j)` to each component j (where it gives one) and recomputes the
-    /// derived rows and constants, with `lse` the log-normaliser of the (updated) logits:
-    /// 16 components at a time, their rows derived into `rows` (16 × 2D scratch) and then
-    /// transposed into their panel.
-    #[inline(always)]
-    fn update_components<'u>(&mut self, lse: f32, mut update: impl FnMut(usize) -> Option<RowUpdate<'u>>, rows: &mut Vec<f32>) {
-        let d = self.dim;
-        rows.resize(PANEL * 2 * d, 0.0);
-        for (p, panel) in self.w2.chunks_exact_mut(PANEL * 2 * d).enumerate() {
-            for (c, row) in rows.chunks_exact_mut(2 * d).enumerate() {
-                let j = p * PANEL + c;
-                if j >= self.k {
-                    row.fill(0.0);
-                    continue;
+    /// derived rows and constants, with `lse` the log-normaliser of the (updated) logits
+    /// (`updating`: whether `update` gives any, for the byte count): 16 components at a
+    /// time, their rows derived into a scratch of 16 × 2D (one per thread) and then
+    /// transposed into their panel. The panels are the blocks of a threaded pass ([`super::threads`]): each one's
+    /// components, panel and constants are its own, so any split gives the same bits.
+    fn update_components<'u>(&mut self, lse: f32, updating: bool, update: impl Fn(usize) -> Option<RowUpdate<'u>> + Sync) {
+        let (d, k) = (self.dim, self.k);
+        // Per parameter: μ, σ (and a1, a2) read, μ and σ written when updating; the derived
+        // pair written, read again and written into its panel.
+        super::nn::count_bytes(k * d * (if updating { 24 } else { 8 } + 24));
+        let panels = self.w2.len() / (PANEL * 2 * d).max(1);
+        let min_panels = (32 * 1024usize).div_ceil(PANEL * d.max(1));
+        let ptrs = (Shared(self.mu.as_mut_ptr()), Shared(self.prec.as_mut_ptr()), Shared(self.w2.as_mut_ptr()), Shared(self.cst.as_mut_ptr()));
+        let (logits, update) = (&self.logits, &update);
+        split(panels, min_panels, |run| {
+            let (j0, j1) = (run.start * PANEL, (run.end * PANEL).min(k));
+            let (mu, prec, w2, cst) = ptrs;
+            // SAFETY: components j0..j1 and panels `run` are this run's alone (the runs are
+            // disjoint), inside arrays of K × D, K × D, panels × 16 × 2D and K values.
+            let (mu, prec, w2, cst) = unsafe {
+                (
+                    std::slice::from_raw_parts_mut(mu.get().add(j0 * d), (j1 - j0) * d),
+                    std::slice::from_raw_parts_mut(prec.get().add(j0 * d), (j1 - j0) * d),
+                    std::slice::from_raw_parts_mut(w2.get().add(run.start * PANEL * 2 * d), run.len() * PANEL * 2 * d),
+                    std::slice::from_raw_parts_mut(cst.get().add(j0), j1 - j0),
+                )
+            };
+            ROWS.with_borrow_mut(|rows| super::nn::wide(#[inline(always)] || {
+                rows.resize(PANEL * 2 * d, 0.0);
+                for (p, panel) in w2.chunks_exact_mut(PANEL * 2 * d).enumerate() {
+                    for (c, row) in rows.chunks_exact_mut(2 * d).enumerate() {
+                        let (local, j) = (p * PANEL + c, j0 + p * PANEL + c);
+                        if j >= k {
+                            row.fill(0.0);
+                            continue;
+                        }
+                        let (mu, prec) = (&mut mu[local * d..(local + 1) * d], &mut prec[local * d..(local + 1) * d]);
+                        let (mp, half_p2) = row.split_at_mut(d);
+                        let (logdet, quad) = update_and_derive(mu, prec, mp, half_p2, update(j));
+                        cst[local] = (logits[j] - lse) + logdet - 0.5 * quad;
+                    }
+                    to_panel(rows, 2 * d, panel);
                 }
-                let (mu, prec) = (&mut self.mu[j * d..(j + 1) * d], &mut self.prec[j * d..(j + 1) * d]);
-                let (mp, half_p2) = row.split_at_mut(d);
-                let (logdet, quad) = update_and_derive(mu, prec, mp, half_p2, update(j));
-                self.cst[j] = (self.logits[j] - lse) + logdet - 0.5 * quad;
-            }
-            to_panel(rows, 2 * d, panel);
-        }
+            }));
+        });
     }
 
     /// Recomputes the derived rows and constants after the parameters changed (loading,
@@ -216,8 +245,7 @@ impl Gmm {
         self.w2.resize(self.k.div_ceil(PANEL) * PANEL * 2 * self.dim, 0.0);
         self.cst.resize(self.k, 0.0);
         let lse = self.log_sum_exp();
-        let mut rows = Vec::new();
-        super::nn::wide(#[inline(always)] || self.update_components(lse, |_| None, &mut rows));
+        self.update_components(lse, false, |_| None);
     }
 
     /// Log-scores of `b` rows of `x` (B×D) into `s.scores` (B×K); `s` keeps their rows
@@ -232,6 +260,8 @@ impl Gmm {
                 *q = v * v;
             }
         }
+        // x read, [x | x²] written.
+        super::nn::count_bytes(12 * b * d);
         s.scores.resize(b * k, 0.0);
         for row in s.scores.chunks_exact_mut(k) {
             row.copy_from_slice(&self.cst);
@@ -407,14 +437,13 @@ impl Gmm {
         let lse = self.log_sum_exp();
         let d = self.dim;
         let (a12, colsum) = (std::mem::take(&mut s.a12), std::mem::take(&mut s.colsum));
-        let mut rows = std::mem::take(&mut s.rows);
         let cap = self.prec_cap;
         let update = |j: usize| {
             let (a1, a2) = a12[j * 2 * d..(j + 1) * 2 * d].split_at(d);
             Some(RowUpdate { c: colsum[j], a1, a2, mu_lr: lr * mu_s, prec_lr: lr * prec_s, cap })
         };
-        super::nn::wide(#[inline(always)] || self.update_components(lse, update, &mut rows));
-        (s.a12, s.colsum, s.rows) = (a12, colsum, rows);
+        self.update_components(lse, true, update);
+        (s.a12, s.colsum) = (a12, colsum);
         loss
     }
 

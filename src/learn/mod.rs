@@ -13,6 +13,7 @@ mod gmm;
 pub mod nn;
 pub mod product;
 pub mod replay;
+pub mod threads;
 
 pub use ar::{ArLearner, Readout};
 pub use arl::{ArlAgent, ArlConfig, ReplayCounts};
@@ -24,7 +25,7 @@ pub use config::{MethodConfig, MethodKind, load_agent, make_agent};
 /// nothing: adding a learner must not re-key the others.
 pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Component {
     name: "learn",
-    sources: &["src/learn/nn.rs", "src/learn/product.rs", "src/learn/replay.rs", "src/learn/explore.rs", "src/learn/checkpoint.rs"],
+    sources: &["src/learn/nn.rs", "src/learn/product.rs", "src/learn/replay.rs", "src/learn/explore.rs", "src/learn/checkpoint.rs", "src/learn/threads.rs"],
     crates: &["matrixmultiply", "rand_distr", "safetensors", "zstd", "zstd-sys", "serde_json"],
 };
 pub use dqn::{DqnAgent, DqnConfig, DqnVariant, ReplayKind};

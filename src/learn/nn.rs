@@ -7,6 +7,7 @@
 //! in place where it can ([`super::product`]). A [`Workspace`] holds the activations and deltas of one batch and
 //! grows only when a larger batch comes, so a training step allocates nothing.
 
+use super::product::COLUMN_BLOCK;
 use crate::rng::StageRng;
 use rand::Rng;
 use std::cell::Cell;
@@ -14,14 +15,31 @@ use std::cell::Cell;
 thread_local! {
     /// Floating-point operations of the products done on this thread (see [`flops_done`]).
     static FLOPS: Cell<u64> = const { Cell::new(0) };
+    /// Bytes moved by the memory-bound passes started on this thread (see [`bytes_done`]).
+    static BYTES: Cell<u64> = const { Cell::new(0) };
+}
+
+/// The bytes that the learners' memory-bound passes started on this thread moved so far,
+/// read plus written, as the roofline counts them: Adam's 28 per parameter (p, g, m, v read,
+/// p, m, v written), the GMM's pass over its K × D parameters and its rows [x | x²], the
+/// replay's gathers of batch rows. Products are not counted (they are compute-bound at the
+/// learners' sizes: [`flops_done`] counts them). Like the FLOPs, a pass split over helper
+/// threads is counted once, on the stage's thread.
+pub fn bytes_done() -> u64 {
+    BYTES.with(Cell::get)
+}
+
+/// Adds `n` bytes to this thread's count (see [`bytes_done`]).
+pub(crate) fn count_bytes(n: usize) {
+    BYTES.with(|c| c.set(c.get() + n as u64));
 }
 
 /// The floating-point operations of every product the learners did on this thread so far:
 /// 2 per multiply-add of [`gemm`] and of the one-row products (acting, TD errors), the same
 /// count as the learn bench's `step_flops`. Elementwise work (activations, exp, log,
-/// optimiser updates) is not counted: it is the part of a stage's time that does no
-/// product. A stage runs on one thread, so the difference of two readings around it is the
-/// stage's work.
+/// optimiser updates) is not counted here ([`bytes_done`] counts the memory-bound passes).
+/// A pass split over helper threads ([`super::threads`]) is counted on the thread that
+/// started it, so the difference of two readings around a stage is the stage's work.
 pub fn flops_done() -> u64 {
     FLOPS.with(Cell::get)
 }
@@ -67,15 +85,25 @@ pub fn gemm(
         return super::product::product(m, k, n, a, rsa as usize, csa as usize, b, cols, beta, c, n);
     }
     count_flops(2 * m * k * n);
-    let (rsb, csb) = if tb { (1, k as isize) } else { (n as isize, 1) };
-    // SAFETY: the lengths were checked above against the strides chosen for the shapes.
-    unsafe {
-        matrixmultiply::sgemm(
-            m, k, n, alpha, a.as_ptr(), rsa, csa, b.as_ptr(), rsb, csb, beta, c.as_mut_ptr(),
-            n as isize, 1,
-        );
-    }
+    let (rsb, csb) = if tb { (1, k) } else { (n, 1) };
+    // Split into column blocks only where α = 1, as for `product`: matrixmultiply's masked
+    // edge tiles round α·AB before adding it, so with another α the columns that end up in
+    // an edge tile would depend on the split.
+    let (blocks, min_blocks) = if alpha == 1.0 { (n.div_ceil(COLUMN_BLOCK), super::product::min_column_blocks(m, k)) } else { (1, 1) };
+    let c = super::threads::Shared(c.as_mut_ptr());
+    super::threads::split(blocks, min_blocks, |run| {
+        let (j0, j1) = (run.start * COLUMN_BLOCK, if alpha == 1.0 { (run.end * COLUMN_BLOCK).min(n) } else { n });
+        // SAFETY: the lengths were checked above against the strides chosen for the shapes;
+        // this run writes columns j0..j1 of C, which no other run touches.
+        unsafe {
+            matrixmultiply::sgemm(
+                m, k, j1 - j0, alpha, a.as_ptr(), rsa, csa, b.as_ptr().add(j0 * csb), rsb as isize, csb as isize, beta,
+                c.get().add(j0), n as isize, 1,
+            );
+        }
+    });
 }
+
 
 /// Runs `f` compiled for AVX-512 where the CPU has it (elementwise passes over large
 /// parameter arrays: the crate is built for baseline x86-64, whose 2-lane SSE made such a
@@ -335,18 +363,31 @@ impl Adam {
     }
 
     /// One update of `params` with gradient `grad`.
+    ///
+    /// Element-wise, so it splits into blocks of [`ADAM_BLOCK`] parameters where the stage
+    /// has cores to spare; 28 bytes per parameter go to [`bytes_done`].
     pub fn step(&mut self, params: &mut [f32], grad: &[f32]) {
         self.t += 1;
         let k = self.consts();
-        // The same element-wise IEEE operations on wider registers: bit-identical results,
-        // about twice as fast as the baseline x86-64 (SSE2) build of this loop.
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked above).
-            unsafe { adam_avx512(params, grad, &mut self.m, &mut self.v, k) };
-            return;
-        }
-        adam_kernel(params, grad, &mut self.m, &mut self.v, k);
+        let n = params.len();
+        assert!(grad.len() == n && self.m.len() == n && self.v.len() == n, "Adam::step: {n} parameters, {} gradients, {} moments", grad.len(), self.m.len());
+        count_bytes(28 * n);
+        let ptrs = [params.as_mut_ptr(), self.m.as_mut_ptr(), self.v.as_mut_ptr()].map(super::threads::Shared);
+        super::threads::split(n.div_ceil(ADAM_BLOCK), ADAM_MIN_BLOCKS, |run| {
+            let (i0, i1) = (run.start * ADAM_BLOCK, (run.end * ADAM_BLOCK).min(n));
+            // SAFETY: elements i0..i1 < n of the three arrays of n values; no other run of
+            // blocks touches them.
+            let [p, m, v] = ptrs.map(|p| unsafe { std::slice::from_raw_parts_mut(p.get().add(i0), i1 - i0) });
+            // The same element-wise IEEE operations on wider registers: bit-identical
+            // results, about twice as fast as the baseline x86-64 (SSE2) build of this loop.
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports AVX-512F (checked above).
+                unsafe { adam_avx512(p, &grad[i0..i1], m, v, k) };
+                return;
+            }
+            adam_kernel(p, &grad[i0..i1], m, v, k);
+        });
     }
 }
 
@@ -359,6 +400,13 @@ impl Adam {
         AdamConsts { b1: self.beta1, b2: self.beta2, eps: self.eps, step: self.lr / bc1, inv_bc2: 1.0 / bc2 }
     }
 }
+
+/// Parameters per block of a threaded Adam step (boundaries fixed by the parameter count
+/// alone; the update is element-wise, so any split gives the same bits).
+pub const ADAM_BLOCK: usize = 8192;
+
+/// Blocks per thread at least: 32768 parameters, 0.9 MB of traffic, about 0.1 ms.
+const ADAM_MIN_BLOCKS: usize = 4;
 
 #[derive(Clone, Copy)]
 struct AdamConsts {

@@ -16,10 +16,16 @@
 //! α = 1). So results, checkpoints and cached stages did not move when this replaced it;
 //! `tests` check the bits against matrixmultiply itself.
 //!
+//! **Threads.** A stage with cores to spare ([`super::threads`]) splits a product's columns
+//! into blocks of [`COLUMN_BLOCK`]; each run of blocks is the same product on fewer
+//! columns, so the bits are those of one thread.
+//!
 //! The kernel holds a tile of [`MR`] rows × 32 columns of C in 24 AVX-512 registers and
 //! streams B's block of 256 rows once per tile from L1. Without AVX-512 the same products
 //! go to matrixmultiply (row-major B) or a scalar loop of `mul_add` in the same order
 //! (panel B), which give the same bits on any CPU with FMA.
+
+use super::threads::{Shared, split};
 
 /// Rows of k summed per block before the block's sum is added to C (matrixmultiply's
 /// `S_KC`): it fixes the rounding, so it is not a tuning knob.
@@ -87,23 +93,58 @@ pub fn product(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, 
         return;
     }
     super::nn::count_flops(2 * m * k * n);
+    let c = Shared(c.as_mut_ptr());
+    split(n.div_ceil(COLUMN_BLOCK), min_column_blocks(m, k), |run| {
+        let (j0, j1) = (run.start * COLUMN_BLOCK, (run.end * COLUMN_BLOCK).min(n));
+        let b_at = match cols {
+            Cols::RowMajor { .. } => j0,
+            Cols::Panels => j0 / PANEL * PANEL * k,
+        };
+        // SAFETY: columns j0..j1 < n of C's m rows, inside the checked slice; no other run
+        // of blocks writes them.
+        unsafe { product_columns(m, k, j1 - j0, a, rsa, csa, &b[b_at..], cols, beta, c.get().add(j0), ldc) }
+    });
+}
+
+/// Columns of C per block of a threaded product: a multiple of the kernel's 32-column
+/// tile. An element's bits depend on its row of A, its column of B and the blocks of k
+/// only, so splitting the columns anywhere leaves them alone (`tests`).
+pub const COLUMN_BLOCK: usize = 64;
+
+/// Floating-point operations that one thread's run of a split pass must at least have to
+/// pay for waking a helper (about 10 µs of products; learn bench `threads/`).
+pub(crate) const MIN_SPLIT_FLOPS: usize = 1 << 21;
+
+/// Blocks of [`COLUMN_BLOCK`] columns per thread for an m × k product.
+pub(crate) fn min_column_blocks(m: usize, k: usize) -> usize {
+    MIN_SPLIT_FLOPS.div_ceil(2 * m * k * COLUMN_BLOCK).max(1)
+}
+
+/// [`product`] of n columns into C at `c`, on this thread.
+///
+/// # Safety
+/// `c` holds m rows of n values `ldc` apart that nothing else accesses meanwhile; the
+/// slices hold their shapes.
+#[allow(clippy::too_many_arguments)]
+unsafe fn product_columns(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, b: &[f32], cols: Cols, beta: f32, c: *mut f32, ldc: usize) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx512f") {
-        // SAFETY: the CPU has AVX-512F, and the slices were checked against the shapes.
+        // SAFETY: the CPU has AVX-512F, and the caller checked the shapes.
         unsafe { avx512::product(m, k, n, a, rsa, csa, b, cols, beta, c, ldc) };
         return;
     }
     match cols {
         Cols::RowMajor { ld } => {
-            // SAFETY: the slices were checked against the shapes and strides above.
+            // SAFETY: the caller checked the slices against the shapes and strides.
             unsafe {
                 matrixmultiply::sgemm(
                     m, k, n, 1.0, a.as_ptr(), rsa as isize, csa as isize, b.as_ptr(), ld as isize, 1, beta,
-                    c.as_mut_ptr(), ldc as isize, 1,
+                    c, ldc as isize, 1,
                 )
             }
         }
-        Cols::Panels => scalar(m, k, n, a, rsa, csa, b, cols, beta, c, ldc),
+        // SAFETY: as for this function.
+        Cols::Panels => unsafe { scalar(m, k, n, a, rsa, csa, b, cols, beta, c, ldc) },
     }
 }
 
@@ -128,13 +169,18 @@ pub fn to_panel(rows: &[f32], n: usize, panel: &mut [f32]) {
 }
 
 /// The reference order of every element, one at a time (`mul_add` is a fused multiply-add).
+///
+/// # Safety
+/// As for [`product_columns`].
 #[allow(clippy::too_many_arguments)]
-fn scalar(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, b: &[f32], cols: Cols, beta: f32, c: &mut [f32], ldc: usize) {
+unsafe fn scalar(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, b: &[f32], cols: Cols, beta: f32, c: *mut f32, ldc: usize) {
     let (rsb, psb) = cols.strides(k);
     for i in 0..m {
         for j in 0..n {
             let bj = (j / PANEL) * psb + j % PANEL;
-            let mut out = c[i * ldc + j];
+            // SAFETY: (i, j) is inside C's m × n (the caller's contract).
+            let c = unsafe { &mut *c.add(i * ldc + j) };
+            let mut out = *c;
             for k0 in (0..k).step_by(KC) {
                 let mut acc = 0.0f32;
                 for kk in k0..(k0 + KC).min(k) {
@@ -142,7 +188,7 @@ fn scalar(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, b: &[
                 }
                 out = if k0 == 0 && beta == 0.0 { acc } else { out + acc };
             }
-            c[i * ldc + j] = out;
+            *c = out;
         }
     }
 }
@@ -152,12 +198,13 @@ mod avx512 {
     use super::{Cols, KC, MR, PANEL};
     use std::arch::x86_64::*;
 
-    /// See [`super::product`]; the caller checked the shapes and the CPU.
+    /// See [`super::product`]; the caller checked the shapes and the CPU, and nothing else
+    /// accesses C's m × n meanwhile.
     #[target_feature(enable = "avx512f")]
     #[allow(clippy::too_many_arguments)]
-    pub(super) unsafe fn product(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, b: &[f32], cols: Cols, beta: f32, c: &mut [f32], ldc: usize) {
+    pub(super) unsafe fn product(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, b: &[f32], cols: Cols, beta: f32, c: *mut f32, ldc: usize) {
         let (rsb, psb) = cols.strides(k);
-        let (a, b, c) = (a.as_ptr(), b.as_ptr(), c.as_mut_ptr());
+        let (a, b) = (a.as_ptr(), b.as_ptr());
         // A row-major B whose rows lie far apart (the GMM gradient's [X | X²], 28.8 KB per
         // row on LF) makes every step of k touch another page: when enough row tiles share
         // a stripe, it is first copied into two contiguous panels, which L1 then serves.
@@ -407,9 +454,49 @@ mod tests {
                     // matrixmultiply fuses multiply and add only where the CPU can.
                     if has_fma() {
                         let mut got = c0.clone();
-                        scalar(m, k, n, &a, rsa, csa, &panels, Cols::Panels, beta, &mut got, n);
+                        unsafe { scalar(m, k, n, &a, rsa, csa, &panels, Cols::Panels, beta, got.as_mut_ptr(), n) };
                         assert_eq!(bits(&got), bits(&want), "scalar, {m}×{k}×{n}, Aᵀ {transposed_a}, β {beta}");
                     }
+                }
+            }
+        }
+    }
+
+    /// Products large enough to split give the same bits on 1 to 4 threads, in both
+    /// layouts of B, through `product` and through `gemm`'s matrixmultiply path (a
+    /// transposed B, a short k), as they do on the stage's thread alone.
+    #[test]
+    fn split_products_give_the_bits_of_one_thread() {
+        use crate::learn::threads::{Cores, StageThreads};
+        let mut rng = rng_from_seed(7);
+        for &(m, k, n) in &[(32, 1200, 256), (64, 700, 330), (300, 32, 257), (32, 256, 1200)] {
+            let a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let b: Vec<f32> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let c0: Vec<f32> = (0..m * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let panels = to_panels(&b, k, n);
+            let run = |beta: f32| {
+                let mut outs = Vec::new();
+                let mut c = c0.clone();
+                product(m, k, n, &a, k, 1, &b, Cols::RowMajor { ld: n }, beta, &mut c, n);
+                outs.push(bits(&c));
+                let mut c = c0.clone();
+                product(m, k, n, &a, 1, m, &panels, Cols::Panels, beta, &mut c, n);
+                outs.push(bits(&c));
+                for (ta, tb) in [(false, true), (true, false)] {
+                    let mut c = c0.clone();
+                    crate::learn::nn::gemm(m, k, n, 1.0, &a, ta, &b, tb, beta, &mut c);
+                    outs.push(bits(&c));
+                }
+                outs
+            };
+            for beta in [0.0, 1.0] {
+                let alone = run(beta);
+                for threads in 2..=4 {
+                    let cores = Cores::new(threads);
+                    let stage = StageThreads::start(&cores, threads);
+                    let got = stage.run(|| run(beta));
+                    assert!(stage.helped().helper_cpu_seconds > 0.0, "{m}×{k}×{n} on {threads} threads used no helper");
+                    assert_eq!(got, alone, "{m}×{k}×{n}, β {beta}, {threads} threads");
                 }
             }
         }

@@ -1,0 +1,343 @@
+//! Threads inside a stage: the learners' large passes split into fixed blocks and run on the
+//! cores that no other stage is using, with the same bits as one thread.
+//!
+//! **Same bytes for any thread count.** A pass (a product, Adam's update, the GMM's pass
+//! over its components) is cut into blocks whose boundaries depend only on its shape
+//! (64 columns of a product, 16 components, 8192 parameters), never on the threads; each
+//! block is computed by the same sequential code as before, and no value is summed across
+//! blocks, so every output element comes out of one unchanged order of operations. Threads
+//! only decide which thread computes which run of blocks. Random streams and one-row work
+//! never come here.
+//!
+//! **Who gets how many threads.** A process's run owns [`Cores`]: `total` tokens (the `-j`
+//! of the local executor, a Slurm job's `cpus`) and one rayon pool of `total − 1` helper
+//! threads (never the global pool). A stage holds one token for its own thread while it
+//! runs ([`StageThreads::start`]). The executor sets each running stage's share of the cores
+//! ([`lend`]) whenever a stage starts or ends; a pass reads its stage's share when it
+//! starts and takes up to `share − 1` further tokens that are free at that moment, returning
+//! them when it ends. Tokens bound the busy threads, so there are never more than `total`
+//! (stage threads plus helpers), also while shares change: a stage that starts while a pass
+//! of another holds the spare tokens waits for that pass (a millisecond) for its own token.
+//! The thread count is read nowhere else, and so enters no stage key.
+
+use std::cell::RefCell;
+use std::ops::Range;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// The cores a process may keep busy: `total` tokens and the helper threads that spend them.
+pub struct Cores {
+    total: usize,
+    free: AtomicUsize,
+    /// `total − 1` helpers (None for one core, or where the pool could not be built: then
+    /// every pass runs on its stage's thread).
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl std::fmt::Debug for Cores {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Cores").field("total", &self.total).field("free", &self.free.load(Ordering::Relaxed)).finish()
+    }
+}
+
+impl Cores {
+    /// `total` (≥ 1) cores, with a pool of `total − 1` helper threads.
+    pub fn new(total: usize) -> Arc<Cores> {
+        let total = total.max(1);
+        let pool = (total > 1)
+            .then(|| rayon::ThreadPoolBuilder::new().num_threads(total - 1).thread_name(|i| format!("arlpipe-helper-{i}")).build().ok())
+            .flatten();
+        Arc::new(Cores { total, free: AtomicUsize::new(total), pool })
+    }
+
+    /// The number of cores.
+    pub fn total(&self) -> usize {
+        self.total
+    }
+
+    /// Takes up to `want` free tokens at once; returns how many it got.
+    fn try_take(&self, want: usize) -> usize {
+        let mut got = 0;
+        let _ = self.free.fetch_update(Ordering::AcqRel, Ordering::Acquire, |free| {
+            got = free.min(want);
+            Some(free - got)
+        });
+        got
+    }
+
+    /// Takes one token, waiting while passes of other stages hold them all.
+    fn take_one(&self) {
+        while self.try_take(1) == 0 {
+            std::thread::yield_now();
+        }
+    }
+
+    fn give(&self, n: usize) {
+        self.free.fetch_add(n, Ordering::AcqRel);
+    }
+
+    /// Tokens not held by a stage or a pass (for tests).
+    pub fn free(&self) -> usize {
+        self.free.load(Ordering::Acquire)
+    }
+}
+
+/// Each running stage's share of `cores` when `running` stages run: the cores split as
+/// evenly as they go, the first `cores mod running` stages one more; every stage at least
+/// one (more stages than cores never happens with the local executor, and then each gets
+/// its own thread only). The shares sum to `cores` when `running ≤ cores`.
+pub fn lend(cores: usize, running: usize) -> Vec<usize> {
+    let cores = cores.max(1);
+    (0..running).map(|i| (cores / running + usize::from(i < cores % running)).max(1)).collect()
+}
+
+/// One running stage's claim on the [`Cores`]: its own token, and the share of the cores its
+/// passes may use, which the executor changes while it runs.
+#[derive(Debug)]
+pub struct StageThreads {
+    cores: Arc<Cores>,
+    share: AtomicUsize,
+    /// CPU time of the helper threads on this stage's blocks (ns).
+    helper_cpu_ns: AtomicU64,
+    /// Wall time of this stage's passes large enough to split (ns), and the same times the
+    /// threads each ran on.
+    split_wall_ns: AtomicU64,
+    split_thread_ns: AtomicU64,
+}
+
+thread_local! {
+    /// The stage this thread computes, while it does ([`StageThreads::run`]).
+    static CURRENT: RefCell<Option<Arc<StageThreads>>> = const { RefCell::new(None) };
+}
+
+impl StageThreads {
+    /// Takes a token of `cores` for the stage's own thread (waiting at most for a pass of
+    /// another stage to end) with a share of `share` cores; the token is given back when the
+    /// last handle is dropped.
+    pub fn start(cores: &Arc<Cores>, share: usize) -> Arc<StageThreads> {
+        cores.take_one();
+        Arc::new(StageThreads {
+            cores: cores.clone(),
+            share: AtomicUsize::new(share.max(1)),
+            helper_cpu_ns: AtomicU64::new(0),
+            split_wall_ns: AtomicU64::new(0),
+            split_thread_ns: AtomicU64::new(0),
+        })
+    }
+
+    /// Sets the cores the stage's next passes may use (the executor's [`lend`]).
+    pub fn set_share(&self, share: usize) {
+        self.share.store(share.max(1), Ordering::Release);
+    }
+
+    /// The cores the stage's next pass may use.
+    pub fn share(&self) -> usize {
+        self.share.load(Ordering::Acquire)
+    }
+
+    /// Runs `f` (the stage) on this thread with this claim: its large passes may use helpers.
+    pub fn run<R>(self: &Arc<Self>, f: impl FnOnce() -> R) -> R {
+        struct Reset(Option<Arc<StageThreads>>);
+        impl Drop for Reset {
+            fn drop(&mut self) {
+                CURRENT.with(|c| *c.borrow_mut() = self.0.take());
+            }
+        }
+        let _reset = Reset(CURRENT.with(|c| c.borrow_mut().replace(self.clone())));
+        f()
+    }
+
+    /// What the helpers did for this stage so far.
+    pub fn helped(&self) -> Helped {
+        let s = |a: &AtomicU64| a.load(Ordering::Acquire) as f64 * 1e-9;
+        Helped { helper_cpu_seconds: s(&self.helper_cpu_ns), split_seconds: s(&self.split_wall_ns), split_thread_seconds: s(&self.split_thread_ns) }
+    }
+}
+
+impl Drop for StageThreads {
+    fn drop(&mut self) {
+        self.cores.give(1);
+    }
+}
+
+/// What a stage's passes did with threads ([`StageThreads::helped`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Helped {
+    /// CPU seconds of helper threads on the stage's blocks.
+    pub helper_cpu_seconds: f64,
+    /// Wall seconds of the passes large enough to split (on however many threads they got).
+    pub split_seconds: f64,
+    /// The same, each pass's seconds times its threads.
+    pub split_thread_seconds: f64,
+}
+
+/// The current stage's claim, if this thread computes one.
+pub fn current() -> Option<Arc<StageThreads>> {
+    CURRENT.with(|c| c.borrow().clone())
+}
+
+/// CPU time of the calling thread (seconds; 0 where the clock cannot be read).
+pub fn thread_cpu_seconds() -> f64 {
+    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `t` is a valid timespec for clock_gettime to write.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    if rc == 0 { t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9 } else { 0.0 }
+}
+
+/// The runs of `blocks` blocks that `threads` threads compute: contiguous, in order, as
+/// even as they go (the first ones one block more). Which thread computes a block never
+/// changes what the block holds.
+pub fn groups(blocks: usize, threads: usize) -> impl Iterator<Item = Range<usize>> {
+    let t = threads.clamp(1, blocks.max(1));
+    (0..t).map(move |g| g * blocks / t..(g + 1) * blocks / t).filter(|r| !r.is_empty())
+}
+
+/// Runs `f` over `0..blocks`, in runs of whole blocks: on the calling thread alone unless
+/// it computes a stage whose share is more than one core, the pass has at least
+/// `2 · min_blocks` blocks (a thread's run of blocks must pay for waking it), and tokens
+/// are free; then on up to `share` threads, the caller's run first. `f` must compute each
+/// block the same way whatever run it is called with (the callers' blocks share no sums).
+pub(crate) fn split(blocks: usize, min_blocks: usize, f: impl Fn(Range<usize>) + Sync) {
+    let min_blocks = min_blocks.max(1);
+    let stage = if blocks >= 2 * min_blocks { current() } else { None };
+    let Some(stage) = stage else { return f(0..blocks) };
+    let want = stage.share().min(blocks / min_blocks);
+    let pool = stage.cores.pool.as_ref();
+    let extra = if want > 1 && pool.is_some() { stage.cores.try_take(want - 1) } else { 0 };
+    let clock = Instant::now();
+    struct Give<'a>(&'a Cores, usize);
+    impl Drop for Give<'_> {
+        fn drop(&mut self) {
+            self.0.give(self.1);
+        }
+    }
+    let _give = Give(&stage.cores, extra);
+    match pool {
+        Some(pool) if extra > 0 => {
+            let mut runs = groups(blocks, 1 + extra);
+            let first = runs.next().unwrap_or(0..0);
+            let (f, stage) = (&f, &stage);
+            pool.in_place_scope(|s| {
+                for run in runs {
+                    s.spawn(move |_| {
+                        let cpu = thread_cpu_seconds();
+                        f(run);
+                        let ns = ((thread_cpu_seconds() - cpu).max(0.0) * 1e9) as u64;
+                        stage.helper_cpu_ns.fetch_add(ns, Ordering::AcqRel);
+                    });
+                }
+                f(first);
+            });
+        }
+        _ => f(0..blocks),
+    }
+    let ns = clock.elapsed().as_nanos() as u64;
+    stage.split_wall_ns.fetch_add(ns, Ordering::AcqRel);
+    stage.split_thread_ns.fetch_add(ns * (1 + extra) as u64, Ordering::AcqRel);
+}
+
+/// A pointer that blocks of one pass share to write disjoint parts of one output.
+#[derive(Clone, Copy)]
+pub(crate) struct Shared<T>(pub *mut T);
+// SAFETY: [`split`]'s callers write through it only at the elements of their own blocks,
+// which no other block touches, and read nothing another block writes.
+unsafe impl<T> Send for Shared<T> {}
+unsafe impl<T> Sync for Shared<T> {}
+
+impl<T> Shared<T> {
+    /// The pointer (a method, so that closures capture the whole `Shared`, which is Sync).
+    pub fn get(self) -> *mut T {
+        self.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Runs cover every block once, in order, whatever the thread count.
+    #[test]
+    fn runs_of_blocks_cover_every_block_once_in_order() {
+        for blocks in 0..40 {
+            for threads in 0..12 {
+                let runs: Vec<_> = groups(blocks, threads).collect();
+                let flat: Vec<usize> = runs.iter().flat_map(|r| r.clone()).collect();
+                assert_eq!(flat, (0..blocks).collect::<Vec<_>>(), "{blocks} blocks on {threads} threads");
+                assert!(runs.len() <= threads.max(1));
+                let (lo, hi) = (runs.iter().map(|r| r.len()).min(), runs.iter().map(|r| r.len()).max());
+                assert!(hi.unwrap_or(0) - lo.unwrap_or(0) <= 1, "{runs:?}");
+            }
+        }
+    }
+
+    /// The shares of the running stages sum to the cores (never more), each at least one.
+    #[test]
+    fn lent_shares_never_exceed_the_cores() {
+        for cores in 1..=33 {
+            for running in 1..=cores {
+                let shares = lend(cores, running);
+                assert_eq!(shares.len(), running);
+                assert!(shares.iter().all(|&s| s >= 1));
+                assert_eq!(shares.iter().sum::<usize>(), cores, "{cores} cores, {running} running: {shares:?}");
+            }
+        }
+        assert_eq!(lend(4, 1), vec![4]);
+        assert_eq!(lend(4, 3), vec![2, 1, 1]);
+    }
+
+    /// Stages on their own threads whose passes split, with shares changing under them,
+    /// never keep more threads busy than the cores; with one stage, its pass uses them all.
+    #[test]
+    fn busy_threads_never_exceed_the_cores() {
+        let cores = Cores::new(3);
+        let busy = AtomicUsize::new(0);
+        let most = AtomicUsize::new(0);
+        let block = |_: Range<usize>| {
+            let now = busy.fetch_add(1, Ordering::AcqRel) + 1;
+            most.fetch_max(now, Ordering::AcqRel);
+            std::thread::sleep(std::time::Duration::from_micros(200));
+            busy.fetch_sub(1, Ordering::AcqRel);
+        };
+        // Alone, a stage's pass spreads over its share.
+        let alone = StageThreads::start(&cores, 3);
+        alone.run(|| split(6, 1, block));
+        assert_eq!(most.load(Ordering::Acquire), 3, "one stage with 3 cores used {} threads", most.load(Ordering::Acquire));
+        drop(alone);
+        most.store(0, Ordering::Release);
+        std::thread::scope(|s| {
+            for i in 0..3 {
+                let (cores, block) = (&cores, &block);
+                s.spawn(move || {
+                    for round in 0..20 {
+                        // Every stage believes it may use all the cores half the time.
+                        let stage = StageThreads::start(cores, if (round + i) % 2 == 0 { 3 } else { 1 });
+                        stage.run(|| {
+                            for _ in 0..3 {
+                                split(8, 1, |r| {
+                                    for b in r {
+                                        block(b..b + 1)
+                                    }
+                                });
+                            }
+                        });
+                    }
+                });
+            }
+        });
+        // Each stage's own thread counts as busy only while inside a block; the tokens cap
+        // the threads in blocks at the cores.
+        assert!(most.load(Ordering::Acquire) <= 3, "{} busy threads on 3 cores", most.load(Ordering::Acquire));
+        assert_eq!(cores.free(), 3, "every token came back");
+    }
+
+    /// Outside a stage, and on a stage's helpers, a pass runs on the calling thread.
+    #[test]
+    fn a_pass_outside_a_stage_runs_on_its_thread() {
+        let me = std::thread::current().id();
+        split(100, 1, |r| {
+            assert_eq!(r, 0..100);
+            assert_eq!(std::thread::current().id(), me);
+        });
+    }
+}
