@@ -90,6 +90,8 @@ fn input() -> ReportInput {
             cpu_seconds: Some(11.5),
             flops: Some(700_000_000_000),
             yardstick_gflops: Some(112.0),
+            bytes: None,
+            bandwidth_gbs: None,
         }],
         task_costs: BENCHES
             .iter()

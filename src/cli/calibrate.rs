@@ -27,8 +27,18 @@ pub fn calibrate(g: &Global, a: CalibrateArgs) -> Result<(), Failure> {
         "yardstick of {}: {:.1} GFLOP/s (one thread, f32 product {m}×{k}×{n} through the learners' gemm, best of 5 rounds, {} products)",
         y.host, y.gflops, y.repeats
     );
+    if let Some(bw) = y.bandwidth {
+        println!(
+            "memory bandwidth: {:.1} GB/s on one thread, {:.1} GB/s on {} threads (a ← b + s·c over {} MB)",
+            bw.one_thread_gbs,
+            bw.all_cores_gbs,
+            bw.threads,
+            bw.bytes / 1_000_000
+        );
+    }
     if let Some(b) = before {
-        println!("before: {:.1} GFLOP/s", b.gflops);
+        let bw = b.bandwidth.map(|bw| format!(", {:.1} GB/s on one thread", bw.one_thread_gbs)).unwrap_or_default();
+        println!("before: {:.1} GFLOP/s{bw}", b.gflops);
     }
     println!("saved: {}", path.display());
     Ok(())

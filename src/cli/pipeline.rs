@@ -131,6 +131,10 @@ pub struct WorkerArgs {
     /// Seconds without heartbeat after which another process's lease is presumed dead.
     #[arg(long, default_value_t = 30)]
     pub lease_ttl: u64,
+    /// Cores the stage may keep busy (its thread and helpers for its large passes); the
+    /// Slurm executor passes the job's `--cpus-per-task`. Threads change no output byte.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: u32,
 }
 /// Arguments of `arlpipe accept`.
 #[derive(Debug, clap::Args)]
@@ -405,6 +409,14 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
             format!("no past durations for {}: guessed from the same kind and method on another benchmark, else from their kind", e.unknown_classes.join(", "))
         };
         writeln!(w, "estimated: {} on {jobs} cores ({} of work; {basis})", schedule::hms(e.seconds), schedule::hms(e.cpu_seconds)).map_err(io)?;
+        if jobs > 1 {
+            writeln!(
+                w,
+                "threads: idle cores lent to running stages (each at most {}; Amdahl's law with each class's measured sequential share, 100 % where none was measured)",
+                schedule::MAX_PLAN_THREADS
+            )
+            .map_err(io)?;
+        }
     }
     w.flush().map_err(io)
 }
@@ -526,10 +538,31 @@ fn show_one(store: &Store, run_id: &str, m: &arlpipe::pipeline::Manifest) -> Res
     println!("computed {:.3} s{cpu} on {} (pid {}), arlpipe {}", m.timing.seconds, m.host, m.pid, m.version);
     if let (Some(flops), Some(cpu)) = (m.timing.flops, m.timing.cpu_seconds) {
         let rate = flops as f64 / cpu.max(1e-9) / 1e9;
-        let share = arlpipe::pipeline::calibrate::load(store.root(), &m.host)
+        let yardstick = arlpipe::pipeline::calibrate::load(store.root(), &m.host);
+        let share = yardstick
+            .as_ref()
             .map(|y| format!(" = {:.0} % of {}'s yardstick ({:.1} GFLOP/s)", 100.0 * rate / y.gflops, m.host, y.gflops))
             .unwrap_or_else(|| format!(" (no yardstick for {}: `arlpipe calibrate` there measures it)", m.host));
         println!("work     {:.1} GFLOP of products, {rate:.1} GFLOP/s on a CPU{share}", flops as f64 / 1e9);
+        if let Some(bytes) = m.timing.bytes {
+            let roof = match yardstick.as_ref().and_then(|y| y.roofline_seconds(flops, bytes).map(|r| (r, y))) {
+                Some((r, y)) => format!(
+                    "; roofline {r:.3} s (FLOPs at the yardstick + bytes at {:.1} GB/s) = {:.0} % of its time on a CPU",
+                    y.bandwidth.map_or(0.0, |b| b.one_thread_gbs),
+                    100.0 * r / cpu.max(1e-9)
+                ),
+                None => format!(" (no bandwidth for {}: `arlpipe calibrate` there measures it)", m.host),
+            };
+            println!("memory   {:.2} GB moved by memory-bound passes{roof}", bytes as f64 / 1e9);
+        }
+        if let (Some(split), Some(seq)) = (m.timing.split, m.timing.sequential_share()) {
+            let threads = if split.seconds > 0.0 { split.thread_seconds / split.seconds } else { 1.0 };
+            println!(
+                "threads  {:.3} s in passes split over threads ({threads:.2} threads on average); sequential share {:.0} %",
+                split.seconds,
+                100.0 * seq
+            );
+        }
     }
     println!("digests  {}", match store.verify(&key) { Ok(_) => "ok".to_string(), Err(e) => format!("CORRUPT: {e}") });
     println!("params   {}", arlpipe::pipeline::show_value(&serde_json::Value::Object(arlpipe::protocol::to_json(&m.record.params))));
@@ -645,7 +678,9 @@ pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
     let force = BTreeSet::new();
     calibrate_if_missing(&store);
     let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
-    loop {
+    let cores = arlpipe::learn::threads::Cores::new(a.threads as usize);
+    let claim = arlpipe::learn::threads::StageThreads::start(&cores, a.threads as usize);
+    claim.run(|| loop {
         if store.verify(&s.key).is_ok() {
             println!("{}: cached", s.run_id);
             return Ok(());
@@ -661,7 +696,7 @@ pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
                 return Ok(());
             }
         }
-    }
+    })
 }
 
 /// Runs `arlpipe status`: per stage kind, how many stages are cached, queued, running, failed

@@ -126,6 +126,12 @@ pub(crate) fn wide<R>(f: impl FnOnce() -> R) -> R {
     f()
 }
 
+/// [`wide`] for code outside the learners (the bandwidth pass of `arlpipe calibrate`, which
+/// must stream as fast as the learners' own elementwise passes).
+pub fn wide_pass<R>(f: impl FnOnce() -> R) -> R {
+    wide(f)
+}
+
 /// Index of the first largest value (greedy actions, best-matching components).
 pub fn argmax(v: &[f32]) -> usize {
     let mut best = 0;

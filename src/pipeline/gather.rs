@@ -79,12 +79,10 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
             input.task_names.entry(chain.benchmark.clone()).or_insert_with(|| (0..cfg.n_tasks(id)).map(|t| id.task_name(t, &cfg)).collect());
         }
     }
-    let mut yardsticks: std::collections::BTreeMap<String, Option<f64>> = Default::default();
+    let mut yardsticks: std::collections::BTreeMap<String, Option<super::calibrate::Yardstick>> = Default::default();
     for s in &graph.stages {
         if let Ok(Some(m)) = store.manifest(&s.key) {
-            let yardstick = *yardsticks
-                .entry(m.host.clone())
-                .or_insert_with(|| super::calibrate::load(store.root(), &m.host).map(|y| y.gflops));
+            let yardstick = yardsticks.entry(m.host.clone()).or_insert_with(|| super::calibrate::load(store.root(), &m.host)).as_ref();
             input.stage_costs.push(crate::report::StageCost {
                 kind: s.kind.name().to_string(),
                 benchmark: s.record.params.get("benchmark").and_then(|v| v.as_str()).unwrap_or("?").to_string(),
@@ -92,7 +90,9 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
                 wall_seconds: m.timing.seconds,
                 cpu_seconds: m.timing.cpu_seconds,
                 flops: m.timing.flops,
-                yardstick_gflops: yardstick,
+                yardstick_gflops: yardstick.map(|y| y.gflops),
+                bytes: m.timing.bytes,
+                bandwidth_gbs: yardstick.and_then(|y| y.bandwidth).map(|b| b.one_thread_gbs),
             });
         }
     }

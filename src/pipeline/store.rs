@@ -55,6 +55,36 @@ pub struct Timing {
     /// second session).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub flops: Option<u64>,
+    /// Bytes of the learners' memory-bound passes (`learn::nn::bytes_done`), where recorded
+    /// (not before threads came, 2027-01).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bytes: Option<u64>,
+    /// The stage's passes large enough to split over threads, where recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub split: Option<Split>,
+}
+
+/// The time a stage spent in passes that threads can split (`learn::threads`): what `plan`
+/// needs to predict the stage on more threads.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Split {
+    /// Wall seconds in such passes, on however many threads they got.
+    pub seconds: f64,
+    /// The same, each pass's seconds times its threads (one thread's seconds where the
+    /// helpers scale perfectly).
+    pub thread_seconds: f64,
+}
+
+impl Timing {
+    /// The stage's share of sequential time on one thread: what the threads could not split,
+    /// over the stage's seconds on one thread (each split pass counted at its threads times
+    /// its wall time, an upper bound of one thread's). None where not recorded.
+    pub fn sequential_share(&self) -> Option<f64> {
+        let split = self.split?;
+        let sequential = (self.seconds - split.seconds).max(0.0);
+        let one_thread = sequential + split.thread_seconds;
+        (one_thread > 0.0).then(|| sequential / one_thread)
+    }
 }
 
 /// The `manifest.json` of a cache entry: what was computed, from what, by whom.

@@ -44,6 +44,10 @@ struct ClassSums {
     with_flops: usize,
     possible: f64,
     possible_cpu: f64,
+    /// Roofline seconds (FLOPs at the yardstick + bytes at the bandwidth) of the stages
+    /// with FLOPs, bytes and a calibrated bandwidth, and their on-CPU seconds.
+    roofline: f64,
+    roofline_cpu: f64,
 }
 
 impl ClassSums {
@@ -60,6 +64,10 @@ impl ClassSums {
                 if let Some(y) = c.yardstick_gflops {
                     self.possible += cpu * y * 1e9;
                     self.possible_cpu += cpu;
+                    if let (Some(b), Some(bw)) = (c.bytes, c.bandwidth_gbs) {
+                        self.roofline += f as f64 / (y * 1e9) + b as f64 / (bw * 1e9);
+                        self.roofline_cpu += cpu;
+                    }
                 }
             }
         }
@@ -75,7 +83,13 @@ impl ClassSums {
         (self.with_flops > 0 && self.possible > 0.0 && self.possible_cpu == self.flops_cpu).then(|| self.flops / self.possible)
     }
 
-    fn cells(&self) -> [Cell; 4] {
+    /// The roofline's seconds over the CPU seconds, where every stage with FLOPs had bytes
+    /// and a host with a measured bandwidth.
+    fn roofline_share(&self) -> Option<f64> {
+        (self.with_flops > 0 && self.roofline_cpu > 0.0 && self.roofline_cpu == self.flops_cpu).then(|| self.roofline / self.roofline_cpu)
+    }
+
+    fn cells(&self) -> [Cell; 5] {
         let cpu = match self.with_cpu {
             0 => "not recorded".to_string(),
             k if k == self.stages => duration(self.cpu),
@@ -95,7 +109,12 @@ impl ClassSums {
             (None, Some(_)) => "not calibrated".into(),
             (None, None) => String::new(),
         };
-        [Cell::Text(duration(self.wall)), Cell::Text(cpu), Cell::Text(rate), Cell::Text(share)]
+        let roofline = match self.roofline_share() {
+            Some(r) => format!("{:.0} %", 100.0 * r),
+            None if self.with_flops > 0 => "not measured".into(),
+            None => String::new(),
+        };
+        [Cell::Text(duration(self.wall)), Cell::Text(cpu), Cell::Text(rate), Cell::Text(share), Cell::Text(roofline)]
     }
 }
 
@@ -115,7 +134,7 @@ pub(crate) fn build(costs: &[StageCost]) -> Result<CostsTable, ReportError> {
         classes[i].1.add(c);
         all.add(c);
     }
-    let columns: Vec<String> = ["stage kind", "benchmark", "method kind", "stages", "wall per stage", "wall, sum", "on a CPU, sum", "GFLOP/s on a CPU", "of the yardstick"]
+    let columns: Vec<String> = ["stage kind", "benchmark", "method kind", "stages", "wall per stage", "wall, sum", "on a CPU, sum", "GFLOP/s on a CPU", "of the yardstick", "of the roofline"]
         .iter()
         .map(|s| s.to_string())
         .collect();
@@ -135,7 +154,7 @@ pub(crate) fn build(costs: &[StageCost]) -> Result<CostsTable, ReportError> {
     let mut cells = vec![Cell::Text("all".into()), Cell::Text(String::new()), Cell::Text(String::new()), Cell::Text(costs.len().to_string()), Cell::Text(String::new())];
     cells.extend(all.cells());
     rows.push(Row::Cells(cells));
-    let title = "What the cached stages took: per stage kind, benchmark and method, the stages computed, their wall time, their time on a CPU (one thread each), the FLOP rate of the learners' products on that time, and its share of the host's yardstick (`arlpipe calibrate`)".to_string();
+    let title = "What the cached stages took: per stage kind, benchmark and method, the stages computed, their wall time, their time on a CPU (one thread each), the FLOP rate of the learners' products on that time, its share of the host's yardstick (`arlpipe calibrate`), and the roofline's share of that time (the products' FLOPs at the yardstick plus the memory-bound passes' bytes at the host's one-thread bandwidth)".to_string();
     let table = Table { title, columns, groups: Vec::new(), label_columns: 3, rows };
     let frame = df!(
         "kind" => classes.iter().map(|(k, _)| k.0).collect::<Vec<_>>(),
@@ -148,6 +167,7 @@ pub(crate) fn build(costs: &[StageCost]) -> Result<CostsTable, ReportError> {
         "flops" => classes.iter().map(|(_, v)| (v.with_flops > 0).then_some(v.flops)).collect::<Vec<_>>(),
         "gflops_on_cpu" => classes.iter().map(|(_, v)| v.gflops()).collect::<Vec<_>>(),
         "yardstick_share" => classes.iter().map(|(_, v)| v.share()).collect::<Vec<_>>(),
+        "roofline_share" => classes.iter().map(|(_, v)| v.roofline_share()).collect::<Vec<_>>(),
     )?;
     Ok(CostsTable { table, frame })
 }
@@ -165,7 +185,21 @@ mod tests {
             cpu_seconds: cpu,
             flops,
             yardstick_gflops: yardstick,
+            bytes: None,
+            bandwidth_gbs: None,
         }
+    }
+
+    /// 100 GFLOP and 20 GB in 4 s of CPU on a 100 GFLOP/s, 10 GB/s host: a roofline of
+    /// 1 s + 2 s = 75 % of its time, against 25 % for the FLOPs alone.
+    #[test]
+    fn the_roofline_adds_the_bytes_at_the_bandwidth_to_the_flops_at_the_yardstick() {
+        let with_bytes = StageCost { bytes: Some(20_000_000_000), bandwidth_gbs: Some(10.0), ..cost("train", "arl", 4.0, Some(4.0), Some(100_000_000_000), Some(100.0)) };
+        let t = build(&[with_bytes.clone()]).unwrap();
+        assert!(t.table.to_markdown().contains("| 25.0 | 25 % | 75 % |"), "{}", t.table.to_markdown());
+        let old = cost("train", "arl", 4.0, Some(4.0), Some(100_000_000_000), Some(100.0));
+        let t = build(&[with_bytes, old]).unwrap();
+        assert!(t.table.to_markdown().contains("| 25 % | not measured |"), "{}", t.table.to_markdown());
     }
 
     #[test]

@@ -33,6 +33,13 @@ pub struct StageCost {
     /// `arlpipe calibrate` measured it.
     #[serde(default)]
     pub yardstick_gflops: Option<f64>,
+    /// Bytes of the learners' memory-bound passes, where recorded.
+    #[serde(default)]
+    pub bytes: Option<u64>,
+    /// One thread's memory bandwidth (GB/s) of the host that computed the stage, where
+    /// `arlpipe calibrate` measured it.
+    #[serde(default)]
+    pub bandwidth_gbs: Option<f64>,
 }
 
 /// One cell of one run's matrix P[m][n]: the greedy policy after training task n, evaluated

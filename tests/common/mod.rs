@@ -97,3 +97,29 @@ pub fn published(cache: &Path) -> Vec<(String, serde_json::Value)> {
 pub fn temp_entries(cache: &Path) -> Vec<PathBuf> {
     std::fs::read_dir(cache.join("tmp")).into_iter().flatten().flatten().map(|e| e.path()).collect()
 }
+
+/// run id (without the hash) → bytes of every output file of that stage.
+pub fn outputs(cache: &Path) -> std::collections::BTreeMap<String, Vec<(String, Vec<u8>)>> {
+    let mut out = std::collections::BTreeMap::new();
+    for (key, _) in published(cache) {
+        let dir = cache.join("objects").join(&key[..2]).join(&key);
+        let manifest: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("manifest.json")).unwrap()).unwrap();
+        let run_id = arlpipe::pipeline::plain_run_id(manifest["run_id"].as_str().unwrap());
+        let mut files = Vec::new();
+        let mut stack = vec![dir.clone()];
+        while let Some(d) = stack.pop() {
+            for e in std::fs::read_dir(&d).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else if p.file_name().unwrap() != "manifest.json" {
+                    files.push((p.strip_prefix(&dir).unwrap().display().to_string(), std::fs::read(&p).unwrap()));
+                }
+            }
+        }
+        files.sort();
+        out.insert(run_id, files);
+    }
+    out
+}

@@ -3,9 +3,17 @@
 //! first so that another `arlpipe run` on the same cache never computes it too; a stage
 //! whose lease another live process holds waits until that process publishes it (or dies,
 //! and the lease goes stale).
+//!
+//! **Idle cores are lent.** The run owns `jobs` cores ([`Cores`]); whenever a stage starts
+//! or ends, each running stage's share becomes [`lend`]`(jobs, running)`, so that when fewer
+//! stages run than `jobs` (a lone ARL chain, the tail of a run) the spare cores go to their
+//! large passes as helper threads, and when every worker computes, each stage has one. A
+//! stage reads its share at the start of each large pass (`learn::threads`); tokens keep the
+//! busy threads at `jobs` or fewer. Threads change no output byte, so no key holds them.
 
 use super::schedule::{Durations, hms, pop_next, remaining_paths};
 use super::{Executor, Job, Leased, Outcome, RunReport, compute_leased};
+use crate::learn::threads::{Cores, StageThreads, lend};
 use crate::pipeline::lease;
 use crate::pipeline::PipelineError;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -39,6 +47,8 @@ struct Sched {
     waiting: Vec<usize>,
     /// Stages being computed here (graph index), for the heartbeat.
     running: Vec<usize>,
+    /// The running stages' claims on the cores, in the order they started.
+    claims: Vec<(usize, std::sync::Arc<StageThreads>)>,
     resolved: usize,
     abort: bool,
     /// Seconds of computed stages by class (`kind benchmark method-kind`) and by kind
@@ -125,6 +135,15 @@ impl Sched {
     }
 }
 
+impl Sched {
+    /// Gives each running stage its share of the `jobs` cores.
+    fn lend_cores(&self, jobs: usize) {
+        for ((_, claim), share) in self.claims.iter().zip(lend(jobs, self.claims.len())) {
+            claim.set_share(share);
+        }
+    }
+}
+
 fn lock(m: &Mutex<Sched>) -> std::sync::MutexGuard<'_, Sched> {
     m.lock().unwrap_or_else(|p| p.into_inner())
 }
@@ -182,6 +201,7 @@ impl Executor for LocalExecutor {
                 path,
                 waiting: Vec::new(),
                 running: Vec::new(),
+                claims: Vec::new(),
                 resolved: 0,
                 abort: false,
                 durations,
@@ -191,6 +211,7 @@ impl Executor for LocalExecutor {
             }),
             Condvar::new(),
         );
+        let cores = Cores::new(jobs);
         std::thread::scope(|scope| {
             for _ in 0..jobs.min(n.max(1)) {
                 scope.spawn(|| {
@@ -210,8 +231,19 @@ impl Executor for LocalExecutor {
                                 s = shared.1.wait_timeout(s, Duration::from_millis(200)).map(|r| r.0).unwrap_or_else(|p| p.into_inner().0);
                             }
                         };
-                        let attempt = Self::attempt(job, i);
+                        // The stage's own core (waiting, at most for one pass of another
+                        // stage, for the helpers to give it back), then everyone's share.
+                        let claim = StageThreads::start(&cores, 1);
+                        {
+                            let mut s = lock(&shared.0);
+                            s.claims.push((i, claim.clone()));
+                            s.lend_cores(jobs);
+                        }
+                        let attempt = claim.run(|| Self::attempt(job, i));
+                        drop(claim);
                         let mut s = lock(&shared.0);
+                        s.claims.retain(|(r, _)| *r != i);
+                        s.lend_cores(jobs);
                         s.running.retain(|&r| r != i);
                         s.started.remove(&i);
                         match attempt {

@@ -12,7 +12,7 @@ pub use slurm::SlurmExecutor;
 
 use super::graph::Graph;
 use super::registry::Registry;
-use super::store::{Manifest, Store, Timing, host_name, now_ms};
+use super::store::{Manifest, Split, Store, Timing, host_name, now_ms};
 use super::PipelineError;
 use crate::protocol::{StageInput, StageParams};
 use std::collections::BTreeSet;
@@ -97,6 +97,9 @@ pub fn run_stage(
     let clock = std::time::Instant::now();
     let cpu = super::calibrate::thread_cpu_seconds();
     let flops = crate::learn::nn::flops_done();
+    let bytes = crate::learn::nn::bytes_done();
+    let helped = || crate::learn::threads::current().map(|t| t.helped()).unwrap_or_default();
+    let helped_before = helped();
     // Seeded by what the stage means, never by its key: a pure refactor re-keys the stage
     // and must still reproduce its bytes (key.rs, "Random streams").
     let mut rng = crate::rng::rng_from_key(&stage.stream.0);
@@ -114,10 +117,14 @@ pub fn run_stage(
         Err(format!("the stage panicked: {what}").into())
     });
     result.map_err(|cause| PipelineError::StageFailed { run_id: stage.run_id.clone(), cause })?;
+    let helped_after = helped();
     Ok(Spent {
         seconds: clock.elapsed().as_secs_f64(),
-        cpu_seconds: super::calibrate::thread_cpu_seconds() - cpu,
+        cpu_seconds: super::calibrate::thread_cpu_seconds() - cpu + (helped_after.helper_cpu_seconds - helped_before.helper_cpu_seconds),
         flops: crate::learn::nn::flops_done() - flops,
+        bytes: crate::learn::nn::bytes_done() - bytes,
+        split_seconds: helped_after.split_seconds - helped_before.split_seconds,
+        split_thread_seconds: helped_after.split_thread_seconds - helped_before.split_thread_seconds,
     })
 }
 
@@ -126,11 +133,19 @@ pub fn run_stage(
 pub struct Spent {
     /// Wall-clock seconds.
     pub seconds: f64,
-    /// Seconds on a CPU (the stage runs on one thread, so this is the thread's CPU time; less
-    /// than `seconds` when the machine was busy with other work).
+    /// Seconds on a CPU: the stage's thread's CPU time plus its helper threads' on its
+    /// blocks (`learn::threads`); less than `seconds` on one thread when the machine was busy
+    /// with other work.
     pub cpu_seconds: f64,
     /// Floating-point operations of the learners' products (`learn::nn::flops_done`).
     pub flops: u64,
+    /// Bytes of the learners' memory-bound passes (`learn::nn::bytes_done`).
+    pub bytes: u64,
+    /// Wall seconds of the passes large enough to split over threads, on however many
+    /// threads they got.
+    pub split_seconds: f64,
+    /// The same passes' seconds times their threads.
+    pub split_thread_seconds: f64,
 }
 
 
@@ -156,7 +171,14 @@ pub fn compute_stage(job: &Job<'_>, i: usize, replace: bool) -> Result<f64, Pipe
         stream: Some(stage.stream.hex()),
         accepted: None,
         outputs: Vec::new(),
-        timing: Timing { started_unix_ms: started, seconds: spent.seconds, cpu_seconds: Some(spent.cpu_seconds), flops: Some(spent.flops) },
+        timing: Timing {
+            started_unix_ms: started,
+            seconds: spent.seconds,
+            cpu_seconds: Some(spent.cpu_seconds),
+            flops: Some(spent.flops),
+            bytes: Some(spent.bytes),
+            split: Some(Split { seconds: spent.split_seconds, thread_seconds: spent.split_thread_seconds }),
+        },
         host: host_name(),
         pid: std::process::id(),
         version: env!("CARGO_PKG_VERSION").to_string(),

@@ -16,10 +16,12 @@ use super::super::graph::Graph;
 use super::super::store::Store;
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 
-/// Seconds of computed stages, summed with their count, by class and by kind.
+/// Seconds of computed stages, summed with their count, by class and by kind; and the
+/// sequential shares of the stages that recorded one (`Timing::sequential_share`), by class.
 #[derive(Debug, Clone, Default)]
 pub struct Durations {
     by: BTreeMap<String, (f64, usize)>,
+    sequential: BTreeMap<String, (f64, usize)>,
 }
 
 /// The duration classes of stage `i`: its class (kind, benchmark, method kind), the same kind
@@ -47,7 +49,12 @@ impl Durations {
                 continue;
             }
             if let Ok(Some(m)) = store.manifest(&graph.stages[i].key) {
-                d.add(graph, i, m.timing.seconds);
+                d.add(graph, i, one_thread_seconds(&m.timing));
+                if let Some(share) = m.timing.sequential_share() {
+                    let e = d.sequential.entry(class).or_insert((0.0, 0));
+                    e.0 += share;
+                    e.1 += 1;
+                }
             }
         }
         let missing: BTreeSet<String> = todo.iter().map(|&i| classes(graph, i)[0].clone()).filter(|c| !d.by.contains_key(c)).collect();
@@ -56,9 +63,14 @@ impl Durations {
                 let class = super::super::graph::class_of(&m.record);
                 if missing.contains(&class) {
                     let method = m.record.params.get("method_kind").and_then(|v| v.as_str());
+                    if let Some(share) = m.timing.sequential_share() {
+                        let e = d.sequential.entry(class.clone()).or_insert((0.0, 0));
+                        e.0 += share;
+                        e.1 += 1;
+                    }
                     for c in [class, any_benchmark(&m.record.kind, method), m.record.kind.clone()] {
                         let e = d.by.entry(c).or_insert((0.0, 0));
-                        e.0 += m.timing.seconds;
+                        e.0 += one_thread_seconds(&m.timing);
                         e.1 += 1;
                     }
                 }
@@ -74,6 +86,12 @@ impl Durations {
             e.0 += seconds;
             e.1 += 1;
         }
+    }
+
+    /// The mean sequential share of stage `i`'s class: 1 (no speed-up from threads) where
+    /// no stage of the class recorded one.
+    pub fn sequential_share(&self, graph: &Graph, i: usize) -> f64 {
+        self.sequential.get(&classes(graph, i)[0]).map_or(1.0, |(s, n)| s / *n as f64)
     }
 
     /// Has any stage of this kind (`train`, `eval`, …) a duration?
@@ -104,6 +122,23 @@ impl Durations {
         };
         (mean(&kind).unwrap_or_else(any_stage), false)
     }
+}
+
+/// A stage's seconds on one thread: its split passes counted at their thread-seconds.
+fn one_thread_seconds(t: &super::super::store::Timing) -> f64 {
+    t.split.map_or(t.seconds, |s| (t.seconds - s.seconds).max(0.0) + s.thread_seconds)
+}
+
+/// Threads that a stage's passes can use at most in `plan`'s model: a DQN layer of 256
+/// columns has 4 blocks of 64 (`learn::product::COLUMN_BLOCK`), so more threads would be
+/// idle in its products. ARL's wider passes could use more: the model errs long.
+pub const MAX_PLAN_THREADS: usize = 4;
+
+/// Seconds of a stage of one-thread `seconds` and sequential share `sequential` on
+/// `threads` threads (Amdahl's law, threads capped at [`MAX_PLAN_THREADS`]).
+pub fn on_threads(seconds: f64, sequential: f64, threads: usize) -> f64 {
+    let t = threads.clamp(1, MAX_PLAN_THREADS) as f64;
+    seconds * (sequential + (1.0 - sequential) / t)
 }
 
 /// For every stage of `todo`: its expected seconds plus the longest expected path through
@@ -157,7 +192,10 @@ pub struct WallEstimate {
 }
 
 /// Simulates the local executor's schedule (longest remaining path first) of `todo` on
-/// `jobs` cores with the expected durations.
+/// `jobs` cores with the expected durations, and its lending of idle cores: while `r`
+/// stages run, each runs on its share of [`lend`](crate::learn::threads::lend)`(jobs, r)`
+/// threads (in the order they started), at the speed [`on_threads`] gives for its class's
+/// measured sequential share; the shares change whenever a stage starts or ends.
 pub fn estimate_wall(graph: &Graph, todo: &[usize], d: &Durations, jobs: usize) -> WallEstimate {
     let dependents = graph.dependents();
     let path = remaining_paths(graph, &dependents, todo, d);
@@ -165,8 +203,9 @@ pub fn estimate_wall(graph: &Graph, todo: &[usize], d: &Durations, jobs: usize) 
     let mut pending: HashMap<usize, usize> =
         todo.iter().map(|&i| (i, graph.stages[i].inputs.iter().filter(|j| in_todo.contains(j)).count())).collect();
     let mut ready: Vec<usize> = todo.iter().copied().filter(|i| pending[i] == 0).collect();
-    // running: (end time, stage)
-    let mut running: Vec<(f64, usize)> = Vec::new();
+    // running: (work left as a fraction of the stage, its seconds on one thread, its
+    // sequential share, stage), in the order they started
+    let mut running: Vec<(f64, f64, f64, usize)> = Vec::new();
     let (mut now, mut cpu) = (0.0f64, 0.0f64);
     let (mut unknown, mut probed) = (BTreeSet::new(), BTreeSet::new());
     loop {
@@ -177,13 +216,20 @@ pub fn estimate_wall(graph: &Graph, todo: &[usize], d: &Durations, jobs: usize) 
                 unknown.insert(graph.stages[i].class());
             }
             cpu += secs;
-            running.push((now + secs, i));
+            running.push((1.0, secs, d.sequential_share(graph, i), i));
         }
-        let Some(k) = (0..running.len()).min_by(|&a, &b| running[a].0.total_cmp(&running[b].0).then(running[a].1.cmp(&running[b].1))) else {
+        let shares = crate::learn::threads::lend(jobs.max(1), running.len());
+        // Seconds until each running stage ends at its current share.
+        let until: Vec<f64> = running.iter().zip(&shares).map(|(r, &t)| r.0 * on_threads(r.1, r.2, t)).collect();
+        let Some(k) = (0..running.len()).min_by(|&a, &b| until[a].total_cmp(&until[b]).then(running[a].3.cmp(&running[b].3))) else {
             break;
         };
-        let (end, i) = running.remove(k);
-        now = end;
+        let dt = until[k];
+        for (r, u) in running.iter_mut().zip(&until) {
+            r.0 = if *u > 0.0 { (r.0 * (1.0 - dt / u)).max(0.0) } else { 0.0 };
+        }
+        let (.., i) = running.remove(k);
+        now += dt;
         for &j in &dependents[i] {
             if let Some(p) = pending.get_mut(&j) {
                 *p -= 1;
@@ -203,5 +249,21 @@ pub fn hms(seconds: f64) -> String {
         (0, 0, sec) => format!("{sec}s"),
         (0, m, sec) => format!("{m}m{sec:02}s"),
         (h, m, _) => format!("{h}h{m:02}m"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A stage of 100 s with a 20 % sequential share: 60 s on 2 threads, 40 s on 4, no
+    /// faster beyond the cap; a fully sequential stage keeps its 100 s.
+    #[test]
+    fn threads_shorten_the_split_share_of_a_stage_only() {
+        assert_eq!(on_threads(100.0, 0.2, 1), 100.0);
+        assert!((on_threads(100.0, 0.2, 2) - 60.0).abs() < 1e-9);
+        assert!((on_threads(100.0, 0.2, 4) - 40.0).abs() < 1e-9);
+        assert_eq!(on_threads(100.0, 0.2, 64), on_threads(100.0, 0.2, MAX_PLAN_THREADS));
+        assert_eq!(on_threads(100.0, 1.0, 8), 100.0);
     }
 }

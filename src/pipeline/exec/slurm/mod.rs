@@ -250,7 +250,7 @@ impl<'a> Run<'a> {
                exit 3\n\
              fi\n\
              key=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" {keys})\n\
-             exec {bin} --cache \"$cache\" worker {snap} --stage \"$key\"\n",
+             exec {bin} --cache \"$cache\" worker {snap} --stage \"$key\" --threads \"${{SLURM_CPUS_PER_TASK:-1}}\"\n",
             cache = q(&self.cache),
             bin = q(&self.exec.binary),
             bin_msg = self.exec.binary.display(),
