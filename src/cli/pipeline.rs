@@ -293,7 +293,7 @@ pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
     }
     let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
     let report = match a.executor {
-        ExecutorKind::Local => LocalExecutor { jobs, keep_going: a.keep_going, progress: true }.execute(&job),
+        ExecutorKind::Local => LocalExecutor { jobs, keep_going: a.keep_going, progress: true, lend_cores: true }.execute(&job),
         ExecutorKind::Slurm => {
             let binary = std::env::current_exe().map_err(|e| Failure::run(anyhow!("cannot find this binary's path: {e}")))?;
             let exec = SlurmExecutor {

@@ -30,6 +30,9 @@ pub struct LocalExecutor {
     pub keep_going: bool,
     /// Draw a progress bar on stderr (only shown on a terminal).
     pub progress: bool,
+    /// Lend idle cores to the running stages (else each stage runs on its own thread only:
+    /// the baseline of the `threads` bench).
+    pub lend_cores: bool,
 }
 
 /// The scheduler's state, behind one mutex.
@@ -237,13 +240,17 @@ impl Executor for LocalExecutor {
                         {
                             let mut s = lock(&shared.0);
                             s.claims.push((i, claim.clone()));
-                            s.lend_cores(jobs);
+                            if self.lend_cores {
+                                s.lend_cores(jobs);
+                            }
                         }
                         let attempt = claim.run(|| Self::attempt(job, i));
                         drop(claim);
                         let mut s = lock(&shared.0);
                         s.claims.retain(|(r, _)| *r != i);
-                        s.lend_cores(jobs);
+                        if self.lend_cores {
+                            s.lend_cores(jobs);
+                        }
                         s.running.retain(|&r| r != i);
                         s.started.remove(&i);
                         match attempt {
