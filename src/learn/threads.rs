@@ -196,7 +196,7 @@ pub fn groups(blocks: usize, threads: usize) -> impl Iterator<Item = Range<usize
 /// Runs `f` over `0..blocks`, in runs of whole blocks: on the calling thread alone unless
 /// it computes a stage whose share is more than one core, the pass has at least
 /// `2 · min_blocks` blocks (a thread's run of blocks must pay for waking it), and tokens
-/// are free; then on up to `share` threads, the caller's run first. `f` must compute each
+/// are free; then on up to `share` threads ([`run_on_helpers`]). `f` must compute each
 /// block the same way whatever run it is called with (the callers' blocks share no sums).
 pub(crate) fn split(blocks: usize, min_blocks: usize, f: impl Fn(Range<usize>) + Sync) {
     let min_blocks = min_blocks.max(1);
@@ -214,27 +214,83 @@ pub(crate) fn split(blocks: usize, min_blocks: usize, f: impl Fn(Range<usize>) +
     }
     let _give = Give(&stage.cores, extra);
     match pool {
-        Some(pool) if extra > 0 => {
-            let mut runs = groups(blocks, 1 + extra);
-            let first = runs.next().unwrap_or(0..0);
-            let (f, stage) = (&f, &stage);
-            pool.in_place_scope(|s| {
-                for run in runs {
-                    s.spawn(move |_| {
-                        let cpu = thread_cpu_seconds();
-                        f(run);
-                        let ns = ((thread_cpu_seconds() - cpu).max(0.0) * 1e9) as u64;
-                        stage.helper_cpu_ns.fetch_add(ns, Ordering::AcqRel);
-                    });
-                }
-                f(first);
-            });
-        }
+        Some(pool) if extra > 0 => run_on_helpers(pool, &stage, groups(blocks, 1 + extra).collect(), &f),
         _ => f(0..blocks),
     }
     let ns = clock.elapsed().as_nanos() as u64;
     stage.split_wall_ns.fetch_add(ns, Ordering::AcqRel);
     stage.split_thread_ns.fetch_add(ns * (1 + extra) as u64, Ordering::AcqRel);
+}
+
+/// The runs of one split pass, claimed one at a time by whichever thread comes first.
+struct Runs {
+    runs: Vec<Range<usize>>,
+    next: AtomicUsize,
+    /// Helpers between announcing a claim and finishing its run (or failing to claim).
+    in_flight: AtomicUsize,
+    /// A helper's run panicked.
+    panicked: std::sync::atomic::AtomicBool,
+    /// The helpers' CPU time in this pass (ns).
+    cpu_ns: AtomicU64,
+}
+
+impl Runs {
+    fn claim(&self) -> Option<Range<usize>> {
+        self.runs.get(self.next.fetch_add(1, Ordering::SeqCst)).cloned()
+    }
+}
+
+/// `f`, erased to 'static for the helpers' jobs: dereferenced only inside a claimed run, and
+/// [`run_on_helpers`] returns only once no helper is inside one or can claim one.
+#[derive(Clone, Copy)]
+struct Erased(*const (dyn Fn(Range<usize>) + Sync + 'static));
+// SAFETY: it points at a Sync closure; see the type's comment for its lifetime.
+unsafe impl Send for Erased {}
+
+/// Runs `runs` of `f` on the calling thread and on up to `runs.len() − 1` helpers of
+/// `pool`: every thread claims the next unclaimed run until none is left, so a helper the
+/// OS has not scheduled yet (a busy machine) never holds up the pass: the stage's thread
+/// computes its runs itself, and waits only for runs already in progress.
+fn run_on_helpers(pool: &rayon::ThreadPool, stage: &Arc<StageThreads>, runs: Vec<Range<usize>>, f: &(dyn Fn(Range<usize>) + Sync)) {
+    let helpers = runs.len().saturating_sub(1);
+    let state = Arc::new(Runs { runs, next: AtomicUsize::new(0), in_flight: AtomicUsize::new(0), panicked: Default::default(), cpu_ns: AtomicU64::new(0) });
+    // SAFETY: only the lifetime is erased; see `Erased`.
+    let erased = Erased(unsafe { std::mem::transmute::<*const (dyn Fn(Range<usize>) + Sync + '_), *const (dyn Fn(Range<usize>) + Sync + 'static)>(f) });
+    for _ in 0..helpers {
+        let state = state.clone();
+        pool.spawn(move || {
+            let erased = erased;
+            state.in_flight.fetch_add(1, Ordering::SeqCst);
+            let cpu = thread_cpu_seconds();
+            while let Some(run) = state.claim() {
+                // SAFETY: a run was claimed, so the caller is still waiting (`Wait`).
+                let f = unsafe { &*erased.0 };
+                if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(run))).is_err() {
+                    state.panicked.store(true, Ordering::SeqCst);
+                }
+            }
+            state.cpu_ns.fetch_add(((thread_cpu_seconds() - cpu).max(0.0) * 1e9) as u64, Ordering::SeqCst);
+            state.in_flight.fetch_sub(1, Ordering::SeqCst);
+        });
+    }
+    /// Closes the claims and waits for the helpers inside a run, also when `f` panics on
+    /// the calling thread (so that no helper outlives the borrow of `f`).
+    struct Wait<'a>(&'a Runs);
+    impl Drop for Wait<'_> {
+        fn drop(&mut self) {
+            self.0.next.fetch_add(self.0.runs.len(), Ordering::SeqCst);
+            while self.0.in_flight.load(Ordering::SeqCst) > 0 {
+                std::thread::yield_now();
+            }
+        }
+    }
+    let wait = Wait(&state);
+    while let Some(run) = state.claim() {
+        f(run);
+    }
+    drop(wait);
+    stage.helper_cpu_ns.fetch_add(state.cpu_ns.load(Ordering::SeqCst), Ordering::AcqRel);
+    assert!(!state.panicked.load(Ordering::SeqCst), "a block of a split pass panicked on a helper thread");
 }
 
 /// A pointer that blocks of one pass share to write disjoint parts of one output.
