@@ -355,6 +355,8 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
     let mut w = out();
     let io = |e: std::io::Error| Failure::run(anyhow!("cannot write the plan: {e}"));
     if a.json {
+        let todo: Vec<usize> = states.iter().enumerate().filter(|(_, st)| matches!(st, StageState::ToRun(_))).map(|(i, _)| i).collect();
+        let d = schedule::Durations::from_store(&graph, &store, &todo);
         let rows: Vec<serde_json::Value> = graph
             .stages
             .iter()
@@ -367,7 +369,13 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
                     _ => (vec![], vec![]),
                 };
                 let from = acceptable.get(&i).cloned();
-                serde_json::json!({"run_id": s.run_id, "key": s.key.hex(), "kind": s.kind.name(), "state": st.label(), "reasons": reasons, "why": text, "accept_from": from})
+                let mut row = serde_json::json!({"run_id": s.run_id, "key": s.key.hex(), "kind": s.kind.name(), "state": st.label(), "reasons": reasons, "why": text, "accept_from": from});
+                if matches!(st, StageState::ToRun(_)) {
+                    let e = d.estimate_with_basis(&graph, i);
+                    row["estimate_s"] = serde_json::json!(e.seconds);
+                    row["estimate_basis"] = serde_json::json!(e.basis.label());
+                }
+                row
             })
             .collect();
         serde_json::to_writer_pretty(&mut w, &rows).map_err(|e| Failure::run(anyhow!("{e}")))?;
@@ -397,18 +405,43 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
         let jobs = jobs_or_cores(a.jobs);
         let d = schedule::Durations::from_store(&graph, &store, &todo);
         let e = schedule::estimate_wall(&graph, &todo, &d, jobs);
-        let basis = if e.unknown_classes.is_empty() {
-            "from past durations of the same kind, benchmark and method".to_string()
-        } else if d.is_empty() {
-            "no stage has run on this cache yet: every stage counted as 1 s".to_string()
-        } else {
-            format!("no past durations for {}: guessed from the same kind and method on another benchmark, else from their kind", e.unknown_classes.join(", "))
-        };
-        writeln!(w, "estimated: {} on {jobs} cores ({} of work; {basis})", schedule::hms(e.seconds), schedule::hms(e.cpu_seconds)).map_err(io)?;
+        writeln!(w, "{}", estimate_line(&e, &d, jobs)).map_err(io)?;
     }
     w.flush().map_err(io)
 }
 
+/// `plan`'s last line: the wall time on `jobs` idle cores, and what it rests on (measured,
+/// extrapolated from other sizes, from another benchmark, never measured).
+fn estimate_line(e: &schedule::WallEstimate, d: &schedule::Durations, jobs: usize) -> String {
+    let mut basis = Vec::new();
+    if d.is_empty() {
+        basis.push("no stage has run on this cache yet: every stage counted as 1 s".to_string());
+    } else {
+        basis.push("each stage's work times its class's measured seconds per unit of work (docs/engine.md, \"Estimates\")".to_string());
+        if !e.extrapolated.is_empty() {
+            let list: Vec<String> = e
+                .extrapolated
+                .iter()
+                .map(|(c, (lo, hi))| if (hi - lo).abs() < 0.005 * hi { format!("{c} ×{lo:.2}") } else { format!("{c} ×{lo:.2}-{hi:.2}") })
+                .collect();
+            basis.push(format!("extrapolated from measured stages of other sizes (work ratio): {}", list.join(", ")));
+        }
+        let other: Vec<&str> = e.unknown_classes.iter().filter(|c| !e.unmeasured.contains(c)).map(String::as_str).collect();
+        if !other.is_empty() {
+            basis.push(format!("from the same kind and method on another benchmark: {}", other.join(", ")));
+        }
+        if !e.unmeasured.is_empty() {
+            basis.push(format!("never measured (a guess: their kind's mean): {}", e.unmeasured.join(", ")));
+        }
+    }
+    let load = d.load();
+    let at_load = if load > 1.2 {
+        format!("; the measured stages ran {load:.1}× slower than their time on a CPU (other work on the cores): at that load {}", schedule::hms(e.seconds * load))
+    } else {
+        String::new()
+    };
+    format!("estimated: {} on {jobs} idle cores ({} of work{at_load}); {}", schedule::hms(e.seconds), schedule::hms(e.cpu_seconds), basis.join("; "))
+}
 
 /// Runs `arlpipe why`.
 pub fn why(g: &Global, a: WhyArgs) -> Result<(), Failure> {

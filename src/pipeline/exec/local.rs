@@ -50,6 +50,10 @@ struct Sched {
     probed: BTreeSet<&'static str>,
     /// Compute stages of the graph that were cached before the run.
     cached: usize,
+    /// Wall and CPU seconds of the stages this run computed: their ratio is the load the
+    /// run's stages see (other work on the cores), by which the ETA scales the model's
+    /// idle-core seconds.
+    ran: (f64, f64),
 }
 
 impl Sched {
@@ -60,7 +64,12 @@ impl Sched {
         }
         let ok = matches!(outcome, Outcome::Computed(_) | Outcome::ByOther);
         if let Outcome::Computed(s) = outcome {
-            self.durations.add(job.graph, i, s);
+            // The model counts time on a CPU (the manifest just written has it); the ETA
+            // scales it back by the load this run's stages see.
+            let cpu = job.store.manifest(&job.graph.stages[i].key).ok().flatten().and_then(|m| m.timing.cpu_seconds);
+            self.durations.add_timed(job.graph, i, s, cpu);
+            self.ran.0 += s;
+            self.ran.1 += cpu.unwrap_or(s);
             // What the run learns re-ranks what is still to run: on a cold cache every
             // stage starts at the same guess, and the first finished ARL stage tells the
             // scheduler that ARL chains, not DDQN ones, are the long paths.
@@ -81,16 +90,18 @@ impl Sched {
         }
     }
 
-    /// Seconds left: the estimated duration of every unfinished stage (its class's mean, else
-    /// its kind's, else any's) less what the running ones have already run, over `jobs`.
+    /// Seconds left: the estimated duration of every unfinished stage (`estimate.rs`, times
+    /// the load this run's stages ran under) less what the running ones have already run,
+    /// over `jobs`.
     fn eta(&self, job: &Job<'_>, jobs: usize) -> Option<f64> {
         if self.durations.is_empty() {
             return None;
         }
+        let load = if self.ran.1 > 0.0 { (self.ran.0 / self.ran.1).max(1.0) } else { self.durations.load() };
         let mut left = 0.0;
         for (p, &i) in job.todo.iter().enumerate() {
             if self.outcomes[p].is_none() {
-                let estimate = self.durations.estimate(job.graph, i).0;
+                let estimate = self.durations.estimate(job.graph, i).0 * load;
                 let ran = self.started.get(&i).map_or(0.0, |t| t.elapsed().as_secs_f64());
                 left += (estimate - ran).max(0.0);
             }
@@ -188,6 +199,7 @@ impl Executor for LocalExecutor {
                 started: HashMap::new(),
                 probed: BTreeSet::new(),
                 cached: job.graph.stages.len() - n,
+                ran: (0.0, 0.0),
             }),
             Condvar::new(),
         );

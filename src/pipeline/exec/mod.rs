@@ -3,6 +3,7 @@
 //! ([`SlurmExecutor`]) submits `arlpipe worker` job arrays. Both publish through
 //! [`compute_stage`], so every stage's outputs, manifest and rng are the same wherever it ran.
 
+pub mod estimate;
 mod local;
 pub mod schedule;
 pub mod slurm;

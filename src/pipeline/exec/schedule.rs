@@ -1,9 +1,10 @@
 //! Which ready stage starts first, and how long a run will take.
 //!
-//! Both come from past durations: a stage is expected to take the mean of the computed
-//! stages of its class (`kind benchmark method-kind`, e.g. `train lf arl`), else of its kind,
-//! else of any stage. The history is the graph's own cached stages (up to 20 per class),
-//! and, for classes the graph has none of, every manifest in the cache.
+//! Both come from past durations through a model of each stage's work (`estimate.rs`): a
+//! stage is expected to take its class's (`kind benchmark method-kind`, e.g. `train lf arl`)
+//! measured rate times its own work, so a stage twice the size of the measured ones takes
+//! twice as long. The history is the graph's own cached stages (up to 20 per class), and, for
+//! classes the graph has none of, every manifest in the cache.
 //!
 //! Ready stages start longest remaining path first: the stage whose chain of dependents
 //! still needs the most time goes before a short side branch, so a multi-seed run keeps
@@ -12,97 +13,80 @@
 //! that every kind's estimate comes from a measured stage early in a cold run.
 //! [`estimate_wall`] simulates exactly that list schedule on N cores for `plan`.
 
+use super::estimate::{Basis, Estimate, Model};
 use super::super::graph::Graph;
 use super::super::store::Store;
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 
-/// Seconds of computed stages, summed with their count, by class and by kind.
+/// The measured stages a run's estimates come from ([`Model`], `estimate.rs`): the graph's
+/// own cached stages, then the cache's for classes it has none of.
 #[derive(Debug, Clone, Default)]
 pub struct Durations {
-    by: BTreeMap<String, (f64, usize)>,
-}
-
-/// The duration classes of stage `i`: its class (kind, benchmark, method kind), the same kind
-/// and method kind on any benchmark, then its kind. The middle one lets a cold cache rank
-/// LF's ARL stages with the ARL stages that finished on PO, not with DDQN's.
-fn classes(graph: &Graph, i: usize) -> [String; 3] {
-    let s = &graph.stages[i];
-    [s.class(), any_benchmark(s.kind.name(), s.method_kind.as_deref()), s.kind.name().to_string()]
-}
-
-/// The class name of a kind and method kind on any benchmark.
-fn any_benchmark(kind: &str, method_kind: Option<&str>) -> String {
-    format!("{kind} * {}", method_kind.unwrap_or("-"))
+    model: Model,
 }
 
 impl Durations {
-    /// The history for `graph`: its cached stages outside `todo`, then the whole cache for
-    /// the classes of `todo` that still have none.
+    /// The history for `graph`: its cached stages outside `todo` (up to 20 per class), then
+    /// every manifest of the cache of the classes of `todo` that still have none.
     pub fn from_store(graph: &Graph, store: &Store, todo: &[usize]) -> Durations {
         let todo_set: HashSet<usize> = todo.iter().copied().collect();
         let mut d = Durations::default();
         for i in 0..graph.stages.len() {
-            let [class, ..] = classes(graph, i);
-            if todo_set.contains(&i) || d.by.get(&class).is_some_and(|e| e.1 >= 20) {
+            let record = &graph.stages[i].record;
+            if todo_set.contains(&i) || d.model.measured_in_class(record) >= 20 {
                 continue;
             }
             if let Ok(Some(m)) = store.manifest(&graph.stages[i].key) {
-                d.add(graph, i, m.timing.seconds);
+                d.model.add(record, m.timing.seconds, m.timing.cpu_seconds);
             }
         }
-        let missing: BTreeSet<String> = todo.iter().map(|&i| classes(graph, i)[0].clone()).filter(|c| !d.by.contains_key(c)).collect();
+        let missing: BTreeSet<String> =
+            todo.iter().filter(|&&i| d.model.measured_in_class(&graph.stages[i].record) == 0).map(|&i| graph.stages[i].class()).collect();
         if !missing.is_empty() {
             for m in store.manifests() {
-                let class = super::super::graph::class_of(&m.record);
-                if missing.contains(&class) {
-                    let method = m.record.params.get("method_kind").and_then(|v| v.as_str());
-                    for c in [class, any_benchmark(&m.record.kind, method), m.record.kind.clone()] {
-                        let e = d.by.entry(c).or_insert((0.0, 0));
-                        e.0 += m.timing.seconds;
-                        e.1 += 1;
-                    }
+                if missing.contains(&super::super::graph::class_of(&m.record)) {
+                    d.model.add(&m.record, m.timing.seconds, m.timing.cpu_seconds);
                 }
             }
         }
         d
     }
 
-    /// Records that stage `i` took `seconds`.
+    /// Records that stage `i` took `seconds` (wall time and on a CPU alike).
     pub fn add(&mut self, graph: &Graph, i: usize, seconds: f64) {
-        for c in classes(graph, i) {
-            let e = self.by.entry(c).or_insert((0.0, 0));
-            e.0 += seconds;
-            e.1 += 1;
-        }
+        self.model.add(&graph.stages[i].record, seconds, None);
+    }
+
+    /// Records that stage `i` took `wall` seconds, `cpu` of them on a CPU.
+    pub fn add_timed(&mut self, graph: &Graph, i: usize, wall: f64, cpu: Option<f64>) {
+        self.model.add(&graph.stages[i].record, wall, cpu);
     }
 
     /// Has any stage of this kind (`train`, `eval`, …) a duration?
     pub fn knows_kind(&self, kind: &str) -> bool {
-        self.by.contains_key(kind)
+        self.model.knows_kind(kind)
     }
 
     /// Is there any history at all?
     pub fn is_empty(&self) -> bool {
-        self.by.is_empty()
+        self.model.is_empty()
     }
 
-    /// The expected seconds of stage `i`, and whether they come from its own class.
+    /// The measured stages' wall time over their time on a CPU ([`Model::load`]).
+    pub fn load(&self) -> f64 {
+        self.model.load()
+    }
+
+    /// The expected seconds of stage `i` on an idle core, and whether they come from its own
+    /// class (at its size or scaled from others).
     pub fn estimate(&self, graph: &Graph, i: usize) -> (f64, bool) {
-        let [class, any_bench, kind] = classes(graph, i);
-        let mean = |k: &str| self.by.get(k).map(|(s, n)| s / *n as f64);
-        if let Some(m) = mean(&class) {
-            return (m, true);
-        }
-        if let Some(m) = mean(&any_bench) {
-            return (m, false);
-        }
-        // Any stage's mean (over the kind entries, which hold every stage once), only where
-        // the kind has no history either.
-        let any_stage = || {
-            let (total, n) = self.by.iter().filter(|(k, _)| !k.contains(' ')).fold((0.0, 0), |a, (_, b)| (a.0 + b.0, a.1 + b.1));
-            if n > 0 { total / n as f64 } else { 1.0 }
-        };
-        (mean(&kind).unwrap_or_else(any_stage), false)
+        let e = self.model.estimate_stage(graph, i);
+        (e.seconds, matches!(e.basis, Basis::Measured | Basis::Scaled { .. }))
+    }
+
+    /// [`Model::estimate`] of stage `i`, with its basis.
+    pub fn estimate_with_basis(&self, graph: &Graph, i: usize) -> Estimate {
+        self.model.estimate_stage(graph, i)
     }
 }
 
@@ -151,9 +135,14 @@ pub struct WallEstimate {
     pub seconds: f64,
     /// Sum of the stages' expected seconds (one core's work).
     pub cpu_seconds: f64,
-    /// Classes of stages to run without any history of their own (their estimate is their
-    /// kind's mean or any stage's).
+    /// Classes of stages to run without any history of their own (their estimate is the
+    /// same kind and method on another benchmark, or a guess).
     pub unknown_classes: Vec<String>,
+    /// Classes measured only at other sizes: class → the range of (its stages' work / the
+    /// measured stages' work).
+    pub extrapolated: BTreeMap<String, (f64, f64)>,
+    /// Classes with nothing of their kind and method kind measured (a guess).
+    pub unmeasured: Vec<String>,
 }
 
 /// Simulates the local executor's schedule (longest remaining path first) of `todo` on
@@ -168,13 +157,26 @@ pub fn estimate_wall(graph: &Graph, todo: &[usize], d: &Durations, jobs: usize) 
     // running: (end time, stage)
     let mut running: Vec<(f64, usize)> = Vec::new();
     let (mut now, mut cpu) = (0.0f64, 0.0f64);
-    let (mut unknown, mut probed) = (BTreeSet::new(), BTreeSet::new());
+    let (mut unknown, mut probed, mut unmeasured) = (BTreeSet::new(), BTreeSet::new(), BTreeSet::new());
+    let mut extrapolated: BTreeMap<String, (f64, f64)> = BTreeMap::new();
     loop {
         while running.len() < jobs.max(1) {
             let Some(i) = pop_next(&mut ready, &path, graph, d, &mut probed) else { break };
-            let (secs, known) = d.estimate(graph, i);
-            if !known {
-                unknown.insert(graph.stages[i].class());
+            let Estimate { seconds: secs, basis } = d.estimate_with_basis(graph, i);
+            let class = graph.stages[i].class();
+            match basis {
+                Basis::Measured => {}
+                Basis::Scaled { ratio } => {
+                    let e = extrapolated.entry(class).or_insert((ratio, ratio));
+                    *e = (e.0.min(ratio), e.1.max(ratio));
+                }
+                Basis::OtherBenchmark => {
+                    unknown.insert(class);
+                }
+                Basis::Unmeasured => {
+                    unknown.insert(class.clone());
+                    unmeasured.insert(class);
+                }
             }
             cpu += secs;
             running.push((now + secs, i));
@@ -193,7 +195,13 @@ pub fn estimate_wall(graph: &Graph, todo: &[usize], d: &Durations, jobs: usize) 
             }
         }
     }
-    WallEstimate { seconds: now, cpu_seconds: cpu, unknown_classes: unknown.into_iter().collect() }
+    WallEstimate {
+        seconds: now,
+        cpu_seconds: cpu,
+        unknown_classes: unknown.into_iter().collect(),
+        extrapolated,
+        unmeasured: unmeasured.into_iter().collect(),
+    }
 }
 
 /// `1h02m`, `3m05s` or `42s`.
