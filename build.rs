@@ -5,6 +5,7 @@
 //! - `LOCK_PACKAGES`: every package of `Cargo.lock` (name, version) with the packages it
 //!   depends on, and `DIRECT_DEPENDENCIES`, arlpipe's own, so a stage key can name every
 //!   crate its code links, not only the ones it names.
+//! - the environment variable `ARLPIPE_COMMIT` (the commit, for `--version`; no key holds it).
 //!
 //! Content only: paths relative to the crate root, no mtimes, so a fresh clone gets the same
 //! fingerprints as the checkout it came from.
@@ -152,6 +153,45 @@ fn field_docs(source: &str, name: &str) -> Vec<(String, String)> {
     out
 }
 
+/// The commit the binary is built from, for `--version`: `git rev-parse --short HEAD`, with
+/// `-dirty` where tracked files differ from it, or `unknown` outside a git checkout (a
+/// source tarball). Prints the `rerun-if-changed` lines that keep it current: HEAD, the ref
+/// it names, the packed refs and the index (which changes on `git add` and every commit).
+/// The commit is no input of any stage key: keys hash the sources themselves.
+fn commit(root: &Path) -> String {
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .current_dir(root)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    let Some(hash) = git(&["rev-parse", "--short", "HEAD"]) else { return "unknown".into() };
+    // A worktree's HEAD and index are in its own git dir; branches and packed refs in the
+    // common one.
+    let abs = |p: String| if Path::new(&p).is_absolute() { PathBuf::from(p) } else { root.join(p) };
+    let (dir, common) = (git(&["rev-parse", "--git-dir"]).map(abs), git(&["rev-parse", "--git-common-dir"]).map(abs));
+    let mut watched: Vec<PathBuf> = Vec::new();
+    if let Some(dir) = &dir {
+        watched.extend([dir.join("HEAD"), dir.join("index")]);
+    }
+    if let Some(common) = &common {
+        watched.push(common.join("packed-refs"));
+        if let Some(head) = git(&["symbolic-ref", "-q", "HEAD"]) {
+            watched.push(common.join(head));
+        }
+    }
+    // (`--no-optional-locks` below: a plain `git status` may rewrite the index, which would
+    // re-run this script on the next build.) A path that does not exist would make cargo re-run this script on every build.
+    for p in watched.iter().filter(|p| p.exists()) {
+        println!("cargo:rerun-if-changed={}", p.display());
+    }
+    let dirty = git(&["--no-optional-locks", "status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
+    if dirty { format!("{hash}-dirty") } else { hash }
+}
+
 fn main() {
     refuse_unlocked_install();
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
@@ -218,6 +258,7 @@ fn main() {
     std::fs::write(PathBuf::from(std::env::var("OUT_DIR").unwrap()).join("param_docs.rs"), docs).unwrap();
     let out = PathBuf::from(std::env::var("OUT_DIR").unwrap()).join("fingerprints.rs");
     std::fs::write(out, code).unwrap();
+    println!("cargo:rustc-env=ARLPIPE_COMMIT={}", commit(&root));
     println!("cargo:rerun-if-changed=src");
     println!("cargo:rerun-if-changed=Cargo.lock");
     for (path, _) in &rows {

@@ -14,3 +14,7 @@ pub mod protocol;
 pub mod report;
 pub mod rng;
 pub mod sim;
+
+/// `0.1.0 (1a2b3c4)`: the crate version and the commit it was built from (`-dirty` when
+/// tracked files differed from it, `unknown` outside a git checkout; see `build.rs`).
+pub const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (", env!("ARLPIPE_COMMIT"), ")");

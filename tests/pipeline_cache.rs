@@ -243,6 +243,16 @@ fn gc_refuses_to_remove_what_a_project_pipeline_still_reaches_without_yes() {
     assert_eq!(published(&cache), before);
     let dry = arlpipe(&cache, &["gc", &a, "--dry-run"], &[]);
     assert!(dry.stdout.contains("would remove 20 entries of pipelines/quick.yaml"), "{}", dry.stdout);
+    // The dry run says that the real gc would refuse, and why; with --yes it would not.
+    assert_eq!(dry.code, 0, "{}", dry.stderr);
+    assert!(
+        dry.stdout.contains("without --dry-run, gc would refuse and remove nothing: gc would remove entries that pipelines/quick.yaml still reaches"),
+        "{}",
+        dry.stdout
+    );
+    let dry_yes = arlpipe(&cache, &["gc", &a, "--dry-run", "--yes"], &[]);
+    assert!(dry_yes.code == 0 && !dry_yes.stdout.contains("refuse"), "{}", dry_yes.stdout);
+    assert_eq!(published(&cache), before);
     let yes = arlpipe(&cache, &["gc", &a, "--yes"], &[]);
     assert_eq!(yes.code, 0, "{}", yes.stderr);
     assert!(yes.stdout.contains("removed 20 entries"), "{}", yes.stdout);
@@ -480,4 +490,27 @@ fn run_ids_tell_configurations_apart_and_show_takes_a_pipeline_file() {
     assert_eq!(why.code, 0, "{}", why.stderr);
     assert!(why.stdout.contains(&format!("closest cached: {id_a}@")), "{}", why.stdout);
     assert!(why.stdout.contains("  - code of src/pipeline/toy/max.rs changed"), "{}", why.stdout);
+}
+
+#[test]
+fn status_without_a_file_lists_the_pipelines_that_ran_on_the_cache() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let empty = arlpipe(&cache, &["status"], &[]);
+    assert!(empty.code == 0 && empty.stdout.contains("no pipeline has run on the cache"), "{}{}", empty.stdout, empty.stderr);
+    let a = write(dir.path(), "a.yaml", &toy_yaml("0.2", 0));
+    let b = write(dir.path(), "b.yaml", &toy_yaml("0.3", 0).replace("toy-test", "toy-b"));
+    assert_eq!(arlpipe(&cache, &["run", &a], &[]).code, 0);
+    assert_eq!(arlpipe(&cache, &["run", &b, "--only", "toy/seed1/*"], &[]).code, 0);
+    let st = arlpipe(&cache, &["status"], &[]);
+    assert_eq!(st.code, 0, "{}", st.stderr);
+    let line = |name: &str| st.stdout.lines().find(|l| l.trim_start().starts_with(&format!("{name} "))).unwrap_or_else(|| panic!("no {name}: {}", st.stdout)).to_string();
+    assert!(line("toy-test").contains("a.yaml") && line("toy-test").contains("62/62 stages cached"), "{}", st.stdout);
+    // b ran only its seed 1: 1 babble + 3 × 10 of its 62 stages; the ones it shares with a
+    // (every `max` and lr = 0.1 stage) are cached too
+    assert!(line("toy-b").contains("b.yaml") && line("toy-b").contains("/62 stages cached") && !line("toy-b").contains("62/62"), "{}", st.stdout);
+    // the most recent run first
+    assert!(st.stdout.find("toy-b").unwrap() < st.stdout.find("toy-test").unwrap(), "{}", st.stdout);
+    std::fs::remove_file(&b).unwrap();
+    assert!(arlpipe(&cache, &["status"], &[]).stdout.contains("the file is gone"));
 }

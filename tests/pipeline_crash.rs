@@ -66,3 +66,41 @@ fn two_concurrent_runs_on_one_cache_execute_each_stage_once() {
     }
     assert_eq!(published(&cache).len(), TOY_STAGES);
 }
+
+/// Ctrl-C (SIGINT) of a running `arlpipe run`: one line says what finished, what was
+/// interrupted and that the next run resumes; the run's leases and temp folders are gone
+/// before it exits with 130; the same command then completes the pipeline.
+#[test]
+fn ctrl_c_says_what_finished_releases_leases_and_temp_folders_and_exits_130() {
+    let dir = tempfile::tempdir().unwrap();
+    // stages of 150 ms on 2 jobs: the run takes ~5 s
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 150));
+    let cache = dir.path().join("cache");
+    let child = command(&cache, &["run", &file, "--jobs", "2"], &[])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until a stage has been published and another one is being computed (holds a lease).
+    let clock = std::time::Instant::now();
+    let leases = |c: &std::path::Path| std::fs::read_dir(c.join("leases")).map(|d| d.count()).unwrap_or(0);
+    while published(&cache).is_empty() || leases(&cache) == 0 {
+        assert!(clock.elapsed() < Duration::from_secs(30), "the run never got going");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // SAFETY: kill(2) on the pid of a child this test spawned and has not yet waited for.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    let line = stderr.lines().find(|l| l.starts_with("interrupted: ")).unwrap_or_else(|| panic!("no interrupted line: {stderr}"));
+    let finished: usize = line["interrupted: ".len()..].split(' ').next().unwrap().parse().unwrap();
+    assert!(finished >= 1 && finished < TOY_STAGES, "{line}");
+    assert!(line.contains("interrupted (toy/") && line.contains("not started") && line.contains("resume"), "{line}");
+    assert!(temp_entries(&cache).is_empty(), "temp folders left: {:?}", temp_entries(&cache));
+    assert_eq!(leases(&cache), 0, "leases left behind");
+    assert!(published(&cache).len() >= finished);
+    let resumed = arlpipe(&cache, &["run", &file, "--jobs", "2"], &[]);
+    assert_eq!(resumed.code, 0, "{}", resumed.stderr);
+    assert_eq!(published(&cache).len(), TOY_STAGES);
+}

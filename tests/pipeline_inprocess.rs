@@ -29,7 +29,7 @@ fn run(graph: &Graph, store: &Store) -> Vec<Outcome> {
     let todo: Vec<usize> = (0..states.len()).filter(|&i| states[i] != StageState::Cached).collect();
     let force = BTreeSet::new();
     let job = Job { graph, store, registry: &registry, todo: &todo, force: &force, lease_ttl: Duration::from_secs(30) };
-    LocalExecutor { jobs: 2, keep_going: true, progress: false }.execute(&job).unwrap().outcomes
+    LocalExecutor { jobs: 2, keep_going: true, progress: false, interrupt: None }.execute(&job).unwrap().outcomes
 }
 
 #[test]

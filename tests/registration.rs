@@ -77,3 +77,44 @@ fn arlpipe_list_prints_every_benchmark_method_and_parameter_with_its_meaning() {
         assert!(text.contains(doc), "{config}.{p}: its doc comment is not printed");
     }
 }
+
+#[test]
+fn arlpipe_list_name_filters_by_benchmark_method_kind_or_parameter() {
+    let list = |args: &[&str]| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_arlpipe")).arg("list").args(args).output().unwrap();
+        (o.status.code(), String::from_utf8_lossy(&o.stdout).into_owned(), String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    // a method kind: its section whole, nothing else
+    let (code, arl, _) = list(&["arl"]);
+    assert_eq!(code, Some(0));
+    assert!(arl.contains("\n  arl  ") && arl.contains("    sigma0 ") && arl.contains("    K "), "{arl}");
+    assert!(!arl.contains("\n  ddqn  ") && !arl.contains("\n  po  "), "{arl}");
+    // a benchmark
+    let (_, po, _) = list(&["po"]);
+    assert!(po.contains("\n  po  ") && po.contains("tasks: 1 red · heavy") && !po.contains("\n  lf  ") && !po.contains("\n  arl  "), "{po}");
+    // part of a parameter name, case-insensitive: those rows wherever they are
+    let (_, sigma, _) = list(&["SIGMA"]);
+    assert!(sigma.contains("    sigma0 ") && sigma.contains("    sigma_floor "), "{sigma}");
+    assert!(!sigma.contains("    K ") && !sigma.contains("\n  ddqn  "), "{sigma}");
+    assert!(sigma.lines().count() < 20, "{sigma}");
+    let (code, _, err) = list(&["no-such-thing"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("nothing matches `no-such-thing`") && err.contains("lf, po, rp"), "{err}");
+}
+
+#[test]
+fn version_names_the_commit_the_binary_was_built_from() {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_arlpipe")).arg("--version").output().unwrap();
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.starts_with(&format!("arlpipe {} (", env!("CARGO_PKG_VERSION"))), "{text}");
+    let head = std::process::Command::new("git").args(["rev-parse", "--short", "HEAD"]).current_dir(env!("CARGO_MANIFEST_DIR")).output();
+    match head {
+        // In a checkout (CI's clean clone too): the built commit is HEAD's, as cargo re-runs
+        // build.rs when HEAD moves.
+        Ok(h) if h.status.success() => {
+            let hash = String::from_utf8_lossy(&h.stdout).trim().to_string();
+            assert!(text.contains(&format!("({hash})")) || text.contains(&format!("({hash}-dirty)")), "{text} vs HEAD {hash}");
+        }
+        _ => assert!(text.contains("(unknown)"), "{text}"),
+    }
+}

@@ -1,7 +1,9 @@
 //! The clap front end: parses arguments, calls the library, maps errors to exit codes
 //! (0 success, 1 a run failed, 2 usage or input error). One file per group of verbs.
 
+mod cache_status;
 mod calibrate;
+mod interrupt;
 mod list;
 mod pipeline;
 mod report;
@@ -45,7 +47,7 @@ struct TopPlaces {
 
 /// arlpipe: declarative pipelines for continual reinforcement learning experiments.
 #[derive(Debug, Parser)]
-#[command(name = "arlpipe", version, about)]
+#[command(name = "arlpipe", version = arlpipe::VERSION, about)]
 struct Cli {
     #[command(flatten)]
     top: TopPlaces,

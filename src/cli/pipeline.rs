@@ -153,8 +153,8 @@ pub struct AcceptArgs {
 pub struct StatusArgs {
     #[command(flatten)]
     pub places: super::Places,
-    /// The pipeline file.
-    pub file: PathBuf,
+    /// The pipeline file (without it: every pipeline that has run on the cache).
+    pub file: Option<PathBuf>,
 }
 
 fn fail(e: PipelineError) -> Failure {
@@ -287,9 +287,18 @@ pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
     if a.executor == ExecutorKind::Local && !todo.is_empty() {
         calibrate_if_missing(&store);
     }
+    // `arlpipe status` without a file lists what ran here; a cache that cannot take the
+    // record still runs.
+    if let Err(e) = arlpipe::pipeline::record_run(&store, &graph.name, &a.file, graph.stages.len()) {
+        eprintln!("warning: {e}");
+    }
     let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
     let report = match a.executor {
-        ExecutorKind::Local => LocalExecutor { jobs, keep_going: a.keep_going, progress: true }.execute(&job),
+        ExecutorKind::Local => {
+            let on_ctrl_c = super::interrupt::OnCtrlC::install();
+            let interrupt = on_ctrl_c.as_ref().map(|h| h.interrupt());
+            LocalExecutor { jobs, keep_going: a.keep_going, progress: true, interrupt }.execute(&job)
+        }
         ExecutorKind::Slurm => {
             let binary = std::env::current_exe().map_err(|e| Failure::run(anyhow!("cannot find this binary's path: {e}")))?;
             let exec = SlurmExecutor {
@@ -625,14 +634,18 @@ pub fn gc(g: &Global, a: GcArgs) -> Result<(), Failure> {
     for (file, n) in &plan.of_others {
         writeln!(w, "{} {n} entries of {file}", if a.dry_run || a.yes { "would remove" } else { "keeps" }).map_err(io)?;
     }
-    if !a.dry_run && !a.yes && !plan.of_others.is_empty() {
-        let files: Vec<&str> = plan.of_others.keys().map(String::as_str).collect();
-        return Err(Failure::usage(anyhow!(
-            "gc would remove entries that {} still reach{}: name {} to keep them, or pass --yes to remove them; nothing was removed",
-            files.join(", "),
-            if files.len() == 1 { "es" } else { "" },
-            if files.len() == 1 { "it" } else { "them" }
-        )));
+    let files: Vec<&str> = plan.of_others.keys().map(String::as_str).collect();
+    let refusal = format!(
+        "gc would remove entries that {} still reach{}: name {} to keep them, or pass --yes to remove them",
+        files.join(", "),
+        if files.len() == 1 { "es" } else { "" },
+        if files.len() == 1 { "it" } else { "them" }
+    );
+    if a.dry_run && !a.yes && !files.is_empty() {
+        writeln!(w, "without --dry-run, gc would refuse and remove nothing: {refusal}").map_err(io)?;
+    }
+    if !a.dry_run && !a.yes && !files.is_empty() {
+        return Err(Failure::usage(anyhow!("{refusal}; nothing was removed")));
     }
     if !a.dry_run {
         apply_gc(&store, &plan).map_err(fail)?;
@@ -701,8 +714,9 @@ pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
 /// or missing, from the store and (when the pipeline was submitted to Slurm) one queue query.
 pub fn status(g: &Global, a: StatusArgs) -> Result<(), Failure> {
     use arlpipe::pipeline::exec::slurm::{Cluster, queue_view, slurm_dir};
+    let Some(file) = &a.file else { return super::cache_status::status_all(g) };
     let registry = default_registry();
-    let graph = load(&a.file, &registry)?;
+    let graph = load(file, &registry)?;
     if !g.cache.join("objects").is_dir() {
         eprintln!("warning: there is no cache at {}: nothing of the pipeline is computed there (is --cache right?)", g.cache.display());
     }

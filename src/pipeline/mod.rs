@@ -21,6 +21,7 @@ mod plan;
 mod profile;
 mod registry;
 mod reports;
+mod runs;
 mod spec;
 mod status;
 mod store;
@@ -36,9 +37,10 @@ pub use lease::{Acquire, Lease, LeaseInfo};
 pub use plan::{CacheIndex, PlanOptions, StageState, classify};
 pub use profile::Profile;
 pub use registry::{Registry, default_registry};
+pub use runs::{PipelineRecord, record_run, recorded_pipelines};
 pub use reports::{REPORTED_COMPONENTS, render_reports, report_dir};
 pub use spec::{Defaults, Loc, MethodPoint, Pipeline, REPORT_AXES, REPORT_KINDS, ReportInput, ReportSpec, show_value};
-pub use store::{Accepted, DISK_FULL_ENV, FailureRecord, Manifest, OutputDigest, Presence, Store, Timing, digest_dir, host_name};
+pub use store::{Accepted, DISK_FULL_ENV, FailureRecord, Manifest, OutputDigest, Presence, Store, Timing, digest_dir, host_name, now_ms};
 pub use toy::{COMPONENT as TOY_COMPONENT, METHOD_COMPONENTS as TOY_METHOD_COMPONENTS, TOY_LOG_ENV, TOY_PERTURB_ENV, ToyRunner};
 
 /// Lease operations for executors outside this module (cluster workers).

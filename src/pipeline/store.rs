@@ -306,6 +306,19 @@ impl Store {
     /// Removes temp dirs, trash and leases left by processes of this host that no longer run
     /// (a killed `arlpipe run`). Returns how many were removed.
     pub fn clean_stale_temps(&self) -> usize {
+        self.remove_temps_of(|p| !pid_alive(p))
+    }
+
+    /// Removes this process's own temp dirs, trash and leases: what an interrupted run
+    /// releases before it exits, so that nothing waits for the next run to clean up.
+    pub fn release_own(&self) -> usize {
+        let me = std::process::id();
+        self.remove_temps_of(|p| p == me)
+    }
+
+    /// Removes the temp dirs, trash and leases of this host's processes whose pid `gone` holds.
+    fn remove_temps_of(&self, gone: impl Fn(u32) -> bool) -> usize {
+        let pid_alive = |p: u32| !gone(p);
         let host = host_name();
         let mut removed = 0;
         for sub in ["tmp", "trash", "leases"] {

@@ -22,6 +22,32 @@ pub struct LocalExecutor {
     pub keep_going: bool,
     /// Draw a progress bar on stderr (only shown on a terminal).
     pub progress: bool,
+    /// Stop on a signal (Ctrl-C): see [`Interrupt`].
+    pub interrupt: Option<Interrupt>,
+}
+
+/// How a local run stops when asked to (Ctrl-C): once `flag` is set, no stage starts, this
+/// process's leases and temp dirs are released (`Store::release_own`), and `stop` is called
+/// with what the run did. The stages being computed cannot be cut short from outside, so
+/// `stop` never returns: the binary's prints its line and exits; the cache keeps every
+/// stage that finished, and the next run computes the rest.
+#[derive(Debug, Clone)]
+pub struct Interrupt {
+    /// Set by the signal handler.
+    pub flag: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    /// Called once the run is released; ends the process.
+    pub stop: fn(&Interrupted) -> !,
+}
+
+/// What an interrupted run did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Interrupted {
+    /// Stages this run computed and published.
+    pub computed: usize,
+    /// Run ids of the stages being computed when it stopped (nothing of theirs is kept).
+    pub interrupted: Vec<String>,
+    /// Stages that had not started.
+    pub not_started: usize,
 }
 
 /// The scheduler's state, behind one mutex.
@@ -259,6 +285,15 @@ impl Executor for LocalExecutor {
             let mut last_draw = Instant::now() - Duration::from_secs(1);
             loop {
                 let mut s = lock(&shared.0);
+                if let Some(int) = self.interrupt.as_ref().filter(|i| i.flag.load(std::sync::atomic::Ordering::Relaxed)) {
+                    s.abort = true;
+                    let computed = s.outcomes.iter().filter(|o| matches!(o, Some(Outcome::Computed(_)))).count();
+                    let interrupted: Vec<String> = s.running.iter().map(|&i| job.graph.stages[i].run_id.clone()).collect();
+                    let summary = Interrupted { computed, not_started: n - s.resolved - interrupted.len(), interrupted };
+                    job.store.release_own();
+                    bar.finish_and_clear();
+                    (int.stop)(&summary);
+                }
                 if s.resolved == n || (s.abort && s.running.is_empty()) {
                     s.abort = true;
                     shared.1.notify_all();

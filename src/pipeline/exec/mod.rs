@@ -8,7 +8,7 @@ mod local;
 pub mod schedule;
 pub mod slurm;
 
-pub use local::LocalExecutor;
+pub use local::{Interrupt, Interrupted, LocalExecutor};
 pub use slurm::SlurmExecutor;
 
 use super::graph::Graph;
