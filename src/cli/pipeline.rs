@@ -157,8 +157,8 @@ pub struct AcceptArgs {
 pub struct StatusArgs {
     #[command(flatten)]
     pub places: super::Places,
-    /// The pipeline file.
-    pub file: PathBuf,
+    /// The pipeline file (without it: every pipeline that has run on the cache).
+    pub file: Option<PathBuf>,
 }
 
 fn fail(e: PipelineError) -> Failure {
@@ -291,9 +291,18 @@ pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
     if a.executor == ExecutorKind::Local && !todo.is_empty() {
         calibrate_if_missing(&store);
     }
+    // `arlpipe status` without a file lists what ran here; a cache that cannot take the
+    // record still runs.
+    if let Err(e) = arlpipe::pipeline::record_run(&store, &graph.name, &a.file, graph.stages.len()) {
+        eprintln!("warning: {e}");
+    }
     let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
     let report = match a.executor {
-        ExecutorKind::Local => LocalExecutor { jobs, keep_going: a.keep_going, progress: true, lend_cores: true }.execute(&job),
+        ExecutorKind::Local => {
+            let on_ctrl_c = super::interrupt::OnCtrlC::install();
+            let interrupt = on_ctrl_c.as_ref().map(|h| h.interrupt());
+            LocalExecutor { jobs, keep_going: a.keep_going, progress: true, lend_cores: true, interrupt }.execute(&job)
+        }
         ExecutorKind::Slurm => {
             let binary = std::env::current_exe().map_err(|e| Failure::run(anyhow!("cannot find this binary's path: {e}")))?;
             let exec = SlurmExecutor {
@@ -359,6 +368,8 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
     let mut w = out();
     let io = |e: std::io::Error| Failure::run(anyhow!("cannot write the plan: {e}"));
     if a.json {
+        let todo: Vec<usize> = states.iter().enumerate().filter(|(_, st)| matches!(st, StageState::ToRun(_))).map(|(i, _)| i).collect();
+        let d = schedule::Durations::from_store(&graph, &store, &todo);
         let rows: Vec<serde_json::Value> = graph
             .stages
             .iter()
@@ -371,7 +382,13 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
                     _ => (vec![], vec![]),
                 };
                 let from = acceptable.get(&i).cloned();
-                serde_json::json!({"run_id": s.run_id, "key": s.key.hex(), "kind": s.kind.name(), "state": st.label(), "reasons": reasons, "why": text, "accept_from": from})
+                let mut row = serde_json::json!({"run_id": s.run_id, "key": s.key.hex(), "kind": s.kind.name(), "state": st.label(), "reasons": reasons, "why": text, "accept_from": from});
+                if matches!(st, StageState::ToRun(_)) {
+                    let e = d.estimate_with_basis(&graph, i);
+                    row["estimate_s"] = serde_json::json!(e.seconds);
+                    row["estimate_basis"] = serde_json::json!(e.basis.label());
+                }
+                row
             })
             .collect();
         serde_json::to_writer_pretty(&mut w, &rows).map_err(|e| Failure::run(anyhow!("{e}")))?;
@@ -401,14 +418,7 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
         let jobs = jobs_or_cores(a.jobs);
         let d = schedule::Durations::from_store(&graph, &store, &todo);
         let e = schedule::estimate_wall(&graph, &todo, &d, jobs);
-        let basis = if e.unknown_classes.is_empty() {
-            "from past durations of the same kind, benchmark and method".to_string()
-        } else if d.is_empty() {
-            "no stage has run on this cache yet: every stage counted as 1 s".to_string()
-        } else {
-            format!("no past durations for {}: guessed from the same kind and method on another benchmark, else from their kind", e.unknown_classes.join(", "))
-        };
-        writeln!(w, "estimated: {} on {jobs} cores ({} of work; {basis})", schedule::hms(e.seconds), schedule::hms(e.cpu_seconds)).map_err(io)?;
+        writeln!(w, "{}", estimate_line(&e, &d, jobs)).map_err(io)?;
         if jobs > 1 {
             writeln!(
                 w,
@@ -421,6 +431,38 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
     w.flush().map_err(io)
 }
 
+/// `plan`'s last line: the wall time on `jobs` idle cores, and what it rests on (measured,
+/// extrapolated from other sizes, from another benchmark, never measured).
+fn estimate_line(e: &schedule::WallEstimate, d: &schedule::Durations, jobs: usize) -> String {
+    let mut basis = Vec::new();
+    if d.is_empty() {
+        basis.push("no stage has run on this cache yet: every stage counted as 1 s".to_string());
+    } else {
+        basis.push("each stage's work times its class's measured seconds per unit of work (docs/engine.md, \"Estimates\")".to_string());
+        if !e.extrapolated.is_empty() {
+            let list: Vec<String> = e
+                .extrapolated
+                .iter()
+                .map(|(c, (lo, hi))| if (hi - lo).abs() < 0.005 * hi { format!("{c} ×{lo:.2}") } else { format!("{c} ×{lo:.2}-{hi:.2}") })
+                .collect();
+            basis.push(format!("extrapolated from measured stages of other sizes (work ratio): {}", list.join(", ")));
+        }
+        let other: Vec<&str> = e.unknown_classes.iter().filter(|c| !e.unmeasured.contains(c)).map(String::as_str).collect();
+        if !other.is_empty() {
+            basis.push(format!("from the same kind and method on another benchmark: {}", other.join(", ")));
+        }
+        if !e.unmeasured.is_empty() {
+            basis.push(format!("never measured (a guess: their kind's mean): {}", e.unmeasured.join(", ")));
+        }
+    }
+    let load = d.load();
+    let at_load = if load > 1.2 {
+        format!("; the measured stages ran {load:.1}× slower than their time on a CPU (other work on the cores): at that load {}", schedule::hms(e.seconds * load))
+    } else {
+        String::new()
+    };
+    format!("estimated: {} on {jobs} idle cores ({} of work{at_load}); {}", schedule::hms(e.seconds), schedule::hms(e.cpu_seconds), basis.join("; "))
+}
 
 /// Runs `arlpipe why`.
 pub fn why(g: &Global, a: WhyArgs) -> Result<(), Failure> {
@@ -625,14 +667,18 @@ pub fn gc(g: &Global, a: GcArgs) -> Result<(), Failure> {
     for (file, n) in &plan.of_others {
         writeln!(w, "{} {n} entries of {file}", if a.dry_run || a.yes { "would remove" } else { "keeps" }).map_err(io)?;
     }
-    if !a.dry_run && !a.yes && !plan.of_others.is_empty() {
-        let files: Vec<&str> = plan.of_others.keys().map(String::as_str).collect();
-        return Err(Failure::usage(anyhow!(
-            "gc would remove entries that {} still reach{}: name {} to keep them, or pass --yes to remove them; nothing was removed",
-            files.join(", "),
-            if files.len() == 1 { "es" } else { "" },
-            if files.len() == 1 { "it" } else { "them" }
-        )));
+    let files: Vec<&str> = plan.of_others.keys().map(String::as_str).collect();
+    let refusal = format!(
+        "gc would remove entries that {} still reach{}: name {} to keep them, or pass --yes to remove them",
+        files.join(", "),
+        if files.len() == 1 { "es" } else { "" },
+        if files.len() == 1 { "it" } else { "them" }
+    );
+    if a.dry_run && !a.yes && !files.is_empty() {
+        writeln!(w, "without --dry-run, gc would refuse and remove nothing: {refusal}").map_err(io)?;
+    }
+    if !a.dry_run && !a.yes && !files.is_empty() {
+        return Err(Failure::usage(anyhow!("{refusal}; nothing was removed")));
     }
     if !a.dry_run {
         apply_gc(&store, &plan).map_err(fail)?;
@@ -703,8 +749,9 @@ pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
 /// or missing, from the store and (when the pipeline was submitted to Slurm) one queue query.
 pub fn status(g: &Global, a: StatusArgs) -> Result<(), Failure> {
     use arlpipe::pipeline::exec::slurm::{Cluster, queue_view, slurm_dir};
+    let Some(file) = &a.file else { return super::cache_status::status_all(g) };
     let registry = default_registry();
-    let graph = load(&a.file, &registry)?;
+    let graph = load(file, &registry)?;
     if !g.cache.join("objects").is_dir() {
         eprintln!("warning: there is no cache at {}: nothing of the pipeline is computed there (is --cache right?)", g.cache.display());
     }

@@ -33,6 +33,32 @@ pub struct LocalExecutor {
     /// Lend idle cores to the running stages (else each stage runs on its own thread only:
     /// the baseline of the `threads` bench).
     pub lend_cores: bool,
+    /// Stop on a signal (Ctrl-C): see [`Interrupt`].
+    pub interrupt: Option<Interrupt>,
+}
+
+/// How a local run stops when asked to (Ctrl-C): once `flag` is set, no stage starts, this
+/// process's leases and temp dirs are released (`Store::release_own`), and `stop` is called
+/// with what the run did. The stages being computed cannot be cut short from outside, so
+/// `stop` never returns: the binary's prints its line and exits; the cache keeps every
+/// stage that finished, and the next run computes the rest.
+#[derive(Debug, Clone)]
+pub struct Interrupt {
+    /// Set by the signal handler.
+    pub flag: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    /// Called once the run is released; ends the process.
+    pub stop: fn(&Interrupted) -> !,
+}
+
+/// What an interrupted run did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Interrupted {
+    /// Stages this run computed and published.
+    pub computed: usize,
+    /// Run ids of the stages being computed when it stopped (nothing of theirs is kept).
+    pub interrupted: Vec<String>,
+    /// Stages that had not started.
+    pub not_started: usize,
 }
 
 /// The scheduler's state, behind one mutex.
@@ -63,6 +89,10 @@ struct Sched {
     probed: BTreeSet<&'static str>,
     /// Compute stages of the graph that were cached before the run.
     cached: usize,
+    /// Wall and CPU seconds of the stages this run computed: their ratio is the load the
+    /// run's stages see (other work on the cores), by which the ETA scales the model's
+    /// idle-core seconds.
+    ran: (f64, f64),
 }
 
 impl Sched {
@@ -73,7 +103,12 @@ impl Sched {
         }
         let ok = matches!(outcome, Outcome::Computed(_) | Outcome::ByOther);
         if let Outcome::Computed(s) = outcome {
-            self.durations.add(job.graph, i, s);
+            // The model counts time on a CPU (the manifest just written has it); the ETA
+            // scales it back by the load this run's stages see.
+            let cpu = job.store.manifest(&job.graph.stages[i].key).ok().flatten().and_then(|m| m.timing.cpu_seconds);
+            self.durations.add_timed(job.graph, i, s, cpu);
+            self.ran.0 += s;
+            self.ran.1 += cpu.unwrap_or(s);
             // What the run learns re-ranks what is still to run: on a cold cache every
             // stage starts at the same guess, and the first finished ARL stage tells the
             // scheduler that ARL chains, not DDQN ones, are the long paths.
@@ -94,16 +129,18 @@ impl Sched {
         }
     }
 
-    /// Seconds left: the estimated duration of every unfinished stage (its class's mean, else
-    /// its kind's, else any's) less what the running ones have already run, over `jobs`.
+    /// Seconds left: the estimated duration of every unfinished stage (`estimate.rs`, times
+    /// the load this run's stages ran under) less what the running ones have already run,
+    /// over `jobs`.
     fn eta(&self, job: &Job<'_>, jobs: usize) -> Option<f64> {
         if self.durations.is_empty() {
             return None;
         }
+        let load = if self.ran.1 > 0.0 { (self.ran.0 / self.ran.1).max(1.0) } else { self.durations.load() };
         let mut left = 0.0;
         for (p, &i) in job.todo.iter().enumerate() {
             if self.outcomes[p].is_none() {
-                let estimate = self.durations.estimate(job.graph, i).0;
+                let estimate = self.durations.estimate(job.graph, i).0 * load;
                 let ran = self.started.get(&i).map_or(0.0, |t| t.elapsed().as_secs_f64());
                 left += (estimate - ran).max(0.0);
             }
@@ -211,6 +248,7 @@ impl Executor for LocalExecutor {
                 started: HashMap::new(),
                 probed: BTreeSet::new(),
                 cached: job.graph.stages.len() - n,
+                ran: (0.0, 0.0),
             }),
             Condvar::new(),
         );
@@ -286,6 +324,15 @@ impl Executor for LocalExecutor {
             let mut last_draw = Instant::now() - Duration::from_secs(1);
             loop {
                 let mut s = lock(&shared.0);
+                if let Some(int) = self.interrupt.as_ref().filter(|i| i.flag.load(std::sync::atomic::Ordering::Relaxed)) {
+                    s.abort = true;
+                    let computed = s.outcomes.iter().filter(|o| matches!(o, Some(Outcome::Computed(_)))).count();
+                    let interrupted: Vec<String> = s.running.iter().map(|&i| job.graph.stages[i].run_id.clone()).collect();
+                    let summary = Interrupted { computed, not_started: n - s.resolved - interrupted.len(), interrupted };
+                    job.store.release_own();
+                    bar.finish_and_clear();
+                    (int.stop)(&summary);
+                }
                 if s.resolved == n || (s.abort && s.running.is_empty()) {
                     s.abort = true;
                     shared.1.notify_all();

@@ -3,11 +3,12 @@
 //! ([`SlurmExecutor`]) submits `arlpipe worker` job arrays. Both publish through
 //! [`compute_stage`], so every stage's outputs, manifest and rng are the same wherever it ran.
 
+pub mod estimate;
 mod local;
 pub mod schedule;
 pub mod slurm;
 
-pub use local::LocalExecutor;
+pub use local::{Interrupt, Interrupted, LocalExecutor};
 pub use slurm::SlurmExecutor;
 
 use super::graph::Graph;
