@@ -152,6 +152,37 @@ fn field_docs(source: &str, name: &str) -> Vec<(String, String)> {
     out
 }
 
+/// Sets `ARLPIPE_COMMIT` for the crate: the git commit (12 hex digits) the binary is built
+/// from, `unknown` outside a git checkout. Reports print it on their first page. It re-runs
+/// when HEAD moves (a commit, a checkout), not on edits to the work tree.
+fn emit_commit(root: &Path) {
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .current_dir(root)
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    let commit = git(&["rev-parse", "--short=12", "HEAD"]).unwrap_or_else(|| "unknown".into());
+    println!("cargo:rustc-env=ARLPIPE_COMMIT={commit}");
+    for (arg, files) in [("--git-dir", &["HEAD"][..]), ("--git-common-dir", &["packed-refs"][..])] {
+        if let Some(dir) = git(&["rev-parse", arg]) {
+            // a path that does not exist would re-run this script on every build
+            for path in files.iter().map(|f| root.join(&dir).join(f)).filter(|p| p.exists()) {
+                println!("cargo:rerun-if-changed={}", path.display());
+            }
+        }
+    }
+    if let Some(branch) = git(&["symbolic-ref", "-q", "HEAD"])
+        && let Some(dir) = git(&["rev-parse", "--git-common-dir"])
+        && root.join(&dir).join(&branch).exists()
+    {
+        println!("cargo:rerun-if-changed={}", root.join(dir).join(branch).display());
+    }
+}
+
 fn main() {
     refuse_unlocked_install();
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
@@ -220,6 +251,7 @@ fn main() {
     std::fs::write(out, code).unwrap();
     println!("cargo:rerun-if-changed=src");
     println!("cargo:rerun-if-changed=Cargo.lock");
+    emit_commit(&root);
     for (path, _) in &rows {
         println!("cargo:rerun-if-changed={path}");
     }

@@ -11,7 +11,7 @@
 //! later cells as missing rather than posing as a shorter run.
 
 use super::error::list;
-use super::input::{DeclaredSeries, EvalRecord, Params, series_label};
+use super::input::{DeclaredSeries, EvalRecord, Labels, Params, series_label};
 use super::ReportError;
 use crate::protocol::PerformanceMatrix;
 use polars::prelude::*;
@@ -27,6 +27,29 @@ pub(crate) struct Stat {
     pub std: Option<f64>,
     /// How many seeds have the value.
     pub n: usize,
+}
+
+/// What a value with a spread stands for, for captions: `mean ± std over n = 3 seeds`, or
+/// `one seed` (no ± where there is nothing to spread).
+pub(crate) fn over_seeds(n: usize) -> String {
+    match n {
+        0 | 1 => "one seed".to_string(),
+        n => format!("mean ± std over n = {n} seeds"),
+    }
+}
+
+/// What a mean stands for, for captions of figures without a spread: `mean over n = 3
+/// seeds`, or `one seed`.
+pub(crate) fn over_seeds_mean(n: usize) -> String {
+    match n {
+        0 | 1 => "one seed".to_string(),
+        n => format!("mean over n = {n} seeds"),
+    }
+}
+
+/// The number of distinct seeds of `seeds`.
+pub(crate) fn distinct_seeds(seeds: impl IntoIterator<Item = u64>) -> usize {
+    seeds.into_iter().collect::<std::collections::BTreeSet<u64>>().len()
 }
 
 /// One point of the grid: what tells series apart.
@@ -79,11 +102,13 @@ pub(crate) fn cmp_params(a: &Params, b: &Params) -> Ordering {
     }
 }
 
-/// First-appearance ranks of benchmarks and methods, so tables follow the pipeline's order.
+/// How series are shown: first-appearance ranks of benchmarks and methods, so tables follow
+/// the pipeline's order, and their display names (the pipeline's `label:`s).
 #[derive(Debug, Default, Clone)]
 pub(crate) struct Order {
     benchmarks: Vec<String>,
     methods: Vec<String>,
+    labels: Labels,
 }
 
 impl Order {
@@ -99,6 +124,32 @@ impl Order {
             }
         }
         o
+    }
+
+    /// The same order, showing names by `labels`.
+    pub fn with_labels(mut self, labels: &Labels) -> Self {
+        self.labels = labels.clone();
+        self
+    }
+
+    /// The display names.
+    pub fn labels(&self) -> &Labels {
+        &self.labels
+    }
+
+    /// The display name of benchmark `name`.
+    pub fn bench_name<'a>(&'a self, name: &'a str) -> &'a str {
+        self.labels.benchmark(name)
+    }
+
+    /// The display name of method `name`.
+    pub fn method_name<'a>(&'a self, name: &'a str) -> &'a str {
+        self.labels.method(name)
+    }
+
+    /// The display label of a series: `ARL (ours)`, `DDQN+ER (M=5000)`.
+    pub fn label(&self, key: &SeriesKey) -> String {
+        self.labels.series(&key.method, &key.params)
     }
 
     /// Benchmarks in order.

@@ -53,6 +53,7 @@ pub(crate) fn render(
         let mut seeds: Vec<u64> = eps.iter().map(|e| e.seed).collect();
         seeds.sort_unstable();
         seeds.dedup();
+        let spread = super::aggregate::over_seeds(seeds.len());
         let max_step = eps.iter().map(|e| e.end_step).max().unwrap_or(0);
         let width = (max_step / bins as u64 + 1).max(1);
 
@@ -71,7 +72,7 @@ pub(crate) fn render(
         let bin_col: Vec<u32> = per_seed.iter().map(|(k, _)| k[2]).collect();
         let v_col: Vec<f64> = per_seed.iter().map(|(_, st)| st.mean).collect();
         let over_seeds = df!("series" => s_col, "bin" => bin_col, "value" => v_col)?;
-        let mut lines: Vec<Line> = series.iter().map(|k| (k.label(), Vec::new())).collect();
+        let mut lines: Vec<Line> = series.iter().map(|k| (order.label(k), Vec::new())).collect();
         for (keys, st) in group_stats(&over_seeds, &["series", "bin"])? {
             let x = (keys[1] as f64 + 0.5) * width as f64;
             let sd = st.std.unwrap_or(0.0);
@@ -102,14 +103,14 @@ pub(crate) fn render(
         }
         let pad = ((hi - lo) * 0.05).max(1e-3);
         let fig = CurvesFigure {
-            title: format!("{bench}: training return per episode, mean ± std over seeds, in bins of {width} steps"),
+            title: format!("{}: training return per episode, {}, in bins of {width} steps", order.bench_name(bench), spread),
             lines,
             boundaries,
             x_max: (max_step as f64).max(1.0),
             y_range: (lo - pad, hi + pad),
         };
         let stem = format!("{prefix}-{}", super::slug(bench));
-        let caption = format!("Learning curves on {bench}: training episode return over env steps; dashed lines mark task boundaries.");
+        let caption = format!("Learning curves on {}: training episode return over env steps; dashed lines mark task boundaries.", order.bench_name(bench));
         out.push(write_figure(&fig, dir, &stem, caption)?);
     }
     Ok(out)

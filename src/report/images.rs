@@ -115,7 +115,7 @@ pub(crate) fn render(
             .filter(|g| g.benchmark == key.benchmark && g.method == key.method && g.params == key.params && g.seed == *seed)
             .map(|g| tile(g, spec.max_images, spec.columns))
             .collect();
-        let title = format!("{what}: {} {} seed {seed}", key.benchmark, key.label());
+        let title = format!("{what}: {} {} seed {seed}", order.bench_name(&key.benchmark), order.label(key));
         // Panels per row: the layout whose shape comes closest to a landscape page (1.4:1).
         let (pw, ph) = panels.iter().fold((1u32, 1u32), |(w, h), p| (w.max(p.width + MARGIN), h.max(p.height + LABEL + MARGIN)));
         let per_row = (1..=panels.len().max(1))

@@ -150,6 +150,48 @@ pub struct ReportInput {
     /// What each cached train stage took and the agent's memory after it (`task_costs`).
     #[serde(default)]
     pub task_costs: Vec<TaskCost>,
+    /// Display names of methods and benchmarks (the pipeline's `label:`s).
+    #[serde(default)]
+    pub labels: Labels,
+    /// When the newest stage behind the report finished (its manifest's start plus its wall
+    /// time), milliseconds since the Unix epoch: the report's date. `None`: nothing cached.
+    #[serde(default)]
+    pub computed_until_unix_ms: Option<u64>,
+    /// The arlpipe versions the report's stages were computed by (from their manifests),
+    /// distinct, in sorted order.
+    #[serde(default)]
+    pub stage_versions: Vec<String>,
+}
+
+/// Display names for tables and figures, by the name in the pipeline (`arl` → `ARL (ours)`).
+/// A name without a label shows as itself. Labels are presentation only: they are in no
+/// stage key, and file names keep the pipeline's names.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Labels {
+    /// Method name → display name.
+    #[serde(default)]
+    pub methods: BTreeMap<String, String>,
+    /// Benchmark name → display name.
+    #[serde(default)]
+    pub benchmarks: BTreeMap<String, String>,
+}
+
+impl Labels {
+    /// The display name of method `name`.
+    pub fn method<'a>(&'a self, name: &'a str) -> &'a str {
+        self.methods.get(name).map_or(name, String::as_str)
+    }
+
+    /// The display name of benchmark `name`.
+    pub fn benchmark<'a>(&'a self, name: &'a str) -> &'a str {
+        self.benchmarks.get(name).map_or(name, String::as_str)
+    }
+
+    /// The display label of a series: its method's display name with the grid values,
+    /// as [`series_label`] writes them.
+    pub fn series(&self, method: &str, params: &Params) -> String {
+        series_label(self.method(method), params)
+    }
 }
 
 /// One train stage's time and the agent's memory after it: a point of the `task_costs`

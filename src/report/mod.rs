@@ -65,7 +65,7 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
 };
 
 pub use error::ReportError;
-pub use input::{DeclaredSeries, EvalRecord, ImageGrid, Params, ReportInput, StageCost, TaskCost, TrainEpisode, param_text, series_label};
+pub use input::{DeclaredSeries, EvalRecord, ImageGrid, Labels, Params, ReportInput, StageCost, TaskCost, TrainEpisode, param_text, series_label};
 pub use spec::{CurvesSpec, HeatmapsSpec, ImagesSpec, METRICS, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec, TaskCostsSpec};
 
 use aggregate::{Order, select};
@@ -188,7 +188,8 @@ fn render_into(specs: &[ReportSpec], input: &ReportInput, dir: &Path) -> Result<
             .chain(input.evals.iter().map(|r| (r.benchmark.as_str(), r.method.as_str())))
             .chain(input.train_episodes.iter().map(|e| (e.benchmark.as_str(), e.method.as_str())))
             .chain(input.centroids.iter().chain(&input.top_td).map(|g| (g.benchmark.as_str(), g.method.as_str()))),
-    );
+    )
+    .with_labels(&input.labels);
     let mut files: Vec<String> = Vec::new();
     let mut tables: Vec<table::Table> = Vec::new();
     let mut figures: Vec<figure::Written> = Vec::new();

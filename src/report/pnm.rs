@@ -11,7 +11,7 @@
 
 use super::aggregate::{Aggregate, Order, SeriesKey, TidyFrame, cmp_params, cmp_value};
 use super::error::list;
-use super::input::{param_text, series_label};
+use super::input::param_text;
 use super::spec::{PnmLayout, PnmTableSpec};
 use super::table::{Cell, Row, Table, same};
 use super::ReportError;
@@ -106,7 +106,8 @@ pub(crate) fn build(
     boxes.sort_by(|&a, &b| cmp_key(order, &agg.series[a], &agg.series[b], box_key));
     let box_values: Vec<String> = boxes.iter().map(|&s| key_value(&agg.series[s], box_key).unwrap_or_default()).collect();
     let box_label = |v: &str| match box_key {
-        "benchmark" | "method" => v.to_string(),
+        "benchmark" => order.bench_name(v).to_string(),
+        "method" => order.method_name(v).to_string(),
         p => format!("{p}={v}"),
     };
 
@@ -140,7 +141,7 @@ pub(crate) fn build(
         match (box_key == "method", p.is_empty()) {
             (true, true) => "no grid".to_string(),
             (true, false) => p.join(", "),
-            (false, _) => series_label(&k.method, &k.params),
+            (false, _) => order.labels().series(&k.method, &k.params),
         }
     };
     let member = |bi: usize, xi: usize| {
@@ -208,7 +209,7 @@ pub(crate) fn build(
     for (bi, (key, _)) in blocks.iter().enumerate() {
         if box_key != "benchmark" && section.as_deref() != Some(&key.benchmark) {
             section = Some(key.benchmark.clone());
-            rows.push(Row::Section(key.benchmark.clone()));
+            rows.push(Row::Section(order.bench_name(&key.benchmark).to_string()));
         } else if !rows.is_empty() {
             rows.push(Row::Rule);
         }
@@ -240,7 +241,7 @@ pub(crate) fn build(
                         let first = m == 1;
                         let mut cells = vec![
                             Cell::Text(if first && first_box { label.clone() } else { String::new() }),
-                            Cell::Text(if first { v.clone() } else { String::new() }),
+                            Cell::Text(if first { box_label(v) } else { String::new() }),
                             Cell::Text(task_label(&key.benchmark, m)),
                         ];
                         for n in 1..=n_max {
@@ -264,12 +265,12 @@ pub(crate) fn build(
     let not_shown = if left_out.is_empty() {
         String::new()
     } else {
-        let parts: Vec<String> = left_out.iter().map(|(m, keys)| format!("{m} (no {})", keys.join(", "))).collect();
+        let parts: Vec<String> = left_out.iter().map(|(m, keys)| format!("{} (no {})", order.method_name(m), keys.join(", "))).collect();
         format!("; not shown, lacking a group_by key: {}", parts.join(", "))
     };
     let title = format!(
-        "P[m][n]: return on task m (rows) after training task n (columns), one box per {}; mean ± std over seeds{not_shown}",
-        box_key
+        "P[m][n]: return on task m (rows) after training task n (columns), one box per {box_key}; {}{not_shown}",
+        super::aggregate::over_seeds(expected)
     );
     let table = Table { title, columns, groups, label_columns, rows };
     let frame = tidy_frame(agg, &series, expected)?;

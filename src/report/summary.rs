@@ -6,7 +6,6 @@
 //! with a missing cell), prints `missing`.
 
 use super::aggregate::{Aggregate, Order, TidyFrame, cmp_params};
-use super::input::series_label;
 use super::spec::SummaryTableSpec;
 use super::table::{Cell, Row, Table};
 use super::ReportError;
@@ -65,11 +64,11 @@ pub(crate) fn build(spec: &SummaryTableSpec, agg: &Aggregate, order: &Order) -> 
     let mut groups = Vec::new();
     for b in &benchmarks {
         columns.extend(metrics.iter().map(|m| m.to_string()));
-        groups.push((b.to_string(), metrics.len()));
+        groups.push((order.bench_name(b).to_string(), metrics.len()));
     }
     let mut rows = Vec::new();
     for (method, params) in &rows_keys {
-        let mut cells = vec![Cell::Text(series_label(method, params))];
+        let mut cells = vec![Cell::Text(order.labels().series(method, params))];
         for b in &benchmarks {
             for metric in &metrics {
                 let cell = match find(b, method, params) {
@@ -86,7 +85,10 @@ pub(crate) fn build(spec: &SummaryTableSpec, agg: &Aggregate, order: &Order) -> 
         }
         rows.push(Row::Cells(cells));
     }
-    let title = "Final performance P (higher is better) and forgetting F (lower is better) per benchmark; mean ± std over seeds".to_string();
+    let title = format!(
+        "Final performance P (higher is better) and forgetting F (lower is better) per benchmark; {}",
+        super::aggregate::over_seeds(expected)
+    );
     let table = Table { title, columns, groups, label_columns: 1, rows };
 
     // Tidy frame.

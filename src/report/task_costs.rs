@@ -48,13 +48,14 @@ pub(crate) fn render(points: &[&TaskCost], order: &Order, dir: &Path, prefix: &s
             continue;
         }
         let series = order.series(pts.iter().map(|p| (p.benchmark.as_str(), p.method.as_str(), &p.params)));
+        let seeds = super::aggregate::distinct_seeds(pts.iter().map(|p| p.seed));
         let on_cpu = pts.iter().all(|p| p.cpu_seconds.is_some());
         let (time, time_desc): (Time, _) =
             if on_cpu { (|p| p.cpu_seconds.unwrap_or(p.wall_seconds), "train stage, seconds on a CPU") } else { (|p| p.wall_seconds, "train stage, wall seconds") };
-        let lines = lines(&pts, &series, time);
+        let lines = lines(&pts, &series, order, time);
         let fig = TaskCostsFigure {
             time_desc,
-            title: format!("{bench}: time of each train stage and the agent's memory after it, mean over seeds"),
+            title: format!("{}: time of each train stage and the agent's memory after it, {}", order.bench_name(bench), super::aggregate::over_seeds_mean(seeds)),
             max_task: pts.iter().map(|p| p.task).max().unwrap_or(1) as f64,
             max_seconds: lines.iter().flat_map(|l| l.1.iter().map(|p| p.1)).fold(0.0, f64::max),
             max_mb: lines.iter().flat_map(|l| l.1.iter().map(|p| p.2)).fold(0.0, f64::max),
@@ -62,8 +63,10 @@ pub(crate) fn render(points: &[&TaskCost], order: &Order, dir: &Path, prefix: &s
         };
         let stem = format!("{prefix}-{}", super::slug(bench));
         let caption = format!(
-            "Time per task and memory on {bench}: {} of the train stage of each task (top) and memory_bytes() of the agent after it (bottom).",
-            if on_cpu { "time on a CPU" } else { "wall time" }
+            "Time per task and memory on {}: {} of the train stage of each task (top) and memory_bytes() of the agent after it (bottom), {}.",
+            order.bench_name(bench),
+            if on_cpu { "time on a CPU" } else { "wall time" },
+            super::aggregate::over_seeds_mean(seeds)
         );
         out.push(write_figure(&fig, dir, &stem, caption)?);
     }
@@ -84,7 +87,7 @@ type Time = fn(&TaskCost) -> f64;
 
 /// The line of each series: per task, the means over seeds of the stage's `time` and the
 /// memory (MB).
-fn lines(pts: &[&TaskCost], series: &[SeriesKey], time: Time) -> Vec<Line> {
+fn lines(pts: &[&TaskCost], series: &[SeriesKey], order: &Order, time: Time) -> Vec<Line> {
     // (series, task) → (Σ seconds, Σ bytes, seeds)
     let mut sums: BTreeMap<(usize, usize), (f64, f64, usize)> = BTreeMap::new();
     for p in pts {
@@ -94,7 +97,7 @@ fn lines(pts: &[&TaskCost], series: &[SeriesKey], time: Time) -> Vec<Line> {
         e.1 += p.memory_bytes as f64;
         e.2 += 1;
     }
-    let mut lines: Vec<Line> = series.iter().map(|k| (k.label(), Vec::new())).collect();
+    let mut lines: Vec<Line> = series.iter().map(|k| (order.label(k), Vec::new())).collect();
     for (&(s, task), &(secs, bytes, n)) in &sums {
         lines[s].1.push((task as f64, secs / n as f64, bytes / n as f64 / 1e6));
     }
@@ -171,9 +174,9 @@ mod tests {
         assert!(dir.path().join("task-costs-po.png").is_file() && dir.path().join("task-costs-po.svg").is_file());
         assert_eq!(frame.height(), 4);
         let series: Vec<SeriesKey> = ["arl", "ddqn"].iter().map(|m| SeriesKey { benchmark: "po".into(), method: m.to_string(), params: Default::default() }).collect();
-        let l = lines(&refs, &series, |p| p.wall_seconds);
+        let l = lines(&refs, &series, &order, |p| p.wall_seconds);
         assert_eq!(l[0].1, vec![(1.0, 125.0, 29.0)], "arl: the mean of its two seeds");
-        let on_cpu = lines(&refs, &series, |p| p.cpu_seconds.unwrap() / 2.0);
+        let on_cpu = lines(&refs, &series, &order, |p| p.cpu_seconds.unwrap() / 2.0);
         assert_eq!(on_cpu[0].1, vec![(1.0, 62.5, 29.0)], "the time the caller picks");
         assert_eq!(l[1].1, vec![(1.0, 10.0, 40.0), (2.0, 11.0, 80.0)], "ddqn: one point per task");
         let bad = [cost("arl", 1, 0, 1.0, 1)];
