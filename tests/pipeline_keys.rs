@@ -196,3 +196,27 @@ fn a_train_stage_keys_the_benchmarks_task_count_not_the_runs() {
         assert_eq!(s.record.params["tasks"], serde_json::json!(4), "{}", s.run_id);
     }
 }
+
+#[test]
+fn display_labels_of_methods_and_benchmarks_rekey_no_stage_and_reach_the_report() {
+    let fp = Fingerprints::default();
+    let stage_keys = |text: &str| -> Vec<(String, StageKey)> {
+        let p = Pipeline::parse("keys.yaml", text).unwrap();
+        Graph::build(&p, &default_registry(), &fp).unwrap().stages.iter().map(|s| (s.run_id.clone(), s.key)).collect()
+    };
+    let labelled = PAPER
+        .replace("    kind: arl\n", "    kind: arl\n    label: \"ARL (ours)\"\n")
+        .replace("    kind: ddqn\n", "    kind: ddqn\n    label: DDQN+ER\n")
+        .replace("methods:\n", "bench: {po: {label: Pushing objects, supersample: 2}, lf: {label: Line following}}\nmethods:\n");
+    let supersampled = PAPER.replace("methods:\n", "bench: {po: {supersample: 2}}\nmethods:\n");
+    assert_eq!(stage_keys(&labelled), stage_keys(&supersampled), "a label changed a stage key or run id");
+    let p = Pipeline::parse("keys.yaml", &labelled).unwrap();
+    assert_eq!(p.labels.method("arl"), "ARL (ours)");
+    assert_eq!(p.labels.method("ddqn-er"), "DDQN+ER");
+    assert_eq!(p.labels.method("sft"), "sft", "a method without a label shows its name");
+    assert_eq!(p.labels.benchmark("po"), "Pushing objects");
+    assert_eq!(p.labels.benchmark("rp"), "rp");
+    let bad = PAPER.replace("    kind: sft\n", "    kind: sft\n    label: \"\"\n");
+    let err = Pipeline::parse("keys.yaml", &bad).unwrap_err().to_string();
+    assert!(err.contains("keys.yaml:") && err.contains("methods.sft.label"), "{err}");
+}

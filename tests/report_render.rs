@@ -108,6 +108,7 @@ fn input() -> ReportInput {
                 })
             })
             .collect(),
+        ..Default::default()
     }
 }
 
@@ -136,6 +137,15 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
 
 fn read(p: &Path) -> String {
     std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// The `width` and `height` of an SVG's root element.
+fn svg_size(svg: &str) -> (f32, f32) {
+    let attr = |name: &str| -> f32 {
+        let at = svg.find(&format!("{name}=\"")).unwrap_or_else(|| panic!("no {name} in the SVG")) + name.len() + 2;
+        svg[at..].split('"').next().unwrap().parse().unwrap()
+    };
+    (attr("width"), attr("height"))
 }
 
 /// (width, height, distinct colours) of a PNG.
@@ -170,13 +180,13 @@ fn report_contains_every_table_cell_and_every_figure_file() {
     }
     for b in BENCHES {
         for kind in ["curves", "heatmap"] {
-            expected.extend(["png", "svg"].map(|e| format!("{kind}-{b}.{e}")));
+            expected.extend(["png", "svg", "pdf"].map(|e| format!("{kind}-{b}.{e}")));
         }
     }
-    expected.extend(["png", "svg"].map(|e| format!("centroids-po-arl-seed1.{e}")));
-    expected.extend(["png", "svg"].map(|e| format!("top-td-po-arl-seed1.{e}")));
+    expected.extend(["png", "svg", "pdf"].map(|e| format!("centroids-po-arl-seed1.{e}")));
+    expected.extend(["png", "svg", "pdf"].map(|e| format!("top-td-po-arl-seed1.{e}")));
     for b in BENCHES {
-        expected.extend(["png", "svg"].map(|e| format!("task-costs-{b}.{e}")));
+        expected.extend(["png", "svg", "pdf"].map(|e| format!("task-costs-{b}.{e}")));
     }
     expected.push("task-costs.csv".into());
     expected.push("report.pdf".into());
@@ -259,15 +269,15 @@ fn report_contains_every_table_cell_and_every_figure_file() {
     let row = summary.lines().find(|l| l.starts_with("| ddqn-er (M=1000) |")).unwrap();
     assert!(!row.contains("**"), "neither best P nor a strict best F: {row}");
 
-    // Figures: PNGs of the expected size with real content; SVGs are SVG.
+    // Figures: PNGs at 300 dpi of their SVG's printed size (1 unit = 1/96 inch) with real
+    // content; SVGs are SVG.
     for b in BENCHES {
-        assert_eq!(png_info(&out.join(format!("curves-{b}.png"))).0, 1000);
         let (w, h, colours) = png_info(&out.join(format!("curves-{b}.png")));
-        assert_eq!((w, h), (1000, 600));
+        assert_eq!((w, h), (3125, 1875), "the 1000×600 figure at 300/96");
         assert!(colours > 20, "curves-{b}.png has only {colours} colours");
-        // Three panels in a 2×2 layout of 300-pixel panels under a 40-pixel title.
         let (w, h, colours) = png_info(&out.join(format!("heatmap-{b}.png")));
-        assert_eq!((w, h), (600, 2 * 310 + 40));
+        let (sw, sh) = svg_size(&read(&out.join(format!("heatmap-{b}.svg"))));
+        assert_eq!((w, h), ((sw * 3.125).ceil() as u32, (sh * 3.125).ceil() as u32));
         assert!(colours > 20, "heatmap-{b}.png has only {colours} colours");
         for kind in ["curves", "heatmap"] {
             assert!(read(&out.join(format!("{kind}-{b}.svg"))).contains("<svg"));
@@ -519,7 +529,7 @@ fn entries_whose_data_is_absent_are_skipped_and_the_rest_renders() {
     ];
     let paths = render(&specs, &inp, &out).unwrap();
     let names: Vec<String> = paths.iter().map(|p| p.file_name().unwrap().to_string_lossy().to_string()).collect();
-    assert_eq!(names, ["top-td-po-arl-seed1.png", "top-td-po-arl-seed1.svg", "costs.md", "costs.csv", "costs.tex", "report.pdf"]);
+    assert_eq!(names, ["top-td-po-arl-seed1.png", "top-td-po-arl-seed1.svg", "top-td-po-arl-seed1.pdf", "costs.md", "costs.csv", "costs.tex", "report.pdf"]);
     // the costs table sums what the stages took
     assert!(read(&out.join("costs.md")).contains("| train | po | ddqn | 1 | 11.7 s | 11.7 s | 11.5 s |"));
 }
@@ -556,4 +566,99 @@ fn cells_averaging_fewer_seeds_than_the_pipeline_runs_say_so() {
     inp.seeds.clear();
     render(&[ReportSpec::SummaryTable(SummaryTableSpec::default())], &inp, &out).unwrap();
     assert!(read(&out.join("summary.csv")).lines().nth(1).unwrap().ends_with(",2,2"));
+}
+
+/// Means over `SEEDS` of every P[m][n] cell of benchmark `b`, all series.
+fn cell_means(b: usize) -> Vec<f64> {
+    let mut out = Vec::new();
+    for s in 0..series().len() {
+        for n in 1..=N {
+            for m in 1..=n {
+                out.push(SEEDS.iter().map(|&seed| value(b, s, seed, m, n)).sum::<f64>() / SEEDS.len() as f64);
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn heat_maps_have_a_colour_bar_with_its_scale_task_names_300_dpi_and_a_pdf_of_their_own() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let paths = render(&[ReportSpec::Heatmaps(Default::default())], &input(), &out).unwrap();
+    let svg = read(&out.join("heatmap-po.svg"));
+    // The colour bar: a gradient of 64 steps and five values from the lowest to the highest mean.
+    let means = cell_means(0);
+    let (lo, hi) = (means.iter().copied().fold(f64::MAX, f64::min), means.iter().copied().fold(f64::MIN, f64::max));
+    assert!(svg.matches("<rect").count() >= 64 + means.len(), "no colour bar in {} rects", svg.matches("<rect").count());
+    for k in 0..=4 {
+        let tick = format!("{:.2}", hi - (hi - lo) * k as f64 / 4.0);
+        assert!(svg.lines().any(|l| l.trim() == tick), "colour bar value {tick} missing");
+    }
+    // Task names on the axes, where the benchmark has them; numbers otherwise.
+    assert!(svg.contains("1  red · heavy") && svg.contains("2  blue · light"), "task names missing from the axes");
+    assert!(svg.contains("evaluated task m") && svg.contains("after training task n"));
+    // Print resolution: 300 dpi of the printed size, recorded in the PNG.
+    let png = std::fs::File::open(out.join("heatmap-po.png")).unwrap();
+    let reader = png::Decoder::new(std::io::BufReader::new(png)).read_info().unwrap();
+    let info = reader.info();
+    let dims = info.pixel_dims.expect("a pHYs chunk");
+    assert_eq!((dims.xppu, dims.unit), (11811, png::Unit::Meter), "300 dpi = 11811 pixels per metre");
+    let (sw, _) = svg_size(&svg);
+    assert!(info.width as f32 / (sw / 96.0) >= 300.0, "{} pixels for {} inches", info.width, sw / 96.0);
+    // Every figure also as its own PDF, a page of the figure's printed size.
+    for p in paths.iter().filter(|p| p.extension().is_some_and(|e| e == "svg")) {
+        let pdf = std::fs::read(p.with_extension("pdf")).unwrap_or_else(|e| panic!("{}: {e}", p.with_extension("pdf").display()));
+        assert!(pdf.starts_with(b"%PDF-"), "{} is no PDF", p.display());
+        let (w, h) = svg_size(&read(p));
+        let media = format!("/MediaBox [0 0 {} {}]", w * 0.75, h * 0.75);
+        assert!(pdf.windows(media.len()).any(|x| x == media.as_bytes()), "{} lacks {media}", p.display());
+    }
+}
+
+#[test]
+fn captions_say_how_many_seeds_and_one_seed_prints_no_plus_minus() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let specs = all_specs();
+    render(&specs, &input(), &out).unwrap();
+    for f in ["summary.md", "pnm-M.md", "curves-po.svg"] {
+        assert!(read(&out.join(f)).contains("mean ± std over n = 2 seeds"), "{f} does not say n = 2");
+    }
+    assert!(read(&out.join("heatmap-po.svg")).contains("mean over n = 2 seeds"));
+    let mut one = input();
+    one.evals.retain(|r| r.seed == 1);
+    one.train_episodes.retain(|e| e.seed == 1);
+    one.task_costs.retain(|c| c.seed == 1);
+    render(&specs, &one, &out).unwrap();
+    for f in ["summary.md", "pnm-M.md", "pnm-stacked.md", "summary.tex", "curves-po.svg", "heatmap-po.svg", "task-costs-po.svg"] {
+        let text = read(&out.join(f));
+        assert!(text.contains("one seed"), "{f} does not say one seed");
+        assert!(!text.contains('±') && !text.contains("\\pm") && !text.contains("over seeds"), "{f} shows a spread of one seed");
+    }
+}
+
+#[test]
+fn labels_name_methods_and_benchmarks_in_every_table_and_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let mut inp = input();
+    inp.labels.methods.insert("arl".into(), "ARL (ours)".into());
+    inp.labels.methods.insert("ddqn-er".into(), "DDQN+ER".into());
+    inp.labels.benchmarks.insert("po".into(), "Pushing objects".into());
+    render(&all_specs(), &inp, &out).unwrap();
+    let summary = read(&out.join("summary.md"));
+    assert!(summary.contains("| ARL (ours) |") && summary.contains("| DDQN+ER (M=1000) |") && summary.contains("Pushing objects"), "{summary}");
+    assert!(!summary.contains("| arl |") && !summary.contains("ddqn-er"), "{summary}");
+    let stacked = read(&out.join("pnm-stacked.md"));
+    assert!(stacked.contains("ARL (ours)") && stacked.contains("Pushing objects") && !stacked.contains("| arl |"), "{stacked}");
+    assert!(read(&out.join("summary.tex")).contains("ARL (ours)"));
+    for f in ["heatmap-po.svg", "curves-po.svg", "task-costs-po.svg"] {
+        let svg = read(&out.join(f));
+        assert!(svg.contains("Pushing objects"), "{f} lacks the benchmark's label");
+        assert!(svg.contains("ARL (ours)"), "{f} lacks the method's label");
+    }
+    assert!(read(&out.join("centroids-po-arl-seed1.svg")).contains("ARL (ours)"));
+    // File names keep the pipeline's names.
+    assert!(out.join("heatmap-po.png").is_file() && out.join("centroids-po-arl-seed1.png").is_file());
 }

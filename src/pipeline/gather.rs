@@ -82,6 +82,13 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
     let mut yardsticks: std::collections::BTreeMap<String, Option<f64>> = Default::default();
     for s in &graph.stages {
         if let Ok(Some(m)) = store.manifest(&s.key) {
+            // the report's date: when its newest stage finished (never the time of rendering,
+            // so the same cache renders the same bytes)
+            let finished = m.timing.started_unix_ms + (m.timing.seconds.max(0.0) * 1000.0).round() as u64;
+            input.computed_until_unix_ms = input.computed_until_unix_ms.max(Some(finished));
+            if !input.stage_versions.contains(&m.version) {
+                input.stage_versions.push(m.version.clone());
+            }
             let yardstick = *yardsticks
                 .entry(m.host.clone())
                 .or_insert_with(|| super::calibrate::load(store.root(), &m.host).map(|y| y.gflops));
@@ -96,6 +103,7 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
             });
         }
     }
+    input.stage_versions.sort();
     for chain in &graph.chains {
         for &(n, m, e) in &chain.evals {
             let Some(dir) = cached_dir(graph, store, e) else { continue };

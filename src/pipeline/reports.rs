@@ -35,7 +35,8 @@ pub fn render_reports(
     let text = std::fs::read_to_string(&pipeline.file)
         .map_err(|cause| PipelineError::ReadSpec { path: PathBuf::from(&pipeline.file), cause })?;
     let quoted = REPORTED_COMPONENTS.iter().map(|c| (c.to_string(), fingerprints.get(c))).collect();
-    let input = gather(graph, store, text, quoted)?;
+    let mut input = gather(graph, store, text, quoted)?;
+    input.labels = pipeline.labels.clone();
     let specs: Vec<crate::report::ReportSpec> = pipeline.reports.iter().map(|r| r.render.clone()).collect();
     Ok(crate::report::render(&specs, &input, &report_dir(pipeline, reports_root))?)
 }

@@ -8,10 +8,11 @@
 //! benchmarks: [po]
 //! seeds: [1, 2]
 //! defaults: {tasks: 4, task_steps: 5000, eval_episodes: 25}
-//! bench: {po: {supersample: 2}}
+//! bench: {po: {supersample: 2, label: "Pushing objects"}}   # label: a display name
 //! methods:
 //!   arl:
 //!     kind: arl
+//!     label: "ARL (ours)"        # optional display name in reports (in no stage key)
 //!     params: {chi: 0.1}
 //!     grid: {chi: [0.1, 0.2], C: [1000, 2500]}
 //!     zip: [[chi, C]]            # optional: these axes advance together
@@ -181,6 +182,9 @@ struct RawDefaults {
 #[serde(deny_unknown_fields)]
 struct RawMethod {
     kind: Spanned<String>,
+    /// Display name in reports; presentation only, in no stage key.
+    #[serde(default)]
+    label: Option<Spanned<String>>,
     #[serde(default)]
     params: BTreeMap<String, Value>,
     #[serde(default)]
@@ -279,6 +283,9 @@ pub struct Pipeline {
     /// The profile laid over the methods and benchmarks (`profile: as-run`), already
     /// applied to `methods` and `bench_params`.
     pub profile: Option<super::Profile>,
+    /// Display names of methods (`methods.<m>.label`) and benchmarks (`bench.<b>.label`)
+    /// for reports. Kept apart from `methods` and `bench_params`, so no stage key sees them.
+    pub labels: crate::report::Labels,
 }
 
 fn spec_err(file: &str, at: Loc, message: impl Into<String>) -> PipelineError {
@@ -355,6 +362,7 @@ impl Pipeline {
         }
         let defaults = check_defaults(file, raw.defaults.as_ref())?;
         let mut bench_params = BTreeMap::new();
+        let mut labels = crate::report::Labels::default();
         for (b, params) in &raw.bench {
             if !benchmarks.iter().any(|(n, _)| n == b) {
                 let valid: Vec<&str> = benchmarks.iter().map(|(n, _)| n.as_str()).collect();
@@ -363,7 +371,11 @@ impl Pipeline {
                     format!("`bench.{b}` names a benchmark the pipeline does not run (valid: {})", valid.join(", ")),
                 ));
             }
-            bench_params.insert(b.clone(), (params.value.clone().into_iter().collect(), Loc::from(params)));
+            let mut values = params.value.clone();
+            if let Some(label) = values.remove("label") {
+                labels.benchmarks.insert(b.clone(), check_label(file, params.into(), &format!("bench.{b}.label"), &label)?);
+            }
+            bench_params.insert(b.clone(), (values.into_iter().collect(), Loc::from(params)));
         }
         if raw.methods.value.is_empty() {
             return Err(err((&raw.methods).into(), "`methods` must define at least one method".into()));
@@ -371,6 +383,10 @@ impl Pipeline {
         let mut methods = Vec::new();
         for (mname, m) in &raw.methods.value {
             methods.extend(expand_method(file, mname, m)?);
+            if let Some(l) = &m.value.label {
+                let label = check_label(file, l.into(), &format!("methods.{mname}.label"), &Value::String(l.value.clone()))?;
+                labels.methods.insert(mname.clone(), label);
+            }
         }
         let profile = match &raw.profile {
             None => None,
@@ -391,7 +407,15 @@ impl Pipeline {
             None => SlurmSpec::default(),
             Some(s) => check_slurm(file, s)?,
         };
-        Ok(Pipeline { file: file.to_string(), name, benchmarks, seeds, defaults, bench_params, methods, reports, slurm, profile })
+        Ok(Pipeline { file: file.to_string(), name, benchmarks, seeds, defaults, bench_params, methods, reports, slurm, profile, labels })
+    }
+}
+
+/// A `label:` value: a non-empty string of one line.
+fn check_label(file: &str, at: Loc, what: &str, v: &Value) -> Result<String, PipelineError> {
+    match v.as_str() {
+        Some(s) if !s.trim().is_empty() && !s.contains('\n') => Ok(s.to_string()),
+        _ => Err(spec_err(file, at, format!("`{what}` = {} must be a non-empty one-line string, e.g. `label: \"ARL (ours)\"`", show_value(v)))),
     }
 }
 

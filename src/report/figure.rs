@@ -30,6 +30,18 @@ pub(crate) fn register_fonts() -> Result<(), ReportError> {
     if ok { Ok(()) } else { Err(ReportError::plot("fonts", "the bundled DejaVu fonts could not be parsed")) }
 }
 
+/// Width of `text` in DejaVu Sans at `size` (points or SVG units alike), from its glyph
+/// advances: for laying out labels before drawing them.
+pub(crate) fn text_width(text: &str, size: f32) -> f32 {
+    use ab_glyph::Font as _;
+    static FONT: OnceLock<Option<ab_glyph::FontRef<'static>>> = OnceLock::new();
+    let Some(f) = FONT.get_or_init(|| ab_glyph::FontRef::try_from_slice(SANS).ok()) else {
+        return text.chars().count() as f32 * 0.55 * size; // not reached: the font is bundled
+    };
+    let em = f.units_per_em().unwrap_or(2048.0);
+    text.chars().map(|c| f.h_advance_unscaled(f.glyph_id(c))).sum::<f32>() / em * size
+}
+
 /// Ten distinguishable colours (matplotlib's tab10), cycled by series index.
 pub(crate) fn series_color(i: usize) -> RGBColor {
     const TAB10: [(u8, u8, u8); 10] = [
@@ -107,33 +119,42 @@ pub(crate) struct Written {
     pub caption: String,
     /// The SVG text (the PDF draws it as vectors).
     pub svg: String,
-    /// The PNG and SVG paths.
-    pub paths: [PathBuf; 2],
+    /// The PNG, SVG and PDF paths.
+    pub paths: [PathBuf; 3],
 }
 
-/// Renders `fig` as `<stem>.png` and `<stem>.svg` in `dir`.
+/// Print resolution of the PNGs, in dots per inch of the figure's printed size.
+pub(crate) const PNG_DPI: f32 = 300.0;
+/// The printed size of one SVG user unit (a CSS pixel), in PDF points: 1/96 inch, so a
+/// 600-unit figure prints 6.25 inches wide (a text width) in its own PDF, and its 12-unit
+/// labels print at 9 pt.
+pub(crate) const POINTS_PER_UNIT: f32 = 0.75;
+
+/// The usvg options every figure is read with: the bundled fonts as the only fonts, DejaVu
+/// Sans for every generic family (the font database is loaded once per process).
+pub(crate) fn svg_options() -> usvg::Options<'static> {
+    static FONTS: OnceLock<std::sync::Arc<usvg::fontdb::Database>> = OnceLock::new();
+    let db = FONTS.get_or_init(|| {
+        let mut db = usvg::fontdb::Database::new();
+        db.load_font_data(SANS.to_vec());
+        db.load_font_data(SANS_BOLD.to_vec());
+        db.load_font_data(MONO.to_vec());
+        db.set_sans_serif_family("DejaVu Sans");
+        db.set_serif_family("DejaVu Sans");
+        db.set_monospace_family("DejaVu Sans Mono");
+        std::sync::Arc::new(db)
+    });
+    usvg::Options { font_family: "DejaVu Sans".to_string(), fontdb: db.clone(), ..usvg::Options::default() }
+}
+
+/// Renders `fig` as `<stem>.svg` (plotters' SVG, bitmaps embedded), `<stem>.png` (that SVG
+/// rasterised by resvg at [`PNG_DPI`] of its printed size, the resolution recorded in the
+/// file) and `<stem>.pdf` (the SVG as vectors on a page of its printed size, for
+/// `\includegraphics`) in `dir`.
 pub(crate) fn write_figure<F: Figure>(fig: &F, dir: &Path, stem: &str, caption: String) -> Result<Written, ReportError> {
     register_fonts()?;
     let (w, h) = fig.size();
-    let mut rgb = vec![0u8; w as usize * h as usize * 3];
-    {
-        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| ReportError::plot(stem, e))?;
-        fig.draw(&root).map_err(|e| ReportError::plot(stem, e))?;
-        root.present().map_err(|e| ReportError::plot(stem, e))?;
-    }
     let bitmaps = fig.bitmaps();
-    for b in &bitmaps {
-        for row in 0..b.height.min(h.saturating_sub(b.y)) {
-            let cols = b.width.min(w.saturating_sub(b.x)) as usize;
-            let src = (row * b.width) as usize * 3;
-            let dst = (((b.y + row) * w + b.x) as usize) * 3;
-            rgb[dst..dst + cols * 3].copy_from_slice(&b.rgb[src..src + cols * 3]);
-        }
-    }
-    let png_path = dir.join(format!("{stem}.png"));
-    let png = encode_png(w, h, &rgb).map_err(|e| ReportError::io(&png_path, e))?;
-    std::fs::write(&png_path, png).map_err(|e| ReportError::io(&png_path, e))?;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
@@ -144,7 +165,7 @@ pub(crate) fn write_figure<F: Figure>(fig: &F, dir: &Path, stem: &str, caption: 
     if !bitmaps.is_empty() {
         let mut images = String::new();
         for b in &bitmaps {
-            let png = encode_png(b.width, b.height, b.rgb).map_err(|e| ReportError::plot(stem, e))?;
+            let png = encode_png(b.width, b.height, b.rgb, None).map_err(|e| ReportError::plot(stem, e))?;
             images.push_str(&format!(
                 "<image x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" style=\"image-rendering:pixelated\" href=\"data:image/png;base64,{}\"/>\n",
                 b.x,
@@ -159,16 +180,36 @@ pub(crate) fn write_figure<F: Figure>(fig: &F, dir: &Path, stem: &str, caption: 
     }
     let svg_path = dir.join(format!("{stem}.svg"));
     std::fs::write(&svg_path, &svg).map_err(|e| ReportError::io(&svg_path, e))?;
-    Ok(Written { stem: stem.to_string(), caption, svg, paths: [png_path, svg_path] })
+
+    let tree = usvg::Tree::from_str(&svg, &svg_options()).map_err(|e| ReportError::plot(stem, e))?;
+    let scale = PNG_DPI / 96.0;
+    let (pw, ph) = ((w as f32 * scale).ceil() as u32, (h as f32 * scale).ceil() as u32);
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(pw, ph).ok_or_else(|| ReportError::plot(stem, "figure has no area"))?;
+    pixmap.fill(resvg::tiny_skia::Color::WHITE);
+    resvg::render(&tree, resvg::tiny_skia::Transform::from_scale(scale, scale), &mut pixmap.as_mut());
+    // opaque on white, so dropping alpha loses nothing
+    let rgb: Vec<u8> = pixmap.data().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+    let png_path = dir.join(format!("{stem}.png"));
+    let png = encode_png(pw, ph, &rgb, Some(PNG_DPI)).map_err(|e| ReportError::io(&png_path, e))?;
+    std::fs::write(&png_path, png).map_err(|e| ReportError::io(&png_path, e))?;
+
+    let pdf_path = dir.join(format!("{stem}.pdf"));
+    let pdf = super::pdf::figure_pdf(&tree, POINTS_PER_UNIT).map_err(|e| ReportError::plot(stem, e))?;
+    std::fs::write(&pdf_path, pdf).map_err(|e| ReportError::io(&pdf_path, e))?;
+    Ok(Written { stem: stem.to_string(), caption, svg, paths: [png_path, svg_path, pdf_path] })
 }
 
-/// An 8-bit RGB PNG of `rgb` (`w × h × 3` bytes).
-fn encode_png(w: u32, h: u32, rgb: &[u8]) -> Result<Vec<u8>, std::io::Error> {
+/// An 8-bit RGB PNG of `rgb` (`w × h × 3` bytes), its resolution recorded where given.
+fn encode_png(w: u32, h: u32, rgb: &[u8], dpi: Option<f32>) -> Result<Vec<u8>, std::io::Error> {
     let mut out = Vec::new();
     let mut enc = png::Encoder::new(&mut out, w, h);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
     enc.set_compression(png::Compression::Balanced);
+    if let Some(dpi) = dpi {
+        let per_metre = (dpi / 0.0254).round() as u32;
+        enc.set_pixel_dims(Some(png::PixelDimensions { xppu: per_metre, yppu: per_metre, unit: png::Unit::Meter }));
+    }
     let to_io = |e: png::EncodingError| std::io::Error::other(e.to_string());
     let mut writer = enc.write_header().map_err(to_io)?;
     writer.write_image_data(rgb).map_err(to_io)?;

@@ -28,6 +28,7 @@ mod task_costs;
 mod curves;
 mod error;
 mod figure;
+mod formula;
 mod heatmap;
 mod images;
 mod input;
@@ -49,6 +50,7 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
         "src/report/curves.rs",
         "src/report/error.rs",
         "src/report/figure.rs",
+        "src/report/formula.rs",
         "src/report/heatmap.rs",
         "src/report/images.rs",
         "src/report/input.rs",
@@ -61,7 +63,7 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
         "src/report/fonts/DejaVuSansMono.ttf",
         "src/report/fonts/DejaVuSans-Bold.ttf",
     ],
-    crates: &["polars", "plotters", "krilla", "krilla-svg", "usvg", "png", "ab_glyph"],
+    crates: &["polars", "plotters", "krilla", "krilla-svg", "usvg", "resvg", "png", "ab_glyph"],
 };
 
 pub use error::ReportError;
@@ -233,7 +235,7 @@ fn render_into(specs: &[ReportSpec], input: &ReportInput, dir: &Path) -> Result<
                     continue;
                 }
                 let agg = aggregate::aggregate(&evals, &[], &order, input.seeds.len())?;
-                for w in heatmap::render(&agg, order.benchmarks(), dir, &name)? {
+                for w in heatmap::render(&agg, &order, &input.task_names, dir, &name)? {
                     files.extend(w.paths.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().to_string()));
                     figures.push(w);
                 }
@@ -320,11 +322,47 @@ fn render_into(specs: &[ReportSpec], input: &ReportInput, dir: &Path) -> Result<
         lines: input.fingerprints.iter().map(|(c, h)| format!("{c:<width$}  {h}")).collect(),
     });
     parts.push(Part::Text { title: "Runs behind the numbers (eval stage ids)".into(), lines: run_lines(input, &order) });
-    let pdf = pdf::assemble(&input.pipeline_name, &notes, &parts)?;
+    let front = pdf::FrontMatter { provenance: provenance(input), seeds: input.seeds.len() };
+    let pdf = pdf::assemble(&input.pipeline_name, &front, &notes, &parts)?;
     let p = dir.join("report.pdf");
     std::fs::write(&p, pdf).map_err(|e| ReportError::io(&p, e))?;
     files.push("report.pdf".into());
     Ok(files)
+}
+
+/// The commit the rendering binary was built from (`build.rs`; `unknown` outside git).
+pub const RENDERER_COMMIT: &str = env!("ARLPIPE_COMMIT");
+
+/// The first page's lines on where the report comes from. The date is when the newest
+/// stage behind it finished, from the stages' manifests, never the time of rendering: the
+/// same cache and binary render the same bytes.
+fn provenance(input: &ReportInput) -> Vec<String> {
+    let mut lines = vec![format!("Rendered by arlpipe {} (commit {RENDERER_COMMIT}).", env!("CARGO_PKG_VERSION"))];
+    lines.push(match input.computed_until_unix_ms {
+        Some(ms) => format!("Results as of {}: when the newest stage behind this report finished (its manifest); not the time of rendering.", utc_minute(ms)),
+        None => "No stage behind this report is computed yet.".to_string(),
+    });
+    if !input.stage_versions.is_empty() {
+        lines.push(format!("Stages computed by arlpipe {}.", input.stage_versions.join(", ")));
+    }
+    lines
+}
+
+/// `YYYY-MM-DD HH:MM UTC` of milliseconds since the Unix epoch (proleptic Gregorian; the
+/// days-to-date conversion is Howard Hinnant's `civil_from_days`).
+pub(crate) fn utc_minute(ms: u64) -> String {
+    let secs = ms / 1000;
+    let (days, rem) = ((secs / 86_400) as i64, secs % 86_400);
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!("{year:04}-{month:02}-{day:02} {:02}:{:02} UTC", rem / 3600, rem % 3600 / 60)
 }
 
 /// One line per eval record, in report order: benchmark, series, seed, m, n, run id.
@@ -352,4 +390,14 @@ fn run_lines(input: &ReportInput, order: &Order) -> Vec<String> {
         lines.push("(no evaluations)".into());
     }
     lines
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn dates_are_utc_minutes_of_the_gregorian_calendar() {
+        assert_eq!(super::utc_minute(0), "1970-01-01 00:00 UTC");
+        assert_eq!(super::utc_minute(951_782_400_000), "2000-02-29 00:00 UTC"); // a leap day
+        assert_eq!(super::utc_minute(1_797_501_600_000 + 59_999), "2026-12-17 10:00 UTC");
+    }
 }

@@ -11,6 +11,7 @@
 //! the file, so the same input gives the same bytes.
 
 use super::figure::{MONO, SANS, SANS_BOLD, Written};
+use super::formula::Item;
 use super::table::{Cell, Row, Table};
 use super::ReportError;
 use krilla::Document;
@@ -51,45 +52,40 @@ struct Writer {
     metrics: (ab_glyph::FontRef<'static>, ab_glyph::FontRef<'static>),
 }
 
-/// Assembles the PDF: a title page with `contents` and `notes`, then the parts in order.
-pub(crate) fn assemble(title: &str, notes: &[String], parts: &[Part]) -> Result<Vec<u8>, ReportError> {
+/// What the first page says besides the contents: who rendered the report from what.
+pub(crate) struct FrontMatter {
+    /// Lines under the title: the renderer's version and commit, the date of the results,
+    /// the versions that computed the stages.
+    pub provenance: Vec<String>,
+    /// Seeds of the pipeline (the tables' n), for the legend of the cells.
+    pub seeds: usize,
+}
+
+/// Assembles the PDF: a title page with `front`, the contents, `notes` and the measures'
+/// definitions, then the parts in order.
+pub(crate) fn assemble(title: &str, front: &FrontMatter, notes: &[String], parts: &[Part]) -> Result<Vec<u8>, ReportError> {
     let sans = Font::new(krilla::Data::from(SANS), 0).ok_or_else(|| ReportError::Pdf("bundled sans font".into()))?;
     let mono = Font::new(krilla::Data::from(MONO), 0).ok_or_else(|| ReportError::Pdf("bundled mono font".into()))?;
     let bold = Font::new(krilla::Data::from(SANS_BOLD), 0).ok_or_else(|| ReportError::Pdf("bundled bold font".into()))?;
     let metric = |data: &'static [u8]| ab_glyph::FontRef::try_from_slice(data).map_err(|e| ReportError::Pdf(format!("font metrics: {e}")));
     let metrics = (metric(SANS)?, metric(SANS_BOLD)?);
-    let mut svg_options = usvg::Options::default();
-    {
-        let db = svg_options.fontdb_mut();
-        db.load_font_data(SANS.to_vec());
-        db.load_font_data(MONO.to_vec());
-        db.set_sans_serif_family("DejaVu Sans");
-        db.set_serif_family("DejaVu Sans");
-        db.set_monospace_family("DejaVu Sans Mono");
-    }
-    svg_options.font_family = "DejaVu Sans".to_string();
+    let svg_options = super::figure::svg_options();
     let mut w = Writer { doc: Document::new(), sans, bold, mono, svg_options, metrics };
     w.doc.set_metadata(krilla::metadata::Metadata::new().title(title.to_string()).creator("arlpipe".to_string()));
 
-    // Title page.
-    let mut lines = vec![String::new(), "Contents".to_string()];
-    for (i, p) in parts.iter().enumerate() {
-        let name = match p {
-            Part::Table(t) => format!("table: {}", t.title),
-            Part::Figure(f) => format!("figure {}: {}", f.stem, f.caption),
-            Part::Text { title, .. } => title.clone(),
-        };
-        lines.push(format!("{:>3}. {name}", i + 1));
-    }
-    if !notes.is_empty() {
-        lines.push(String::new());
-        lines.push("Notes".to_string());
-        lines.extend(notes.iter().map(|n| format!("  - {n}")));
-    }
-    lines.push(String::new());
-    lines.push("Measures (paper, section 2.4)".to_string());
-    lines.extend(MEASURES.iter().map(|l| l.to_string()));
-    w.text_pages(&format!("arlpipe report: {title}"), &lines, 9.0, 18.0);
+    let contents: Vec<String> = parts
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let name = match p {
+                Part::Table(t) => format!("Table: {}", t.title),
+                Part::Figure(f) => format!("Figure {}: {}", f.stem, f.caption),
+                Part::Text { title, .. } => title.clone(),
+            };
+            format!("{}. {name}", i + 1)
+        })
+        .collect();
+    w.title_page(&format!("arlpipe report: {title}"), front, &contents, notes);
 
     for p in parts {
         match p {
@@ -101,16 +97,187 @@ pub(crate) fn assemble(title: &str, notes: &[String], parts: &[Part]) -> Result<
     w.doc.finish().map_err(|e| ReportError::Pdf(format!("{e:?}")))
 }
 
-/// What the tables' numbers are, for the title page.
-const MEASURES: &[&str] = &[
-    "  P[m][n]  mean undiscounted return of the greedy policy on task m (rows), evaluated right after",
-    "           training task n (columns), over the evaluation episodes; only m <= n is part of the protocol.",
-    "  P        final performance: (1/N) sum over m of P[m][N], the mean return on every task after the last.",
-    "  F        forgetting: 1/(N-1) sum over m < N of ( max over m <= n < N of P[m][n]  -  P[m][N] ),",
-    "           how much of its best return on each earlier task a method lost by the end (lower is better).",
-    "  Cells are means ± sample std over seeds; bold marks the best printed value of its comparison group;",
-    "  missing: not computed yet; (n=k): only k of the pipeline's seeds have the value.",
-];
+/// Size of the first page's prose, in points (the document's body size).
+pub(crate) const BODY: f32 = 10.0;
+/// Size of the first page's formulas.
+const FORMULA: f32 = 12.0;
+/// Gap between the first page's two columns.
+const GUTTER: f32 = 28.0;
+
+/// One line of flowing text on the first pages.
+struct Line {
+    text: String,
+    bold: bool,
+    size: f32,
+    /// Indent from the column's left edge.
+    indent: f32,
+    /// Space before the line (beyond the leading).
+    before: f32,
+}
+
+/// `text` broken into lines of at most `width` points at `size` (at spaces; a word wider than
+/// a line stands alone).
+pub(crate) fn wrap(text: &str, size: f32, width: f32) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    let mut line = String::new();
+    for word in text.split(' ').filter(|w| !w.is_empty()) {
+        let candidate = if line.is_empty() { word.to_string() } else { format!("{line} {word}") };
+        if !line.is_empty() && super::figure::text_width(&candidate, size) > width {
+            lines.push(std::mem::take(&mut line));
+            line = word.to_string();
+        } else {
+            line = candidate;
+        }
+    }
+    if !line.is_empty() || lines.is_empty() {
+        lines.push(line);
+    }
+    lines
+}
+
+/// The measures of the tables, each a formula and what it means.
+fn measures(seeds: usize) -> Vec<(super::formula::Math, String)> {
+    use super::formula::{final_performance, forgetting, pmn};
+    let cells = match seeds {
+        0 | 1 => "Cells print the value of the one seed (no ± where there is nothing to spread).".to_string(),
+        n => format!("Cells print mean ± sample standard deviation over the n = {n} seeds of the pipeline."),
+    };
+    vec![
+        (
+            pmn(),
+            "R_e(m, n): the undiscounted return of evaluation episode e of the greedy policy after training task n, run on task m; E episodes per cell. Rows of the P[m][n] tables and heat maps are m, columns n; only m ≤ n is part of the protocol.".to_string(),
+        ),
+        (final_performance(), "Final performance: the mean return on every task after the last task N (higher is better).".to_string()),
+        (
+            forgetting(),
+            format!("Forgetting: how much of its best return on each earlier task a method lost by the end (lower is better; negative: backward transfer). {cells} Bold: the best printed value of its comparison group; missing: not computed yet; (n=k): only k seeds have the value."),
+        ),
+    ]
+}
+
+/// One mark of the first pages, placed: text (baseline's left end at x, y) or a rule.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Mark {
+    /// Text in DejaVu Sans (bold or regular).
+    Text { text: String, bold: bool, size: f32, x: f32, y: f32, slanted: bool },
+    /// A horizontal rule centred on y.
+    Rule { x0: f32, x1: f32, y: f32, weight: f32 },
+}
+
+/// The first page (and, for a long contents list, the pages after it), placed: title,
+/// provenance, the contents and notes in the left column, the measures with typeset formulas
+/// in the right one; all in DejaVu Sans at [`BODY`] size, formulas at 12 pt.
+pub(crate) fn front_pages(title: &str, front: &FrontMatter, contents: &[String], notes: &[String]) -> Vec<Vec<Mark>> {
+    let col = (W - 2.0 * MARGIN - GUTTER) / 2.0;
+    let text = |text: &str, bold: bool, size: f32, x: f32, y: f32| Mark::Text { text: text.to_string(), bold, size, x, y, slanted: false };
+    let mut flow: Vec<Line> = Vec::new();
+    let para = |flow: &mut Vec<Line>, text: &str, bold: bool, size: f32, hang: f32, before: f32| {
+        for (k, l) in wrap(text, size, col - hang).into_iter().enumerate() {
+            flow.push(Line { text: l, bold, size, indent: if k == 0 { 0.0 } else { hang }, before: if k == 0 { before } else { 0.0 } });
+        }
+    };
+    para(&mut flow, "Contents", true, 12.0, 0.0, 0.0);
+    for c in contents {
+        para(&mut flow, c, false, BODY, 1.6 * BODY, 1.5);
+    }
+    if !notes.is_empty() {
+        para(&mut flow, "Notes", true, 12.0, 0.0, 10.0);
+        for n in notes {
+            para(&mut flow, &format!("• {n}"), false, BODY, BODY, 1.5);
+        }
+    }
+    let mut pages: Vec<Vec<Mark>> = vec![Vec::new()];
+    let page = &mut pages[0];
+    let mut y = MARGIN + 18.0;
+    let title_size = (18.0 * (W - 2.0 * MARGIN) / super::figure::text_width(title, 18.0).max(1.0)).clamp(9.0, 18.0);
+    page.push(text(title, true, title_size, MARGIN, y));
+    y += 8.0;
+    for p in &front.provenance {
+        for l in wrap(p, 9.5, W - 2.0 * MARGIN) {
+            y += 12.5;
+            page.push(text(&l, false, 9.5, MARGIN, y));
+        }
+    }
+    y += 6.0;
+    page.push(Mark::Rule { x0: MARGIN, x1: W - MARGIN, y, weight: 0.6 });
+    let top = y + 8.0;
+
+    // Right column: the measures.
+    let rx = MARGIN + col + GUTTER;
+    let mut ry = top + 14.0;
+    page.push(text("Measures (paper, section 2.4)", true, 12.0, rx, ry));
+    ry += 6.0;
+    for (math, explanation) in measures(front.seeds) {
+        let laid = super::formula::layout(&math, FORMULA);
+        ry += 8.0 + laid.ascent;
+        for item in &laid.items {
+            page.push(match item {
+                Item::Glyphs { text, x, y, size, slanted } => {
+                    Mark::Text { text: text.clone(), bold: false, size: *size, x: rx + 12.0 + x, y: ry + y, slanted: *slanted }
+                }
+                Item::Rule { x, y, width, height } => {
+                    Mark::Rule { x0: rx + 12.0 + x, x1: rx + 12.0 + x + width, y: ry + y + height / 2.0, weight: *height }
+                }
+            });
+        }
+        ry += laid.descent + 4.0;
+        for l in wrap(&explanation, BODY, col) {
+            ry += BODY * 1.3;
+            page.push(text(&l, false, BODY, rx, ry));
+        }
+        ry += 4.0;
+    }
+
+    // Left column, then further pages of two columns each.
+    let (mut x, mut ly, mut columns_left) = (MARGIN, top, 0);
+    for line in &flow {
+        let step = line.size * 1.32 + line.before;
+        if ly + step > H - MARGIN {
+            if columns_left == 0 {
+                pages.push(vec![text("Contents (continued)", true, 12.0, MARGIN, MARGIN + 12.0)]);
+                (x, columns_left) = (MARGIN, 1);
+            } else {
+                (x, columns_left) = (rx, 0);
+            }
+            ly = MARGIN + 24.0;
+        }
+        ly += step;
+        if let Some(page) = pages.last_mut() {
+            page.push(text(&line.text, line.bold, line.size, x + line.indent, ly));
+        }
+    }
+    pages
+}
+
+impl Writer {
+    /// Draws the first pages ([`front_pages`]); variables are slanted by a shear of the
+    /// upright face (the bundle has no oblique DejaVu Sans).
+    fn title_page(&mut self, title: &str, front: &FrontMatter, contents: &[String], notes: &[String]) {
+        for marks in front_pages(title, front, contents, notes) {
+            let (sans, bold) = (self.sans.clone(), self.bold.clone());
+            let mut page = self.doc.start_page_with(page_settings());
+            let mut s = page.surface();
+            s.set_fill(Some(Fill::default()));
+            for m in &marks {
+                match m {
+                    Mark::Text { text, bold: b, size, x, y, slanted } => {
+                        let font = if *b { bold.clone() } else { sans.clone() };
+                        if *slanted {
+                            s.push_transform(&Transform::from_row(1.0, 0.0, -0.21, 1.0, *x, *y));
+                            s.draw_text(Point::from_xy(0.0, 0.0), font, *size, text, false, TextDirection::Auto);
+                            s.pop();
+                        } else {
+                            s.draw_text(Point::from_xy(*x, *y), font, *size, text, false, TextDirection::Auto);
+                        }
+                    }
+                    Mark::Rule { x0, x1, y, weight } => rule(&mut s, *x0, *x1, *y, *weight),
+                }
+            }
+            s.finish();
+            page.finish();
+        }
+    }
+}
 
 /// Gap between two table columns, in em.
 const COLUMN_GAP: f32 = 1.1;
@@ -311,6 +478,22 @@ impl Writer {
     }
 }
 
+/// One figure as a PDF of its own: a page of the SVG's size times `points_per_unit`, the
+/// drawing as vectors (for `\includegraphics` in a LaTeX document).
+pub(crate) fn figure_pdf(tree: &usvg::Tree, points_per_unit: f32) -> Result<Vec<u8>, String> {
+    let (w, h) = (tree.size().width() * points_per_unit, tree.size().height() * points_per_unit);
+    let size = Size::from_wh(w, h).ok_or("the figure has no area")?;
+    let mut doc = Document::new();
+    doc.set_metadata(krilla::metadata::Metadata::new().creator("arlpipe".to_string()));
+    let mut page = doc.start_page_with(PageSettings::from_wh(w, h).ok_or("the figure has no area")?);
+    let mut s = page.surface();
+    let drawn = s.draw_svg(tree, size, SvgSettings::default());
+    s.finish();
+    page.finish();
+    drawn.ok_or("krilla-svg could not draw the figure")?;
+    doc.finish().map_err(|e| format!("{e:?}"))
+}
+
 /// A horizontal rule from `x0` to `x1` at `y`, `weight` points thick.
 fn rule(s: &mut krilla::surface::Surface, x0: f32, x1: f32, y: f32, weight: f32) {
     let mut pb = krilla::geom::PathBuilder::new();
@@ -333,4 +516,57 @@ fn draw_fitted(s: &mut krilla::surface::Surface, font: &Font, text: &str, x: f32
     let est = text.chars().count() as f32 * 0.55 * size;
     let size = if est > width { (size * width / est).max(size / 2.0) } else { size };
     s.draw_text(Point::from_xy(x, y), font.clone(), size, text, false, TextDirection::Auto);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn texts(page: &[Mark]) -> Vec<(&str, f32, bool)> {
+        page.iter()
+            .filter_map(|m| match m {
+                Mark::Text { text, size, slanted, .. } => Some((text.as_str(), *size, *slanted)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_first_page_is_prose_at_body_size_with_typeset_formulas_and_its_provenance() {
+        let front = FrontMatter { provenance: vec!["Rendered by arlpipe 9.9.9 (commit abcdef123456).".into()], seeds: 3 };
+        let contents: Vec<String> = (1..=5).map(|i| format!("{i}. Table: P[m][n] of something")).collect();
+        let pages = front_pages("arlpipe report: x", &front, &contents, &["a note".into()]);
+        assert_eq!(pages.len(), 1, "a short contents list fits the first page");
+        let t = texts(&pages[0]);
+        let all: Vec<&str> = t.iter().map(|x| x.0).collect();
+        assert!(all.iter().any(|s| s.contains("commit abcdef123456")), "{all:?}");
+        assert!(all.contains(&"Contents") && all.iter().any(|s| s.contains("a note")), "{all:?}");
+        // Formulas: three sums, fraction bars and slanted variables; the prose at ≥ 9 pt.
+        assert_eq!(all.iter().filter(|s| **s == "∑").count(), 3, "{all:?}");
+        let bars = pages[0].iter().filter(|m| matches!(m, Mark::Rule { weight, .. } if *weight < 0.6)).count();
+        assert!(bars >= 3, "one fraction bar per formula: {bars}");
+        assert!(t.iter().any(|x| x.0 == "P" && x.2), "P is a slanted variable");
+        for (s, size, _) in &t {
+            let script = s.chars().count() <= 6 && *size >= 8.0; // a formula's subscripts and limits
+            assert!(*size >= 9.0 || script, "`{s}` is set at {size} pt");
+        }
+        assert!(all.iter().any(|s| s.contains("n = 3 seeds")), "the cells' legend says n: {all:?}");
+    }
+
+    #[test]
+    fn a_long_contents_list_continues_on_further_pages() {
+        let front = FrontMatter { provenance: vec![], seeds: 1 };
+        let contents: Vec<String> = (1..=150).map(|i| format!("{i}. Figure heatmap-{i}: a caption long enough to wrap onto a second line of its column")).collect();
+        let pages = front_pages("t", &front, &contents, &[]);
+        assert!(pages.len() >= 3, "{} pages", pages.len());
+        let last: Vec<&str> = texts(pages.last().unwrap()).iter().map(|x| x.0).collect();
+        assert!(last.iter().any(|s| s.starts_with("150.")), "the last entry is on the last page");
+        for page in &pages {
+            for m in page {
+                if let Mark::Text { y, .. } = m {
+                    assert!(*y <= H - MARGIN + 0.01, "text below the bottom margin at {y}");
+                }
+            }
+        }
+    }
 }
