@@ -611,7 +611,7 @@ fn heat_maps_have_a_colour_bar_with_its_scale_task_names_300_dpi_and_a_pdf_of_th
         let pdf = std::fs::read(p.with_extension("pdf")).unwrap_or_else(|e| panic!("{}: {e}", p.with_extension("pdf").display()));
         assert!(pdf.starts_with(b"%PDF-"), "{} is no PDF", p.display());
         let (w, h) = svg_size(&read(p));
-        let media = format!("/MediaBox [0 0 {} {}]", w * 0.75, h * 0.75);
+        let media = format!("/MediaBox[0 0 {} {}]", w * 0.75, h * 0.75);
         assert!(pdf.windows(media.len()).any(|x| x == media.as_bytes()), "{} lacks {media}", p.display());
     }
 }
