@@ -4,10 +4,12 @@ use super::{Failure, Global};
 use arlpipe::pipeline::exec::schedule;
 use anyhow::anyhow;
 use arlpipe::pipeline::accept::{self, AcceptError};
-use arlpipe::pipeline::exec::{Executor, Job, Leased, LocalExecutor, Outcome, SlurmExecutor, compute_leased};
+use arlpipe::pipeline::exec::{Job, Leased, compute_leased};
+use arlpipe::pipeline::calibrate::Yardstick;
+use arlpipe::pipeline::run::{calibrate_if_missing, cores};
 use arlpipe::pipeline::{
-    CacheIndex, Fingerprints, Graph, Pipeline, PipelineError, PlanOptions, Registry, StageState, Store,
-    apply_gc, classify, default_registry, matches_stage, plan_gc, render_reports, report_dir,
+    CacheIndex, Fingerprints, Graph, Pipeline, PipelineError, PlanOptions, Planned, Registry, RunEvents, RunOptions, Session,
+    StageState, Store, Where, WrittenReports, apply_gc, classify, default_registry, matches_stage, plan_gc,
 };
 use std::collections::BTreeSet;
 use std::io::Write;
@@ -157,46 +159,32 @@ pub struct StatusArgs {
     pub file: PathBuf,
 }
 
-fn fail(e: PipelineError) -> Failure {
+pub(super) fn fail(e: PipelineError) -> Failure {
     if e.is_usage() { Failure::usage(e) } else { Failure::run(e) }
+}
+
+/// The library session on the cache and report folders the flags name.
+pub(super) fn session(g: &Global) -> Session {
+    Session::new(&g.cache, &g.reports)
 }
 
 /// Reads a pipeline and expands it with the binary's runners.
 fn load(file: &Path, registry: &Registry) -> Result<Graph, Failure> {
-    Ok(load_pipeline(file, registry)?.1)
-}
-
-/// Reads a pipeline, expands it, and keeps both (reports need the pipeline's entries).
-pub(super) fn load_pipeline(file: &Path, registry: &Registry) -> Result<(Pipeline, Graph), Failure> {
     let p = Pipeline::load(file).map_err(fail)?;
-    let graph = Graph::build(&p, registry, &Fingerprints::from_env()).map_err(fail)?;
-    Ok((p, graph))
+    Graph::build(&p, registry, &Fingerprints::from_env()).map_err(fail)
 }
 
-/// The file in a report folder that names the pipeline file it was rendered from.
-const SOURCE_NOTE: &str = "pipeline-file.txt";
-
-/// Renders the pipeline's reports from the cache and prints their paths. The folder is named
-/// after the pipeline's `name:`, so when it last held the report of another pipeline file
-/// with the same name, the last line says so.
-pub(super) fn write_reports(g: &Global, p: &Pipeline, graph: &Graph, store: &Store) -> Result<(), Failure> {
-    let dir = report_dir(p, &g.reports);
-    let this = std::path::Path::new(&p.file).canonicalize().unwrap_or_else(|_| PathBuf::from(&p.file));
-    let before = std::fs::read_to_string(dir.join(SOURCE_NOTE)).ok().map(|s| s.trim().to_string());
-    let paths = render_reports(p, graph, store, &Fingerprints::from_env(), &g.reports).map_err(fail)?;
-    if let Some(pdf) = paths.last() {
-        let _ = std::fs::write(dir.join(SOURCE_NOTE), format!("{}\n", this.display()));
-        println!("reports: {} files in {}", paths.len(), dir.display());
-        match before.filter(|b| *b != this.display().to_string()) {
-            Some(other) => println!(
-                "report: {} (this folder held the report of {other}, which is also named `{}`: rename one of them to keep both)",
-                pdf.display(),
-                p.name
-            ),
-            None => println!("report: {}", pdf.display()),
-        }
+/// Prints where the reports went (`reports: N files in DIR`, `report: PDF`).
+pub(super) fn print_reports(w: &WrittenReports, name: &str) {
+    let Some(pdf) = w.files.last() else { return };
+    println!("reports: {} files in {}", w.files.len(), w.dir.display());
+    match &w.replaced_other {
+        Some(other) => println!(
+            "report: {} (this folder held the report of {other}, which is also named `{name}`: rename one of them to keep both)",
+            pdf.display()
+        ),
+        None => println!("report: {}", pdf.display()),
     }
-    Ok(())
 }
 
 fn open(g: &Global) -> Result<Store, Failure> {
@@ -223,7 +211,7 @@ fn one_stage(graph: &Graph, pattern: &str) -> Result<usize, Failure> {
 
 /// `--jobs`, or the number of cores.
 fn jobs_or_cores(jobs: Option<usize>) -> usize {
-    jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1)
+    jobs.unwrap_or_else(cores).max(1)
 }
 
 fn out() -> std::io::BufWriter<std::io::StdoutLock<'static>> {
@@ -236,111 +224,80 @@ fn compute_stages_matching(graph: &Graph, patterns: &[String], flag: &str) -> Re
     graph.select(patterns, flag).map_err(fail)
 }
 
-/// Runs `arlpipe run`.
-/// Measures this host's yardstick (`arlpipe calibrate`, half a CPU second) when the cache
-/// has none, before any stage starts, so that the costs table and `show` can say how close
-/// the stages came to it. A cache that cannot be written keeps no yardstick: the run goes on.
-pub(crate) fn calibrate_if_missing(store: &arlpipe::pipeline::Store) {
-    use arlpipe::pipeline::calibrate;
-    if calibrate::load(store.root(), &arlpipe::pipeline::host_name()).is_none() {
-        let y = calibrate::measure(0.5);
-        if calibrate::save(store.root(), &y).is_ok() {
-            println!("yardstick of {}: {:.1} GFLOP/s (measured once per host; `arlpipe calibrate` measures it again)", y.host, y.gflops);
-        }
+/// What `arlpipe run` prints along the way: the plan's line, where the stages run.
+struct Printed {
+    where_: String,
+}
+
+impl RunEvents for Printed {
+    fn planned(&self, p: &Planned) {
+        println!("pipeline {}: {} stages: {} cached, {} to run ({})", p.name, p.stages, p.cached, p.to_run, self.where_);
+    }
+    fn measured_yardstick(&self, y: &Yardstick) {
+        print_yardstick(y);
+    }
+    fn warning(&self, message: &str) {
+        eprintln!("warning: {message}");
     }
 }
 
+fn print_yardstick(y: &Yardstick) {
+    println!("yardstick of {}: {:.1} GFLOP/s (measured once per host; `arlpipe calibrate` measures it again)", y.host, y.gflops);
+}
+
+/// Runs `arlpipe run`: the library's [`Session::run`], printed.
 pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
-    let registry = default_registry();
-    let (pipeline, graph) = load_pipeline(&a.file, &registry)?;
-    let store = open(g)?;
-    store.clean_stale_temps();
-    let force = compute_stages_matching(&graph, &a.force, "--force")?;
-    let ttl = Duration::from_secs(a.lease_ttl.max(1));
-    let states = classify(&graph, &store, &PlanOptions { verify: !a.no_verify, reasons: false, force: force.clone(), lease_ttl: ttl });
-    let mut todo: Vec<usize> =
-        (0..states.len()).filter(|&i| matches!(states[i], StageState::ToRun(_) | StageState::Running(_))).collect();
-    if !a.only.is_empty() {
-        let wanted = graph.with_inputs(compute_stages_matching(&graph, &a.only, "--only")?);
-        todo.retain(|i| wanted.contains(i));
-    }
-    let cached = states.iter().filter(|s| **s == StageState::Cached).count();
-    for &i in &todo {
-        if let StageState::ToRun(r) = &states[i] {
-            for reason in r.iter().filter(|r| matches!(r, arlpipe::pipeline::StaleReason::Corrupt { .. })) {
-                eprintln!("warning: {}: {reason}; recomputing", graph.stages[i].run_id);
-            }
-        }
-    }
-    let jobs = jobs_or_cores(a.jobs);
     if a.detach && a.executor != ExecutorKind::Slurm {
         return Err(Failure::usage(anyhow!("--detach needs --executor slurm (a local run cannot outlive this process)")));
     }
-    if a.executor == ExecutorKind::Slurm && !force.is_empty() {
-        return Err(Failure::usage(anyhow!("--force is not supported with --executor slurm: run the forced stages locally, or remove their entries with `arlpipe gc`")));
-    }
+    let executor = match a.executor {
+        ExecutorKind::Local => Where::Local,
+        ExecutorKind::Slurm => Where::Slurm {
+            binary: std::env::current_exe().map_err(|e| Failure::run(anyhow!("cannot find this binary's path: {e}")))?,
+            detach: a.detach,
+            poll_max: Duration::from_secs(a.poll_max.max(1)),
+        },
+    };
+    let jobs = jobs_or_cores(a.jobs);
+    let opts = RunOptions {
+        jobs,
+        force: a.force,
+        only: a.only,
+        keep_going: a.keep_going,
+        lease_ttl: Duration::from_secs(a.lease_ttl.max(1)),
+        verify: !a.no_verify,
+        executor,
+        progress_bar: true,
+    };
+    let session = session(g);
+    let loaded = session.load(&a.file).map_err(fail)?;
     let where_ = match a.executor {
         ExecutorKind::Local => format!("{jobs} jobs"),
         ExecutorKind::Slurm => "on slurm".to_string(),
     };
-    println!("pipeline {}: {} stages: {cached} cached, {} to run ({where_})", graph.name, states.len(), todo.len());
-    if a.executor == ExecutorKind::Local && !todo.is_empty() {
-        calibrate_if_missing(&store);
-    }
-    let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
-    let report = match a.executor {
-        ExecutorKind::Local => LocalExecutor { jobs, keep_going: a.keep_going, progress: true }.execute(&job),
-        ExecutorKind::Slurm => {
-            let binary = std::env::current_exe().map_err(|e| Failure::run(anyhow!("cannot find this binary's path: {e}")))?;
-            let exec = SlurmExecutor {
-                spec: pipeline.slurm.clone(),
-                pipeline_file: a.file.clone(),
-                binary,
-                detach: a.detach,
-                poll_max: Duration::from_secs(a.poll_max.max(1)),
-                verbose: true,
-            };
-            exec.execute(&job)
-        }
-    }
-    .map_err(fail)?;
-    let submitted = report.count(|o| matches!(o, Outcome::Submitted(_)));
-    if a.detach {
-        println!("submitted or already queued: {submitted} stages; follow with `arlpipe status {}`", a.file.display());
+    let summary = session.run(&loaded, &opts, &Printed { where_ }).map_err(fail)?;
+    if summary.detached {
+        println!("submitted or already queued: {} stages; follow with `arlpipe status {}`", summary.submitted, a.file.display());
         return Ok(());
     }
-    let computed = report.count(|o| matches!(o, Outcome::Computed(_)));
-    let by_other = report.count(|o| *o == Outcome::ByOther);
-    let skipped = report.count(|o| *o == Outcome::Skipped);
-    let mut failures = Vec::new();
-    for (p, o) in report.outcomes.iter().enumerate() {
-        if let Outcome::Failed(msg) = o {
-            let line = format!("{}: {msg}", graph.stages[todo[p]].run_id);
-            eprintln!("failed: {line}");
-            failures.push(line);
-        }
+    for (run_id, msg) in &summary.failed {
+        eprintln!("failed: {run_id}: {msg}");
     }
     println!(
-        "computed {computed}, published by another run {by_other}, failed {}, not run {skipped} ({:.2} s)",
-        failures.len(),
-        report.seconds
+        "computed {}, published by another run {}, failed {}, not run {} ({:.2} s)",
+        summary.computed,
+        summary.by_other,
+        summary.failed.len(),
+        summary.skipped,
+        summary.seconds
     );
-    // Reports render what exists, so a run with failures still gets a report with its
-    // missing cells marked. A report never fails a run: the run's outcome is its stages'
-    // (the entries were checked at plan time; `arlpipe report` re-renders and fails loudly).
-    if !pipeline.reports.is_empty()
-        && let Err(Failure::Usage(e) | Failure::Run(e)) = write_reports(g, &pipeline, &graph, &store)
-    {
-        eprintln!("warning: reports not written: {e:#}");
+    if let Some(w) = &summary.reports {
+        print_reports(w, &loaded.pipeline.name);
     }
-    match failures.first() {
-        None if skipped == 0 => Ok(()),
-        None => Err(Failure::run(anyhow!("{skipped} stages did not run"))),
-        Some(first) => Err(Failure::run(anyhow!(
-            "{} stage(s) failed, {skipped} not run; first: {first}",
-            failures.len()
-        ))),
+    if let Some(e) = &summary.report_error {
+        eprintln!("warning: reports not written: {e}");
     }
+    summary.check().map_err(Failure::run)
 }
 
 /// Runs `arlpipe plan`.
@@ -643,7 +600,9 @@ pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
     let ttl = Duration::from_secs(a.lease_ttl.max(1));
     let todo = [i];
     let force = BTreeSet::new();
-    calibrate_if_missing(&store);
+    if let Some(y) = calibrate_if_missing(&store) {
+        print_yardstick(&y);
+    }
     let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
     loop {
         if store.verify(&s.key).is_ok() {

@@ -1,8 +1,8 @@
 //! `arlpipe report`: re-render a pipeline's reports from the cache, running nothing.
 
-use super::pipeline::{load_pipeline, write_reports};
+use super::pipeline::{fail, print_reports, session};
 use super::{Failure, Global};
-use arlpipe::pipeline::{Presence, Store, default_registry};
+use arlpipe::pipeline::Presence;
 use std::path::PathBuf;
 
 /// Arguments of `arlpipe report`.
@@ -16,11 +16,13 @@ pub struct ReportArgs {
 
 /// Runs `arlpipe report`: stages that are not cached show as missing cells.
 pub fn report(global: &Global, args: ReportArgs) -> Result<(), Failure> {
-    let (pipeline, graph) = load_pipeline(&args.file, &default_registry())?;
+    let session = session(global);
+    let loaded = session.load(&args.file).map_err(fail)?;
+    let (pipeline, graph) = (&loaded.pipeline, &loaded.graph);
     if pipeline.reports.is_empty() {
         return Err(Failure::usage(anyhow::anyhow!("{}: the pipeline has no `reports:` entries", args.file.display())));
     }
-    let store = Store::read_only(&global.cache);
+    let store = session.open_read();
     if !graph.stages.iter().any(|s| store.presence(&s.key) == Presence::Present) {
         return Err(Failure::run(anyhow::anyhow!(
             "nothing of pipeline `{}` is computed yet in {}: run it first (`arlpipe run {}`); no report was written",
@@ -29,5 +31,7 @@ pub fn report(global: &Global, args: ReportArgs) -> Result<(), Failure> {
             args.file.display()
         )));
     }
-    write_reports(global, &pipeline, &graph, &store)
+    let written = session.write_reports(&loaded, &store).map_err(fail)?;
+    print_reports(&written, &pipeline.name);
+    Ok(())
 }

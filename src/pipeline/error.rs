@@ -71,6 +71,19 @@ pub enum PipelineError {
     /// Slurm refused or is missing (`--executor slurm`).
     #[error(transparent)]
     Slurm(#[from] super::exec::slurm::SlurmError),
+    /// Options of a run that do not go together (`--force` with `--executor slurm`, …).
+    #[error("{0}")]
+    Options(String),
+    /// Stages of a run failed or did not run (the others are cached).
+    #[error("{}", stages_failed(*failed, *skipped, first.as_deref()))]
+    StagesFailed {
+        /// Stages that failed.
+        failed: usize,
+        /// Stages that did not run (an input failed, or the run stopped at the first failure).
+        skipped: usize,
+        /// The first failure, `run id: message`.
+        first: Option<String>,
+    },
     /// A stage's inputs are not in the cache (e.g. `arlpipe worker` run out of order).
     #[error("stage {run_id} cannot run: its input {input} is not cached")]
     InputMissing {
@@ -79,6 +92,13 @@ pub enum PipelineError {
         /// The run id of the missing input.
         input: String,
     },
+}
+
+fn stages_failed(failed: usize, skipped: usize, first: Option<&str>) -> String {
+    match first {
+        Some(first) if failed > 0 => format!("{failed} stage(s) failed, {skipped} not run; first: {first}"),
+        _ => format!("{skipped} stages did not run"),
+    }
 }
 
 impl PipelineError {
@@ -91,6 +111,7 @@ impl PipelineError {
                 | PipelineError::Spec { .. }
                 | PipelineError::CacheUnusable { .. }
                 | PipelineError::NoSuchStage(_)
+                | PipelineError::Options(_)
                 | PipelineError::Slurm(
                     super::exec::slurm::SlurmError::NotInstalled { .. } | super::exec::slurm::SlurmError::NoSuchPartition { .. }
                 )

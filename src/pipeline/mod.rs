@@ -1,6 +1,6 @@
 //! The pipeline engine: YAML specs with grids (`spec`), the stage DAG (`graph`), blake3 stage
 //! keys (`key`), the content-addressed cache (`store`, with per-key `lease`s), what a run
-//! would do (`plan`) and executors (`exec`).
+//! would do (`plan`), executors (`exec`) and a whole run from file to reports (`run`).
 //!
 //! ```text
 //! Pipeline::load(file) → Graph::build(pipeline, registry, fingerprints)
@@ -21,6 +21,7 @@ mod plan;
 mod profile;
 mod registry;
 mod reports;
+pub mod run;
 mod spec;
 mod status;
 mod store;
@@ -36,6 +37,7 @@ pub use lease::{Acquire, Lease, LeaseInfo};
 pub use plan::{CacheIndex, PlanOptions, StageState, classify};
 pub use profile::Profile;
 pub use registry::{Registry, default_registry};
+pub use run::{Loaded, Planned, Quiet, RunEvents, RunOptions, RunSummary, Session, Where, WrittenReports};
 pub use reports::{REPORTED_COMPONENTS, render_reports, report_dir};
 pub use spec::{Defaults, Loc, MethodPoint, Pipeline, REPORT_AXES, REPORT_KINDS, ReportInput, ReportSpec, show_value};
 pub use store::{Accepted, DISK_FULL_ENV, FailureRecord, Manifest, OutputDigest, Presence, Store, Timing, digest_dir, host_name};
