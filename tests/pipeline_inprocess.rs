@@ -185,20 +185,20 @@ fn a_session_runs_a_pipeline_file_into_its_cache_and_reports() {
     let session = Session::new(dir.path().join("cache"), dir.path().join("reports"));
     let mut only = RunOptions::local(2);
     only.only = vec!["toy/seed1*/*".into()];
-    let first = session.run_file(&file, &only, &Quiet).unwrap();
+    let first = session.run_file(&file, &[], &only, &Quiet).unwrap();
     assert_eq!(first.planned.cached, 0);
     assert!(first.computed > 0 && first.computed < first.planned.stages, "only seed 1's stages: {first:?}");
-    let all = session.run_file(&file, &RunOptions::local(2), &Quiet).unwrap();
+    let all = session.run_file(&file, &[], &RunOptions::local(2), &Quiet).unwrap();
     assert_eq!(all.planned.cached, first.computed, "{all:?}");
     assert_eq!(all.computed, all.planned.stages - first.computed);
     all.check().unwrap();
     let reports = all.reports.expect("the pipeline has a report");
     assert!(reports.files.last().unwrap().ends_with("report.pdf"), "{:?}", reports.files);
-    let again = session.run_file(&file, &RunOptions::local(2), &Quiet).unwrap();
+    let again = session.run_file(&file, &[], &RunOptions::local(2), &Quiet).unwrap();
     assert_eq!((again.planned.cached, again.computed), (again.planned.stages, 0));
 
     std::fs::write(&file, text.replace("eval_episodes: 2}", "eval_episodes: 2}\nbench: {toy: {fail_task: 2}}")).unwrap();
-    let failing = session.run_file(&file, &RunOptions::local(1), &Quiet).unwrap();
+    let failing = session.run_file(&file, &[], &RunOptions::local(1), &Quiet).unwrap();
     assert!(!failing.failed.is_empty(), "{failing:?}");
     assert!(matches!(failing.check(), Err(PipelineError::StagesFailed { first: Some(f), .. }) if f.contains("training task 2 fails")));
 }

@@ -65,6 +65,9 @@ enum Verb {
     Show(pipeline::ShowArgs),
     /// Re-render a pipeline's reports from the cache without running anything.
     Report(report::ReportArgs),
+    /// The P/F tables of several pipelines side by side, from the cache (`--out DIR` keeps
+    /// them as Markdown, CSV and LaTeX); nothing is computed.
+    Compare(report::CompareArgs),
     /// Remove cache entries not reachable from the named pipelines.
     Gc(pipeline::GcArgs),
     /// Run episodes of one benchmark task and write what the robot sees (PNG, GIF, CSV).
@@ -119,6 +122,7 @@ pub fn main() -> i32 {
         Verb::Why(a) => Some(&a.places),
         Verb::Show(a) => Some(&a.places),
         Verb::Report(a) => Some(&a.places),
+        Verb::Compare(a) => Some(&a.places),
         Verb::Gc(a) => Some(&a.places),
         Verb::Worker(a) => Some(&a.places),
         Verb::Accept(a) => Some(&a.places),
@@ -137,6 +141,7 @@ pub fn main() -> i32 {
         Verb::Why(a) => pipeline::why(&global, a),
         Verb::Show(a) => pipeline::show(&global, a),
         Verb::Report(a) => report::report(&global, a),
+        Verb::Compare(a) => report::compare(&global, a),
         Verb::Gc(a) => pipeline::gc(&global, a),
         Verb::Sim(a) => sim::sim(&global, a),
         Verb::Worker(a) => pipeline::worker(&global, a),

@@ -8,7 +8,7 @@ use arlpipe::pipeline::exec::{Job, Leased, compute_leased};
 use arlpipe::pipeline::calibrate::Yardstick;
 use arlpipe::pipeline::run::{calibrate_if_missing, cores};
 use arlpipe::pipeline::{
-    CacheIndex, Fingerprints, Graph, Pipeline, PipelineError, PlanOptions, Planned, Registry, RunEvents, RunOptions, Session,
+    CacheIndex, Fingerprints, Graph, Loaded, PipelineError, PlanOptions, Planned, Registry, RunEvents, RunOptions, Session,
     StageState, Store, Where, WrittenReports, apply_gc, classify, default_registry, matches_stage, plan_gc,
 };
 use std::collections::BTreeSet;
@@ -23,6 +23,8 @@ pub struct RunArgs {
     pub places: super::Places,
     /// The pipeline file.
     pub file: PathBuf,
+    #[arg(help = OVERRIDES_HELP, value_name = "PATH=VALUE")]
+    pub overrides: Vec<String>,
     /// Stages computed at once (≥ 1; default: the number of cores).
     #[arg(long, short, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=4096))]
     pub jobs: Option<usize>,
@@ -74,6 +76,8 @@ pub struct PlanArgs {
     pub places: super::Places,
     /// The pipeline file.
     pub file: PathBuf,
+    #[arg(help = OVERRIDES_HELP, value_name = "PATH=VALUE")]
+    pub overrides: Vec<String>,
     /// Print the plan as JSON (one object per stage).
     #[arg(long)]
     pub json: bool,
@@ -90,16 +94,18 @@ pub struct WhyArgs {
     pub file: PathBuf,
     /// The stage (run id, glob or key prefix); a glob that names several explains each.
     pub stage: String,
+    #[arg(help = OVERRIDES_HELP, value_name = "PATH=VALUE")]
+    pub overrides: Vec<String>,
 }
 /// Arguments of `arlpipe show`.
 #[derive(Debug, clap::Args)]
 pub struct ShowArgs {
     #[command(flatten)]
     pub places: super::Places,
-    /// `[FILE] STAGE`: the stage (key prefix, run id or glob over run ids) among the cached
-    /// ones; with a pipeline file first, among that pipeline's stages (a glob then shows
-    /// every cached stage it names).
-    #[arg(num_args = 1..=2, required = true, value_names = ["FILE", "STAGE"])]
+    /// `[FILE] STAGE [PATH=VALUE…]`: the stage (key prefix, run id or glob over run ids)
+    /// among the cached ones; with a pipeline file first, among that pipeline's stages (a glob
+    /// then shows every cached stage it names), the file's overrides after the stage.
+    #[arg(num_args = 1.., required = true, value_names = ["FILE", "STAGE"])]
     pub args: Vec<String>,
     /// Print the manifest as stored (JSON; the pattern must name one stage).
     #[arg(long)]
@@ -157,6 +163,8 @@ pub struct StatusArgs {
     pub places: super::Places,
     /// The pipeline file.
     pub file: PathBuf,
+    #[arg(help = OVERRIDES_HELP, value_name = "PATH=VALUE")]
+    pub overrides: Vec<String>,
 }
 
 pub(super) fn fail(e: PipelineError) -> Failure {
@@ -168,11 +176,14 @@ pub(super) fn session(g: &Global) -> Session {
     Session::new(&g.cache, &g.reports)
 }
 
-/// Reads a pipeline and expands it with the binary's runners.
-fn load(file: &Path, registry: &Registry) -> Result<Graph, Failure> {
-    let p = Pipeline::load(file).map_err(fail)?;
-    Graph::build(&p, registry, &Fingerprints::from_env()).map_err(fail)
+/// Reads a pipeline, applies the command-line overrides and expands it with `registry`'s runners.
+fn load(file: &Path, overrides: &[String], registry: &Registry) -> Result<Graph, Failure> {
+    Ok(Loaded::read(file, overrides, registry, &Fingerprints::from_env()).map_err(fail)?.graph)
 }
+
+/// The help of the overrides a verb takes after its pipeline file.
+pub(super) const OVERRIDES_HELP: &str = "Overrides of the pipeline file, `path.to.key=value` with the value read as YAML \
+(`methods.arl.params.chi=0.2`, `seeds=[1,2]`), applied before it is checked";
 
 /// Prints where the reports went (`reports: N files in DIR`, `report: PDF`).
 pub(super) fn print_reports(w: &WrittenReports, name: &str) {
@@ -270,7 +281,7 @@ pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
         progress_bar: true,
     };
     let session = session(g);
-    let loaded = session.load(&a.file).map_err(fail)?;
+    let loaded = session.load_with(&a.file, &a.overrides).map_err(fail)?;
     let where_ = match a.executor {
         ExecutorKind::Local => format!("{jobs} jobs"),
         ExecutorKind::Slurm => "on slurm".to_string(),
@@ -303,7 +314,7 @@ pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
 /// Runs `arlpipe plan`.
 pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
     let registry = default_registry();
-    let graph = load(&a.file, &registry)?;
+    let graph = load(&a.file, &a.overrides, &registry)?;
     let store = open_read(g);
     let opts = PlanOptions { verify: false, reasons: true, force: BTreeSet::new(), lease_ttl: Duration::from_secs(30) };
     let states = classify(&graph, &store, &opts);
@@ -370,7 +381,7 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
 /// Runs `arlpipe why`.
 pub fn why(g: &Global, a: WhyArgs) -> Result<(), Failure> {
     let registry = default_registry();
-    let graph = load(&a.file, &registry)?;
+    let graph = load(&a.file, &a.overrides, &registry)?;
     let store = open_read(g);
     let found = graph.find(&a.stage);
     if found.is_empty() {
@@ -413,16 +424,16 @@ pub fn why(g: &Global, a: WhyArgs) -> Result<(), Failure> {
 /// run ids up to their tags, and shows the stage under this pipeline's run id).
 pub fn show(g: &Global, a: ShowArgs) -> Result<(), Failure> {
     let store = open_read(g);
-    let (file, pattern) = match a.args.as_slice() {
-        [pattern] => (None, pattern.as_str()),
-        [file, pattern] => (Some(PathBuf::from(file)), pattern.as_str()),
-        _ => return Err(Failure::usage(anyhow!("usage: arlpipe show [FILE] STAGE"))),
+    let (file, pattern, overrides) = match a.args.as_slice() {
+        [pattern] => (None, pattern.as_str(), &[][..]),
+        [file, pattern, overrides @ ..] => (Some(PathBuf::from(file)), pattern.as_str(), overrides),
+        _ => return Err(Failure::usage(anyhow!("usage: arlpipe show [FILE] STAGE [PATH=VALUE…]"))),
     };
     // (run id to print, manifest) of every cached stage the pattern names
     let found: Vec<(String, arlpipe::pipeline::Manifest)> = match &file {
         None => store.manifests().into_iter().filter(|m| matches_stage(pattern, &m.key, &m.run_id)).map(|m| (m.run_id.clone(), m)).collect(),
         Some(file) => {
-            let graph = load(file, &default_registry())?;
+            let graph = load(file, overrides, &default_registry())?;
             let stages = graph.find(pattern);
             if stages.is_empty() {
                 return Err(fail(PipelineError::NoSuchStage(format!("no stage of pipeline `{}` matches `{pattern}`", graph.name))));
@@ -522,7 +533,7 @@ pub fn gc(g: &Global, a: GcArgs) -> Result<(), Failure> {
     }
     let mut keep = BTreeSet::new();
     for f in &a.files {
-        keep.extend(load(f, &registry)?.stages.iter().map(|s| s.key));
+        keep.extend(load(f, &[], &registry)?.stages.iter().map(|s| s.key));
     }
     // The project's other pipeline files: what of theirs would go is named, and kept unless
     // the user says --yes.
@@ -534,7 +545,7 @@ pub fn gc(g: &Global, a: GcArgs) -> Result<(), Failure> {
         if f.canonicalize().is_ok_and(|c| named.contains(&c)) {
             continue;
         }
-        if let Ok(graph) = load(&f, &registry) {
+        if let Ok(graph) = load(&f, &[], &registry) {
             others.push((f.display().to_string(), graph.stages.iter().map(|s| s.key).collect()));
         }
     }
@@ -569,7 +580,7 @@ pub fn gc(g: &Global, a: GcArgs) -> Result<(), Failure> {
 /// Runs `arlpipe worker`: computes one stage whose inputs are cached (what a cluster job runs).
 pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
     let registry = default_registry();
-    let graph = load(&a.file, &registry)?;
+    let graph = load(&a.file, &[], &registry)?;
     // A worker must find the cache its run planned against; creating an empty one here (on a
     // node that does not share the file system) would compute into a directory nobody reads.
     if !g.cache.join("objects").is_dir() {
@@ -628,7 +639,7 @@ pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
 pub fn status(g: &Global, a: StatusArgs) -> Result<(), Failure> {
     use arlpipe::pipeline::exec::slurm::{Cluster, queue_view, slurm_dir};
     let registry = default_registry();
-    let graph = load(&a.file, &registry)?;
+    let graph = load(&a.file, &a.overrides, &registry)?;
     if !g.cache.join("objects").is_dir() {
         eprintln!("warning: there is no cache at {}: nothing of the pipeline is computed there (is --cache right?)", g.cache.display());
     }
@@ -664,7 +675,7 @@ pub fn status(g: &Global, a: StatusArgs) -> Result<(), Failure> {
 /// Runs `arlpipe accept`.
 pub fn accept(g: &Global, a: AcceptArgs) -> Result<(), Failure> {
     let registry = default_registry();
-    let graph = load(&a.file, &registry)?;
+    let graph = load(&a.file, &[], &registry)?;
     let store = open(g)?;
     store.clean_stale_temps();
     let only = match &a.pattern {

@@ -1,4 +1,4 @@
-//! `arlpipe report`: re-render a pipeline's reports from the cache, running nothing.
+//! `arlpipe report` and `arlpipe compare`: reports from the cache, running nothing.
 
 use super::pipeline::{fail, print_reports, session};
 use super::{Failure, Global};
@@ -12,12 +12,14 @@ pub struct ReportArgs {
     pub places: super::Places,
     /// The pipeline file.
     pub file: PathBuf,
+    #[arg(help = super::pipeline::OVERRIDES_HELP, value_name = "PATH=VALUE")]
+    pub overrides: Vec<String>,
 }
 
 /// Runs `arlpipe report`: stages that are not cached show as missing cells.
 pub fn report(global: &Global, args: ReportArgs) -> Result<(), Failure> {
     let session = session(global);
-    let loaded = session.load(&args.file).map_err(fail)?;
+    let loaded = session.load_with(&args.file, &args.overrides).map_err(fail)?;
     let (pipeline, graph) = (&loaded.pipeline, &loaded.graph);
     if pipeline.reports.is_empty() {
         return Err(Failure::usage(anyhow::anyhow!("{}: the pipeline has no `reports:` entries", args.file.display())));
@@ -33,5 +35,44 @@ pub fn report(global: &Global, args: ReportArgs) -> Result<(), Failure> {
     }
     let written = session.write_reports(&loaded, &store).map_err(fail)?;
     print_reports(&written, &pipeline.name);
+    Ok(())
+}
+
+/// Arguments of `arlpipe compare`.
+#[derive(Debug, clap::Args)]
+pub struct CompareArgs {
+    #[command(flatten)]
+    pub places: super::Places,
+    /// The pipeline files (each one's P/F rows, `NAME/method`, one table).
+    #[arg(required = true, num_args = 1..)]
+    pub files: Vec<PathBuf>,
+    /// Also write the table as Markdown, CSV and LaTeX (and a PDF) into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Runs `arlpipe compare`: prints the P/F table of the pipelines side by side from the cache
+/// (stages not cached print `missing`) and, with `--out`, keeps its files.
+pub fn compare(global: &Global, args: CompareArgs) -> Result<(), Failure> {
+    use arlpipe::pipeline::compare::{COMPARE_STEM, compare_input, render_compare};
+    let session = session(global);
+    let loaded = args.files.iter().map(|f| session.load(f)).collect::<Result<Vec<_>, _>>().map_err(fail)?;
+    let store = session.open_read();
+    let input = compare_input(&loaded, &store, &session.fingerprints).map_err(fail)?;
+    // without --out, a private folder that goes once the table is printed
+    let (dir, keep) = match &args.out {
+        Some(d) => (d.clone(), true),
+        None => (std::env::temp_dir().join(format!("arlpipe-compare-{}", std::process::id())), false),
+    };
+    let files = render_compare(&input, &dir).map_err(fail);
+    let table = files.as_ref().ok().and_then(|_| std::fs::read_to_string(dir.join(format!("{COMPARE_STEM}.md"))).ok());
+    if !keep {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    let files = files?;
+    print!("{}", table.unwrap_or_default());
+    if keep {
+        println!("compare: {} files in {}", files.len(), dir.display());
+    }
     Ok(())
 }

@@ -27,6 +27,17 @@ pub enum PipelineError {
         /// What is wrong and, for enums, the valid choices.
         message: String,
     },
+    /// A command-line override (`path=value`) that cannot apply, or whose value the spec
+    /// refuses.
+    #[error("override {index} '{text}': {message}")]
+    Override {
+        /// 1-based position among the overrides.
+        index: usize,
+        /// The argument as given.
+        text: String,
+        /// What is wrong: a path that does not exist (with the keys there), or the spec's message.
+        message: String,
+    },
     /// The cache directory cannot be created or written.
     #[error("cache directory {path} is not usable: {cause}")]
     CacheUnusable {
@@ -109,6 +120,7 @@ impl PipelineError {
             self,
             PipelineError::ReadSpec { .. }
                 | PipelineError::Spec { .. }
+                | PipelineError::Override { .. }
                 | PipelineError::CacheUnusable { .. }
                 | PipelineError::NoSuchStage(_)
                 | PipelineError::Options(_)

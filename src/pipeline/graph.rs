@@ -188,9 +188,17 @@ impl Graph {
             };
             let mut methods = Vec::new();
             for mp in &p.methods {
-                let resolved = runner
-                    .resolve_method(&mp.kind, &mp.params)
-                    .map_err(|e| spec_err(p, mp.at, format!("method `{}` on benchmark `{bench_name}`: {e}", mp.label)))?;
+                let resolved = runner.resolve_method(&mp.kind, &mp.params).map_err(|e| {
+                    // at the parameter the runner refuses, when it refuses that one alone
+                    // the same way; else at the method
+                    let message = e.to_string();
+                    let culprit = mp.params.iter().find(|(k, v)| {
+                        let alone: ParamMap = [((*k).clone(), (*v).clone())].into_iter().collect();
+                        runner.resolve_method(&mp.kind, &alone).is_err_and(|e| e.to_string() == message)
+                    });
+                    let at = culprit.and_then(|(k, _)| mp.param_at.get(k)).copied().unwrap_or(mp.at);
+                    spec_err(p, at, format!("method `{}` on benchmark `{bench_name}`: {message}", mp.label))
+                })?;
                 let mut steps = runner.babble_steps(&mp.kind, &resolved);
                 if steps.is_some() && !mp.params.contains_key("babble_steps") {
                     steps = d.babble_steps.or(steps);

@@ -10,6 +10,7 @@
 
 pub mod accept;
 pub mod calibrate;
+pub mod compare;
 mod error;
 pub mod exec;
 mod gather;
@@ -17,6 +18,7 @@ mod gc;
 mod graph;
 mod key;
 mod lease;
+mod overrides;
 mod plan;
 mod profile;
 mod registry;
@@ -26,6 +28,7 @@ mod spec;
 mod status;
 mod store;
 mod toy;
+mod yaml_errors;
 
 pub use error::PipelineError;
 pub use gather::gather;
@@ -33,6 +36,7 @@ pub use gc::{GcEntry, GcPlan, apply_gc, plan_gc};
 pub use graph::{Chain, Graph, Stage, config_tag, matches_run_id, matches_stage, plain_run_id};
 pub use status::{Status, StatusCounts, status};
 pub use key::{FINGERPRINT_OVERRIDE_ENV, Fingerprints, InputRef, KEY_FORMAT, KeyRecord, StageKey, StaleReason, StreamKey, compare};
+pub use overrides::{Edited, Override, parse_overrides};
 pub use lease::{Acquire, Lease, LeaseInfo};
 pub use plan::{CacheIndex, PlanOptions, StageState, classify};
 pub use profile::Profile;

@@ -32,8 +32,7 @@ pub fn render_reports(
     if pipeline.reports.is_empty() {
         return Ok(Vec::new());
     }
-    let text = std::fs::read_to_string(&pipeline.file)
-        .map_err(|cause| PipelineError::ReadSpec { path: PathBuf::from(&pipeline.file), cause })?;
+    let text = pipeline.source.quoted(&pipeline.file);
     let quoted = REPORTED_COMPONENTS.iter().map(|c| (c.to_string(), fingerprints.get(c))).collect();
     let input = gather(graph, store, text, quoted)?;
     let specs: Vec<crate::report::ReportSpec> = pipeline.reports.iter().map(|r| r.render.clone()).collect();

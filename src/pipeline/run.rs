@@ -32,6 +32,16 @@ pub struct Loaded {
     pub graph: Graph,
 }
 
+impl Loaded {
+    /// Reads the pipeline file, applies the command-line `overrides` and expands it into
+    /// stages with `registry`'s runners, keyed by `fingerprints`.
+    pub fn read(file: &Path, overrides: &[String], registry: &Registry, fingerprints: &Fingerprints) -> Result<Loaded, PipelineError> {
+        let pipeline = Pipeline::load_with(file, overrides)?;
+        let graph = Graph::build(&pipeline, registry, fingerprints).map_err(|e| pipeline.source.relocate(e))?;
+        Ok(Loaded { pipeline, graph })
+    }
+}
+
 /// Where a session finds its cache and writes reports, and the runners and code
 /// fingerprints its stages are keyed by.
 #[derive(Debug)]
@@ -190,9 +200,13 @@ impl Session {
 
     /// Reads the pipeline file and expands it into stages.
     pub fn load(&self, file: &Path) -> Result<Loaded, PipelineError> {
-        let pipeline = Pipeline::load(file)?;
-        let graph = Graph::build(&pipeline, &self.registry, &self.fingerprints)?;
-        Ok(Loaded { pipeline, graph })
+        self.load_with(file, &[])
+    }
+
+    /// Reads the pipeline file, applies the command-line `overrides` (`path.to.key=value`)
+    /// and expands it into stages; an error in an override's value names the override.
+    pub fn load_with(&self, file: &Path, overrides: &[String]) -> Result<Loaded, PipelineError> {
+        Loaded::read(file, overrides, &self.registry, &self.fingerprints)
     }
 
     /// The cache, created when missing (for verbs that write it).
@@ -205,9 +219,9 @@ impl Session {
         Store::read_only(&self.cache)
     }
 
-    /// Loads `file` and runs it ([`Session::run`]).
-    pub fn run_file(&self, file: &Path, opts: &RunOptions, events: &dyn RunEvents) -> Result<RunSummary, PipelineError> {
-        let loaded = self.load(file)?;
+    /// Loads `file` with `overrides` and runs it ([`Session::run`]).
+    pub fn run_file(&self, file: &Path, overrides: &[String], opts: &RunOptions, events: &dyn RunEvents) -> Result<RunSummary, PipelineError> {
+        let loaded = self.load_with(file, overrides)?;
         self.run(&loaded, opts, events)
     }
 
@@ -255,7 +269,7 @@ impl Session {
             Where::Local => LocalExecutor { jobs: opts.jobs.max(1), keep_going: opts.keep_going, progress: opts.progress_bar }.execute(&job),
             Where::Slurm { binary, detach, poll_max } => SlurmExecutor {
                 spec: pipeline.slurm.clone(),
-                pipeline_file: PathBuf::from(&pipeline.file),
+                pipeline_text: pipeline.source.text.clone(),
                 binary: binary.clone(),
                 detach: *detach,
                 poll_max: (*poll_max).max(Duration::from_secs(1)),

@@ -24,6 +24,7 @@
 //! syntax, type and unknown-field errors (serde_yaml is deprecated).
 
 use super::PipelineError;
+use super::overrides::{Edited, parse_overrides};
 use crate::protocol::ParamMap;
 use serde::Deserialize;
 use serde_json::Value;
@@ -182,7 +183,7 @@ struct RawDefaults {
 struct RawMethod {
     kind: Spanned<String>,
     #[serde(default)]
-    params: BTreeMap<String, Value>,
+    params: BTreeMap<String, Spanned<Value>>,
     #[serde(default)]
     grid: BTreeMap<String, Spanned<Vec<Value>>>,
     #[serde(default)]
@@ -226,6 +227,9 @@ pub struct MethodPoint {
     pub grid: ParamMap,
     /// Where the method is defined.
     pub at: Loc,
+    /// Where each parameter's value is written (a grid value: its axis), for a runner's
+    /// complaint about one of them.
+    pub param_at: BTreeMap<String, Loc>,
 }
 
 /// What a report reads: the evaluations of a method, or another report's output.
@@ -279,6 +283,9 @@ pub struct Pipeline {
     /// The profile laid over the methods and benchmarks (`profile: as-run`), already
     /// applied to `methods` and `bench_params`.
     pub profile: Option<super::Profile>,
+    /// The text it was parsed from, with the command-line overrides applied (what a report
+    /// quotes and a cluster job reads), and how to move an error back to where it was written.
+    pub source: Edited,
 }
 
 fn spec_err(file: &str, at: Loc, message: impl Into<String>) -> PipelineError {
@@ -315,17 +322,36 @@ fn values_equal(a: &Value, b: &Value) -> bool {
 impl Pipeline {
     /// Reads and checks the pipeline file at `path`.
     pub fn load(path: &Path) -> Result<Pipeline, PipelineError> {
+        Pipeline::load_with(path, &[])
+    }
+
+    /// Reads the pipeline file at `path`, applies the command-line `overrides`
+    /// (`path.to.key=value`, see `overrides.rs`) and checks the result.
+    pub fn load_with(path: &Path, overrides: &[String]) -> Result<Pipeline, PipelineError> {
         let text = std::fs::read_to_string(path)
             .map_err(|source| PipelineError::ReadSpec { path: path.to_path_buf(), cause: source })?;
-        Pipeline::parse(&path.display().to_string(), &text)
+        Pipeline::parse_with(&path.display().to_string(), &text, overrides)
     }
 
     /// Parses and checks pipeline `text`; `file` names it in errors.
     pub fn parse(file: &str, text: &str) -> Result<Pipeline, PipelineError> {
+        Pipeline::parse_with(file, text, &[])
+    }
+
+    /// Parses pipeline `text` with the command-line `overrides` applied, and checks it.
+    pub fn parse_with(file: &str, text: &str, overrides: &[String]) -> Result<Pipeline, PipelineError> {
+        let edited = Edited::apply(file, text, parse_overrides(overrides)?)?;
+        let mut p = Pipeline::parse_text(file, &edited.text).map_err(|e| edited.relocate(e))?;
+        p.source = edited;
+        Ok(p)
+    }
+
+    fn parse_text(file: &str, text: &str) -> Result<Pipeline, PipelineError> {
         let raw: RawPipeline = serde_saphyr::from_str(text).map_err(|e| {
             let at = e.location().map(|l| Loc { line: l.line(), column: l.column() }).unwrap_or_default();
-            let msg = e.without_snippet().to_string();
-            spec_err(file, at, first_line_without_location(&msg))
+            let msg = super::yaml_errors::describe(&e, text, at.line, at.column)
+                .unwrap_or_else(|| first_line_without_location(&e.without_snippet().to_string()));
+            spec_err(file, at, msg)
         })?;
         let err = |at: Loc, m: String| spec_err(file, at, m);
 
@@ -391,7 +417,8 @@ impl Pipeline {
             None => SlurmSpec::default(),
             Some(s) => check_slurm(file, s)?,
         };
-        Ok(Pipeline { file: file.to_string(), name, benchmarks, seeds, defaults, bench_params, methods, reports, slurm, profile })
+        let source = Edited::plain(text);
+        Ok(Pipeline { file: file.to_string(), name, benchmarks, seeds, defaults, bench_params, methods, reports, slurm, profile, source })
     }
 }
 
@@ -518,6 +545,12 @@ fn expand_method(file: &str, name: &str, m: &Spanned<RawMethod>) -> Result<Vec<M
         if values.value.is_empty() {
             return Err(err(values.into(), format!("grid axis `{axis}` is empty (give at least one value)")));
         }
+        // as for seeds: a value listed twice would be one grid point computed under two labels
+        for (i, v) in values.value.iter().enumerate() {
+            if values.value[..i].iter().any(|u| values_equal(u, v)) {
+                return Err(err(values.into(), format!("grid axis `{axis}` lists {} twice", show_value(v))));
+            }
+        }
     }
     // Dimensions: a zip group (several axes of one length) or a lone axis.
     let mut zipped: BTreeMap<&str, usize> = BTreeMap::new();
@@ -582,15 +615,17 @@ fn expand_method(file: &str, name: &str, m: &Spanned<RawMethod>) -> Result<Vec<M
     Ok(points
         .into_iter()
         .map(|grid| {
-            let mut params: ParamMap = raw.params.clone().into_iter().collect();
+            let mut params: ParamMap = raw.params.iter().map(|(k, v)| (k.clone(), v.value.clone())).collect();
             params.extend(grid.clone());
+            let mut param_at: BTreeMap<String, Loc> = raw.params.iter().map(|(k, v)| (k.clone(), Loc::from(v))).collect();
+            param_at.extend(grid.keys().map(|k| (k.clone(), Loc::from(&raw.grid[k]))));
             let label = if grid.is_empty() {
                 name.to_string()
             } else {
                 let parts: Vec<String> = grid.iter().map(|(k, v)| format!("{k}={}", show_value(v))).collect();
                 format!("{name}[{}]", parts.join(","))
             };
-            MethodPoint { method: name.to_string(), label, kind: raw.kind.value.clone(), params, grid, at }
+            MethodPoint { method: name.to_string(), label, kind: raw.kind.value.clone(), params, grid, at, param_at }
         })
         .collect())
 }

@@ -43,8 +43,9 @@ use std::time::{Duration, Instant};
 pub struct SlurmExecutor {
     /// The pipeline's `slurm:` section.
     pub spec: SlurmSpec,
-    /// The pipeline file as the user named it (snapshotted at each submission).
-    pub pipeline_file: PathBuf,
+    /// The pipeline's text as the plan parsed it, command-line overrides applied (written
+    /// out at each submission, for the tasks to read).
+    pub pipeline_text: String,
     /// The `arlpipe` binary the tasks run (must be reachable from the compute nodes).
     pub binary: PathBuf,
     /// Submit and return without waiting.
@@ -169,7 +170,7 @@ impl<'a> Run<'a> {
         let io = |what: &'static str, path: &Path, e: std::io::Error| PipelineError::io(what, path, e);
         std::fs::create_dir_all(sub_dir.join("logs")).map_err(|e| io("create", &sub_dir, e))?;
         let snapshot = sub_dir.join("pipeline.yaml");
-        std::fs::copy(&self.exec.pipeline_file, &snapshot).map_err(|e| io("copy the pipeline to", &snapshot, e))?;
+        std::fs::write(&snapshot, &self.exec.pipeline_text).map_err(|e| io("write the pipeline to", &snapshot, e))?;
 
         // Levels: 0 for a stage whose inputs are all cached or queued elsewhere.
         let submitting: BTreeSet<usize> = to_submit.iter().map(|&p| todo[p]).collect();
