@@ -47,9 +47,10 @@ impl Drop for OnCtrlC {
         for id in self.ids.drain(..) {
             signal_hook::low_level::unregister(id);
         }
-        // Ctrl-C after the last stage finished, before the executor returned.
+        // Ctrl-C after the last stage finished, before the run returned (it may have been
+        // writing the reports).
         if self.flag.load(Ordering::Relaxed) {
-            eprintln!("interrupted: every stage of the run had finished and is cached; the reports were not written (`arlpipe report FILE` writes them)");
+            eprintln!("interrupted: every stage of the run had finished and is cached; the reports may be incomplete (`arlpipe report FILE` writes them again)");
             std::process::exit(EXIT_INTERRUPTED);
         }
     }

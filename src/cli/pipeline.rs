@@ -4,10 +4,12 @@ use super::{Failure, Global};
 use arlpipe::pipeline::exec::schedule;
 use anyhow::anyhow;
 use arlpipe::pipeline::accept::{self, AcceptError};
-use arlpipe::pipeline::exec::{Executor, Job, Leased, LocalExecutor, Outcome, SlurmExecutor, compute_leased};
+use arlpipe::pipeline::exec::{Job, Leased, compute_leased};
+use arlpipe::pipeline::calibrate::Yardstick;
+use arlpipe::pipeline::run::{calibrate_if_missing, cores};
 use arlpipe::pipeline::{
-    CacheIndex, Fingerprints, Graph, Pipeline, PipelineError, PlanOptions, Registry, StageState, Store,
-    apply_gc, classify, default_registry, matches_stage, plan_gc, render_reports, report_dir,
+    CacheIndex, Fingerprints, Graph, Loaded, PipelineError, PlanOptions, Planned, Registry, RunEvents, RunOptions, Session,
+    StageState, Store, Where, WrittenReports, apply_gc, classify, default_registry, matches_stage, plan_gc,
 };
 use std::collections::BTreeSet;
 use std::io::Write;
@@ -21,6 +23,8 @@ pub struct RunArgs {
     pub places: super::Places,
     /// The pipeline file.
     pub file: PathBuf,
+    #[arg(help = OVERRIDES_HELP, value_name = "PATH=VALUE")]
+    pub overrides: Vec<String>,
     /// Stages computed at once (≥ 1; default: the number of cores).
     #[arg(long, short, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=4096))]
     pub jobs: Option<usize>,
@@ -72,6 +76,8 @@ pub struct PlanArgs {
     pub places: super::Places,
     /// The pipeline file.
     pub file: PathBuf,
+    #[arg(help = OVERRIDES_HELP, value_name = "PATH=VALUE")]
+    pub overrides: Vec<String>,
     /// Print the plan as JSON (one object per stage).
     #[arg(long)]
     pub json: bool,
@@ -88,16 +94,18 @@ pub struct WhyArgs {
     pub file: PathBuf,
     /// The stage (run id, glob or key prefix); a glob that names several explains each.
     pub stage: String,
+    #[arg(help = OVERRIDES_HELP, value_name = "PATH=VALUE")]
+    pub overrides: Vec<String>,
 }
 /// Arguments of `arlpipe show`.
 #[derive(Debug, clap::Args)]
 pub struct ShowArgs {
     #[command(flatten)]
     pub places: super::Places,
-    /// `[FILE] STAGE`: the stage (key prefix, run id or glob over run ids) among the cached
-    /// ones; with a pipeline file first, among that pipeline's stages (a glob then shows
-    /// every cached stage it names).
-    #[arg(num_args = 1..=2, required = true, value_names = ["FILE", "STAGE"])]
+    /// `[FILE] STAGE [PATH=VALUE…]`: the stage (key prefix, run id or glob over run ids)
+    /// among the cached ones; with a pipeline file first, among that pipeline's stages (a glob
+    /// then shows every cached stage it names), the file's overrides after the stage.
+    #[arg(num_args = 1.., required = true, value_names = ["FILE", "STAGE"])]
     pub args: Vec<String>,
     /// Print the manifest as stored (JSON; the pattern must name one stage).
     #[arg(long)]
@@ -159,48 +167,39 @@ pub struct StatusArgs {
     pub places: super::Places,
     /// The pipeline file (without it: every pipeline that has run on the cache).
     pub file: Option<PathBuf>,
+    #[arg(help = OVERRIDES_HELP, value_name = "PATH=VALUE")]
+    pub overrides: Vec<String>,
 }
 
-fn fail(e: PipelineError) -> Failure {
+pub(super) fn fail(e: PipelineError) -> Failure {
     if e.is_usage() { Failure::usage(e) } else { Failure::run(e) }
 }
 
-/// Reads a pipeline and expands it with the binary's runners.
-fn load(file: &Path, registry: &Registry) -> Result<Graph, Failure> {
-    Ok(load_pipeline(file, registry)?.1)
+/// The library session on the cache and report folders the flags name.
+pub(super) fn session(g: &Global) -> Session {
+    Session::new(&g.cache, &g.reports)
 }
 
-/// Reads a pipeline, expands it, and keeps both (reports need the pipeline's entries).
-pub(super) fn load_pipeline(file: &Path, registry: &Registry) -> Result<(Pipeline, Graph), Failure> {
-    let p = Pipeline::load(file).map_err(fail)?;
-    let graph = Graph::build(&p, registry, &Fingerprints::from_env()).map_err(fail)?;
-    Ok((p, graph))
+/// Reads a pipeline, applies the command-line overrides and expands it with `registry`'s runners.
+fn load(file: &Path, overrides: &[String], registry: &Registry) -> Result<Graph, Failure> {
+    Ok(Loaded::read(file, overrides, registry, &Fingerprints::from_env()).map_err(fail)?.graph)
 }
 
-/// The file in a report folder that names the pipeline file it was rendered from.
-const SOURCE_NOTE: &str = "pipeline-file.txt";
+/// The help of the overrides a verb takes after its pipeline file.
+pub(super) const OVERRIDES_HELP: &str = "Overrides of the pipeline file, `path.to.key=value` with the value read as YAML \
+(`methods.arl.params.chi=0.2`, `seeds=[1,2]`), applied before it is checked";
 
-/// Renders the pipeline's reports from the cache and prints their paths. The folder is named
-/// after the pipeline's `name:`, so when it last held the report of another pipeline file
-/// with the same name, the last line says so.
-pub(super) fn write_reports(g: &Global, p: &Pipeline, graph: &Graph, store: &Store) -> Result<(), Failure> {
-    let dir = report_dir(p, &g.reports);
-    let this = std::path::Path::new(&p.file).canonicalize().unwrap_or_else(|_| PathBuf::from(&p.file));
-    let before = std::fs::read_to_string(dir.join(SOURCE_NOTE)).ok().map(|s| s.trim().to_string());
-    let paths = render_reports(p, graph, store, &Fingerprints::from_env(), &g.reports).map_err(fail)?;
-    if let Some(pdf) = paths.last() {
-        let _ = std::fs::write(dir.join(SOURCE_NOTE), format!("{}\n", this.display()));
-        println!("reports: {} files in {}", paths.len(), dir.display());
-        match before.filter(|b| *b != this.display().to_string()) {
-            Some(other) => println!(
-                "report: {} (this folder held the report of {other}, which is also named `{}`: rename one of them to keep both)",
-                pdf.display(),
-                p.name
-            ),
-            None => println!("report: {}", pdf.display()),
-        }
+/// Prints where the reports went (`reports: N files in DIR`, `report: PDF`).
+pub(super) fn print_reports(w: &WrittenReports, name: &str) {
+    let Some(pdf) = w.files.last() else { return };
+    println!("reports: {} files in {}", w.files.len(), w.dir.display());
+    match &w.replaced_other {
+        Some(other) => println!(
+            "report: {} (this folder held the report of {other}, which is also named `{name}`: rename one of them to keep both)",
+            pdf.display()
+        ),
+        None => println!("report: {}", pdf.display()),
     }
-    Ok(())
 }
 
 fn open(g: &Global) -> Result<Store, Failure> {
@@ -227,7 +226,7 @@ fn one_stage(graph: &Graph, pattern: &str) -> Result<usize, Failure> {
 
 /// `--jobs`, or the number of cores.
 fn jobs_or_cores(jobs: Option<usize>) -> usize {
-    jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1)
+    jobs.unwrap_or_else(cores).max(1)
 }
 
 fn out() -> std::io::BufWriter<std::io::StdoutLock<'static>> {
@@ -240,126 +239,95 @@ fn compute_stages_matching(graph: &Graph, patterns: &[String], flag: &str) -> Re
     graph.select(patterns, flag).map_err(fail)
 }
 
-/// Runs `arlpipe run`.
-/// Measures this host's yardstick (`arlpipe calibrate`, half a CPU second) when the cache
-/// has none, before any stage starts, so that the costs table and `show` can say how close
-/// the stages came to it. A cache that cannot be written keeps no yardstick: the run goes on.
-pub(crate) fn calibrate_if_missing(store: &arlpipe::pipeline::Store) {
-    use arlpipe::pipeline::calibrate;
-    if calibrate::load(store.root(), &arlpipe::pipeline::host_name()).is_none() {
-        let y = calibrate::measure(0.5);
-        if calibrate::save(store.root(), &y).is_ok() {
-            println!("yardstick of {}: {:.1} GFLOP/s (measured once per host; `arlpipe calibrate` measures it again)", y.host, y.gflops);
-        }
+/// What `arlpipe run` prints along the way: the plan's line, where the stages run.
+struct Printed {
+    where_: String,
+}
+
+impl RunEvents for Printed {
+    fn planned(&self, p: &Planned) {
+        println!("pipeline {}: {} stages: {} cached, {} to run ({})", p.name, p.stages, p.cached, p.to_run, self.where_);
+    }
+    fn measured_yardstick(&self, y: &Yardstick) {
+        print_yardstick(y);
+    }
+    fn warning(&self, message: &str) {
+        eprintln!("warning: {message}");
     }
 }
 
+fn print_yardstick(y: &Yardstick) {
+    println!("yardstick of {}: {:.1} GFLOP/s (measured once per host; `arlpipe calibrate` measures it again)", y.host, y.gflops);
+}
+
+/// Runs `arlpipe run`: the library's [`Session::run`], printed.
 pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
-    let registry = default_registry();
-    let (pipeline, graph) = load_pipeline(&a.file, &registry)?;
-    let store = open(g)?;
-    store.clean_stale_temps();
-    let force = compute_stages_matching(&graph, &a.force, "--force")?;
-    let ttl = Duration::from_secs(a.lease_ttl.max(1));
-    let states = classify(&graph, &store, &PlanOptions { verify: !a.no_verify, reasons: false, force: force.clone(), lease_ttl: ttl });
-    let mut todo: Vec<usize> =
-        (0..states.len()).filter(|&i| matches!(states[i], StageState::ToRun(_) | StageState::Running(_))).collect();
-    if !a.only.is_empty() {
-        let wanted = graph.with_inputs(compute_stages_matching(&graph, &a.only, "--only")?);
-        todo.retain(|i| wanted.contains(i));
-    }
-    let cached = states.iter().filter(|s| **s == StageState::Cached).count();
-    for &i in &todo {
-        if let StageState::ToRun(r) = &states[i] {
-            for reason in r.iter().filter(|r| matches!(r, arlpipe::pipeline::StaleReason::Corrupt { .. })) {
-                eprintln!("warning: {}: {reason}; recomputing", graph.stages[i].run_id);
-            }
-        }
-    }
-    let jobs = jobs_or_cores(a.jobs);
     if a.detach && a.executor != ExecutorKind::Slurm {
         return Err(Failure::usage(anyhow!("--detach needs --executor slurm (a local run cannot outlive this process)")));
     }
-    if a.executor == ExecutorKind::Slurm && !force.is_empty() {
-        return Err(Failure::usage(anyhow!("--force is not supported with --executor slurm: run the forced stages locally, or remove their entries with `arlpipe gc`")));
-    }
+    let executor = match a.executor {
+        ExecutorKind::Local => Where::Local,
+        ExecutorKind::Slurm => Where::Slurm {
+            binary: std::env::current_exe().map_err(|e| Failure::run(anyhow!("cannot find this binary's path: {e}")))?,
+            detach: a.detach,
+            poll_max: Duration::from_secs(a.poll_max.max(1)),
+        },
+    };
+    let jobs = jobs_or_cores(a.jobs);
+    let opts = RunOptions {
+        jobs,
+        force: a.force,
+        only: a.only,
+        keep_going: a.keep_going,
+        lease_ttl: Duration::from_secs(a.lease_ttl.max(1)),
+        verify: !a.no_verify,
+        executor,
+        progress_bar: true,
+        lend_cores: true,
+        interrupt: None,
+    };
+    let session = session(g);
+    let loaded = session.load_with(&a.file, &a.overrides).map_err(fail)?;
     let where_ = match a.executor {
         ExecutorKind::Local => format!("{jobs} jobs"),
         ExecutorKind::Slurm => "on slurm".to_string(),
     };
-    println!("pipeline {}: {} stages: {cached} cached, {} to run ({where_})", graph.name, states.len(), todo.len());
-    if a.executor == ExecutorKind::Local && !todo.is_empty() {
-        calibrate_if_missing(&store);
-    }
-    // `arlpipe status` without a file lists what ran here; a cache that cannot take the
-    // record still runs.
-    if let Err(e) = arlpipe::pipeline::record_run(&store, &graph.name, &a.file, graph.stages.len()) {
-        eprintln!("warning: {e}");
-    }
-    let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
-    let report = match a.executor {
-        ExecutorKind::Local => {
-            let on_ctrl_c = super::interrupt::OnCtrlC::install();
-            let interrupt = on_ctrl_c.as_ref().map(|h| h.interrupt());
-            LocalExecutor { jobs, keep_going: a.keep_going, progress: true, lend_cores: true, interrupt }.execute(&job)
-        }
-        ExecutorKind::Slurm => {
-            let binary = std::env::current_exe().map_err(|e| Failure::run(anyhow!("cannot find this binary's path: {e}")))?;
-            let exec = SlurmExecutor {
-                spec: pipeline.slurm.clone(),
-                pipeline_file: a.file.clone(),
-                binary,
-                detach: a.detach,
-                poll_max: Duration::from_secs(a.poll_max.max(1)),
-                verbose: true,
-            };
-            exec.execute(&job)
-        }
-    }
-    .map_err(fail)?;
-    let submitted = report.count(|o| matches!(o, Outcome::Submitted(_)));
-    if a.detach {
-        println!("submitted or already queued: {submitted} stages; follow with `arlpipe status {}`", a.file.display());
+    // Ctrl-C stops the local run cleanly (see `interrupt.rs`); the handlers go once it returns.
+    let on_ctrl_c = match a.executor {
+        ExecutorKind::Local => super::interrupt::OnCtrlC::install(),
+        ExecutorKind::Slurm => None,
+    };
+    let opts = RunOptions { interrupt: on_ctrl_c.as_ref().map(|h| h.interrupt()), ..opts };
+    let summary = session.run(&loaded, &opts, &Printed { where_ }).map_err(fail)?;
+    drop(on_ctrl_c);
+    if summary.detached {
+        println!("submitted or already queued: {} stages; follow with `arlpipe status {}`", summary.submitted, a.file.display());
         return Ok(());
     }
-    let computed = report.count(|o| matches!(o, Outcome::Computed(_)));
-    let by_other = report.count(|o| *o == Outcome::ByOther);
-    let skipped = report.count(|o| *o == Outcome::Skipped);
-    let mut failures = Vec::new();
-    for (p, o) in report.outcomes.iter().enumerate() {
-        if let Outcome::Failed(msg) = o {
-            let line = format!("{}: {msg}", graph.stages[todo[p]].run_id);
-            eprintln!("failed: {line}");
-            failures.push(line);
-        }
+    for (run_id, msg) in &summary.failed {
+        eprintln!("failed: {run_id}: {msg}");
     }
     println!(
-        "computed {computed}, published by another run {by_other}, failed {}, not run {skipped} ({:.2} s)",
-        failures.len(),
-        report.seconds
+        "computed {}, published by another run {}, failed {}, not run {} ({:.2} s)",
+        summary.computed,
+        summary.by_other,
+        summary.failed.len(),
+        summary.skipped,
+        summary.seconds
     );
-    // Reports render what exists, so a run with failures still gets a report with its
-    // missing cells marked. A report never fails a run: the run's outcome is its stages'
-    // (the entries were checked at plan time; `arlpipe report` re-renders and fails loudly).
-    if !pipeline.reports.is_empty()
-        && let Err(Failure::Usage(e) | Failure::Run(e)) = write_reports(g, &pipeline, &graph, &store)
-    {
-        eprintln!("warning: reports not written: {e:#}");
+    if let Some(w) = &summary.reports {
+        print_reports(w, &loaded.pipeline.name);
     }
-    match failures.first() {
-        None if skipped == 0 => Ok(()),
-        None => Err(Failure::run(anyhow!("{skipped} stages did not run"))),
-        Some(first) => Err(Failure::run(anyhow!(
-            "{} stage(s) failed, {skipped} not run; first: {first}",
-            failures.len()
-        ))),
+    if let Some(e) = &summary.report_error {
+        eprintln!("warning: reports not written: {e}");
     }
+    summary.check().map_err(Failure::run)
 }
 
 /// Runs `arlpipe plan`.
 pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
     let registry = default_registry();
-    let graph = load(&a.file, &registry)?;
+    let graph = load(&a.file, &a.overrides, &registry)?;
     let store = open_read(g);
     let opts = PlanOptions { verify: false, reasons: true, force: BTreeSet::new(), lease_ttl: Duration::from_secs(30) };
     let states = classify(&graph, &store, &opts);
@@ -467,7 +435,7 @@ fn estimate_line(e: &schedule::WallEstimate, d: &schedule::Durations, jobs: usiz
 /// Runs `arlpipe why`.
 pub fn why(g: &Global, a: WhyArgs) -> Result<(), Failure> {
     let registry = default_registry();
-    let graph = load(&a.file, &registry)?;
+    let graph = load(&a.file, &a.overrides, &registry)?;
     let store = open_read(g);
     let found = graph.find(&a.stage);
     if found.is_empty() {
@@ -510,16 +478,16 @@ pub fn why(g: &Global, a: WhyArgs) -> Result<(), Failure> {
 /// run ids up to their tags, and shows the stage under this pipeline's run id).
 pub fn show(g: &Global, a: ShowArgs) -> Result<(), Failure> {
     let store = open_read(g);
-    let (file, pattern) = match a.args.as_slice() {
-        [pattern] => (None, pattern.as_str()),
-        [file, pattern] => (Some(PathBuf::from(file)), pattern.as_str()),
-        _ => return Err(Failure::usage(anyhow!("usage: arlpipe show [FILE] STAGE"))),
+    let (file, pattern, overrides) = match a.args.as_slice() {
+        [pattern] => (None, pattern.as_str(), &[][..]),
+        [file, pattern, overrides @ ..] => (Some(PathBuf::from(file)), pattern.as_str(), overrides),
+        _ => return Err(Failure::usage(anyhow!("usage: arlpipe show [FILE] STAGE [PATH=VALUE…]"))),
     };
     // (run id to print, manifest) of every cached stage the pattern names
     let found: Vec<(String, arlpipe::pipeline::Manifest)> = match &file {
         None => store.manifests().into_iter().filter(|m| matches_stage(pattern, &m.key, &m.run_id)).map(|m| (m.run_id.clone(), m)).collect(),
         Some(file) => {
-            let graph = load(file, &default_registry())?;
+            let graph = load(file, overrides, &default_registry())?;
             let stages = graph.find(pattern);
             if stages.is_empty() {
                 return Err(fail(PipelineError::NoSuchStage(format!("no stage of pipeline `{}` matches `{pattern}`", graph.name))));
@@ -640,7 +608,7 @@ pub fn gc(g: &Global, a: GcArgs) -> Result<(), Failure> {
     }
     let mut keep = BTreeSet::new();
     for f in &a.files {
-        keep.extend(load(f, &registry)?.stages.iter().map(|s| s.key));
+        keep.extend(load(f, &[], &registry)?.stages.iter().map(|s| s.key));
     }
     // The project's other pipeline files: what of theirs would go is named, and kept unless
     // the user says --yes.
@@ -652,7 +620,7 @@ pub fn gc(g: &Global, a: GcArgs) -> Result<(), Failure> {
         if f.canonicalize().is_ok_and(|c| named.contains(&c)) {
             continue;
         }
-        if let Ok(graph) = load(&f, &registry) {
+        if let Ok(graph) = load(&f, &[], &registry) {
             others.push((f.display().to_string(), graph.stages.iter().map(|s| s.key).collect()));
         }
     }
@@ -691,7 +659,7 @@ pub fn gc(g: &Global, a: GcArgs) -> Result<(), Failure> {
 /// Runs `arlpipe worker`: computes one stage whose inputs are cached (what a cluster job runs).
 pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
     let registry = default_registry();
-    let graph = load(&a.file, &registry)?;
+    let graph = load(&a.file, &[], &registry)?;
     // A worker must find the cache its run planned against; creating an empty one here (on a
     // node that does not share the file system) would compute into a directory nobody reads.
     if !g.cache.join("objects").is_dir() {
@@ -722,7 +690,9 @@ pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
     let ttl = Duration::from_secs(a.lease_ttl.max(1));
     let todo = [i];
     let force = BTreeSet::new();
-    calibrate_if_missing(&store);
+    if let Some(y) = calibrate_if_missing(&store) {
+        print_yardstick(&y);
+    }
     let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
     let cores = arlpipe::learn::threads::Cores::new(a.threads as usize);
     let claim = arlpipe::learn::threads::StageThreads::start(&cores, a.threads as usize);
@@ -751,7 +721,7 @@ pub fn status(g: &Global, a: StatusArgs) -> Result<(), Failure> {
     use arlpipe::pipeline::exec::slurm::{Cluster, queue_view, slurm_dir};
     let Some(file) = &a.file else { return super::cache_status::status_all(g) };
     let registry = default_registry();
-    let graph = load(file, &registry)?;
+    let graph = load(file, &a.overrides, &registry)?;
     if !g.cache.join("objects").is_dir() {
         eprintln!("warning: there is no cache at {}: nothing of the pipeline is computed there (is --cache right?)", g.cache.display());
     }
@@ -787,7 +757,7 @@ pub fn status(g: &Global, a: StatusArgs) -> Result<(), Failure> {
 /// Runs `arlpipe accept`.
 pub fn accept(g: &Global, a: AcceptArgs) -> Result<(), Failure> {
     let registry = default_registry();
-    let graph = load(&a.file, &registry)?;
+    let graph = load(&a.file, &[], &registry)?;
     let store = open(g)?;
     store.clean_stale_temps();
     let only = match &a.pattern {

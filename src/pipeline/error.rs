@@ -27,6 +27,17 @@ pub enum PipelineError {
         /// What is wrong and, for enums, the valid choices.
         message: String,
     },
+    /// A command-line override (`path=value`) that cannot apply, or whose value the spec
+    /// refuses.
+    #[error("override {index} '{text}': {message}")]
+    Override {
+        /// 1-based position among the overrides.
+        index: usize,
+        /// The argument as given.
+        text: String,
+        /// What is wrong: a path that does not exist (with the keys there), or the spec's message.
+        message: String,
+    },
     /// The cache directory cannot be created or written.
     #[error("cache directory {path} is not usable: {cause}")]
     CacheUnusable {
@@ -71,6 +82,19 @@ pub enum PipelineError {
     /// Slurm refused or is missing (`--executor slurm`).
     #[error(transparent)]
     Slurm(#[from] super::exec::slurm::SlurmError),
+    /// Options of a run that do not go together (`--force` with `--executor slurm`, …).
+    #[error("{0}")]
+    Options(String),
+    /// Stages of a run failed or did not run (the others are cached).
+    #[error("{}", stages_failed(*failed, *skipped, first.as_deref()))]
+    StagesFailed {
+        /// Stages that failed.
+        failed: usize,
+        /// Stages that did not run (an input failed, or the run stopped at the first failure).
+        skipped: usize,
+        /// The first failure, `run id: message`.
+        first: Option<String>,
+    },
     /// A stage's inputs are not in the cache (e.g. `arlpipe worker` run out of order).
     #[error("stage {run_id} cannot run: its input {input} is not cached")]
     InputMissing {
@@ -81,6 +105,13 @@ pub enum PipelineError {
     },
 }
 
+fn stages_failed(failed: usize, skipped: usize, first: Option<&str>) -> String {
+    match first {
+        Some(first) if failed > 0 => format!("{failed} stage(s) failed, {skipped} not run; first: {first}"),
+        _ => format!("{skipped} stages did not run"),
+    }
+}
+
 impl PipelineError {
     /// True for errors in what the user gave (exit code 2); false for failures of the work
     /// itself (exit code 1).
@@ -89,8 +120,10 @@ impl PipelineError {
             self,
             PipelineError::ReadSpec { .. }
                 | PipelineError::Spec { .. }
+                | PipelineError::Override { .. }
                 | PipelineError::CacheUnusable { .. }
                 | PipelineError::NoSuchStage(_)
+                | PipelineError::Options(_)
                 | PipelineError::Slurm(
                     super::exec::slurm::SlurmError::NotInstalled { .. } | super::exec::slurm::SlurmError::NoSuchPartition { .. }
                 )
