@@ -66,6 +66,7 @@ pub const UNKEYED: &[(&str, &str)] = &[
     ("src/lib.rs", "module declarations"),
     ("src/fingerprint.rs", "computes keys, not results"),
     ("src/docs.rs", "parameter docs for `arlpipe list`"),
+    ("src/gym.rs", "front ends' env handle and evaluation (the Python package); no stage runs it"),
     ("src/cli/", "front end: parses arguments and prints"),
     ("src/pipeline/exec/", "the engine schedules stages; where and when a stage runs does not change its bytes"),
     ("src/pipeline/calibrate.rs", "measures the machine's yardstick; keys nothing"),

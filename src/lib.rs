@@ -8,6 +8,7 @@
 pub mod bench;
 pub mod docs;
 pub mod fingerprint;
+pub mod gym;
 pub mod learn;
 pub mod pipeline;
 pub mod protocol;

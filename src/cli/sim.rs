@@ -4,7 +4,8 @@
 //! `ep{e}/camera_{t}.png` (the full camera image at step t; t = 0 is after reset),
 //! `ep{e}/obs_{t}.png` (the observation the agent gets, upscaled by whole pixels),
 //! `ep{e}.gif` (the camera frames, animated at 15 frames/s), `ep{e}_map.png` (top-down map
-//! with the trajectory), and one `rewards.csv` for all episodes.
+//! with the trajectory), and one `rewards.csv` for all episodes (with `--raw-obs` also
+//! `ep{e}/obs.f32`, the observations as the agent gets them).
 
 use super::{Failure, Global};
 use anyhow::Context as _;
@@ -45,6 +46,11 @@ pub struct SimArgs {
     /// Side of the top-down map in pixels.
     #[arg(long, default_value_t = 400)]
     pub map_size: usize,
+    /// Also write `ep{e}/obs.f32`: every observation of the episode (after the reset, then
+    /// after each step) as little-endian f32, exactly as the agent gets it (the Python
+    /// package's tests compare its environments against it byte for byte).
+    #[arg(long)]
+    pub raw_obs: bool,
 }
 
 /// The config of `--param NAME=VALUE` pairs: each value is read as JSON (numbers, booleans)
@@ -121,7 +127,11 @@ fn run(env: &mut dyn Env, policy: &mut dyn Policy, id: BenchmarkId, args: &SimAr
         let mut frames: Vec<(usize, usize, Vec<u8>)> = Vec::new();
         let mut t = 0usize;
         let mut io: anyhow::Result<()> = Ok(());
+        let mut raw: Vec<u8> = Vec::new();
         let ep = rollout(env, policy, &mut rng, max_steps, |env, obs, _| {
+            if args.raw_obs {
+                raw.extend(obs.iter().flat_map(|v| v.to_le_bytes()));
+            }
             if io.is_err() {
                 return;
             }
@@ -136,6 +146,9 @@ fn run(env: &mut dyn Env, policy: &mut dyn Policy, id: BenchmarkId, args: &SimAr
             t += 1;
         })?;
         io?;
+        if args.raw_obs {
+            fs::write(dir.join("obs.f32"), &raw).with_context(|| format!("cannot write {}", dir.join("obs.f32").display()))?;
+        }
         let mut total = 0.0;
         for (s, (a, r)) in ep.actions.iter().zip(&ep.rewards).enumerate() {
             total += r;

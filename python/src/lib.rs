@@ -1,0 +1,301 @@
+//! `arlpipe._arlpipe`: the compiled half of the Python package (the Gymnasium classes around
+//! it are `python/arlpipe/`). Thin on purpose: every step, check and measure is a call of the
+//! arlpipe library ([`arlpipe::gym`], [`arlpipe::protocol`], [`arlpipe::pipeline`]); this file
+//! only moves values across the boundary.
+//!
+//! Observations are written into caller-owned `float32` buffers (numpy arrays, through the
+//! buffer protocol of the stable ABI ≥ 3.11), so a step allocates no Python object per env.
+//! Library errors become `ValueError` (bad input) or `RuntimeError` (a failed run) with the
+//! library's message; a panic becomes pyo3's `PanicException`, never an abort.
+
+use arlpipe::bench::{BenchError, BenchmarkId, ValidBench};
+use arlpipe::gym::{SeededEnv, StepOutcome, config_from_json, evaluate_policy};
+use arlpipe::protocol::PerformanceMatrix;
+use pyo3::buffer::{Element, PyBuffer};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyBytes;
+use rayon::prelude::*;
+
+mod results;
+
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+fn checked_config(benchmark: &str, params_json: &str) -> PyResult<ValidBench> {
+    let id: BenchmarkId = benchmark.parse().map_err(|e: BenchError| value_error(e))?;
+    config_from_json(id, params_json).map_err(value_error)
+}
+
+/// The writable, C-contiguous buffer `obj` of exactly `len` items of `T`, as a slice.
+///
+/// # Safety
+/// The slice aliases the exporter's memory (a numpy array): the caller keeps `buf` alive
+/// while it uses the slice, and nothing else may write the array meanwhile (the Python
+/// classes own their arrays and hand out copies).
+unsafe fn writable<'a, T: Element>(buf: &'a PyBuffer<T>, len: usize, what: &str) -> PyResult<&'a mut [T]> {
+    if buf.readonly() || !buf.is_c_contiguous() || buf.item_count() != len {
+        return Err(value_error(format!("{what}: expected a writable C-contiguous buffer of {len} items")));
+    }
+    // SAFETY: checked above: `len` items of T, writable, contiguous; lifetime tied to `buf`.
+    Ok(unsafe { std::slice::from_raw_parts_mut(buf.buf_ptr() as *mut T, len) })
+}
+
+/// One environment of a benchmark task (`arlpipe.make` wraps it as a `gymnasium.Env`).
+#[pyclass(module = "arlpipe._arlpipe")]
+struct Env {
+    env: SeededEnv,
+}
+
+#[pymethods]
+impl Env {
+    /// `Env(benchmark, task, seed, params_json)`: task 1-based, parameters as a JSON object.
+    #[new]
+    fn new(benchmark: &str, task: usize, seed: u64, params_json: &str) -> PyResult<Self> {
+        let cfg = checked_config(benchmark, params_json)?;
+        Ok(Env { env: SeededEnv::new(&cfg, task, seed).map_err(value_error)? })
+    }
+
+    /// (height, width, channels) of an observation.
+    #[getter]
+    fn obs_shape(&self) -> (usize, usize, usize) {
+        let s = self.env.obs_shape();
+        (s.height, s.width, s.channels)
+    }
+
+    #[getter]
+    fn n_actions(&self) -> usize {
+        self.env.n_actions()
+    }
+
+    #[getter]
+    fn n_tasks(&self) -> usize {
+        self.env.n_tasks()
+    }
+
+    #[getter]
+    fn task(&self) -> usize {
+        self.env.task()
+    }
+
+    #[getter]
+    fn benchmark(&self) -> &'static str {
+        self.env.benchmark().name()
+    }
+
+    fn set_task(&mut self, task: usize) -> PyResult<()> {
+        self.env.set_task(task).map_err(value_error)
+    }
+
+    /// Starts an episode (reseeding first when `seed` is given) and writes its first
+    /// observation into `obs`.
+    #[pyo3(signature = (seed, obs))]
+    fn reset(&mut self, py: Python<'_>, seed: Option<u64>, obs: &Bound<'_, PyAny>) -> PyResult<()> {
+        let buf = PyBuffer::<f32>::get(obs)?;
+        let out = unsafe { writable(&buf, self.env.obs_shape().len(), "obs")? };
+        let env = &mut self.env;
+        py.detach(|| env.reset(seed, out));
+        Ok(())
+    }
+
+    /// Applies `action`, writes the next observation into `obs`; returns (reward, terminal,
+    /// truncated).
+    fn step(&mut self, py: Python<'_>, action: i64, obs: &Bound<'_, PyAny>) -> PyResult<(f32, bool, bool)> {
+        let action = usize::try_from(action).map_err(|_| value_error(format!("action {action} is negative")))?;
+        let buf = PyBuffer::<f32>::get(obs)?;
+        let out = unsafe { writable(&buf, self.env.obs_shape().len(), "obs")? };
+        let env = &mut self.env;
+        let s = py.detach(|| env.step(action, out)).map_err(value_error)?;
+        Ok((s.reward, s.terminal, s.truncated))
+    }
+
+    /// The full camera image as (height, width, RGB bytes), or None.
+    fn camera<'py>(&self, py: Python<'py>) -> Option<(usize, usize, Bound<'py, PyBytes>)> {
+        self.env.camera_rgb().map(|(h, w, bytes)| (h, w, PyBytes::new(py, &bytes)))
+    }
+}
+
+/// `num_envs` environments of one task stepped together on a thread pool with the GIL
+/// released, with Gymnasium's next-step autoreset: the step after an episode's last one
+/// resets that env (its action is ignored; reward 0, neither terminated nor truncated).
+#[pyclass(module = "arlpipe._arlpipe")]
+struct VecEnv {
+    envs: Vec<SeededEnv>,
+    /// Env i ended its episode at the last step: its next step resets it.
+    needs_reset: Vec<bool>,
+    pool: rayon::ThreadPool,
+}
+
+#[pymethods]
+impl VecEnv {
+    /// `VecEnv(benchmark, task, num_envs, seed, params_json, threads)`: env i is seeded
+    /// with `seed + i` (as Gymnasium seeds a vector env); `threads` 0 means one per core.
+    #[new]
+    fn new(benchmark: &str, task: usize, num_envs: usize, seed: u64, params_json: &str, threads: usize) -> PyResult<Self> {
+        if num_envs == 0 {
+            return Err(value_error("num_envs must be at least 1"));
+        }
+        let cfg = checked_config(benchmark, params_json)?;
+        let envs = (0..num_envs as u64)
+            .map(|i| SeededEnv::new(&cfg, task, seed.wrapping_add(i)))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(value_error)?;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| PyRuntimeError::new_err(format!("cannot start the thread pool: {e}")))?;
+        Ok(VecEnv { needs_reset: vec![false; num_envs], envs, pool })
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.envs.len()
+    }
+
+    #[getter]
+    fn obs_shape(&self) -> (usize, usize, usize) {
+        let s = self.envs[0].obs_shape();
+        (s.height, s.width, s.channels)
+    }
+
+    #[getter]
+    fn n_actions(&self) -> usize {
+        self.envs[0].n_actions()
+    }
+
+    #[getter]
+    fn threads(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+
+    /// Resets every env (env i reseeded with `seeds[i]` where given) into `obs`
+    /// (num_envs × obs values).
+    #[pyo3(signature = (seeds, obs))]
+    fn reset(&mut self, py: Python<'_>, seeds: Option<Vec<u64>>, obs: &Bound<'_, PyAny>) -> PyResult<()> {
+        let n = self.envs.len();
+        if seeds.as_ref().is_some_and(|s| s.len() != n) {
+            return Err(value_error(format!("expected {n} seeds")));
+        }
+        let len = self.envs[0].obs_shape().len();
+        let buf = PyBuffer::<f32>::get(obs)?;
+        let out = unsafe { writable(&buf, n * len, "obs")? };
+        let (envs, pool) = (&mut self.envs, &self.pool);
+        py.detach(|| {
+            pool.install(|| {
+                envs.par_iter_mut().zip(out.par_chunks_mut(len)).enumerate().for_each(|(i, (env, o))| {
+                    env.reset(seeds.as_ref().map(|s| s[i]), o);
+                })
+            })
+        });
+        self.needs_reset.fill(false);
+        Ok(())
+    }
+
+    /// Steps every env with `actions` (int64, num_envs), writing observations, rewards
+    /// (float32), terminations and truncations (bool) into the given arrays.
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        actions: &Bound<'_, PyAny>,
+        obs: &Bound<'_, PyAny>,
+        rewards: &Bound<'_, PyAny>,
+        terminated: &Bound<'_, PyAny>,
+        truncated: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        let n = self.envs.len();
+        let len = self.envs[0].obs_shape().len();
+        let actions: Vec<i64> = PyBuffer::<i64>::get(actions)?.to_vec(py)?;
+        if actions.len() != n {
+            return Err(value_error(format!("expected {n} actions, got {}", actions.len())));
+        }
+        let (ob, rb, tb, ub) =
+            (PyBuffer::<f32>::get(obs)?, PyBuffer::<f32>::get(rewards)?, PyBuffer::<u8>::get(terminated)?, PyBuffer::<u8>::get(truncated)?);
+        let (o, r, t, u) = unsafe {
+            (writable(&ob, n * len, "obs")?, writable(&rb, n, "rewards")?, writable(&tb, n, "terminated")?, writable(&ub, n, "truncated")?)
+        };
+        let (envs, needs_reset, pool) = (&mut self.envs, &mut self.needs_reset, &self.pool);
+        let result: Result<(), BenchError> = py.detach(|| {
+            pool.install(|| {
+                envs.par_iter_mut()
+                    .zip(needs_reset.par_iter_mut())
+                    .zip(o.par_chunks_mut(len))
+                    .zip(r.par_iter_mut().zip(t.par_iter_mut().zip(u.par_iter_mut())))
+                    .zip(actions.par_iter())
+                    .try_for_each(|((((env, reset), o), (r, (t, u))), &a)| {
+                        let s = if *reset {
+                            env.reset(None, o);
+                            StepOutcome { reward: 0.0, terminal: false, truncated: false }
+                        } else {
+                            let a = usize::try_from(a).unwrap_or(usize::MAX);
+                            env.step(a, o)?
+                        };
+                        *reset = s.terminal || s.truncated;
+                        (*r, *t, *u) = (s.reward, s.terminal as u8, s.truncated as u8);
+                        Ok(())
+                    })
+            })
+        });
+        result.map_err(value_error)
+    }
+}
+
+/// The mean return of `policy` (a callable taking an observation's float32 bytes, returning
+/// an action) over `episodes` greedy episodes of `task`, capped like an `eval` stage: one
+/// cell P[m][n], by the protocol's own evaluation.
+#[pyfunction]
+fn evaluate(benchmark: &str, task: usize, episodes: usize, seed: u64, params_json: &str, policy: Py<PyAny>) -> PyResult<f64> {
+    if episodes == 0 {
+        return Err(value_error("episodes must be at least 1"));
+    }
+    let cfg = checked_config(benchmark, params_json)?;
+    let mut failure: Option<PyErr> = None;
+    let act = |obs: &[f32]| -> usize {
+        if failure.is_some() {
+            return 0; // the episode plays out with a fixed action; the error is raised after
+        }
+        Python::attach(|py| {
+            let bytes: Vec<u8> = obs.iter().flat_map(|v| v.to_le_bytes()).collect();
+            let a = policy.call1(py, (PyBytes::new(py, &bytes),)).and_then(|a| a.extract::<usize>(py));
+            a.unwrap_or_else(|e| {
+                failure = Some(e);
+                0
+            })
+        })
+    };
+    let mean = evaluate_policy(&cfg, task, episodes, seed, act);
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    Ok(mean.map_err(value_error)?.expect("at least one episode was evaluated"))
+}
+
+/// (P, F): final performance and forgetting of the matrix `rows` (P[m][n], None where
+/// missing), by the protocol's measures; each None when a cell it needs is missing.
+#[pyfunction]
+fn measures(rows: Vec<Vec<Option<f64>>>) -> PyResult<(Option<f64>, Option<f64>)> {
+    if rows.iter().any(|r| r.len() != rows.len()) {
+        return Err(value_error("P must be a square matrix (N rows of N cells)"));
+    }
+    let p = PerformanceMatrix::from_rows(&rows);
+    Ok((p.final_performance(), p.forgetting()))
+}
+
+/// Panics with `message`: the tests' proof that a Rust panic reaches Python as an exception.
+#[pyfunction]
+fn _panic(message: &str) {
+    panic!("{message}");
+}
+
+#[pymodule]
+fn _arlpipe(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<Env>()?;
+    m.add_class::<VecEnv>()?;
+    m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(measures, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic, m)?)?;
+    results::register(m)?;
+    Ok(())
+}
