@@ -12,8 +12,8 @@ class Results:
     """What ``load`` found: ``stages`` (one row per stage: run_id, kind, key, params as
     JSON, inputs, cached, dir), ``cells`` (one row per cached cell P[m][n]: benchmark,
     method, params, seed, trained_task n, eval_task m, mean_return, episodes, run_id),
-    ``train_logs`` (every step of every cached train stage, with its run_id, benchmark,
-    method, seed and task) and ``checkpoint(run_id)`` (the agent's tensors as numpy arrays)."""
+    ``train_logs`` (every step of every cached train stage: task, step, epsilon, action,
+    reward, loss, td_abs, sigma, with the stage's run_id, benchmark, method and seed) and ``checkpoint(run_id)`` (the agent's tensors as numpy arrays)."""
 
     name: str
     stages: object
@@ -77,14 +77,13 @@ def load(cache, pipeline_file):
     dirs = {s["run_id"]: s["dir"] for s in data["stages"] if s["dir"]}
     logs = []
     for chain in data["chains"]:
-        for task, run_id in enumerate(chain["trains"], start=1):
+        for run_id in chain["trains"]:
             d = dirs.get(run_id)
             path = d and os.path.join(d, "train_log.parquet")
             if path and os.path.isfile(path):
                 logs.append(pl.read_parquet(path).with_columns(
                     pl.lit(run_id).alias("run_id"), pl.lit(chain["benchmark"]).alias("benchmark"),
                     pl.lit(chain["method"]).alias("method"), pl.lit(chain["seed"], pl.UInt64).alias("seed"),
-                    pl.lit(task, pl.Int64).alias("task_trained"),
                 ))
     train_logs = pl.concat(logs, how="diagonal_relaxed") if logs else pl.DataFrame()
     return Results(data["name"], stages, cells, train_logs, dirs)

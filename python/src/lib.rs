@@ -16,6 +16,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 use rayon::prelude::*;
+use std::sync::Mutex;
 
 mod results;
 
@@ -43,10 +44,22 @@ unsafe fn writable<'a, T: Element>(buf: &'a PyBuffer<T>, len: usize, what: &str)
     Ok(unsafe { std::slice::from_raw_parts_mut(buf.buf_ptr() as *mut T, len) })
 }
 
+/// Locks `m`; a panic inside a step cannot leave an env half-updated in a way later calls
+/// could see as anything but the state the step reached, so a poisoned lock is taken over.
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// `m`'s value through an exclusive borrow (no locking: `&mut self` already excludes others).
+fn owned<T>(m: &mut Mutex<T>) -> &mut T {
+    m.get_mut().unwrap_or_else(|e| e.into_inner())
+}
+
 /// One environment of a benchmark task (`arlpipe.make` wraps it as a `gymnasium.Env`).
+/// (The mutex makes the class `Sync`, as pyo3 requires; `&mut self` methods bypass it.)
 #[pyclass(module = "arlpipe._arlpipe")]
 struct Env {
-    env: SeededEnv,
+    env: Mutex<SeededEnv>,
 }
 
 #[pymethods]
@@ -55,47 +68,47 @@ impl Env {
     #[new]
     fn new(benchmark: &str, task: usize, seed: u64, params_json: &str) -> PyResult<Self> {
         let cfg = checked_config(benchmark, params_json)?;
-        Ok(Env { env: SeededEnv::new(&cfg, task, seed).map_err(value_error)? })
+        Ok(Env { env: Mutex::new(SeededEnv::new(&cfg, task, seed).map_err(value_error)?) })
     }
 
     /// (height, width, channels) of an observation.
     #[getter]
     fn obs_shape(&self) -> (usize, usize, usize) {
-        let s = self.env.obs_shape();
+        let s = lock(&self.env).obs_shape();
         (s.height, s.width, s.channels)
     }
 
     #[getter]
     fn n_actions(&self) -> usize {
-        self.env.n_actions()
+        lock(&self.env).n_actions()
     }
 
     #[getter]
     fn n_tasks(&self) -> usize {
-        self.env.n_tasks()
+        lock(&self.env).n_tasks()
     }
 
     #[getter]
     fn task(&self) -> usize {
-        self.env.task()
+        lock(&self.env).task()
     }
 
     #[getter]
     fn benchmark(&self) -> &'static str {
-        self.env.benchmark().name()
+        lock(&self.env).benchmark().name()
     }
 
     fn set_task(&mut self, task: usize) -> PyResult<()> {
-        self.env.set_task(task).map_err(value_error)
+        owned(&mut self.env).set_task(task).map_err(value_error)
     }
 
     /// Starts an episode (reseeding first when `seed` is given) and writes its first
     /// observation into `obs`.
     #[pyo3(signature = (seed, obs))]
     fn reset(&mut self, py: Python<'_>, seed: Option<u64>, obs: &Bound<'_, PyAny>) -> PyResult<()> {
+        let env = owned(&mut self.env);
         let buf = PyBuffer::<f32>::get(obs)?;
-        let out = unsafe { writable(&buf, self.env.obs_shape().len(), "obs")? };
-        let env = &mut self.env;
+        let out = unsafe { writable(&buf, env.obs_shape().len(), "obs")? };
         py.detach(|| env.reset(seed, out));
         Ok(())
     }
@@ -104,16 +117,16 @@ impl Env {
     /// truncated).
     fn step(&mut self, py: Python<'_>, action: i64, obs: &Bound<'_, PyAny>) -> PyResult<(f32, bool, bool)> {
         let action = usize::try_from(action).map_err(|_| value_error(format!("action {action} is negative")))?;
+        let env = owned(&mut self.env);
         let buf = PyBuffer::<f32>::get(obs)?;
-        let out = unsafe { writable(&buf, self.env.obs_shape().len(), "obs")? };
-        let env = &mut self.env;
+        let out = unsafe { writable(&buf, env.obs_shape().len(), "obs")? };
         let s = py.detach(|| env.step(action, out)).map_err(value_error)?;
         Ok((s.reward, s.terminal, s.truncated))
     }
 
     /// The full camera image as (height, width, RGB bytes), or None.
     fn camera<'py>(&self, py: Python<'py>) -> Option<(usize, usize, Bound<'py, PyBytes>)> {
-        self.env.camera_rgb().map(|(h, w, bytes)| (h, w, PyBytes::new(py, &bytes)))
+        lock(&self.env).camera_rgb().map(|(h, w, bytes)| (h, w, PyBytes::new(py, &bytes)))
     }
 }
 
@@ -122,7 +135,7 @@ impl Env {
 /// resets that env (its action is ignored; reward 0, neither terminated nor truncated).
 #[pyclass(module = "arlpipe._arlpipe")]
 struct VecEnv {
-    envs: Vec<SeededEnv>,
+    envs: Mutex<Vec<SeededEnv>>,
     /// Env i ended its episode at the last step: its next step resets it.
     needs_reset: Vec<bool>,
     pool: rayon::ThreadPool,
@@ -146,23 +159,23 @@ impl VecEnv {
             .num_threads(threads)
             .build()
             .map_err(|e| PyRuntimeError::new_err(format!("cannot start the thread pool: {e}")))?;
-        Ok(VecEnv { needs_reset: vec![false; num_envs], envs, pool })
+        Ok(VecEnv { needs_reset: vec![false; num_envs], envs: Mutex::new(envs), pool })
     }
 
     #[getter]
     fn num_envs(&self) -> usize {
-        self.envs.len()
+        lock(&self.envs).len()
     }
 
     #[getter]
     fn obs_shape(&self) -> (usize, usize, usize) {
-        let s = self.envs[0].obs_shape();
+        let s = lock(&self.envs)[0].obs_shape();
         (s.height, s.width, s.channels)
     }
 
     #[getter]
     fn n_actions(&self) -> usize {
-        self.envs[0].n_actions()
+        lock(&self.envs)[0].n_actions()
     }
 
     #[getter]
@@ -174,14 +187,15 @@ impl VecEnv {
     /// (num_envs × obs values).
     #[pyo3(signature = (seeds, obs))]
     fn reset(&mut self, py: Python<'_>, seeds: Option<Vec<u64>>, obs: &Bound<'_, PyAny>) -> PyResult<()> {
-        let n = self.envs.len();
+        let envs = owned(&mut self.envs);
+        let n = envs.len();
         if seeds.as_ref().is_some_and(|s| s.len() != n) {
             return Err(value_error(format!("expected {n} seeds")));
         }
-        let len = self.envs[0].obs_shape().len();
+        let len = envs[0].obs_shape().len();
         let buf = PyBuffer::<f32>::get(obs)?;
         let out = unsafe { writable(&buf, n * len, "obs")? };
-        let (envs, pool) = (&mut self.envs, &self.pool);
+        let pool = &self.pool;
         py.detach(|| {
             pool.install(|| {
                 envs.par_iter_mut().zip(out.par_chunks_mut(len)).enumerate().for_each(|(i, (env, o))| {
@@ -204,8 +218,9 @@ impl VecEnv {
         terminated: &Bound<'_, PyAny>,
         truncated: &Bound<'_, PyAny>,
     ) -> PyResult<()> {
-        let n = self.envs.len();
-        let len = self.envs[0].obs_shape().len();
+        let envs = owned(&mut self.envs);
+        let n = envs.len();
+        let len = envs[0].obs_shape().len();
         let actions: Vec<i64> = PyBuffer::<i64>::get(actions)?.to_vec(py)?;
         if actions.len() != n {
             return Err(value_error(format!("expected {n} actions, got {}", actions.len())));
@@ -215,7 +230,7 @@ impl VecEnv {
         let (o, r, t, u) = unsafe {
             (writable(&ob, n * len, "obs")?, writable(&rb, n, "rewards")?, writable(&tb, n, "terminated")?, writable(&ub, n, "truncated")?)
         };
-        let (envs, needs_reset, pool) = (&mut self.envs, &mut self.needs_reset, &self.pool);
+        let (needs_reset, pool) = (&mut self.needs_reset, &self.pool);
         let result: Result<(), BenchError> = py.detach(|| {
             pool.install(|| {
                 envs.par_iter_mut()
@@ -257,7 +272,7 @@ fn evaluate(benchmark: &str, task: usize, episodes: usize, seed: u64, params_jso
         }
         Python::attach(|py| {
             let bytes: Vec<u8> = obs.iter().flat_map(|v| v.to_le_bytes()).collect();
-            let a = policy.call1(py, (PyBytes::new(py, &bytes),)).and_then(|a| a.extract::<usize>(py));
+            let a = policy.bind(py).call1((PyBytes::new(py, &bytes),)).and_then(|a| a.extract::<usize>());
             a.unwrap_or_else(|e| {
                 failure = Some(e);
                 0
@@ -282,6 +297,29 @@ fn measures(rows: Vec<Vec<Option<f64>>>) -> PyResult<(Option<f64>, Option<f64>)>
     Ok((p.final_performance(), p.forgetting()))
 }
 
+/// Seconds to step one env `steps` times natively (no Python in the loop; action
+/// `t mod n_actions` at step t, a reset after each episode's end), for the benchmark script's
+/// baseline of the same task in the same process.
+#[pyfunction]
+fn native_seconds(py: Python<'_>, benchmark: &str, task: usize, steps: usize, seed: u64, params_json: &str) -> PyResult<f64> {
+    let cfg = checked_config(benchmark, params_json)?;
+    let mut env = SeededEnv::new(&cfg, task, seed).map_err(value_error)?;
+    let mut obs = vec![0.0; env.obs_shape().len()];
+    let n = env.n_actions();
+    py.detach(|| {
+        let start = std::time::Instant::now();
+        env.reset(None, &mut obs);
+        for t in 0..steps {
+            let s = env.step(t % n, &mut obs)?;
+            if s.terminal || s.truncated {
+                env.reset(None, &mut obs);
+            }
+        }
+        Ok(start.elapsed().as_secs_f64())
+    })
+    .map_err(|e: BenchError| value_error(e))
+}
+
 /// Panics with `message`: the tests' proof that a Rust panic reaches Python as an exception.
 #[pyfunction]
 fn _panic(message: &str) {
@@ -295,6 +333,7 @@ fn _arlpipe(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<VecEnv>()?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(measures, m)?)?;
+    m.add_function(wrap_pyfunction!(native_seconds, m)?)?;
     m.add_function(wrap_pyfunction!(_panic, m)?)?;
     results::register(m)?;
     Ok(())

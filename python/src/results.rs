@@ -17,9 +17,10 @@ use std::path::Path;
 /// (benchmark, method, grid values and seed of each protocol run, with its train stages).
 #[pyfunction]
 fn load_json(py: Python<'_>, cache: &str, file: &str) -> PyResult<String> {
-    let session = Session::new(cache, Path::new(cache).join("reports"));
-    py.detach(|| {
-        let loaded = session.load(Path::new(file)).map_err(|e| value_error(e))?;
+    let (cache, file) = (cache.to_string(), file.to_string());
+    py.detach(move || {
+        let session = Session::new(&cache, Path::new(&cache).join("reports"));
+        let loaded = session.load(Path::new(&file)).map_err(|e| value_error(e))?;
         let store = session.open_read();
         let graph = &loaded.graph;
         let stages: Vec<Value> = graph
@@ -71,10 +72,11 @@ fn run(
     only: Vec<String>,
     keep_going: bool,
 ) -> PyResult<(usize, usize, f64)> {
-    let session = Session::new(cache, reports);
-    let opts = RunOptions { force, only, keep_going, ..RunOptions::local(jobs) };
-    py.detach(|| {
-        let summary = session.run_file(Path::new(file), &opts, &arlpipe::pipeline::Quiet).map_err(|e| value_error(e))?;
+    let (file, cache, reports) = (file.to_string(), cache.to_string(), reports.to_string());
+    py.detach(move || {
+        let session = Session::new(&cache, &reports);
+        let opts = RunOptions { force, only, keep_going, ..RunOptions::local(jobs) };
+        let summary = session.run_file(Path::new(&file), &opts, &arlpipe::pipeline::Quiet).map_err(|e| value_error(e))?;
         summary.check().map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         Ok((summary.computed, summary.planned.cached, summary.seconds))
     })

@@ -45,7 +45,7 @@ def test_load_gives_stages_cells_logs_and_checkpoints(tiny):
     assert r.cells.height == 3  # P[1][1], P[1][2], P[2][2]
     P = r.matrix("po", "ddqn-er", 3)
     assert P[1][0] is None and all(isinstance(P[m][n], float) for m, n in [(0, 0), (0, 1), (1, 1)])
-    assert r.train_logs.height == 2 * 60 and {"reward", "run_id", "task_trained"} <= set(r.train_logs.columns)
+    assert r.train_logs.height == 2 * 60 and sorted(set(r.train_logs["task"])) == [1, 2] and {"task", "step", "reward", "run_id", "method"} <= set(r.train_logs.columns)
     train1 = r.stages.filter(pl.col("kind") == "train")["run_id"][0]
     ck = r.checkpoint(train1)
     arrays = [a for f in ck.values() for a in f.values()]
