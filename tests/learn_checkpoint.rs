@@ -124,3 +124,42 @@ fn missing_or_corrupt_checkpoints_are_errors_naming_the_file() {
     std::fs::write(tmp.path().join("agent.json"), br#"{"kind": "ppo"}"#).unwrap();
     assert!(msg(tmp.path()).contains("ppo"));
 }
+
+/// Every weights file says how its tensors are laid out (safetensors metadata
+/// `arlpipe.layout`): a DDQN's flat vectors as layers whose W and b tile the vector exactly,
+/// ARL's K, D and actions matching its tensors' shapes.
+#[test]
+fn weights_files_carry_their_layer_shapes_as_metadata() {
+    use arlpipe::learn::checkpoint::Loaded;
+    let tmp = tempfile::tempdir().unwrap();
+    let mut rng = rng_from_seed(5);
+
+    let cfg = MethodConfig::from_parts("ddqn", json!({"hidden": [8, 5], "M": 20, "batch": 4, "warmup": 4}).as_object().unwrap()).unwrap();
+    let agent = make_agent(&cfg, OBS, 3, &mut rng).unwrap();
+    let dir = tmp.path().join("ddqn");
+    agent.save(&dir).unwrap();
+    let w = Loaded::read(&dir.join("weights.safetensors"), false).unwrap();
+    let layout = w.layout().unwrap().expect("a DDQN weights file without its layout");
+    assert_eq!(layout["sizes"], json!([OBS, 8, 5, 3]));
+    let mut next = 0;
+    for layer in layout["layers"].as_array().unwrap() {
+        for part in ["W", "b"] {
+            assert_eq!(layer[part]["offset"].as_u64().unwrap() as usize, next, "{part} starts where the previous part ended");
+            next += layer[part]["shape"].as_array().unwrap().iter().map(|d| d.as_u64().unwrap() as usize).product::<usize>();
+        }
+    }
+    for name in ["online", "target", "adam_m", "adam_v"] {
+        assert_eq!(w.f32(name).unwrap().len(), next, "{name}: the layers tile the flat vector");
+        assert!(layout["tensors"][name].is_string(), "{name} is described");
+    }
+
+    let cfg = MethodConfig::from_parts("arl", json!({"K": 4, "C": 30, "batch": 4}).as_object().unwrap()).unwrap();
+    let agent = make_agent(&cfg, OBS, 3, &mut rng).unwrap();
+    let dir = tmp.path().join("arl");
+    agent.save(&dir).unwrap();
+    let w = Loaded::read(&dir.join("weights.safetensors"), false).unwrap();
+    let layout = w.layout().unwrap().expect("an ARL weights file without its layout");
+    assert_eq!((layout["K"].as_u64(), layout["D"].as_u64(), layout["actions"].as_u64()), (Some(4), Some(OBS as u64), Some(3)));
+    assert_eq!(w.f32("S.mu").unwrap().len(), 4 * OBS);
+    assert_eq!(w.f32("L.W").unwrap().len(), 4 * 3);
+}

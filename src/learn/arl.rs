@@ -857,6 +857,19 @@ impl Agent for ArlAgent {
         checkpoint::write_meta(dir, &meta)?;
         let mut w = TensorSet::default();
         let (k, d, na) = (self.cfg.k, self.obs_len, self.n_actions);
+        w.layout(serde_json::json!({
+            "K": k, "D": d, "actions": na,
+            "tensors": {
+                "S.*, L.*": "the sleep-phase (S) and wake-phase (L) learner, each a GMM and its readout",
+                "logits": "[K] mixture weights' logits",
+                "mu": "[K, D] component means, D the flattened observation (row, column, channel)",
+                "prec": "[K, D] square roots of the diagonal precisions (1/σ per dimension)",
+                "W": "[K, actions] the readout's weights from the K responsibilities to the Q-values",
+                "b": "[actions] the readout's biases",
+                "annealer": "[σ, learning rate, loop sum, loop count] of the σ annealer",
+                "annealer_level": "the annealer's loss record of the current σ level",
+            },
+        }));
         for (name, l) in [("S", &self.s), ("L", &self.l)] {
             w.f32(&format!("{name}.logits"), &[k], &l.generator.logits);
             w.f32(&format!("{name}.mu"), &[k, d], &l.generator.mu);

@@ -1,6 +1,12 @@
 //! Checkpoint files: named tensors in safetensors (optionally zstd-compressed, for replay
 //! buffers) next to a small JSON of hyper-parameters and counters. A Python user opens the
 //! tensors with `safetensors.numpy.load_file` (after `zstd -d` for `*.zst`).
+//!
+//! Every weights file also says how its tensors are laid out: its safetensors metadata holds
+//! one entry, [`LAYOUT_KEY`], a JSON object that names each tensor's parts and their shapes
+//! (a DQN's flat parameter vector as its layers' W and b with offsets; ARL's layers with K, D
+//! and the actions). One entry, because the format writes its metadata map in hash order:
+//! two entries could come out in either order, and a checkpoint's bytes must not.
 
 use super::LearnError;
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
@@ -13,13 +19,22 @@ fn err(path: &Path, message: impl std::fmt::Display) -> LearnError {
     LearnError::Checkpoint { path: path.display().to_string(), message: message.to_string() }
 }
 
+/// The safetensors metadata key of a file's layout (JSON; see the module's comment).
+pub const LAYOUT_KEY: &str = "arlpipe.layout";
+
 /// Tensors collected for one file.
 #[derive(Debug, Default)]
 pub struct TensorSet {
     entries: Vec<(String, Dtype, Vec<usize>, Vec<u8>)>,
+    layout: Option<serde_json::Value>,
 }
 
 impl TensorSet {
+    /// Sets the layout the file's metadata carries under [`LAYOUT_KEY`].
+    pub fn layout(&mut self, layout: serde_json::Value) {
+        self.layout = Some(layout);
+    }
+
     /// Adds an f32 tensor of `shape`.
     pub fn f32(&mut self, name: &str, shape: &[usize], data: &[f32]) {
         let bytes = data.iter().flat_map(|v| v.to_le_bytes()).collect();
@@ -50,7 +65,8 @@ impl TensorSet {
             .iter()
             .map(|(n, d, s, b)| Ok((n.clone(), TensorView::new(*d, s.clone(), b).map_err(|e| err(path, e))?)))
             .collect::<Result<Vec<_>, LearnError>>()?;
-        let bytes = safetensors::serialize(views, None).map_err(|e| err(path, e))?;
+        let metadata = self.layout.as_ref().map(|l| std::collections::HashMap::from([(LAYOUT_KEY.to_string(), l.to_string())]));
+        let bytes = safetensors::serialize(views, metadata).map_err(|e| err(path, e))?;
         let bytes = if compress { zstd::encode_all(&bytes[..], 3).map_err(|e| err(path, e))? } else { bytes };
         std::fs::write(path, bytes).map_err(|e| err(path, e))
     }
@@ -79,6 +95,15 @@ impl Loaded {
             return Err(err(&self.path, format!("tensor `{name}` is {:?}, expected {dtype:?}", t.dtype())));
         }
         Ok(t.data().to_vec())
+    }
+
+    /// The layout the file carries under [`LAYOUT_KEY`] (None: a file written without one).
+    pub fn layout(&self) -> Result<Option<serde_json::Value>, LearnError> {
+        let (_, meta) = SafeTensors::read_metadata(&self.bytes).map_err(|e| err(&self.path, e))?;
+        match meta.metadata().as_ref().and_then(|m| m.get(LAYOUT_KEY)) {
+            None => Ok(None),
+            Some(text) => serde_json::from_str(text).map(Some).map_err(|e| err(&self.path, format!("metadata `{LAYOUT_KEY}`: {e}"))),
+        }
     }
 
     /// An f32 tensor, flattened.

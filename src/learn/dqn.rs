@@ -427,6 +427,14 @@ impl Agent for DqnAgent {
         };
         checkpoint::write_meta(dir, &meta)?;
         let mut w = TensorSet::default();
+        let mut layout = self.online.layout();
+        layout["tensors"] = serde_json::json!({
+            "online": "the online network's parameters, flat: per layer W (in×out, row-major) then b (out), at `layers`' offsets",
+            "target": "the target network's (DDQN), laid out as online",
+            "adam_m": "Adam's first moments, laid out as online",
+            "adam_v": "Adam's second moments, laid out as online",
+        });
+        w.layout(layout);
         let n = self.online.params.len();
         w.f32("online", &[n], &self.online.params);
         if let Some(t) = &self.target {

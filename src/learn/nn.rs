@@ -210,6 +210,18 @@ impl Mlp {
         Mlp { sizes: sizes.to_vec(), params, offsets }
     }
 
+    /// Where each layer's W (in×out, row-major) and b (out) lie in `params`, as JSON for a
+    /// checkpoint's layout: `{"sizes": [...], "layers": [{"W": {"offset", "shape"}, "b": …}]}`.
+    pub fn layout(&self) -> serde_json::Value {
+        let layers: Vec<serde_json::Value> = (0..self.sizes.len() - 1)
+            .map(|l| {
+                let (i, o, at) = (self.sizes[l], self.sizes[l + 1], self.offsets[l]);
+                serde_json::json!({"W": {"offset": at, "shape": [i, o]}, "b": {"offset": at + i * o, "shape": [o]}})
+            })
+            .collect();
+        serde_json::json!({"sizes": self.sizes, "layers": layers})
+    }
+
     /// Rebuilds a network from its widths and flat parameters (checkpoints); None when the
     /// parameter count does not match the widths.
     pub fn from_params(sizes: &[usize], params: Vec<f32>) -> Option<Mlp> {
