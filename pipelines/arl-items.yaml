@@ -1,4 +1,4 @@
-# Which of issue 22's ARL items matter (README "Fidelity"): ARL at its defaults (one sleep per
+# Which of issue 22's ARL items matter (docs/fidelity.md): ARL at its defaults (one sleep per
 # task, the novelty gate, the authors' annealer) against ARL with each of them switched back
 # alone to this project's earlier reading, on LF and PO, seeds 1-2, at the paper's settings.
 # The `arl` runs are the same stages as fidelity.yaml's ARL (same keys).

@@ -1,7 +1,7 @@
 # Do the benchmarks show what the paper is about (section 2.6)? SFT, DDQN+ER with a small
 # (M = 1000) and a large (M = 50000) buffer, and ARL with the paper's parameters, at the
 # paper's settings (4 tasks of T = 5000 steps, 25 evaluation episodes), seeds 1 and 2.
-# The README's "Fidelity" section says which of the paper's claims hold. This is
+# docs/fidelity.md says which of the paper's claims hold. This is
 # pipelines/fidelity.yaml with `profile: as-run` (pipelines/profiles/as-run.yaml: the authors'
 # runs where the paper states another value) and another name, nothing else.
 name: fidelity-as-run

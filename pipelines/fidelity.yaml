@@ -1,7 +1,7 @@
 # Do the benchmarks show what the paper is about (section 2.6)? SFT, DDQN+ER with a small
 # (M = 1000) and a large (M = 50000) buffer, and ARL with the paper's parameters, at the
 # paper's settings (4 tasks of T = 5000 steps, 25 evaluation episodes), seeds 1 and 2.
-# The README's "Fidelity" section says which of the paper's claims hold. The stages of the
+# docs/fidelity.md says which of the paper's claims hold. The stages of the
 # baselines are shared with pipelines/fidelity-dqn.yaml (same keys). pipelines/fidelity-as-run.yaml
 # is this file with `profile: as-run` (the authors' runs) and another name, nothing else.
 name: fidelity

@@ -1,7 +1,7 @@
 # A small pipeline that runs every benchmark and every method kind for a few hundred steps:
 # run it before a refactor, then `arlpipe accept pipelines/refactor-check.yaml` after it.
 # accept re-runs one stage per stage kind × benchmark × method kind with the new code and
-# carries the cache over only if every output is byte-identical (README, "Refactoring").
+# carries the cache over only if every output is byte-identical (docs/engine.md, "Refactoring").
 name: refactor-check
 benchmarks: [lf, po, rp]
 seeds: [1]

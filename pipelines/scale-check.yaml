@@ -5,7 +5,7 @@
 # benchmark parameter); odd tasks are heavy, even ones light, as in the paper's order.
 # `pipelines/scale-check-8.yaml` is its first half (8 tasks; its own stages, since a train
 # stage's key holds the run's task count). This file ran once: 38.6 min on 2 cores with
-# `-j 1` beside another run (README, "The held-out scale check").
+# `-j 1` beside another run (docs/results.md, "The held-out scale check").
 name: scale-check
 benchmarks: [po]
 seeds: [1]

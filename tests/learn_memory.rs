@@ -1,5 +1,5 @@
 //! `memory_bytes()` of ARL and DDQN+ER-M on each benchmark's observation size; prints the
-//! README table (`cargo test --release --test learn_memory -- --nocapture`).
+//! table in docs/learners.md, "Memory" (`cargo test --release --test learn_memory -- --nocapture`).
 
 use arlpipe::learn::{MethodConfig, make_agent};
 use arlpipe::rng::rng_from_seed;
