@@ -40,8 +40,8 @@ pub fn status_all(g: &Global) -> Result<(), Failure> {
     let registry = default_registry();
     let opts = PlanOptions { verify: false, reasons: false, force: BTreeSet::new(), lease_ttl: Duration::from_secs(30) };
     for r in &records {
-        let now = match super::pipeline::load_pipeline(std::path::Path::new(&r.file), &registry) {
-            Ok((_, graph)) => {
+        let now = match super::pipeline::load(std::path::Path::new(&r.file), &[], &registry) {
+            Ok(graph) => {
                 let states = classify(&graph, &store, &opts);
                 let cached = states.iter().filter(|s| **s == StageState::Cached).count();
                 let running = states.iter().filter(|s| matches!(s, StageState::Running(_))).count();

@@ -181,7 +181,7 @@ pub(super) fn session(g: &Global) -> Session {
 }
 
 /// Reads a pipeline, applies the command-line overrides and expands it with `registry`'s runners.
-fn load(file: &Path, overrides: &[String], registry: &Registry) -> Result<Graph, Failure> {
+pub(super) fn load(file: &Path, overrides: &[String], registry: &Registry) -> Result<Graph, Failure> {
     Ok(Loaded::read(file, overrides, registry, &Fingerprints::from_env()).map_err(fail)?.graph)
 }
 
