@@ -78,3 +78,14 @@ fn a_grid_value_listed_twice_is_an_error_like_a_seed_listed_twice() {
     let seeds = Pipeline::parse("t.yaml", &text.replace("seeds: [1]", "seeds: [1, 1]")).unwrap_err().to_string();
     assert!(seeds.ends_with("seed 1 is listed twice"), "{seeds}");
 }
+
+/// In a zip group a value may repeat on one axis (C 2500 for two values of chi, as
+/// `pipelines/ablation-chi.yaml` has it); only a whole point given twice is an error.
+#[test]
+fn zipped_axes_may_repeat_a_value_but_not_a_point() {
+    let text = "name: t\nbenchmarks: [toy]\nseeds: [1]\nmethods:\n  s:\n    kind: toy_sum\n    grid: {lr: [0.1, 0.2, 0.3], babble_steps: [5, 5, 9]}\n    zip: [[lr, babble_steps]]\n";
+    let p = Pipeline::parse("t.yaml", text).unwrap();
+    assert_eq!(p.methods.len(), 3, "three zipped points");
+    let e = Pipeline::parse("t.yaml", &text.replace("[0.1, 0.2, 0.3]", "[0.1, 0.1, 0.3]")).unwrap_err().to_string();
+    assert!(e.contains("zipped grid axes give the point lr = 0.1, babble_steps = 5 twice (positions 1 and 2)"), "{e}");
+}

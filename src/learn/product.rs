@@ -469,6 +469,7 @@ mod tests {
     fn split_products_give_the_bits_of_one_thread() {
         use crate::learn::threads::{Cores, StageThreads};
         let mut rng = rng_from_seed(7);
+        let mut helped = 0;
         for &(m, k, n) in &[(32, 1200, 256), (64, 700, 330), (300, 32, 257), (32, 256, 1200)] {
             let a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0..1.0)).collect();
             let b: Vec<f32> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
@@ -495,11 +496,15 @@ mod tests {
                     let cores = Cores::new(threads);
                     let stage = StageThreads::start(&cores, threads);
                     let got = stage.run(|| run(beta));
-                    assert!(stage.helped().helper_cpu_seconds > 0.0, "{m}×{k}×{n} on {threads} threads used no helper");
+                    // A helper claims runs only once the OS schedules it; on a busy machine the
+                    // stage's thread may compute every run itself, so helping is counted over
+                    // all cases, not asserted per case.
+                    helped += (stage.helped().helper_cpu_seconds > 0.0) as usize;
                     assert_eq!(got, alone, "{m}×{k}×{n}, β {beta}, {threads} threads");
                 }
             }
         }
+        assert!(helped > 0, "no case of 24 used a helper thread: the products were never split");
     }
 
     /// Rows go to the panel transposed, in the vector blocks and the scalar tail.

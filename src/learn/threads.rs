@@ -349,15 +349,21 @@ mod tests {
         let cores = Cores::new(3);
         let busy = AtomicUsize::new(0);
         let most = AtomicUsize::new(0);
-        let block = |_: Range<usize>| {
-            let now = busy.fetch_add(1, Ordering::AcqRel) + 1;
-            most.fetch_max(now, Ordering::AcqRel);
-            std::thread::sleep(std::time::Duration::from_micros(200));
-            busy.fetch_sub(1, Ordering::AcqRel);
+        let busy_for = |micros: u64| {
+            let (busy, most) = (&busy, &most);
+            move |_: Range<usize>| {
+                let now = busy.fetch_add(1, Ordering::AcqRel) + 1;
+                most.fetch_max(now, Ordering::AcqRel);
+                std::thread::sleep(std::time::Duration::from_micros(micros));
+                busy.fetch_sub(1, Ordering::AcqRel);
+            }
         };
-        // Alone, a stage's pass spreads over its share.
+        let block = busy_for(200);
+        // Alone, a stage's pass spreads over its share. Its runs are claimed by whichever
+        // thread comes first, so a run must outlast a helper's wake-up (20 ms: the other tests
+        // keep the cores busy) for all three threads to take one.
         let alone = StageThreads::start(&cores, 3);
-        alone.run(|| split(6, 1, block));
+        alone.run(|| split(6, 1, busy_for(20_000)));
         assert_eq!(most.load(Ordering::Acquire), 3, "one stage with 3 cores used {} threads", most.load(Ordering::Acquire));
         drop(alone);
         most.store(0, Ordering::Release);

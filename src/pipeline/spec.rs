@@ -569,12 +569,6 @@ fn expand_method(file: &str, name: &str, m: &Spanned<RawMethod>) -> Result<Vec<M
         if values.value.is_empty() {
             return Err(err(values.into(), format!("grid axis `{axis}` is empty (give at least one value)")));
         }
-        // as for seeds: a value listed twice would be one grid point computed under two labels
-        for (i, v) in values.value.iter().enumerate() {
-            if values.value[..i].iter().any(|u| values_equal(u, v)) {
-                return Err(err(values.into(), format!("grid axis `{axis}` lists {} twice", show_value(v))));
-            }
-        }
     }
     // Dimensions: a zip group (several axes of one length) or a lone axis.
     let mut zipped: BTreeMap<&str, usize> = BTreeMap::new();
@@ -609,6 +603,24 @@ fn expand_method(file: &str, name: &str, m: &Spanned<RawMethod>) -> Result<Vec<M
         }
     }
     dims.sort();
+    // As for seeds: a value listed twice would be one grid point computed under two labels.
+    // A lone axis must not repeat a value; a zip group, a tuple (`C: [2500, 2500, 1000]`
+    // zipped with three values of chi is three points).
+    for dim in &dims {
+        let axis = &raw.grid[dim[0]];
+        let tuple = |i: usize| dim.iter().map(|a| &raw.grid[*a].value[i]).collect::<Vec<_>>();
+        for i in 0..axis.value.len() {
+            if let Some(j) = (0..i).find(|&j| tuple(j).iter().zip(tuple(i)).all(|(u, v)| values_equal(u, v))) {
+                let what = if dim.len() == 1 {
+                    format!("grid axis `{}` lists {} twice", dim[0], show_value(&axis.value[i]))
+                } else {
+                    let shown: Vec<String> = dim.iter().map(|a| format!("{a} = {}", show_value(&raw.grid[*a].value[i]))).collect();
+                    format!("zipped grid axes give the point {} twice (positions {} and {})", shown.join(", "), j + 1, i + 1)
+                };
+                return Err(err(axis.into(), what));
+            }
+        }
+    }
     let mut points: Vec<ParamMap> = vec![ParamMap::new()];
     for dim in &dims {
         let len = raw.grid[dim[0]].value.len();

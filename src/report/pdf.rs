@@ -543,7 +543,8 @@ mod tests {
         assert!(all.contains(&"Contents") && all.iter().any(|s| s.contains("a note")), "{all:?}");
         // Formulas: three sums, fraction bars and slanted variables; the prose at ≥ 9 pt.
         assert_eq!(all.iter().filter(|s| **s == "∑").count(), 3, "{all:?}");
-        let bars = pages[0].iter().filter(|m| matches!(m, Mark::Rule { weight, .. } if *weight < 0.6)).count();
+        // (the separator under the title spans the page; a fraction bar spans its formula)
+        let bars = pages[0].iter().filter(|m| matches!(m, Mark::Rule { x0, x1, .. } if x1 - x0 < W / 2.0)).count();
         assert!(bars >= 3, "one fraction bar per formula: {bars}");
         assert!(t.iter().any(|x| x.0 == "P" && x.2), "P is a slanted variable");
         for (s, size, _) in &t {
