@@ -89,12 +89,14 @@ def load(cache, pipeline_file):
     return Results(data["name"], stages, cells, train_logs, dirs)
 
 
-def run(pipeline_file, jobs=None, cache="cache", reports="reports", force=(), only=(), keep_going=False):
+def run(pipeline_file, *overrides, jobs=None, cache="cache", reports="reports", force=(), only=(), keep_going=False):
     """Runs ``pipeline_file`` like ``arlpipe run`` (the same library function): stages on
-    ``jobs`` local cores (default: all), outputs in ``cache``, reports in ``reports``.
-    Returns ``{"computed", "cached", "seconds"}``; a failed stage raises ``RuntimeError``."""
+    ``jobs`` local cores (default: all), outputs in ``cache``, reports in ``reports``;
+    ``overrides`` are the command line's ``path.to.key=value`` (``"seeds=[1,2]"``).
+    Returns ``{"computed", "cached", "seconds"}``; a failed stage raises ``RuntimeError``,
+    a bad file or override ``ValueError``."""
     computed, cached, seconds = _arlpipe.run(
-        os.fspath(pipeline_file), os.fspath(cache), os.fspath(reports), int(jobs or os.cpu_count() or 1),
+        os.fspath(pipeline_file), [str(o) for o in overrides], os.fspath(cache), os.fspath(reports), int(jobs or os.cpu_count() or 1),
         list(force), list(only), bool(keep_going),
     )
     return {"computed": computed, "cached": cached, "seconds": seconds}

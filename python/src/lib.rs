@@ -230,28 +230,46 @@ impl VecEnv {
         let (o, r, t, u) = unsafe {
             (writable(&ob, n * len, "obs")?, writable(&rb, n, "rewards")?, writable(&tb, n, "terminated")?, writable(&ub, n, "truncated")?)
         };
-        let (needs_reset, pool) = (&mut self.needs_reset, &self.pool);
-        let result: Result<(), BenchError> = py.detach(|| {
-            pool.install(|| {
-                envs.par_iter_mut()
-                    .zip(needs_reset.par_iter_mut())
-                    .zip(o.par_chunks_mut(len))
-                    .zip(r.par_iter_mut().zip(t.par_iter_mut().zip(u.par_iter_mut())))
-                    .zip(actions.par_iter())
-                    .try_for_each(|((((env, reset), o), (r, (t, u))), &a)| {
-                        let s = if *reset {
-                            env.reset(None, o);
-                            StepOutcome { reward: 0.0, terminal: false, truncated: false }
-                        } else {
-                            let a = usize::try_from(a).unwrap_or(usize::MAX);
-                            env.step(a, o)?
-                        };
-                        *reset = s.terminal || s.truncated;
-                        (*r, *t, *u) = (s.reward, s.terminal as u8, s.truncated as u8);
-                        Ok(())
-                    })
-            })
-        });
+        // One work item per env: the calling thread starts on them at once and the pool's
+        // threads claim the next unclaimed one when they wake (`learn::threads::on_helpers`),
+        // so a step never waits for a sleeping worker (a handoff to the pool cost about 60 µs
+        // a step, more than a PO step itself), and a helper that wakes after the last env
+        // was claimed holds nothing up. Each env's result depends on that env alone, so who computes it changes no
+        // byte.
+        type Item<'a> = (&'a mut SeededEnv, &'a mut bool, &'a mut [f32], &'a mut f32, &'a mut u8, &'a mut u8, i64);
+        let items: Vec<Mutex<Option<Item<'_>>>> = envs
+            .iter_mut()
+            .zip(self.needs_reset.iter_mut())
+            .zip(o.chunks_mut(len))
+            .zip(r.iter_mut().zip(t.iter_mut().zip(u.iter_mut())))
+            .zip(actions.iter())
+            .map(|((((env, reset), o), (r, (t, u))), &a)| Mutex::new(Some((env, reset, o, r, t, u, a))))
+            .collect();
+        let failure: Mutex<Option<BenchError>> = Mutex::new(None);
+        let work = |i: usize| {
+            let Some((env, reset, o, r, t, u, a)) = lock(&items[i]).take() else { return };
+            let s = if *reset {
+                env.reset(None, o);
+                StepOutcome { reward: 0.0, terminal: false, truncated: false }
+            } else {
+                match env.step(usize::try_from(a).unwrap_or(usize::MAX), o) {
+                    Ok(s) => s,
+                    Err(e) => {
+                        lock(&failure).get_or_insert(e);
+                        return;
+                    }
+                }
+            };
+            *reset = s.terminal || s.truncated;
+            (*r, *t, *u) = (s.reward, s.terminal as u8, s.truncated as u8);
+        };
+        let helpers = self.pool.current_num_threads().saturating_sub(1);
+        let pool = &self.pool;
+        py.detach(|| arlpipe::learn::threads::on_helpers(pool, helpers, n, &work));
+        let result = match failure.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            Some(e) => Err(e),
+            None => Ok(()),
+        };
         result.map_err(value_error)
     }
 }

@@ -59,12 +59,15 @@ fn load_json(py: Python<'_>, cache: &str, file: &str) -> PyResult<String> {
 }
 
 /// Runs pipeline `file` into `cache` (reports under `reports`) on `jobs` local cores, as
-/// `arlpipe run` does; returns (stages computed, stages already cached, seconds).
+/// `arlpipe run` does, with its command-line `overrides` (`path.to.key=value`); returns
+/// (stages computed, stages already cached, seconds).
 #[pyfunction]
-#[pyo3(signature = (file, cache, reports, jobs, force, only, keep_going))]
+#[pyo3(signature = (file, overrides, cache, reports, jobs, force, only, keep_going))]
+#[allow(clippy::too_many_arguments)]
 fn run(
     py: Python<'_>,
     file: &str,
+    overrides: Vec<String>,
     cache: &str,
     reports: &str,
     jobs: usize,
@@ -76,7 +79,7 @@ fn run(
     py.detach(move || {
         let session = Session::new(&cache, &reports);
         let opts = RunOptions { force, only, keep_going, ..RunOptions::local(jobs) };
-        let summary = session.run_file(Path::new(&file), &opts, &arlpipe::pipeline::Quiet).map_err(|e| value_error(e))?;
+        let summary = session.run_file(Path::new(&file), &overrides, &opts, &arlpipe::pipeline::Quiet).map_err(|e| value_error(e))?;
         summary.check().map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         Ok((summary.computed, summary.planned.cached, summary.seconds))
     })

@@ -13,7 +13,8 @@ TASKS = [(b, t) for b in ("lf", "po", "rp") for t in (1, 2, 3, 4)]
 
 @pytest.mark.parametrize("benchmark,task", TASKS)
 def test_every_task_passes_gymnasiums_env_checker(benchmark, task):
-    env = arlpipe.make(benchmark, task, render_mode="rgb_array")
+    # through gymnasium.make, so that the checker has a spec and tries the render modes too
+    env = gymnasium.make(f"arlpipe/{benchmark.upper()}-v0", task=task, render_mode="rgb_array").unwrapped
     check_env(env, skip_render_check=False)
     obs, info = env.reset(seed=1)
     assert obs.dtype == np.float32 and obs.shape == env.observation_space.shape
@@ -45,7 +46,11 @@ def test_same_seed_same_episode_and_unseeded_resets_continue_the_stream():
         sa, sb = a.step(3), b.step(3)
         assert sa[0].tobytes() == sb[0].tobytes() and sa[1:4] == sb[1:4]
     assert a.reset()[0].tobytes() == b.reset()[0].tobytes()
-    assert a.reset(seed=6)[0].tobytes() != arlpipe.make("rp", 2).reset(seed=5)[0].tobytes()
+    # Another seed, another episode: RP's start is fixed, its runner's moves are drawn.
+    c, d = arlpipe.make("rp", 2), arlpipe.make("rp", 2)
+    c.reset(seed=6)
+    d.reset(seed=5)
+    assert any(c.step(3)[0].tobytes() != d.step(3)[0].tobytes() for _ in range(10))
 
 
 def test_benchmark_parameters_are_keywords_checked_like_a_pipeline_file():

@@ -58,3 +58,12 @@ def test_a_bad_pipeline_file_raises_with_the_libraries_message(tmp_path):
     (tmp_path / "bad.yaml").write_text("name: bad\nbenchmarks: [po]\nseeds: [1]\nmethods: {x: {kind: nope}}\n")
     with pytest.raises(ValueError, match="bad.yaml"):
         arlpipe.load(tmp_path / "cache", tmp_path / "bad.yaml")
+
+
+def test_run_takes_the_command_lines_overrides(tiny):
+    d, _, _, _ = tiny
+    # the same pipeline with one more evaluation episode: new eval stages, the rest cached
+    more = arlpipe.run(d / "tiny.yaml", "defaults.eval_episodes=3", jobs=2, cache=d / "cache", reports=d / "reports2")
+    assert more["computed"] == 3 and more["cached"] > 0
+    with pytest.raises(ValueError, match="override 1 'defaults.nope=1'"):
+        arlpipe.run(d / "tiny.yaml", "defaults.nope=1", jobs=2, cache=d / "cache", reports=d / "reports2")

@@ -222,9 +222,9 @@ pub(crate) fn split(blocks: usize, min_blocks: usize, f: impl Fn(Range<usize>) +
     stage.split_thread_ns.fetch_add(ns * (1 + extra) as u64, Ordering::AcqRel);
 }
 
-/// The runs of one split pass, claimed one at a time by whichever thread comes first.
+/// The runs of one pass, claimed one at a time by whichever thread comes first.
 struct Runs {
-    runs: Vec<Range<usize>>,
+    runs: usize,
     next: AtomicUsize,
     /// Helpers between announcing a claim and finishing its run (or failing to claim).
     in_flight: AtomicUsize,
@@ -235,27 +235,30 @@ struct Runs {
 }
 
 impl Runs {
-    fn claim(&self) -> Option<Range<usize>> {
-        self.runs.get(self.next.fetch_add(1, Ordering::SeqCst)).cloned()
+    fn claim(&self) -> Option<usize> {
+        let i = self.next.fetch_add(1, Ordering::SeqCst);
+        (i < self.runs).then_some(i)
     }
 }
 
 /// `f`, erased to 'static for the helpers' jobs: dereferenced only inside a claimed run, and
-/// [`run_on_helpers`] returns only once no helper is inside one or can claim one.
+/// [`on_helpers`] returns only once no helper is inside one or can claim one.
 #[derive(Clone, Copy)]
-struct Erased(*const (dyn Fn(Range<usize>) + Sync + 'static));
+struct Erased(*const (dyn Fn(usize) + Sync + 'static));
 // SAFETY: it points at a Sync closure; see the type's comment for its lifetime.
 unsafe impl Send for Erased {}
 
-/// Runs `runs` of `f` on the calling thread and on up to `runs.len() − 1` helpers of
-/// `pool`: every thread claims the next unclaimed run until none is left, so a helper the
-/// OS has not scheduled yet (a busy machine) never holds up the pass: the stage's thread
-/// computes its runs itself, and waits only for runs already in progress.
-fn run_on_helpers(pool: &rayon::ThreadPool, stage: &Arc<StageThreads>, runs: Vec<Range<usize>>, f: &(dyn Fn(Range<usize>) + Sync)) {
-    let helpers = runs.len().saturating_sub(1);
+/// Runs `f(0)`, …, `f(runs − 1)` on the calling thread and on up to `helpers` threads of
+/// `pool`: every thread claims the next unclaimed run until none is left, so a helper the OS
+/// has not scheduled yet (a busy machine, a sleeping pool) never holds up the pass: the
+/// calling thread computes the runs itself, and waits only for runs already in progress.
+/// Returns the helpers' CPU seconds. `f` must give the same result whichever thread runs it.
+/// (Public for the Python binding's vectorised env, which steps its envs this way.)
+pub fn on_helpers(pool: &rayon::ThreadPool, helpers: usize, runs: usize, f: &(dyn Fn(usize) + Sync)) -> f64 {
+    let helpers = helpers.min(runs.saturating_sub(1));
     let state = Arc::new(Runs { runs, next: AtomicUsize::new(0), in_flight: AtomicUsize::new(0), panicked: Default::default(), cpu_ns: AtomicU64::new(0) });
     // SAFETY: only the lifetime is erased; see `Erased`.
-    let erased = Erased(unsafe { std::mem::transmute::<*const (dyn Fn(Range<usize>) + Sync + '_), *const (dyn Fn(Range<usize>) + Sync + 'static)>(f) });
+    let erased = Erased(unsafe { std::mem::transmute::<*const (dyn Fn(usize) + Sync + '_), *const (dyn Fn(usize) + Sync + 'static)>(f) });
     for _ in 0..helpers {
         let state = state.clone();
         pool.spawn(move || {
@@ -278,7 +281,7 @@ fn run_on_helpers(pool: &rayon::ThreadPool, stage: &Arc<StageThreads>, runs: Vec
     struct Wait<'a>(&'a Runs);
     impl Drop for Wait<'_> {
         fn drop(&mut self) {
-            self.0.next.fetch_add(self.0.runs.len(), Ordering::SeqCst);
+            self.0.next.fetch_add(self.0.runs, Ordering::SeqCst);
             while self.0.in_flight.load(Ordering::SeqCst) > 0 {
                 std::thread::yield_now();
             }
@@ -289,8 +292,14 @@ fn run_on_helpers(pool: &rayon::ThreadPool, stage: &Arc<StageThreads>, runs: Vec
         f(run);
     }
     drop(wait);
-    stage.helper_cpu_ns.fetch_add(state.cpu_ns.load(Ordering::SeqCst), Ordering::AcqRel);
-    assert!(!state.panicked.load(Ordering::SeqCst), "a block of a split pass panicked on a helper thread");
+    assert!(!state.panicked.load(Ordering::SeqCst), "a run of a split pass panicked on a helper thread");
+    state.cpu_ns.load(Ordering::SeqCst) as f64 * 1e-9
+}
+
+/// [`on_helpers`] over `runs` of blocks, the helpers' CPU time counted to `stage`.
+fn run_on_helpers(pool: &rayon::ThreadPool, stage: &Arc<StageThreads>, runs: Vec<Range<usize>>, f: &(dyn Fn(Range<usize>) + Sync)) {
+    let cpu = on_helpers(pool, runs.len().saturating_sub(1), runs.len(), &|i| f(runs[i].clone()));
+    stage.helper_cpu_ns.fetch_add((cpu * 1e9) as u64, Ordering::AcqRel);
 }
 
 /// A pointer that blocks of one pass share to write disjoint parts of one output.
