@@ -41,7 +41,7 @@ fn run(graph: &Graph, cache: &Path, jobs: usize, lend_cores: bool) -> (f64, Outp
     let force = BTreeSet::new();
     let job = Job { graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: Duration::from_secs(30) };
     let clock = Instant::now();
-    let report = LocalExecutor { jobs, keep_going: false, progress: false, lend_cores }.execute(&job).expect("run");
+    let report = LocalExecutor { jobs, keep_going: false, progress: false, lend_cores, interrupt: None }.execute(&job).expect("run");
     let wall = clock.elapsed().as_secs_f64();
     assert!(report.outcomes.iter().all(|o| matches!(o, Outcome::Computed(_))), "a stage failed: {:?}", report.outcomes);
     let (mut outputs, mut shares) = (Outputs::new(), BTreeMap::new());

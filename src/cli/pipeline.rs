@@ -47,6 +47,10 @@ pub struct RunArgs {
     /// a corrupt entry then goes unnoticed by this run).
     #[arg(long)]
     pub no_verify: bool,
+    /// Run each stage on its own thread only, never lending idle cores to running stages
+    /// (the same bytes either way; for timing the threads against one thread per stage).
+    #[arg(long)]
+    pub one_thread_per_stage: bool,
     /// Where stages run: `local` (this machine's cores) or `slurm` (job arrays on the
     /// cluster this machine submits to; the cache must be on a file system the compute
     /// nodes share).
@@ -283,7 +287,7 @@ pub fn run(g: &Global, a: RunArgs) -> Result<(), Failure> {
         verify: !a.no_verify,
         executor,
         progress_bar: true,
-        lend_cores: true,
+        lend_cores: !a.one_thread_per_stage,
         interrupt: None,
     };
     let session = session(g);
