@@ -202,3 +202,28 @@ fn a_session_runs_a_pipeline_file_into_its_cache_and_reports() {
     assert!(!failing.failed.is_empty(), "{failing:?}");
     assert!(matches!(failing.check(), Err(PipelineError::StagesFailed { first: Some(f), .. }) if f.contains("training task 2 fails")));
 }
+
+/// A pipeline of one benchmark on a cache that ran another: its classes have no stage of
+/// their own, so the estimates come from the same kind and method on the other benchmark
+/// (scaled through the work), not from a 1 s guess per stage.
+#[test]
+fn a_benchmark_never_run_is_estimated_from_the_same_kind_and_method_on_another() {
+    use arlpipe::pipeline::exec::schedule::{Durations, estimate_wall};
+    let text = |b: &str| {
+        format!(
+            "name: other-bench\nbenchmarks: [{b}]\nseeds: [1]\ndefaults: {{tasks: 1, task_steps: 40, eval_episodes: 1}}\n\
+             methods:\n  er:\n    kind: ddqn\n    params: {{replay: er, M: 50, batch: 4, warmup: 4, hidden: [8]}}\n"
+        )
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(dir.path()).unwrap();
+    let po = Graph::build(&Pipeline::parse("po.yaml", &text("po")).unwrap(), &default_registry(), &Fingerprints::default()).unwrap();
+    run(&po, &store);
+    let rp = Graph::build(&Pipeline::parse("rp.yaml", &text("rp")).unwrap(), &default_registry(), &Fingerprints::default()).unwrap();
+    let todo: Vec<usize> = (0..rp.stages.len()).collect();
+    let d = Durations::from_store(&rp, &store, &todo);
+    assert!(!d.is_empty(), "PO's stages count for RP's classes");
+    let e = estimate_wall(&rp, &todo, &d, 1);
+    assert!(e.unmeasured.is_empty(), "every class has its kind and method measured on PO: {:?}", e.unmeasured);
+    assert!(!e.unknown_classes.is_empty(), "…and says that it comes from another benchmark");
+}

@@ -46,8 +46,17 @@ impl Durations {
         let missing: BTreeSet<String> =
             todo.iter().filter(|&&i| d.model.measured_in_class(&graph.stages[i].record) == 0).map(|&i| graph.stages[i].class()).collect();
         if !missing.is_empty() {
+            // A missing class takes the cache's stages of its class, and those of the same kind
+            // and method kind on other benchmarks (the model's second group): a pipeline of
+            // LF alone, on a cache that ran PO, is estimated from PO's rates through the work.
+            let any_benchmark = |c: &str| {
+                let mut parts = c.split(' ');
+                (parts.next().unwrap_or("").to_string(), parts.nth(1).unwrap_or("").to_string())
+            };
+            let missing_any: BTreeSet<(String, String)> = missing.iter().map(|c| any_benchmark(c)).collect();
             for m in store.manifests() {
-                if missing.contains(&super::super::graph::class_of(&m.record)) {
+                let class = super::super::graph::class_of(&m.record);
+                if missing.contains(&class) || missing_any.contains(&any_benchmark(&class)) {
                     d.model.add(&m.record, one_thread_seconds(&m.timing), m.timing.cpu_seconds);
                     d.add_share(&m.record, &m.timing);
                 }
