@@ -326,10 +326,14 @@ impl Executor for LocalExecutor {
                 let mut s = lock(&shared.0);
                 if let Some(int) = self.interrupt.as_ref().filter(|i| i.flag.load(std::sync::atomic::Ordering::Relaxed)) {
                     s.abort = true;
-                    let computed = s.outcomes.iter().filter(|o| matches!(o, Some(Outcome::Computed(_)))).count();
-                    let interrupted: Vec<String> = s.running.iter().map(|&i| job.graph.stages[i].run_id.clone()).collect();
-                    let summary = Interrupted { computed, not_started: n - s.resolved - interrupted.len(), interrupted };
                     job.store.release_own();
+                    // A running stage whose entry is already published (its thread had not yet
+                    // recorded the outcome) finished: it is cached, so it is no interrupted one.
+                    let (done, running): (Vec<usize>, Vec<usize>) =
+                        s.running.iter().partition(|&&i| job.store.manifest(&job.graph.stages[i].key).is_ok_and(|m| m.is_some()));
+                    let computed = s.outcomes.iter().filter(|o| matches!(o, Some(Outcome::Computed(_)))).count() + done.len();
+                    let interrupted: Vec<String> = running.iter().map(|&i| job.graph.stages[i].run_id.clone()).collect();
+                    let summary = Interrupted { computed, not_started: n - s.resolved - done.len() - interrupted.len(), interrupted };
                     bar.finish_and_clear();
                     (int.stop)(&summary);
                 }
