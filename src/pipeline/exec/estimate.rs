@@ -129,8 +129,13 @@ pub struct Model {
 /// The group names of a record: its class, the same kind and method kind on any benchmark,
 /// and its kind.
 fn groups(record: &KeyRecord) -> [String; 3] {
+    [class_of(record), any_benchmark_group(record), record.kind.clone()]
+}
+
+/// The group of a record's kind and method kind on any benchmark (`train * arl`).
+pub(super) fn any_benchmark_group(record: &KeyRecord) -> String {
     let method = record.params.get("method_kind").and_then(Value::as_str).unwrap_or("-");
-    [class_of(record), format!("{} * {method}", record.kind), record.kind.clone()]
+    format!("{} * {method}", record.kind)
 }
 
 impl Model {

@@ -13,7 +13,8 @@
 //! that every kind's estimate comes from a measured stage early in a cold run.
 //! [`estimate_wall`] simulates exactly that list schedule on N cores for `plan`.
 
-use super::estimate::{Basis, Estimate, Model};
+use super::super::key::KeyRecord;
+use super::estimate::{Basis, Estimate, Model, any_benchmark_group};
 use super::super::graph::Graph;
 use super::super::store::Store;
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
@@ -43,20 +44,16 @@ impl Durations {
                 d.add_share(record, &m.timing);
             }
         }
-        let missing: BTreeSet<String> =
-            todo.iter().filter(|&&i| d.model.measured_in_class(&graph.stages[i].record) == 0).map(|&i| graph.stages[i].class()).collect();
-        if !missing.is_empty() {
+        let unmeasured: Vec<&KeyRecord> =
+            todo.iter().map(|&i| &graph.stages[i].record).filter(|r| d.model.measured_in_class(r) == 0).collect();
+        if !unmeasured.is_empty() {
             // A missing class takes the cache's stages of its class, and those of the same kind
             // and method kind on other benchmarks (the model's second group): a pipeline of
             // LF alone, on a cache that ran PO, is estimated from PO's rates through the work.
-            let any_benchmark = |c: &str| {
-                let mut parts = c.split(' ');
-                (parts.next().unwrap_or("").to_string(), parts.nth(1).unwrap_or("").to_string())
-            };
-            let missing_any: BTreeSet<(String, String)> = missing.iter().map(|c| any_benchmark(c)).collect();
+            let missing: BTreeSet<String> = unmeasured.iter().map(|r| super::super::graph::class_of(r)).collect();
+            let missing_any: BTreeSet<String> = unmeasured.iter().map(|r| any_benchmark_group(r)).collect();
             for m in store.manifests() {
-                let class = super::super::graph::class_of(&m.record);
-                if missing.contains(&class) || missing_any.contains(&any_benchmark(&class)) {
+                if missing.contains(&super::super::graph::class_of(&m.record)) || missing_any.contains(&any_benchmark_group(&m.record)) {
                     d.model.add(&m.record, one_thread_seconds(&m.timing), m.timing.cpu_seconds);
                     d.add_share(&m.record, &m.timing);
                 }
@@ -82,7 +79,7 @@ impl Durations {
     }
 
     /// Counts the sequential share that `timing` recorded (if any) for `record`'s class.
-    fn add_share(&mut self, record: &super::super::key::KeyRecord, timing: &super::super::store::Timing) {
+    fn add_share(&mut self, record: &KeyRecord, timing: &super::super::store::Timing) {
         if let Some(share) = timing.sequential_share() {
             let e = self.sequential.entry(super::super::graph::class_of(record)).or_insert((0.0, 0));
             e.0 += share;
