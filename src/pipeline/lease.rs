@@ -12,7 +12,7 @@
 //! exactly one wins; a winner that finds it renamed a fresh lease puts it back.
 
 use super::key::StageKey;
-use super::store::{host_name, now_ms, pid_alive};
+use super::store::{host_name, now_ms, pid_alive, unless_ending};
 use std::fs::OpenOptions;
 use std::io::Write;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -79,10 +79,15 @@ pub fn touch(path: &Path) {
     }
     info.beat_unix_ms = now_ms();
     let tmp = path.with_extension(format!("beat.{}.{}.tmp", std::process::id(), NONCE.fetch_add(1, Ordering::Relaxed)));
-    let written = serde_json::to_vec(&info).ok().is_some_and(|bytes| std::fs::write(&tmp, bytes).is_ok());
-    if !written || std::fs::rename(&tmp, path).is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
+    // Under the ending gate: a heartbeat renamed over a lease the release just removed would
+    // bring it back.
+    let _ = unless_ending(|| {
+        let written = serde_json::to_vec(&info).ok().is_some_and(|bytes| std::fs::write(&tmp, bytes).is_ok());
+        if !written || std::fs::rename(&tmp, path).is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        Ok(())
+    });
 }
 
 /// The lease file of `key` in `dir`.
@@ -118,8 +123,13 @@ pub fn holder(dir: &Path, key: &StageKey, ttl: Duration) -> Option<LeaseInfo> {
     Some(read_info(&path).unwrap_or(LeaseInfo { host: "?".into(), pid: 0, job_id: None, started_unix_ms: 0, beat_unix_ms: 0 }))
 }
 
-/// Tries to take the lease of `key`, taking over a stale one.
+/// Tries to take the lease of `key`, taking over a stale one. Refused (`Interrupted`) once
+/// this process is releasing what it holds before it exits (`Store::release_own`).
 pub fn acquire(dir: &Path, key: &StageKey, ttl: Duration) -> std::io::Result<Acquire> {
+    unless_ending(|| acquire_now(dir, key, ttl))
+}
+
+fn acquire_now(dir: &Path, key: &StageKey, ttl: Duration) -> std::io::Result<Acquire> {
     let path = lease_path(dir, key);
     let info = LeaseInfo {
         host: host_name(),

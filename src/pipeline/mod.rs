@@ -17,7 +17,7 @@ mod gather;
 mod gc;
 mod graph;
 mod key;
-mod lease;
+pub mod lease;
 mod overrides;
 mod plan;
 mod profile;

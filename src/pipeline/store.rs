@@ -162,6 +162,23 @@ pub struct Store {
 
 static NONCE: AtomicU64 = AtomicU64::new(0);
 
+/// Set once this process releases what it holds before it exits ([`Store::release_own`], an
+/// interrupted run). A temp dir or lease is created only under the read side, the release
+/// takes the write side: whatever a worker thread was about to create either exists before
+/// the release (and is removed with the rest) or is refused after it, so nothing of this
+/// process appears in the cache once the release is done.
+static ENDING: std::sync::RwLock<bool> = std::sync::RwLock::new(false);
+
+/// Runs `create` (making a temp dir or a lease file) unless this process is ending; see
+/// [`ENDING`]. Refused with `ErrorKind::Interrupted`.
+pub(crate) fn unless_ending<T>(create: impl FnOnce() -> std::io::Result<T>) -> std::io::Result<T> {
+    let ending = ENDING.read().unwrap_or_else(|p| p.into_inner());
+    if *ending {
+        return Err(std::io::Error::new(std::io::ErrorKind::Interrupted, "the run was interrupted and is releasing its temp folders and leases"));
+    }
+    create()
+}
+
 /// This machine's host name (for leases, temp dirs and manifests).
 pub fn host_name() -> String {
     static HOST: std::sync::OnceLock<String> = std::sync::OnceLock::new();
@@ -270,7 +287,7 @@ impl Store {
             std::process::id(),
             NONCE.fetch_add(1, Ordering::Relaxed)
         ));
-        std::fs::create_dir_all(&dir).map_err(|e| PipelineError::io("create", &dir, e))?;
+        unless_ending(|| std::fs::create_dir_all(&dir)).map_err(|e| PipelineError::io("create", &dir, e))?;
         Ok(dir)
     }
 
@@ -341,8 +358,11 @@ impl Store {
 
     /// Removes this process's own temp dirs, trash and leases: what an interrupted run
     /// releases before it exits, so that nothing waits for the next run to clean up.
+    /// From then on the process creates no temp dir and takes no lease ([`ENDING`]).
     pub fn release_own(&self) -> usize {
         let me = std::process::id();
+        let mut ending = ENDING.write().unwrap_or_else(|p| p.into_inner());
+        *ending = true;
         self.remove_temps_of(|p| p == me)
     }
 
@@ -370,6 +390,8 @@ impl Store {
                     "leases" if name.starts_with('.') && parts.len() == 5 => {
                         parts[2].parse::<u32>().or_else(|_| parts[3].parse::<u32>()).is_ok_and(|p| !pid_alive(p))
                     }
+                    // <key>.beat.<pid>.<n>.tmp: a heartbeat being written (`lease::touch`).
+                    "leases" if parts.len() == 5 && parts[1] == "beat" => parts[2].parse::<u32>().is_ok_and(|p| !pid_alive(p)),
                     // A lease whose holder on this host is gone.
                     "leases" if name.ends_with(".lease") => std::fs::read(e.path())
                         .ok()
@@ -389,7 +411,11 @@ impl Store {
 
     /// Records that the stage `key` (`run_id`) failed with `message` (`arlpipe status` shows
     /// it until the stage is published). Best effort: a failure to record is ignored.
+    /// Not recorded once this process is ending: what failed then is the refusal of [`ENDING`].
     pub fn record_failure(&self, key: &StageKey, run_id: &str, message: &str) {
+        if *ENDING.read().unwrap_or_else(|p| p.into_inner()) {
+            return;
+        }
         let dir = self.root.join("failed");
         let record = FailureRecord { run_id: run_id.to_string(), message: message.to_string(), at_unix_ms: now_ms(), host: host_name() };
         if std::fs::create_dir_all(&dir).is_ok()
