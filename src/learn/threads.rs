@@ -29,10 +29,12 @@ use std::time::Instant;
 /// The cores a process may keep busy: `total` tokens and the helper threads that spend them.
 pub struct Cores {
     total: usize,
-    free: AtomicUsize,
-    /// `total − 1` helpers (None for one core, or where the pool could not be built: then
+    /// Tokens not held by a stage or a pass; shared with the helpers, which spin between
+    /// passes only while a token is free (`Spinners`).
+    free: Arc<AtomicUsize>,
+    /// `total − 1` helpers (None for one core, or where a thread could not be started: then
     /// every pass runs on its stage's thread).
-    pool: Option<rayon::ThreadPool>,
+    helpers: Option<Spinners>,
 }
 
 impl std::fmt::Debug for Cores {
@@ -42,13 +44,12 @@ impl std::fmt::Debug for Cores {
 }
 
 impl Cores {
-    /// `total` (≥ 1) cores, with a pool of `total − 1` helper threads.
+    /// `total` (≥ 1) cores, with `total − 1` helper threads.
     pub fn new(total: usize) -> Arc<Cores> {
         let total = total.max(1);
-        let pool = (total > 1)
-            .then(|| rayon::ThreadPoolBuilder::new().num_threads(total - 1).thread_name(|i| format!("arlpipe-helper-{i}")).build().ok())
-            .flatten();
-        Arc::new(Cores { total, free: AtomicUsize::new(total), pool })
+        let free = Arc::new(AtomicUsize::new(total));
+        let helpers = (total > 1).then(|| Spinners::start(total - 1, free.clone(), SPIN)).flatten();
+        Arc::new(Cores { total, free, helpers })
     }
 
     /// The number of cores.
@@ -203,8 +204,8 @@ pub(crate) fn split(blocks: usize, min_blocks: usize, f: impl Fn(Range<usize>) +
     let stage = if blocks >= 2 * min_blocks { current() } else { None };
     let Some(stage) = stage else { return f(0..blocks) };
     let want = stage.share().min(blocks / min_blocks);
-    let pool = stage.cores.pool.as_ref();
-    let extra = if want > 1 && pool.is_some() { stage.cores.try_take(want - 1) } else { 0 };
+    let helpers = stage.cores.helpers.as_ref();
+    let extra = if want > 1 && helpers.is_some() { stage.cores.try_take(want - 1) } else { 0 };
     let clock = Instant::now();
     struct Give<'a>(&'a Cores, usize);
     impl Drop for Give<'_> {
@@ -213,8 +214,8 @@ pub(crate) fn split(blocks: usize, min_blocks: usize, f: impl Fn(Range<usize>) +
         }
     }
     let _give = Give(&stage.cores, extra);
-    match pool {
-        Some(pool) if extra > 0 => run_on_helpers(pool, &stage, groups(blocks, 1 + extra).collect(), &f),
+    match helpers {
+        Some(helpers) if extra > 0 => run_on_helpers(helpers, &stage, groups(blocks, 1 + extra).collect(), &f),
         _ => f(0..blocks),
     }
     let ns = clock.elapsed().as_nanos() as u64;
@@ -235,9 +236,28 @@ struct Runs {
 }
 
 impl Runs {
+    fn new(runs: usize) -> Runs {
+        Runs { runs, next: AtomicUsize::new(0), in_flight: AtomicUsize::new(0), panicked: Default::default(), cpu_ns: AtomicU64::new(0) }
+    }
+
     fn claim(&self) -> Option<usize> {
         let i = self.next.fetch_add(1, Ordering::SeqCst);
         (i < self.runs).then_some(i)
+    }
+
+    /// A helper inside the pass (already counted in `in_flight`): claims runs until none is
+    /// left, then leaves.
+    fn work(&self, f: Erased) {
+        let cpu = thread_cpu_seconds();
+        while let Some(run) = self.claim() {
+            // SAFETY: a run was claimed, so the caller is still waiting (`Erased`).
+            let f = unsafe { &*f.0 };
+            if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(run))).is_err() {
+                self.panicked.store(true, Ordering::SeqCst);
+            }
+        }
+        self.cpu_ns.fetch_add(((thread_cpu_seconds() - cpu).max(0.0) * 1e9) as u64, Ordering::SeqCst);
+        self.in_flight.fetch_sub(1, Ordering::SeqCst);
     }
 }
 
@@ -256,7 +276,7 @@ unsafe impl Send for Erased {}
 /// (Public for the Python binding's vectorised env, which steps its envs this way.)
 pub fn on_helpers(pool: &rayon::ThreadPool, helpers: usize, runs: usize, f: &(dyn Fn(usize) + Sync)) -> f64 {
     let helpers = helpers.min(runs.saturating_sub(1));
-    let state = Arc::new(Runs { runs, next: AtomicUsize::new(0), in_flight: AtomicUsize::new(0), panicked: Default::default(), cpu_ns: AtomicU64::new(0) });
+    let state = Arc::new(Runs::new(runs));
     // SAFETY: only the lifetime is erased; see `Erased`.
     let erased = Erased(unsafe { std::mem::transmute::<*const (dyn Fn(usize) + Sync + '_), *const (dyn Fn(usize) + Sync + 'static)>(f) });
     for _ in 0..helpers {
@@ -264,16 +284,7 @@ pub fn on_helpers(pool: &rayon::ThreadPool, helpers: usize, runs: usize, f: &(dy
         pool.spawn(move || {
             let erased = erased;
             state.in_flight.fetch_add(1, Ordering::SeqCst);
-            let cpu = thread_cpu_seconds();
-            while let Some(run) = state.claim() {
-                // SAFETY: a run was claimed, so the caller is still waiting (`Wait`).
-                let f = unsafe { &*erased.0 };
-                if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(run))).is_err() {
-                    state.panicked.store(true, Ordering::SeqCst);
-                }
-            }
-            state.cpu_ns.fetch_add(((thread_cpu_seconds() - cpu).max(0.0) * 1e9) as u64, Ordering::SeqCst);
-            state.in_flight.fetch_sub(1, Ordering::SeqCst);
+            state.work(erased);
         });
     }
     /// Closes the claims and waits for the helpers inside a run, also when `f` panics on
@@ -296,10 +307,190 @@ pub fn on_helpers(pool: &rayon::ThreadPool, helpers: usize, runs: usize, f: &(dy
     state.cpu_ns.load(Ordering::SeqCst) as f64 * 1e-9
 }
 
-/// [`on_helpers`] over `runs` of blocks, the helpers' CPU time counted to `stage`.
-fn run_on_helpers(pool: &rayon::ThreadPool, stage: &Arc<StageThreads>, runs: Vec<Range<usize>>, f: &(dyn Fn(Range<usize>) + Sync)) {
-    let cpu = on_helpers(pool, runs.len().saturating_sub(1), runs.len(), &|i| f(runs[i].clone()));
+/// [`Spinners::run`] over `runs` of blocks, the helpers' CPU time counted to `stage`.
+fn run_on_helpers(helpers: &Spinners, stage: &Arc<StageThreads>, runs: Vec<Range<usize>>, f: &(dyn Fn(Range<usize>) + Sync)) {
+    let cpu = helpers.run(runs.len().saturating_sub(1), runs.len(), &|i| f(runs[i].clone()));
     stage.helper_cpu_ns.fetch_add((cpu * 1e9) as u64, Ordering::AcqRel);
+}
+
+/// How long a helper keeps looking for the next pass after its last run before it sleeps.
+/// A stage's passes come in quick succession (a DDQN minibatch is a dozen products of about
+/// 0.3 ms, an ARL wake step a few passes between two simulator steps); a sleeping thread
+/// takes tens of µs to wake on a VM, about what such a pass is worth, so before this the
+/// stage's thread had often done a pass alone before its helper ran (docs/speed.md). A
+/// helper spins only while a core token is free, so it never takes a core a stage's thread
+/// or another pass holds.
+pub const SPIN: std::time::Duration = std::time::Duration::from_millis(2);
+
+/// The helper threads of one [`Cores`]: a pass offers places on its runs ([`Spinners::run`]),
+/// helpers take them. A helper that finished a run keeps polling for the next offer for
+/// [`SPIN`] while a token is free, then sleeps until an offer wakes it.
+struct Spinners {
+    shared: Arc<Offers>,
+    threads: Vec<std::thread::JoinHandle<()>>,
+}
+
+/// The passes that want helpers now.
+struct Offers {
+    /// Each pass's runs and how many helper places it still offers.
+    open: std::sync::Mutex<Vec<Offer>>,
+    /// The places on offer (the sum over `open`), what a spinning helper polls.
+    places: AtomicUsize,
+    /// Helpers asleep on `wake`.
+    sleeping: AtomicUsize,
+    wake: std::sync::Condvar,
+    stop: std::sync::atomic::AtomicBool,
+    /// The cores' free tokens ([`Cores::free`]).
+    free: Arc<AtomicUsize>,
+    spin: std::time::Duration,
+}
+
+struct Offer {
+    runs: Arc<Runs>,
+    f: Erased,
+    places: usize,
+}
+
+impl Spinners {
+    /// Starts `n` helpers; None if a thread cannot be started.
+    fn start(n: usize, free: Arc<AtomicUsize>, spin: std::time::Duration) -> Option<Spinners> {
+        let shared = Arc::new(Offers {
+            open: std::sync::Mutex::new(Vec::new()),
+            places: AtomicUsize::new(0),
+            sleeping: AtomicUsize::new(0),
+            wake: std::sync::Condvar::new(),
+            stop: Default::default(),
+            free,
+            spin,
+        });
+        let mut threads = Vec::with_capacity(n);
+        for i in 0..n {
+            let mine = shared.clone();
+            match std::thread::Builder::new().name(format!("arlpipe-helper-{i}")).spawn(move || helper(&mine)) {
+                Ok(t) => threads.push(t),
+                Err(_) => {
+                    // Dropping what started stops it.
+                    drop(Spinners { shared: shared.clone(), threads });
+                    return None;
+                }
+            }
+        }
+        Some(Spinners { shared, threads })
+    }
+
+    /// Runs `f(0)`, …, `f(runs − 1)` on the calling thread and on up to `helpers` helpers:
+    /// every thread claims the next unclaimed run until none is left, so a helper that comes
+    /// late never holds up the pass; the caller waits only for runs already in progress.
+    /// Returns the helpers' CPU seconds.
+    fn run(&self, helpers: usize, runs: usize, f: &(dyn Fn(usize) + Sync)) -> f64 {
+        let helpers = helpers.min(runs.saturating_sub(1));
+        let state = Arc::new(Runs::new(runs));
+        // SAFETY: only the lifetime is erased; see `Erased`: a helper dereferences it only
+        // inside a claimed run, and `Withdraw` returns only once none is inside one or can
+        // take a place.
+        let erased = Erased(unsafe { std::mem::transmute::<*const (dyn Fn(usize) + Sync + '_), *const (dyn Fn(usize) + Sync + 'static)>(f) });
+        let o = &*self.shared;
+        if helpers > 0 {
+            lock(&o.open).push(Offer { runs: state.clone(), f: erased, places: helpers });
+            o.places.fetch_add(helpers, Ordering::SeqCst);
+            if o.sleeping.load(Ordering::SeqCst) > 0 {
+                // Under the lock, so that a helper about to sleep either saw the offer or is
+                // waiting already.
+                let _open = lock(&o.open);
+                o.wake.notify_all();
+            }
+        }
+        /// Closes the claims, takes the offer back and waits for the helpers inside a run,
+        /// also when `f` panics on the calling thread (no helper outlives the borrow of `f`).
+        struct Withdraw<'a>(&'a Offers, &'a Arc<Runs>);
+        impl Drop for Withdraw<'_> {
+            fn drop(&mut self) {
+                let (o, state) = (self.0, self.1);
+                state.next.fetch_add(state.runs, Ordering::SeqCst);
+                {
+                    let mut open = lock(&o.open);
+                    if let Some(at) = open.iter().position(|x| Arc::ptr_eq(&x.runs, state)) {
+                        let left = open.remove(at).places;
+                        o.places.fetch_sub(left, Ordering::SeqCst);
+                    }
+                }
+                // Helpers join a run only under the lock (`take`), so those that did are
+                // counted in `in_flight` by now.
+                while state.in_flight.load(Ordering::SeqCst) > 0 {
+                    std::hint::spin_loop();
+                }
+            }
+        }
+        let withdraw = Withdraw(o, &state);
+        while let Some(run) = state.claim() {
+            f(run);
+        }
+        drop(withdraw);
+        assert!(!state.panicked.load(Ordering::SeqCst), "a run of a split pass panicked on a helper thread");
+        state.cpu_ns.load(Ordering::SeqCst) as f64 * 1e-9
+    }
+}
+
+impl Drop for Spinners {
+    fn drop(&mut self) {
+        self.shared.stop.store(true, Ordering::SeqCst);
+        {
+            let _open = lock(&self.shared.open);
+            self.shared.wake.notify_all();
+        }
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+    }
+}
+
+fn lock<T>(m: &std::sync::Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+impl Offers {
+    /// Takes a place on the first pass that offers one: counted in its `in_flight` before
+    /// the lock is let go.
+    fn take(&self) -> Option<(Arc<Runs>, Erased)> {
+        let mut open = lock(&self.open);
+        let offer = open.iter_mut().find(|x| x.places > 0)?;
+        offer.places -= 1;
+        self.places.fetch_sub(1, Ordering::SeqCst);
+        offer.runs.in_flight.fetch_add(1, Ordering::SeqCst);
+        let taken = (offer.runs.clone(), offer.f);
+        open.retain(|x| x.places > 0);
+        Some(taken)
+    }
+}
+
+/// A helper's life: take places on passes; between them spin for `spin` while a token is
+/// free, then sleep until a pass offers a place (or the cores go).
+fn helper(o: &Offers) {
+    let mut idle_since = Instant::now();
+    loop {
+        if o.places.load(Ordering::SeqCst) > 0
+            && let Some((runs, f)) = o.take()
+        {
+            runs.work(f);
+            idle_since = Instant::now();
+            continue;
+        }
+        if o.stop.load(Ordering::SeqCst) {
+            return;
+        }
+        if idle_since.elapsed() < o.spin && o.free.load(Ordering::Relaxed) > 0 {
+            std::hint::spin_loop();
+            continue;
+        }
+        let mut open = lock(&o.open);
+        o.sleeping.fetch_add(1, Ordering::SeqCst);
+        while !open.iter().any(|x| x.places > 0) && !o.stop.load(Ordering::SeqCst) {
+            open = o.wake.wait(open).unwrap_or_else(|p| p.into_inner());
+        }
+        o.sleeping.fetch_sub(1, Ordering::SeqCst);
+        drop(open);
+        idle_since = Instant::now();
+    }
 }
 
 /// A pointer that blocks of one pass share to write disjoint parts of one output.
@@ -400,6 +591,46 @@ mod tests {
         // the threads in blocks at the cores.
         assert!(most.load(Ordering::Acquire) <= 3, "{} busy threads on 3 cores", most.load(Ordering::Acquire));
         assert_eq!(cores.free(), 3, "every token came back");
+    }
+
+    /// A helper keeps polling for the next pass for its spin time after a pass, then sleeps;
+    /// while no core token is free it does not spin at all (it would take a core that a
+    /// stage's thread holds). Measured on the helper's own CPU clock.
+    #[test]
+    fn a_helper_spins_only_briefly_after_a_pass_and_not_while_no_token_is_free() {
+        use std::os::unix::thread::JoinHandleExt;
+        use std::time::Duration;
+        let free = Arc::new(AtomicUsize::new(1));
+        let helpers = Spinners::start(1, free.clone(), Duration::from_millis(20)).unwrap();
+        let cpu = || {
+            let mut clock: libc::clockid_t = 0;
+            let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+            // SAFETY: the thread is alive until `helpers` is dropped; both out-pointers are valid.
+            unsafe {
+                assert_eq!(libc::pthread_getcpuclockid(helpers.threads[0].as_pthread_t(), &mut clock), 0);
+                assert_eq!(libc::clock_gettime(clock, &mut t), 0);
+            }
+            t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+        };
+        let pass = |helpers: &Spinners| {
+            let done = AtomicUsize::new(0);
+            helpers.run(1, 4, &|_| {
+                std::thread::sleep(Duration::from_millis(2));
+                done.fetch_add(1, Ordering::SeqCst);
+            });
+            assert_eq!(done.load(Ordering::SeqCst), 4, "every run ran once");
+        };
+        pass(&helpers);
+        let before = cpu();
+        std::thread::sleep(Duration::from_millis(300));
+        let spun = cpu() - before;
+        assert!(spun < 0.15, "the helper spun {spun:.3} s of 0.3 s after a pass (spin time 0.02 s)");
+        free.store(0, Ordering::SeqCst);
+        pass(&helpers);
+        let before = cpu();
+        std::thread::sleep(Duration::from_millis(300));
+        let spun = cpu() - before;
+        assert!(spun < 0.01, "the helper spun {spun:.3} s while no token was free");
     }
 
     /// Outside a stage, and on a stage's helpers, a pass runs on the calling thread.
