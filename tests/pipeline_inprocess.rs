@@ -153,15 +153,27 @@ fn the_schedule_starts_the_longest_remaining_path_first_and_plan_estimates_its_w
     let mut ready = vec![eval, train1];
     let mut probed = BTreeSet::from(["eval", "train"]);
     assert_eq!(pop_next(&mut ready, &path, &graph, &d, &mut probed), Some(train1));
-    let one = estimate_wall(&graph, &todo, &d, 1);
+    let one = estimate_wall(&graph, &todo, &d, 1, true);
     assert_eq!((one.seconds, one.cpu_seconds), (19.0, 19.0));
-    assert_eq!(estimate_wall(&graph, &todo, &d, 64).seconds, 5.0);
+    assert_eq!(estimate_wall(&graph, &todo, &d, 64, true).seconds, 5.0);
+    // Threads: one chain's stages, half of each split over lent cores. Alone on 4 cores a
+    // stage of 1 s takes 0.5 + 0.5 / 4 s (less where an eval runs beside a train and they
+    // share the cores); one thread per stage lends none.
+    let mut d_threads = d.clone();
+    for &i in &todo {
+        d_threads.add_sequential_share(&graph, i, 0.5);
+    }
+    let one_chain: Vec<usize> = todo.iter().copied().filter(|&i| kind_of(i) == "babble" || graph.stages[i].run_id.contains("/max~")).collect();
+    let lent = estimate_wall(&graph, &one_chain, &d_threads, 4, true).seconds;
+    let alone = estimate_wall(&graph, &one_chain, &d_threads, 4, false).seconds;
+    assert!(lent >= alone * 0.625 - 1e-9 && lent < alone * 0.8, "one chain on 4 lent cores: {lent} s, on one thread per stage {alone} s");
+    assert_eq!(estimate_wall(&graph, &one_chain, &d, 4, true).seconds, alone, "no measured share: no speed-up");
     // after a run, the estimates come from the stages' own classes
     run(&graph, &store);
     let d = Durations::from_store(&graph, &store, &[]);
     let (secs, known) = d.estimate(&graph, train1);
     assert!(known && (0.0..10.0).contains(&secs), "{secs}");
-    assert!(estimate_wall(&graph, &todo, &d, 2).unknown_classes.is_empty());
+    assert!(estimate_wall(&graph, &todo, &d, 2, true).unknown_classes.is_empty());
     // every computed stage records its on-CPU time beside its wall time
     for s in &graph.stages {
         let t = store.manifest(&s.key).unwrap().unwrap().timing;
@@ -223,7 +235,7 @@ fn a_benchmark_never_run_is_estimated_from_the_same_kind_and_method_on_another()
     let todo: Vec<usize> = (0..rp.stages.len()).collect();
     let d = Durations::from_store(&rp, &store, &todo);
     assert!(!d.is_empty(), "PO's stages count for RP's classes");
-    let e = estimate_wall(&rp, &todo, &d, 1);
+    let e = estimate_wall(&rp, &todo, &d, 1, true);
     assert!(e.unmeasured.is_empty(), "every class has its kind and method measured on PO: {:?}", e.unmeasured);
     assert!(!e.unknown_classes.is_empty(), "…and says that it comes from another benchmark");
 }

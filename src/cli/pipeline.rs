@@ -88,6 +88,10 @@ pub struct PlanArgs {
     /// Cores to estimate the run's wall time for (default: this machine's).
     #[arg(short = 'j', long)]
     pub jobs: Option<usize>,
+    /// Estimate the run as `run --one-thread-per-stage` makes it: no idle core lent to a
+    /// running stage (what a run took before threads inside a stage).
+    #[arg(long)]
+    pub one_thread_per_stage: bool,
 }
 /// Arguments of `arlpipe why`.
 #[derive(Debug, clap::Args)]
@@ -389,9 +393,11 @@ pub fn plan(g: &Global, a: PlanArgs) -> Result<(), Failure> {
     if !todo.is_empty() {
         let jobs = jobs_or_cores(a.jobs);
         let d = schedule::Durations::from_store(&graph, &store, &todo);
-        let e = schedule::estimate_wall(&graph, &todo, &d, jobs);
+        let e = schedule::estimate_wall(&graph, &todo, &d, jobs, !a.one_thread_per_stage);
         writeln!(w, "{}", estimate_line(&e, &d, jobs)).map_err(io)?;
-        if jobs > 1 {
+        if jobs > 1 && a.one_thread_per_stage {
+            writeln!(w, "threads: one per stage (--one-thread-per-stage): idle cores stay idle").map_err(io)?;
+        } else if jobs > 1 {
             writeln!(
                 w,
                 "threads: idle cores lent to running stages (each at most {}; Amdahl's law with each class's measured sequential share, 100 % where none was measured)",

@@ -72,6 +72,14 @@ impl Durations {
         self.model.add(&graph.stages[i].record, wall, cpu);
     }
 
+    /// Records that a stage of stage `i`'s class ran `share` of its one-thread time outside
+    /// split passes (what a manifest's `timing` gives, `Timing::sequential_share`).
+    pub fn add_sequential_share(&mut self, graph: &Graph, i: usize, share: f64) {
+        let e = self.sequential.entry(graph.stages[i].class()).or_insert((0.0, 0));
+        e.0 += share.clamp(0.0, 1.0);
+        e.1 += 1;
+    }
+
     /// The mean sequential share of stage `i`'s class: 1 (no speed-up from threads) where
     /// no stage of the class recorded one.
     pub fn sequential_share(&self, graph: &Graph, i: usize) -> f64 {
@@ -191,8 +199,9 @@ pub struct WallEstimate {
 /// `jobs` cores with the expected durations, and its lending of idle cores: while `r`
 /// stages run, each runs on its share of [`lend`](crate::learn::threads::lend)`(jobs, r)`
 /// threads (in the order they started), at the speed [`on_threads`] gives for its class's
-/// measured sequential share; the shares change whenever a stage starts or ends.
-pub fn estimate_wall(graph: &Graph, todo: &[usize], d: &Durations, jobs: usize) -> WallEstimate {
+/// measured sequential share; the shares change whenever a stage starts or ends. Without
+/// `lend_cores` (`--one-thread-per-stage`) every stage runs on one thread.
+pub fn estimate_wall(graph: &Graph, todo: &[usize], d: &Durations, jobs: usize, lend_cores: bool) -> WallEstimate {
     let dependents = graph.dependents();
     let path = remaining_paths(graph, &dependents, todo, d);
     let in_todo: HashSet<usize> = todo.iter().copied().collect();
@@ -227,7 +236,7 @@ pub fn estimate_wall(graph: &Graph, todo: &[usize], d: &Durations, jobs: usize) 
             cpu += secs;
             running.push((1.0, secs, d.sequential_share(graph, i), i));
         }
-        let shares = crate::learn::threads::lend(jobs.max(1), running.len());
+        let shares = if lend_cores { crate::learn::threads::lend(jobs.max(1), running.len()) } else { vec![1; running.len()] };
         // Seconds until each running stage ends at its current share.
         let until: Vec<f64> = running.iter().zip(&shares).map(|(r, &t)| r.0 * on_threads(r.1, r.2, t)).collect();
         let Some(k) = (0..running.len()).min_by(|&a, &b| until[a].total_cmp(&until[b]).then(running[a].3.cmp(&running[b].3))) else {
