@@ -35,6 +35,11 @@ pub fn calibrate(g: &Global, a: CalibrateArgs) -> Result<(), Failure> {
             bw.threads,
             bw.bytes / 1_000_000
         );
+        if let Some(levels) = bw.by_working_set_gbs {
+            let w = arlpipe::learn::nn::WORKING_SETS;
+            let each: Vec<String> = levels.iter().zip(w).map(|(g, w)| format!("{g:.1} GB/s over {:.2} MiB", w as f64 / (1 << 20) as f64)).collect();
+            println!("by working set (one thread; the roofline counts each pass at its own): {}", each.join(", "));
+        }
     }
     if let Some(b) = before {
         let bw = b.bandwidth.map(|bw| format!(", {:.1} GB/s on one thread", bw.one_thread_gbs)).unwrap_or_default();

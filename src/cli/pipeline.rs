@@ -564,16 +564,31 @@ fn show_one(store: &Store, run_id: &str, m: &arlpipe::pipeline::Manifest) -> Res
             .map(|y| format!(" = {:.0} % of {}'s yardstick ({:.1} GFLOP/s)", 100.0 * rate / y.gflops, m.host, y.gflops))
             .unwrap_or_else(|| format!(" (no yardstick for {}: `arlpipe calibrate` there measures it)", m.host));
         println!("work     {:.1} GFLOP of products, {rate:.1} GFLOP/s on a CPU{share}", flops as f64 / 1e9);
-        if let Some(bytes) = m.timing.bytes {
-            let roof = match yardstick.as_ref().and_then(|y| y.roofline_seconds(flops, bytes).map(|r| (r, y))) {
-                Some((r, y)) => format!(
-                    "; roofline {r:.3} s (FLOPs at the yardstick + bytes at {:.1} GB/s) = {:.0} % of its time on a CPU",
-                    y.bandwidth.map_or(0.0, |b| b.one_thread_gbs),
+        if let Some(bytes) = m.timing.memory_bytes() {
+            let roof = match yardstick.as_ref().and_then(|y| Some((y.roofline_seconds(flops, &bytes)?, y.memory_seconds(&bytes)?))) {
+                Some((r, mem)) => format!(
+                    "; roofline {r:.3} s (FLOPs at the yardstick + {mem:.3} s for the bytes at the bandwidth of their working set{}) = {:.0} % of its time on a CPU",
+                    if bytes.by_working_set.is_some() { "" } else { ": not recorded, all at DRAM's" },
                     100.0 * r / cpu.max(1e-9)
                 ),
                 None => format!(" (no bandwidth for {}: `arlpipe calibrate` there measures it)", m.host),
             };
-            println!("memory   {:.2} GB moved by memory-bound passes{roof}", bytes as f64 / 1e9);
+            let levels = bytes
+                .by_working_set
+                .map(|l| {
+                    let mb = |b: usize| b as f64 / (1 << 20) as f64;
+                    let w = arlpipe::learn::nn::WORKING_SETS;
+                    format!(
+                        " ({:.2} in working sets ≤ {:.2} MiB, {:.2} ≤ {:.0} MiB, {:.2} larger)",
+                        l[0] as f64 / 1e9,
+                        mb(w[0]),
+                        l[1] as f64 / 1e9,
+                        mb(w[1]),
+                        l[2] as f64 / 1e9
+                    )
+                })
+                .unwrap_or_default();
+            println!("memory   {:.2} GB moved by memory-bound passes{levels}{roof}", bytes.total as f64 / 1e9);
         }
         if let (Some(split), Some(seq)) = (m.timing.split, m.timing.sequential_share()) {
             let threads = if split.seconds > 0.0 { split.thread_seconds / split.seconds } else { 1.0 };

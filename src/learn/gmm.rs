@@ -200,7 +200,8 @@ impl Gmm {
         let (d, k) = (self.dim, self.k);
         // Per parameter: μ, σ (and a1, a2) read, μ and σ written when updating; the derived
         // pair written, read again and written into its panel.
-        super::nn::count_bytes(k * d * (if updating { 24 } else { 8 } + 24));
+        // In: μ, σ (a1, a2), the derived pair and its panel, about 16 bytes a parameter.
+        super::nn::count_bytes(k * d * (if updating { 24 } else { 8 } + 24), 16 * k * d);
         let panels = self.w2.len() / (PANEL * 2 * d).max(1);
         let min_panels = (32 * 1024usize).div_ceil(PANEL * d.max(1));
         let ptrs = (Shared(self.mu.as_mut_ptr()), Shared(self.prec.as_mut_ptr()), Shared(self.w2.as_mut_ptr()), Shared(self.cst.as_mut_ptr()));
@@ -265,7 +266,7 @@ impl Gmm {
             }
         }
         // x read, [x | x²] written.
-        super::nn::count_bytes(12 * b * d);
+        super::nn::count_bytes(12 * b * d, 12 * b * d);
         s.scores.resize(b * k, 0.0);
         for row in s.scores.chunks_exact_mut(k) {
             row.copy_from_slice(&self.cst);

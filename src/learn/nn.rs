@@ -15,8 +15,23 @@ use std::cell::Cell;
 thread_local! {
     /// Floating-point operations of the products done on this thread (see [`flops_done`]).
     static FLOPS: Cell<u64> = const { Cell::new(0) };
-    /// Bytes moved by the memory-bound passes started on this thread (see [`bytes_done`]).
-    static BYTES: Cell<u64> = const { Cell::new(0) };
+    /// Bytes moved by the memory-bound passes started on this thread, by the working set
+    /// they ran in (see [`bytes_by_working_set`]).
+    static BYTES: [Cell<u64>; 3] = const { [Cell::new(0), Cell::new(0), Cell::new(0)] };
+}
+
+/// The working sets (bytes) at which `arlpipe calibrate` measures the memory bandwidth, and
+/// by which the memory-bound passes' bytes are counted: a pass whose arrays fit in
+/// `WORKING_SETS[i]` and not in the one before counts at level i, a larger one at the last.
+/// A pass over data that stays in a core's cache runs several times faster than one over
+/// DRAM: Adam over a DDQN's 1.2 MB of parameters (5 MB with its gradient and moments) is
+/// not a stream from memory, and counting it at the DRAM bandwidth made a roofline longer
+/// than the stage itself (docs/speed.md, "Roofline").
+pub const WORKING_SETS: [usize; 3] = [768 << 10, 12 << 20, 192 << 20];
+
+/// The level of [`WORKING_SETS`] a pass over `working_set` bytes counts at.
+pub fn working_set_level(working_set: usize) -> usize {
+    WORKING_SETS.iter().position(|&w| working_set <= w).unwrap_or(WORKING_SETS.len() - 1)
 }
 
 /// The bytes that the learners' memory-bound passes started on this thread moved so far,
@@ -26,12 +41,21 @@ thread_local! {
 /// learners' sizes: [`flops_done`] counts them). Like the FLOPs, a pass split over helper
 /// threads is counted once, on the stage's thread.
 pub fn bytes_done() -> u64 {
-    BYTES.with(Cell::get)
+    bytes_by_working_set().iter().sum()
 }
 
-/// Adds `n` bytes to this thread's count (see [`bytes_done`]).
-pub(crate) fn count_bytes(n: usize) {
-    BYTES.with(|c| c.set(c.get() + n as u64));
+/// [`bytes_done`] by the level of [`WORKING_SETS`] each pass ran in.
+pub fn bytes_by_working_set() -> [u64; 3] {
+    BYTES.with(|b| [b[0].get(), b[1].get(), b[2].get()])
+}
+
+/// Adds `n` bytes of a pass over arrays of `working_set` bytes in all to this thread's
+/// count (see [`bytes_done`]).
+pub(crate) fn count_bytes(n: usize, working_set: usize) {
+    BYTES.with(|b| {
+        let c = &b[working_set_level(working_set)];
+        c.set(c.get() + n as u64)
+    });
 }
 
 /// The floating-point operations of every product the learners did on this thread so far:
@@ -389,7 +413,8 @@ impl Adam {
         let k = self.consts();
         let n = params.len();
         assert!(grad.len() == n && self.m.len() == n && self.v.len() == n, "Adam::step: {n} parameters, {} gradients, {} moments", grad.len(), self.m.len());
-        count_bytes(28 * n);
+        // p, g, m and v: 16 bytes a parameter.
+        count_bytes(28 * n, 16 * n);
         let ptrs = [params.as_mut_ptr(), self.m.as_mut_ptr(), self.v.as_mut_ptr()].map(super::threads::Shared);
         super::threads::split(n.div_ceil(ADAM_BLOCK), ADAM_MIN_BLOCKS, |run| {
             let (i0, i1) = (run.start * ADAM_BLOCK, (run.end * ADAM_BLOCK).min(n));

@@ -140,7 +140,8 @@ impl Store {
         batch.rewards.clear();
         batch.terminal.clear();
         // Per row, two observations of n bytes read and n f32 written (the roofline's bytes).
-        crate::learn::nn::count_bytes(b * 2 * 5 * n);
+        // The rows are anywhere in the stored observations.
+        crate::learn::nn::count_bytes(b * 2 * 5 * n, self.obs.len() + self.next_obs.len() + 8 * b * n);
         let (cur, next) = batch.states.split_at_mut(b * n);
         for (r, &slot) in batch.indices.iter().enumerate() {
             self.decode_obs(slot, false, &mut cur[r * n..(r + 1) * n]);

@@ -9,9 +9,11 @@
 //!
 //! Beside it, the memory bandwidth ([`Bandwidth`]): a streaming pass a ← b + s·c over
 //! arrays far larger than the caches, on one thread (CPU clock) and on every core (wall
-//! clock). With both, a stage's *roofline* is its products' FLOPs at the yardstick plus its
-//! memory-bound passes' bytes (`learn::nn::bytes_done`) at one thread's bandwidth: the
-//! least CPU time the stage could take on this host.
+//! clock), and on one thread over each working set of `learn::nn::WORKING_SETS` (one that
+//! stays in a core's cache, one in the last-level cache, one beyond). With both, a stage's
+//! *roofline* is its products' FLOPs at the yardstick plus its memory-bound passes' bytes
+//! (`learn::nn::bytes_by_working_set`) each at one thread's bandwidth over their working
+//! set: the least CPU time the stage could take on this host.
 
 use super::store::{host_name, now_ms};
 use std::path::{Path, PathBuf};
@@ -46,16 +48,39 @@ pub struct Bandwidth {
     pub threads: usize,
     /// Bytes of the three arrays together.
     pub bytes: usize,
+    /// One thread's bandwidth (GB/s) over the working sets of `learn::nn::WORKING_SETS`,
+    /// where measured (not before 2026-12-17's fourth session).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub by_working_set_gbs: Option<[f64; 3]>,
 }
 
 impl Yardstick {
-    /// The least CPU seconds `flops` of products and `bytes` of memory-bound passes take on
-    /// this host: FLOPs at the yardstick plus bytes at one thread's bandwidth (None without
+    /// The least CPU seconds `flops` of products and the memory-bound passes' `bytes` take
+    /// on this host: FLOPs at the yardstick plus [`Yardstick::memory_seconds`] (None without
     /// a measured bandwidth).
-    pub fn roofline_seconds(&self, flops: u64, bytes: u64) -> Option<f64> {
-        let bw = self.bandwidth?;
-        Some(flops as f64 / (self.gflops * 1e9) + bytes as f64 / (bw.one_thread_gbs * 1e9))
+    pub fn roofline_seconds(&self, flops: u64, bytes: &Bytes) -> Option<f64> {
+        Some(flops as f64 / (self.gflops * 1e9) + self.memory_seconds(bytes)?)
     }
+
+    /// The least CPU seconds of the memory-bound passes' `bytes`: by working set at one
+    /// thread's bandwidth over it where both were recorded, else all at the streaming
+    /// bandwidth (None without a measured bandwidth).
+    pub fn memory_seconds(&self, bytes: &Bytes) -> Option<f64> {
+        let bw = self.bandwidth?;
+        Some(match (bytes.by_working_set, bw.by_working_set_gbs) {
+            (Some(levels), Some(gbs)) => levels.iter().zip(gbs).map(|(&b, g)| b as f64 / (g * 1e9)).sum(),
+            _ => bytes.total as f64 / (bw.one_thread_gbs * 1e9),
+        })
+    }
+}
+
+/// A stage's memory-bound bytes as its manifest records them (`Timing`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bytes {
+    /// All of them.
+    pub total: u64,
+    /// By the working set of their passes (`learn::nn::WORKING_SETS`), where recorded.
+    pub by_working_set: Option<[u64; 3]>,
 }
 
 /// Arrays of the bandwidth pass: 3 × 64 MiB, beyond any last-level cache of the machines
@@ -71,9 +96,34 @@ fn stream(a: &mut [f32], b: &[f32], c: &[f32], s: f32) {
     });
 }
 
-/// Measures the bandwidth for about `seconds` (half on one thread, half on every core),
-/// the best of 5 rounds each.
+/// One thread's bandwidth over each working set of `learn::nn::WORKING_SETS`, about
+/// `seconds` for all: the pass a ← b + s·c over three arrays of a third of the working set,
+/// on the thread's CPU clock, the best of 5 rounds each.
+fn bandwidth_by_working_set(seconds: f64) -> [f64; 3] {
+    crate::learn::nn::WORKING_SETS.map(|ws| {
+        let n = ws / 12;
+        let (mut a, b, c) = (vec![0.0f32; n], vec![1.0f32; n], vec![2.0f32; n]);
+        stream(&mut a, &b, &c, 0.5);
+        let mut best = 0.0f64;
+        for _ in 0..5 {
+            let start = thread_cpu_seconds();
+            let mut passes = 0usize;
+            while thread_cpu_seconds() - start < seconds / 15.0 || passes == 0 {
+                stream(&mut a, &b, &c, 0.5);
+                passes += 1;
+            }
+            best = best.max(passes as f64 * 12.0 * n as f64 / (thread_cpu_seconds() - start).max(1e-9) / 1e9);
+        }
+        std::hint::black_box(&a);
+        best
+    })
+}
+
+/// Measures the bandwidth for about `seconds` (a third on one thread, a third on every core,
+/// a third over the working sets), the best of 5 rounds each.
 pub fn measure_bandwidth(seconds: f64) -> Bandwidth {
+    let by_working_set = bandwidth_by_working_set(seconds / 3.0);
+    let seconds = seconds * 2.0 / 3.0;
     let n = STREAM_ELEMENTS;
     let (mut a, b, c) = (vec![0.0f32; n], vec![1.0f32; n], vec![2.0f32; n]);
     let bytes_per_pass = 12.0 * n as f64;
@@ -111,7 +161,7 @@ pub fn measure_bandwidth(seconds: f64) -> Bandwidth {
         (start.elapsed().as_secs_f64(), passes)
     });
     std::hint::black_box(&a);
-    Bandwidth { one_thread_gbs: one, all_cores_gbs: all, threads, bytes: 3 * 4 * n }
+    Bandwidth { one_thread_gbs: one, all_cores_gbs: all, threads, bytes: 3 * 4 * n, by_working_set_gbs: Some(by_working_set) }
 }
 
 pub use crate::learn::threads::thread_cpu_seconds;
@@ -177,9 +227,18 @@ mod tests {
         let bw = y.bandwidth.expect("measured");
         assert!(bw.one_thread_gbs > 0.1 && bw.all_cores_gbs > 0.1 && bw.threads >= 1, "{bw:?}");
         // A yardstick of 100 GFLOP/s and 10 GB/s: 1e11 FLOPs take 1 s, 1e10 bytes 1 s.
-        let r = Yardstick { gflops: 100.0, bandwidth: Some(Bandwidth { one_thread_gbs: 10.0, ..bw }), ..y.clone() };
-        assert!((r.roofline_seconds(100_000_000_000, 10_000_000_000).unwrap() - 2.0).abs() < 1e-9);
-        assert_eq!(Yardstick { bandwidth: None, ..y.clone() }.roofline_seconds(1, 1), None);
+        let levels = bw.by_working_set_gbs.expect("measured by working set");
+        assert!(levels.iter().all(|&g| g > 0.1), "{levels:?}");
+        let r = Yardstick { gflops: 100.0, bandwidth: Some(Bandwidth { one_thread_gbs: 10.0, by_working_set_gbs: None, ..bw }), ..y.clone() };
+        let all = Bytes { total: 10_000_000_000, by_working_set: None };
+        assert!((r.roofline_seconds(100_000_000_000, &all).unwrap() - 2.0).abs() < 1e-9);
+        assert_eq!(Yardstick { bandwidth: None, ..y.clone() }.roofline_seconds(1, &all), None);
+        // By working set: 40 GB/s in a core's cache, 20 in the last level, 10 beyond; 4 GB
+        // at each level take 0.1 + 0.2 + 0.4 s. Without levels recorded, all 12 GB stream.
+        let r = Yardstick { bandwidth: Some(Bandwidth { by_working_set_gbs: Some([40.0, 20.0, 10.0]), ..r.bandwidth.unwrap() }), ..r };
+        let levels = Bytes { total: 12_000_000_000, by_working_set: Some([4_000_000_000; 3]) };
+        assert!((r.memory_seconds(&levels).unwrap() - 0.7).abs() < 1e-9);
+        assert!((r.memory_seconds(&Bytes { by_working_set: None, ..levels }).unwrap() - 1.2).abs() < 1e-9);
         let dir = tempfile::tempdir().unwrap();
         assert_eq!(load(dir.path(), &y.host), None);
         save(dir.path(), &y).unwrap();

@@ -99,7 +99,7 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
                 flops: m.timing.flops,
                 yardstick_gflops: yardstick.map(|y| y.gflops),
                 bytes: m.timing.bytes,
-                bandwidth_gbs: yardstick.and_then(|y| y.bandwidth).map(|b| b.one_thread_gbs),
+                memory_seconds: m.timing.memory_bytes().and_then(|b| yardstick?.memory_seconds(&b)),
             });
         }
     }

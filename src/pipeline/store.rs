@@ -59,6 +59,10 @@ pub struct Timing {
     /// (not before threads came, 2027-01).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bytes: Option<u64>,
+    /// The same bytes by the working set their passes ran in (`learn::nn::WORKING_SETS`),
+    /// where recorded (not before 2026-12-17's fourth session).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bytes_by_working_set: Option<[u64; 3]>,
     /// The stage's passes large enough to split over threads, where recorded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub split: Option<Split>,
@@ -76,6 +80,11 @@ pub struct Split {
 }
 
 impl Timing {
+    /// The memory-bound passes' bytes for the roofline, where recorded.
+    pub fn memory_bytes(&self) -> Option<super::calibrate::Bytes> {
+        Some(super::calibrate::Bytes { total: self.bytes?, by_working_set: self.bytes_by_working_set })
+    }
+
     /// The stage's share of sequential time on one thread: what the threads could not split,
     /// over the stage's seconds on one thread (each split pass counted at its threads times
     /// its wall time, an upper bound of one thread's). None where not recorded.

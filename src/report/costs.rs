@@ -64,8 +64,8 @@ impl ClassSums {
                 if let Some(y) = c.yardstick_gflops {
                     self.possible += cpu * y * 1e9;
                     self.possible_cpu += cpu;
-                    if let (Some(b), Some(bw)) = (c.bytes, c.bandwidth_gbs) {
-                        self.roofline += f as f64 / (y * 1e9) + b as f64 / (bw * 1e9);
+                    if let Some(memory) = c.memory_seconds {
+                        self.roofline += f as f64 / (y * 1e9) + memory;
                         self.roofline_cpu += cpu;
                     }
                 }
@@ -154,7 +154,7 @@ pub(crate) fn build(costs: &[StageCost]) -> Result<CostsTable, ReportError> {
     let mut cells = vec![Cell::Text("all".into()), Cell::Text(String::new()), Cell::Text(String::new()), Cell::Text(costs.len().to_string()), Cell::Text(String::new())];
     cells.extend(all.cells());
     rows.push(Row::Cells(cells));
-    let title = "What the cached stages took: per stage kind, benchmark and method, the stages computed, their wall time, their time on a CPU (one thread each), the FLOP rate of the learners' products on that time, its share of the host's yardstick (`arlpipe calibrate`), and the roofline's share of that time (the products' FLOPs at the yardstick plus the memory-bound passes' bytes at the host's one-thread bandwidth)".to_string();
+    let title = "What the cached stages took: per stage kind, benchmark and method, the stages computed, their wall time, their time on a CPU (one thread each), the FLOP rate of the learners' products on that time, its share of the host's yardstick (`arlpipe calibrate`), and the roofline's share of that time (the products' FLOPs at the yardstick plus the memory-bound passes' bytes at the host's one-thread bandwidth over their working set)".to_string();
     let table = Table { title, columns, groups: Vec::new(), label_columns: 3, rows };
     let frame = df!(
         "kind" => classes.iter().map(|(k, _)| k.0).collect::<Vec<_>>(),
@@ -186,15 +186,16 @@ mod tests {
             flops,
             yardstick_gflops: yardstick,
             bytes: None,
-            bandwidth_gbs: None,
+            memory_seconds: None,
         }
     }
 
-    /// 100 GFLOP and 20 GB in 4 s of CPU on a 100 GFLOP/s, 10 GB/s host: a roofline of
-    /// 1 s + 2 s = 75 % of its time, against 25 % for the FLOPs alone.
+    /// 100 GFLOP and 20 GB in 4 s of CPU on a 100 GFLOP/s, 10 GB/s host (the bytes take 2 s,
+    /// `Yardstick::memory_seconds`): a roofline of 1 s + 2 s = 75 % of its time, against
+    /// 25 % for the FLOPs alone.
     #[test]
     fn the_roofline_adds_the_bytes_at_the_bandwidth_to_the_flops_at_the_yardstick() {
-        let with_bytes = StageCost { bytes: Some(20_000_000_000), bandwidth_gbs: Some(10.0), ..cost("train", "arl", 4.0, Some(4.0), Some(100_000_000_000), Some(100.0)) };
+        let with_bytes = StageCost { bytes: Some(20_000_000_000), memory_seconds: Some(2.0), ..cost("train", "arl", 4.0, Some(4.0), Some(100_000_000_000), Some(100.0)) };
         let t = build(&[with_bytes.clone()]).unwrap();
         assert!(t.table.to_markdown().contains("| 25.0 | 25 % | 75 % |"), "{}", t.table.to_markdown());
         let old = cost("train", "arl", 4.0, Some(4.0), Some(100_000_000_000), Some(100.0));

@@ -36,10 +36,10 @@ pub struct StageCost {
     /// Bytes of the learners' memory-bound passes, where recorded.
     #[serde(default)]
     pub bytes: Option<u64>,
-    /// One thread's memory bandwidth (GB/s) of the host that computed the stage, where
-    /// `arlpipe calibrate` measured it.
+    /// The least CPU seconds those bytes take on the host that computed the stage (each at
+    /// one thread's bandwidth over its working set), where `arlpipe calibrate` measured it.
     #[serde(default)]
-    pub bandwidth_gbs: Option<f64>,
+    pub memory_seconds: Option<f64>,
 }
 
 /// One cell of one run's matrix P[m][n]: the greedy policy after training task n, evaluated

@@ -98,7 +98,7 @@ pub fn run_stage(
     let clock = std::time::Instant::now();
     let cpu = super::calibrate::thread_cpu_seconds();
     let flops = crate::learn::nn::flops_done();
-    let bytes = crate::learn::nn::bytes_done();
+    let bytes = crate::learn::nn::bytes_by_working_set();
     let helped = || crate::learn::threads::current().map(|t| t.helped()).unwrap_or_default();
     let helped_before = helped();
     // Seeded by what the stage means, never by its key: a pure refactor re-keys the stage
@@ -123,7 +123,7 @@ pub fn run_stage(
         seconds: clock.elapsed().as_secs_f64(),
         cpu_seconds: super::calibrate::thread_cpu_seconds() - cpu + (helped_after.helper_cpu_seconds - helped_before.helper_cpu_seconds),
         flops: crate::learn::nn::flops_done() - flops,
-        bytes: crate::learn::nn::bytes_done() - bytes,
+        bytes: std::array::from_fn(|i| crate::learn::nn::bytes_by_working_set()[i] - bytes[i]),
         split_seconds: helped_after.split_seconds - helped_before.split_seconds,
         split_thread_seconds: helped_after.split_thread_seconds - helped_before.split_thread_seconds,
     })
@@ -140,8 +140,9 @@ pub struct Spent {
     pub cpu_seconds: f64,
     /// Floating-point operations of the learners' products (`learn::nn::flops_done`).
     pub flops: u64,
-    /// Bytes of the learners' memory-bound passes (`learn::nn::bytes_done`).
-    pub bytes: u64,
+    /// Bytes of the learners' memory-bound passes by working set
+    /// (`learn::nn::bytes_by_working_set`).
+    pub bytes: [u64; 3],
     /// Wall seconds of the passes large enough to split over threads, on however many
     /// threads they got.
     pub split_seconds: f64,
@@ -177,7 +178,8 @@ pub fn compute_stage(job: &Job<'_>, i: usize, replace: bool) -> Result<f64, Pipe
             seconds: spent.seconds,
             cpu_seconds: Some(spent.cpu_seconds),
             flops: Some(spent.flops),
-            bytes: Some(spent.bytes),
+            bytes: Some(spent.bytes.iter().sum()),
+            bytes_by_working_set: Some(spent.bytes),
             split: Some(Split { seconds: spent.split_seconds, thread_seconds: spent.split_thread_seconds }),
         },
         host: host_name(),
