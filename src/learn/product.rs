@@ -112,8 +112,11 @@ pub fn product(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, 
 pub const COLUMN_BLOCK: usize = 64;
 
 /// Floating-point operations that one thread's run of a split pass must at least have to
-/// pay for waking a helper (about 10 µs of products; learn bench `threads/`).
-pub(crate) const MIN_SPLIT_FLOPS: usize = 1 << 21;
+/// pay for a helper's joining it (about 5 µs of products). With helpers that spin between
+/// passes (`threads::SPIN`) a join costs a lock and a few atomics, not a wake-up: 2¹⁹ made
+/// an LF DDQN step 1.60× faster on 2 cores where 2²¹ gave 1.32×, and changed no PO step
+/// (`cargo bench --bench step_threads`).
+pub(crate) const MIN_SPLIT_FLOPS: usize = 1 << 19;
 
 /// Blocks of [`COLUMN_BLOCK`] columns per thread for an m × k product.
 pub(crate) fn min_column_blocks(m: usize, k: usize) -> usize {

@@ -29,9 +29,11 @@ use std::time::Instant;
 /// The cores a process may keep busy: `total` tokens and the helper threads that spend them.
 pub struct Cores {
     total: usize,
-    /// Tokens not held by a stage or a pass; shared with the helpers, which spin between
-    /// passes only while a token is free (`Spinners`).
+    /// Tokens held by neither a stage's thread nor an awake helper; shared with the
+    /// helpers, each of which takes one to wake (`Spinners`).
     free: Arc<AtomicUsize>,
+    /// Stages waiting for a token for their own thread: awake helpers then give theirs back.
+    wanted: Arc<AtomicUsize>,
     /// `total − 1` helpers (None for one core, or where a thread could not be started: then
     /// every pass runs on its stage's thread).
     helpers: Option<Spinners>,
@@ -47,9 +49,9 @@ impl Cores {
     /// `total` (≥ 1) cores, with `total − 1` helper threads.
     pub fn new(total: usize) -> Arc<Cores> {
         let total = total.max(1);
-        let free = Arc::new(AtomicUsize::new(total));
-        let helpers = (total > 1).then(|| Spinners::start(total - 1, free.clone(), SPIN)).flatten();
-        Arc::new(Cores { total, free, helpers })
+        let (free, wanted) = (Arc::new(AtomicUsize::new(total)), Arc::new(AtomicUsize::new(0)));
+        let helpers = (total > 1).then(|| Spinners::start(total - 1, free.clone(), wanted.clone(), SPIN)).flatten();
+        Arc::new(Cores { total, free, wanted, helpers })
     }
 
     /// The number of cores.
@@ -57,31 +59,29 @@ impl Cores {
         self.total
     }
 
-    /// Takes up to `want` free tokens at once; returns how many it got.
-    fn try_take(&self, want: usize) -> usize {
-        let mut got = 0;
-        let _ = self.free.fetch_update(Ordering::AcqRel, Ordering::Acquire, |free| {
-            got = free.min(want);
-            Some(free - got)
-        });
-        got
-    }
-
-    /// Takes one token, waiting while passes of other stages hold them all.
+    /// Takes one token for a stage's own thread, waiting while others hold them all (awake
+    /// helpers give theirs back when they see a stage waiting, within one run of a pass).
     fn take_one(&self) {
-        while self.try_take(1) == 0 {
+        self.wanted.fetch_add(1, Ordering::SeqCst);
+        while !try_take_one(&self.free) {
             std::thread::yield_now();
         }
+        self.wanted.fetch_sub(1, Ordering::SeqCst);
     }
 
     fn give(&self, n: usize) {
         self.free.fetch_add(n, Ordering::AcqRel);
     }
 
-    /// Tokens not held by a stage or a pass (for tests).
+    /// Tokens held by neither a stage's thread nor an awake helper (for tests).
     pub fn free(&self) -> usize {
         self.free.load(Ordering::Acquire)
     }
+}
+
+/// Takes one of the `free` tokens, if there is one.
+fn try_take_one(free: &AtomicUsize) -> bool {
+    free.fetch_update(Ordering::AcqRel, Ordering::Acquire, |f| f.checked_sub(1)).is_ok()
 }
 
 /// Each running stage's share of `cores` when `running` stages run: the cores split as
@@ -195,32 +195,27 @@ pub fn groups(blocks: usize, threads: usize) -> impl Iterator<Item = Range<usize
 }
 
 /// Runs `f` over `0..blocks`, in runs of whole blocks: on the calling thread alone unless
-/// it computes a stage whose share is more than one core, the pass has at least
-/// `2 · min_blocks` blocks (a thread's run of blocks must pay for waking it), and tokens
-/// are free; then on up to `share` threads ([`run_on_helpers`]). `f` must compute each
-/// block the same way whatever run it is called with (the callers' blocks share no sums).
+/// it computes a stage whose share is more than one core and the pass has at least
+/// `2 · min_blocks` blocks (a thread's run of blocks must pay for a helper's joining it);
+/// then in `share` runs, which the stage's thread and the helpers that join claim one at a
+/// time ([`Spinners::run`]). `f` must compute each block the same way whatever run it is
+/// called with (the callers' blocks share no sums).
 pub(crate) fn split(blocks: usize, min_blocks: usize, f: impl Fn(Range<usize>) + Sync) {
     let min_blocks = min_blocks.max(1);
     let stage = if blocks >= 2 * min_blocks { current() } else { None };
     let Some(stage) = stage else { return f(0..blocks) };
     let want = stage.share().min(blocks / min_blocks);
-    let helpers = stage.cores.helpers.as_ref();
-    let extra = if want > 1 && helpers.is_some() { stage.cores.try_take(want - 1) } else { 0 };
     let clock = Instant::now();
-    struct Give<'a>(&'a Cores, usize);
-    impl Drop for Give<'_> {
-        fn drop(&mut self) {
-            self.0.give(self.1);
+    let joined = match stage.cores.helpers.as_ref() {
+        Some(helpers) if want > 1 => run_on_helpers(helpers, &stage, groups(blocks, want).collect(), &f),
+        _ => {
+            f(0..blocks);
+            0
         }
-    }
-    let _give = Give(&stage.cores, extra);
-    match helpers {
-        Some(helpers) if extra > 0 => run_on_helpers(helpers, &stage, groups(blocks, 1 + extra).collect(), &f),
-        _ => f(0..blocks),
-    }
+    };
     let ns = clock.elapsed().as_nanos() as u64;
     stage.split_wall_ns.fetch_add(ns, Ordering::AcqRel);
-    stage.split_thread_ns.fetch_add(ns * (1 + extra) as u64, Ordering::AcqRel);
+    stage.split_thread_ns.fetch_add(ns * (1 + joined) as u64, Ordering::AcqRel);
 }
 
 /// The runs of one pass, claimed one at a time by whichever thread comes first.
@@ -229,6 +224,8 @@ struct Runs {
     next: AtomicUsize,
     /// Helpers between announcing a claim and finishing its run (or failing to claim).
     in_flight: AtomicUsize,
+    /// Helpers that joined the pass.
+    joined: AtomicUsize,
     /// A helper's run panicked.
     panicked: std::sync::atomic::AtomicBool,
     /// The helpers' CPU time in this pass (ns).
@@ -237,7 +234,7 @@ struct Runs {
 
 impl Runs {
     fn new(runs: usize) -> Runs {
-        Runs { runs, next: AtomicUsize::new(0), in_flight: AtomicUsize::new(0), panicked: Default::default(), cpu_ns: AtomicU64::new(0) }
+        Runs { runs, next: AtomicUsize::new(0), in_flight: AtomicUsize::new(0), joined: AtomicUsize::new(0), panicked: Default::default(), cpu_ns: AtomicU64::new(0) }
     }
 
     fn claim(&self) -> Option<usize> {
@@ -307,24 +304,28 @@ pub fn on_helpers(pool: &rayon::ThreadPool, helpers: usize, runs: usize, f: &(dy
     state.cpu_ns.load(Ordering::SeqCst) as f64 * 1e-9
 }
 
-/// [`Spinners::run`] over `runs` of blocks, the helpers' CPU time counted to `stage`.
-fn run_on_helpers(helpers: &Spinners, stage: &Arc<StageThreads>, runs: Vec<Range<usize>>, f: &(dyn Fn(Range<usize>) + Sync)) {
-    let cpu = helpers.run(runs.len().saturating_sub(1), runs.len(), &|i| f(runs[i].clone()));
+/// [`Spinners::run`] over `runs` of blocks, the helpers' CPU time counted to `stage`;
+/// returns how many helpers joined.
+fn run_on_helpers(helpers: &Spinners, stage: &Arc<StageThreads>, runs: Vec<Range<usize>>, f: &(dyn Fn(Range<usize>) + Sync)) -> usize {
+    let (cpu, joined) = helpers.run(runs.len().saturating_sub(1), runs.len(), &|i| f(runs[i].clone()));
     stage.helper_cpu_ns.fetch_add((cpu * 1e9) as u64, Ordering::AcqRel);
+    joined
 }
 
-/// How long a helper keeps looking for the next pass after its last run before it sleeps.
-/// A stage's passes come in quick succession (a DDQN minibatch is a dozen products of about
-/// 0.3 ms, an ARL wake step a few passes between two simulator steps); a sleeping thread
-/// takes tens of µs to wake on a VM, about what such a pass is worth, so before this the
-/// stage's thread had often done a pass alone before its helper ran (docs/speed.md). A
-/// helper spins only while a core token is free, so it never takes a core a stage's thread
-/// or another pass holds.
-pub const SPIN: std::time::Duration = std::time::Duration::from_millis(2);
+/// How long an awake helper keeps looking for the next pass after its last run before it
+/// gives its core token back and sleeps. A stage's passes come in quick succession (a DDQN
+/// minibatch is a dozen products of 0.1-0.3 ms, an ARL wake step a few passes between two
+/// simulator steps); a sleeping thread takes tens of µs to wake on a VM, about what such a
+/// pass is worth, so a helper woken for every pass came too late to do its share
+/// (docs/speed.md). A stage that waits for a token for its own thread ends the spinning at
+/// once.
+pub const SPIN: std::time::Duration = std::time::Duration::from_millis(20);
 
 /// The helper threads of one [`Cores`]: a pass offers places on its runs ([`Spinners::run`]),
-/// helpers take them. A helper that finished a run keeps polling for the next offer for
-/// [`SPIN`] while a token is free, then sleeps until an offer wakes it.
+/// helpers take them. A helper is asleep, holding nothing, or awake, holding one core
+/// token: it takes one to wake for a pass, keeps it while it works and while it spins for
+/// the next pass ([`SPIN`]), and gives it back when it goes to sleep, or as soon as a stage
+/// waits for a token. Busy threads, stages' and helpers', so never outnumber the tokens.
 struct Spinners {
     shared: Arc<Offers>,
     threads: Vec<std::thread::JoinHandle<()>>,
@@ -340,8 +341,9 @@ struct Offers {
     sleeping: AtomicUsize,
     wake: std::sync::Condvar,
     stop: std::sync::atomic::AtomicBool,
-    /// The cores' free tokens ([`Cores::free`]).
+    /// The cores' free tokens ([`Cores::free`]) and the stages waiting for one.
     free: Arc<AtomicUsize>,
+    wanted: Arc<AtomicUsize>,
     spin: std::time::Duration,
 }
 
@@ -353,7 +355,7 @@ struct Offer {
 
 impl Spinners {
     /// Starts `n` helpers; None if a thread cannot be started.
-    fn start(n: usize, free: Arc<AtomicUsize>, spin: std::time::Duration) -> Option<Spinners> {
+    fn start(n: usize, free: Arc<AtomicUsize>, wanted: Arc<AtomicUsize>, spin: std::time::Duration) -> Option<Spinners> {
         let shared = Arc::new(Offers {
             open: std::sync::Mutex::new(Vec::new()),
             places: AtomicUsize::new(0),
@@ -361,6 +363,7 @@ impl Spinners {
             wake: std::sync::Condvar::new(),
             stop: Default::default(),
             free,
+            wanted,
             spin,
         });
         let mut threads = Vec::with_capacity(n);
@@ -381,8 +384,8 @@ impl Spinners {
     /// Runs `f(0)`, …, `f(runs − 1)` on the calling thread and on up to `helpers` helpers:
     /// every thread claims the next unclaimed run until none is left, so a helper that comes
     /// late never holds up the pass; the caller waits only for runs already in progress.
-    /// Returns the helpers' CPU seconds.
-    fn run(&self, helpers: usize, runs: usize, f: &(dyn Fn(usize) + Sync)) -> f64 {
+    /// Returns the helpers' CPU seconds and how many joined.
+    fn run(&self, helpers: usize, runs: usize, f: &(dyn Fn(usize) + Sync)) -> (f64, usize) {
         let helpers = helpers.min(runs.saturating_sub(1));
         let state = Arc::new(Runs::new(runs));
         // SAFETY: only the lifetime is erased; see `Erased`: a helper dereferences it only
@@ -393,7 +396,7 @@ impl Spinners {
         if helpers > 0 {
             lock(&o.open).push(Offer { runs: state.clone(), f: erased, places: helpers });
             o.places.fetch_add(helpers, Ordering::SeqCst);
-            if o.sleeping.load(Ordering::SeqCst) > 0 {
+            if o.sleeping.load(Ordering::SeqCst) > 0 && o.free.load(Ordering::SeqCst) > 0 {
                 // Under the lock, so that a helper about to sleep either saw the offer or is
                 // waiting already.
                 let _open = lock(&o.open);
@@ -427,7 +430,7 @@ impl Spinners {
         }
         drop(withdraw);
         assert!(!state.panicked.load(Ordering::SeqCst), "a run of a split pass panicked on a helper thread");
-        state.cpu_ns.load(Ordering::SeqCst) as f64 * 1e-9
+        (state.cpu_ns.load(Ordering::SeqCst) as f64 * 1e-9, state.joined.load(Ordering::SeqCst))
     }
 }
 
@@ -457,39 +460,60 @@ impl Offers {
         offer.places -= 1;
         self.places.fetch_sub(1, Ordering::SeqCst);
         offer.runs.in_flight.fetch_add(1, Ordering::SeqCst);
+        offer.runs.joined.fetch_add(1, Ordering::SeqCst);
         let taken = (offer.runs.clone(), offer.f);
         open.retain(|x| x.places > 0);
         Some(taken)
     }
 }
 
-/// A helper's life: take places on passes; between them spin for `spin` while a token is
-/// free, then sleep until a pass offers a place (or the cores go).
+/// A helper's life: asleep until a pass offers a place and a token is free; then awake,
+/// with the token, taking places on passes and spinning between them for `spin`; the token
+/// goes back when the spinning ends or a stage waits for one (or the cores go).
 fn helper(o: &Offers) {
-    let mut idle_since = Instant::now();
+    let give_back = || {
+        o.free.fetch_add(1, Ordering::AcqRel);
+    };
     loop {
-        if o.places.load(Ordering::SeqCst) > 0
-            && let Some((runs, f)) = o.take()
+        // Asleep, holding nothing.
         {
-            runs.work(f);
-            idle_since = Instant::now();
-            continue;
+            let mut open = lock(&o.open);
+            o.sleeping.fetch_add(1, Ordering::SeqCst);
+            loop {
+                if o.stop.load(Ordering::SeqCst) {
+                    o.sleeping.fetch_sub(1, Ordering::SeqCst);
+                    return;
+                }
+                if open.iter().any(|x| x.places > 0) && o.wanted.load(Ordering::SeqCst) == 0 && try_take_one(&o.free) {
+                    break;
+                }
+                open = o.wake.wait(open).unwrap_or_else(|p| p.into_inner());
+            }
+            o.sleeping.fetch_sub(1, Ordering::SeqCst);
         }
-        if o.stop.load(Ordering::SeqCst) {
-            return;
-        }
-        if idle_since.elapsed() < o.spin && o.free.load(Ordering::Relaxed) > 0 {
+        // Awake, holding a token.
+        let mut idle_since = Instant::now();
+        loop {
+            if o.stop.load(Ordering::SeqCst) {
+                give_back();
+                return;
+            }
+            if o.wanted.load(Ordering::SeqCst) > 0 {
+                break;
+            }
+            if o.places.load(Ordering::SeqCst) > 0
+                && let Some((runs, f)) = o.take()
+            {
+                runs.work(f);
+                idle_since = Instant::now();
+                continue;
+            }
+            if idle_since.elapsed() >= o.spin {
+                break;
+            }
             std::hint::spin_loop();
-            continue;
         }
-        let mut open = lock(&o.open);
-        o.sleeping.fetch_add(1, Ordering::SeqCst);
-        while !open.iter().any(|x| x.places > 0) && !o.stop.load(Ordering::SeqCst) {
-            open = o.wake.wait(open).unwrap_or_else(|p| p.into_inner());
-        }
-        o.sleeping.fetch_sub(1, Ordering::SeqCst);
-        drop(open);
-        idle_since = Instant::now();
+        give_back();
     }
 }
 
@@ -590,18 +614,24 @@ mod tests {
         // Each stage's own thread counts as busy only while inside a block; the tokens cap
         // the threads in blocks at the cores.
         assert!(most.load(Ordering::Acquire) <= 3, "{} busy threads on 3 cores", most.load(Ordering::Acquire));
+        // The helpers give theirs back once their spin time after the last pass is over.
+        let clock = std::time::Instant::now();
+        while cores.free() != 3 && clock.elapsed() < std::time::Duration::from_secs(2) {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
         assert_eq!(cores.free(), 3, "every token came back");
     }
 
-    /// A helper keeps polling for the next pass for its spin time after a pass, then sleeps;
-    /// while no core token is free it does not spin at all (it would take a core that a
+    /// A helper keeps polling for the next pass for its spin time after a pass, then gives
+    /// its token back and sleeps; it gives the token back at once when a stage waits for
+    /// one; while no token is free it does not wake at all (it would take a core that a
     /// stage's thread holds). Measured on the helper's own CPU clock.
     #[test]
     fn a_helper_spins_only_briefly_after_a_pass_and_not_while_no_token_is_free() {
         use std::os::unix::thread::JoinHandleExt;
         use std::time::Duration;
-        let free = Arc::new(AtomicUsize::new(1));
-        let helpers = Spinners::start(1, free.clone(), Duration::from_millis(20)).unwrap();
+        let (free, wanted) = (Arc::new(AtomicUsize::new(1)), Arc::new(AtomicUsize::new(0)));
+        let helpers = Spinners::start(1, free.clone(), wanted.clone(), Duration::from_millis(20)).unwrap();
         let cpu = || {
             let mut clock: libc::clockid_t = 0;
             let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
@@ -625,6 +655,25 @@ mod tests {
         std::thread::sleep(Duration::from_millis(300));
         let spun = cpu() - before;
         assert!(spun < 0.15, "the helper spun {spun:.3} s of 0.3 s after a pass (spin time 0.02 s)");
+        assert_eq!(free.load(Ordering::SeqCst), 1, "the helper's token came back");
+        // Spinning after a pass, the helper gives its token to a stage that waits for one,
+        // well before its spin time ends.
+        let mut handed = false;
+        for _ in 0..20 {
+            pass(&helpers);
+            wanted.store(1, Ordering::SeqCst);
+            let clock = std::time::Instant::now();
+            while free.load(Ordering::SeqCst) == 0 && clock.elapsed() < Duration::from_millis(50) {
+                std::hint::spin_loop();
+            }
+            wanted.store(0, Ordering::SeqCst);
+            if clock.elapsed() < Duration::from_millis(10) && free.load(Ordering::SeqCst) == 1 {
+                handed = true;
+                break;
+            }
+        }
+        assert!(handed, "a waiting stage never got the spinning helper's token before its spin time ended");
+        std::thread::sleep(Duration::from_millis(50));
         free.store(0, Ordering::SeqCst);
         pass(&helpers);
         let before = cpu();
