@@ -73,8 +73,9 @@ fn two_concurrent_runs_on_one_cache_execute_each_stage_once() {
 #[test]
 fn ctrl_c_says_what_finished_releases_leases_and_temp_folders_and_exits_130() {
     let dir = tempfile::tempdir().unwrap();
-    // stages of 150 ms on 2 jobs: the run takes ~5 s
-    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 150));
+    // stages of 400 ms on 2 jobs: the run would take ~13 s; the interrupt comes in the first
+    // second or two
+    let file = write(dir.path(), "p.yaml", &toy_yaml("0.2", 400));
     let cache = dir.path().join("cache");
     let child = command(&cache, &["run", &file, "--jobs", "2"], &[])
         .stdout(std::process::Stdio::piped())
@@ -96,7 +97,10 @@ fn ctrl_c_says_what_finished_releases_leases_and_temp_folders_and_exits_130() {
     let line = stderr.lines().find(|l| l.starts_with("interrupted: ")).unwrap_or_else(|| panic!("no interrupted line: {stderr}"));
     let finished: usize = line["interrupted: ".len()..].split(' ').next().unwrap().parse().unwrap();
     assert!(finished >= 1 && finished < TOY_STAGES, "{line}");
-    assert!(line.contains("interrupted (toy/") && line.contains("not started") && line.contains("resume"), "{line}");
+    // The stages running when the signal came are named; under load both may have finished
+    // (and been published) before the run handled it: then none is interrupted.
+    assert!(line.contains("interrupted (toy/") || line.contains(", 0 interrupted"), "{line}");
+    assert!(line.contains("not started") && line.contains("resume"), "{line}");
     assert!(temp_entries(&cache).is_empty(), "temp folders left: {:?}", temp_entries(&cache));
     assert_eq!(leases(&cache), 0, "leases left behind");
     assert!(published(&cache).len() >= finished);

@@ -91,7 +91,7 @@ fn input() -> ReportInput {
             flops: Some(700_000_000_000),
             yardstick_gflops: Some(112.0),
             bytes: None,
-            bandwidth_gbs: None,
+            memory_seconds: None,
         }],
         task_costs: BENCHES
             .iter()

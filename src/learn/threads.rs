@@ -10,15 +10,17 @@
 //! never come here.
 //!
 //! **Who gets how many threads.** A process's run owns [`Cores`]: `total` tokens (the `-j`
-//! of the local executor, a Slurm job's `cpus`) and one rayon pool of `total − 1` helper
-//! threads (never the global pool). A stage holds one token for its own thread while it
+//! of the local executor, a Slurm job's `cpus`) and `total − 1` helper threads of its own
+//! (`Spinners`; never a global pool). A stage holds one token for its own thread while it
 //! runs ([`StageThreads::start`]). The executor sets each running stage's share of the cores
 //! ([`lend`]) whenever a stage starts or ends; a pass reads its stage's share when it
-//! starts and takes up to `share − 1` further tokens that are free at that moment, returning
-//! them when it ends. Tokens bound the busy threads, so there are never more than `total`
-//! (stage threads plus helpers), also while shares change: a stage that starts while a pass
-//! of another holds the spare tokens waits for that pass (a millisecond) for its own token.
-//! The thread count is read nowhere else, and so enters no stage key.
+//! starts, cuts its blocks into `share` runs and offers `share − 1` places on them. A helper
+//! holds a token while it is awake: it takes a free one to wake for a pass, keeps it while
+//! it works and while it spins for the stage's next pass ([`SPIN`]), and gives it back when
+//! the spin ends or a stage waits for a token. Tokens bound the busy threads, so there are
+//! never more than `total` (stage threads plus awake helpers), also while shares change: a
+//! stage that starts waits at most for one run of a pass for its own token. The thread count
+//! is read nowhere else, and so enters no stage key.
 
 use std::cell::RefCell;
 use std::ops::Range;
