@@ -6,8 +6,11 @@
 //! flushed.
 //! Throughput is reported in FLOP (criterion's "elements"), so `Gelem/s` reads GFLOP/s.
 
-use arlpipe::learn::{Agent, ArlAgent, ArlConfig, DqnAgent, DqnConfig, DqnVariant, Gmm, GmmScratch, Transition};
-use arlpipe::rng::{StageRng, rng_from_seed};
+mod common;
+
+use arlpipe::learn::{Agent, ArlAgent, ArlConfig, DqnAgent, DqnConfig, DqnVariant, Gmm, GmmScratch};
+use arlpipe::rng::rng_from_seed;
+use common::{observations, random_obs, transition, warm_up};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::Rng;
 use std::hint::black_box;
@@ -41,9 +44,6 @@ fn best_cpu_time(n: u32, mut before: impl FnMut(), mut step: impl FnMut()) -> f6
     best
 }
 
-fn random_obs(n: usize, rng: &mut StageRng) -> Vec<f32> {
-    (0..n).map(|_| rng.random_range(0..=255u8) as f32 / 255.0).collect()
-}
 
 fn bench_dqn(c: &mut Criterion) {
     let mut group = c.benchmark_group("ddqn_step");
@@ -52,22 +52,19 @@ fn bench_dqn(c: &mut Criterion) {
         let mut rng = rng_from_seed(1);
         let cfg = DqnConfig { m: 1000, ..DqnConfig::default() };
         let mut agent = DqnAgent::new(DqnVariant::Ddqn, &cfg, obs_len, n_actions, &mut rng).unwrap();
-        let pool: Vec<Vec<f32>> = (0..64).map(|_| random_obs(obs_len, &mut rng)).collect();
-        for i in 0..1000 {
-            let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 1) % 64], terminal: false };
-            agent.observe(&t, &mut rng).unwrap();
-        }
+        let pool = observations(obs_len, &mut rng);
+        warm_up(&mut agent, &pool, n_actions, 1000, &mut rng);
         group.throughput(Throughput::Elements(agent.step_flops()));
         let mut i = 0;
         report_cpu_time(&format!("ddqn_step/{name}"), agent.step_flops(), 100, || {
             i += 1;
-            let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 3) % 64], terminal: false };
+            let t = transition(&pool, i, 3, n_actions);
             black_box(agent.observe(&t, &mut rng).unwrap());
         });
         group.bench_function(name, |b| {
             b.iter(|| {
                 i += 1;
-                let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 3) % 64], terminal: false };
+                let t = transition(&pool, i, 3, n_actions);
                 black_box(agent.observe(&t, &mut rng).unwrap())
             })
         });
@@ -83,23 +80,20 @@ fn bench_arl(c: &mut Criterion) {
         // C large so the benchmark stays in one wake phase.
         let cfg = ArlConfig { c: 1_000_000, sleeps_per_task: None, ..ArlConfig::default() };
         let mut agent = ArlAgent::new(&cfg, obs_len, n_actions, &mut rng).unwrap();
-        let pool: Vec<Vec<f32>> = (0..64).map(|_| random_obs(obs_len, &mut rng)).collect();
-        for i in 0..200 {
-            let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 1) % 64], terminal: false };
-            agent.observe(&t, &mut rng).unwrap();
-        }
+        let pool = observations(obs_len, &mut rng);
+        warm_up(&mut agent, &pool, n_actions, 200, &mut rng);
         let wake = format!("wake_step_{name}_k324_b64_gen128");
         group.throughput(Throughput::Elements(agent.wake_step_flops()));
         let mut i = 0;
         report_cpu_time(&format!("arl/{wake}"), agent.wake_step_flops(), 50, || {
             i += 1;
-            let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 5) % 64], terminal: false };
+            let t = transition(&pool, i, 5, n_actions);
             black_box(agent.observe(&t, &mut rng).unwrap());
         });
         group.bench_function(&wake, |b| {
             b.iter(|| {
                 i += 1;
-                let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 5) % 64], terminal: false };
+                let t = transition(&pool, i, 5, n_actions);
                 black_box(agent.observe(&t, &mut rng).unwrap())
             })
         });

@@ -5,16 +5,15 @@
 //! ARL sleep generator step (K = 324). `cargo bench --bench step_threads` on an otherwise
 //! idle machine with at least 2 cores.
 
+mod common;
+
 use arlpipe::learn::threads::{Cores, StageThreads};
-use arlpipe::learn::{Agent, ArlAgent, ArlConfig, DqnAgent, DqnConfig, DqnVariant, Gmm, GmmScratch, Transition};
-use arlpipe::rng::{StageRng, rng_from_seed};
-use rand::Rng;
+use arlpipe::learn::{Agent, ArlAgent, ArlConfig, DqnAgent, DqnConfig, DqnVariant, Gmm, GmmScratch};
+use arlpipe::rng::rng_from_seed;
+use common::{observations, transition, warm_up};
 use std::hint::black_box;
 use std::time::Instant;
 
-fn random_obs(n: usize, rng: &mut StageRng) -> Vec<f32> {
-    (0..n).map(|_| rng.random_range(0..=255u8) as f32 / 255.0).collect()
-}
 
 /// Best wall seconds per call of `step` over 5 rounds of at least 0.5 s.
 fn best_wall(mut step: impl FnMut()) -> f64 {
@@ -49,26 +48,20 @@ fn main() {
         let mut rng = rng_from_seed(1);
         let cfg = DqnConfig { m: 1000, ..DqnConfig::default() };
         let mut agent = DqnAgent::new(DqnVariant::Ddqn, &cfg, obs_len, n_actions, &mut rng).unwrap();
-        let pool: Vec<Vec<f32>> = (0..64).map(|_| random_obs(obs_len, &mut rng)).collect();
-        for i in 0..1000 {
-            let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 1) % 64], terminal: false };
-            agent.observe(&t, &mut rng).unwrap();
-        }
+        let pool = observations(obs_len, &mut rng);
+        warm_up(&mut agent, &pool, n_actions, 1000, &mut rng);
         let mut i = 0;
         compare(&format!("ddqn_step/{name}"), || {
             i += 1;
-            let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 3) % 64], terminal: false };
+            let t = transition(&pool, i, 3, n_actions);
             black_box(agent.observe(&t, &mut rng).unwrap());
         });
         let cfg = ArlConfig { c: 1_000_000, sleeps_per_task: None, ..ArlConfig::default() };
         let mut arl = ArlAgent::new(&cfg, obs_len, n_actions, &mut rng).unwrap();
-        for i in 0..200 {
-            let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 1) % 64], terminal: false };
-            arl.observe(&t, &mut rng).unwrap();
-        }
+        warm_up(&mut arl, &pool, n_actions, 200, &mut rng);
         compare(&format!("arl_wake_step/{name}"), || {
             i += 1;
-            let t = Transition { obs: &pool[i % 64], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 5) % 64], terminal: false };
+            let t = transition(&pool, i, 5, n_actions);
             black_box(arl.observe(&t, &mut rng).unwrap());
         });
         let mut g = Gmm::new(324, obs_len, 0.01, 20f32.sqrt(), &mut rng);

@@ -83,9 +83,10 @@ pub struct Bytes {
     pub by_working_set: Option<[u64; 3]>,
 }
 
-/// Arrays of the bandwidth pass: 3 × 64 MiB, beyond any last-level cache of the machines
-/// this runs on.
-const STREAM_ELEMENTS: usize = 16 << 20;
+/// Elements of each array of the streaming pass: three of them fill the largest working set
+/// of `learn::nn::WORKING_SETS` (3 × 64 MiB), beyond any last-level cache of the machines
+/// this runs on, so one thread's pass over them is also that working set's bandwidth.
+const STREAM_ELEMENTS: usize = crate::learn::nn::WORKING_SETS[2] / 12;
 
 /// The pass a ← b + s·c over equal slices.
 fn stream(a: &mut [f32], b: &[f32], c: &[f32], s: f32) {
@@ -96,61 +97,56 @@ fn stream(a: &mut [f32], b: &[f32], c: &[f32], s: f32) {
     });
 }
 
-/// One thread's bandwidth over each working set of `learn::nn::WORKING_SETS`, about
-/// `seconds` for all: the pass a ← b + s·c over three arrays of a third of the working set,
-/// on the thread's CPU clock, the best of 5 rounds each.
-fn bandwidth_by_working_set(seconds: f64) -> [f64; 3] {
-    crate::learn::nn::WORKING_SETS.map(|ws| {
-        let n = ws / 12;
-        let (mut a, b, c) = (vec![0.0f32; n], vec![1.0f32; n], vec![2.0f32; n]);
-        stream(&mut a, &b, &c, 0.5);
-        let mut best = 0.0f64;
-        for _ in 0..5 {
-            let start = thread_cpu_seconds();
-            let mut passes = 0usize;
-            while thread_cpu_seconds() - start < seconds / 15.0 || passes == 0 {
-                stream(&mut a, &b, &c, 0.5);
-                passes += 1;
-            }
-            best = best.max(passes as f64 * 12.0 * n as f64 / (thread_cpu_seconds() - start).max(1e-9) / 1e9);
-        }
-        std::hint::black_box(&a);
-        best
-    })
+/// GB/s of `round` (which runs passes of `bytes_per_pass` and returns its seconds and
+/// passes): the best of 5 rounds, since a round can only be slowed down by the rest of the
+/// machine.
+fn best_of_5(bytes_per_pass: f64, mut round: impl FnMut() -> (f64, usize)) -> f64 {
+    let mut best = 0.0f64;
+    for _ in 0..5 {
+        let (secs, passes) = round();
+        best = best.max(passes as f64 * bytes_per_pass / secs.max(1e-9) / 1e9);
+    }
+    best
 }
 
-/// Measures the bandwidth for about `seconds` (a third on one thread, a third on every core,
-/// a third over the working sets), the best of 5 rounds each.
-pub fn measure_bandwidth(seconds: f64) -> Bandwidth {
-    let by_working_set = bandwidth_by_working_set(seconds / 3.0);
-    let seconds = seconds * 2.0 / 3.0;
-    let n = STREAM_ELEMENTS;
-    let (mut a, b, c) = (vec![0.0f32; n], vec![1.0f32; n], vec![2.0f32; n]);
-    let bytes_per_pass = 12.0 * n as f64;
-    let best_of = |round: &mut dyn FnMut() -> (f64, usize)| {
-        let mut best = 0.0f64;
-        for _ in 0..5 {
-            let (secs, passes) = round();
-            best = best.max(passes as f64 * bytes_per_pass / secs.max(1e-9) / 1e9);
-        }
-        best
-    };
-    stream(&mut a, &b, &c, 0.5);
-    let one = best_of(&mut || {
+/// One thread's bandwidth of the pass over `a`, `b`, `c` on its CPU clock, rounds of
+/// `round_seconds` ([`best_of_5`]).
+fn one_thread_gbs(a: &mut [f32], b: &[f32], c: &[f32], round_seconds: f64) -> f64 {
+    stream(a, b, c, 0.5);
+    let gbs = best_of_5(12.0 * a.len() as f64, || {
         let start = thread_cpu_seconds();
         let mut passes = 0;
-        while thread_cpu_seconds() - start < seconds / 10.0 || passes == 0 {
-            stream(&mut a, &b, &c, 0.5);
+        while thread_cpu_seconds() - start < round_seconds || passes == 0 {
+            stream(a, b, c, 0.5);
             passes += 1;
         }
         (thread_cpu_seconds() - start, passes)
     });
+    std::hint::black_box(&a);
+    gbs
+}
+
+/// Measures the bandwidth for about `seconds`: a third on one thread over the two smaller
+/// working sets of `learn::nn::WORKING_SETS`, a third on one thread over the streaming
+/// arrays (the largest working set), a third on every core; the best of 5 rounds each.
+pub fn measure_bandwidth(seconds: f64) -> Bandwidth {
+    let round = seconds / 3.0 / 5.0;
+    let mut by_working_set = [0.0; 3];
+    for (level, ws) in crate::learn::nn::WORKING_SETS[..2].iter().enumerate() {
+        let n = ws / 12;
+        let (mut a, b, c) = (vec![0.0f32; n], vec![1.0f32; n], vec![2.0f32; n]);
+        by_working_set[level] = one_thread_gbs(&mut a, &b, &c, round / 2.0);
+    }
+    let n = STREAM_ELEMENTS;
+    let (mut a, b, c) = (vec![0.0f32; n], vec![1.0f32; n], vec![2.0f32; n]);
+    let one = one_thread_gbs(&mut a, &b, &c, round);
+    by_working_set[2] = one;
     let threads = std::thread::available_parallelism().map(|t| t.get()).unwrap_or(1);
     let part = n.div_ceil(threads);
-    let all = best_of(&mut || {
+    let all = best_of_5(12.0 * n as f64, || {
         let start = std::time::Instant::now();
         let mut passes = 0;
-        while start.elapsed().as_secs_f64() < seconds / 10.0 || passes == 0 {
+        while start.elapsed().as_secs_f64() < round || passes == 0 {
             std::thread::scope(|s| {
                 for ((a, b), c) in a.chunks_mut(part).zip(b.chunks(part)).zip(c.chunks(part)) {
                     s.spawn(move || stream(a, b, c, 0.5));

@@ -422,7 +422,7 @@ impl Store {
     /// it until the stage is published). Best effort: a failure to record is ignored.
     /// Not recorded once this process is ending: what failed then is the refusal of [`ENDING`].
     pub fn record_failure(&self, key: &StageKey, run_id: &str, message: &str) {
-        if *ENDING.read().unwrap_or_else(|p| p.into_inner()) {
+        if unless_ending(|| Ok(())).is_err() {
             return;
         }
         let dir = self.root.join("failed");
