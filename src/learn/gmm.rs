@@ -26,6 +26,12 @@ use crate::rng::StageRng;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+/// Below this, eˣ rounds to +0 in f32 (e⁻¹¹⁰ ≈ 1.7·10⁻⁴⁸, far under half the smallest
+/// subnormal, 2⁻¹⁵⁰ ≈ 7·10⁻⁴⁶), so a softmax term is set to 0 without calling `exp`: the same
+/// bits, and glibc's `expf` takes a slow path for every underflow (it sets errno), 1-2 % of
+/// an ARL train stage.
+const EXP_UNDERFLOW: f32 = -110.0;
+
 /// A Gaussian mixture with diagonal precisions on a toroidal grid of components.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gmm {
@@ -276,48 +282,67 @@ impl Gmm {
 
     /// Log-scores of one observation into `out` (K), with direct dot products (no packing):
     /// 16 components at a time from their panel, each summed in 16 lanes over d (lane d mod
-    /// 16) and the lanes then in order, as a row-by-row loop over [μσ² | −½σ²] would.
+    /// 16) and the lanes then in order, as a row-by-row loop over [μσ² | −½σ²] would. The
+    /// panels are the blocks of a threaded pass ([`super::threads`]): each panel's K scores
+    /// are its own, so any split gives the same bits. One row reads all K × 2D panel values
+    /// once (3 MB on PO, 9 MB on LF), so it is bound by memory and gains from a second core's
+    /// cache bandwidth.
     pub fn log_scores_one(&self, x: &[f32], out: &mut Vec<f32>) {
-        let d = self.dim;
+        let (d, k) = (self.dim, self.k);
         let x = &x[..d];
-        super::nn::count_flops(4 * self.k * d);
+        super::nn::count_flops(4 * k * d);
+        let panels = self.w2.len() / (PANEL * 2 * d).max(1);
+        // A panel is 4 · 16 · d FLOPs: a run of a split pass must have MIN_SPLIT_FLOPS.
+        let min_panels = super::product::MIN_SPLIT_FLOPS.div_ceil(4 * PANEL * d.max(1));
         out.clear();
-        super::nn::wide(#[inline(always)] || {
-            for (p, panel) in self.w2.chunks_exact(PANEL * 2 * d).enumerate() {
-                let (mp, half_p2) = panel.split_at(PANEL * d);
-                // acc[lane of d][component in the panel]: 16 registers of 16 components.
-                let mut acc = [[0.0f32; PANEL]; 16];
-                let full = d / 16 * 16;
-                let one = |acc: &mut [f32; PANEL], i: usize| {
-                    let v = x[i];
-                    let (m, h): (&[f32; PANEL], &[f32; PANEL]) = (mp[i * PANEL..(i + 1) * PANEL].try_into().unwrap(), half_p2[i * PANEL..(i + 1) * PANEL].try_into().unwrap());
-                    for c in 0..PANEL {
-                        acc[c] += v * (m[c] + v * h[c]);
+        out.resize(k, 0.0);
+        let at = Shared(out.as_mut_ptr());
+        split(panels, min_panels, |run| {
+            let (j0, j1) = (run.start * PANEL, (run.end * PANEL).min(k));
+            // SAFETY: scores j0..j1 are this run's alone (the runs are disjoint), inside K.
+            let out = unsafe { std::slice::from_raw_parts_mut(at.get().add(j0), j1 - j0) };
+            let w2 = &self.w2[run.start * PANEL * 2 * d..run.end * PANEL * 2 * d];
+            super::nn::wide(#[inline(always)] || {
+                for (p, panel) in w2.chunks_exact(PANEL * 2 * d).enumerate() {
+                    let (mp, half_p2) = panel.split_at(PANEL * d);
+                    // acc[lane of d][component in the panel]: 16 registers of 16 components.
+                    let mut acc = [[0.0f32; PANEL]; 16];
+                    let full = d / 16 * 16;
+                    let one = |acc: &mut [f32; PANEL], i: usize| {
+                        let v = x[i];
+                        let (m, h): (&[f32; PANEL], &[f32; PANEL]) = (mp[i * PANEL..(i + 1) * PANEL].try_into().unwrap(), half_p2[i * PANEL..(i + 1) * PANEL].try_into().unwrap());
+                        for c in 0..PANEL {
+                            acc[c] += v * (m[c] + v * h[c]);
+                        }
+                    };
+                    for start in (0..full).step_by(16) {
+                        for (l, a) in acc.iter_mut().enumerate() {
+                            one(a, start + l);
+                        }
                     }
-                };
-                for start in (0..full).step_by(16) {
-                    for (l, a) in acc.iter_mut().enumerate() {
-                        one(a, start + l);
+                    for (l, i) in (full..d).enumerate() {
+                        one(&mut acc[l], i);
+                    }
+                    let first = p * PANEL;
+                    for (c, (o, cst)) in out.iter_mut().zip(&self.cst[j0..j1]).enumerate().skip(first).take(PANEL) {
+                        let lanes: [f32; 16] = std::array::from_fn(|l| acc[l][c - first]);
+                        *o = cst + lanes.iter().sum::<f32>();
                     }
                 }
-                for (l, i) in (full..d).enumerate() {
-                    one(&mut acc[l], i);
-                }
-                for (c, cst) in self.cst.iter().enumerate().skip(p * PANEL).take(PANEL) {
-                    let lanes: [f32; 16] = std::array::from_fn(|l| acc[l][c - p * PANEL]);
-                    out.push(cst + lanes.iter().sum::<f32>());
-                }
-            }
+            });
         });
     }
 
-    /// Responsibilities: softmax over components of each row of log-scores, in place.
+    /// Responsibilities: softmax over components of each row of log-scores, in place. A
+    /// trained mixture's log-scores lie thousands apart, so most terms underflow: they are
+    /// set to the +0 that `exp` would give without calling it ([`EXP_UNDERFLOW`]).
     pub fn softmax_rows(scores: &mut [f32], k: usize) {
         for row in scores.chunks_exact_mut(k) {
             let m = row.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
             let mut z = 0.0;
             for v in row.iter_mut() {
-                *v = (*v - m).exp();
+                let e = *v - m;
+                *v = if e < EXP_UNDERFLOW { 0.0 } else { e.exp() };
                 z += *v;
             }
             for v in row.iter_mut() {
@@ -784,6 +809,71 @@ mod tests {
                 assert!((a - e).abs() <= 1e-4 * (1.0 + e.abs()), "row {r}: {a} vs {e}");
             }
         }
+    }
+
+    /// One-row scores wide enough to split (452 panels of 37 dimensions, K = 85²) give the
+    /// same bits on 2 to 4 threads as on the stage's thread alone, K not a multiple of 16.
+    #[test]
+    fn one_row_scores_give_the_bits_of_one_thread() {
+        use crate::learn::threads::{Cores, StageThreads};
+        let (g, mut rng) = with_random_precisions(85 * 85, 37, 31);
+        let x: Vec<f32> = (0..37).map(|_| rng.random_range(0.0..1.0)).collect();
+        let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+        let mut alone = Vec::new();
+        g.log_scores_one(&x, &mut alone);
+        assert_eq!(alone.len(), 85 * 85);
+        let mut helped = 0;
+        for threads in 2..=4 {
+            let cores = Cores::new(threads);
+            let stage = StageThreads::start(&cores, threads);
+            let got = stage.run(|| {
+                let mut out = vec![f32::NAN; 3];
+                (0..20).map(|_| {
+                    g.log_scores_one(&x, &mut out);
+                    bits(&out)
+                }).collect::<Vec<_>>()
+            });
+            // as in the products' test: a helper that the OS schedules late joins no run
+            helped += (stage.helped().helper_cpu_seconds > 0.0) as usize;
+            assert!(got.iter().all(|b| *b == bits(&alone)), "{threads} threads");
+        }
+        assert!(helped > 0, "no helper joined: the one-row scores were never split");
+    }
+
+    /// Softmax terms below the underflow bound are the +0 that `exp` gives, so rows with
+    /// log-scores far apart (and some whose terms are subnormal) keep every bit.
+    #[test]
+    fn softmax_rows_give_the_bits_of_exp_everywhere() {
+        let mut rng = rng_from_seed(41);
+        let k = 50;
+        let rows: Vec<f32> = (0..40 * k)
+            .map(|i| match i % 5 {
+                // far below the row's largest (≤ 5): under the bound, as most terms are
+                0 => rng.random_range(-3000.0..-200.0),
+                // around the bound and where eˣ is subnormal (−103.3 < x < −87.3)
+                1 => rng.random_range(-125.0..-75.0),
+                _ => rng.random_range(-5.0..5.0),
+            })
+            .collect();
+        let mut got = rows.clone();
+        Gmm::softmax_rows(&mut got, k);
+        let mut want = rows.clone();
+        for row in want.chunks_exact_mut(k) {
+            let m = row.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
+            let mut z = 0.0;
+            for v in row.iter_mut() {
+                *v = (*v - m).exp();
+                z += *v;
+            }
+            for v in row.iter_mut() {
+                *v /= z;
+                if *v < crate::learn::nn::TINY {
+                    *v = 0.0;
+                }
+            }
+        }
+        assert_eq!(got.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        assert!((-200.0f32).exp() == 0.0 && EXP_UNDERFLOW.exp() == 0.0 && (-103.0f32).exp() > 0.0);
     }
 
     #[test]

@@ -244,6 +244,31 @@ impl Runs {
         (i < self.runs).then_some(i)
     }
 
+    /// The calling thread's part of the pass: it claims runs until none is left.
+    fn work_here(&self, f: &(dyn Fn(usize) + Sync)) {
+        while let Some(run) = self.claim() {
+            f(run);
+        }
+    }
+
+    /// Closes the claims, so that no thread starts a run after this.
+    fn close(&self) {
+        self.next.fetch_add(self.runs, Ordering::SeqCst);
+    }
+
+    /// Waits (`pause` between looks) until no helper is inside a run.
+    fn wait_for_helpers(&self, pause: impl Fn()) {
+        while self.in_flight.load(Ordering::SeqCst) > 0 {
+            pause();
+        }
+    }
+
+    /// After the pass: the helpers' CPU seconds; panics if a helper's run panicked.
+    fn helpers_cpu_seconds(&self) -> f64 {
+        assert!(!self.panicked.load(Ordering::SeqCst), "a run of a split pass panicked on a helper thread");
+        self.cpu_ns.load(Ordering::SeqCst) as f64 * 1e-9
+    }
+
     /// A helper inside the pass (already counted in `in_flight`): claims runs until none is
     /// left, then leaves.
     fn work(&self, f: Erased) {
@@ -261,11 +286,23 @@ impl Runs {
 }
 
 /// `f`, erased to 'static for the helpers' jobs: dereferenced only inside a claimed run, and
-/// [`on_helpers`] returns only once no helper is inside one or can claim one.
+/// [`on_helpers`] and [`Spinners::run`] return only once no helper is inside one or can
+/// claim one.
 #[derive(Clone, Copy)]
 struct Erased(*const (dyn Fn(usize) + Sync + 'static));
 // SAFETY: it points at a Sync closure; see the type's comment for its lifetime.
 unsafe impl Send for Erased {}
+
+impl Erased {
+    /// # Safety
+    /// The caller returns only once the pass's runs are closed and no helper is inside one
+    /// (a drop guard that calls [`Runs::close`] and [`Runs::wait_for_helpers`]), so `f`
+    /// outlives every use.
+    unsafe fn new(f: &(dyn Fn(usize) + Sync)) -> Erased {
+        // SAFETY: only the lifetime is erased; the caller keeps `f` alive (see above).
+        Erased(unsafe { std::mem::transmute::<*const (dyn Fn(usize) + Sync + '_), *const (dyn Fn(usize) + Sync + 'static)>(f) })
+    }
+}
 
 /// Runs `f(0)`, …, `f(runs − 1)` on the calling thread and on up to `helpers` threads of
 /// `pool`: every thread claims the next unclaimed run until none is left, so a helper the OS
@@ -276,8 +313,8 @@ unsafe impl Send for Erased {}
 pub fn on_helpers(pool: &rayon::ThreadPool, helpers: usize, runs: usize, f: &(dyn Fn(usize) + Sync)) -> f64 {
     let helpers = helpers.min(runs.saturating_sub(1));
     let state = Arc::new(Runs::new(runs));
-    // SAFETY: only the lifetime is erased; see `Erased`.
-    let erased = Erased(unsafe { std::mem::transmute::<*const (dyn Fn(usize) + Sync + '_), *const (dyn Fn(usize) + Sync + 'static)>(f) });
+    // SAFETY: `Wait` below closes the runs and waits for the helpers before this returns.
+    let erased = unsafe { Erased::new(f) };
     for _ in 0..helpers {
         let state = state.clone();
         pool.spawn(move || {
@@ -291,19 +328,14 @@ pub fn on_helpers(pool: &rayon::ThreadPool, helpers: usize, runs: usize, f: &(dy
     struct Wait<'a>(&'a Runs);
     impl Drop for Wait<'_> {
         fn drop(&mut self) {
-            self.0.next.fetch_add(self.0.runs, Ordering::SeqCst);
-            while self.0.in_flight.load(Ordering::SeqCst) > 0 {
-                std::thread::yield_now();
-            }
+            self.0.close();
+            self.0.wait_for_helpers(std::thread::yield_now);
         }
     }
     let wait = Wait(&state);
-    while let Some(run) = state.claim() {
-        f(run);
-    }
+    state.work_here(f);
     drop(wait);
-    assert!(!state.panicked.load(Ordering::SeqCst), "a run of a split pass panicked on a helper thread");
-    state.cpu_ns.load(Ordering::SeqCst) as f64 * 1e-9
+    state.helpers_cpu_seconds()
 }
 
 /// [`Spinners::run`] over `runs` of blocks, the helpers' CPU time counted to `stage`;
@@ -390,10 +422,9 @@ impl Spinners {
     fn run(&self, helpers: usize, runs: usize, f: &(dyn Fn(usize) + Sync)) -> (f64, usize) {
         let helpers = helpers.min(runs.saturating_sub(1));
         let state = Arc::new(Runs::new(runs));
-        // SAFETY: only the lifetime is erased; see `Erased`: a helper dereferences it only
-        // inside a claimed run, and `Withdraw` returns only once none is inside one or can
-        // take a place.
-        let erased = Erased(unsafe { std::mem::transmute::<*const (dyn Fn(usize) + Sync + '_), *const (dyn Fn(usize) + Sync + 'static)>(f) });
+        // SAFETY: `Withdraw` below closes the runs, takes the offer back and waits for the
+        // helpers before this returns.
+        let erased = unsafe { Erased::new(f) };
         let o = &*self.shared;
         if helpers > 0 {
             lock(&o.open).push(Offer { runs: state.clone(), f: erased, places: helpers });
@@ -411,7 +442,7 @@ impl Spinners {
         impl Drop for Withdraw<'_> {
             fn drop(&mut self) {
                 let (o, state) = (self.0, self.1);
-                state.next.fetch_add(state.runs, Ordering::SeqCst);
+                state.close();
                 {
                     let mut open = lock(&o.open);
                     if let Some(at) = open.iter().position(|x| Arc::ptr_eq(&x.runs, state)) {
@@ -421,18 +452,13 @@ impl Spinners {
                 }
                 // Helpers join a run only under the lock (`take`), so those that did are
                 // counted in `in_flight` by now.
-                while state.in_flight.load(Ordering::SeqCst) > 0 {
-                    std::hint::spin_loop();
-                }
+                state.wait_for_helpers(std::hint::spin_loop);
             }
         }
         let withdraw = Withdraw(o, &state);
-        while let Some(run) = state.claim() {
-            f(run);
-        }
+        state.work_here(f);
         drop(withdraw);
-        assert!(!state.panicked.load(Ordering::SeqCst), "a run of a split pass panicked on a helper thread");
-        (state.cpu_ns.load(Ordering::SeqCst) as f64 * 1e-9, state.joined.load(Ordering::SeqCst))
+        (state.helpers_cpu_seconds(), state.joined.load(Ordering::SeqCst))
     }
 }
 
