@@ -129,11 +129,12 @@ pub fn gemm(
 }
 
 
-/// Runs `f` compiled for AVX-512 where the CPU has it (elementwise passes over large
-/// parameter arrays: the crate is built for baseline x86-64, whose 2-lane SSE made such a
-/// pass a fifth of an ARL step). Without fused multiply-add contraction (Rust never
-/// contracts), IEEE arithmetic gives the same bits in any register width, so results do not
-/// depend on the machine; sums stay in their written order.
+/// Runs `f` compiled for AVX-512 where the CPU has it, else for AVX2 and FMA (elementwise
+/// passes over large parameter arrays: the crate is built for baseline x86-64, whose 2-lane
+/// SSE made such a pass a fifth of an ARL step). Without fused multiply-add contraction
+/// (Rust never contracts), IEEE arithmetic gives the same bits in any register width, so
+/// results do not depend on the machine; sums stay in their written order, and an explicit
+/// `mul_add` is one fused operation either way.
 #[inline(always)]
 pub(crate) fn wide<R>(f: impl FnOnce() -> R) -> R {
     #[cfg(target_arch = "x86_64")]
@@ -142,9 +143,17 @@ pub(crate) fn wide<R>(f: impl FnOnce() -> R) -> R {
         fn avx512<R>(f: impl FnOnce() -> R) -> R {
             f()
         }
+        #[target_feature(enable = "avx2,fma")]
+        fn avx2<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU has the feature the function is compiled for.
             return unsafe { avx512(f) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU has the features the function is compiled for.
+            return unsafe { avx2(f) };
         }
     }
     f()
@@ -423,13 +432,7 @@ impl Adam {
             let [p, m, v] = ptrs.map(|p| unsafe { std::slice::from_raw_parts_mut(p.get().add(i0), i1 - i0) });
             // The same element-wise IEEE operations on wider registers: bit-identical
             // results, about twice as fast as the baseline x86-64 (SSE2) build of this loop.
-            #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU supports AVX-512F (checked above).
-                unsafe { adam_avx512(p, &grad[i0..i1], m, v, k) };
-                return;
-            }
-            adam_kernel(p, &grad[i0..i1], m, v, k);
+            wide(#[inline(always)] || adam_kernel(p, &grad[i0..i1], m, v, k));
         });
     }
 }
@@ -472,12 +475,6 @@ fn adam_kernel(params: &mut [f32], grad: &[f32], m: &mut [f32], v: &mut [f32], k
         *v = if vn < TINY { 0.0 } else { vn };
         *p -= k.step * *m / ((*v * k.inv_bc2).sqrt() + k.eps);
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn adam_avx512(params: &mut [f32], grad: &[f32], m: &mut [f32], v: &mut [f32], k: AdamConsts) {
-    adam_kernel(params, grad, m, v, k)
 }
 
 /// Plain SGD: p ← p − lr·g.
