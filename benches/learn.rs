@@ -150,7 +150,8 @@ fn bench_reference(c: &mut Criterion) {
 
 /// The learners' product shapes, read in place (`learn::product`) against matrixmultiply
 /// (which packs both operands at each call): the GMM's scores (B rows × 2D × K, weights in
-/// panels), its gradient (K × B × 2D) and the first layer of a DQN (32 × 3600 × 256).
+/// panels), its gradient (K × B × 2D) and the layers of a DQN (32 × 3600 or 1200 × 256, 32
+/// × 256 × 256) and their weight gradients.
 fn bench_product(c: &mut Criterion) {
     use arlpipe::learn::product::{Cols, product};
     let mut group = c.benchmark_group("product");
@@ -166,6 +167,9 @@ fn bench_product(c: &mut Criterion) {
         ("smoothing_192x324x324", 192, 324, 324, false),
         ("dqn_forward_lf_32x3600x256", 32, 3600, 256, false),
         ("dqn_weights_lf_3600x32x256", 3600, 32, 256, true),
+        ("dqn_forward_po_32x1200x256", 32, 1200, 256, false),
+        ("dqn_hidden_32x256x256", 32, 256, 256, false),
+        ("dqn_weights_po_1200x32x256", 1200, 32, 256, true),
     ];
     for (name, m, k, n, ta) in shapes {
         let a = random_obs(m * k, &mut rng);

@@ -32,6 +32,9 @@ use rand_distr::{Distribution, StandardNormal};
 /// an ARL train stage.
 const EXP_UNDERFLOW: f32 = -110.0;
 
+/// Rows per block of a threaded [`Gmm::softmax_rows`].
+const SOFTMAX_ROWS: usize = 8;
+
 /// A Gaussian mixture with diagonal precisions on a toroidal grid of components.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gmm {
@@ -337,6 +340,27 @@ impl Gmm {
     /// trained mixture's log-scores lie thousands apart, so most terms underflow: they are
     /// set to the +0 that `exp` would give without calling it ([`EXP_UNDERFLOW`]).
     pub fn softmax_rows(scores: &mut [f32], k: usize) {
+        if k == 0 {
+            return;
+        }
+        let rows = scores.len() / k;
+        // Blocks of SOFTMAX_ROWS rows: a row's softmax is its own, so the blocks of a
+        // threaded pass share nothing and any split gives the bits of one thread. A run must
+        // hold about MIN_SPLIT_FLOPS' worth of time: a term costs about 3.6 ns in an ARL
+        // train stage (perf, 2026-12-22), some 250 FLOP-times of the yardstick; 128 errs
+        // towards fewer, longer runs.
+        let min_blocks = super::product::MIN_SPLIT_FLOPS.div_ceil(128 * k * SOFTMAX_ROWS);
+        let at = Shared(scores.as_mut_ptr());
+        split(rows.div_ceil(SOFTMAX_ROWS), min_blocks, |run| {
+            let (r0, r1) = (run.start * SOFTMAX_ROWS, (run.end * SOFTMAX_ROWS).min(rows));
+            // SAFETY: rows r0..r1 < rows of `scores`; no other run of blocks touches them.
+            let block = unsafe { std::slice::from_raw_parts_mut(at.get().add(r0 * k), (r1 - r0) * k) };
+            Self::softmax_block(block, k);
+        });
+    }
+
+    /// [`Gmm::softmax_rows`] of the rows of `scores` on this thread.
+    fn softmax_block(scores: &mut [f32], k: usize) {
         for row in scores.chunks_exact_mut(k) {
             let m = row.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
             let mut z = 0.0;
@@ -838,6 +862,35 @@ mod tests {
             assert!(got.iter().all(|b| *b == bits(&alone)), "{threads} threads");
         }
         assert!(helped > 0, "no helper joined: the one-row scores were never split");
+    }
+
+    /// Softmax rows wide and many enough to split (203 rows of K = 324, not a multiple of
+    /// the block) give the same bits on 2 to 4 threads as on the stage's thread alone.
+    #[test]
+    fn softmax_rows_give_the_bits_of_one_thread() {
+        use crate::learn::threads::{Cores, StageThreads};
+        let (k, rows) = (324, 203);
+        let mut rng = rng_from_seed(43);
+        let scores: Vec<f32> = (0..rows * k).map(|i| if i % 3 == 0 { rng.random_range(-400.0..-50.0) } else { rng.random_range(-8.0..8.0) }).collect();
+        let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+        let mut alone = scores.clone();
+        Gmm::softmax_rows(&mut alone, k);
+        let mut helped = 0;
+        for threads in 2..=4 {
+            let cores = Cores::new(threads);
+            let stage = StageThreads::start(&cores, threads);
+            let got = stage.run(|| {
+                (0..20).map(|_| {
+                    let mut out = scores.clone();
+                    Gmm::softmax_rows(&mut out, k);
+                    bits(&out)
+                }).collect::<Vec<_>>()
+            });
+            // as in the products' test: a helper that the OS schedules late joins no run
+            helped += (stage.helped().helper_cpu_seconds > 0.0) as usize;
+            assert!(got.iter().all(|b| *b == bits(&alone)), "{threads} threads");
+        }
+        assert!(helped > 0, "no helper joined: the softmax was never split");
     }
 
     /// Softmax terms below the underflow bound are the +0 that `exp` gives, so rows with

@@ -109,10 +109,12 @@ pub fn product(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, 
     });
 }
 
-/// Columns of C per block of a threaded product: a multiple of the kernel's 32-column
-/// tile. An element's bits depend on its row of A, its column of B and the blocks of k
-/// only, so splitting the columns anywhere leaves them alone (`tests`).
-pub const COLUMN_BLOCK: usize = 64;
+/// Columns of C per block of a threaded product: the AVX-512 kernel's 32-column tile. An
+/// element's bits depend on its row of A, its column of B and the blocks of k only, so
+/// splitting the columns anywhere leaves them alone (`tests`). Blocks of 64 cut ARL's
+/// K = 324 columns (scores, smoothing) into runs of 192 and 132 on 2 threads, so the pass
+/// waited for the longer run (84 % of an even split); blocks of 32 give 160 and 164.
+pub const COLUMN_BLOCK: usize = 32;
 
 /// Floating-point operations that one thread's run of a split pass must at least have to
 /// pay for a helper's joining it (about 5 µs of products). With helpers that spin between

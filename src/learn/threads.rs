@@ -3,11 +3,11 @@
 //!
 //! **Same bytes for any thread count.** A pass (a product, Adam's update, the GMM's pass
 //! over its components) is cut into blocks whose boundaries depend only on its shape
-//! (64 columns of a product, 16 components, 8192 parameters), never on the threads; each
-//! block is computed by the same sequential code as before, and no value is summed across
-//! blocks, so every output element comes out of one unchanged order of operations. Threads
-//! only decide which thread computes which run of blocks. Random streams and one-row work
-//! never come here.
+//! (32 columns of a product, 16 components, 8 rows of a softmax, 8192 parameters), never on
+//! the threads; each block is computed by the same sequential code as before, and no value
+//! is summed across blocks, so every output element comes out of one unchanged order of
+//! operations. Threads only decide which thread computes which run of blocks. Random
+//! streams never come here.
 //!
 //! **Who gets how many threads.** A process's run owns [`Cores`]: `total` tokens (the `-j`
 //! of the local executor, a Slurm job's `cpus`) and `total − 1` helper threads of its own
