@@ -760,7 +760,6 @@ mod tests {
         g.log_scores(&x, 2, &mut s);
         g.log_scores(&zeroed, 2, &mut z);
         assert!(s.xx.iter().all(|v| !v.is_subnormal()), "[x | x²] holds a subnormal square");
-        let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&s.scores[..2 * 16]), bits(&z.scores[..2 * 16]), "tiny values change no score");
     }
 
@@ -835,62 +834,57 @@ mod tests {
         }
     }
 
-    /// One-row scores wide enough to split (452 panels of 37 dimensions, K = 85²) give the
-    /// same bits on 2 to 4 threads as on the stage's thread alone, K not a multiple of 16.
-    #[test]
-    fn one_row_scores_give_the_bits_of_one_thread() {
+    fn bits(v: &[f32]) -> Vec<u32> {
+        v.iter().map(|f| f.to_bits()).collect()
+    }
+
+    /// Runs `pass` 20 times inside a stage of 2, 3 and 4 threads: every run must give the
+    /// bits `alone`, which it gave on the stage's thread alone, and a helper must have
+    /// joined in at least one stage (`what` names the pass).
+    fn same_bits_on_2_to_4_threads(what: &str, alone: &[u32], pass: impl Fn() -> Vec<u32>) {
         use crate::learn::threads::{Cores, StageThreads};
-        let (g, mut rng) = with_random_precisions(85 * 85, 37, 31);
-        let x: Vec<f32> = (0..37).map(|_| rng.random_range(0.0..1.0)).collect();
-        let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
-        let mut alone = Vec::new();
-        g.log_scores_one(&x, &mut alone);
-        assert_eq!(alone.len(), 85 * 85);
         let mut helped = 0;
         for threads in 2..=4 {
             let cores = Cores::new(threads);
             let stage = StageThreads::start(&cores, threads);
-            let got = stage.run(|| {
-                let mut out = vec![f32::NAN; 3];
-                (0..20).map(|_| {
-                    g.log_scores_one(&x, &mut out);
-                    bits(&out)
-                }).collect::<Vec<_>>()
-            });
+            let got = stage.run(|| (0..20).map(|_| pass()).collect::<Vec<_>>());
             // as in the products' test: a helper that the OS schedules late joins no run
             helped += (stage.helped().helper_cpu_seconds > 0.0) as usize;
-            assert!(got.iter().all(|b| *b == bits(&alone)), "{threads} threads");
+            assert!(got.iter().all(|b| b == alone), "{what}, {threads} threads");
         }
-        assert!(helped > 0, "no helper joined: the one-row scores were never split");
+        assert!(helped > 0, "no helper joined: the {what} were never split");
+    }
+
+    /// One-row scores wide enough to split (452 panels of 37 dimensions, K = 85²) give the
+    /// same bits on 2 to 4 threads as on the stage's thread alone, K not a multiple of 16.
+    #[test]
+    fn one_row_scores_give_the_bits_of_one_thread() {
+        let (g, mut rng) = with_random_precisions(85 * 85, 37, 31);
+        let x: Vec<f32> = (0..37).map(|_| rng.random_range(0.0..1.0)).collect();
+        let mut alone = Vec::new();
+        g.log_scores_one(&x, &mut alone);
+        assert_eq!(alone.len(), 85 * 85);
+        same_bits_on_2_to_4_threads("one-row scores", &bits(&alone), || {
+            let mut out = vec![f32::NAN; 3];
+            g.log_scores_one(&x, &mut out);
+            bits(&out)
+        });
     }
 
     /// Softmax rows wide and many enough to split (203 rows of K = 324, not a multiple of
     /// the block) give the same bits on 2 to 4 threads as on the stage's thread alone.
     #[test]
     fn softmax_rows_give_the_bits_of_one_thread() {
-        use crate::learn::threads::{Cores, StageThreads};
         let (k, rows) = (324, 203);
         let mut rng = rng_from_seed(43);
         let scores: Vec<f32> = (0..rows * k).map(|i| if i % 3 == 0 { rng.random_range(-400.0..-50.0) } else { rng.random_range(-8.0..8.0) }).collect();
-        let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
         let mut alone = scores.clone();
         Gmm::softmax_rows(&mut alone, k);
-        let mut helped = 0;
-        for threads in 2..=4 {
-            let cores = Cores::new(threads);
-            let stage = StageThreads::start(&cores, threads);
-            let got = stage.run(|| {
-                (0..20).map(|_| {
-                    let mut out = scores.clone();
-                    Gmm::softmax_rows(&mut out, k);
-                    bits(&out)
-                }).collect::<Vec<_>>()
-            });
-            // as in the products' test: a helper that the OS schedules late joins no run
-            helped += (stage.helped().helper_cpu_seconds > 0.0) as usize;
-            assert!(got.iter().all(|b| *b == bits(&alone)), "{threads} threads");
-        }
-        assert!(helped > 0, "no helper joined: the softmax was never split");
+        same_bits_on_2_to_4_threads("softmax rows", &bits(&alone), || {
+            let mut out = scores.clone();
+            Gmm::softmax_rows(&mut out, k);
+            bits(&out)
+        });
     }
 
     /// Softmax terms below the underflow bound are the +0 that `exp` gives, so rows with
@@ -925,7 +919,7 @@ mod tests {
                 }
             }
         }
-        assert_eq!(got.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        assert_eq!(bits(&got), bits(&want));
         assert!((-200.0f32).exp() == 0.0 && EXP_UNDERFLOW.exp() == 0.0 && (-103.0f32).exp() > 0.0);
     }
 

@@ -128,10 +128,10 @@ fn one_thread_seconds(t: &super::super::store::Timing) -> f64 {
     t.split.map_or(t.seconds, |s| (t.seconds - s.seconds).max(0.0) + s.thread_seconds)
 }
 
-/// Threads that a stage's passes can use at most in `plan`'s model: a DQN layer's products
-/// of 32 rows × 256 columns are too short to pay for more helpers (`MIN_SPLIT_FLOPS`), and
-/// no stage's gain beyond 2 threads has been measured. ARL's wider passes could use more:
-/// the model errs long.
+/// Threads that a stage's passes can use at most in `plan`'s model: a DQN layer of 256
+/// columns has 8 blocks of 32 (`learn::product::COLUMN_BLOCK`), but no stage's gain beyond
+/// 2 threads has been measured, and its short passes and Adam's memory-bound one gain less
+/// with every thread. ARL's wider passes could use more: the model errs long.
 pub const MAX_PLAN_THREADS: usize = 4;
 
 /// Seconds of a stage of one-thread `seconds` and sequential share `sequential` on
