@@ -35,6 +35,9 @@ const EXP_UNDERFLOW: f32 = -110.0;
 /// Rows per block of a threaded [`Gmm::softmax_rows`].
 const SOFTMAX_ROWS: usize = 8;
 
+/// Rows per block of the rows [x | x²] that [`Gmm::log_scores`] writes.
+const SCORE_ROWS: usize = 8;
+
 /// A Gaussian mixture with diagonal precisions on a toroidal grid of components.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gmm {
@@ -262,24 +265,45 @@ impl Gmm {
     /// [x | x²] for a following [`Gmm::loss_from_scores`].
     pub fn log_scores(&self, x: &[f32], b: usize, s: &mut GmmScratch) {
         let (d, k) = (self.dim, self.k);
+        assert!(x.len() >= b * d, "log_scores: {b} rows of {d} values missing");
         s.xx.resize(b * 2 * d, 0.0);
-        for (row, xr) in s.xx.chunks_exact_mut(2 * d).zip(x[..b * d].chunks_exact(d)) {
-            let (lin, sq) = row.split_at_mut(d);
-            lin.copy_from_slice(xr);
-            for (q, v) in sq.iter_mut().zip(xr) {
-                // A generated row repeats L's means where σ is at its cap, and a decaying
-                // mean can sit anywhere down to 1e-38, so x² can be subnormal: flushed, or
-                // every product that reads it takes the CPU's slow path (as-run LF train
-                // stages ran 3× slower). A subnormal term cannot change a normal sum.
-                *q = flush_subnormal(v * v);
-            }
-        }
+        s.scores.resize(b * k, 0.0);
+        // The rows [x | x²] and the scores' starting values, in blocks of SCORE_ROWS rows: a
+        // row is its own, so any split gives the bits of one thread (on one thread this was
+        // 4 % of an ARL train stage, all of it outside the split passes). A run must hold
+        // about MIN_SPLIT_FLOPS' worth of time: about 16 FLOP-times per value written.
+        let min_blocks = super::product::MIN_SPLIT_FLOPS.div_ceil(16 * (2 * d + k) * SCORE_ROWS);
+        let (xx, scores) = (Shared(s.xx.as_mut_ptr()), Shared(s.scores.as_mut_ptr()));
+        split(b.div_ceil(SCORE_ROWS), min_blocks, |run| {
+            let (r0, r1) = (run.start * SCORE_ROWS, (run.end * SCORE_ROWS).min(b));
+            // SAFETY: rows r0..r1 < b of both buffers, which hold b rows; no other run of
+            // blocks touches them.
+            let (xx, scores) = unsafe {
+                (
+                    std::slice::from_raw_parts_mut(xx.get().add(r0 * 2 * d), (r1 - r0) * 2 * d),
+                    std::slice::from_raw_parts_mut(scores.get().add(r0 * k), (r1 - r0) * k),
+                )
+            };
+            super::nn::wide(#[inline(always)] || {
+                for (row, xr) in xx.chunks_exact_mut(2 * d).zip(x[r0 * d..r1 * d].chunks_exact(d)) {
+                    let (lin, sq) = row.split_at_mut(d);
+                    lin.copy_from_slice(xr);
+                    for (q, v) in sq.iter_mut().zip(xr) {
+                        // A generated row repeats L's means where σ is at its cap, and a
+                        // decaying mean can sit anywhere down to 1e-38, so x² can be
+                        // subnormal: flushed, or every product that reads it takes the CPU's
+                        // slow path (as-run LF train stages ran 3× slower). A subnormal term
+                        // cannot change a normal sum.
+                        *q = flush_subnormal(v * v);
+                    }
+                }
+                for row in scores.chunks_exact_mut(k) {
+                    row.copy_from_slice(&self.cst);
+                }
+            });
+        });
         // x read, [x | x²] written.
         super::nn::count_bytes(12 * b * d, 12 * b * d);
-        s.scores.resize(b * k, 0.0);
-        for row in s.scores.chunks_exact_mut(k) {
-            row.copy_from_slice(&self.cst);
-        }
         product(b, 2 * d, k, &s.xx, 2 * d, 1, &self.w2, Cols::Panels, 1.0, &mut s.scores, k);
     }
 
@@ -838,23 +862,6 @@ mod tests {
         v.iter().map(|f| f.to_bits()).collect()
     }
 
-    /// Runs `pass` 20 times inside a stage of 2, 3 and 4 threads: every run must give the
-    /// bits `alone`, which it gave on the stage's thread alone, and a helper must have
-    /// joined in at least one stage (`what` names the pass).
-    fn same_bits_on_2_to_4_threads(what: &str, alone: &[u32], pass: impl Fn() -> Vec<u32>) {
-        use crate::learn::threads::{Cores, StageThreads};
-        let mut helped = 0;
-        for threads in 2..=4 {
-            let cores = Cores::new(threads);
-            let stage = StageThreads::start(&cores, threads);
-            let got = stage.run(|| (0..20).map(|_| pass()).collect::<Vec<_>>());
-            // as in the products' test: a helper that the OS schedules late joins no run
-            helped += (stage.helped().helper_cpu_seconds > 0.0) as usize;
-            assert!(got.iter().all(|b| b == alone), "{what}, {threads} threads");
-        }
-        assert!(helped > 0, "no helper joined: the {what} were never split");
-    }
-
     /// One-row scores wide enough to split (452 panels of 37 dimensions, K = 85²) give the
     /// same bits on 2 to 4 threads as on the stage's thread alone, K not a multiple of 16.
     #[test]
@@ -864,11 +871,30 @@ mod tests {
         let mut alone = Vec::new();
         g.log_scores_one(&x, &mut alone);
         assert_eq!(alone.len(), 85 * 85);
-        same_bits_on_2_to_4_threads("one-row scores", &bits(&alone), || {
+        crate::learn::threads::same_bits_on_2_to_4_threads("one-row scores", &bits(&alone), || {
             let mut out = vec![f32::NAN; 3];
             g.log_scores_one(&x, &mut out);
             bits(&out)
         });
+    }
+
+    /// Batched log-scores of enough rows to split their rows [x | x²] and their product
+    /// (1003 rows, not a multiple of the block, of 37 values; K = 49) give the same bits,
+    /// scores and rows, on 2 to 4 threads as on the stage's thread alone.
+    #[test]
+    fn batched_scores_give_the_bits_of_one_thread() {
+        let (g, mut rng) = with_random_precisions(49, 37, 33);
+        let b = 1003;
+        // Some values tiny enough that their squares are subnormal (flushed).
+        let x: Vec<f32> = (0..b * 37).map(|i| if i % 7 == 0 { 1e-30 } else { rng.random_range(0.0..1.0) }).collect();
+        // The scores, then the rows [x | x²].
+        let pass = || {
+            let mut s = GmmScratch::default();
+            g.log_scores(&x, b, &mut s);
+            [bits(&s.scores[..b * 49]), bits(&s.xx[..b * 74])].concat()
+        };
+        let alone = pass();
+        crate::learn::threads::same_bits_on_2_to_4_threads("batched scores", &alone, pass);
     }
 
     /// Softmax rows wide and many enough to split (203 rows of K = 324, not a multiple of
@@ -880,7 +906,7 @@ mod tests {
         let scores: Vec<f32> = (0..rows * k).map(|i| if i % 3 == 0 { rng.random_range(-400.0..-50.0) } else { rng.random_range(-8.0..8.0) }).collect();
         let mut alone = scores.clone();
         Gmm::softmax_rows(&mut alone, k);
-        same_bits_on_2_to_4_threads("softmax rows", &bits(&alone), || {
+        crate::learn::threads::same_bits_on_2_to_4_threads("softmax rows", &bits(&alone), || {
             let mut out = scores.clone();
             Gmm::softmax_rows(&mut out, k);
             bits(&out)

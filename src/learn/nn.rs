@@ -315,9 +315,11 @@ impl Mlp {
             let input: &[f32] = if l == 0 { x } else { &before[l - 1][..batch * i] };
             gemm(batch, i, o, 1.0, input, false, w, false, 1.0, out);
             if l + 1 < n_layers {
-                for v in &mut out[..batch * o] {
-                    *v = v.max(0.0);
-                }
+                wide(#[inline(always)] || {
+                    for v in &mut out[..batch * o] {
+                        *v = v.max(0.0);
+                    }
+                });
             }
         }
         &ws.acts[n_layers - 1][..batch * self.n_out()]
@@ -330,25 +332,30 @@ impl Mlp {
         count_flops(self.forward_flops(1) as usize);
         out.clear();
         out.extend_from_slice(x);
-        for l in 0..n_layers {
-            let o = self.sizes[l + 1];
-            let (w, b) = self.layer(l);
-            scratch.clear();
-            scratch.extend_from_slice(b);
-            for (xi, wrow) in out.iter().zip(w.chunks_exact(o)) {
-                if *xi != 0.0 {
-                    for (y, wv) in scratch.iter_mut().zip(wrow) {
-                        *y += xi * wv;
+        // In wide registers: one acting step's product is a sequential part of every DQN
+        // train stage (it cannot pay for a helper), and baseline x86-64 ran it 4 lanes wide.
+        // Separate multiplies and adds in the written order: the same bits.
+        wide(#[inline(always)] || {
+            for l in 0..n_layers {
+                let o = self.sizes[l + 1];
+                let (w, b) = self.layer(l);
+                scratch.clear();
+                scratch.extend_from_slice(b);
+                for (xi, wrow) in out.iter().zip(w.chunks_exact(o)) {
+                    if *xi != 0.0 {
+                        for (y, wv) in scratch.iter_mut().zip(wrow) {
+                            *y += xi * wv;
+                        }
                     }
                 }
-            }
-            if l + 1 < n_layers {
-                for v in scratch.iter_mut() {
-                    *v = v.max(0.0);
+                if l + 1 < n_layers {
+                    for v in scratch.iter_mut() {
+                        *v = v.max(0.0);
+                    }
                 }
+                std::mem::swap(scratch, out);
             }
-            std::mem::swap(scratch, out);
-        }
+        })
     }
 
     /// Backward pass for the first `batch` rows of the last [`Mlp::forward`] (which may have
@@ -365,20 +372,26 @@ impl Mlp {
             let input: &[f32] = if l == 0 { x } else { &acts[l - 1][..batch * i] };
             gemm(i, batch, o, 1.0, input, true, delta, false, 0.0, gw);
             gb.fill(0.0);
-            for row in delta[..batch * o].chunks_exact(o) {
-                for (g, d) in gb.iter_mut().zip(row) {
-                    *g += d;
+            // Each bias's sum over the rows in row order, in wide registers across the
+            // biases (the same bits; this and the mask below run on the stage's thread).
+            wide(#[inline(always)] || {
+                for row in delta[..batch * o].chunks_exact(o) {
+                    for (g, d) in gb.iter_mut().zip(row) {
+                        *g += d;
+                    }
                 }
-            }
+            });
             if l > 0 {
                 let (w, _) = self.layer(l);
                 delta_prev.resize(batch * i, 0.0);
                 gemm(batch, o, i, 1.0, delta, false, w, true, 0.0, delta_prev);
-                for (d, a) in delta_prev.iter_mut().zip(&acts[l - 1][..batch * i]) {
-                    if *a <= 0.0 {
-                        *d = 0.0;
+                wide(#[inline(always)] || {
+                    for (d, a) in delta_prev.iter_mut().zip(&acts[l - 1][..batch * i]) {
+                        if *a <= 0.0 {
+                            *d = 0.0;
+                        }
                     }
-                }
+                });
                 std::mem::swap(delta, delta_prev);
             }
         }

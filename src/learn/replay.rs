@@ -6,6 +6,7 @@
 //! takes 360 MB as f32 and 90 MB as u8.
 
 use super::checkpoint::{Loaded, TensorSet};
+use super::threads::{Shared, split};
 use super::{LearnError, Transition};
 use crate::rng::StageRng;
 use std::path::Path;
@@ -31,6 +32,9 @@ pub enum Insertion {
     /// so the buffer is a uniform sample of everything seen (it keeps old tasks longer).
     Reservoir,
 }
+
+/// Rows per block of a threaded [`Store::gather`].
+const GATHER_ROWS: usize = 8;
 
 /// A minibatch gathered from a buffer, reused between steps (no per-step allocation).
 #[derive(Debug, Clone, Default)]
@@ -124,6 +128,7 @@ impl Store {
     }
 
     /// Decodes observation row `slot` (o_t, or o_{t+1} when `next`) into `out`.
+    #[inline(always)]
     pub fn decode_obs(&self, slot: usize, next: bool, out: &mut [f32]) {
         let n = self.obs_len;
         let src = if next { &self.next_obs } else { &self.obs };
@@ -142,10 +147,31 @@ impl Store {
         // Per row, two observations of n bytes read and n f32 written (the roofline's bytes).
         // The rows are anywhere in the stored observations.
         crate::learn::nn::count_bytes(b * 2 * 5 * n, self.obs.len() + self.next_obs.len() + 8 * b * n);
-        let (cur, next) = batch.states.split_at_mut(b * n);
-        for (r, &slot) in batch.indices.iter().enumerate() {
-            self.decode_obs(slot, false, &mut cur[r * n..(r + 1) * n]);
-            self.decode_obs(slot, true, &mut next[r * n..(r + 1) * n]);
+        // The rows' observations in blocks of GATHER_ROWS rows, decoded in wide registers
+        // (a row is its own, so any split gives the bits of one thread; on one thread this
+        // was 3 % of a DQN train stage, on its critical path). A run must hold about
+        // MIN_SPLIT_FLOPS' worth of time: about 16 FLOP-times per value decoded.
+        let min_blocks = super::product::MIN_SPLIT_FLOPS.div_ceil(16 * 2 * n.max(1) * GATHER_ROWS);
+        let states = Shared(batch.states.as_mut_ptr());
+        let indices = &batch.indices;
+        split(b.div_ceil(GATHER_ROWS), min_blocks, |run| {
+            let (r0, r1) = (run.start * GATHER_ROWS, (run.end * GATHER_ROWS).min(b));
+            // SAFETY: rows r0..r1 < b of the two halves of `states` (2·b rows of n); no other
+            // run of blocks touches them.
+            let (cur, next) = unsafe {
+                (
+                    std::slice::from_raw_parts_mut(states.get().add(r0 * n), (r1 - r0) * n),
+                    std::slice::from_raw_parts_mut(states.get().add((b + r0) * n), (r1 - r0) * n),
+                )
+            };
+            super::nn::wide(#[inline(always)] || {
+                for (r, &slot) in indices[r0..r1].iter().enumerate() {
+                    self.decode_obs(slot, false, &mut cur[r * n..(r + 1) * n]);
+                    self.decode_obs(slot, true, &mut next[r * n..(r + 1) * n]);
+                }
+            });
+        });
+        for &slot in &batch.indices {
             batch.actions.push(self.actions[slot] as usize);
             batch.rewards.push(self.rewards[slot]);
             batch.terminal.push(self.terminal[slot] as f32);
@@ -430,6 +456,30 @@ mod tests {
 
     fn tr(o: &[f32], a: usize) -> Transition<'_> {
         Transition { obs: o, action: a, reward: a as f32, next_obs: o, terminal: false }
+    }
+
+    /// A minibatch wide enough to split its rows (64 rows of 3000 values, 8 blocks) gathers
+    /// the same bits, observations and the rest, on 2 to 4 threads as on one.
+    #[test]
+    fn gathered_rows_give_the_bits_of_one_thread() {
+        let (n, mut rng) = (3000, rng_from_seed(5));
+        let rows: Vec<Vec<f32>> = (0..200).map(|_| (0..n).map(|_| decode(rng.random())).collect()).collect();
+        let mut store = Store::new(200, n);
+        for (a, o) in rows.iter().enumerate() {
+            store.push(&Transition { obs: o, action: a % 3, reward: a as f32, next_obs: &rows[(a + 1) % 200], terminal: a % 7 == 0 });
+        }
+        let indices: Vec<usize> = (0..64).map(|_| rng.random_range(0..200)).collect();
+        let pass = || {
+            let mut batch = Batch { indices: indices.clone(), ..Batch::default() };
+            store.gather(&mut batch);
+            let other = batch.rewards.iter().chain(&batch.terminal).map(|v| v.to_bits()).chain(batch.actions.iter().map(|&a| a as u32));
+            batch.states.iter().map(|v| v.to_bits()).chain(other).collect::<Vec<u32>>()
+        };
+        let alone = pass();
+        // o_t of the first row and o_{t+1} of the last, where the two halves start and end.
+        assert_eq!(alone[..n], rows[indices[0]].iter().map(|v| v.to_bits()).collect::<Vec<_>>()[..]);
+        assert_eq!(alone[127 * n..128 * n], rows[(indices[63] + 1) % 200].iter().map(|v| v.to_bits()).collect::<Vec<_>>()[..]);
+        crate::learn::threads::same_bits_on_2_to_4_threads("gathered rows", &alone, pass);
     }
 
     #[test]

@@ -3,10 +3,10 @@
 //!
 //! **Same bytes for any thread count.** A pass (a product, Adam's update, the GMM's pass
 //! over its components) is cut into blocks whose boundaries depend only on its shape
-//! (32 columns of a product, 16 components, 8 rows of a softmax, 8192 parameters), never on
-//! the threads; each block is computed by the same sequential code as before, and no value
-//! is summed across blocks, so every output element comes out of one unchanged order of
-//! operations. Threads only decide which thread computes which run of blocks. Random
+//! (32 columns of a product, 16 components, 8 rows of a softmax, of the GMM's rows [x | x²]
+//! or of a gathered minibatch, 8192 parameters), never on the threads; each block is
+//! computed by the same sequential code as before, and no value is summed across blocks,
+//! so every output element comes out of one unchanged order of operations. Threads only decide which thread computes which run of blocks. Random
 //! streams never come here.
 //!
 //! **Who gets how many threads.** A process's run owns [`Cores`]: `total` tokens (the `-j`
@@ -101,7 +101,7 @@ pub fn lend(cores: usize, running: usize) -> Vec<usize> {
 pub struct StageThreads {
     cores: Arc<Cores>,
     share: AtomicUsize,
-    /// CPU time of the helper threads on this stage's blocks (ns).
+    /// Time the helper threads spent on this stage's blocks (ns; see [`Runs::work`]).
     helper_cpu_ns: AtomicU64,
     /// Wall time of this stage's passes large enough to split (ns), and the same times the
     /// threads each ran on.
@@ -167,7 +167,8 @@ impl Drop for StageThreads {
 /// What a stage's passes did with threads ([`StageThreads::helped`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Helped {
-    /// CPU seconds of helper threads on the stage's blocks.
+    /// Seconds the helper threads spent on the stage's blocks (their CPU time while they
+    /// keep their cores; see `Runs::work`).
     pub helper_cpu_seconds: f64,
     /// Wall seconds of the passes large enough to split (on however many threads they got).
     pub split_seconds: f64,
@@ -230,7 +231,7 @@ struct Runs {
     joined: AtomicUsize,
     /// A helper's run panicked.
     panicked: std::sync::atomic::AtomicBool,
-    /// The helpers' CPU time in this pass (ns).
+    /// The helpers' time in this pass's runs (ns; see [`Runs::work`]).
     cpu_ns: AtomicU64,
 }
 
@@ -271,8 +272,15 @@ impl Runs {
 
     /// A helper inside the pass (already counted in `in_flight`): claims runs until none is
     /// left, then leaves.
+    ///
+    /// Its time in the runs is read on the monotonic clock, not the thread's CPU clock: an
+    /// awake helper holds a core token (or a pool thread its core) while it works, so the
+    /// two agree unless the OS takes the core away, and the CPU clock is a system call
+    /// (1.2 µs a read on the AVX2 VM of docs/speed.md, against 30 ns) that sat twice on
+    /// every pass's critical path, between a helper's joining and its first block and
+    /// between its last block and the end of the pass.
     fn work(&self, f: Erased) {
-        let cpu = thread_cpu_seconds();
+        let clock = Instant::now();
         while let Some(run) = self.claim() {
             // SAFETY: a run was claimed, so the caller is still waiting (`Erased`).
             let f = unsafe { &*f.0 };
@@ -280,7 +288,7 @@ impl Runs {
                 self.panicked.store(true, Ordering::SeqCst);
             }
         }
-        self.cpu_ns.fetch_add(((thread_cpu_seconds() - cpu).max(0.0) * 1e9) as u64, Ordering::SeqCst);
+        self.cpu_ns.fetch_add(clock.elapsed().as_nanos() as u64, Ordering::SeqCst);
         self.in_flight.fetch_sub(1, Ordering::SeqCst);
     }
 }
@@ -558,6 +566,23 @@ impl<T> Shared<T> {
     pub fn get(self) -> *mut T {
         self.0
     }
+}
+
+/// For the split passes' tests: runs `pass` 20 times inside a stage of 2, 3 and 4 threads;
+/// every run must give the bits `alone`, which it gave on the stage's thread alone, and a
+/// helper must have joined in at least one stage (`what` names the pass).
+#[cfg(test)]
+pub(crate) fn same_bits_on_2_to_4_threads(what: &str, alone: &[u32], pass: impl Fn() -> Vec<u32>) {
+    let mut helped = 0;
+    for threads in 2..=4 {
+        let cores = Cores::new(threads);
+        let stage = StageThreads::start(&cores, threads);
+        let got = stage.run(|| (0..20).map(|_| pass()).collect::<Vec<_>>());
+        // as in the products' test: a helper that the OS schedules late joins no run
+        helped += (stage.helped().helper_cpu_seconds > 0.0) as usize;
+        assert!(got.iter().all(|b| b == alone), "{what}, {threads} threads");
+    }
+    assert!(helped > 0, "no helper joined: the {what} were never split");
 }
 
 #[cfg(test)]
