@@ -225,10 +225,10 @@ impl Gmm {
             // disjoint), inside arrays of K × D, K × D, panels × 16 × 2D and K values.
             let (mu, prec, w2, cst) = unsafe {
                 (
-                    std::slice::from_raw_parts_mut(mu.get().add(j0 * d), (j1 - j0) * d),
-                    std::slice::from_raw_parts_mut(prec.get().add(j0 * d), (j1 - j0) * d),
-                    std::slice::from_raw_parts_mut(w2.get().add(run.start * PANEL * 2 * d), run.len() * PANEL * 2 * d),
-                    std::slice::from_raw_parts_mut(cst.get().add(j0), j1 - j0),
+                    mu.slice(j0 * d..j1 * d),
+                    prec.slice(j0 * d..j1 * d),
+                    w2.slice(run.start * PANEL * 2 * d..run.end * PANEL * 2 * d),
+                    cst.slice(j0..j1),
                 )
             };
             ROWS.with_borrow_mut(|rows| super::nn::wide(#[inline(always)] || {
@@ -280,8 +280,8 @@ impl Gmm {
             // blocks touches them.
             let (xx, scores) = unsafe {
                 (
-                    std::slice::from_raw_parts_mut(xx.get().add(r0 * 2 * d), (r1 - r0) * 2 * d),
-                    std::slice::from_raw_parts_mut(scores.get().add(r0 * k), (r1 - r0) * k),
+                    xx.slice(r0 * 2 * d..r1 * 2 * d),
+                    scores.slice(r0 * k..r1 * k),
                 )
             };
             super::nn::wide(#[inline(always)] || {
@@ -327,7 +327,7 @@ impl Gmm {
         split(panels, min_panels, |run| {
             let (j0, j1) = (run.start * PANEL, (run.end * PANEL).min(k));
             // SAFETY: scores j0..j1 are this run's alone (the runs are disjoint), inside K.
-            let out = unsafe { std::slice::from_raw_parts_mut(at.get().add(j0), j1 - j0) };
+            let out = unsafe { at.slice(j0..j1) };
             let w2 = &self.w2[run.start * PANEL * 2 * d..run.end * PANEL * 2 * d];
             super::nn::wide(#[inline(always)] || {
                 for (p, panel) in w2.chunks_exact(PANEL * 2 * d).enumerate() {
@@ -378,7 +378,7 @@ impl Gmm {
         split(rows.div_ceil(SOFTMAX_ROWS), min_blocks, |run| {
             let (r0, r1) = (run.start * SOFTMAX_ROWS, (run.end * SOFTMAX_ROWS).min(rows));
             // SAFETY: rows r0..r1 < rows of `scores`; no other run of blocks touches them.
-            let block = unsafe { std::slice::from_raw_parts_mut(at.get().add(r0 * k), (r1 - r0) * k) };
+            let block = unsafe { at.slice(r0 * k..r1 * k) };
             Self::softmax_block(block, k);
         });
     }

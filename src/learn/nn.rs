@@ -442,7 +442,7 @@ impl Adam {
             let (i0, i1) = (run.start * ADAM_BLOCK, (run.end * ADAM_BLOCK).min(n));
             // SAFETY: elements i0..i1 < n of the three arrays of n values; no other run of
             // blocks touches them.
-            let [p, m, v] = ptrs.map(|p| unsafe { std::slice::from_raw_parts_mut(p.get().add(i0), i1 - i0) });
+            let [p, m, v] = ptrs.map(|p| unsafe { p.slice(i0..i1) });
             // The same element-wise IEEE operations on wider registers: bit-identical
             // results, about twice as fast as the baseline x86-64 (SSE2) build of this loop.
             wide(#[inline(always)] || adam_kernel(p, &grad[i0..i1], m, v, k));

@@ -160,8 +160,8 @@ impl Store {
             // run of blocks touches them.
             let (cur, next) = unsafe {
                 (
-                    std::slice::from_raw_parts_mut(states.get().add(r0 * n), (r1 - r0) * n),
-                    std::slice::from_raw_parts_mut(states.get().add((b + r0) * n), (r1 - r0) * n),
+                    states.slice(r0 * n..r1 * n),
+                    states.slice((b + r0) * n..(b + r1) * n),
                 )
             };
             super::nn::wide(#[inline(always)] || {

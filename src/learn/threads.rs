@@ -562,9 +562,20 @@ unsafe impl<T> Send for Shared<T> {}
 unsafe impl<T> Sync for Shared<T> {}
 
 impl<T> Shared<T> {
-    /// The pointer (a method, so that closures capture the whole `Shared`, which is Sync).
+    /// The pointer (a method, so that closures capture the whole `Shared`, which is Sync),
+    /// for blocks that are not one run of elements (a product's columns of C).
     pub fn get(self) -> *mut T {
         self.0
+    }
+
+    /// Elements `range` of the buffer the pointer starts.
+    ///
+    /// # Safety
+    /// `range` lies inside the buffer, and while the slice lives no other thread touches
+    /// its elements: a block of a split pass takes only its own.
+    pub unsafe fn slice<'a>(self, range: Range<usize>) -> &'a mut [T] {
+        // SAFETY: the caller's promise above.
+        unsafe { std::slice::from_raw_parts_mut(self.0.add(range.start), range.len()) }
     }
 }
 
