@@ -20,8 +20,8 @@
 //! (σ ∈ [1e-3, √20] keeps such a product inside f64's range), one log per 64 values.
 
 use super::nn::gemm;
-use super::product::{Cols, PANEL, product, to_panel};
-use super::threads::{Shared, split};
+use super::product::{Cols, ColumnsOfC, PANEL, product_around, to_panel};
+use super::threads::{Shared, split_items};
 use crate::rng::StageRng;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -206,28 +206,28 @@ impl Gmm {
     /// derived rows and constants, with `lse` the log-normaliser of the (updated) logits
     /// (`updating`: whether `update` gives any, for the byte count): 16 components at a
     /// time, their rows derived into a scratch of 16 × 2D (one per thread) and then
-    /// transposed into their panel. The panels are the blocks of a threaded pass ([`super::threads`]): each one's
-    /// components, panel and constants are its own, so any split gives the same bits.
+    /// transposed into their panel. The panels are the blocks of a threaded pass
+    /// ([`super::threads`]): each one's components, panel and constants are its own, so any
+    /// split gives the same bits.
     fn update_components<'u>(&mut self, lse: f32, updating: bool, update: impl Fn(usize) -> Option<RowUpdate<'u>> + Sync) {
         let (d, k) = (self.dim, self.k);
         // Per parameter: μ, σ (and a1, a2) read, μ and σ written when updating; the derived
         // pair written, read again and written into its panel.
         // In: μ, σ (a1, a2), the derived pair and its panel, about 16 bytes a parameter.
         super::nn::count_bytes(k * d * (if updating { 24 } else { 8 } + 24), 16 * k * d);
-        let panels = self.w2.len() / (PANEL * 2 * d).max(1);
         let min_panels = (32 * 1024usize).div_ceil(PANEL * d.max(1));
         let ptrs = (Shared(self.mu.as_mut_ptr()), Shared(self.prec.as_mut_ptr()), Shared(self.w2.as_mut_ptr()), Shared(self.cst.as_mut_ptr()));
         let (logits, update) = (&self.logits, &update);
-        split(panels, min_panels, |run| {
-            let (j0, j1) = (run.start * PANEL, (run.end * PANEL).min(k));
+        split_items(k, PANEL, min_panels, |comps| {
+            let (j0, j1) = (comps.start, comps.end);
             let (mu, prec, w2, cst) = ptrs;
-            // SAFETY: components j0..j1 and panels `run` are this run's alone (the runs are
-            // disjoint), inside arrays of K × D, K × D, panels × 16 × 2D and K values.
+            // SAFETY: components j0..j1 and their panels are this run's alone (the runs are
+            // disjoint), inside arrays of K × D, K × D, ⌈K / 16⌉ × 16 × 2D and K values.
             let (mu, prec, w2, cst) = unsafe {
                 (
                     mu.slice(j0 * d..j1 * d),
                     prec.slice(j0 * d..j1 * d),
-                    w2.slice(run.start * PANEL * 2 * d..run.end * PANEL * 2 * d),
+                    w2.slice(j0 * 2 * d..j1.div_ceil(PANEL) * PANEL * 2 * d),
                     cst.slice(j0..j1),
                 )
             };
@@ -268,24 +268,16 @@ impl Gmm {
         assert!(x.len() >= b * d, "log_scores: {b} rows of {d} values missing");
         s.xx.resize(b * 2 * d, 0.0);
         s.scores.resize(b * k, 0.0);
-        // The rows [x | x²] and the scores' starting values, in blocks of SCORE_ROWS rows: a
-        // row is its own, so any split gives the bits of one thread (on one thread this was
-        // 4 % of an ARL train stage, all of it outside the split passes). A run must hold
-        // about MIN_SPLIT_FLOPS' worth of time: about 16 FLOP-times per value written.
-        let min_blocks = super::product::MIN_SPLIT_FLOPS.div_ceil(16 * (2 * d + k) * SCORE_ROWS);
-        let (xx, scores) = (Shared(s.xx.as_mut_ptr()), Shared(s.scores.as_mut_ptr()));
-        split(b.div_ceil(SCORE_ROWS), min_blocks, |run| {
-            let (r0, r1) = (run.start * SCORE_ROWS, (run.end * SCORE_ROWS).min(b));
-            // SAFETY: rows r0..r1 < b of both buffers, which hold b rows; no other run of
-            // blocks touches them.
-            let (xx, scores) = unsafe {
-                (
-                    xx.slice(r0 * 2 * d..r1 * 2 * d),
-                    scores.slice(r0 * k..r1 * k),
-                )
-            };
+        // The rows [x | x²] in blocks of SCORE_ROWS rows: a row is its own, so any split gives
+        // the bits of one thread (on one thread this was 4 % of an ARL train stage, all of it
+        // outside the split passes).
+        let min_blocks = super::product::min_blocks_writing(2 * d * SCORE_ROWS);
+        let xx = Shared(s.xx.as_mut_ptr());
+        split_items(b, SCORE_ROWS, min_blocks, |rows| {
+            // SAFETY: rows `rows` < b of the b rows; no other run of blocks touches them.
+            let xx = unsafe { xx.slice(rows.start * 2 * d..rows.end * 2 * d) };
             super::nn::wide(#[inline(always)] || {
-                for (row, xr) in xx.chunks_exact_mut(2 * d).zip(x[r0 * d..r1 * d].chunks_exact(d)) {
+                for (row, xr) in xx.chunks_exact_mut(2 * d).zip(x[rows.start * d..rows.end * d].chunks_exact(d)) {
                     let (lin, sq) = row.split_at_mut(d);
                     lin.copy_from_slice(xr);
                     for (q, v) in sq.iter_mut().zip(xr) {
@@ -297,14 +289,19 @@ impl Gmm {
                         *q = flush_subnormal(v * v);
                     }
                 }
-                for row in scores.chunks_exact_mut(k) {
-                    row.copy_from_slice(&self.cst);
-                }
             });
         });
         // x read, [x | x²] written.
         super::nn::count_bytes(12 * b * d, 12 * b * d);
-        product(b, 2 * d, k, &s.xx, 2 * d, 1, &self.w2, Cols::Panels, 1.0, &mut s.scores, k);
+        // The scores start from the components' constants, written by the thread that
+        // computes their columns, just before their product.
+        let start = |own: &mut ColumnsOfC| {
+            let cols = own.cols();
+            for r in 0..own.rows() {
+                own.row(r).copy_from_slice(&self.cst[cols.clone()]);
+            }
+        };
+        product_around(b, 2 * d, k, &s.xx, 2 * d, 1, &self.w2, Cols::Panels, 1.0, &mut s.scores, k, &start, &|_| {});
     }
 
     /// Log-scores of one observation into `out` (K), with direct dot products (no packing):
@@ -318,17 +315,16 @@ impl Gmm {
         let (d, k) = (self.dim, self.k);
         let x = &x[..d];
         super::nn::count_flops(4 * k * d);
-        let panels = self.w2.len() / (PANEL * 2 * d).max(1);
-        // A panel is 4 · 16 · d FLOPs: a run of a split pass must have MIN_SPLIT_FLOPS.
-        let min_panels = super::product::MIN_SPLIT_FLOPS.div_ceil(4 * PANEL * d.max(1));
+        // A panel is 4 · 16 · d FLOPs.
+        let min_panels = super::product::min_blocks_costing(4 * PANEL * d.max(1));
         out.clear();
         out.resize(k, 0.0);
         let at = Shared(out.as_mut_ptr());
-        split(panels, min_panels, |run| {
-            let (j0, j1) = (run.start * PANEL, (run.end * PANEL).min(k));
+        split_items(k, PANEL, min_panels, |comps| {
+            let (j0, j1) = (comps.start, comps.end);
             // SAFETY: scores j0..j1 are this run's alone (the runs are disjoint), inside K.
             let out = unsafe { at.slice(j0..j1) };
-            let w2 = &self.w2[run.start * PANEL * 2 * d..run.end * PANEL * 2 * d];
+            let w2 = &self.w2[j0 * 2 * d..j1.div_ceil(PANEL) * PANEL * 2 * d];
             super::nn::wide(#[inline(always)] || {
                 for (p, panel) in w2.chunks_exact(PANEL * 2 * d).enumerate() {
                     let (mp, half_p2) = panel.split_at(PANEL * d);
@@ -373,12 +369,11 @@ impl Gmm {
         // hold about MIN_SPLIT_FLOPS' worth of time: a term costs about 3.6 ns in an ARL
         // train stage (perf, 2026-12-22), some 250 FLOP-times of the yardstick; 128 errs
         // towards fewer, longer runs.
-        let min_blocks = super::product::MIN_SPLIT_FLOPS.div_ceil(128 * k * SOFTMAX_ROWS);
+        let min_blocks = super::product::min_blocks_costing(128 * k * SOFTMAX_ROWS);
         let at = Shared(scores.as_mut_ptr());
-        split(rows.div_ceil(SOFTMAX_ROWS), min_blocks, |run| {
-            let (r0, r1) = (run.start * SOFTMAX_ROWS, (run.end * SOFTMAX_ROWS).min(rows));
-            // SAFETY: rows r0..r1 < rows of `scores`; no other run of blocks touches them.
-            let block = unsafe { at.slice(r0 * k..r1 * k) };
+        split_items(rows, SOFTMAX_ROWS, min_blocks, |run| {
+            // SAFETY: rows `run` < rows of `scores`; no other run of blocks touches them.
+            let block = unsafe { at.slice(run.start * k..run.end * k) };
             Self::softmax_block(block, k);
         });
     }

@@ -7,7 +7,7 @@
 //! in place where it can ([`super::product`]). A [`Workspace`] holds the activations and deltas of one batch and
 //! grows only when a larger batch comes, so a training step allocates nothing.
 
-use super::product::COLUMN_BLOCK;
+use super::product::{COLUMN_BLOCK, ColumnsOfC};
 use crate::rng::StageRng;
 use rand::Rng;
 use std::cell::Cell;
@@ -83,17 +83,16 @@ pub(crate) fn count_flops(n: usize) {
 ///
 /// Panics (a programming error, never user input) when a slice is shorter than its shape.
 #[allow(clippy::too_many_arguments)]
-pub fn gemm(
-    m: usize,
-    k: usize,
-    n: usize,
-    alpha: f32,
-    a: &[f32],
-    ta: bool,
-    b: &[f32],
-    tb: bool,
-    beta: f32,
-    c: &mut [f32],
+pub fn gemm(m: usize, k: usize, n: usize, alpha: f32, a: &[f32], ta: bool, b: &[f32], tb: bool, beta: f32, c: &mut [f32]) {
+    gemm_around(m, k, n, alpha, a, ta, b, tb, beta, c, &|_| {}, &|_| {});
+}
+
+/// [`gemm`], with `before` called on each run's columns of C just before their product and
+/// `after` just after, on the thread that computes them ([`ColumnsOfC`]).
+#[allow(clippy::too_many_arguments)]
+fn gemm_around(
+    m: usize, k: usize, n: usize, alpha: f32, a: &[f32], ta: bool, b: &[f32], tb: bool, beta: f32, c: &mut [f32],
+    before: &(dyn Fn(&mut ColumnsOfC) + Sync), after: &(dyn Fn(&mut ColumnsOfC) + Sync),
 ) {
     assert!(a.len() >= m * k && b.len() >= k * n && c.len() >= m * n, "gemm: slice too short");
     if m == 0 || n == 0 {
@@ -106,28 +105,31 @@ pub fn gemm(
     let packs_faster = ta && k < 64;
     if !tb && !packs_faster && alpha == 1.0 && (beta == 0.0 || beta == 1.0) {
         let cols = super::product::Cols::RowMajor { ld: n };
-        return super::product::product(m, k, n, a, rsa as usize, csa as usize, b, cols, beta, c, n);
+        return super::product::product_around(m, k, n, a, rsa as usize, csa as usize, b, cols, beta, c, n, before, after);
     }
     count_flops(2 * m * k * n);
     let (rsb, csb) = if tb { (1, k) } else { (n, 1) };
     // Split into column blocks only where α = 1, as for `product`: matrixmultiply's masked
     // edge tiles round α·AB before adding it, so with another α the columns that end up in
     // an edge tile would depend on the split.
-    let (blocks, min_blocks) = if alpha == 1.0 { (n.div_ceil(COLUMN_BLOCK), super::product::min_column_blocks(m, k)) } else { (1, 1) };
+    let (per_block, min_blocks) = if alpha == 1.0 { (COLUMN_BLOCK, super::product::min_column_blocks(m, k)) } else { (n, 1) };
     let c = super::threads::Shared(c.as_mut_ptr());
-    super::threads::split(blocks, min_blocks, |run| {
-        let (j0, j1) = (run.start * COLUMN_BLOCK, if alpha == 1.0 { (run.end * COLUMN_BLOCK).min(n) } else { n });
+    super::threads::split_items(n, per_block, min_blocks, |run| {
+        let (j0, j1) = (run.start, run.end);
         // SAFETY: the lengths were checked above against the strides chosen for the shapes;
-        // this run writes columns j0..j1 of C, which no other run touches.
+        // this run touches columns j0..j1 of C's m rows only, which no other run touches.
+        let mut own = unsafe { ColumnsOfC::new(c.get(), n, m, j0..j1) };
+        before(&mut own);
+        // SAFETY: as above.
         unsafe {
             matrixmultiply::sgemm(
                 m, k, j1 - j0, alpha, a.as_ptr(), rsa, csa, b.as_ptr().add(j0 * csb), rsb as isize, csb as isize, beta,
                 c.get().add(j0), n as isize, 1,
             );
         }
+        after(&mut own);
     });
 }
-
 
 /// Runs `f` compiled for AVX-512 where the CPU has it, else for AVX2 and FMA (elementwise
 /// passes over large parameter arrays: the crate is built for baseline x86-64, whose 2-lane
@@ -309,18 +311,27 @@ impl Mlp {
             if out.len() < batch * o {
                 out.resize(batch * o, 0.0);
             }
-            for row in out[..batch * o].chunks_exact_mut(o) {
-                row.copy_from_slice(b);
-            }
             let input: &[f32] = if l == 0 { x } else { &before[l - 1][..batch * i] };
-            gemm(batch, i, o, 1.0, input, false, w, false, 1.0, out);
-            if l + 1 < n_layers {
-                wide(#[inline(always)] || {
-                    for v in &mut out[..batch * o] {
-                        *v = v.max(0.0);
-                    }
-                });
-            }
+            // The bias before and the ReLU after the product, on the thread that computes
+            // the columns (the same bits as whole-layer passes: each is per element).
+            let bias = |own: &mut ColumnsOfC| {
+                let cols = own.cols();
+                for r in 0..own.rows() {
+                    own.row(r).copy_from_slice(&b[cols.clone()]);
+                }
+            };
+            let relu = |own: &mut ColumnsOfC| {
+                if l + 1 < n_layers {
+                    wide(#[inline(always)] || {
+                        for r in 0..own.rows() {
+                            for v in own.row(r) {
+                                *v = v.max(0.0);
+                            }
+                        }
+                    });
+                }
+            };
+            gemm_around(batch, i, o, 1.0, input, false, w, false, 1.0, &mut out[..batch * o], &bias, &relu);
         }
         &ws.acts[n_layers - 1][..batch * self.n_out()]
     }
@@ -370,28 +381,43 @@ impl Mlp {
             let (i, o) = (self.sizes[l], self.sizes[l + 1]);
             let (gw, gb) = grad[self.offsets[l]..self.offsets[l + 1]].split_at_mut(i * o);
             let input: &[f32] = if l == 0 { x } else { &acts[l - 1][..batch * i] };
-            gemm(i, batch, o, 1.0, input, true, delta, false, 0.0, gw);
-            gb.fill(0.0);
             // Each bias's sum over the rows in row order, in wide registers across the
-            // biases (the same bits; this and the mask below run on the stage's thread).
-            wide(#[inline(always)] || {
-                for row in delta[..batch * o].chunks_exact(o) {
-                    for (g, d) in gb.iter_mut().zip(row) {
-                        *g += d;
-                    }
-                }
-            });
-            if l > 0 {
-                let (w, _) = self.layer(l);
-                delta_prev.resize(batch * i, 0.0);
-                gemm(batch, o, i, 1.0, delta, false, w, true, 0.0, delta_prev);
+            // biases, for the columns of the weight gradient that the thread computed (the
+            // same bits as one pass over all biases).
+            let gb = super::threads::Shared(gb.as_mut_ptr());
+            let delta_rows = &delta[..batch * o];
+            let bias_sums = |own: &mut ColumnsOfC| {
+                let cols = own.cols();
+                // SAFETY: the biases of this run's columns (< o): no other run touches them.
+                let gb = unsafe { gb.slice(cols.clone()) };
+                gb.fill(0.0);
                 wide(#[inline(always)] || {
-                    for (d, a) in delta_prev.iter_mut().zip(&acts[l - 1][..batch * i]) {
-                        if *a <= 0.0 {
-                            *d = 0.0;
+                    for row in delta_rows.chunks_exact(o) {
+                        for (g, d) in gb.iter_mut().zip(&row[cols.clone()]) {
+                            *g += d;
                         }
                     }
                 });
+            };
+            gemm_around(i, batch, o, 1.0, input, true, delta_rows, false, 0.0, gw, &|_| {}, &bias_sums);
+            if l > 0 {
+                let (w, _) = self.layer(l);
+                delta_prev.resize(batch * i, 0.0);
+                // The ReLU's mask on the columns the thread computed.
+                let below = &acts[l - 1][..batch * i];
+                let mask = |own: &mut ColumnsOfC| {
+                    let cols = own.cols();
+                    wide(#[inline(always)] || {
+                        for r in 0..own.rows() {
+                            for (d, a) in own.row(r).iter_mut().zip(&below[r * i + cols.start..r * i + cols.end]) {
+                                if *a <= 0.0 {
+                                    *d = 0.0;
+                                }
+                            }
+                        }
+                    });
+                };
+                gemm_around(batch, o, i, 1.0, delta, false, w, true, 0.0, delta_prev, &|_| {}, &mask);
                 std::mem::swap(delta, delta_prev);
             }
         }
@@ -438,8 +464,8 @@ impl Adam {
         // p, g, m and v: 16 bytes a parameter.
         count_bytes(28 * n, 16 * n);
         let ptrs = [params.as_mut_ptr(), self.m.as_mut_ptr(), self.v.as_mut_ptr()].map(super::threads::Shared);
-        super::threads::split(n.div_ceil(ADAM_BLOCK), ADAM_MIN_BLOCKS, |run| {
-            let (i0, i1) = (run.start * ADAM_BLOCK, (run.end * ADAM_BLOCK).min(n));
+        super::threads::split_items(n, ADAM_BLOCK, ADAM_MIN_BLOCKS, |run| {
+            let (i0, i1) = (run.start, run.end);
             // SAFETY: elements i0..i1 < n of the three arrays of n values; no other run of
             // blocks touches them.
             let [p, m, v] = ptrs.map(|p| unsafe { p.slice(i0..i1) });
@@ -553,6 +579,29 @@ mod tests {
                 assert!((a - b).abs() < 1e-5, "{a} vs {b}");
             }
         }
+    }
+
+    /// A layer's bias and ReLU (forward) and its bias sums and mask (backward) run on the
+    /// thread that computes their columns: on 2-4 threads the outputs and every parameter's
+    /// gradient keep the bits of one thread.
+    #[test]
+    fn forward_and_backward_give_the_bits_of_one_thread() {
+        let mut rng = rng_from_seed(7);
+        let net = Mlp::new(&[300, 256, 256, 4], &mut rng);
+        let batch = 32;
+        let x: Vec<f32> = (0..batch * 300).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let dout: Vec<f32> = (0..batch * 4).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let pass = || {
+            let mut ws = Workspace::default();
+            let mut bits: Vec<u32> = net.forward(&x, batch, &mut ws).iter().map(|v| v.to_bits()).collect();
+            let mut grad = vec![0.0; net.params.len()];
+            net.backward(&x, batch, &dout, &mut ws, &mut grad);
+            bits.extend(grad.iter().map(|v| v.to_bits()));
+            bits
+        };
+        let alone = pass();
+        assert!(alone.iter().any(|&b| f32::from_bits(b) == 0.0) && alone.iter().any(|&b| f32::from_bits(b) != 0.0));
+        crate::learn::threads::same_bits_on_2_to_4_threads("network's forward and backward", &alone, pass);
     }
 
     #[test]

@@ -28,7 +28,7 @@
 //! calls `fmaf` for every element: on an AVX2 machine without AVX-512 it made an ARL stage
 //! about 20× slower, 2026-12-21.)
 
-use super::threads::{Shared, split};
+use super::threads::{Shared, split_items};
 
 /// Rows of k summed per block before the block's sum is added to C (matrixmultiply's
 /// `S_KC`): it fixes the rounding, so it is not a tuning knob.
@@ -80,6 +80,17 @@ impl Cols {
 /// shape.
 #[allow(clippy::too_many_arguments)]
 pub fn product(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, b: &[f32], cols: Cols, beta: f32, c: &mut [f32], ldc: usize) {
+    product_around(m, k, n, a, rsa, csa, b, cols, beta, c, ldc, &|_| {}, &|_| {});
+}
+
+/// [`product`], with `before` called on each run's columns of C just before their product
+/// and `after` just after, on the thread that computes them (a layer's bias and activation:
+/// see [`ColumnsOfC`]).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn product_around(
+    m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, b: &[f32], cols: Cols, beta: f32, c: &mut [f32], ldc: usize,
+    before: &(dyn Fn(&mut ColumnsOfC) + Sync), after: &(dyn Fn(&mut ColumnsOfC) + Sync),
+) {
     assert!(beta == 0.0 || beta == 1.0, "product: β = {beta}, only 0 and 1 are supported");
     if m == 0 || n == 0 {
         return;
@@ -88,25 +99,72 @@ pub fn product(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, 
     assert!(b.len() >= cols.len(k, n), "product: B too short");
     assert!(ldc >= n && c.len() >= (m - 1) * ldc + n, "product: C too short");
     if k == 0 {
+        // SAFETY: all n columns of the checked C, on this thread alone.
+        before(&mut unsafe { ColumnsOfC::new(c.as_mut_ptr(), ldc, m, 0..n) });
         if beta == 0.0 {
             for row in c.chunks_mut(ldc).take(m) {
                 row[..n].fill(0.0);
             }
         }
+        // SAFETY: as above.
+        after(&mut unsafe { ColumnsOfC::new(c.as_mut_ptr(), ldc, m, 0..n) });
         return;
     }
     super::nn::count_flops(2 * m * k * n);
     let c = Shared(c.as_mut_ptr());
-    split(n.div_ceil(COLUMN_BLOCK), min_column_blocks(m, k), |run| {
-        let (j0, j1) = (run.start * COLUMN_BLOCK, (run.end * COLUMN_BLOCK).min(n));
+    split_items(n, COLUMN_BLOCK, min_column_blocks(m, k), |run| {
+        let (j0, j1) = (run.start, run.end);
         let b_at = match cols {
             Cols::RowMajor { .. } => j0,
             Cols::Panels => j0 / PANEL * PANEL * k,
         };
         // SAFETY: columns j0..j1 < n of C's m rows, inside the checked slice; no other run
-        // of blocks writes them.
+        // of blocks touches them.
+        let mut own = unsafe { ColumnsOfC::new(c.get(), ldc, m, j0..j1) };
+        before(&mut own);
+        // SAFETY: as above.
         unsafe { product_columns(m, k, j1 - j0, a, rsa, csa, &b[b_at..], cols, beta, c.get().add(j0), ldc) }
+        after(&mut own);
     });
+}
+
+/// The columns of C that one run of a split product writes (all of C on one thread), for
+/// the work its caller does on them just before and after the product
+/// ([`product_around`], `nn::gemm_around`): done there, on the thread that computes the
+/// columns, it neither waits on the stage's thread outside the pass nor moves the columns
+/// between the cores' caches (a DQN layer's bias and ReLU, its backward mask and bias sums).
+pub(crate) struct ColumnsOfC {
+    c: *mut f32,
+    ldc: usize,
+    m: usize,
+    cols: std::ops::Range<usize>,
+}
+
+impl ColumnsOfC {
+    /// Columns `cols` of the m rows of C at `c` (`ldc` values apart).
+    ///
+    /// # Safety
+    /// The m rows hold the columns, and nothing else touches them while the value lives.
+    pub(crate) unsafe fn new(c: *mut f32, ldc: usize, m: usize, cols: std::ops::Range<usize>) -> ColumnsOfC {
+        ColumnsOfC { c, ldc, m, cols }
+    }
+
+    /// The columns, as indices into C's rows.
+    pub fn cols(&self) -> std::ops::Range<usize> {
+        self.cols.clone()
+    }
+
+    /// C's rows.
+    pub fn rows(&self) -> usize {
+        self.m
+    }
+
+    /// Row `i`'s values in these columns.
+    pub fn row(&mut self, i: usize) -> &mut [f32] {
+        assert!(i < self.m, "ColumnsOfC::row: row {i} of {}", self.m);
+        // SAFETY: the constructor's contract; the slice borrows `self`, so no two overlap.
+        unsafe { std::slice::from_raw_parts_mut(self.c.add(i * self.ldc + self.cols.start), self.cols.len()) }
+    }
 }
 
 /// Columns of C per block of a threaded product: the AVX-512 kernel's 32-column tile. An
@@ -123,9 +181,21 @@ pub const COLUMN_BLOCK: usize = 32;
 /// (`cargo bench --bench step_threads`).
 pub(crate) const MIN_SPLIT_FLOPS: usize = 1 << 19;
 
+/// Blocks a thread's run of a split pass needs when one block takes about as long as
+/// `flop_times` FLOPs of products: enough for [`MIN_SPLIT_FLOPS`].
+pub(crate) fn min_blocks_costing(flop_times: usize) -> usize {
+    MIN_SPLIT_FLOPS.div_ceil(flop_times.max(1))
+}
+
+/// [`min_blocks_costing`] for a pass that writes `values` values per block, each copied or
+/// decoded in wide registers: about 16 FLOP-times a value.
+pub(crate) fn min_blocks_writing(values: usize) -> usize {
+    min_blocks_costing(16 * values)
+}
+
 /// Blocks of [`COLUMN_BLOCK`] columns per thread for an m × k product.
 pub(crate) fn min_column_blocks(m: usize, k: usize) -> usize {
-    MIN_SPLIT_FLOPS.div_ceil(2 * m * k * COLUMN_BLOCK).max(1)
+    min_blocks_costing(2 * m * k * COLUMN_BLOCK)
 }
 
 /// [`product`] of n columns into C at `c`, on this thread.

@@ -6,7 +6,7 @@
 //! takes 360 MB as f32 and 90 MB as u8.
 
 use super::checkpoint::{Loaded, TensorSet};
-use super::threads::{Shared, split};
+use super::threads::{Shared, split_items};
 use super::{LearnError, Transition};
 use crate::rng::StageRng;
 use std::path::Path;
@@ -149,13 +149,12 @@ impl Store {
         crate::learn::nn::count_bytes(b * 2 * 5 * n, self.obs.len() + self.next_obs.len() + 8 * b * n);
         // The rows' observations in blocks of GATHER_ROWS rows, decoded in wide registers
         // (a row is its own, so any split gives the bits of one thread; on one thread this
-        // was 3 % of a DQN train stage, on its critical path). A run must hold about
-        // MIN_SPLIT_FLOPS' worth of time: about 16 FLOP-times per value decoded.
-        let min_blocks = super::product::MIN_SPLIT_FLOPS.div_ceil(16 * 2 * n.max(1) * GATHER_ROWS);
+        // was 3 % of a DQN train stage, on its critical path).
+        let min_blocks = super::product::min_blocks_writing(2 * n.max(1) * GATHER_ROWS);
         let states = Shared(batch.states.as_mut_ptr());
         let indices = &batch.indices;
-        split(b.div_ceil(GATHER_ROWS), min_blocks, |run| {
-            let (r0, r1) = (run.start * GATHER_ROWS, (run.end * GATHER_ROWS).min(b));
+        split_items(b, GATHER_ROWS, min_blocks, |rows| {
+            let (r0, r1) = (rows.start, rows.end);
             // SAFETY: rows r0..r1 < b of the two halves of `states` (2·b rows of n); no other
             // run of blocks touches them.
             let (cur, next) = unsafe {

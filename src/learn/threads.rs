@@ -6,8 +6,8 @@
 //! (32 columns of a product, 16 components, 8 rows of a softmax, of the GMM's rows [x | x²]
 //! or of a gathered minibatch, 8192 parameters), never on the threads; each block is
 //! computed by the same sequential code as before, and no value is summed across blocks,
-//! so every output element comes out of one unchanged order of operations. Threads only decide which thread computes which run of blocks. Random
-//! streams never come here.
+//! so every output element comes out of one unchanged order of operations. Threads only
+//! decide which thread computes which run of blocks. Random streams never come here.
 //!
 //! **Who gets how many threads.** A process's run owns [`Cores`]: `total` tokens (the `-j`
 //! of the local executor, a Slurm job's `cpus`) and `total − 1` helper threads of its own
@@ -219,6 +219,13 @@ pub(crate) fn split(blocks: usize, min_blocks: usize, f: impl Fn(Range<usize>) +
     let ns = clock.elapsed().as_nanos() as u64;
     stage.split_wall_ns.fetch_add(ns, Ordering::AcqRel);
     stage.split_thread_ns.fetch_add(ns * (1 + joined) as u64, Ordering::AcqRel);
+}
+
+/// [`split`] over `items` items (rows, components, parameters) in blocks of `per_block`:
+/// `f` gets each run's items, the last block ending at `items`.
+pub(crate) fn split_items(items: usize, per_block: usize, min_blocks: usize, f: impl Fn(Range<usize>) + Sync) {
+    let per_block = per_block.max(1);
+    split(items.div_ceil(per_block), min_blocks, |run| f(run.start * per_block..(run.end * per_block).min(items)))
 }
 
 /// The runs of one pass, claimed one at a time by whichever thread comes first.
