@@ -295,12 +295,7 @@ impl Gmm {
         super::nn::count_bytes(12 * b * d, 12 * b * d);
         // The scores start from the components' constants, written by the thread that
         // computes their columns, just before their product.
-        let start = |own: &mut ColumnsOfC| {
-            let cols = own.cols();
-            for r in 0..own.rows() {
-                own.row(r).copy_from_slice(&self.cst[cols.clone()]);
-            }
-        };
+        let start = |own: &mut ColumnsOfC| own.fill_rows(&self.cst);
         product_around(b, 2 * d, k, &s.xx, 2 * d, 1, &self.w2, Cols::Panels, 1.0, &mut s.scores, k, &start, &|_| {});
     }
 

@@ -314,12 +314,7 @@ impl Mlp {
             let input: &[f32] = if l == 0 { x } else { &before[l - 1][..batch * i] };
             // The bias before and the ReLU after the product, on the thread that computes
             // the columns (the same bits as whole-layer passes: each is per element).
-            let bias = |own: &mut ColumnsOfC| {
-                let cols = own.cols();
-                for r in 0..own.rows() {
-                    own.row(r).copy_from_slice(&b[cols.clone()]);
-                }
-            };
+            let bias = |own: &mut ColumnsOfC| own.fill_rows(b);
             let relu = |own: &mut ColumnsOfC| {
                 if l + 1 < n_layers {
                     wide(#[inline(always)] || {

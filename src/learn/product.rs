@@ -159,6 +159,15 @@ impl ColumnsOfC {
         self.m
     }
 
+    /// Every row's values in these columns set to `values`' same columns (a layer's bias,
+    /// the GMM's constants: one value per column of C).
+    pub fn fill_rows(&mut self, values: &[f32]) {
+        let cols = self.cols();
+        for r in 0..self.rows() {
+            self.row(r).copy_from_slice(&values[cols.clone()]);
+        }
+    }
+
     /// Row `i`'s values in these columns.
     pub fn row(&mut self, i: usize) -> &mut [f32] {
         assert!(i < self.m, "ColumnsOfC::row: row {i} of {}", self.m);
