@@ -322,7 +322,7 @@ impl DqnAgent {
             return Err(LearnError::Diverged { step: self.steps, what: "TD loss", value: loss });
         }
         self.online.backward(&self.batch.states[..b * n], b, &self.dout, &mut self.ws, &mut self.grad);
-        self.opt.step(&mut self.online.params, &self.grad);
+        self.opt.step_layers(&mut self.online, &self.grad);
         self.updates += 1;
         Ok(loss)
     }

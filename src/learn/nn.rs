@@ -376,25 +376,7 @@ impl Mlp {
             let (i, o) = (self.sizes[l], self.sizes[l + 1]);
             let (gw, gb) = grad[self.offsets[l]..self.offsets[l + 1]].split_at_mut(i * o);
             let input: &[f32] = if l == 0 { x } else { &acts[l - 1][..batch * i] };
-            // Each bias's sum over the rows in row order, in wide registers across the
-            // biases, for the columns of the weight gradient that the thread computed (the
-            // same bits as one pass over all biases).
-            let gb = super::threads::Shared(gb.as_mut_ptr());
-            let delta_rows = &delta[..batch * o];
-            let bias_sums = |own: &mut ColumnsOfC| {
-                let cols = own.cols();
-                // SAFETY: the biases of this run's columns (< o): no other run touches them.
-                let gb = unsafe { gb.slice(cols.clone()) };
-                gb.fill(0.0);
-                wide(#[inline(always)] || {
-                    for row in delta_rows.chunks_exact(o) {
-                        for (g, d) in gb.iter_mut().zip(&row[cols.clone()]) {
-                            *g += d;
-                        }
-                    }
-                });
-            };
-            gemm_around(i, batch, o, 1.0, input, true, delta_rows, false, 0.0, gw, &|_| {}, &bias_sums);
+            weight_gradient(i, batch, o, input, &delta[..batch * o], gw, gb);
             if l > 0 {
                 let (w, _) = self.layer(l);
                 delta_prev.resize(batch * i, 0.0);
@@ -417,6 +399,51 @@ impl Mlp {
             }
         }
     }
+}
+
+/// Rows of a layer's W per block of the passes that own W by rows: the weight gradient
+/// ([`weight_gradient`]) and Adam ([`Adam::step_layers`]).
+pub const ROW_BLOCK: usize = 32;
+
+/// A layer's weight gradient gW = xᵀ·δ (i × o, laid out as W) and bias gradient gb (the
+/// column sums of δ, row by row), split by W's rows in blocks of [`ROW_BLOCK`]: a thread
+/// writes whole rows of gW, which lie together, and (with a second core lent, where the
+/// stage's thread takes the first run) the rows whose Adam update it makes next. The first
+/// run also sums the biases. Each element is matrixmultiply's same product (k = the batch,
+/// one block of k), so any split gives the bits of one thread.
+fn weight_gradient(i: usize, batch: usize, o: usize, x: &[f32], delta: &[f32], gw: &mut [f32], gb: &mut [f32]) {
+    assert!(x.len() >= batch * i && delta.len() >= batch * o && gw.len() >= i * o && gb.len() >= o, "weight_gradient: slice too short");
+    count_flops(2 * i * batch * o);
+    let (gw, gb) = (super::threads::Shared(gw.as_mut_ptr()), super::threads::Shared(gb.as_mut_ptr()));
+    let min_blocks = super::product::min_blocks_costing(2 * batch * o * ROW_BLOCK);
+    super::threads::split_items(i, ROW_BLOCK, min_blocks, |rows| {
+        if rows.start == 0 {
+            // SAFETY: the o biases, which only the first run touches.
+            let gb = unsafe { gb.slice(0..o) };
+            gb.fill(0.0);
+            // Each bias's sum over δ's rows in row order, in wide registers across biases.
+            wide(#[inline(always)] || {
+                for row in delta[..batch * o].chunks_exact(o) {
+                    for (g, d) in gb.iter_mut().zip(row) {
+                        *g += d;
+                    }
+                }
+            });
+        }
+        if batch == 0 {
+            // SAFETY: rows `rows` of gW (< i), this run's alone.
+            unsafe { gw.slice(rows.start * o..rows.end * o) }.fill(0.0);
+            return;
+        }
+        // SAFETY: A = xᵀ (element (r, k) at x[k·i + r]) from row rows.start, B = δ, C = rows
+        // `rows` of gW: inside the checked slices; no other run writes these rows.
+        unsafe {
+            matrixmultiply::sgemm(
+                rows.len(), batch, o, 1.0, x.as_ptr().add(rows.start), 1, i as isize, delta.as_ptr(), o as isize, 1, 0.0,
+                gw.get().add(rows.start * o), o as isize, 1,
+            );
+        }
+    });
 }
 
 /// Values below this are flushed to zero where they would otherwise decay into subnormals.
@@ -447,7 +474,8 @@ impl Adam {
         Adam { lr, beta1: 0.9, beta2: 0.999, eps: 1e-8, t: 0, m: vec![0.0; n], v: vec![0.0; n] }
     }
 
-    /// One update of `params` with gradient `grad`.
+    /// One update of `params` with gradient `grad`, in blocks of the flat vector (a network
+    /// trained on lent cores updates by its layers' rows instead: [`Adam::step_layers`]).
     ///
     /// Element-wise, so it splits into blocks of [`ADAM_BLOCK`] parameters where the stage
     /// has cores to spare; 28 bytes per parameter go to [`bytes_done`].
@@ -472,6 +500,56 @@ impl Adam {
 }
 
 impl Adam {
+    /// One update of `net`'s parameters with gradient `grad` (laid out as `net.params`): the
+    /// same bits as [`Adam::step`], cut as the weight gradient is cut.
+    ///
+    /// One pass over the row blocks of the tallest layer's W ([`ROW_BLOCK`] rows); a run of
+    /// them updates, in every layer, the same share of W's rows that [`weight_gradient`]
+    /// gives the same run (a layer too short to split whole in the first run), and the
+    /// biases in the first run, beside their sums. With a second core lent, the stage's
+    /// thread computes the first run of every pass ([`super::threads`]), so each thread
+    /// updates the rows of W whose gradient it has just written, which lie together and stay
+    /// in its core's cache. Blocks of the flat vector ([`Adam::step`]) read half of a DQN's
+    /// gradient from the other core's cache at every step, and blocks of W's columns (tried
+    /// too) interleave the two cores' lines in every row: on two threads a DQN step ran no
+    /// faster than on one (docs/speed.md).
+    pub fn step_layers(&mut self, net: &mut Mlp, grad: &[f32]) {
+        self.t += 1;
+        let k = self.consts();
+        let n = net.params.len();
+        assert!(grad.len() == n && self.m.len() == n && self.v.len() == n, "Adam::step_layers: {n} parameters, {} gradients, {} moments", grad.len(), self.m.len());
+        count_bytes(28 * n, 16 * n);
+        let blocks_of = |i: usize| i.div_ceil(ROW_BLOCK);
+        let layers: Vec<(usize, usize, usize)> = (0..net.sizes.len() - 1).map(|l| (net.sizes[l], net.sizes[l + 1], net.offsets[l])).collect();
+        let blocks = layers.iter().map(|&(i, _, _)| blocks_of(i)).max().unwrap_or(0);
+        // A run must hold ADAM_MIN_BLOCKS' worth of parameters (a block holds about 1/blocks).
+        let min_blocks = (ADAM_MIN_BLOCKS * ADAM_BLOCK * blocks).div_ceil(n.max(1));
+        let ptrs = [net.params.as_mut_ptr(), self.m.as_mut_ptr(), self.v.as_mut_ptr()].map(super::threads::Shared);
+        super::threads::split(blocks, min_blocks, |run| {
+            wide(#[inline(always)] || {
+                for &(i, o, at) in &layers {
+                    let b = blocks_of(i);
+                    // This run's blocks of the layer's rows: its share, as `threads::groups`
+                    // cuts them; a layer too short to split goes whole to the first run.
+                    let mine = if b < 2 {
+                        if run.start == 0 { 0..b } else { 0..0 }
+                    } else {
+                        run.start * b / blocks..if run.end == blocks { b } else { run.end * b / blocks }
+                    };
+                    let rows = mine.start * ROW_BLOCK..(mine.end * ROW_BLOCK).min(i);
+                    let w_rows = at + rows.start * o..at + rows.end * o;
+                    let bias = (run.start == 0).then(|| at + i * o..at + i * o + o);
+                    for seg in std::iter::once(w_rows).chain(bias) {
+                        // SAFETY: rows `rows` of layer l's W (or its b), inside the n
+                        // parameters; no other run of blocks touches them.
+                        let [p, m, v] = ptrs.map(|p| unsafe { p.slice(seg.clone()) });
+                        adam_kernel(p, &grad[seg], m, v, k);
+                    }
+                }
+            });
+        });
+    }
+
     /// The constants of step `self.t` (bias corrections folded in).
     fn consts(&self) -> AdamConsts {
         let t = self.t.min(i32::MAX as u64) as i32;
@@ -576,9 +654,10 @@ mod tests {
         }
     }
 
-    /// A layer's bias and ReLU (forward) and its bias sums and mask (backward) run on the
-    /// thread that computes their columns: on 2-4 threads the outputs and every parameter's
-    /// gradient keep the bits of one thread.
+    /// A layer's bias and ReLU (forward) and its mask (backward) run on the thread that
+    /// computes their columns, its weight gradient and bias sums by W's rows
+    /// ([`weight_gradient`]): on 2-4 threads the outputs and every parameter's gradient keep
+    /// the bits of one thread.
     #[test]
     fn forward_and_backward_give_the_bits_of_one_thread() {
         let mut rng = rng_from_seed(7);
@@ -632,6 +711,33 @@ mod tests {
         assert_eq!(p1.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), p2.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
         assert_eq!(m1, opt.m);
         assert_eq!(v1, opt.v);
+    }
+
+    /// Adam by a network's layer columns updates every parameter as the flat pass does, on
+    /// one thread and on 2-4 (a layer of 100 columns: a short last block; 4 outputs: a
+    /// layer that does not split).
+    #[test]
+    fn adam_by_layer_columns_gives_the_bits_of_the_flat_pass() {
+        let mut rng = rng_from_seed(8);
+        let net0 = Mlp::new(&[300, 256, 100, 4], &mut rng);
+        let n = net0.params.len();
+        let g: Vec<f32> = (0..n).map(|_| rng.random_range(-1e-2..1e-2)).collect();
+        let mut opt0 = Adam::new(1e-3, n);
+        opt0.m = (0..n).map(|_| rng.random_range(-1e-3..1e-3)).collect();
+        opt0.v = (0..n).map(|_| rng.random_range(0.0..1e-6)).collect();
+        let bits = |net: &Mlp, opt: &Adam| -> Vec<u32> { net.params.iter().chain(&opt.m).chain(&opt.v).map(|x| x.to_bits()).collect() };
+        let (mut p, mut flat) = (net0.params.clone(), opt0.clone());
+        flat.step(&mut p, &g);
+        flat.step(&mut p, &g);
+        let alone = bits(&Mlp::from_params(net0.sizes(), p).unwrap(), &flat);
+        let by_columns = || {
+            let (mut net, mut opt) = (net0.clone(), opt0.clone());
+            opt.step_layers(&mut net, &g);
+            opt.step_layers(&mut net, &g);
+            bits(&net, &opt)
+        };
+        assert_eq!(by_columns(), alone, "one thread");
+        crate::learn::threads::same_bits_on_2_to_4_threads("Adam by layer columns", &alone, by_columns);
     }
 
     #[test]

@@ -132,7 +132,7 @@ pub(crate) fn product_around(
 /// the work its caller does on them just before and after the product
 /// ([`product_around`], `nn::gemm_around`): done there, on the thread that computes the
 /// columns, it neither waits on the stage's thread outside the pass nor moves the columns
-/// between the cores' caches (a DQN layer's bias and ReLU, its backward mask and bias sums).
+/// between the cores' caches (a DQN layer's bias and ReLU, its backward mask).
 pub(crate) struct ColumnsOfC {
     c: *mut f32,
     ldc: usize,

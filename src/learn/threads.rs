@@ -228,9 +228,18 @@ pub(crate) fn split_items(items: usize, per_block: usize, min_blocks: usize, f: 
     split(items.div_ceil(per_block), min_blocks, |run| f(run.start * per_block..(run.end * per_block).min(items)))
 }
 
-/// The runs of one pass, claimed one at a time by whichever thread comes first.
+/// The runs of one pass: the first is the calling thread's, the others are claimed one at a
+/// time by whichever thread comes first (the caller too, once its own is done).
+///
+/// The caller's run is fixed so that, with one helper (a stage lent a second core), the same
+/// thread computes the same blocks pass after pass: the rows of a DQN layer's W whose
+/// gradient a thread writes are those whose Adam update it makes next
+/// ([`super::nn::Adam::step_layers`]), and a GMM's components stay with one thread, so
+/// they stay in that core's cache. With runs claimed as they came, which thread took which
+/// was a race at every pass (docs/speed.md).
 struct Runs {
     runs: usize,
+    /// The next run to claim: runs 1.. (run 0 is the caller's).
     next: AtomicUsize,
     /// Helpers between announcing a claim and finishing its run (or failing to claim).
     in_flight: AtomicUsize,
@@ -244,7 +253,7 @@ struct Runs {
 
 impl Runs {
     fn new(runs: usize) -> Runs {
-        Runs { runs, next: AtomicUsize::new(0), in_flight: AtomicUsize::new(0), joined: AtomicUsize::new(0), panicked: Default::default(), cpu_ns: AtomicU64::new(0) }
+        Runs { runs, next: AtomicUsize::new(1), in_flight: AtomicUsize::new(0), joined: AtomicUsize::new(0), panicked: Default::default(), cpu_ns: AtomicU64::new(0) }
     }
 
     fn claim(&self) -> Option<usize> {
@@ -252,8 +261,11 @@ impl Runs {
         (i < self.runs).then_some(i)
     }
 
-    /// The calling thread's part of the pass: it claims runs until none is left.
+    /// The calling thread's part of the pass: run 0, then it claims runs until none is left.
     fn work_here(&self, f: &(dyn Fn(usize) + Sync)) {
+        if self.runs > 0 {
+            f(0);
+        }
         while let Some(run) = self.claim() {
             f(run);
         }
@@ -320,7 +332,8 @@ impl Erased {
 }
 
 /// Runs `f(0)`, …, `f(runs − 1)` on the calling thread and on up to `helpers` threads of
-/// `pool`: every thread claims the next unclaimed run until none is left, so a helper the OS
+/// `pool`: the calling thread computes run 0, and every thread claims the next unclaimed run
+/// until none is left, so a helper the OS
 /// has not scheduled yet (a busy machine, a sleeping pool) never holds up the pass: the
 /// calling thread computes the runs itself, and waits only for runs already in progress.
 /// Returns the helpers' CPU seconds. `f` must give the same result whichever thread runs it.
@@ -431,7 +444,8 @@ impl Spinners {
     }
 
     /// Runs `f(0)`, …, `f(runs − 1)` on the calling thread and on up to `helpers` helpers:
-    /// every thread claims the next unclaimed run until none is left, so a helper that comes
+    /// the calling thread computes run 0 ([`Runs`]), and every thread claims the next
+    /// unclaimed run until none is left, so a helper that comes
     /// late never holds up the pass; the caller waits only for runs already in progress.
     /// Returns the helpers' CPU seconds and how many joined.
     fn run(&self, helpers: usize, runs: usize, f: &(dyn Fn(usize) + Sync)) -> (f64, usize) {
