@@ -713,11 +713,11 @@ mod tests {
         assert_eq!(v1, opt.v);
     }
 
-    /// Adam by a network's layer columns updates every parameter as the flat pass does, on
-    /// one thread and on 2-4 (a layer of 100 columns: a short last block; 4 outputs: a
-    /// layer that does not split).
+    /// Adam by a network's layer rows updates every parameter as the flat pass does, on one
+    /// thread and on 2-4 (layers of 300 and 100 rows: short last blocks; the biases in the
+    /// first run).
     #[test]
-    fn adam_by_layer_columns_gives_the_bits_of_the_flat_pass() {
+    fn adam_by_layer_rows_gives_the_bits_of_the_flat_pass() {
         let mut rng = rng_from_seed(8);
         let net0 = Mlp::new(&[300, 256, 100, 4], &mut rng);
         let n = net0.params.len();
@@ -730,14 +730,14 @@ mod tests {
         flat.step(&mut p, &g);
         flat.step(&mut p, &g);
         let alone = bits(&Mlp::from_params(net0.sizes(), p).unwrap(), &flat);
-        let by_columns = || {
+        let by_rows = || {
             let (mut net, mut opt) = (net0.clone(), opt0.clone());
             opt.step_layers(&mut net, &g);
             opt.step_layers(&mut net, &g);
             bits(&net, &opt)
         };
-        assert_eq!(by_columns(), alone, "one thread");
-        crate::learn::threads::same_bits_on_2_to_4_threads("Adam by layer columns", &alone, by_columns);
+        assert_eq!(by_rows(), alone, "one thread");
+        crate::learn::threads::same_bits_on_2_to_4_threads("Adam by layer rows", &alone, by_rows);
     }
 
     #[test]

@@ -3,8 +3,9 @@
 //!
 //! **Same bytes for any thread count.** A pass (a product, Adam's update, the GMM's pass
 //! over its components) is cut into blocks whose boundaries depend only on its shape
-//! (32 columns of a product, 16 components, 8 rows of a softmax, of the GMM's rows [x | x²]
-//! or of a gathered minibatch, 8192 parameters), never on the threads; each block is
+//! (32 columns of a product, 32 rows of a DQN layer's weight gradient and of its Adam
+//! update, 16 components, 8 rows of a softmax, of the GMM's rows [x | x²] or of a gathered
+//! minibatch, 8192 parameters of a flat Adam update), never on the threads; each block is
 //! computed by the same sequential code as before, and no value is summed across blocks,
 //! so every output element comes out of one unchanged order of operations. Threads only
 //! decide which thread computes which run of blocks. Random streams never come here.
