@@ -430,11 +430,7 @@ fn weight_gradient(i: usize, batch: usize, o: usize, x: &[f32], delta: &[f32], g
                 }
             });
         }
-        if batch == 0 {
-            // SAFETY: rows `rows` of gW (< i), this run's alone.
-            unsafe { gw.slice(rows.start * o..rows.end * o) }.fill(0.0);
-            return;
-        }
+        // (With no rows of δ, k = 0, matrixmultiply writes β·C = 0.)
         // SAFETY: A = xᵀ (element (r, k) at x[k·i + r]) from row rows.start, B = δ, C = rows
         // `rows` of gW: inside the checked slices; no other run writes these rows.
         unsafe {
@@ -480,12 +476,8 @@ impl Adam {
     /// Element-wise, so it splits into blocks of [`ADAM_BLOCK`] parameters where the stage
     /// has cores to spare; 28 bytes per parameter go to [`bytes_done`].
     pub fn step(&mut self, params: &mut [f32], grad: &[f32]) {
-        self.t += 1;
-        let k = self.consts();
         let n = params.len();
-        assert!(grad.len() == n && self.m.len() == n && self.v.len() == n, "Adam::step: {n} parameters, {} gradients, {} moments", grad.len(), self.m.len());
-        // p, g, m and v: 16 bytes a parameter.
-        count_bytes(28 * n, 16 * n);
+        let k = self.begin_step(n, grad.len(), "Adam::step");
         let ptrs = [params.as_mut_ptr(), self.m.as_mut_ptr(), self.v.as_mut_ptr()].map(super::threads::Shared);
         super::threads::split_items(n, ADAM_BLOCK, ADAM_MIN_BLOCKS, |run| {
             let (i0, i1) = (run.start, run.end);
@@ -514,27 +506,25 @@ impl Adam {
     /// too) interleave the two cores' lines in every row: on two threads a DQN step ran no
     /// faster than on one (docs/speed.md).
     pub fn step_layers(&mut self, net: &mut Mlp, grad: &[f32]) {
-        self.t += 1;
-        let k = self.consts();
         let n = net.params.len();
-        assert!(grad.len() == n && self.m.len() == n && self.v.len() == n, "Adam::step_layers: {n} parameters, {} gradients, {} moments", grad.len(), self.m.len());
-        count_bytes(28 * n, 16 * n);
+        let k = self.begin_step(n, grad.len(), "Adam::step_layers");
         let blocks_of = |i: usize| i.div_ceil(ROW_BLOCK);
-        let layers: Vec<(usize, usize, usize)> = (0..net.sizes.len() - 1).map(|l| (net.sizes[l], net.sizes[l + 1], net.offsets[l])).collect();
-        let blocks = layers.iter().map(|&(i, _, _)| blocks_of(i)).max().unwrap_or(0);
+        let ptrs = [net.params.as_mut_ptr(), self.m.as_mut_ptr(), self.v.as_mut_ptr()].map(super::threads::Shared);
+        let (sizes, offsets) = (&net.sizes, &net.offsets);
+        let blocks = sizes[..sizes.len() - 1].iter().map(|&i| blocks_of(i)).max().unwrap_or(0);
         // A run must hold ADAM_MIN_BLOCKS' worth of parameters (a block holds about 1/blocks).
         let min_blocks = (ADAM_MIN_BLOCKS * ADAM_BLOCK * blocks).div_ceil(n.max(1));
-        let ptrs = [net.params.as_mut_ptr(), self.m.as_mut_ptr(), self.v.as_mut_ptr()].map(super::threads::Shared);
         super::threads::split(blocks, min_blocks, |run| {
             wide(#[inline(always)] || {
-                for &(i, o, at) in &layers {
+                for (l, &at) in offsets[..sizes.len() - 1].iter().enumerate() {
+                    let (i, o) = (sizes[l], sizes[l + 1]);
                     let b = blocks_of(i);
                     // This run's blocks of the layer's rows: its share, as `threads::groups`
                     // cuts them; a layer too short to split goes whole to the first run.
                     let mine = if b < 2 {
                         if run.start == 0 { 0..b } else { 0..0 }
                     } else {
-                        run.start * b / blocks..if run.end == blocks { b } else { run.end * b / blocks }
+                        run.start * b / blocks..run.end * b / blocks
                     };
                     let rows = mine.start * ROW_BLOCK..(mine.end * ROW_BLOCK).min(i);
                     let w_rows = at + rows.start * o..at + rows.end * o;
@@ -548,6 +538,16 @@ impl Adam {
                 }
             });
         });
+    }
+
+    /// Counts the step and its bytes (p, g, m and v read, p, m and v written: 28 bytes a
+    /// parameter, over 16 a parameter of arrays) for `n` parameters and `grads` gradients,
+    /// which must match the moments (`what` names the caller); returns its constants.
+    fn begin_step(&mut self, n: usize, grads: usize, what: &str) -> AdamConsts {
+        assert!(grads == n && self.m.len() == n && self.v.len() == n, "{what}: {n} parameters, {grads} gradients, {} moments", self.m.len());
+        self.t += 1;
+        count_bytes(28 * n, 16 * n);
+        self.consts()
     }
 
     /// The constants of step `self.t` (bias corrections folded in).
