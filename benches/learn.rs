@@ -122,7 +122,7 @@ fn bench_arl(c: &mut Criterion) {
 }
 
 /// The yardstick of the bar: a plain f32 product of the first layer's forward shape
-/// (64 rows × 1200 inputs × 256 units) through the same `nn::gemm`, single thread. The
+/// (64 rows × 1200 inputs × 256 units) through the same `compute::gemm`, single thread. The
 /// machine's speed drifts by 2× between hours here, so a step's time means most next to
 /// this product's GFLOP/s measured in the same run: the bar is the step at ≥ 60 % of it.
 fn bench_reference(c: &mut Criterion) {
@@ -136,24 +136,24 @@ fn bench_reference(c: &mut Criterion) {
     let flops = 2 * (m * k * n) as u64;
     group.throughput(Throughput::Elements(flops));
     report_cpu_time("reference/sgemm_64x1200x256", flops, 500, || {
-        arlpipe::learn::nn::gemm(m, k, n, 1.0, &a, false, &b, false, 0.0, &mut out);
+        arlpipe::compute::gemm(m, k, n, 1.0, &a, false, &b, false, 0.0, &mut out);
         black_box(&out);
     });
     group.bench_function("sgemm_64x1200x256", |bch| {
         bch.iter(|| {
-            arlpipe::learn::nn::gemm(m, k, n, 1.0, &a, false, &b, false, 0.0, &mut out);
+            arlpipe::compute::gemm(m, k, n, 1.0, &a, false, &b, false, 0.0, &mut out);
             black_box(&out);
         })
     });
     group.finish();
 }
 
-/// The learners' product shapes, read in place (`learn::product`) against matrixmultiply
+/// The learners' product shapes, read in place (`compute::product`) against matrixmultiply
 /// (which packs both operands at each call): the GMM's scores (B rows × 2D × K, weights in
 /// panels), its gradient (K × B × 2D) and the layers of a DQN (32 × 3600 or 1200 × 256, 32
 /// × 256 × 256) and their weight gradients.
 fn bench_product(c: &mut Criterion) {
-    use arlpipe::learn::product::{Cols, product};
+    use arlpipe::compute::{Cols, product};
     let mut group = c.benchmark_group("product");
     group.sample_size(10).measurement_time(std::time::Duration::from_secs(2));
     let mut rng = rng_from_seed(4);
@@ -218,7 +218,8 @@ fn bench_product(c: &mut Criterion) {
 /// Adam's pass and the environment leave them in a train stage (the yardstick's operands
 /// stay in L2 from call to call).
 fn bench_bounds(_: &mut Criterion) {
-    use arlpipe::learn::nn::{Adam, gemm};
+    use arlpipe::compute::gemm;
+    use arlpipe::learn::nn::Adam;
     let mut rng = rng_from_seed(7);
     // Parameters of bench_dqn's networks (3×256 hidden), and a count that fits L2.
     let count = |sizes: &[usize]| sizes.windows(2).map(|w| w[0] * w[1] + w[1]).sum::<usize>();

@@ -1,5 +1,5 @@
 //! One learner step on one thread against the same step with a second core lent
-//! (`learn::threads`): where the split passes' speed-up goes, without a simulator or an
+//! (`compute`): where the split passes' speed-up goes, without a simulator or an
 //! executor around them. Wall time per step, best of 5 rounds of about 0.5 s each, for a
 //! double-DQN step (batch 32, 3×256, PO and LF observation sizes), an ARL wake step and an
 //! ARL sleep generator step (K = 324). `cargo bench --bench step_threads` on an otherwise
@@ -7,7 +7,7 @@
 
 mod common;
 
-use arlpipe::learn::threads::{Cores, StageThreads};
+use arlpipe::compute::{Cores, StageThreads};
 use arlpipe::learn::{Agent, ArlAgent, ArlConfig, DqnAgent, DqnConfig, DqnVariant, Gmm, GmmScratch};
 use arlpipe::rng::rng_from_seed;
 use common::{observations, transition, warm_up};

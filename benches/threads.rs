@@ -1,6 +1,6 @@
 //! Threads inside a stage, timed: runs one pipeline twice on fresh temp caches with the
 //! local executor on `--jobs` cores, once with each stage on its own thread only and once
-//! with idle cores lent to the running stages (`learn::threads`), prints both wall times,
+//! with idle cores lent to the running stages (`compute`), prints both wall times,
 //! the speed-up, each computed stage's sequential share in the threaded run, and checks
 //! that every output file of every stage has the same bytes in both runs.
 //!

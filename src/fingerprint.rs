@@ -16,7 +16,9 @@
 //! - a new rapier3d, or a new `wide` under it, in `Cargo.lock` re-keys every stage that
 //!   simulates, and only those.
 //!
-//! `tests` below check that every file under `src/` is either in a component or listed in
+//! This file knows no component but [`RNG`]: the list of all of them lives above every
+//! module that defines one, in the engine's registry (`pipeline::all_components`), whose
+//! tests check that every file under `src/` is either in a component or listed in
 //! [`UNKEYED`] with the reason it cannot change a result, and that every crate a component
 //! names is in the lock file.
 
@@ -38,38 +40,19 @@ pub struct Component {
 /// from `rng.rs`).
 pub const RNG: Component = Component { name: "rng", sources: &["src/rng.rs"], crates: &["rand", "rand_chacha", "rand_core"] };
 
-/// Every component, for the completeness checks (and `arlpipe show`'s overview).
-pub fn all_components() -> Vec<&'static Component> {
-    let mut v = vec![
-        &RNG,
-        &crate::sim::COMPONENT,
-        &crate::bench::COMPONENT,
-        &crate::protocol::COMPONENT,
-        &crate::protocol::MEASURES,
-        &crate::learn::COMPONENT,
-        &crate::report::COMPONENT,
-        &crate::pipeline::TOY_COMPONENT,
-    ];
-    v.extend(crate::bench::BenchmarkId::ALL.iter().map(|b| b.component()));
-    v.extend(crate::learn::MethodKind::ALL.iter().map(|m| m.component()));
-    v.extend(crate::pipeline::TOY_METHOD_COMPONENTS.iter().copied());
-    // dqn, ddqn and sft share one file.
-    let mut seen = Vec::new();
-    v.retain(|c| if seen.contains(c) { false } else { seen.push(*c); true });
-    v
-}
-
 /// Files under `src/` that no stage key includes, each with the reason it cannot change a
 /// computed result (a path ending in `/` covers the whole folder).
 pub const UNKEYED: &[(&str, &str)] = &[
     ("src/main.rs", "front end"),
     ("src/lib.rs", "module declarations"),
     ("src/fingerprint.rs", "computes keys, not results"),
+    ("src/host.rs", "host name, clocks and process liveness for leases and manifests; no stage reads them"),
     ("src/docs.rs", "parameter docs for `arlpipe list`"),
     ("src/gym.rs", "front ends' env handle and evaluation (the Python package); no stage runs it"),
     ("src/cli/", "front end: parses arguments and prints"),
     ("src/pipeline/exec/", "the engine schedules stages; where and when a stage runs does not change its bytes"),
     ("src/pipeline/calibrate.rs", "measures the machine's yardstick; keys nothing"),
+    ("src/pipeline/ending.rs", "whether an interrupted run is releasing its leases and temp folders"),
     ("src/pipeline/error.rs", "engine errors"),
     ("src/pipeline/gather.rs", "reads the store for reports"),
     ("src/pipeline/gc.rs", "removes cache entries"),
@@ -80,8 +63,10 @@ pub const UNKEYED: &[(&str, &str)] = &[
     ("src/pipeline/lease.rs", "engine locking"),
     ("src/pipeline/mod.rs", "module declarations"),
     ("src/pipeline/plan.rs", "classifies stages"),
+    ("src/pipeline/position.rs", "positions in a pipeline file and the errors at them"),
+    ("src/pipeline/method_point.rs", "a grid point's unresolved parameters, which are keyed once resolved"),
     ("src/pipeline/accept.rs", "carries entries over verified refactors"),
-    ("src/pipeline/registry.rs", "dispatch by benchmark name"),
+    ("src/pipeline/registry.rs", "dispatch by benchmark name, and the list of every component"),
     ("src/pipeline/reports.rs", "calls the report renderer"),
     ("src/pipeline/spec.rs", "parses YAML into parameters, which are keyed themselves"),
     ("src/pipeline/store.rs", "the cache"),
@@ -93,10 +78,15 @@ pub const UNKEYED: &[(&str, &str)] = &[
     ("src/bench/error.rs", "error messages"),
     ("src/bench/map.rs", "top-down maps for `arlpipe sim`"),
     ("src/bench/policy.rs", "scripted controllers for `arlpipe sim` and the tests"),
-    ("src/learn/mod.rs", "the Agent seam, module declarations and error types"),
+    ("src/learn/mod.rs", "module declarations and re-exports"),
+    ("src/learn/agent.rs", "the Agent seam: a trait, and the check of a transition's shape"),
+    ("src/learn/transition.rs", "the seam's types: a transition and a step's statistics"),
+    ("src/learn/error.rs", "error messages"),
     ("src/learn/config.rs", "dispatch by method kind; defaults are keyed as resolved parameters"),
     ("src/protocol/error.rs", "error messages"),
-    ("src/protocol/mod.rs", "the StageRunner seam: types and a trait"),
+    ("src/protocol/mod.rs", "module declarations and re-exports"),
+    ("src/protocol/runner.rs", "the StageRunner seam: a trait"),
+    ("src/protocol/stage.rs", "the seam's types: stage kinds, parameter maps, inputs, errors"),
     ("src/protocol/stage_params.rs", "the seam's parameter types: their serialised form is keyed as the parameters themselves"),
     ("src/report/fonts/LICENSE-DejaVu.txt", "a licence text"),
 ];
@@ -157,38 +147,6 @@ pub fn is_unkeyed(path: &str) -> bool {
 mod tests {
     use super::*;
     use std::collections::BTreeSet;
-
-    #[test]
-    fn every_source_file_is_keyed_by_a_component_or_listed_as_unkeyed() {
-        let keyed: BTreeSet<&str> = all_components().iter().flat_map(|c| c.sources.iter().copied()).collect();
-        let orphans: Vec<&str> =
-            SOURCE_FILES.iter().map(|(p, _)| *p).filter(|p| !keyed.contains(p) && !is_unkeyed(p)).collect();
-        assert!(orphans.is_empty(), "files in no component and not in UNKEYED (say which): {orphans:?}");
-        let both: Vec<&&str> = keyed.iter().filter(|p| is_unkeyed(p)).collect();
-        assert!(both.is_empty(), "files both keyed and listed as unkeyed: {both:?}");
-    }
-
-    #[test]
-    fn every_named_source_and_crate_exists() {
-        for c in all_components() {
-            for s in c.sources {
-                assert!(file_hash(s).is_some(), "component {} names {s}, which is not under src/", c.name);
-            }
-            for k in c.crates {
-                assert!(crate_version(k).is_some(), "component {} names crate {k}, which is not in Cargo.lock", c.name);
-            }
-        }
-        for (p, _) in UNKEYED.iter().filter(|(p, _)| !p.ends_with('/')) {
-            assert!(file_hash(p).is_some(), "UNKEYED names {p}, which does not exist");
-        }
-    }
-
-    #[test]
-    fn components_have_distinct_names() {
-        let names: Vec<&str> = all_components().iter().map(|c| c.name).collect();
-        let set: BTreeSet<&str> = names.iter().copied().collect();
-        assert_eq!(set.len(), names.len(), "{names:?}");
-    }
 
     #[test]
     fn the_simulators_crates_link_nalgebra_simba_and_wide_by_the_lock() {

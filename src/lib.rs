@@ -6,9 +6,11 @@
 #![warn(missing_docs)]
 
 pub mod bench;
+pub mod compute;
 pub mod docs;
 pub mod fingerprint;
 pub mod gym;
+pub mod host;
 pub mod learn;
 pub mod pipeline;
 pub mod protocol;

@@ -387,15 +387,15 @@ fn sft_trains_on_each_transition_once_and_the_old_window_on_each_batch_times() {
 }
 
 /// Runs `steps` observations of random transitions on `agent` and returns the FLOPs its
-/// products did (`nn::flops_done` on this thread).
+/// products did (`compute::flops_done` on this thread).
 fn flops_of_observing(agent: &mut dyn Agent, obs_len: usize, n_actions: usize, steps: usize, rng: &mut StageRng) -> u64 {
     let pool: Vec<Vec<f32>> = (0..8).map(|_| (0..obs_len).map(|_| rng.random_range(0.0..1.0)).collect()).collect();
-    let before = arlpipe::learn::nn::flops_done();
+    let before = arlpipe::compute::flops_done();
     for i in 0..steps {
         let t = Transition { obs: &pool[i % 8], action: i % n_actions, reward: 0.1, next_obs: &pool[(i + 3) % 8], terminal: false };
         agent.observe(&t, rng).unwrap();
     }
-    arlpipe::learn::nn::flops_done() - before
+    arlpipe::compute::flops_done() - before
 }
 
 /// The stage's work figure is the learners' own count of their products: a DDQN step is

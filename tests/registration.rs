@@ -26,7 +26,7 @@ fn every_method_kind_parses_builds_saves_loads_and_is_served_on_every_paper_benc
         agent.save(dir.path()).unwrap();
         let back = load_agent(dir.path()).unwrap_or_else(|e| panic!("{name}: load_agent does not know its checkpoint: {e}"));
         assert_eq!(back.memory_bytes(), agent.memory_bytes(), "{name}");
-        assert!(arlpipe::fingerprint::all_components().contains(&kind.component()), "{name}: its component is not listed");
+        assert!(arlpipe::pipeline::all_components().contains(&kind.component()), "{name}: its component is not listed");
         for bench in BenchmarkId::ALL {
             let runner = registry.get(registry.lookup(bench.name()).unwrap());
             runner.resolve_method(name, &ParamMap::new()).unwrap_or_else(|e| panic!("{bench}: {name}: {e}"));
@@ -50,7 +50,7 @@ fn every_benchmark_is_served_built_keyed_and_owns_its_parameters() {
         assert_eq!(env.n_tasks(), id.n_tasks(), "{id}");
         assert!(id.eval_max_steps() > 0);
         assert!(BenchConfig::owned_by(id).len() > 9, "{id} owns only the shared parameters");
-        assert!(arlpipe::fingerprint::all_components().contains(&id.component()), "{id}: its component is not listed");
+        assert!(arlpipe::pipeline::all_components().contains(&id.component()), "{id}: its component is not listed");
         let runner = registry.get(registry.lookup(id.name()).unwrap());
         let code = runner.components(StageKind::Babble, id.name(), None).unwrap();
         assert!(code.contains(&id.component()), "{id}: its stages are not keyed by its code");

@@ -231,7 +231,7 @@ impl VecEnv {
             (writable(&ob, n * len, "obs")?, writable(&rb, n, "rewards")?, writable(&tb, n, "terminated")?, writable(&ub, n, "truncated")?)
         };
         // One work item per env: the calling thread starts on them at once and the pool's
-        // threads claim the next unclaimed one when they wake (`learn::threads::on_helpers`),
+        // threads claim the next unclaimed one when they wake (`compute::on_helpers`),
         // so a step never waits for a sleeping worker (a handoff to the pool cost about 60 µs
         // a step, more than a PO step itself), and a helper that wakes after the last env
         // was claimed holds nothing up. Each env's result depends on that env alone, so who computes it changes no
@@ -265,7 +265,7 @@ impl VecEnv {
         };
         let helpers = self.pool.current_num_threads().saturating_sub(1);
         let pool = &self.pool;
-        py.detach(|| arlpipe::learn::threads::on_helpers(pool, helpers, n, &work));
+        py.detach(|| arlpipe::compute::on_helpers(pool, helpers, n, &work));
         let result = match failure.into_inner().unwrap_or_else(|e| e.into_inner()) {
             Some(e) => Err(e),
             None => Ok(()),

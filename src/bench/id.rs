@@ -38,26 +38,6 @@ impl BenchmarkId {
         }
     }
 
-    /// The code of this benchmark's own file (its stages are keyed by it and
-    /// [`super::COMPONENT`]).
-    pub fn component(&self) -> &'static crate::fingerprint::Component {
-        match self {
-            BenchmarkId::Lf => &super::line_following::COMPONENT,
-            BenchmarkId::Po => &super::pushing_objects::COMPONENT,
-            BenchmarkId::Rp => &super::robot_pursuit::COMPONENT,
-        }
-    }
-
-    /// What a person calls task `task` (0-based) of `cfg`, e.g. PO's `red · heavy`, for
-    /// reports.
-    pub fn task_name(&self, task: usize, cfg: &super::BenchConfig) -> String {
-        match self {
-            BenchmarkId::Lf => super::line_following::task_name(task, cfg),
-            BenchmarkId::Po => super::pushing_objects::task_name(task, cfg),
-            BenchmarkId::Rp => super::robot_pursuit::task_name(task, cfg),
-        }
-    }
-
     /// The paper's number of tasks (4 for every benchmark); PO's grows with its
     /// `cube_colors` (`BenchConfig::n_tasks`, `Env::n_tasks` of its env).
     pub fn n_tasks(&self) -> usize {

@@ -7,6 +7,7 @@
 //! storing an observation as `u8` (replay buffers, babbling data) is lossless.
 
 mod config;
+mod env;
 mod error;
 mod id;
 mod line_following;
@@ -20,6 +21,8 @@ mod scene;
 pub mod vision;
 
 pub use config::{BenchConfig, ValidBench};
+pub use env::{CONTROL_DT, Env, ObsShape, Step};
+pub(crate) use env::{check_action, check_task};
 pub use error::BenchError;
 pub use id::BenchmarkId;
 pub use line_following::LineFollowing;
@@ -34,18 +37,14 @@ pub use robot_pursuit::RobotPursuit;
 pub use scene::Scene;
 
 use crate::fingerprint::Component;
-use crate::rng::StageRng;
 
 /// The code every benchmark runs: the env seam, configs, names, scenes and vision helpers.
 /// Each benchmark's own file is its own component ([`BenchmarkId::component`]).
 pub const COMPONENT: Component = Component {
     name: "bench",
-    sources: &["src/bench/mod.rs", "src/bench/config.rs", "src/bench/id.rs", "src/bench/onboard.rs", "src/bench/palette.rs", "src/bench/scene.rs", "src/bench/vision.rs"],
+    sources: &["src/bench/mod.rs", "src/bench/config.rs", "src/bench/env.rs", "src/bench/id.rs", "src/bench/onboard.rs", "src/bench/palette.rs", "src/bench/scene.rs", "src/bench/vision.rs"],
     crates: &[],
 };
-
-/// Simulated seconds of one env step (control and observation at 15 Hz).
-pub const CONTROL_DT: f32 = 1.0 / 15.0;
 
 /// Builds the env of benchmark `id` with parameters `cfg` (benchmark defaults filled in by
 /// [`BenchConfig::resolved`], then checked).
@@ -62,88 +61,26 @@ pub fn env_of(cfg: &ValidBench) -> Box<dyn Env> {
     }
 }
 
-/// Checks a 0-based task index against `n_tasks`.
-pub(crate) fn check_task(benchmark: &'static str, task: usize, n_tasks: usize) -> Result<(), BenchError> {
-    if task < n_tasks {
-        Ok(())
-    } else {
-        Err(BenchError::TaskOutOfRange { benchmark, task: task + 1, n_tasks })
-    }
-}
-
-/// Checks an action index against `n_actions`.
-pub(crate) fn check_action(benchmark: &'static str, action: usize, n_actions: usize) -> Result<(), BenchError> {
-    if action < n_actions {
-        Ok(())
-    } else {
-        Err(BenchError::ActionOutOfRange { benchmark, action, n_actions })
-    }
-}
-
-/// The shape of an observation: height × width × channels, stored HWC row-major.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct ObsShape {
-    /// Rows.
-    pub height: usize,
-    /// Columns.
-    pub width: usize,
-    /// Channels per pixel (3 for RGB).
-    pub channels: usize,
-}
-
-impl ObsShape {
-    /// Number of `f32` values in one observation.
-    pub fn len(&self) -> usize {
-        self.height * self.width * self.channels
+/// The dispatch by benchmark to each benchmark's own file (here, above the files, so that
+/// `id.rs`, which every benchmark imports, imports none of them).
+impl BenchmarkId {
+    /// The code of this benchmark's own file (its stages are keyed by it and
+    /// [`COMPONENT`]).
+    pub fn component(&self) -> &'static crate::fingerprint::Component {
+        match self {
+            BenchmarkId::Lf => &line_following::COMPONENT,
+            BenchmarkId::Po => &pushing_objects::COMPONENT,
+            BenchmarkId::Rp => &robot_pursuit::COMPONENT,
+        }
     }
 
-    /// True when the shape holds no value (never for a real benchmark).
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-}
-
-/// What one env step returns.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Step {
-    /// The observation after the action (HWC, values in [0, 1]).
-    pub obs: Vec<f32>,
-    /// The reward r_t of the paper for this step.
-    pub reward: f32,
-    /// The episode ended by the benchmark's rules (line lost, cube touched, …): no bootstrap.
-    pub terminal: bool,
-    /// The episode was cut by a step limit that is not part of the task's terminal rules
-    /// (e.g. LF's 25000-step training cap): bootstrapping from `obs` stays valid.
-    pub truncated: bool,
-}
-
-/// A continual-RL benchmark: a simulated world with a current task.
-///
-/// Tasks are indexed from 0 (`set_task(0)` is the paper's task 1, e.g. PO1).
-pub trait Env: Send {
-    /// Starts a new episode of the current task; spawn jitter and every later random event
-    /// of the episode are drawn from `rng`. Returns the first observation.
-    fn reset(&mut self, rng: &mut StageRng) -> Vec<f32>;
-    /// Applies discrete action `action` for one control period (1/15 s of simulated time).
-    fn step(&mut self, action: usize) -> Result<Step, BenchError>;
-    /// Switches to task `task` (0-based); takes effect at the next `reset`.
-    fn set_task(&mut self, task: usize) -> Result<(), BenchError>;
-    /// The observation shape.
-    fn obs_shape(&self) -> ObsShape;
-    /// Number of discrete actions.
-    fn n_actions(&self) -> usize;
-    /// Number of tasks (4 for every benchmark of the paper).
-    fn n_tasks(&self) -> usize {
-        4
-    }
-    /// The privileged state of the world (robot and object poses), for maps and scripted
-    /// controllers; `None` for an env that does not expose it.
-    fn scene(&self) -> Option<Scene> {
-        None
-    }
-    /// The full camera image (`camera_size`² pixels, HWC, quantised) of the current state,
-    /// for people to look at (`arlpipe sim`); `None` for an env without a camera.
-    fn camera_image(&self) -> Option<(usize, usize, Vec<f32>)> {
-        None
+    /// What a person calls task `task` (0-based) of `cfg`, e.g. PO's `red · heavy`, for
+    /// reports.
+    pub fn task_name(&self, task: usize, cfg: &BenchConfig) -> String {
+        match self {
+            BenchmarkId::Lf => line_following::task_name(task, cfg),
+            BenchmarkId::Po => pushing_objects::task_name(task, cfg),
+            BenchmarkId::Rp => robot_pursuit::task_name(task, cfg),
+        }
     }
 }

@@ -1,7 +1,7 @@
 //! `arlpipe status` without a file: the pipelines the cache has run (its index,
 //! `pipeline::recorded_pipelines`), each with how much of it is cached now.
 
-use super::{Failure, Global};
+use super::global::{Failure, Global};
 use anyhow::anyhow;
 use arlpipe::pipeline::{PlanOptions, StageState, Store, classify, default_registry, recorded_pipelines};
 use std::collections::BTreeSet;
@@ -10,7 +10,7 @@ use std::time::Duration;
 
 /// `42 s`, `17 min`, `3 h` or `5 days` ago.
 fn ago(unix_ms: u64) -> String {
-    let s = arlpipe::pipeline::now_ms().saturating_sub(unix_ms) / 1000;
+    let s = arlpipe::host::now_ms().saturating_sub(unix_ms) / 1000;
     match s {
         0..120 => format!("{s} s ago"),
         120..7200 => format!("{} min ago", s / 60),
@@ -40,7 +40,7 @@ pub fn status_all(g: &Global) -> Result<(), Failure> {
     let registry = default_registry();
     let opts = PlanOptions { verify: false, reasons: false, force: BTreeSet::new(), lease_ttl: Duration::from_secs(30) };
     for r in &records {
-        let now = match super::pipeline::load(std::path::Path::new(&r.file), &[], &registry) {
+        let now = match super::session::load(std::path::Path::new(&r.file), &[], &registry) {
             Ok(graph) => {
                 let states = classify(&graph, &store, &opts);
                 let cached = states.iter().filter(|s| **s == StageState::Cached).count();

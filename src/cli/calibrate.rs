@@ -1,6 +1,6 @@
 //! `arlpipe calibrate`: measures the machine's yardstick and keeps it per host in the cache.
 
-use super::{Failure, Global};
+use super::global::{Failure, Global};
 use anyhow::anyhow;
 use arlpipe::pipeline::calibrate;
 
@@ -36,7 +36,7 @@ pub fn calibrate(g: &Global, a: CalibrateArgs) -> Result<(), Failure> {
             bw.bytes / 1_000_000
         );
         if let Some(levels) = bw.by_working_set_gbs {
-            let w = arlpipe::learn::nn::WORKING_SETS;
+            let w = arlpipe::compute::WORKING_SETS;
             let each: Vec<String> = levels.iter().zip(w).map(|(g, w)| format!("{g:.1} GB/s over {:.2} MiB", w as f64 / (1 << 20) as f64)).collect();
             println!("by working set (one thread; the roofline counts each pass at its own): {}", each.join(", "));
         }

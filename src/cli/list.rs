@@ -1,7 +1,7 @@
 //! `arlpipe list`: the benchmarks (tasks, observation, actions, parameters) and the methods
 //! (every parameter with its default and meaning), from the code itself.
 
-use super::Failure;
+use super::global::Failure;
 use anyhow::anyhow;
 use arlpipe::bench::{BenchConfig, BenchmarkId, make_env};
 use arlpipe::docs::params_of;

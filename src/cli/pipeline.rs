@@ -1,6 +1,7 @@
 //! The pipeline verbs: `run`, `plan`, `why`, `show`, `gc`, `worker`, `status`.
 
-use super::{Failure, Global};
+use super::global::{Failure, Global};
+use super::session::{OVERRIDES_HELP, fail, load, print_reports, session};
 use arlpipe::pipeline::exec::schedule;
 use anyhow::anyhow;
 use arlpipe::pipeline::accept::{self, AcceptError};
@@ -177,37 +178,6 @@ pub struct StatusArgs {
     pub file: Option<PathBuf>,
     #[arg(help = OVERRIDES_HELP, value_name = "PATH=VALUE")]
     pub overrides: Vec<String>,
-}
-
-pub(super) fn fail(e: PipelineError) -> Failure {
-    if e.is_usage() { Failure::usage(e) } else { Failure::run(e) }
-}
-
-/// The library session on the cache and report folders the flags name.
-pub(super) fn session(g: &Global) -> Session {
-    Session::new(&g.cache, &g.reports)
-}
-
-/// Reads a pipeline, applies the command-line overrides and expands it with `registry`'s runners.
-pub(super) fn load(file: &Path, overrides: &[String], registry: &Registry) -> Result<Graph, Failure> {
-    Ok(Loaded::read(file, overrides, registry, &Fingerprints::from_env()).map_err(fail)?.graph)
-}
-
-/// The help of the overrides a verb takes after its pipeline file.
-pub(super) const OVERRIDES_HELP: &str = "Overrides of the pipeline file, `path.to.key=value` with the value read as YAML \
-(`methods.arl.params.chi=0.2`, `seeds=[1,2]`), applied before it is checked";
-
-/// Prints where the reports went (`reports: N files in DIR`, `report: PDF`).
-pub(super) fn print_reports(w: &WrittenReports, name: &str) {
-    let Some(pdf) = w.files.last() else { return };
-    println!("reports: {} files in {}", w.files.len(), w.dir.display());
-    match &w.replaced_other {
-        Some(other) => println!(
-            "report: {} (this folder held the report of {other}, which is also named `{name}`: rename one of them to keep both)",
-            pdf.display()
-        ),
-        None => println!("report: {}", pdf.display()),
-    }
 }
 
 fn open(g: &Global) -> Result<Store, Failure> {
@@ -577,7 +547,7 @@ fn show_one(store: &Store, run_id: &str, m: &arlpipe::pipeline::Manifest) -> Res
                 .by_working_set
                 .map(|l| {
                     let mb = |b: usize| b as f64 / (1 << 20) as f64;
-                    let w = arlpipe::learn::nn::WORKING_SETS;
+                    let w = arlpipe::compute::WORKING_SETS;
                     format!(
                         " ({:.2} in working sets ≤ {:.2} MiB, {:.2} ≤ {:.0} MiB, {:.2} larger)",
                         l[0] as f64 / 1e9,
@@ -691,7 +661,7 @@ pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
         return Err(Failure::usage(anyhow!(
             "the cache {} has no objects/ directory on {}: a worker computes into an existing cache, which on a cluster must be on a file system shared with the submitting host",
             g.cache.display(),
-            arlpipe::pipeline::host_name()
+            arlpipe::host::host_name()
         )));
     }
     let store = open(g)?;
@@ -719,8 +689,8 @@ pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
         print_yardstick(&y);
     }
     let job = Job { graph: &graph, store: &store, registry: &registry, todo: &todo, force: &force, lease_ttl: ttl };
-    let cores = arlpipe::learn::threads::Cores::new(a.threads as usize);
-    let claim = arlpipe::learn::threads::StageThreads::start(&cores, a.threads as usize);
+    let cores = arlpipe::compute::Cores::new(a.threads as usize);
+    let claim = arlpipe::compute::StageThreads::start(&cores, a.threads as usize);
     claim.run(|| loop {
         if store.verify(&s.key).is_ok() {
             println!("{}: cached", s.run_id);

@@ -1,7 +1,7 @@
 //! `arlpipe report` and `arlpipe compare`: reports from the cache, running nothing.
 
-use super::pipeline::{fail, print_reports, session};
-use super::{Failure, Global};
+use super::session::{fail, print_reports, session};
+use super::global::{Failure, Global};
 use arlpipe::pipeline::Presence;
 use std::path::PathBuf;
 
@@ -12,7 +12,7 @@ pub struct ReportArgs {
     pub places: super::Places,
     /// The pipeline file.
     pub file: PathBuf,
-    #[arg(help = super::pipeline::OVERRIDES_HELP, value_name = "PATH=VALUE")]
+    #[arg(help = super::session::OVERRIDES_HELP, value_name = "PATH=VALUE")]
     pub overrides: Vec<String>,
 }
 

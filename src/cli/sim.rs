@@ -7,7 +7,7 @@
 //! with the trajectory), and one `rewards.csv` for all episodes (with `--raw-obs` also
 //! `ep{e}/obs.f32`, the observations as the agent gets them).
 
-use super::{Failure, Global};
+use super::global::{Failure, Global};
 use anyhow::Context as _;
 use arlpipe::bench::{make_env, rollout, top_down_map, BenchConfig, BenchError, BenchmarkId, Env, Policy, RandomPolicy, ScriptedPolicy};
 use arlpipe::rng::rng_from_seed;

@@ -4,7 +4,7 @@
 //! frozen copy.
 
 use super::gmm::{Gmm, GmmScratch};
-use super::nn::gemm;
+use crate::compute::gemm;
 use crate::rng::StageRng;
 use rand_distr::{Distribution, StandardNormal};
 

@@ -434,7 +434,7 @@ impl ArlAgent {
         &self.replay
     }
 
-    /// Floating-point operations of one wake step, exactly as `nn::flops_done` counts them:
+    /// Floating-point operations of one wake step, exactly as `compute::flops_done` counts them:
     /// per observation S's one-row scores of o_t and o_{t+1} (with its readout) and L's
     /// component of o_t; per update L's scores and Q of the G generated rows, S's scores of
     /// the G generated rows and its Q of the 2B + G rows, and the solver's loss and gradient

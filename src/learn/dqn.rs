@@ -249,7 +249,7 @@ impl DqnAgent {
         })
     }
 
-    /// Floating-point operations of one training step, exactly as `nn::flops_done` counts
+    /// Floating-point operations of one training step, exactly as `compute::flops_done` counts
     /// them: forward 2B online rows, B target rows for double DQN, backward of B rows.
     pub fn step_flops(&self) -> u64 {
         let b = self.cfg.batch;

@@ -9,7 +9,7 @@
 //! Expanded, it is one product of the row [x | x²] (2D) with the component's row
 //! [μσ² | −½σ²] (2D), plus a constant per component: a batch of log-scores is one product
 //! over an inner dimension of 2D, and the gradient one more (Γᵀ·[X | X²]). The rows
-//! [μσ² | −½σ²] are kept in the panel layout of [`product`](super::product), 16 components
+//! [μσ² | −½σ²] are kept in the panel layout of [`product`](crate::compute::product), 16 components
 //! side by side, so the scores' product reads them in place instead of copying 2D×K values
 //! at every call.
 //!
@@ -19,9 +19,9 @@
 //! once per derived array. Σ_d log σ_kd is taken as the log of f64 products of 64 values
 //! (σ ∈ [1e-3, √20] keeps such a product inside f64's range), one log per 64 values.
 
-use super::nn::gemm;
-use super::product::{Cols, ColumnsOfC, PANEL, product_around, to_panel};
-use super::threads::{Shared, split_items};
+use crate::compute::gemm;
+use crate::compute::{Cols, ColumnsOfC, PANEL, product_around, to_panel};
+use crate::compute::{Shared, split_items};
 use crate::rng::StageRng;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -207,14 +207,14 @@ impl Gmm {
     /// (`updating`: whether `update` gives any, for the byte count): 16 components at a
     /// time, their rows derived into a scratch of 16 × 2D (one per thread) and then
     /// transposed into their panel. The panels are the blocks of a threaded pass
-    /// ([`super::threads`]): each one's components, panel and constants are its own, so any
+    /// ([`crate::compute`]): each one's components, panel and constants are its own, so any
     /// split gives the same bits.
     fn update_components<'u>(&mut self, lse: f32, updating: bool, update: impl Fn(usize) -> Option<RowUpdate<'u>> + Sync) {
         let (d, k) = (self.dim, self.k);
         // Per parameter: μ, σ (and a1, a2) read, μ and σ written when updating; the derived
         // pair written, read again and written into its panel.
         // In: μ, σ (a1, a2), the derived pair and its panel, about 16 bytes a parameter.
-        super::nn::count_bytes(k * d * (if updating { 24 } else { 8 } + 24), 16 * k * d);
+        crate::compute::count_bytes(k * d * (if updating { 24 } else { 8 } + 24), 16 * k * d);
         let min_panels = (32 * 1024usize).div_ceil(PANEL * d.max(1));
         let ptrs = (Shared(self.mu.as_mut_ptr()), Shared(self.prec.as_mut_ptr()), Shared(self.w2.as_mut_ptr()), Shared(self.cst.as_mut_ptr()));
         let (logits, update) = (&self.logits, &update);
@@ -271,7 +271,7 @@ impl Gmm {
         // The rows [x | x²] in blocks of SCORE_ROWS rows: a row is its own, so any split gives
         // the bits of one thread (on one thread this was 4 % of an ARL train stage, all of it
         // outside the split passes).
-        let min_blocks = super::product::min_blocks_writing(2 * d * SCORE_ROWS);
+        let min_blocks = crate::compute::min_blocks_writing(2 * d * SCORE_ROWS);
         let xx = Shared(s.xx.as_mut_ptr());
         split_items(b, SCORE_ROWS, min_blocks, |rows| {
             // SAFETY: rows `rows` < b of the b rows; no other run of blocks touches them.
@@ -292,7 +292,7 @@ impl Gmm {
             });
         });
         // x read, [x | x²] written.
-        super::nn::count_bytes(12 * b * d, 12 * b * d);
+        crate::compute::count_bytes(12 * b * d, 12 * b * d);
         // The scores start from the components' constants, written by the thread that
         // computes their columns, just before their product.
         let start = |own: &mut ColumnsOfC| own.fill_rows(&self.cst);
@@ -302,16 +302,16 @@ impl Gmm {
     /// Log-scores of one observation into `out` (K), with direct dot products (no packing):
     /// 16 components at a time from their panel, each summed in 16 lanes over d (lane d mod
     /// 16) and the lanes then in order, as a row-by-row loop over [μσ² | −½σ²] would. The
-    /// panels are the blocks of a threaded pass ([`super::threads`]): each panel's K scores
+    /// panels are the blocks of a threaded pass ([`crate::compute`]): each panel's K scores
     /// are its own, so any split gives the same bits. One row reads all K × 2D panel values
     /// once (3 MB on PO, 9 MB on LF), so it is bound by memory and gains from a second core's
     /// cache bandwidth.
     pub fn log_scores_one(&self, x: &[f32], out: &mut Vec<f32>) {
         let (d, k) = (self.dim, self.k);
         let x = &x[..d];
-        super::nn::count_flops(4 * k * d);
+        crate::compute::count_flops(4 * k * d);
         // A panel is 4 · 16 · d FLOPs.
-        let min_panels = super::product::min_blocks_costing(4 * PANEL * d.max(1));
+        let min_panels = crate::compute::min_blocks_costing(4 * PANEL * d.max(1));
         out.clear();
         out.resize(k, 0.0);
         let at = Shared(out.as_mut_ptr());
@@ -364,7 +364,7 @@ impl Gmm {
         // hold about MIN_SPLIT_FLOPS' worth of time: a term costs about 3.6 ns in an ARL
         // train stage (perf, 2026-12-22), some 250 FLOP-times of the yardstick; 128 errs
         // towards fewer, longer runs.
-        let min_blocks = super::product::min_blocks_costing(128 * k * SOFTMAX_ROWS);
+        let min_blocks = crate::compute::min_blocks_costing(128 * k * SOFTMAX_ROWS);
         let at = Shared(scores.as_mut_ptr());
         split_items(rows, SOFTMAX_ROWS, min_blocks, |run| {
             // SAFETY: rows `run` < rows of `scores`; no other run of blocks touches them.
@@ -861,7 +861,7 @@ mod tests {
         let mut alone = Vec::new();
         g.log_scores_one(&x, &mut alone);
         assert_eq!(alone.len(), 85 * 85);
-        crate::learn::threads::same_bits_on_2_to_4_threads("one-row scores", &bits(&alone), || {
+        crate::compute::same_bits_on_2_to_4_threads("one-row scores", &bits(&alone), || {
             let mut out = vec![f32::NAN; 3];
             g.log_scores_one(&x, &mut out);
             bits(&out)
@@ -884,7 +884,7 @@ mod tests {
             [bits(&s.scores[..b * 49]), bits(&s.xx[..b * 74])].concat()
         };
         let alone = pass();
-        crate::learn::threads::same_bits_on_2_to_4_threads("batched scores", &alone, pass);
+        crate::compute::same_bits_on_2_to_4_threads("batched scores", &alone, pass);
     }
 
     /// Softmax rows wide and many enough to split (203 rows of K = 324, not a multiple of
@@ -896,7 +896,7 @@ mod tests {
         let scores: Vec<f32> = (0..rows * k).map(|i| if i % 3 == 0 { rng.random_range(-400.0..-50.0) } else { rng.random_range(-8.0..8.0) }).collect();
         let mut alone = scores.clone();
         Gmm::softmax_rows(&mut alone, k);
-        crate::learn::threads::same_bits_on_2_to_4_threads("softmax rows", &bits(&alone), || {
+        crate::compute::same_bits_on_2_to_4_threads("softmax rows", &bits(&alone), || {
             let mut out = scores.clone();
             Gmm::softmax_rows(&mut out, k);
             bits(&out)

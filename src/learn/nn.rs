@@ -4,168 +4,12 @@
 //! Matrices are row-major `f32` slices. Every product goes through [`gemm`], which expresses
 //! transposed operands by strides, so the backward pass runs at the speed of the forward one
 //! (nalgebra's `tr_mul`/`gemm_tr` run about 10× slower here), and which reads the operands
-//! in place where it can ([`super::product`]). A [`Workspace`] holds the activations and deltas of one batch and
+//! in place where it can ([`crate::compute::product`]). A [`Workspace`] holds the activations and deltas of one batch and
 //! grows only when a larger batch comes, so a training step allocates nothing.
 
-use super::product::{COLUMN_BLOCK, ColumnsOfC};
+use crate::compute::{COLUMN_BLOCK, ColumnsOfC, gemm, gemm_around, wide};
 use crate::rng::StageRng;
 use rand::Rng;
-use std::cell::Cell;
-
-thread_local! {
-    /// Floating-point operations of the products done on this thread (see [`flops_done`]).
-    static FLOPS: Cell<u64> = const { Cell::new(0) };
-    /// Bytes moved by the memory-bound passes started on this thread, by the working set
-    /// they ran in (see [`bytes_by_working_set`]).
-    static BYTES: [Cell<u64>; 3] = const { [Cell::new(0), Cell::new(0), Cell::new(0)] };
-}
-
-/// The working sets (bytes) at which `arlpipe calibrate` measures the memory bandwidth, and
-/// by which the memory-bound passes' bytes are counted: a pass whose arrays fit in
-/// `WORKING_SETS[i]` and not in the one before counts at level i, a larger one at the last.
-/// A pass over data that stays in a core's cache runs several times faster than one over
-/// DRAM: Adam over a DDQN's 1.2 MB of parameters (5 MB with its gradient and moments) is
-/// not a stream from memory, and counting it at the DRAM bandwidth made a roofline longer
-/// than the stage itself (docs/speed.md, "Roofline").
-pub const WORKING_SETS: [usize; 3] = [768 << 10, 12 << 20, 192 << 20];
-
-/// The level of [`WORKING_SETS`] a pass over `working_set` bytes counts at.
-pub fn working_set_level(working_set: usize) -> usize {
-    WORKING_SETS.iter().position(|&w| working_set <= w).unwrap_or(WORKING_SETS.len() - 1)
-}
-
-/// The bytes that the learners' memory-bound passes started on this thread moved so far,
-/// read plus written, as the roofline counts them: Adam's 28 per parameter (p, g, m, v read,
-/// p, m, v written), the GMM's pass over its K × D parameters and its rows [x | x²], the
-/// replay's gathers of batch rows. Products are not counted (they are compute-bound at the
-/// learners' sizes: [`flops_done`] counts them). Like the FLOPs, a pass split over helper
-/// threads is counted once, on the stage's thread.
-pub fn bytes_done() -> u64 {
-    bytes_by_working_set().iter().sum()
-}
-
-/// [`bytes_done`] by the level of [`WORKING_SETS`] each pass ran in.
-pub fn bytes_by_working_set() -> [u64; 3] {
-    BYTES.with(|b| [b[0].get(), b[1].get(), b[2].get()])
-}
-
-/// Adds `n` bytes of a pass over arrays of `working_set` bytes in all to this thread's
-/// count (see [`bytes_done`]).
-pub(crate) fn count_bytes(n: usize, working_set: usize) {
-    BYTES.with(|b| {
-        let c = &b[working_set_level(working_set)];
-        c.set(c.get() + n as u64)
-    });
-}
-
-/// The floating-point operations of every product the learners did on this thread so far:
-/// 2 per multiply-add of [`gemm`] and of the one-row products (acting, TD errors), the same
-/// count as the learn bench's `step_flops`. Elementwise work (activations, exp, log,
-/// optimiser updates) is not counted here ([`bytes_done`] counts the memory-bound passes).
-/// A pass split over helper threads ([`super::threads`]) is counted on the thread that
-/// started it, so the difference of two readings around a stage is the stage's work.
-pub fn flops_done() -> u64 {
-    FLOPS.with(Cell::get)
-}
-
-/// Adds `n` operations to this thread's count (see [`flops_done`]).
-pub(crate) fn count_flops(n: usize) {
-    FLOPS.with(|c| c.set(c.get() + n as u64));
-}
-
-/// C (m×n) ← alpha·op(A)·op(B) + beta·C for row-major slices; `ta`/`tb` say that A is stored
-/// as k×m (B as n×k) and is used transposed.
-///
-/// With B used as stored (`tb` false), α = 1 and β ∈ {0, 1} (every product of the learners
-/// but the backward pass's δ·Wᵀ), it goes to [`product`](super::product::product), which
-/// reads the operands in place and gives matrixmultiply's bits; the rest goes to
-/// matrixmultiply, which packs both operands (B's transpose too).
-///
-/// Panics (a programming error, never user input) when a slice is shorter than its shape.
-#[allow(clippy::too_many_arguments)]
-pub fn gemm(m: usize, k: usize, n: usize, alpha: f32, a: &[f32], ta: bool, b: &[f32], tb: bool, beta: f32, c: &mut [f32]) {
-    gemm_around(m, k, n, alpha, a, ta, b, tb, beta, c, &|_| {}, &|_| {});
-}
-
-/// [`gemm`], with `before` called on each run's columns of C just before their product and
-/// `after` just after, on the thread that computes them ([`ColumnsOfC`]).
-#[allow(clippy::too_many_arguments)]
-fn gemm_around(
-    m: usize, k: usize, n: usize, alpha: f32, a: &[f32], ta: bool, b: &[f32], tb: bool, beta: f32, c: &mut [f32],
-    before: &(dyn Fn(&mut ColumnsOfC) + Sync), after: &(dyn Fn(&mut ColumnsOfC) + Sync),
-) {
-    assert!(a.len() >= m * k && b.len() >= k * n && c.len() >= m * n, "gemm: slice too short");
-    if m == 0 || n == 0 {
-        return;
-    }
-    let (rsa, csa) = if ta { (1, m as isize) } else { (k as isize, 1) };
-    // A transposed over a short k (a DQN layer's weight gradient, k = the batch of 32) runs
-    // faster through matrixmultiply (138 against 118 GFLOP/s, learn bench `product/`); both
-    // give the same bits, so this is a choice of speed only.
-    let packs_faster = ta && k < 64;
-    if !tb && !packs_faster && alpha == 1.0 && (beta == 0.0 || beta == 1.0) {
-        let cols = super::product::Cols::RowMajor { ld: n };
-        return super::product::product_around(m, k, n, a, rsa as usize, csa as usize, b, cols, beta, c, n, before, after);
-    }
-    count_flops(2 * m * k * n);
-    let (rsb, csb) = if tb { (1, k) } else { (n, 1) };
-    // Split into column blocks only where α = 1, as for `product`: matrixmultiply's masked
-    // edge tiles round α·AB before adding it, so with another α the columns that end up in
-    // an edge tile would depend on the split.
-    let (per_block, min_blocks) = if alpha == 1.0 { (COLUMN_BLOCK, super::product::min_column_blocks(m, k)) } else { (n, 1) };
-    let c = super::threads::Shared(c.as_mut_ptr());
-    super::threads::split_items(n, per_block, min_blocks, |run| {
-        let (j0, j1) = (run.start, run.end);
-        // SAFETY: the lengths were checked above against the strides chosen for the shapes;
-        // this run touches columns j0..j1 of C's m rows only, which no other run touches.
-        let mut own = unsafe { ColumnsOfC::new(c.get(), n, m, j0..j1) };
-        before(&mut own);
-        // SAFETY: as above.
-        unsafe {
-            matrixmultiply::sgemm(
-                m, k, j1 - j0, alpha, a.as_ptr(), rsa, csa, b.as_ptr().add(j0 * csb), rsb as isize, csb as isize, beta,
-                c.get().add(j0), n as isize, 1,
-            );
-        }
-        after(&mut own);
-    });
-}
-
-/// Runs `f` compiled for AVX-512 where the CPU has it, else for AVX2 and FMA (elementwise
-/// passes over large parameter arrays: the crate is built for baseline x86-64, whose 2-lane
-/// SSE made such a pass a fifth of an ARL step). Without fused multiply-add contraction
-/// (Rust never contracts), IEEE arithmetic gives the same bits in any register width, so
-/// results do not depend on the machine; sums stay in their written order, and an explicit
-/// `mul_add` is one fused operation either way.
-#[inline(always)]
-pub(crate) fn wide<R>(f: impl FnOnce() -> R) -> R {
-    #[cfg(target_arch = "x86_64")]
-    {
-        #[target_feature(enable = "avx512f")]
-        fn avx512<R>(f: impl FnOnce() -> R) -> R {
-            f()
-        }
-        #[target_feature(enable = "avx2,fma")]
-        fn avx2<R>(f: impl FnOnce() -> R) -> R {
-            f()
-        }
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has the feature the function is compiled for.
-            return unsafe { avx512(f) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU has the features the function is compiled for.
-            return unsafe { avx2(f) };
-        }
-    }
-    f()
-}
-
-/// [`wide`] for code outside the learners (the bandwidth pass of `arlpipe calibrate`, which
-/// must stream as fast as the learners' own elementwise passes).
-pub fn wide_pass<R>(f: impl FnOnce() -> R) -> R {
-    wide(f)
-}
 
 /// Index of the first largest value (greedy actions, best-matching components).
 pub fn argmax(v: &[f32]) -> usize {
@@ -414,9 +258,9 @@ pub const ROW_BLOCK: usize = 32;
 fn weight_gradient(i: usize, batch: usize, o: usize, x: &[f32], delta: &[f32], gw: &mut [f32], gb: &mut [f32]) {
     assert!(x.len() >= batch * i && delta.len() >= batch * o && gw.len() >= i * o && gb.len() >= o, "weight_gradient: slice too short");
     count_flops(2 * i * batch * o);
-    let (gw, gb) = (super::threads::Shared(gw.as_mut_ptr()), super::threads::Shared(gb.as_mut_ptr()));
-    let min_blocks = super::product::min_blocks_costing(2 * batch * o * ROW_BLOCK);
-    super::threads::split_items(i, ROW_BLOCK, min_blocks, |rows| {
+    let (gw, gb) = (crate::compute::Shared(gw.as_mut_ptr()), crate::compute::Shared(gb.as_mut_ptr()));
+    let min_blocks = crate::compute::min_blocks_costing(2 * batch * o * ROW_BLOCK);
+    crate::compute::split_items(i, ROW_BLOCK, min_blocks, |rows| {
         if rows.start == 0 {
             // SAFETY: the o biases, which only the first run touches.
             let gb = unsafe { gb.slice(0..o) };
@@ -478,8 +322,8 @@ impl Adam {
     pub fn step(&mut self, params: &mut [f32], grad: &[f32]) {
         let n = params.len();
         let k = self.begin_step(n, grad.len(), "Adam::step");
-        let ptrs = [params.as_mut_ptr(), self.m.as_mut_ptr(), self.v.as_mut_ptr()].map(super::threads::Shared);
-        super::threads::split_items(n, ADAM_BLOCK, ADAM_MIN_BLOCKS, |run| {
+        let ptrs = [params.as_mut_ptr(), self.m.as_mut_ptr(), self.v.as_mut_ptr()].map(crate::compute::Shared);
+        crate::compute::split_items(n, ADAM_BLOCK, ADAM_MIN_BLOCKS, |run| {
             let (i0, i1) = (run.start, run.end);
             // SAFETY: elements i0..i1 < n of the three arrays of n values; no other run of
             // blocks touches them.
@@ -499,7 +343,7 @@ impl Adam {
     /// them updates, in every layer, the same share of W's rows that [`weight_gradient`]
     /// gives the same run (a layer too short to split whole in the first run), and the
     /// biases in the first run, beside their sums. With a second core lent, the stage's
-    /// thread computes the first run of every pass ([`super::threads`]), so each thread
+    /// thread computes the first run of every pass ([`crate::compute`]), so each thread
     /// updates the rows of W whose gradient it has just written, which lie together and stay
     /// in its core's cache. Blocks of the flat vector ([`Adam::step`]) read half of a DQN's
     /// gradient from the other core's cache at every step, and blocks of W's columns (tried
@@ -509,12 +353,12 @@ impl Adam {
         let n = net.params.len();
         let k = self.begin_step(n, grad.len(), "Adam::step_layers");
         let blocks_of = |i: usize| i.div_ceil(ROW_BLOCK);
-        let ptrs = [net.params.as_mut_ptr(), self.m.as_mut_ptr(), self.v.as_mut_ptr()].map(super::threads::Shared);
+        let ptrs = [net.params.as_mut_ptr(), self.m.as_mut_ptr(), self.v.as_mut_ptr()].map(crate::compute::Shared);
         let (sizes, offsets) = (&net.sizes, &net.offsets);
         let blocks = sizes[..sizes.len() - 1].iter().map(|&i| blocks_of(i)).max().unwrap_or(0);
         // A run must hold ADAM_MIN_BLOCKS' worth of parameters (a block holds about 1/blocks).
         let min_blocks = (ADAM_MIN_BLOCKS * ADAM_BLOCK * blocks).div_ceil(n.max(1));
-        super::threads::split(blocks, min_blocks, |run| {
+        crate::compute::split(blocks, min_blocks, |run| {
             wide(#[inline(always)] || {
                 for (l, &at) in offsets[..sizes.len() - 1].iter().enumerate() {
                     let (i, o) = (sizes[l], sizes[l + 1]);
@@ -675,7 +519,7 @@ mod tests {
         };
         let alone = pass();
         assert!(alone.iter().any(|&b| f32::from_bits(b) == 0.0) && alone.iter().any(|&b| f32::from_bits(b) != 0.0));
-        crate::learn::threads::same_bits_on_2_to_4_threads("network's forward and backward", &alone, pass);
+        crate::compute::same_bits_on_2_to_4_threads("network's forward and backward", &alone, pass);
     }
 
     #[test]
@@ -737,7 +581,7 @@ mod tests {
             bits(&net, &opt)
         };
         assert_eq!(by_rows(), alone, "one thread");
-        crate::learn::threads::same_bits_on_2_to_4_threads("Adam by layer rows", &alone, by_rows);
+        crate::compute::same_bits_on_2_to_4_threads("Adam by layer rows", &alone, by_rows);
     }
 
     #[test]

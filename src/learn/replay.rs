@@ -6,7 +6,7 @@
 //! takes 360 MB as f32 and 90 MB as u8.
 
 use super::checkpoint::{Loaded, TensorSet};
-use super::threads::{Shared, split_items};
+use crate::compute::{Shared, split_items};
 use super::{LearnError, Transition};
 use crate::rng::StageRng;
 use std::path::Path;
@@ -146,11 +146,11 @@ impl Store {
         batch.terminal.clear();
         // Per row, two observations of n bytes read and n f32 written (the roofline's bytes).
         // The rows are anywhere in the stored observations.
-        crate::learn::nn::count_bytes(b * 2 * 5 * n, self.obs.len() + self.next_obs.len() + 8 * b * n);
+        crate::compute::count_bytes(b * 2 * 5 * n, self.obs.len() + self.next_obs.len() + 8 * b * n);
         // The rows' observations in blocks of GATHER_ROWS rows, decoded in wide registers
         // (a row is its own, so any split gives the bits of one thread; on one thread this
         // was 3 % of a DQN train stage, on its critical path).
-        let min_blocks = super::product::min_blocks_writing(2 * n.max(1) * GATHER_ROWS);
+        let min_blocks = crate::compute::min_blocks_writing(2 * n.max(1) * GATHER_ROWS);
         let states = Shared(batch.states.as_mut_ptr());
         let indices = &batch.indices;
         split_items(b, GATHER_ROWS, min_blocks, |rows| {
@@ -478,7 +478,7 @@ mod tests {
         // o_t of the first row and o_{t+1} of the last, where the two halves start and end.
         assert_eq!(alone[..n], rows[indices[0]].iter().map(|v| v.to_bits()).collect::<Vec<_>>()[..]);
         assert_eq!(alone[127 * n..128 * n], rows[(indices[63] + 1) % 200].iter().map(|v| v.to_bits()).collect::<Vec<_>>()[..]);
-        crate::learn::threads::same_bits_on_2_to_4_threads("gathered rows", &alone, pass);
+        crate::compute::same_bits_on_2_to_4_threads("gathered rows", &alone, pass);
     }
 
     #[test]

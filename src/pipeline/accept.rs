@@ -21,7 +21,8 @@ use super::exec::run_stage;
 use super::graph::Graph;
 use super::key::KEY_FORMAT;
 use super::registry::Registry;
-use super::store::{Accepted, Manifest, OutputDigest, Presence, Store, digest_dir, now_ms};
+use super::store::{Accepted, Manifest, OutputDigest, Presence, Store, digest_dir};
+use crate::host::now_ms;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 

@@ -3,19 +3,19 @@
 //!
 //! The product is the learn bench's reference (`benches/learn.rs`, `bench_reference`): 64
 //! rows × 1200 inputs × 256 units, PO's first layer, through the learners' own
-//! `learn::nn::gemm`, timed on the calling thread's CPU clock (so other load on the machine
+//! `compute::gemm`, timed on the calling thread's CPU clock (so other load on the machine
 //! slows it less than a wall clock would). `arlpipe calibrate` measures it and keeps it per
 //! host under `CACHE/calibration/HOST.json`.
 //!
 //! Beside it, the memory bandwidth ([`Bandwidth`]): a streaming pass a ← b + s·c over
 //! arrays far larger than the caches, on one thread (CPU clock) and on every core (wall
-//! clock), and on one thread over each working set of `learn::nn::WORKING_SETS` (one that
+//! clock), and on one thread over each working set of `compute::WORKING_SETS` (one that
 //! stays in a core's cache, one in the last-level cache, one beyond). With both, a stage's
 //! *roofline* is its products' FLOPs at the yardstick plus its memory-bound passes' bytes
-//! (`learn::nn::bytes_by_working_set`) each at one thread's bandwidth over their working
+//! (`compute::bytes_by_working_set`) each at one thread's bandwidth over their working
 //! set: the least CPU time the stage could take on this host.
 
-use super::store::{host_name, now_ms};
+use crate::host::{host_name, now_ms};
 use std::path::{Path, PathBuf};
 
 /// One measurement of the yardstick on one host.
@@ -48,7 +48,7 @@ pub struct Bandwidth {
     pub threads: usize,
     /// Bytes of the three arrays together.
     pub bytes: usize,
-    /// One thread's bandwidth (GB/s) over the working sets of `learn::nn::WORKING_SETS`,
+    /// One thread's bandwidth (GB/s) over the working sets of `compute::WORKING_SETS`,
     /// where measured (not before 2026-12-17's fourth session).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub by_working_set_gbs: Option<[f64; 3]>,
@@ -79,18 +79,18 @@ impl Yardstick {
 pub struct Bytes {
     /// All of them.
     pub total: u64,
-    /// By the working set of their passes (`learn::nn::WORKING_SETS`), where recorded.
+    /// By the working set of their passes (`compute::WORKING_SETS`), where recorded.
     pub by_working_set: Option<[u64; 3]>,
 }
 
 /// Elements of each array of the streaming pass: three of them fill the largest working set
-/// of `learn::nn::WORKING_SETS` (3 × 64 MiB), beyond any last-level cache of the machines
+/// of `compute::WORKING_SETS` (3 × 64 MiB), beyond any last-level cache of the machines
 /// this runs on, so one thread's pass over them is also that working set's bandwidth.
-const STREAM_ELEMENTS: usize = crate::learn::nn::WORKING_SETS[2] / 12;
+const STREAM_ELEMENTS: usize = crate::compute::WORKING_SETS[2] / 12;
 
 /// The pass a ← b + s·c over equal slices.
 fn stream(a: &mut [f32], b: &[f32], c: &[f32], s: f32) {
-    crate::learn::nn::wide_pass(|| {
+    crate::compute::wide_pass(|| {
         for ((a, b), c) in a.iter_mut().zip(b).zip(c) {
             *a = b + s * c;
         }
@@ -127,12 +127,12 @@ fn one_thread_gbs(a: &mut [f32], b: &[f32], c: &[f32], round_seconds: f64) -> f6
 }
 
 /// Measures the bandwidth for about `seconds`: a third on one thread over the two smaller
-/// working sets of `learn::nn::WORKING_SETS`, a third on one thread over the streaming
+/// working sets of `compute::WORKING_SETS`, a third on one thread over the streaming
 /// arrays (the largest working set), a third on every core; the best of 5 rounds each.
 pub fn measure_bandwidth(seconds: f64) -> Bandwidth {
     let round = seconds / 3.0 / 5.0;
     let mut by_working_set = [0.0; 3];
-    for (level, ws) in crate::learn::nn::WORKING_SETS[..2].iter().enumerate() {
+    for (level, ws) in crate::compute::WORKING_SETS[..2].iter().enumerate() {
         let n = ws / 12;
         let (mut a, b, c) = (vec![0.0f32; n], vec![1.0f32; n], vec![2.0f32; n]);
         by_working_set[level] = one_thread_gbs(&mut a, &b, &c, round / 2.0);
@@ -160,7 +160,7 @@ pub fn measure_bandwidth(seconds: f64) -> Bandwidth {
     Bandwidth { one_thread_gbs: one, all_cores_gbs: all, threads, bytes: 3 * 4 * n, by_working_set_gbs: Some(by_working_set) }
 }
 
-pub use crate::learn::threads::thread_cpu_seconds;
+pub use crate::compute::thread_cpu_seconds;
 
 /// Times the product for about `seconds` of CPU time (after a short warm-up); the best of
 /// 5 rounds, since a round can only be slowed down by the rest of the machine; then the
@@ -171,7 +171,7 @@ pub fn measure(seconds: f64) -> Yardstick {
     let b: Vec<f32> = (0..k * n).map(|i| ((i * 104_729) % 1000) as f32 / 1000.0 - 0.5).collect();
     let mut c = vec![0.0f32; m * n];
     let flops = 2.0 * (m * k * n) as f64;
-    let mut product = || crate::learn::nn::gemm(m, k, n, 1.0, &a, false, &b, false, 0.0, &mut c);
+    let mut product = || crate::compute::gemm(m, k, n, 1.0, &a, false, &b, false, 0.0, &mut c);
     for _ in 0..20 {
         product();
     }

@@ -12,7 +12,8 @@
 //! exactly one wins; a winner that finds it renamed a fresh lease puts it back.
 
 use super::key::StageKey;
-use super::store::{host_name, now_ms, pid_alive, unless_ending};
+use super::ending::unless_ending;
+use crate::host::{host_name, now_ms, pid_alive};
 use std::fs::OpenOptions;
 use std::io::Write;
 use std::sync::atomic::{AtomicU64, Ordering};

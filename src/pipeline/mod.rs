@@ -11,15 +11,18 @@
 pub mod accept;
 pub mod calibrate;
 pub mod compare;
+mod ending;
 mod error;
 pub mod exec;
 mod gather;
 mod gc;
 mod graph;
 mod key;
+mod method_point;
 pub mod lease;
 mod overrides;
 mod plan;
+mod position;
 mod profile;
 mod registry;
 mod reports;
@@ -41,12 +44,12 @@ pub use overrides::{Edited, Override, parse_overrides};
 pub use lease::{Acquire, Lease, LeaseInfo};
 pub use plan::{CacheIndex, PlanOptions, StageState, classify};
 pub use profile::Profile;
-pub use registry::{Registry, default_registry};
+pub use registry::{Registry, all_components, default_registry};
 pub use runs::{PipelineRecord, record_run, recorded_pipelines};
 pub use run::{Loaded, Planned, Quiet, RunEvents, RunOptions, RunSummary, Session, Where, WrittenReports};
 pub use reports::{REPORTED_COMPONENTS, render_reports, report_dir};
 pub use spec::{Defaults, Loc, MethodPoint, Pipeline, REPORT_AXES, REPORT_KINDS, ReportInput, ReportSpec, show_value};
-pub use store::{Accepted, DISK_FULL_ENV, FailureRecord, Manifest, OutputDigest, Presence, Store, Timing, digest_dir, host_name, now_ms};
+pub use store::{Accepted, DISK_FULL_ENV, FailureRecord, Manifest, OutputDigest, Presence, Store, Timing, digest_dir};
 pub use toy::{COMPONENT as TOY_COMPONENT, METHOD_COMPONENTS as TOY_METHOD_COMPONENTS, TOY_LOG_ENV, TOY_PERTURB_ENV, ToyRunner};
 
 /// Lease operations for executors outside this module (cluster workers).

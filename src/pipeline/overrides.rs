@@ -207,8 +207,10 @@ impl Edited {
         let mut ed = Edited { original: text.to_string(), text: text.to_string(), overrides: Vec::new(), splices: Vec::new() };
         for (n, o) in overrides.iter().enumerate() {
             let Some(root) = document(&ed.text) else {
-                // not YAML: the spec's parser says where (the text before this override)
-                super::spec::Pipeline::parse(file, &ed.text).map_err(|e| ed.relocate(e))?;
+                // not YAML: the YAML reader says where (the text before this override)
+                if let Err(e) = serde_saphyr::from_str::<serde::de::IgnoredAny>(&ed.text) {
+                    return Err(ed.relocate(super::position::yaml_error(file, &ed.text, &e)));
+                }
                 return Err(o.error("the document cannot be read as YAML"));
             };
             let value = flow_text(o)?;

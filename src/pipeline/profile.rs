@@ -20,7 +20,8 @@
 //! parameters, so keys, `plan` and `why` see it like any other parameter.
 
 use super::PipelineError;
-use super::spec::{Loc, MethodPoint};
+use super::method_point::MethodPoint;
+use super::position::Loc;
 use crate::protocol::ParamMap;
 use serde::Deserialize;
 use serde_json::Value;

@@ -2,6 +2,7 @@
 //! benchmark name happens here and nowhere else ([`default_registry`]).
 
 use super::toy::ToyRunner;
+use crate::fingerprint::Component;
 use crate::protocol::{PaperStages, StageRunner};
 
 /// Stage runners by the benchmark names each serves.
@@ -57,4 +58,69 @@ impl Registry {
 pub fn default_registry() -> Registry {
     let paper: Vec<&'static str> = crate::bench::BenchmarkId::ALL.iter().map(|b| b.name()).collect();
     Registry::new().with(&paper, Box::new(PaperStages)).with(&["toy"], Box::new(ToyRunner))
+}
+
+/// Every component of the code: the shared ones, each benchmark's and each learner's, and the
+/// toy runner's. The engine is the one place that knows them all (each module defines its
+/// own); the tests below check the list against every file under `src/`.
+pub fn all_components() -> Vec<&'static Component> {
+    let mut v = vec![
+        &crate::fingerprint::RNG,
+        &crate::compute::COMPONENT,
+        &crate::sim::COMPONENT,
+        &crate::bench::COMPONENT,
+        &crate::protocol::COMPONENT,
+        &crate::protocol::MEASURES,
+        &crate::learn::COMPONENT,
+        &crate::report::COMPONENT,
+        &super::toy::COMPONENT,
+    ];
+    v.extend(crate::bench::BenchmarkId::ALL.iter().map(|b| b.component()));
+    v.extend(crate::learn::MethodKind::ALL.iter().map(|m| m.component()));
+    v.extend(super::toy::METHOD_COMPONENTS.iter().copied());
+    // dqn, ddqn and sft share one file.
+    let mut seen = Vec::new();
+    v.retain(|c| if seen.contains(c) { false } else { seen.push(*c); true });
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fingerprint::{SOURCE_FILES, crate_version, file_hash, is_unkeyed, UNKEYED};
+    use std::collections::BTreeSet;
+
+    #[test]
+    fn every_source_file_is_keyed_by_a_component_or_listed_as_unkeyed() {
+        let keyed: BTreeSet<&str> = all_components().iter().flat_map(|c| c.sources.iter().copied()).collect();
+        let orphans: Vec<&str> =
+            SOURCE_FILES.iter().map(|(p, _)| *p).filter(|p| !keyed.contains(p) && !is_unkeyed(p)).collect();
+        assert!(orphans.is_empty(), "files in no component and not in UNKEYED (say which): {orphans:?}");
+        let both: Vec<&&str> = keyed.iter().filter(|p| is_unkeyed(p)).collect();
+        assert!(both.is_empty(), "files both keyed and listed as unkeyed: {both:?}");
+    }
+
+
+    #[test]
+    fn every_named_source_and_crate_exists() {
+        for c in all_components() {
+            for s in c.sources {
+                assert!(file_hash(s).is_some(), "component {} names {s}, which is not under src/", c.name);
+            }
+            for k in c.crates {
+                assert!(crate_version(k).is_some(), "component {} names crate {k}, which is not in Cargo.lock", c.name);
+            }
+        }
+        for (p, _) in UNKEYED.iter().filter(|(p, _)| !p.ends_with('/')) {
+            assert!(file_hash(p).is_some(), "UNKEYED names {p}, which does not exist");
+        }
+    }
+
+
+    #[test]
+    fn components_have_distinct_names() {
+        let names: Vec<&str> = all_components().iter().map(|c| c.name).collect();
+        let set: BTreeSet<&str> = names.iter().copied().collect();
+        assert_eq!(set.len(), names.len(), "{names:?}");
+    }
 }

@@ -18,7 +18,8 @@ use super::plan::{PlanOptions, StageState, classify};
 use super::registry::{Registry, default_registry};
 use super::reports::{render_reports, report_dir};
 use super::spec::Pipeline;
-use super::store::{Store, host_name};
+use super::store::Store;
+use crate::host::host_name;
 use super::PipelineError;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -91,7 +92,7 @@ pub struct RunOptions {
     pub executor: Where,
     /// Draw the local executor's progress bar (or, off a terminal, a line per stage) on stderr.
     pub progress_bar: bool,
-    /// Lend idle cores to the running stages as threads (`learn::threads`); off, each stage
+    /// Lend idle cores to the running stages as threads (`compute`); off, each stage
     /// runs on its own thread only. Either way the bytes are the same.
     pub lend_cores: bool,
     /// How a local run stops when asked to (the CLI's Ctrl-C); `None`: it is not asked.

@@ -6,7 +6,8 @@
 //! until their pipelines run again.
 
 use super::PipelineError;
-use super::store::{Store, host_name, now_ms};
+use super::store::Store;
+use crate::host::{host_name, now_ms};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 

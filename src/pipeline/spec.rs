@@ -26,6 +26,9 @@
 
 use super::PipelineError;
 use super::overrides::{Edited, parse_overrides};
+use super::position::{spec_err, yaml_error};
+pub use super::method_point::MethodPoint;
+pub use super::position::Loc;
 use crate::protocol::ParamMap;
 use serde::Deserialize;
 use serde_json::Value;
@@ -38,21 +41,6 @@ pub const REPORT_KINDS: &[&str] = &crate::report::REPORT_KINDS;
 
 /// Axes every report may group by besides the methods' parameter names.
 pub const REPORT_AXES: &[&str] = &["benchmark", "seed", "method", "task"];
-
-/// A position in the pipeline file (1-based; 0 when unknown).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct Loc {
-    /// Line.
-    pub line: u64,
-    /// Column.
-    pub column: u64,
-}
-
-impl<T> From<&Spanned<T>> for Loc {
-    fn from(s: &Spanned<T>) -> Self {
-        Loc { line: s.referenced.line(), column: s.referenced.column() }
-    }
-}
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -216,26 +204,6 @@ pub struct Defaults {
     pub eval_all_tasks: bool,
 }
 
-/// One point of a method's grid: a method name, its kind and its (unresolved) parameters.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MethodPoint {
-    /// The method's name in the pipeline (`arl`).
-    pub method: String,
-    /// The name with the grid values of this point (`arl[chi=0.2]`), for run ids.
-    pub label: String,
-    /// The method kind the runner knows (`arl`, `ddqn`, `toy_sum`).
-    pub kind: String,
-    /// `params` merged with this point's grid values.
-    pub params: ParamMap,
-    /// This point's grid values alone.
-    pub grid: ParamMap,
-    /// Where the method is defined.
-    pub at: Loc,
-    /// Where each parameter's value is written (a grid value: its axis), for a runner's
-    /// complaint about one of them.
-    pub param_at: BTreeMap<String, Loc>,
-}
-
 /// What a report reads: the evaluations of a method, or another report's output.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum ReportInput {
@@ -295,10 +263,6 @@ pub struct Pipeline {
     pub source: Edited,
 }
 
-fn spec_err(file: &str, at: Loc, message: impl Into<String>) -> PipelineError {
-    PipelineError::Spec { file: file.to_string(), line: at.line, column: at.column, message: message.into() }
-}
-
 /// Compact JSON of a value for labels and messages (`0.2`, `"fifo"`, `[1,2]`).
 pub fn show_value(v: &Value) -> String {
     match v {
@@ -354,12 +318,7 @@ impl Pipeline {
     }
 
     fn parse_text(file: &str, text: &str) -> Result<Pipeline, PipelineError> {
-        let raw: RawPipeline = serde_saphyr::from_str(text).map_err(|e| {
-            let at = e.location().map(|l| Loc { line: l.line(), column: l.column() }).unwrap_or_default();
-            let msg = super::yaml_errors::describe(&e, text, at.line, at.column)
-                .unwrap_or_else(|| first_line_without_location(&e.without_snippet().to_string()));
-            spec_err(file, at, msg)
-        })?;
+        let raw: RawPipeline = serde_saphyr::from_str(text).map_err(|e| yaml_error(file, text, &e))?;
         let err = |at: Loc, m: String| spec_err(file, at, m);
 
         let name = raw.name.value.clone();
@@ -506,16 +465,6 @@ fn check_slurm(file: &str, s: &Spanned<RawSlurm>) -> Result<SlurmSpec, PipelineE
         spec.kinds.insert(kind.clone(), check_resources(file, r.into(), &format!("slurm.kinds.{kind}."), &r.value)?);
     }
     Ok(spec)
-}
-
-/// serde-saphyr's plain message ends with " at line L column C"; the location is printed
-/// in front instead, so the message stays one line.
-fn first_line_without_location(msg: &str) -> String {
-    let line = msg.lines().next().unwrap_or("invalid YAML").trim();
-    match line.rfind(" at line ") {
-        Some(i) => line[..i].to_string(),
-        None => line.to_string(),
-    }
 }
 
 /// `defaults.task_steps` when a pipeline does not set it (the paper's T).

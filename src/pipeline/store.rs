@@ -25,6 +25,8 @@
 
 use super::key::{KeyRecord, StageKey};
 use super::PipelineError;
+use super::ending::unless_ending;
+use crate::host::{host_name, now_ms, pid_alive};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -51,15 +53,15 @@ pub struct Timing {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cpu_seconds: Option<f64>,
     /// Floating-point operations of the learners' products in the stage (2 per
-    /// multiply-add, `learn::nn::flops_done`), where recorded (not before 2026-12-15's
+    /// multiply-add, `compute::flops_done`), where recorded (not before 2026-12-15's
     /// second session).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub flops: Option<u64>,
-    /// Bytes of the learners' memory-bound passes (`learn::nn::bytes_done`), where recorded
+    /// Bytes of the learners' memory-bound passes (`compute::bytes_done`), where recorded
     /// (not before threads came, 2027-01).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bytes: Option<u64>,
-    /// The same bytes by the working set their passes ran in (`learn::nn::WORKING_SETS`),
+    /// The same bytes by the working set their passes ran in (`compute::WORKING_SETS`),
     /// where recorded (not before 2026-12-17's fourth session).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bytes_by_working_set: Option<[u64; 3]>,
@@ -68,7 +70,7 @@ pub struct Timing {
     pub split: Option<Split>,
 }
 
-/// The time a stage spent in passes that threads can split (`learn::threads`): what `plan`
+/// The time a stage spent in passes that threads can split (`compute`): what `plan`
 /// needs to predict the stage on more threads.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Split {
@@ -170,56 +172,6 @@ pub struct Store {
 }
 
 static NONCE: AtomicU64 = AtomicU64::new(0);
-
-/// Set once this process releases what it holds before it exits ([`Store::release_own`], an
-/// interrupted run). A temp dir or lease is created only under the read side, the release
-/// takes the write side: whatever a worker thread was about to create either exists before
-/// the release (and is removed with the rest) or is refused after it, so nothing of this
-/// process appears in the cache once the release is done.
-static ENDING: std::sync::RwLock<bool> = std::sync::RwLock::new(false);
-
-/// Runs `create` (making a temp dir or a lease file) unless this process is ending; see
-/// [`ENDING`]. Refused with `ErrorKind::Interrupted`.
-pub(crate) fn unless_ending<T>(create: impl FnOnce() -> std::io::Result<T>) -> std::io::Result<T> {
-    let ending = ENDING.read().unwrap_or_else(|p| p.into_inner());
-    if *ending {
-        return Err(std::io::Error::new(std::io::ErrorKind::Interrupted, "the run was interrupted and is releasing its temp folders and leases"));
-    }
-    create()
-}
-
-/// This machine's host name (for leases, temp dirs and manifests).
-pub fn host_name() -> String {
-    static HOST: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    HOST.get_or_init(read_host_name).clone()
-}
-
-fn read_host_name() -> String {
-    std::fs::read_to_string("/proc/sys/kernel/hostname")
-        .or_else(|_| std::fs::read_to_string("/etc/hostname"))
-        .map(|s| s.trim().to_string())
-        .ok()
-        .filter(|s| !s.is_empty())
-        .or_else(|| std::env::var("HOSTNAME").ok())
-        .unwrap_or_else(|| "localhost".into())
-}
-
-/// True when process `pid` runs on this host (Linux `/proc`; elsewhere assumed alive, so
-/// only the heartbeat timeout frees its leases).
-pub fn pid_alive(pid: u32) -> bool {
-    if !Path::new("/proc/self").exists() {
-        return true;
-    }
-    Path::new(&format!("/proc/{pid}")).exists()
-}
-
-/// Milliseconds since the Unix epoch.
-pub fn now_ms() -> u64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_millis() as u64)
-        .unwrap_or(0)
-}
 
 impl Store {
     /// Opens (creating if needed) the cache at `root` and checks that it is writable.
@@ -367,11 +319,10 @@ impl Store {
 
     /// Removes this process's own temp dirs, trash and leases: what an interrupted run
     /// releases before it exits, so that nothing waits for the next run to clean up.
-    /// From then on the process creates no temp dir and takes no lease ([`ENDING`]).
+    /// From then on the process creates no temp dir and takes no lease ([`super::ending`]).
     pub fn release_own(&self) -> usize {
         let me = std::process::id();
-        let mut ending = ENDING.write().unwrap_or_else(|p| p.into_inner());
-        *ending = true;
+        super::ending::begin();
         self.remove_temps_of(|p| p == me)
     }
 
@@ -420,7 +371,7 @@ impl Store {
 
     /// Records that the stage `key` (`run_id`) failed with `message` (`arlpipe status` shows
     /// it until the stage is published). Best effort: a failure to record is ignored.
-    /// Not recorded once this process is ending: what failed then is the refusal of [`ENDING`].
+    /// Not recorded once this process is ending: what failed then is the refusal of [`super::ending`].
     pub fn record_failure(&self, key: &StageKey, run_id: &str, message: &str) {
         if unless_ending(|| Ok(())).is_err() {
             return;

@@ -225,10 +225,10 @@ impl StageRunner for PaperStages {
 
     fn components(&self, kind: StageKind, benchmark: &str, method_kind: Option<&str>) -> Result<Vec<&'static Component>, StageError> {
         let bench: BenchmarkId = benchmark.parse()?;
-        let mut parts = vec![&crate::fingerprint::RNG, &crate::sim::COMPONENT, &crate::bench::COMPONENT, bench.component(), &super::COMPONENT];
+        let mut parts = vec![&crate::fingerprint::RNG, &crate::sim::COMPONENT, &crate::bench::COMPONENT, bench.component(), &COMPONENT];
         if kind != StageKind::Babble {
             let method: MethodKind = method_kind.ok_or("a stage of a method's chain without its method kind")?.parse()?;
-            parts.extend([&learn::COMPONENT, method.component()]);
+            parts.extend([&crate::compute::COMPONENT, &learn::COMPONENT, method.component()]);
         }
         Ok(parts)
     }
@@ -249,3 +249,16 @@ impl StageRunner for PaperStages {
         Ok(eval(p, inputs, out_dir, rng)?)
     }
 }
+
+/// The code of the computing stages: the stage functions, the episode loops, the
+/// transition and log files, and the crates that shape those files' bytes. `mod.rs`, `runner.rs` and
+/// `stage.rs` (the seam) key nothing; `measures.rs` keys only reports ([`MEASURES`]).
+pub const COMPONENT: Component = Component {
+    name: "protocol",
+    sources: &["src/protocol/run.rs", "src/protocol/paper_stages.rs", "src/protocol/logs.rs"],
+    crates: &["polars", "zstd", "zstd-sys", "safetensors", "serde_json"],
+};
+
+/// The paper's measures P[m][n], P and F: only reports use them, so editing them re-renders
+/// reports and re-runs no training.
+pub const MEASURES: Component = Component { name: "protocol/measures", sources: &["src/protocol/measures.rs"], crates: &[] };

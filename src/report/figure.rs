@@ -8,6 +8,10 @@
 //! look the same on every machine and need nothing installed.
 
 use super::ReportError;
+use krilla::Document;
+use krilla::geom::Size;
+use krilla::page::PageSettings;
+use krilla_svg::{SurfaceExt, SvgSettings};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -194,7 +198,7 @@ pub(crate) fn write_figure<F: Figure>(fig: &F, dir: &Path, stem: &str, caption: 
     std::fs::write(&png_path, png).map_err(|e| ReportError::io(&png_path, e))?;
 
     let pdf_path = dir.join(format!("{stem}.pdf"));
-    let pdf = super::pdf::figure_pdf(&tree, POINTS_PER_UNIT).map_err(|e| ReportError::plot(stem, e))?;
+    let pdf = figure_pdf(&tree, POINTS_PER_UNIT).map_err(|e| ReportError::plot(stem, e))?;
     std::fs::write(&pdf_path, pdf).map_err(|e| ReportError::io(&pdf_path, e))?;
     Ok(Written { stem: stem.to_string(), caption, svg, paths: [png_path, svg_path, pdf_path] })
 }
@@ -246,6 +250,22 @@ pub(crate) fn viridis(t: f64) -> RGBColor {
     let lerp = |a: f64, b: f64| (a + (b - a) * f).round() as u8;
     let (a, b) = (STOPS[i], STOPS[i + 1]);
     RGBColor(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
+}
+
+/// One figure as a PDF of its own: a page of the SVG's size times `points_per_unit`, the
+/// drawing as vectors (for `\includegraphics` in a LaTeX document).
+pub(crate) fn figure_pdf(tree: &usvg::Tree, points_per_unit: f32) -> Result<Vec<u8>, String> {
+    let (w, h) = (tree.size().width() * points_per_unit, tree.size().height() * points_per_unit);
+    let size = Size::from_wh(w, h).ok_or("the figure has no area")?;
+    let mut doc = Document::new();
+    doc.set_metadata(krilla::metadata::Metadata::new().creator("arlpipe".to_string()));
+    let mut page = doc.start_page_with(PageSettings::from_wh(w, h).ok_or("the figure has no area")?);
+    let mut s = page.surface();
+    let drawn = s.draw_svg(tree, size, SvgSettings::default());
+    s.finish();
+    page.finish();
+    drawn.ok_or("krilla-svg could not draw the figure")?;
+    doc.finish().map_err(|e| format!("{e:?}"))
 }
 
 #[cfg(test)]

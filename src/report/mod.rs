@@ -68,27 +68,13 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
 
 pub use error::ReportError;
 pub use input::{DeclaredSeries, EvalRecord, ImageGrid, Labels, Params, ReportInput, StageCost, TaskCost, TrainEpisode, param_text, series_label};
-pub use spec::{CurvesSpec, HeatmapsSpec, ImagesSpec, METRICS, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec, TaskCostsSpec};
+pub use spec::{slug, CurvesSpec, HeatmapsSpec, ImagesSpec, METRICS, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec, TaskCostsSpec};
 
 use aggregate::{Order, select};
 use error::list;
 use pdf::Part;
 use polars::prelude::{CsvWriter, DataFrame, SerWriter};
 use std::path::{Path, PathBuf};
-
-/// A file-name-safe form of `s`: runs of other characters than `A-Z a-z 0-9 . _ -` become `-`.
-pub fn slug(s: &str) -> String {
-    let mut out = String::new();
-    for c in s.chars() {
-        if c.is_ascii_alphanumeric() || c == '.' || c == '_' {
-            out.push(c);
-        } else if !out.ends_with('-') {
-            out.push('-');
-        }
-    }
-    let t = out.trim_matches('-');
-    if t.is_empty() { "x".to_string() } else { t.to_string() }
-}
 
 /// Renders every entry of `specs` from `input` into `out_dir`, plus `report.pdf`, and returns
 /// the paths written (the PDF last).

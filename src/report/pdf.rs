@@ -478,22 +478,6 @@ impl Writer {
     }
 }
 
-/// One figure as a PDF of its own: a page of the SVG's size times `points_per_unit`, the
-/// drawing as vectors (for `\includegraphics` in a LaTeX document).
-pub(crate) fn figure_pdf(tree: &usvg::Tree, points_per_unit: f32) -> Result<Vec<u8>, String> {
-    let (w, h) = (tree.size().width() * points_per_unit, tree.size().height() * points_per_unit);
-    let size = Size::from_wh(w, h).ok_or("the figure has no area")?;
-    let mut doc = Document::new();
-    doc.set_metadata(krilla::metadata::Metadata::new().creator("arlpipe".to_string()));
-    let mut page = doc.start_page_with(PageSettings::from_wh(w, h).ok_or("the figure has no area")?);
-    let mut s = page.surface();
-    let drawn = s.draw_svg(tree, size, SvgSettings::default());
-    s.finish();
-    page.finish();
-    drawn.ok_or("krilla-svg could not draw the figure")?;
-    doc.finish().map_err(|e| format!("{e:?}"))
-}
-
 /// A horizontal rule from `x0` to `x1` at `y`, `weight` points thick.
 fn rule(s: &mut krilla::surface::Surface, x0: f32, x1: f32, y: f32, weight: f32) {
     let mut pb = krilla::geom::PathBuilder::new();

@@ -200,7 +200,7 @@ impl ReportSpec {
             ReportSpec::TopTd(s) => (&s.name, "top-td".to_string()),
             ReportSpec::TaskCosts(s) => (&s.name, "task-costs".to_string()),
         };
-        name.clone().unwrap_or_else(|| super::slug(&default))
+        name.clone().unwrap_or_else(|| slug(&default))
     }
 
     /// Checks the names an entry uses against a pipeline's grid before anything runs
@@ -313,6 +313,20 @@ impl ReportSpec {
         }
         Ok(())
     }
+}
+
+/// A file-name-safe form of `s`: runs of other characters than `A-Z a-z 0-9 . _ -` become `-`.
+pub fn slug(s: &str) -> String {
+    let mut out = String::new();
+    for c in s.chars() {
+        if c.is_ascii_alphanumeric() || c == '.' || c == '_' {
+            out.push(c);
+        } else if !out.ends_with('-') {
+            out.push('-');
+        }
+    }
+    let t = out.trim_matches('-');
+    if t.is_empty() { "x".to_string() } else { t.to_string() }
 }
 
 #[cfg(test)]

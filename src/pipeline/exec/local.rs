@@ -8,12 +8,12 @@
 //! or ends, each running stage's share becomes [`lend`]`(jobs, running)`, so that when fewer
 //! stages run than `jobs` (a lone ARL chain, the tail of a run) the spare cores go to their
 //! large passes as helper threads, and when every worker computes, each stage has one. A
-//! stage reads its share at the start of each large pass (`learn::threads`); tokens keep the
+//! stage reads its share at the start of each large pass (`compute`); tokens keep the
 //! busy threads at `jobs` or fewer. Threads change no output byte, so no key holds them.
 
 use super::schedule::{Durations, hms, pop_next, remaining_paths};
 use super::{Executor, Job, Leased, Outcome, RunReport, compute_leased};
-use crate::learn::threads::{Cores, StageThreads, lend};
+use crate::compute::{Cores, StageThreads, lend};
 use crate::pipeline::lease;
 use crate::pipeline::PipelineError;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -384,6 +384,6 @@ fn outcome_word(o: &Outcome) -> &'static str {
 
 /// The time of day, UTC, as `HH:MM:SS`.
 fn utc_time() -> String {
-    let s = crate::pipeline::store::now_ms() / 1000;
+    let s = crate::host::now_ms() / 1000;
     format!("{:02}:{:02}:{:02}", s / 3600 % 24, s / 60 % 60, s % 60)
 }

@@ -129,7 +129,7 @@ fn one_thread_seconds(t: &super::super::store::Timing) -> f64 {
 }
 
 /// Threads that a stage's passes can use at most in `plan`'s model: a DQN layer of 256
-/// columns has 8 blocks of 32 (`learn::product::COLUMN_BLOCK`), but no stage's gain beyond
+/// columns has 8 blocks of 32 (`compute::COLUMN_BLOCK`), but no stage's gain beyond
 /// 2 threads has been measured, and its short passes and Adam's memory-bound one gain less
 /// with every thread. ARL's wider passes could use more: the model errs long.
 pub const MAX_PLAN_THREADS: usize = 4;
@@ -198,7 +198,7 @@ pub struct WallEstimate {
 
 /// Simulates the local executor's schedule (longest remaining path first) of `todo` on
 /// `jobs` cores with the expected durations, and its lending of idle cores: while `r`
-/// stages run, each runs on its share of [`lend`](crate::learn::threads::lend)`(jobs, r)`
+/// stages run, each runs on its share of [`lend`](crate::compute::lend)`(jobs, r)`
 /// threads (in the order they started), at the speed [`on_threads`] gives for its class's
 /// measured sequential share; the shares change whenever a stage starts or ends. Without
 /// `lend_cores` (`--one-thread-per-stage`) every stage runs on one thread.
@@ -237,7 +237,7 @@ pub fn estimate_wall(graph: &Graph, todo: &[usize], d: &Durations, jobs: usize, 
             cpu += secs;
             running.push((1.0, secs, d.sequential_share(graph, i), i));
         }
-        let shares = if lend_cores { crate::learn::threads::lend(jobs.max(1), running.len()) } else { vec![1; running.len()] };
+        let shares = if lend_cores { crate::compute::lend(jobs.max(1), running.len()) } else { vec![1; running.len()] };
         // Seconds until each running stage ends at its current share.
         let until: Vec<f64> = running.iter().zip(&shares).map(|(r, &t)| r.0 * on_threads(r.1, r.2, t)).collect();
         let Some(k) = (0..running.len()).min_by(|&a, &b| until[a].total_cmp(&until[b]).then(running[a].3.cmp(&running[b].3))) else {

@@ -1,0 +1,54 @@
+//! The seam between the learners and the protocol: the [`Agent`] trait, the transition it
+//! learns from and what it reports of each step.
+
+use super::error::{LearnError, invalid};
+use super::replay;
+use super::transition::{LearnStats, Transition};
+use crate::rng::StageRng;
+use std::path::Path;
+
+/// A learning agent: acts, learns online from each transition, saves and loads itself.
+pub trait Agent: Send {
+    /// Chooses an action for `obs`: uniformly random with probability `epsilon`, else greedy.
+    fn act(&mut self, obs: &[f32], epsilon: f32, rng: &mut StageRng) -> usize;
+    /// Learns from one transition (the agent decides what to store and when to update).
+    fn observe(&mut self, t: &Transition<'_>, rng: &mut StageRng) -> Result<LearnStats, LearnError>;
+    /// Initialises the agent from the babbling phase's random-policy transitions (ARL: the
+    /// generator and solver); methods without babbling ignore them.
+    fn babble(&mut self, _data: &replay::Store, _rng: &mut StageRng) -> Result<(), LearnError> {
+        Ok(())
+    }
+    /// Told at a task onset, only for methods the protocol informs (never ARL).
+    fn on_task_start(&mut self, _task: usize) {}
+    /// Told the protocol's task length T before training, every agent alike: a fixed clock
+    /// known before the run, not a task onset (ARL's `sleeps_per_task` cuts it into cycles,
+    /// as the authors' `cycles_per_task` does).
+    fn set_task_length(&mut self, _task_steps: usize) {}
+    /// The greedy action (no exploration) for `obs`.
+    fn greedy(&mut self, obs: &[f32]) -> usize;
+    /// Writes everything needed to continue bit-exactly into directory `dir`.
+    fn save(&self, dir: &Path) -> Result<(), LearnError>;
+    /// Bytes of memory the agent holds (weights, optimiser state, buffers).
+    fn memory_bytes(&self) -> usize;
+    /// The generator's K centroids as observation vectors (ARL; paper Fig. 6), in grid order.
+    fn centroids(&self) -> Option<Vec<Vec<f32>>> {
+        None
+    }
+    /// The observations of highest |TD error| of the last wake phase, highest first, at most
+    /// 64 (ARL; paper Fig. 7).
+    fn top_td_observations(&self) -> Option<Vec<Vec<f32>>> {
+        None
+    }
+}
+
+/// Rejects a transition whose observations or action do not fit the agent.
+pub(crate) fn check_transition(t: &Transition<'_>, obs_len: usize, n_actions: usize) -> Result<(), LearnError> {
+    if t.obs.len() != obs_len || t.next_obs.len() != obs_len || t.action >= n_actions {
+        return Err(invalid(
+            "transition",
+            format!("obs {} / action {}", t.obs.len(), t.action),
+            format!("observations of {obs_len} values, actions < {n_actions}"),
+        ));
+    }
+    Ok(())
+}

@@ -1,0 +1,26 @@
+//! One point of a method's grid, as the spec expands it and a profile lays its parameters
+//! over it.
+
+use super::position::Loc;
+use crate::protocol::ParamMap;
+use std::collections::BTreeMap;
+
+/// One point of a method's grid: a method name, its kind and its (unresolved) parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodPoint {
+    /// The method's name in the pipeline (`arl`).
+    pub method: String,
+    /// The name with the grid values of this point (`arl[chi=0.2]`), for run ids.
+    pub label: String,
+    /// The method kind the runner knows (`arl`, `ddqn`, `toy_sum`).
+    pub kind: String,
+    /// `params` merged with this point's grid values.
+    pub params: ParamMap,
+    /// This point's grid values alone.
+    pub grid: ParamMap,
+    /// Where the method is defined.
+    pub at: Loc,
+    /// Where each parameter's value is written (a grid value: its axis), for a runner's
+    /// complaint about one of them.
+    pub param_at: BTreeMap<String, Loc>,
+}
