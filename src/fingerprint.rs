@@ -46,6 +46,7 @@ pub const UNKEYED: &[(&str, &str)] = &[
     ("src/main.rs", "front end"),
     ("src/lib.rs", "module declarations"),
     ("src/fingerprint.rs", "computes keys, not results"),
+    ("src/compute/mod.rs", "module declarations and re-exports, and the compute component"),
     ("src/host.rs", "host name, clocks and process liveness for leases and manifests; no stage reads them"),
     ("src/docs.rs", "parameter docs for `arlpipe list`"),
     ("src/gym.rs", "front ends' env handle and evaluation (the Python package); no stage runs it"),
@@ -146,7 +147,6 @@ pub fn is_unkeyed(path: &str) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::collections::BTreeSet;
 
     #[test]
     fn the_simulators_crates_link_nalgebra_simba_and_wide_by_the_lock() {

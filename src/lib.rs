@@ -4,6 +4,9 @@
 //! store what is cached and runs the missing stages; a stage calls `protocol`, which drives
 //! `bench` envs (built on `sim`) and `learn` agents; `report` reads only the store.
 #![warn(missing_docs)]
+// Every unsafe block says why it is sound (`// SAFETY:`), every unsafe fn what its caller
+// must uphold (`# Safety`; `tests/architecture.rs` checks the private ones too).
+#![warn(clippy::undocumented_unsafe_blocks, clippy::missing_safety_doc)]
 
 pub mod bench;
 pub mod compute;

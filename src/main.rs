@@ -1,4 +1,5 @@
-//! The `arlpipe` binary: a thin front end over the library (see `cli.rs`).
+//! The `arlpipe` binary: a thin front end over the library (see `cli/mod.rs`).
+#![warn(clippy::undocumented_unsafe_blocks, clippy::missing_safety_doc)]
 
 mod cli;
 

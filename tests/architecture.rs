@@ -721,3 +721,109 @@ fn the_reader_finds_arrows_through_use_trees_reexports_and_paths_in_code() {
     loop_.push(file("src/e.rs", "use crate::d::D; pub struct E;"));
     assert_eq!(circles(&arrows(&loop_)), vec![vec!["src/d.rs".to_string(), "src/e.rs".to_string()]]);
 }
+
+#[test]
+fn every_unsafe_fn_says_what_its_caller_must_uphold() {
+    // clippy's `missing_safety_doc` covers public functions only; this covers every one (the
+    // blocks are clippy's `undocumented_unsafe_blocks`, on in `src/lib.rs` and `src/main.rs`).
+    let root = repo_root();
+    let mut files = Vec::new();
+    rust_files(&root.join("src"), &mut files);
+    rust_files(&root.join("python/src"), &mut files);
+    let mut missing = Vec::new();
+    for p in &files {
+        let text = std::fs::read_to_string(p).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        for (i, line) in lines.iter().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            if !code.contains("unsafe fn ") {
+                continue;
+            }
+            let doc: Vec<&str> = lines[..i].iter().rev().take_while(|l| l.trim_start().starts_with("///") || l.trim_start().starts_with("#[")).copied().collect();
+            if !doc.iter().any(|l| l.contains("# Safety")) {
+                missing.push(format!("{}:{}: {}", p.strip_prefix(&root).unwrap().display(), i + 1, line.trim()));
+            }
+        }
+    }
+    assert!(missing.is_empty(), "unsafe fns without a `# Safety` section in their doc:\n{}", missing.join("\n"));
+}
+
+/// The rows of README's "Layout" table: (folder, the backticked names of its row).
+fn layout_rows() -> Vec<(String, Vec<String>)> {
+    let readme = std::fs::read_to_string(repo_root().join("README.md")).unwrap();
+    let start = readme.find("\n## Layout\n").expect("README has a `## Layout` section");
+    let section = &readme[start + 1..];
+    let section = &section[..section[3..].find("\n## ").map_or(section.len(), |e| e + 3)];
+    let mut rows = Vec::new();
+    for line in section.lines().filter(|l| l.starts_with("| `")) {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        let folder = cells[1].trim_matches('`').to_string();
+        let names: Vec<String> = line.split('`').skip(1).step_by(2).skip(1).map(str::to_string).collect();
+        rows.push((folder, names));
+    }
+    rows
+}
+
+#[test]
+fn readme_layout_names_every_file_and_only_files_that_exist() {
+    let root = repo_root();
+    let rows = layout_rows();
+    let row = |folder: &str| rows.iter().find(|(f, _)| f == folder).unwrap_or_else(|| panic!("README Layout has no row for `{folder}`"));
+    let mut missing = Vec::new();
+    // Every file under src/, in the row of its deepest listed folder, by its path from there.
+    let mut all = Vec::new();
+    fn every_file(dir: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap().flatten() {
+            if e.path().is_dir() { every_file(&e.path(), out) } else { out.push(e.path()) }
+        }
+    }
+    every_file(&root.join("src"), &mut all);
+    for p in &all {
+        let rel = p.strip_prefix(&root).unwrap().to_string_lossy().replace('\\', "/");
+        let (folder, names) = rows.iter().filter(|(f, _)| f.starts_with("src/") && rel.starts_with(f.as_str())).max_by_key(|(f, _)| f.len()).unwrap();
+        let name = &rel[folder.len()..];
+        if !names.iter().any(|n| n == name) {
+            missing.push(rel.clone());
+        }
+    }
+    // Every entry of pipelines/, scripts/ and docs/: a file by its name, a folder as `name/` or
+    // by a path under it.
+    for folder in ["pipelines/", "scripts/", "docs/"] {
+        let (_, names) = row(folder);
+        for e in std::fs::read_dir(root.join(folder)).unwrap().flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let named = if e.path().is_dir() { names.iter().any(|n| n.starts_with(&format!("{name}/"))) } else { names.contains(&name) };
+            if !named {
+                missing.push(format!("{folder}{name}"));
+            }
+        }
+    }
+    assert!(missing.is_empty(), "files the README's Layout table does not name (add them to the row of their folder): {missing:?}");
+    // And every file name it gives exists.
+    let looks_like_a_file = |n: &str| n.ends_with('/') || [".rs", ".yaml", ".md", ".sh", ".py", ".ttf", ".txt"].iter().any(|e| n.ends_with(e));
+    let mut stale = Vec::new();
+    for (folder, names) in rows.iter().filter(|(f, _)| f.starts_with("src/") || ["pipelines/", "scripts/", "docs/"].contains(&f.as_str())) {
+        for n in names.iter().filter(|n| looks_like_a_file(n) && !n.contains(' ')) {
+            if !root.join(folder).join(n).exists() {
+                stale.push(format!("{folder}{n}"));
+            }
+        }
+    }
+    assert!(stale.is_empty(), "the README's Layout table names files that do not exist: {stale:?}");
+}
+
+#[test]
+fn readme_extending_names_files_that_exist() {
+    let readme = std::fs::read_to_string(repo_root().join("README.md")).unwrap();
+    let start = readme.find("\n## Extending arlpipe\n").expect("README has `## Extending arlpipe`");
+    let section = &readme[start + 1..];
+    let section = &section[..section[3..].find("\n## ").map_or(section.len(), |e| e + 3)];
+    let stale: Vec<&str> = section
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .filter(|n| (n.starts_with("src/") || n.starts_with("docs/") || n.starts_with("tests/") || *n == "build.rs") && !n.contains('<') && !n.contains(' '))
+        .filter(|n| !repo_root().join(n).exists())
+        .collect();
+    assert!(stale.is_empty(), "README's Extending section names files that do not exist: {stale:?}");
+}

@@ -1,7 +1,7 @@
 # The authors' runs (aidagroup/adiabatic-rl, commit 56be1e1) where the paper states another
 # value: `profile: as-run` in any pipeline turns "as the paper states" into "as its code ran".
-# Each line names the file it comes from (../shared/spec-notes.md, "The authors' worlds,
-# second reading", row "as run"). Applied last, over the pipeline's own params and bench.
+# Each line names the file it comes from (docs/fidelity.md has the table of
+# the authors' values and their files). Applied last, over the pipeline's own params and bench.
 about: the authors' runs where the paper states another value (epsilon 1, gamma 0.1, ratio 3, online babbling, LF order and 30-step episodes, PO and RP terminals)
 methods:
   arl:

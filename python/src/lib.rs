@@ -108,6 +108,8 @@ impl Env {
     fn reset(&mut self, py: Python<'_>, seed: Option<u64>, obs: &Bound<'_, PyAny>) -> PyResult<()> {
         let env = owned(&mut self.env);
         let buf = PyBuffer::<f32>::get(obs)?;
+        // SAFETY: `buf` lives to the end of this call, which alone writes the array (the
+        // Python class owns it and hands out copies).
         let out = unsafe { writable(&buf, env.obs_shape().len(), "obs")? };
         py.detach(|| env.reset(seed, out));
         Ok(())
@@ -119,6 +121,8 @@ impl Env {
         let action = usize::try_from(action).map_err(|_| value_error(format!("action {action} is negative")))?;
         let env = owned(&mut self.env);
         let buf = PyBuffer::<f32>::get(obs)?;
+        // SAFETY: `buf` lives to the end of this call, which alone writes the array (the
+        // Python class owns it and hands out copies).
         let out = unsafe { writable(&buf, env.obs_shape().len(), "obs")? };
         let s = py.detach(|| env.step(action, out)).map_err(value_error)?;
         Ok((s.reward, s.terminal, s.truncated))
@@ -194,6 +198,8 @@ impl VecEnv {
         }
         let len = envs[0].obs_shape().len();
         let buf = PyBuffer::<f32>::get(obs)?;
+        // SAFETY: `buf` lives to the end of this call, which alone writes the array (the
+        // Python class owns it and hands out copies).
         let out = unsafe { writable(&buf, n * len, "obs")? };
         let pool = &self.pool;
         py.detach(|| {
@@ -227,6 +233,8 @@ impl VecEnv {
         }
         let (ob, rb, tb, ub) =
             (PyBuffer::<f32>::get(obs)?, PyBuffer::<f32>::get(rewards)?, PyBuffer::<u8>::get(terminated)?, PyBuffer::<u8>::get(truncated)?);
+        // SAFETY: the four buffers live to the end of this call, which alone writes their
+        // arrays (the Python class owns them and hands out copies).
         let (o, r, t, u) = unsafe {
             (writable(&ob, n * len, "obs")?, writable(&rb, n, "rewards")?, writable(&tb, n, "terminated")?, writable(&ub, n, "truncated")?)
         };

@@ -13,8 +13,8 @@ use super::palette::{PO_COLORS, PURE_GROUNDS, RP_COLORS, RP_SHAPES};
 use super::{BenchError, BenchmarkId};
 use crate::sim::{ObjectShape, SUN_LF, SUN_PO_RP, towards_light};
 
-/// Every parameter of the benchmarks (spec-notes "Robot and world", "Line following",
-/// "Pushing objects", "Robot pursuit"). Each default says where it comes from: the paper, or
+/// Every parameter of the benchmarks (docs/simulator.md: the world, line following, pushing
+/// objects, robot pursuit). Each default says where it comes from: the paper, or
 /// the authors' public implementation (aidagroup/adiabatic-rl, file and line) where the
 /// paper is silent; docs/simulator.md lists the values they replaced.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -2,6 +2,7 @@
 //! and step result, the control period, and the checks every env makes of its task and action.
 
 use super::BenchError;
+use super::scene::Scene;
 use crate::rng::StageRng;
 
 /// Simulated seconds of one env step (control and observation at 15 Hz).

@@ -29,7 +29,7 @@ impl BenchmarkId {
         }
     }
 
-    /// Step cap of an evaluation episode (spec-notes "Protocol"): 30 for LF and PO, 80 for RP.
+    /// Step cap of an evaluation episode (docs/simulator.md): 30 for LF and PO, 80 for RP.
     /// For PO and RP it is also the task's own action limit (a terminal state).
     pub fn eval_max_steps(&self) -> usize {
         match self {

@@ -16,7 +16,7 @@ pub const PURE_GROUNDS: [Rgb; 4] = [[1.0, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0,
 pub const SHADED_GROUNDS: [Rgb; 4] = [[0.80, 0.15, 0.12], [0.15, 0.65, 0.20], [0.15, 0.25, 0.80], [0.85, 0.80, 0.15]];
 
 /// PO's cube albedos of PO1..PO4 in the authors' world: red, blue, green, yellow
-/// (models/po_models/*/model.sdf; spec-notes, second reading).
+/// (models/po_models/*/model.sdf; docs/simulator.md).
 pub const PO_COLORS: [Rgb; 4] = [[0.8, 0.1, 0.1], [0.1, 0.1, 0.8], [0.1, 0.8, 0.1], [0.8, 0.8, 0.1]];
 
 /// PO's cube colours before the authors' (until 2026-12-17; the scale-check pipelines'

@@ -9,12 +9,12 @@ use arlpipe::pipeline::exec::{Job, Leased, compute_leased};
 use arlpipe::pipeline::calibrate::Yardstick;
 use arlpipe::pipeline::run::{calibrate_if_missing, cores};
 use arlpipe::pipeline::{
-    CacheIndex, Fingerprints, Graph, Loaded, PipelineError, PlanOptions, Planned, Registry, RunEvents, RunOptions, Session,
-    StageState, Store, Where, WrittenReports, apply_gc, classify, default_registry, matches_stage, plan_gc,
+    CacheIndex, Graph, PipelineError, PlanOptions, Planned, RunEvents, RunOptions, StageState, Store, Where, apply_gc,
+    classify, default_registry, matches_stage, plan_gc,
 };
 use std::collections::BTreeSet;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Duration;
 
 /// Arguments of `arlpipe run`.

@@ -18,7 +18,7 @@ pub struct Cores {
     wanted: Arc<AtomicUsize>,
     /// `total − 1` helpers (None for one core, or where a thread could not be started: then
     /// every pass runs on its stage's thread).
-    helpers: Option<Spinners>,
+    pub(super) helpers: Option<Spinners>,
 }
 
 impl std::fmt::Debug for Cores {
@@ -74,14 +74,14 @@ pub fn lend(cores: usize, running: usize) -> Vec<usize> {
 /// passes may use, which the executor changes while it runs.
 #[derive(Debug)]
 pub struct StageThreads {
-    cores: Arc<Cores>,
+    pub(super) cores: Arc<Cores>,
     share: AtomicUsize,
     /// Time the helper threads spent on this stage's blocks (ns; see [`Runs::work`]).
-    helper_cpu_ns: AtomicU64,
+    pub(super) helper_cpu_ns: AtomicU64,
     /// Wall time of this stage's passes large enough to split (ns), and the same times the
     /// threads each ran on.
-    split_wall_ns: AtomicU64,
-    split_thread_ns: AtomicU64,
+    pub(super) split_wall_ns: AtomicU64,
+    pub(super) split_thread_ns: AtomicU64,
 }
 
 thread_local! {

@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// Takes one of the `free` tokens, if there is one.
-fn try_take_one(free: &AtomicUsize) -> bool {
+pub(super) fn try_take_one(free: &AtomicUsize) -> bool {
     free.fetch_update(Ordering::AcqRel, Ordering::Acquire, |f| f.checked_sub(1)).is_ok()
 }
 
@@ -163,9 +163,9 @@ pub const SPIN: std::time::Duration = std::time::Duration::from_millis(20);
 /// token: it takes one to wake for a pass, keeps it while it works and while it spins for
 /// the next pass ([`SPIN`]), and gives it back when it goes to sleep, or as soon as a stage
 /// waits for a token. Busy threads, stages' and helpers', so never outnumber the tokens.
-struct Spinners {
+pub(super) struct Spinners {
     shared: Arc<Offers>,
-    threads: Vec<std::thread::JoinHandle<()>>,
+    pub(super) threads: Vec<std::thread::JoinHandle<()>>,
 }
 
 /// The passes that want helpers now.
@@ -192,7 +192,7 @@ struct Offer {
 
 impl Spinners {
     /// Starts `n` helpers; None if a thread cannot be started.
-    fn start(n: usize, free: Arc<AtomicUsize>, wanted: Arc<AtomicUsize>, spin: std::time::Duration) -> Option<Spinners> {
+    pub(super) fn start(n: usize, free: Arc<AtomicUsize>, wanted: Arc<AtomicUsize>, spin: std::time::Duration) -> Option<Spinners> {
         let shared = Arc::new(Offers {
             open: std::sync::Mutex::new(Vec::new()),
             places: AtomicUsize::new(0),
@@ -223,7 +223,7 @@ impl Spinners {
     /// unclaimed run until none is left, so a helper that comes
     /// late never holds up the pass; the caller waits only for runs already in progress.
     /// Returns the helpers' CPU seconds and how many joined.
-    fn run(&self, helpers: usize, runs: usize, f: &(dyn Fn(usize) + Sync)) -> (f64, usize) {
+    pub(super) fn run(&self, helpers: usize, runs: usize, f: &(dyn Fn(usize) + Sync)) -> (f64, usize) {
         let helpers = helpers.min(runs.saturating_sub(1));
         let state = Arc::new(Runs::new(runs));
         // SAFETY: `Withdraw` below closes the runs, takes the offer back and waits for the

@@ -51,7 +51,7 @@ pub(crate) use gemm::gemm_around;
 pub use helpers::{SPIN, on_helpers};
 pub use panel::{Cols, KC, PANEL};
 pub use product::{COLUMN_BLOCK, product, to_panel};
-pub(crate) use product::{ColumnsOfC, min_blocks_costing, min_blocks_writing, min_column_blocks, product_around};
+pub(crate) use product::{ColumnsOfC, min_blocks_costing, min_blocks_writing, product_around};
 pub use split::groups;
 pub(crate) use split::{Shared, split, split_items};
 #[cfg(test)]

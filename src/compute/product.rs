@@ -271,6 +271,7 @@ mod tests {
 
     /// matrixmultiply's product of the same operands (B row-major).
     fn reference(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, b: &[f32], beta: f32, c: &mut [f32]) {
+        // SAFETY: the callers size a, b and c for m × k, k × n and m × n with these strides.
         unsafe {
             matrixmultiply::sgemm(m, k, n, 1.0, a.as_ptr(), rsa as isize, csa as isize, b.as_ptr(), n as isize, 1, beta, c.as_mut_ptr(), n as isize, 1);
         }
@@ -324,6 +325,7 @@ mod tests {
                     // matrixmultiply fuses multiply and add only where the CPU can.
                     if has_fma() {
                         let mut got = c0.clone();
+                        // SAFETY: `got` holds m × n values, the operands their shapes in these layouts.
                         unsafe { scalar(m, k, n, &a, rsa, csa, &panels, Cols::Panels, beta, got.as_mut_ptr(), n) };
                         assert_eq!(bits(&got), bits(&want), "scalar, {m}×{k}×{n}, Aᵀ {transposed_a}, β {beta}");
                     }
@@ -331,6 +333,7 @@ mod tests {
                     #[cfg(target_arch = "x86_64")]
                     if std::arch::is_x86_feature_detected!("avx2") && has_fma() {
                         let mut got = c0.clone();
+                        // SAFETY: the CPU has AVX2 and FMA (checked above); shapes as for `scalar`.
                         unsafe { avx2::panels(m, k, n, &a, rsa, csa, &panels, beta, got.as_mut_ptr(), n) };
                         assert_eq!(bits(&got), bits(&want), "AVX2 kernel, {m}×{k}×{n}, Aᵀ {transposed_a}, β {beta}");
                     }
@@ -344,7 +347,7 @@ mod tests {
     /// transposed B, a short k), as they do on the stage's thread alone.
     #[test]
     fn split_products_give_the_bits_of_one_thread() {
-        use crate::learn::threads::{Cores, StageThreads};
+        use crate::compute::{Cores, StageThreads};
         let mut rng = rng_from_seed(7);
         let mut helped = 0;
         for &(m, k, n) in &[(32, 1200, 256), (64, 700, 330), (300, 32, 257), (32, 256, 1200)] {
@@ -362,7 +365,7 @@ mod tests {
                 outs.push(bits(&c));
                 for (ta, tb) in [(false, true), (true, false)] {
                     let mut c = c0.clone();
-                    crate::learn::nn::gemm(m, k, n, 1.0, &a, ta, &b, tb, beta, &mut c);
+                    crate::compute::gemm(m, k, n, 1.0, &a, ta, &b, tb, beta, &mut c);
                     outs.push(bits(&c));
                 }
                 outs
@@ -403,6 +406,7 @@ mod tests {
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx2") {
                 let mut panel = vec![-1.0; PANEL * n];
+                // SAFETY: the CPU has AVX2 (checked above); `panel` holds one panel of n rows.
                 let done = unsafe { avx2::to_panel(&rows, n, &mut panel) };
                 to_panel_from(&rows, n, &mut panel, done);
                 check(&panel, "AVX2");

@@ -87,6 +87,7 @@ impl<T> Shared<T> {
 /// helper must have joined in at least one stage (`what` names the pass).
 #[cfg(test)]
 pub(crate) fn same_bits_on_2_to_4_threads(what: &str, alone: &[u32], pass: impl Fn() -> Vec<u32>) {
+    use super::cores::Cores;
     let mut helped = 0;
     for threads in 2..=4 {
         let cores = Cores::new(threads);
@@ -103,7 +104,7 @@ pub(crate) fn same_bits_on_2_to_4_threads(what: &str, alone: &[u32], pass: impl 
 mod tests {
     use super::*;
     use crate::compute::cores::*;
-    use crate::compute::helpers::*;
+    use std::sync::atomic::AtomicUsize;
 
     /// Runs cover every block once, in order, whatever the thread count.
     #[test]

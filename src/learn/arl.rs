@@ -25,7 +25,7 @@ use rand::Rng;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Parameters of ARL (kind `arl`); defaults of spec-notes.md.
+/// Parameters of ARL (kind `arl`); defaults and their sources in docs/learners.md.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ArlConfig {

@@ -31,7 +31,7 @@ pub enum ReplayKind {
     Per,
 }
 
-/// Parameters of the DQN family (kinds `dqn`, `ddqn`, `sft`); defaults of spec-notes.md.
+/// Parameters of the DQN family (kinds `dqn`, `ddqn`, `sft`); defaults and their sources in docs/learners.md.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DqnConfig {

@@ -1,5 +1,5 @@
 //! The SGD-trained Gaussian mixture of Gepperth & Pfülb (2021), as the authors' code has it
-//! (spec-notes appendix): K components on a √K×√K toroidal grid, diagonal precisions,
+//! (cl_replay/architecture/ar/layer/GMM_Layer.py; docs/learners.md): K components on a √K×√K toroidal grid, diagonal precisions,
 //! the max-component log-likelihood with Gaussian neighbourhood smoothing of radius σ, and
 //! the annealing of σ when the loss has become stationary.
 //!
@@ -231,7 +231,7 @@ impl Gmm {
                     cst.slice(j0..j1),
                 )
             };
-            ROWS.with_borrow_mut(|rows| super::nn::wide(#[inline(always)] || {
+            ROWS.with_borrow_mut(|rows| crate::compute::wide(#[inline(always)] || {
                 rows.resize(PANEL * 2 * d, 0.0);
                 for (p, panel) in w2.chunks_exact_mut(PANEL * 2 * d).enumerate() {
                     for (c, row) in rows.chunks_exact_mut(2 * d).enumerate() {
@@ -276,7 +276,7 @@ impl Gmm {
         split_items(b, SCORE_ROWS, min_blocks, |rows| {
             // SAFETY: rows `rows` < b of the b rows; no other run of blocks touches them.
             let xx = unsafe { xx.slice(rows.start * 2 * d..rows.end * 2 * d) };
-            super::nn::wide(#[inline(always)] || {
+            crate::compute::wide(#[inline(always)] || {
                 for (row, xr) in xx.chunks_exact_mut(2 * d).zip(x[rows.start * d..rows.end * d].chunks_exact(d)) {
                     let (lin, sq) = row.split_at_mut(d);
                     lin.copy_from_slice(xr);
@@ -320,7 +320,7 @@ impl Gmm {
             // SAFETY: scores j0..j1 are this run's alone (the runs are disjoint), inside K.
             let out = unsafe { at.slice(j0..j1) };
             let w2 = &self.w2[j0 * 2 * d..j1.div_ceil(PANEL) * PANEL * 2 * d];
-            super::nn::wide(#[inline(always)] || {
+            crate::compute::wide(#[inline(always)] || {
                 for (p, panel) in w2.chunks_exact(PANEL * 2 * d).enumerate() {
                     let (mp, half_p2) = panel.split_at(PANEL * d);
                     // acc[lane of d][component in the panel]: 16 registers of 16 components.

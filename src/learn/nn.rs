@@ -7,7 +7,7 @@
 //! in place where it can ([`crate::compute::product`]). A [`Workspace`] holds the activations and deltas of one batch and
 //! grows only when a larger batch comes, so a training step allocates nothing.
 
-use crate::compute::{COLUMN_BLOCK, ColumnsOfC, gemm, gemm_around, wide};
+use crate::compute::{ColumnsOfC, count_bytes, count_flops, gemm_around, wide};
 use crate::rng::StageRng;
 use rand::Rng;
 
@@ -443,6 +443,7 @@ pub fn sgd_step(params: &mut [f32], grad: &[f32], lr: f32) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::compute::gemm;
     use crate::rng::rng_from_seed;
 
     fn loss_of(net: &Mlp, x: &[f32], batch: usize, target: &[f32], loss: Loss) -> f64 {

@@ -163,7 +163,7 @@ impl Store {
                     states.slice((b + r0) * n..(b + r1) * n),
                 )
             };
-            super::nn::wide(#[inline(always)] || {
+            crate::compute::wide(#[inline(always)] || {
                 for (r, &slot) in indices[r0..r1].iter().enumerate() {
                     self.decode_obs(slot, false, &mut cur[r * n..(r + 1) * n]);
                     self.decode_obs(slot, true, &mut next[r * n..(r + 1) * n]);

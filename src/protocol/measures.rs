@@ -1,5 +1,5 @@
 //! The continual-RL measures of the paper (section 2.4, after Denker et al. 2024), exactly as
-//! spec-notes.md defines them:
+//! follows (docs/fidelity.md reports them per benchmark):
 //!
 //! - `P[m][n]`: mean undiscounted return of the greedy policy on task m, evaluated after
 //!   training task n (m ≤ n; tasks indexed from 0 here, printed from 1).

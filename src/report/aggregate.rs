@@ -358,7 +358,7 @@ pub(crate) fn aggregate(
 /// Mean, std (ddof 1) and count of `value` per group of the u32 columns `by`.
 ///
 /// The eager aggregations of polars are marked deprecated in favour of its lazy API; lazy
-/// costs minutes of build time and a cloud stack (spec-notes.md), and these three are all a
+/// costs minutes of build time and a cloud stack (README, "Dependencies"), and these three are all a
 /// report needs.
 #[allow(deprecated)]
 pub(crate) fn group_stats(df: &DataFrame, by: &[&str]) -> Result<Vec<(Vec<u32>, Stat)>, ReportError> {

@@ -41,7 +41,7 @@ pub fn wrap_angle(a: f32) -> f32 {
     a
 }
 
-/// Geometry of the differential drive (paper section 2.1, spec-notes "Robot and world").
+/// Geometry of the differential drive (paper section 2.1; docs/simulator.md).
 ///
 /// Wheel commands act quasi-instantaneously: the body twist is `v = (v_L + v_R)/2` and
 /// `ω = (v_R − v_L)/separation`, then ω is clamped to ±`max_turn_rate` (gz-sim's DiffDrive
@@ -65,7 +65,7 @@ pub struct DiffDrive {
     /// DiffDrive applies `<max_velocity>` to the angular limiter too, and every robot of the
     /// authors really turns at most 1 rad/s (models/3pi_robot/model.sdf:888-902,
     /// models/po_models/3pi_front_cam_robot/model.sdf:918-932,
-    /// models/cr_models/catcher_robot/model.sdf:889-903; spec-notes, second reading).
+    /// models/cr_models/catcher_robot/model.sdf:889-903; docs/simulator.md).
     pub max_turn_rate: Option<f32>,
 }
 

@@ -99,6 +99,11 @@ struct Tile {
 }
 
 impl Tile {
+    /// The tile's product for R rows of C.
+    ///
+    /// # Safety
+    /// The CPU has AVX2 and FMA, and the tile's pointers are valid for R rows, kc steps of k
+    /// and one padded panel of B (the caller, [`panels`], checked the operands).
     #[target_feature(enable = "avx2,fma")]
     #[inline]
     unsafe fn run<const R: usize>(&self) {

@@ -4,8 +4,12 @@
 use crate::compute::panel::{Cols, KC, MR, PANEL};
 use std::arch::x86_64::*;
 
-/// See [`super::product`]; the caller checked the shapes and the CPU, and nothing else
-/// accesses C's m × n meanwhile.
+/// See [`super::product`].
+///
+/// # Safety
+/// The CPU has AVX-512F; `a`, `b` (in layout `cols`) and C (m × n, `ldc` values per row from
+/// `c`) hold their shapes (the caller checked them), and nothing else accesses C's m × n
+/// meanwhile.
 #[target_feature(enable = "avx512f")]
 #[allow(clippy::too_many_arguments)]
 pub(super) unsafe fn product(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, b: &[f32], cols: Cols, beta: f32, c: *mut f32, ldc: usize) {
@@ -54,6 +58,7 @@ pub(super) unsafe fn product(m: usize, k: usize, n: usize, a: &[f32], rsa: usize
             if copy_stripes {
                 let (s0, s1) = stripe.0.split_at_mut(KC * PANEL);
                 for kk in 0..kc {
+                    // SAFETY: kk < kc ≤ KC rows of the stripe's panels, and B's rows as above.
                     unsafe {
                         _mm512_storeu_ps(s0.as_mut_ptr().add(kk * PANEL), _mm512_maskz_loadu_ps(m0, b0.add(kk * rsb)));
                         _mm512_storeu_ps(s1.as_mut_ptr().add(kk * PANEL), _mm512_maskz_loadu_ps(m1, b1.add(kk * rsb)));
@@ -63,8 +68,13 @@ pub(super) unsafe fn product(m: usize, k: usize, n: usize, a: &[f32], rsa: usize
             }
             for i0 in (0..m).step_by(MR) {
                 let rows = MR.min(m - i0);
+                // SAFETY: row tile i0 < m of A (or of its copied block) and of C, inside the
+                // slices the caller checked.
                 let (ta, trsa, tcsa) = if copy_a { (unsafe { a_block.as_ptr().add(i0 * KC) }, 1, MR) } else { (unsafe { a.add(i0 * rsa + k0 * csa) }, rsa, csa) };
+                // SAFETY: as above, the tile's first element of C.
                 let t = Tile { a: ta, rsa: trsa, csa: tcsa, b0, b1, rsb, m0, m1, kc, replace, c: unsafe { c.add(i0 * ldc + j0) }, ldc };
+                // SAFETY: the tile's pointers lie inside the operands for its `rows` rows, kc
+                // steps of k and its two masked panels; this function runs with AVX-512F.
                 unsafe {
                     if m1 != 0 { t.run_rows::<2>(rows) } else { t.run_rows::<1>(rows) }
                 }
@@ -82,6 +92,9 @@ thread_local! {
 }
 
 /// Blocks of 16 × 16 of [`super::to_panel`]; the caller does the last n mod 16 columns.
+///
+/// # Safety
+/// The CPU has AVX-512F; `rows` holds 16 rows of `n` values and `panel` 16 × n.
 #[target_feature(enable = "avx512f")]
 pub(super) unsafe fn to_panel(rows: &[f32], n: usize, panel: &mut [f32]) {
     let (src, dst) = (rows.as_ptr(), panel.as_mut_ptr());
@@ -143,8 +156,13 @@ struct Tile {
 }
 
 impl Tile {
+    /// The tile's product for `rows` (1..=MR) rows of C.
+    ///
+    /// # Safety
+    /// The CPU has AVX-512F, and the tile's pointers are valid for `rows` rows (see [`Tile`]).
     #[target_feature(enable = "avx512f")]
     unsafe fn run_rows<const NV: usize>(&self, rows: usize) {
+        // SAFETY: this function's own contract.
         unsafe {
             match rows {
                 12 => self.run::<12, NV>(),
@@ -163,6 +181,10 @@ impl Tile {
         }
     }
 
+    /// The tile's product for ROWS rows of C, NV (1 or 2) masked panels of B.
+    ///
+    /// # Safety
+    /// As for [`Tile::run_rows`] with `rows` = ROWS.
     #[target_feature(enable = "avx512f")]
     #[inline]
     unsafe fn run<const ROWS: usize, const NV: usize>(&self) {
