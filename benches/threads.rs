@@ -29,10 +29,12 @@ methods:
     params: {K: 64, C: 60, babble_steps: 120, babble_max_steps: 200, sleep_max_steps: 40}
 ";
 
-/// run id → (output file → bytes), and run id → (seconds, sequential share).
+/// run id → (output file → bytes).
 type Outputs = BTreeMap<String, BTreeMap<String, Vec<u8>>>;
+/// run id → (seconds, sequential share).
+type Times = BTreeMap<String, (f64, Option<f64>)>;
 
-fn run(graph: &Graph, cache: &Path, jobs: usize, lend_cores: bool) -> (f64, Outputs, BTreeMap<String, (f64, Option<f64>)>) {
+fn run(graph: &Graph, cache: &Path, jobs: usize, lend_cores: bool) -> (f64, Outputs, Times) {
     let store = Store::open(cache).expect("open the temp cache");
     let registry = default_registry();
     let opts = PlanOptions { verify: true, reasons: false, force: BTreeSet::new(), lease_ttl: Duration::from_secs(30) };

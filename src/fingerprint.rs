@@ -10,7 +10,7 @@
 //! components it runs and the version of every crate those crates link, transitively by the
 //! lock's dependency graph ([`linked_crates`]: `rapier3d` brings `nalgebra`, `simba`, `wide`,
 //! …), and nothing else of the code, so:
-//! - editing `src/learn/arl.rs` re-keys ARL stages only;
+//! - editing `src/learn/arl/mod.rs` re-keys ARL stages only;
 //! - adding a learner file, or a match arm in a dispatch-only file ([`UNKEYED`]), re-keys
 //!   nothing that exists;
 //! - a new rapier3d, or a new `wide` under it, in `Cargo.lock` re-keys every stage that
@@ -29,7 +29,7 @@ include!(concat!(env!("OUT_DIR"), "/fingerprints.rs"));
 pub struct Component {
     /// A short name (`sim`, `learn/arl`), for messages.
     pub name: &'static str,
-    /// Its files, relative to the crate root (`src/learn/arl.rs`), as `file!()` gives them.
+    /// Its files, relative to the crate root (`src/learn/arl/mod.rs`), as `file!()` gives them.
     pub sources: &'static [&'static str],
     /// Crates (Cargo.lock package names) it calls whose version can change what it
     /// computes; the crates they depend on are keyed with them ([`linked_crates`]).

@@ -172,6 +172,26 @@ fn ident_char(c: Option<char>) -> bool {
     c.is_some_and(|c| c.is_alphanumeric() || c == '_')
 }
 
+/// The index just past the item that starts at `from`: past the `}` that closes its first
+/// `{`, or, where `at_semicolon`, past a `;` that comes at depth 0 first.
+fn item_end(b: &[u8], from: usize, at_semicolon: bool) -> usize {
+    let mut depth = 0usize;
+    for (j, &c) in b.iter().enumerate().skip(from) {
+        match c {
+            b'{' => depth += 1,
+            b'}' => {
+                depth = depth.saturating_sub(1);
+                if depth == 0 {
+                    return j + 1;
+                }
+            }
+            b';' if depth == 0 && at_semicolon => return j + 1,
+            _ => {}
+        }
+    }
+    b.len()
+}
+
 /// `code` without its `#[cfg(test)]` items (a test module, a test-only function or import).
 fn without_test_items(code: &str) -> String {
     let b = code.as_bytes();
@@ -180,28 +200,8 @@ fn without_test_items(code: &str) -> String {
     while let Some(at) = code[i..].find("#[cfg(test)]") {
         let start = i + at;
         out.push_str(&code[i..start]);
-        let mut j = start + "#[cfg(test)]".len();
         // The item ends at its first `;` at depth 0, or at the `}` that closes its first `{`.
-        let mut depth = 0usize;
-        while j < b.len() {
-            match b[j] {
-                b'{' => depth += 1,
-                b'}' => {
-                    depth -= 1;
-                    if depth == 0 {
-                        j += 1;
-                        break;
-                    }
-                }
-                b';' if depth == 0 => {
-                    j += 1;
-                    break;
-                }
-                _ => {}
-            }
-            j += 1;
-        }
-        i = j;
+        i = item_end(b, start + "#[cfg(test)]".len(), true);
     }
     out.push_str(&code[i..]);
     out
@@ -224,20 +224,7 @@ fn inline_modules(code: &str) -> Vec<(Vec<String>, String)> {
             let after = rest.trim_start()[name.len()..].trim_start();
             if !name.is_empty() && after.starts_with('{') {
                 let open = code.len() - after.len();
-                let (mut depth, mut j) = (0usize, open);
-                while j < b.len() {
-                    match b[j] {
-                        b'{' => depth += 1,
-                        b'}' => {
-                            depth -= 1;
-                            if depth == 0 {
-                                break;
-                            }
-                        }
-                        _ => {}
-                    }
-                    j += 1;
-                }
+                let j = item_end(b, open, false).saturating_sub(1);
                 for (path, text) in inline_modules(&code[open + 1..j.min(b.len())]) {
                     let mut p = vec![name.clone()];
                     p.extend(path);
@@ -534,10 +521,10 @@ fn arrows(sources: &[Source]) -> BTreeMap<(String, String), BTreeSet<String>> {
                 }
             }
             for p in paths.iter().filter(|p| !names_a_module(p)) {
-                if let Some(target) = tree.resolve(s.krate, &module, p, 0) {
-                    if target != s.path {
-                        out.entry((s.path.clone(), target)).or_default().insert(p.last().unwrap().clone());
-                    }
+                if let Some(target) = tree.resolve(s.krate, &module, p, 0)
+                    && target != s.path
+                {
+                    out.entry((s.path.clone(), target)).or_default().insert(p.last().unwrap().clone());
                 }
             }
         }
@@ -650,10 +637,10 @@ fn no_file_imports_a_file_on_a_floor_above_its_own() {
     let sources = read_sources(&repo_root());
     let mut upward = Vec::new();
     for ((from, to), names) in arrows(&sources) {
-        if let (Some(f), Some(t)) = (floor_of(&from), floor_of(&to)) {
-            if t > f {
-                upward.push(format!("{from} (floor {f}) imports {to} (floor {t}): {}", names.into_iter().collect::<Vec<_>>().join(", ")));
-            }
+        if let (Some(f), Some(t)) = (floor_of(&from), floor_of(&to))
+            && t > f
+        {
+            upward.push(format!("{from} (floor {f}) imports {to} (floor {t}): {}", names.into_iter().collect::<Vec<_>>().join(", ")));
         }
     }
     assert!(upward.is_empty(), "imports that run up the floors of docs/architecture.md:\n{}", upward.join("\n"));

@@ -224,7 +224,7 @@ fn to_params_fills_every_default_and_rebuilds_the_same_config() {
         assert_eq!(cfg.informed_of_task_onsets(), kind != "arl");
         let code = kind.parse::<arlpipe::learn::MethodKind>().unwrap().component().sources;
         // Editing one learner re-runs only its own stages.
-        assert_eq!(code.contains(&"src/learn/arl.rs"), kind == "arl", "{kind}: {code:?}");
+        assert_eq!(code.contains(&"src/learn/arl/mod.rs"), kind == "arl", "{kind}: {code:?}");
         assert_eq!(code.contains(&"src/learn/dqn.rs"), kind != "arl", "{kind}: {code:?}");
     }
     let sft = MethodConfig::from_parts("sft", &Map::new()).unwrap().to_params();

@@ -96,7 +96,7 @@ fn ctrl_c_says_what_finished_releases_leases_and_temp_folders_and_exits_130() {
     assert_eq!(out.status.code(), Some(130), "{stderr}");
     let line = stderr.lines().find(|l| l.starts_with("interrupted: ")).unwrap_or_else(|| panic!("no interrupted line: {stderr}"));
     let finished: usize = line["interrupted: ".len()..].split(' ').next().unwrap().parse().unwrap();
-    assert!(finished >= 1 && finished < TOY_STAGES, "{line}");
+    assert!((1..TOY_STAGES).contains(&finished), "{line}");
     // The stages running when the signal came are named; under load both may have finished
     // (and been published) before the run handled it: then none is interrupted.
     assert!(line.contains("interrupted (toy/") || line.contains(", 0 interrupted"), "{line}");

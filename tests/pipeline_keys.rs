@@ -59,7 +59,7 @@ fn a_new_learner_file_and_dispatch_edits_rekey_nothing() {
 #[test]
 fn a_learner_edit_rekeys_that_learners_stages_only() {
     let mut fp = Fingerprints::default();
-    fp.set_file("src/learn/gmm.rs", "edited");
+    fp.set_file("src/learn/gmm/mod.rs", "edited");
     let changed = rekeyed(&fp);
     assert!(!changed.is_empty());
     for (id, kind, mk) in &changed {

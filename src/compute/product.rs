@@ -270,6 +270,7 @@ mod tests {
     use rand::Rng;
 
     /// matrixmultiply's product of the same operands (B row-major).
+    #[allow(clippy::too_many_arguments)]
     fn reference(m: usize, k: usize, n: usize, a: &[f32], rsa: usize, csa: usize, b: &[f32], beta: f32, c: &mut [f32]) {
         // SAFETY: the callers size a, b and c for m × k, k × n and m × n with these strides.
         unsafe {

@@ -62,6 +62,7 @@ pub(crate) struct Shared<T>(pub *mut T);
 // SAFETY: [`split`]'s callers write through it only at the elements of their own blocks,
 // which no other block touches, and read nothing another block writes.
 unsafe impl<T> Send for Shared<T> {}
+// SAFETY: as for Send: the blocks that share it touch disjoint elements.
 unsafe impl<T> Sync for Shared<T> {}
 
 impl<T> Shared<T> {

@@ -151,6 +151,13 @@ pub fn read_meta<T: serde::de::DeserializeOwned>(dir: &Path) -> Result<T, LearnE
     serde_json::from_str(&text).map_err(|e| err(&path, e))
 }
 
+/// Whether the parameters a checkpoint's JSON holds (`written`, as read, untyped) are `typed`:
+/// both as JSON text read back, so that a number compares by the text it was written as (the
+/// f32 0.001, not the f64 it widens to).
+pub fn same_params<T: serde::Serialize>(typed: &T, written: &serde_json::Value) -> bool {
+    serde_json::to_string(typed).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()).is_some_and(|t| &t == written)
+}
+
 /// A checkpoint error for `path` with `message` (for the agents' consistency checks).
 pub fn invalid(path: &Path, message: impl std::fmt::Display) -> LearnError {
     err(path, message)

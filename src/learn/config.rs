@@ -167,12 +167,27 @@ pub fn make_agent(cfg: &MethodConfig, obs_len: usize, n_actions: usize, rng: &mu
     })
 }
 
+impl MethodConfig {
+    /// The agent this config describes, restored from the checkpoint in `dir` (a train
+    /// stage's parent): the parameters are this config's, parsed once by the stage; the
+    /// checkpoint must hold the same ones.
+    pub fn resume(&self, dir: &Path) -> Result<Box<dyn Agent>, LearnError> {
+        Ok(match self {
+            MethodConfig::Dqn(c) => Box::new(DqnAgent::resume(dir, DqnVariant::Dqn, c)?),
+            MethodConfig::Ddqn(c) => Box::new(DqnAgent::resume(dir, DqnVariant::Ddqn, c)?),
+            MethodConfig::Sft(c) => Box::new(DqnAgent::resume(dir, DqnVariant::Sft, c)?),
+            MethodConfig::Arl(c) => Box::new(ArlAgent::resume(dir, c)?),
+        })
+    }
+}
+
 #[derive(serde::Deserialize)]
 struct KindOnly {
     kind: String,
 }
 
-/// Restores the agent saved in `dir` (its `agent.json` says which kind).
+/// Restores the agent saved in `dir` (its `agent.json` says which kind, and its parameters),
+/// where no stage parameters say what it is (an eval stage, a user's script).
 pub fn load_agent(dir: &Path) -> Result<Box<dyn Agent>, LearnError> {
     let meta: KindOnly = super::checkpoint::read_meta(dir)?;
     match meta.kind.as_str() {

@@ -172,11 +172,12 @@ impl Memory {
     }
 }
 
-/// Counters and settings of a DQN checkpoint's JSON.
+/// Counters and settings of a DQN checkpoint's JSON; `P` is the parameters as typed
+/// ([`DqnAgent::load`]) or as written ([`DqnAgent::resume`], which has them typed already).
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-struct Meta {
+struct Meta<P = DqnConfig> {
     kind: DqnVariant,
-    params: DqnConfig,
+    params: P,
     obs_len: usize,
     n_actions: usize,
     steps: u64,
@@ -327,12 +328,28 @@ impl DqnAgent {
         Ok(loss)
     }
 
-    /// Restores an agent from the checkpoint directory `dir`.
+    /// Restores an agent from the checkpoint directory `dir`, with the parameters it holds.
     pub fn load(dir: &Path) -> Result<DqnAgent, LearnError> {
         let meta: Meta = checkpoint::read_meta(dir)?;
+        DqnAgent::restore(dir, meta.kind, &meta.params, &meta)
+    }
+
+    /// Restores the agent of `variant` and parameters `cfg` (the stage's, parsed once) from
+    /// `dir`, which must hold a checkpoint of exactly that variant and those parameters.
+    pub fn resume(dir: &Path, variant: DqnVariant, cfg: &DqnConfig) -> Result<DqnAgent, LearnError> {
+        let meta: Meta<serde_json::Value> = checkpoint::read_meta(dir)?;
+        if meta.kind != variant || !checkpoint::same_params(cfg, &meta.params) {
+            return Err(checkpoint::invalid(dir, "the checkpoint holds another method or other parameters than the stage's"));
+        }
+        DqnAgent::restore(dir, variant, cfg, &meta)
+    }
+
+    /// The agent of `variant` and `cfg` with the weights, moments, buffer and counters of the
+    /// checkpoint in `dir` (whose JSON is `meta`).
+    fn restore<P>(dir: &Path, variant: DqnVariant, cfg: &DqnConfig, meta: &Meta<P>) -> Result<DqnAgent, LearnError> {
         let weights = Loaded::read(&dir.join("weights.safetensors"), false)?;
         let mut rng = crate::rng::rng_from_seed(0);
-        let mut agent = DqnAgent::new(meta.kind, &meta.params, meta.obs_len, meta.n_actions, &mut rng)?;
+        let mut agent = DqnAgent::new(variant, cfg, meta.obs_len, meta.n_actions, &mut rng)?;
         let bad = |m: &str| checkpoint::invalid(dir, m);
         let sizes = agent.online.sizes().to_vec();
         agent.online = Mlp::from_params(&sizes, weights.f32("online")?).ok_or_else(|| bad("online weights do not match the config"))?;

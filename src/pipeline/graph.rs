@@ -17,9 +17,9 @@
 use super::key::{Fingerprints, InputRef, KEY_FORMAT, KeyRecord, StageKey, StreamKey};
 use crate::fingerprint::Component;
 use super::registry::Registry;
-use super::spec::{Loc, Pipeline};
+use super::spec::{Loc, MethodPoint, Pipeline};
 use super::PipelineError;
-use crate::protocol::{BabbleParams, EvalParams, InitParams, Method, ParamMap, Place, StageKind, StageParams, TrainParams};
+use crate::protocol::{BabbleParams, EvalParams, InitParams, Method, ParamMap, Place, StageKind, StageParams, StageRunner, TrainParams};
 use serde_json::Value;
 use std::collections::HashMap;
 
@@ -157,144 +157,176 @@ fn spec_err(p: &Pipeline, at: Loc, message: String) -> PipelineError {
     PipelineError::Spec { file: p.file.clone(), line: at.line, column: at.column, message }
 }
 
+/// One benchmark of a pipeline, resolved by its runner: what every chain on it shares.
+struct OnBenchmark<'a> {
+    name: &'a str,
+    /// Where the pipeline names it (errors of its runner point here).
+    at: Loc,
+    /// Its runner's index in the registry.
+    runner: usize,
+    /// Its resolved parameters, as the stages' `place` holds them.
+    bench: Value,
+    /// Its number of tasks.
+    n_tasks: usize,
+    /// The run-id tag of its babbling stages (the parameters that differ from the defaults).
+    babble_tag: String,
+    /// The parameters that differ from the benchmark's defaults.
+    bench_dev: ParamMap,
+}
+
+/// One method grid point resolved on one benchmark: the parameters its stages hash, its
+/// babbling steps (None: no babbling) and the tag of its run ids.
+struct ResolvedMethod<'p> {
+    point: &'p MethodPoint,
+    params: Value,
+    babble_steps: Option<usize>,
+    tag: String,
+}
+
+/// Resolves benchmark `name` of `p` (written at `at`) through its runner, and checks that it
+/// has the tasks the pipeline asks for.
+fn resolve_benchmark<'a>(p: &Pipeline, registry: &Registry, name: &'a str, at: Loc) -> Result<OnBenchmark<'a>, PipelineError> {
+    let ri = registry.lookup(name).map_err(|m| spec_err(p, at, m))?;
+    let runner = registry.get(ri);
+    let (raw_bench, params_at) = p.bench_params.get(name).cloned().unwrap_or((ParamMap::new(), at));
+    let bench = runner.resolve_benchmark(name, &raw_bench).map_err(|e| spec_err(p, params_at, format!("benchmark `{name}`: {e}")))?;
+    let n_tasks = runner.n_tasks(name, &bench).map_err(|e| spec_err(p, at, format!("benchmark `{name}`: {e}")))?;
+    let d = &p.defaults;
+    if d.tasks > n_tasks {
+        return Err(spec_err(p, d.tasks_at, format!("`defaults.tasks` = {}, but benchmark `{name}` has tasks 1..={n_tasks}", d.tasks)));
+    }
+    let bench_dev = deviations(&bench, runner.resolve_benchmark(name, &ParamMap::new()).ok().as_ref(), &ParamMap::new());
+    let babble_tag = config_tag(&config(&[("bench", object(bench_dev.clone()))]));
+    Ok(OnBenchmark { name, at, runner: ri, bench: Value::Object(crate::protocol::to_json(&bench)), n_tasks, babble_tag, bench_dev })
+}
+
+/// Resolves grid point `mp` of `p` on benchmark `on` through its runner: errors point at
+/// the parameter the runner refuses, when it refuses that one alone the same way, else at the
+/// method.
+fn resolve_method<'p>(p: &'p Pipeline, runner: &dyn StageRunner, on: &OnBenchmark<'_>, mp: &'p MethodPoint) -> Result<ResolvedMethod<'p>, PipelineError> {
+    let d = &p.defaults;
+    let resolved = runner.resolve_method(&mp.kind, &mp.params).map_err(|e| {
+        let message = e.to_string();
+        let culprit = mp.params.iter().find(|(k, v)| {
+            let alone: ParamMap = [((*k).clone(), (*v).clone())].into_iter().collect();
+            runner.resolve_method(&mp.kind, &alone).is_err_and(|e| e.to_string() == message)
+        });
+        let at = culprit.and_then(|(k, _)| mp.param_at.get(k)).copied().unwrap_or(mp.at);
+        spec_err(p, at, format!("method `{}` on benchmark `{}`: {message}", mp.label, on.name))
+    })?;
+    let mut steps = runner.babble_steps(&mp.kind, &resolved);
+    if steps.is_some() && !mp.params.contains_key("babble_steps") {
+        steps = d.babble_steps.or(steps);
+    }
+    let defaults = runner.resolve_method(&mp.kind, &ParamMap::new()).ok();
+    let default_steps = defaults.as_ref().and_then(|m| runner.babble_steps(&mp.kind, m));
+    let differs = |v: usize, default: usize| (v != default).then(|| Value::from(v as u64));
+    let tag = config_tag(&config(&[
+        ("bench", object(on.bench_dev.clone())),
+        ("method", object(deviations(&resolved, defaults.as_ref(), &mp.grid))),
+        ("babble_steps", if steps == default_steps { None } else { steps.map(|s| Value::from(s as u64)) }),
+        ("task_steps", differs(d.task_steps, super::spec::DEFAULT_TASK_STEPS)),
+        ("eval_episodes", differs(d.eval_episodes, super::spec::DEFAULT_EVAL_EPISODES)),
+    ]));
+    Ok(ResolvedMethod { point: mp, params: Value::Object(crate::protocol::to_json(&resolved)), babble_steps: steps, tag })
+}
+
+impl Builder<'_> {
+    /// Adds the chain of method `m` on benchmark `on` with `seed`: its babbling (where the
+    /// method babbles), init, a train stage per task and the evaluations after each.
+    fn add_chain(&mut self, p: &Pipeline, runner: &dyn StageRunner, on: &OnBenchmark<'_>, seed: u64, m: &ResolvedMethod<'_>) -> Result<(), PipelineError> {
+        let (d, mp, bench_name, ri) = (&p.defaults, m.point, on.name, on.runner);
+        let components = |kind: StageKind, method_kind: Option<&str>| {
+            runner.components(kind, bench_name, method_kind).map_err(|e| spec_err(p, on.at, format!("benchmark `{bench_name}`: {e}")))
+        };
+        let base = format!("{bench_name}/seed{seed}");
+        let place = Place { benchmark: bench_name.to_string(), bench: on.bench.clone(), seed };
+        let mut inputs = Vec::new();
+        if let Some(steps) = m.babble_steps {
+            let params = StageParams::Babble(BabbleParams { place: place.clone(), steps }).to_map();
+            inputs.push(self.add(NewStage {
+                kind: StageKind::Babble,
+                params,
+                inputs: vec![],
+                components: components(StageKind::Babble, None)?,
+                path: format!("{base}/babble{steps}{}", on.babble_tag),
+                slot: format!("babble/{bench_name}/{seed}"),
+                runner: ri,
+                method_kind: None,
+            }));
+        }
+        let mk = Some(mp.kind.clone());
+        let chain = format!("{base}/{}{}", mp.label, m.tag);
+        let method = Method { method_kind: mp.kind.clone(), method: m.params.clone() };
+        let mut parent = self.add(NewStage {
+            kind: StageKind::Init,
+            params: StageParams::Init(InitParams { place: place.clone(), method: method.clone() }).to_map(),
+            inputs,
+            components: components(StageKind::Init, Some(&mp.kind))?,
+            path: format!("{chain}/init"),
+            slot: format!("init/{bench_name}/{seed}/{}", mp.method),
+            runner: ri,
+            method_kind: mk.clone(),
+        });
+        let mut chain_record = Chain {
+            benchmark: bench_name.to_string(),
+            seed,
+            method: mp.method.clone(),
+            grid: mp.grid.clone(),
+            trains: Vec::new(),
+            evals: Vec::new(),
+            init: parent,
+        };
+        let train_code = components(StageKind::Train, Some(&mp.kind))?;
+        let eval_code = components(StageKind::Eval, Some(&mp.kind))?;
+        for task in 1..=d.tasks {
+            let params =
+                StageParams::Train(TrainParams { place: place.clone(), method: method.clone(), task, tasks: on.n_tasks, task_steps: d.task_steps })
+                    .to_map();
+            parent = self.add(NewStage {
+                kind: StageKind::Train,
+                params,
+                inputs: vec![parent],
+                components: train_code.clone(),
+                path: format!("{chain}/train{task}"),
+                slot: format!("train/{bench_name}/{seed}/{}/{task}", mp.method),
+                runner: ri,
+                method_kind: mk.clone(),
+            });
+            chain_record.trains.push(parent);
+            let evaluated = if d.eval_all_tasks { on.n_tasks } else { task };
+            for e_task in 1..=evaluated {
+                let params = StageParams::Eval(EvalParams { place: place.clone(), task: e_task, episodes: d.eval_episodes }).to_map();
+                let e = self.add(NewStage {
+                    kind: StageKind::Eval,
+                    params,
+                    inputs: vec![parent],
+                    components: eval_code.clone(),
+                    path: format!("{chain}/train{task}/eval{e_task}"),
+                    slot: format!("eval/{bench_name}/{seed}/{}/{task}/{e_task}", mp.method),
+                    runner: ri,
+                    method_kind: mk.clone(),
+                });
+                chain_record.evals.push((task, e_task, e));
+            }
+        }
+        self.graph.chains.push(chain_record);
+        Ok(())
+    }
+}
+
 impl Graph {
     /// Expands `p` into its stages, resolving every benchmark and method through the
     /// registry's runners (errors point at the pipeline line that names them).
     pub fn build(p: &Pipeline, registry: &Registry, fp: &Fingerprints) -> Result<Graph, PipelineError> {
         let mut b = Builder { fp, graph: Graph { name: p.name.clone(), stages: Vec::new(), chains: Vec::new(), by_key: HashMap::new() } };
-        let d = &p.defaults;
         for (bench_name, bench_at) in &p.benchmarks {
-            let ri = registry.lookup(bench_name).map_err(|m| spec_err(p, *bench_at, m))?;
-            let runner = registry.get(ri);
-            let (raw_bench, at) = p.bench_params.get(bench_name).cloned().unwrap_or((ParamMap::new(), *bench_at));
-            let bench = runner
-                .resolve_benchmark(bench_name, &raw_bench)
-                .map_err(|e| spec_err(p, at, format!("benchmark `{bench_name}`: {e}")))?;
-            let n_tasks = runner.n_tasks(bench_name, &bench).map_err(|e| spec_err(p, *bench_at, format!("benchmark `{bench_name}`: {e}")))?;
-            if d.tasks > n_tasks {
-                return Err(spec_err(
-                    p,
-                    d.tasks_at,
-                    format!("`defaults.tasks` = {}, but benchmark `{bench_name}` has tasks 1..={n_tasks}", d.tasks),
-                ));
-            }
-            let bench_v = Value::Object(crate::protocol::to_json(&bench));
-            let bench_dev = deviations(&bench, runner.resolve_benchmark(bench_name, &ParamMap::new()).ok().as_ref(), &ParamMap::new());
-            let babble_tag = config_tag(&config(&[("bench", object(bench_dev.clone()))]));
-            let components = |kind: StageKind, method_kind: Option<&str>| {
-                runner
-                    .components(kind, bench_name, method_kind)
-                    .map_err(|e| spec_err(p, *bench_at, format!("benchmark `{bench_name}`: {e}")))
-            };
-            let mut methods = Vec::new();
-            for mp in &p.methods {
-                let resolved = runner.resolve_method(&mp.kind, &mp.params).map_err(|e| {
-                    // at the parameter the runner refuses, when it refuses that one alone
-                    // the same way; else at the method
-                    let message = e.to_string();
-                    let culprit = mp.params.iter().find(|(k, v)| {
-                        let alone: ParamMap = [((*k).clone(), (*v).clone())].into_iter().collect();
-                        runner.resolve_method(&mp.kind, &alone).is_err_and(|e| e.to_string() == message)
-                    });
-                    let at = culprit.and_then(|(k, _)| mp.param_at.get(k)).copied().unwrap_or(mp.at);
-                    spec_err(p, at, format!("method `{}` on benchmark `{bench_name}`: {message}", mp.label))
-                })?;
-                let mut steps = runner.babble_steps(&mp.kind, &resolved);
-                if steps.is_some() && !mp.params.contains_key("babble_steps") {
-                    steps = d.babble_steps.or(steps);
-                }
-                let defaults = runner.resolve_method(&mp.kind, &ParamMap::new()).ok();
-                let default_steps = defaults.as_ref().and_then(|m| runner.babble_steps(&mp.kind, m));
-                let differs = |v: usize, default: usize| (v != default).then(|| Value::from(v as u64));
-                let tag = config_tag(&config(&[
-                    ("bench", object(bench_dev.clone())),
-                    ("method", object(deviations(&resolved, defaults.as_ref(), &mp.grid))),
-                    ("babble_steps", if steps == default_steps { None } else { steps.map(|s| Value::from(s as u64)) }),
-                    ("task_steps", differs(d.task_steps, super::spec::DEFAULT_TASK_STEPS)),
-                    ("eval_episodes", differs(d.eval_episodes, super::spec::DEFAULT_EVAL_EPISODES)),
-                ]));
-                methods.push((mp, Value::Object(crate::protocol::to_json(&resolved)), steps, tag));
-            }
+            let on = resolve_benchmark(p, registry, bench_name, *bench_at)?;
+            let runner = registry.get(on.runner);
+            let methods = p.methods.iter().map(|mp| resolve_method(p, runner, &on, mp)).collect::<Result<Vec<_>, _>>()?;
             for &seed in &p.seeds {
-                let base = format!("{bench_name}/seed{seed}");
-                let place = Place { benchmark: bench_name.clone(), bench: bench_v.clone(), seed };
-                for (mp, method_v, babble_steps, tag) in &methods {
-                    let mut inputs = Vec::new();
-                    if let Some(steps) = babble_steps {
-                        let params = StageParams::Babble(BabbleParams { place: place.clone(), steps: *steps }).to_map();
-                        inputs.push(b.add(NewStage {
-                            kind: StageKind::Babble,
-                            params,
-                            inputs: vec![],
-                            components: components(StageKind::Babble, None)?,
-                            path: format!("{base}/babble{steps}{babble_tag}"),
-                            slot: format!("babble/{bench_name}/{seed}"),
-                            runner: ri,
-                            method_kind: None,
-                        }));
-                    }
-                    let mk = Some(mp.kind.clone());
-                    let chain = format!("{base}/{}{tag}", mp.label);
-                    let method = Method { method_kind: mp.kind.clone(), method: method_v.clone() };
-                    let mut parent = b.add(NewStage {
-                        kind: StageKind::Init,
-                        params: StageParams::Init(InitParams { place: place.clone(), method: method.clone() }).to_map(),
-                        inputs,
-                        components: components(StageKind::Init, Some(&mp.kind))?,
-                        path: format!("{chain}/init"),
-                        slot: format!("init/{bench_name}/{seed}/{}", mp.method),
-                        runner: ri,
-                        method_kind: mk.clone(),
-                    });
-                    let mut chain_record = Chain {
-                        benchmark: bench_name.clone(),
-                        seed,
-                        method: mp.method.clone(),
-                        grid: mp.grid.clone(),
-                        trains: Vec::new(),
-                        evals: Vec::new(),
-                        init: parent,
-                    };
-                    let train_code = components(StageKind::Train, Some(&mp.kind))?;
-                    let eval_code = components(StageKind::Eval, Some(&mp.kind))?;
-                    for task in 1..=d.tasks {
-                        let params = StageParams::Train(TrainParams {
-                            place: place.clone(),
-                            method: method.clone(),
-                            task,
-                            tasks: n_tasks,
-                            task_steps: d.task_steps,
-                        })
-                        .to_map();
-                        parent = b.add(NewStage {
-                            kind: StageKind::Train,
-                            params,
-                            inputs: vec![parent],
-                            components: train_code.clone(),
-                            path: format!("{chain}/train{task}"),
-                            slot: format!("train/{bench_name}/{seed}/{}/{task}", mp.method),
-                            runner: ri,
-                            method_kind: mk.clone(),
-                        });
-                        chain_record.trains.push(parent);
-                        let evaluated = if d.eval_all_tasks { n_tasks } else { task };
-                        for m in 1..=evaluated {
-                            let params =
-                                StageParams::Eval(EvalParams { place: place.clone(), task: m, episodes: d.eval_episodes }).to_map();
-                            let e = b.add(NewStage {
-                                kind: StageKind::Eval,
-                                params,
-                                inputs: vec![parent],
-                                components: eval_code.clone(),
-                                path: format!("{chain}/train{task}/eval{m}"),
-                                slot: format!("eval/{bench_name}/{seed}/{}/{task}/{m}", mp.method),
-                                runner: ri,
-                                method_kind: mk.clone(),
-                            });
-                            chain_record.evals.push((task, m, e));
-                        }
-                    }
-                    b.graph.chains.push(chain_record);
+                for m in &methods {
+                    b.add_chain(p, runner, &on, seed, m)?;
                 }
             }
         }

@@ -12,7 +12,7 @@
 //! | resolved parameters (defaults filled in by the runner) | yes | a default that changes re-runs the stage, and `why` can name it |
 //! | floats | by their f64 bits | `0.1` and `0.1000000001` differ; no text formatting is involved |
 //! | keys of the input stages, in order | yes | a changed upstream stage changes every stage below it |
-//! | `code`: the blake3 of every file of the components the stage runs (`crate::fingerprint`) | yes, one entry per file | editing `src/learn/arl.rs` re-runs ARL stages only; dispatch-only files and report-only code (the P/F measures, the fonts) key no stage |
+//! | `code`: the blake3 of every file of the components the stage runs (`crate::fingerprint`) | yes, one entry per file | editing `src/learn/arl/mod.rs` re-runs ARL stages only; dispatch-only files and report-only code (the P/F measures, the fonts) key no stage |
 //! | `crates`: the `Cargo.lock` version of every crate those components name (rapier3d, parry3d, matrixmultiply, rand_chacha, polars, zstd, …) **and of every crate these depend on**, transitively by the lock's dependency graph (nalgebra, simba, wide, glam under rapier3d; polars' parquet writer and compressors; ~360 crates for a paper stage) | yes | a new physics engine, SIMD layer or BLAS kernel can change the bytes, wherever it sits in the graph; the lock's graph over-approximates what is linked (other platforms' crates, proc macros), which costs a re-run, never a wrong hit |
 //! | that the binary was compiled from those versions | by refusing builds that are not | cargo builds the lock's versions for `build`, `test`, `run`, `install --locked` (it rewrites the lock first when `Cargo.toml` asks for more; `build.rs` re-runs on a changed lock). `cargo install` without `--locked` re-resolves, compiles newer versions (seen: wide 1.7.1 → 1.8.0, serde-saphyr 3.0.0 → 3.1.0) and leaves the lock alone, and no build script can learn which: cargo gives build scripts no dependency versions (`DEP_*` variables come only from crates with a `links` key, to their direct dependents), `cargo metadata` from inside a build reads the same stale lock, and pinning `=` versions of ~360 crates in `Cargo.toml` would freeze `cargo update`. So `build.rs` refuses a build without `Cargo.lock`, and refuses a `cargo install` without `--locked`/`--frozen`, read from the command line of the cargo that runs it (Linux `/proc`; elsewhere unchecked). A build script that cargo does not re-run (a shared `CARGO_TARGET_DIR` that already holds its output) checks nothing: hence README's `cargo install --locked --path .` |
 //! | `ARLPIPE_FINGERPRINT_OVERRIDE` (`path-prefix=value,…`, `crate:name=version`) | replaces those entries | tests fake a code or dependency change without editing sources |
@@ -40,7 +40,7 @@ use std::fmt;
 /// Version of the key encoding and of the stage output layout; part of every key.
 pub const KEY_FORMAT: u32 = 2;
 
-/// Environment variable that replaces code fingerprints: `src/learn/arl.rs=x,src/sim=y`.
+/// Environment variable that replaces code fingerprints: `src/learn/arl/mod.rs=x,src/sim=y`.
 pub const FINGERPRINT_OVERRIDE_ENV: &str = "ARLPIPE_FINGERPRINT_OVERRIDE";
 
 /// The identity of a stage's result: 32 bytes of blake3, shown as 64 hex digits.
@@ -356,7 +356,7 @@ pub enum StaleReason {
     },
     /// A source file the stage runs differs (or was added or removed).
     CodeChanged {
-        /// The file, e.g. `src/learn/arl.rs`.
+        /// The file, e.g. `src/learn/arl/mod.rs`.
         file: String,
     },
     /// A dependency's version differs.
@@ -502,7 +502,7 @@ mod tests {
             kind: "train".into(),
             params,
             inputs: vec![InputRef { kind: "init".into(), key: "ab".repeat(32) }],
-            code: [("src/learn/arl.rs".to_string(), "f1".to_string())].into_iter().collect(),
+            code: [("src/learn/arl/mod.rs".to_string(), "f1".to_string())].into_iter().collect(),
             crates: [("matrixmultiply".to_string(), "0.3.11".to_string())].into_iter().collect(),
         }
     }
@@ -530,7 +530,7 @@ mod tests {
         r.inputs[0].key = "cd".repeat(32);
         assert_ne!(r.key(), k);
         let mut r = base.clone();
-        r.code.insert("src/learn/arl.rs".into(), "f2".into());
+        r.code.insert("src/learn/arl/mod.rs".into(), "f2".into());
         assert_ne!(r.key(), k);
         let mut r = base.clone();
         r.crates.insert("matrixmultiply".into(), "0.3.12".into());
@@ -545,7 +545,7 @@ mod tests {
         let base = record(json!(0.1));
         let s = base.stream(&[]);
         let mut r = base.clone();
-        r.code.insert("src/learn/arl.rs".into(), "f2".into());
+        r.code.insert("src/learn/arl/mod.rs".into(), "f2".into());
         r.crates.insert("matrixmultiply".into(), "9".into());
         r.inputs[0].key = "cd".repeat(32);
         r.format += 1;
@@ -561,10 +561,10 @@ mod tests {
     fn compare_names_each_changed_field() {
         let old = record(json!(0.1));
         let mut new = record(json!(0.2));
-        new.code.insert("src/learn/arl.rs".into(), "f2".into());
+        new.code.insert("src/learn/arl/mod.rs".into(), "f2".into());
         let reasons = compare(&old, &new);
         assert_eq!(reasons.len(), 2);
-        assert_eq!(reasons[0].to_string(), "code of src/learn/arl.rs changed");
+        assert_eq!(reasons[0].to_string(), "code of src/learn/arl/mod.rs changed");
         assert_eq!(reasons[1].to_string(), "params changed: method.chi 0.1 → 0.2");
         assert!(compare(&old, &old).is_empty());
     }

@@ -169,7 +169,7 @@ fn train(p: &TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut Stage
         .iter()
         .find(|i| matches!(i.kind, StageKind::Init | StageKind::Train))
         .ok_or_else(|| ProtocolError::MissingInput("train needs its parent agent (init or train)".into()))?;
-    let mut agent = learn::load_agent(&parent.dir.join("agent"))?;
+    let mut agent = method.resume(&parent.dir.join("agent"))?;
     let log = run::train_task(env.as_mut(), agent.as_mut(), &method, p.task - 1, p.task_steps, rng)?;
     logs::write_train_log(&out_dir.join("train_log.parquet"), p.task, &log.steps)?;
     logs::write_episodes(&out_dir.join("episodes.parquet"), p.task, &log.episodes)?;

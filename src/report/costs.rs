@@ -196,7 +196,7 @@ mod tests {
     #[test]
     fn the_roofline_adds_the_bytes_at_the_bandwidth_to_the_flops_at_the_yardstick() {
         let with_bytes = StageCost { bytes: Some(20_000_000_000), memory_seconds: Some(2.0), ..cost("train", "arl", 4.0, Some(4.0), Some(100_000_000_000), Some(100.0)) };
-        let t = build(&[with_bytes.clone()]).unwrap();
+        let t = build(std::slice::from_ref(&with_bytes)).unwrap();
         assert!(t.table.to_markdown().contains("| 25.0 | 25 % | 75 % |"), "{}", t.table.to_markdown());
         let old = cost("train", "arl", 4.0, Some(4.0), Some(100_000_000_000), Some(100.0));
         let t = build(&[with_bytes, old]).unwrap();

@@ -178,125 +178,141 @@ fn render_into(specs: &[ReportSpec], input: &ReportInput, dir: &Path) -> Result<
             .chain(input.centroids.iter().chain(&input.top_td).map(|g| (g.benchmark.as_str(), g.method.as_str()))),
     )
     .with_labels(&input.labels);
-    let mut files: Vec<String> = Vec::new();
-    let mut tables: Vec<table::Table> = Vec::new();
-    let mut figures: Vec<figure::Written> = Vec::new();
-    let mut notes: Vec<String> = Vec::new();
+    let mut out = Rendered::default();
     if let Some(note) = missing_note(input) {
-        notes.push(note);
+        out.notes.push(note);
     }
     for (index, spec) in specs.iter().enumerate() {
-        let kind = spec.kind();
-        let name = spec.name();
-        let skipped = |what: &str| format!("entry {index} ({kind}): the data has no {what}; nothing rendered");
-        match spec {
-            ReportSpec::PnmTable(s) => {
-                let evals = select(&input.evals, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
-                let declared = select(&input.declared, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
-                if evals.is_empty() && declared.is_empty() {
-                    notes.push(skipped("evaluations"));
-                    continue;
-                }
-                let agg = aggregate::aggregate(&evals, &declared, &order, input.seeds.len())?;
-                let mut built = pnm::build(s, &agg, &order, index, &input.task_names)?;
-                files.extend(write_table(dir, &name, &built.table, &mut built.frame)?);
-                tables.push(built.table);
-            }
-            ReportSpec::SummaryTable(s) => {
-                let evals = select(&input.evals, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
-                let declared = select(&input.declared, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
-                if evals.is_empty() && declared.is_empty() {
-                    notes.push(skipped("evaluations"));
-                    continue;
-                }
-                let agg = aggregate::aggregate(&evals, &declared, &order, input.seeds.len())?;
-                let mut built = summary::build(s, &agg, &order)?;
-                files.extend(write_table(dir, &name, &built.table, &mut built.frame)?);
-                tables.push(built.table);
-            }
-            ReportSpec::Heatmaps(s) => {
-                let evals = select(&input.evals, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
-                if evals.is_empty() {
-                    notes.push(skipped("evaluations"));
-                    continue;
-                }
-                let agg = aggregate::aggregate(&evals, &[], &order, input.seeds.len())?;
-                for w in heatmap::render(&agg, &order, &input.task_names, dir, &name)? {
-                    files.extend(w.paths.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().to_string()));
-                    figures.push(w);
-                }
-            }
-            ReportSpec::Curves(s) => {
-                let eps = select(&input.train_episodes, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
-                if eps.is_empty() {
-                    notes.push(skipped("training episodes"));
-                    continue;
-                }
-                for w in curves::render(&eps, s.bins, &order, dir, &name)? {
-                    files.extend(w.paths.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().to_string()));
-                    figures.push(w);
-                }
-            }
-            ReportSpec::TaskCosts(s) => {
-                let points = select(&input.task_costs, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
-                if points.is_empty() {
-                    notes.push(skipped("train stage costs"));
-                    continue;
-                }
-                let (written, mut frame) = task_costs::render(&points, &order, dir, &name)?;
-                let p = dir.join(format!("{name}.csv"));
-                let mut file = std::fs::File::create(&p).map_err(|e| ReportError::io(&p, e))?;
-                CsvWriter::new(&mut file).include_header(true).finish(&mut frame)?;
-                files.push(format!("{name}.csv"));
-                for w in written {
-                    files.extend(w.paths.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().to_string()));
-                    figures.push(w);
-                }
-            }
-            ReportSpec::Centroids(s) | ReportSpec::TopTd(s) => {
-                let (source, what) = match spec {
-                    ReportSpec::Centroids(_) => (&input.centroids, "GMM centroids"),
-                    _ => (&input.top_td, "highest-|TD| samples"),
-                };
-                let grids = select(source, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
-                let mut seeds: Vec<u64> = grids.iter().map(|g| g.seed).collect();
-                seeds.sort_unstable();
-                seeds.dedup();
-                if let Some(missing) = s.seeds.iter().find(|x| !seeds.contains(x)) {
-                    return Err(ReportError::Unknown {
-                        index,
-                        kind,
-                        what: "seed",
-                        name: missing.to_string(),
-                        available: list(&seeds),
-                    });
-                }
-                let grids: Vec<&ImageGrid> =
-                    grids.into_iter().filter(|g| s.seeds.is_empty() || s.seeds.contains(&g.seed)).collect();
-                if grids.is_empty() {
-                    notes.push(skipped(what));
-                    continue;
-                }
-                for w in images::render(&grids, s, what, &order, dir, &name)? {
-                    files.extend(w.paths.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().to_string()));
-                    figures.push(w);
-                }
-            }
-        }
+        render_entry(index, spec, input, &order, dir, &mut out)?;
+    }
+    write_pdf(input, &order, dir, out)
+}
+
+/// What the entries of a report rendered so far: the files written, the tables and figures
+/// the PDF will hold, and the notes on entries that had nothing to show.
+#[derive(Default)]
+struct Rendered {
+    files: Vec<String>,
+    tables: Vec<table::Table>,
+    figures: Vec<figure::Written>,
+    notes: Vec<String>,
+}
+
+impl Rendered {
+    /// A table written as `name`'s Markdown, CSV and LaTeX files, and kept for the PDF.
+    fn table(&mut self, dir: &Path, name: &str, table: table::Table, frame: &mut DataFrame) -> Result<(), ReportError> {
+        self.files.extend(write_table(dir, name, &table, frame)?);
+        self.tables.push(table);
+        Ok(())
     }
 
+    /// Figures already written (PNG, SVG, PDF), kept for the PDF.
+    fn figures(&mut self, written: Vec<figure::Written>) {
+        for w in written {
+            self.files.extend(w.paths.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().to_string()));
+            self.figures.push(w);
+        }
+    }
+}
+
+/// Renders entry `index` of the report (`spec`) from `input` into `dir`.
+fn render_entry(index: usize, spec: &ReportSpec, input: &ReportInput, order: &Order, dir: &Path, out: &mut Rendered) -> Result<(), ReportError> {
+    let kind = spec.kind();
+    let name = spec.name();
+    let skipped = |what: &str| format!("entry {index} ({kind}): the data has no {what}; nothing rendered");
+    // The statistics over seeds of the evaluations a table entry selects, with its declared
+    // (possibly not yet run) series; None where it selects nothing.
+    let table_aggregate = |benchmarks: &[String], methods: &[String]| -> Result<Option<aggregate::Aggregate>, ReportError> {
+        let evals = select(&input.evals, &input.declared, benchmarks, methods, index, kind)?;
+        let declared = select(&input.declared, &input.declared, benchmarks, methods, index, kind)?;
+        if evals.is_empty() && declared.is_empty() {
+            return Ok(None);
+        }
+        Ok(Some(aggregate::aggregate(&evals, &declared, order, input.seeds.len())?))
+    };
+    match spec {
+        ReportSpec::PnmTable(s) => {
+            let Some(agg) = table_aggregate(&s.benchmarks, &s.methods)? else {
+                out.notes.push(skipped("evaluations"));
+                return Ok(());
+            };
+            let mut built = pnm::build(s, &agg, order, index, &input.task_names)?;
+            out.table(dir, &name, built.table, &mut built.frame)?;
+        }
+        ReportSpec::SummaryTable(s) => {
+            let Some(agg) = table_aggregate(&s.benchmarks, &s.methods)? else {
+                out.notes.push(skipped("evaluations"));
+                return Ok(());
+            };
+            let mut built = summary::build(s, &agg, order)?;
+            out.table(dir, &name, built.table, &mut built.frame)?;
+        }
+        ReportSpec::Heatmaps(s) => {
+            let evals = select(&input.evals, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
+            if evals.is_empty() {
+                out.notes.push(skipped("evaluations"));
+                return Ok(());
+            }
+            let agg = aggregate::aggregate(&evals, &[], order, input.seeds.len())?;
+            out.figures(heatmap::render(&agg, order, &input.task_names, dir, &name)?);
+        }
+        ReportSpec::Curves(s) => {
+            let eps = select(&input.train_episodes, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
+            if eps.is_empty() {
+                out.notes.push(skipped("training episodes"));
+                return Ok(());
+            }
+            out.figures(curves::render(&eps, s.bins, order, dir, &name)?);
+        }
+        ReportSpec::TaskCosts(s) => {
+            let points = select(&input.task_costs, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
+            if points.is_empty() {
+                out.notes.push(skipped("train stage costs"));
+                return Ok(());
+            }
+            let (written, mut frame) = task_costs::render(&points, order, dir, &name)?;
+            let p = dir.join(format!("{name}.csv"));
+            let mut file = std::fs::File::create(&p).map_err(|e| ReportError::io(&p, e))?;
+            CsvWriter::new(&mut file).include_header(true).finish(&mut frame)?;
+            out.files.push(format!("{name}.csv"));
+            out.figures(written);
+        }
+        ReportSpec::Centroids(s) | ReportSpec::TopTd(s) => {
+            let (source, what) = match spec {
+                ReportSpec::Centroids(_) => (&input.centroids, "GMM centroids"),
+                _ => (&input.top_td, "highest-|TD| samples"),
+            };
+            let grids = select(source, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
+            let mut seeds: Vec<u64> = grids.iter().map(|g| g.seed).collect();
+            seeds.sort_unstable();
+            seeds.dedup();
+            if let Some(missing) = s.seeds.iter().find(|x| !seeds.contains(x)) {
+                return Err(ReportError::Unknown { index, kind, what: "seed", name: missing.to_string(), available: list(&seeds) });
+            }
+            let grids: Vec<&ImageGrid> = grids.into_iter().filter(|g| s.seeds.is_empty() || s.seeds.contains(&g.seed)).collect();
+            if grids.is_empty() {
+                out.notes.push(skipped(what));
+                return Ok(());
+            }
+            out.figures(images::render(&grids, s, what, order, dir, &name)?);
+        }
+    }
+    Ok(())
+}
+
+/// Writes the costs table and `report.pdf` (tables, figures, the costs, then what the numbers
+/// rest on) into `dir`; returns every file the report wrote, the PDF last.
+fn write_pdf(input: &ReportInput, order: &Order, dir: &Path, mut out: Rendered) -> Result<Vec<String>, ReportError> {
     // What the stages took: the last table, written as `costs.*` beside the others.
     let costs = if input.stage_costs.is_empty() {
         None
     } else {
         let mut built = costs::build(&input.stage_costs)?;
-        files.extend(write_table(dir, "costs", &built.table, &mut built.frame)?);
+        out.files.extend(write_table(dir, "costs", &built.table, &mut built.frame)?);
         Some(built.table)
     };
-
-    // The PDF: tables, figures, the costs, then what the numbers rest on.
-    let mut parts: Vec<Part> = tables.iter().map(Part::Table).collect();
-    parts.extend(figures.iter().map(Part::Figure));
+    let mut parts: Vec<Part> = out.tables.iter().map(Part::Table).collect();
+    parts.extend(out.figures.iter().map(Part::Figure));
     parts.extend(costs.iter().map(Part::Table));
     parts.push(Part::Text {
         title: format!("Pipeline file: {}", input.pipeline_name),
@@ -307,13 +323,13 @@ fn render_into(specs: &[ReportSpec], input: &ReportInput, dir: &Path) -> Result<
         title: "Code fingerprints (blake3 of the sources each component runs)".into(),
         lines: input.fingerprints.iter().map(|(c, h)| format!("{c:<width$}  {h}")).collect(),
     });
-    parts.push(Part::Text { title: "Runs behind the numbers (eval stage ids)".into(), lines: run_lines(input, &order) });
+    parts.push(Part::Text { title: "Runs behind the numbers (eval stage ids)".into(), lines: run_lines(input, order) });
     let front = pdf::FrontMatter { provenance: provenance(input), seeds: input.seeds.len() };
-    let pdf = pdf::assemble(&input.pipeline_name, &front, &notes, &parts)?;
+    let pdf = pdf::assemble(&input.pipeline_name, &front, &out.notes, &parts)?;
     let p = dir.join("report.pdf");
     std::fs::write(&p, pdf).map_err(|e| ReportError::io(&p, e))?;
-    files.push("report.pdf".into());
-    Ok(files)
+    out.files.push("report.pdf".into());
+    Ok(out.files)
 }
 
 /// The commit the rendering binary was built from (`build.rs`; `unknown` outside git).

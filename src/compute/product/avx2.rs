@@ -31,6 +31,8 @@ pub(super) unsafe fn panels(m: usize, k: usize, n: usize, a: &[f32], rsa: usize,
                 // SAFETY: rows i0.. < m and columns k0.. < k of the checked A; C's tile
                 // at (i0, j0) inside its m × n.
                 let t = Tile { a: unsafe { a.add(i0 * rsa + k0 * csa) }, rsa, csa, b: bp, kc, replace, width, c: unsafe { c.add(i0 * ldc + j0) }, ldc };
+                // SAFETY: the tile's pointers are valid for its rows, kc steps of k and one
+                // panel of B (above); this function runs with AVX2 and FMA.
                 unsafe {
                     match ROWS.min(m - i0) {
                         6 => t.run::<6>(),

@@ -52,7 +52,7 @@ pub(super) unsafe fn product(m: usize, k: usize, n: usize, a: &[f32], rsa: usize
             };
             let (m0, m1) = (mask(0), mask(PANEL));
             let panel = |p: usize| (j0 / PANEL + p) * psb + k0 * rsb;
-            // SAFETY (all pointer offsets below): inside the slices the caller checked.
+            // SAFETY: the stripe's two panels start inside B, which the caller checked.
             let (mut b0, mut b1) = unsafe { (b.add(panel(0)), if m1 != 0 { b.add(panel(1)) } else { b.add(panel(0)) }) };
             let mut rsb = rsb;
             if copy_stripes {

@@ -211,6 +211,23 @@ impl LocalExecutor {
     }
 }
 
+/// The local executor's shared state: the schedule under its lock, and the condition its
+/// threads wait on.
+type Shared = (Mutex<Sched>, Condvar);
+
+/// What a run's threads share besides the schedule: the job, what depends on what, the
+/// cores and how progress is shown.
+struct RunContext<'a, 'j> {
+    job: &'a Job<'j>,
+    dependents: Vec<Vec<usize>>,
+    cores: std::sync::Arc<Cores>,
+    jobs: usize,
+    /// Stages to run.
+    n: usize,
+    /// One line per finished stage on stderr (a log, not a terminal).
+    log_lines: bool,
+}
+
 impl Executor for LocalExecutor {
     fn execute(&self, job: &Job<'_>) -> Result<RunReport, PipelineError> {
         let clock = Instant::now();
@@ -232,142 +249,157 @@ impl Executor for LocalExecutor {
         } else {
             ProgressBar::hidden()
         };
-        let shared = (
+        let shared: Shared = (
             Mutex::new(Sched {
-                pos,
-                pending,
-                outcomes: vec![None; n],
-                ready,
-                path,
-                waiting: Vec::new(),
-                running: Vec::new(),
-                claims: Vec::new(),
-                resolved: 0,
-                abort: false,
-                durations,
-                started: HashMap::new(),
-                probed: BTreeSet::new(),
-                cached: job.graph.stages.len() - n,
-                ran: (0.0, 0.0),
-            }),
+            pos,
+            pending,
+            outcomes: vec![None; n],
+            ready,
+            path,
+            waiting: Vec::new(),
+            running: Vec::new(),
+            claims: Vec::new(),
+            resolved: 0,
+            abort: false,
+            durations,
+            started: HashMap::new(),
+            probed: BTreeSet::new(),
+            cached: job.graph.stages.len() - n,
+            ran: (0.0, 0.0),
+        }),
             Condvar::new(),
         );
-        let cores = Cores::new(jobs);
+        let run = RunContext { job, dependents, cores: Cores::new(jobs), jobs, n, log_lines };
         std::thread::scope(|scope| {
             for _ in 0..jobs.min(n.max(1)) {
-                scope.spawn(|| {
-                    loop {
-                        let i = {
-                            let mut s = lock(&shared.0);
-                            loop {
-                                if s.resolved == n || s.abort {
-                                    return;
-                                }
-                                let sched = &mut *s;
-                                if let Some(i) = pop_next(&mut sched.ready, &sched.path, job.graph, &sched.durations, &mut sched.probed) {
-                                    s.running.push(i);
-                                    s.started.insert(i, Instant::now());
-                                    break i;
-                                }
-                                s = shared.1.wait_timeout(s, Duration::from_millis(200)).map(|r| r.0).unwrap_or_else(|p| p.into_inner().0);
-                            }
-                        };
-                        // The stage's own core (waiting, at most for one pass of another
-                        // stage, for the helpers to give it back), then everyone's share.
-                        let claim = StageThreads::start(&cores, 1);
-                        {
-                            let mut s = lock(&shared.0);
-                            s.claims.push((i, claim.clone()));
-                            if self.lend_cores {
-                                s.lend_cores(jobs);
-                            }
-                        }
-                        let attempt = claim.run(|| Self::attempt(job, i));
-                        drop(claim);
-                        let mut s = lock(&shared.0);
-                        s.claims.retain(|(r, _)| *r != i);
-                        if self.lend_cores {
-                            s.lend_cores(jobs);
-                        }
-                        s.running.retain(|&r| r != i);
-                        s.started.remove(&i);
-                        match attempt {
-                            Attempt::Held => s.waiting.push(i),
-                            Attempt::Done(o) => {
-                                let failed = matches!(o, Outcome::Failed(_));
-                                let line = log_lines.then(|| (outcome_word(&o), o.clone()));
-                                s.finish(job, &dependents, i, o);
-                                if let Some((word, o)) = line {
-                                    let secs = match o {
-                                        Outcome::Computed(x) => format!(" in {x:.1} s"),
-                                        _ => String::new(),
-                                    };
-                                    let eta = s.eta(job, jobs).map(|e| format!(" · eta {}", hms(e))).unwrap_or_default();
-                                    eprintln!(
-                                        "{} {word} {}{secs} · {}/{n}{eta}",
-                                        utc_time(),
-                                        job.graph.stages[i].run_id,
-                                        s.resolved
-                                    );
-                                }
-                                if failed && !self.keep_going {
-                                    s.abort = true;
-                                }
-                            }
-                        }
-                        shared.1.notify_all();
-                    }
-                });
+                scope.spawn(|| self.work(&run, &shared));
             }
-            // The main thread: polls stages other processes compute, draws progress (each
-            // computing stage keeps its own lease's heartbeat, `compute_leased`).
-            let mut last_draw = Instant::now() - Duration::from_secs(1);
-            loop {
-                let mut s = lock(&shared.0);
-                if let Some(int) = self.interrupt.as_ref().filter(|i| i.flag.load(std::sync::atomic::Ordering::Relaxed)) {
-                    s.abort = true;
-                    job.store.release_own();
-                    // A running stage whose entry is already published (its thread had not yet
-                    // recorded the outcome) finished: it is cached, so it is no interrupted one.
-                    let (done, running): (Vec<usize>, Vec<usize>) =
-                        s.running.iter().partition(|&&i| job.store.manifest(&job.graph.stages[i].key).is_ok_and(|m| m.is_some()));
-                    let computed = s.outcomes.iter().filter(|o| matches!(o, Some(Outcome::Computed(_)))).count() + done.len();
-                    let interrupted: Vec<String> = running.iter().map(|&i| job.graph.stages[i].run_id.clone()).collect();
-                    let summary = Interrupted { computed, not_started: n - s.resolved - done.len() - interrupted.len(), interrupted };
-                    bar.finish_and_clear();
-                    (int.stop)(&summary);
-                }
-                if s.resolved == n || (s.abort && s.running.is_empty()) {
-                    s.abort = true;
-                    shared.1.notify_all();
-                    break;
-                }
-                s = shared.1.wait_timeout(s, Duration::from_millis(50)).map(|r| r.0).unwrap_or_else(|p| p.into_inner().0);
-                if !s.waiting.is_empty() {
-                    let waiting = std::mem::take(&mut s.waiting);
-                    for i in waiting {
-                        let key = &job.graph.stages[i].key;
-                        if job.store.verify(key).is_ok() && !job.force.contains(&i) {
-                            s.finish(job, &dependents, i, Outcome::ByOther);
-                        } else if lease::holder(&job.store.lease_dir(), key, job.lease_ttl).is_none() {
-                            s.ready.push(i);
-                        } else {
-                            s.waiting.push(i);
-                        }
-                    }
-                    shared.1.notify_all();
-                }
-                if !bar.is_hidden() && last_draw.elapsed() > Duration::from_millis(100) {
-                    bar.set_position(s.resolved as u64);
-                    bar.set_message(s.message(job, jobs));
-                    last_draw = Instant::now();
-                }
-            }
+            self.watch(&run, &shared, &bar);
         });
         bar.finish_and_clear();
         let s = shared.0.into_inner().unwrap_or_else(|p| p.into_inner());
         let outcomes = s.outcomes.into_iter().map(|o| o.unwrap_or(Outcome::Skipped)).collect();
         Ok(RunReport { outcomes, seconds: clock.elapsed().as_secs_f64() })
+    }
+}
+
+impl LocalExecutor {
+    /// One worker thread: takes the next ready stage, computes it on its own core token
+    /// (lending idle cores to the running stages), records its outcome; until every stage is
+    /// resolved or the run aborts.
+    fn work(&self, run: &RunContext<'_, '_>, shared: &Shared) {
+        let RunContext { job, dependents, cores, jobs, n, log_lines } = run;
+        let (job, jobs, n, log_lines) = (*job, *jobs, *n, *log_lines);
+        loop {
+            let i = {
+                let mut s = lock(&shared.0);
+                loop {
+                    if s.resolved == n || s.abort {
+                        return;
+                    }
+                    let sched = &mut *s;
+                    if let Some(i) = pop_next(&mut sched.ready, &sched.path, job.graph, &sched.durations, &mut sched.probed) {
+                        s.running.push(i);
+                        s.started.insert(i, Instant::now());
+                        break i;
+                    }
+                    s = shared.1.wait_timeout(s, Duration::from_millis(200)).map(|r| r.0).unwrap_or_else(|p| p.into_inner().0);
+                }
+            };
+            // The stage's own core (waiting, at most for one pass of another
+            // stage, for the helpers to give it back), then everyone's share.
+            let claim = StageThreads::start(cores, 1);
+            {
+                let mut s = lock(&shared.0);
+                s.claims.push((i, claim.clone()));
+                if self.lend_cores {
+                    s.lend_cores(jobs);
+                }
+            }
+            let attempt = claim.run(|| Self::attempt(job, i));
+            drop(claim);
+            let mut s = lock(&shared.0);
+            s.claims.retain(|(r, _)| *r != i);
+            if self.lend_cores {
+                s.lend_cores(jobs);
+            }
+            s.running.retain(|&r| r != i);
+            s.started.remove(&i);
+            match attempt {
+                Attempt::Held => s.waiting.push(i),
+                Attempt::Done(o) => {
+                    let failed = matches!(o, Outcome::Failed(_));
+                    let line = log_lines.then(|| (outcome_word(&o), o.clone()));
+                    s.finish(job, dependents, i, o);
+                    if let Some((word, o)) = line {
+                        let secs = match o {
+                            Outcome::Computed(x) => format!(" in {x:.1} s"),
+                            _ => String::new(),
+                        };
+                        let eta = s.eta(job, jobs).map(|e| format!(" · eta {}", hms(e))).unwrap_or_default();
+                        eprintln!(
+                            "{} {word} {}{secs} · {}/{n}{eta}",
+                            utc_time(),
+                            job.graph.stages[i].run_id,
+                            s.resolved
+                        );
+                    }
+                    if failed && !self.keep_going {
+                        s.abort = true;
+                    }
+                }
+            }
+            shared.1.notify_all();
+        }
+    }
+
+    /// The main thread of a run: polls stages other processes compute, draws progress (each
+    /// computing stage keeps its own lease's heartbeat, `compute_leased`), and handles Ctrl-C.
+    fn watch(&self, run: &RunContext<'_, '_>, shared: &Shared, bar: &ProgressBar) {
+        let RunContext { job, dependents, jobs, n, .. } = run;
+        let (job, jobs, n) = (*job, *jobs, *n);
+        let mut last_draw = Instant::now() - Duration::from_secs(1);
+        loop {
+            let mut s = lock(&shared.0);
+            if let Some(int) = self.interrupt.as_ref().filter(|i| i.flag.load(std::sync::atomic::Ordering::Relaxed)) {
+                s.abort = true;
+                job.store.release_own();
+                // A running stage whose entry is already published (its thread had not yet
+                // recorded the outcome) finished: it is cached, so it is no interrupted one.
+                let (done, running): (Vec<usize>, Vec<usize>) =
+                    s.running.iter().partition(|&&i| job.store.manifest(&job.graph.stages[i].key).is_ok_and(|m| m.is_some()));
+                let computed = s.outcomes.iter().filter(|o| matches!(o, Some(Outcome::Computed(_)))).count() + done.len();
+                let interrupted: Vec<String> = running.iter().map(|&i| job.graph.stages[i].run_id.clone()).collect();
+                let summary = Interrupted { computed, not_started: n - s.resolved - done.len() - interrupted.len(), interrupted };
+                bar.finish_and_clear();
+                (int.stop)(&summary);
+            }
+            if s.resolved == n || (s.abort && s.running.is_empty()) {
+                s.abort = true;
+                shared.1.notify_all();
+                break;
+            }
+            s = shared.1.wait_timeout(s, Duration::from_millis(50)).map(|r| r.0).unwrap_or_else(|p| p.into_inner().0);
+            if !s.waiting.is_empty() {
+                let waiting = std::mem::take(&mut s.waiting);
+                for i in waiting {
+                    let key = &job.graph.stages[i].key;
+                    if job.store.verify(key).is_ok() && !job.force.contains(&i) {
+                        s.finish(job, dependents, i, Outcome::ByOther);
+                    } else if lease::holder(&job.store.lease_dir(), key, job.lease_ttl).is_none() {
+                        s.ready.push(i);
+                    } else {
+                        s.waiting.push(i);
+                    }
+                }
+                shared.1.notify_all();
+            }
+            if !bar.is_hidden() && last_draw.elapsed() > Duration::from_millis(100) {
+                bar.set_position(s.resolved as u64);
+                bar.set_message(s.message(job, jobs));
+                last_draw = Instant::now();
+            }
+        }
     }
 }
 
@@ -380,7 +412,6 @@ fn outcome_word(o: &Outcome) -> &'static str {
         Outcome::Submitted(_) => "submitted",
     }
 }
-
 
 /// The time of day, UTC, as `HH:MM:SS`.
 fn utc_time() -> String {
