@@ -217,37 +217,24 @@ pub(crate) struct Aggregate {
     pub expected_seeds: usize,
 }
 
-/// Checks the records and aggregates them; `order` decides the order of the series.
-/// `declared_seeds` is the number of seeds the pipeline runs (0: unknown).
-/// Every `declared` series is part of the result, with missing cells where no record has
-/// them.
-pub(crate) fn aggregate(
-    evals: &[&EvalRecord],
-    declared: &[&DeclaredSeries],
-    order: &Order,
-    declared_seeds: usize,
-) -> Result<Aggregate, ReportError> {
-    // Series, in order.
+/// Every series of `declared` and `evals`, each once, in report order.
+fn series_in_order(evals: &[&EvalRecord], declared: &[&DeclaredSeries], order: &Order) -> Vec<SeriesKey> {
     let mut series: Vec<SeriesKey> = Vec::new();
-    for d in declared {
-        let key = SeriesKey { benchmark: d.benchmark.clone(), method: d.method.clone(), params: d.params.clone() };
-        if !series.contains(&key) {
-            series.push(key);
-        }
-    }
-    for r in evals {
-        let key = SeriesKey { benchmark: r.benchmark.clone(), method: r.method.clone(), params: r.params.clone() };
+    let keys = declared
+        .iter()
+        .map(|d| SeriesKey { benchmark: d.benchmark.clone(), method: d.method.clone(), params: d.params.clone() })
+        .chain(evals.iter().map(|r| SeriesKey { benchmark: r.benchmark.clone(), method: r.method.clone(), params: r.params.clone() }));
+    for key in keys {
         if !series.contains(&key) {
             series.push(key);
         }
     }
     series.sort_by(|a, b| order.cmp(a, b));
-    let index_of = |r: &EvalRecord| {
-        series.iter().position(|s| s.benchmark == r.benchmark && s.method == r.method && s.params == r.params)
-    };
+    series
+}
 
-    // N per benchmark, then per series.
-    let mut n_bench: BTreeMap<&str, usize> = BTreeMap::new();
+/// Fails on a record of task 0 or of a return that is not finite, naming its run.
+fn check_records(evals: &[&EvalRecord]) -> Result<(), ReportError> {
     for r in evals {
         // m > n: a transfer probe (`eval_tasks: all`) evaluated a task not trained yet
         if r.eval_task == 0 || r.trained_task == 0 {
@@ -262,10 +249,19 @@ pub(crate) fn aggregate(
                 r.benchmark, series_label(&r.method, &r.params), r.seed, r.run_id, r.eval_task, r.trained_task, r.mean_return
             )));
         }
+    }
+    Ok(())
+}
+
+/// N of each series: what its declaration or its `tasks` grid value says, else the highest task
+/// trained on its benchmark (at least 1).
+fn tasks_of_series(series: &[SeriesKey], evals: &[&EvalRecord], declared: &[&DeclaredSeries]) -> Vec<usize> {
+    let mut n_bench: BTreeMap<&str, usize> = BTreeMap::new();
+    for r in evals {
         let e = n_bench.entry(r.benchmark.as_str()).or_insert(0);
         *e = (*e).max(r.trained_task);
     }
-    let n_tasks: Vec<usize> = series
+    series
         .iter()
         .map(|s| {
             let from_decl = declared
@@ -276,7 +272,26 @@ pub(crate) fn aggregate(
             let seen = n_bench.get(s.benchmark.as_str()).copied().unwrap_or(0);
             from_decl.or(from_grid).unwrap_or(seen).max(1)
         })
-        .collect();
+        .collect()
+}
+
+/// Checks the records and aggregates them; `order` decides the order of the series.
+/// `declared_seeds` is the number of seeds the pipeline runs (0: unknown).
+/// Every `declared` series is part of the result, with missing cells where no record has
+/// them.
+pub(crate) fn aggregate(
+    evals: &[&EvalRecord],
+    declared: &[&DeclaredSeries],
+    order: &Order,
+    declared_seeds: usize,
+) -> Result<Aggregate, ReportError> {
+    let series = series_in_order(evals, declared, order);
+    let index_of = |r: &EvalRecord| {
+        series.iter().position(|s| s.benchmark == r.benchmark && s.method == r.method && s.params == r.params)
+    };
+
+    check_records(evals)?;
+    let n_tasks = tasks_of_series(&series, evals, declared);
 
     // One matrix per run.
     // Per (series, seed): the run's matrix and the run id behind each (m, n), for messages.

@@ -75,14 +75,7 @@ pub(crate) fn build(
         Some(name) => format!("{m} {name}"),
         None => m.to_string(),
     };
-    // Every named key must exist somewhere.
-    let params: BTreeSet<&str> = agg.series.iter().flat_map(|s| s.params.keys().map(String::as_str)).collect();
-    for key in &spec.group_by {
-        if key != "benchmark" && key != "method" && !params.contains(key.as_str()) {
-            let available = list(["benchmark", "method"].into_iter().chain(params.iter().copied()));
-            return Err(ReportError::Unknown { index, kind, what: "parameter", name: key.clone(), available });
-        }
-    }
+    check_group_by(spec, agg, index)?;
     let box_key = spec.group_by.last().map(String::as_str).unwrap_or("method");
     let series: Vec<usize> = (0..agg.series.len())
         .filter(|&s| spec.group_by.iter().all(|k| key_value(&agg.series[s], k).is_some()))
@@ -96,41 +89,14 @@ pub(crate) fn build(
     }
     let expected = series.iter().map(|&s| agg.seeds[s].len()).max().unwrap_or(0).max(agg.expected_seeds);
 
-    // Boxes, in order.
-    let mut boxes: Vec<usize> = Vec::new(); // a representative series per box value
-    for &s in &series {
-        if !boxes.iter().any(|&b| key_value(&agg.series[b], box_key) == key_value(&agg.series[s], box_key)) {
-            boxes.push(s);
-        }
-    }
-    boxes.sort_by(|&a, &b| cmp_key(order, &agg.series[a], &agg.series[b], box_key));
-    let box_values: Vec<String> = boxes.iter().map(|&s| key_value(&agg.series[s], box_key).unwrap_or_default()).collect();
+    let box_values = box_values(agg, order, &series, box_key);
     let box_label = |v: &str| match box_key {
         "benchmark" => order.bench_name(v).to_string(),
         "method" => order.method_name(v).to_string(),
         p => format!("{p}={v}"),
     };
 
-    // Row blocks, in order: the other group_by keys first, then everything else.
-    let mut blocks: Vec<(SeriesKey, Vec<usize>)> = Vec::new();
-    for &s in &series {
-        let k = block_key(&agg.series[s], box_key);
-        match blocks.iter_mut().find(|(b, _)| *b == k) {
-            Some((_, members)) => members.push(s),
-            None => blocks.push((k, vec![s])),
-        }
-    }
-    let sort_keys: Vec<&str> = spec.group_by[..spec.group_by.len() - 1].iter().map(String::as_str).collect();
-    blocks.sort_by(|(a, _), (b, _)| {
-        let mut o = Ordering::Equal;
-        if box_key != "benchmark" {
-            o = order.cmp_benchmark(&a.benchmark, &b.benchmark);
-        }
-        for k in &sort_keys {
-            o = o.then_with(|| cmp_key(order, a, b, k));
-        }
-        o.then_with(|| order.cmp_method(&a.method, &b.method)).then_with(|| cmp_params(&a.params, &b.params))
-    });
+    let blocks = row_blocks(spec, agg, order, &series, box_key);
     let n_max = series.iter().map(|&s| agg.n_tasks[s]).max().unwrap_or(1);
     // rows: the tasks trained, or every task a transfer probe evaluated
     let m_max = n_max.max(agg.eval_rows);
@@ -167,17 +133,7 @@ pub(crate) fn build(
             None => Cell::Missing,
         }
     };
-    // Best mean per (benchmark, m, n).
-    let mut best: HashMap<(String, usize, usize), (f64, f64)> = HashMap::new();
-    for &s in &series {
-        for ((cs, m, n), stat) in agg.cells.iter().filter(|((cs, _, _), _)| *cs == s) {
-            let e = best
-                .entry((agg.series[*cs].benchmark.clone(), *m, *n))
-                .or_insert((f64::NEG_INFINITY, f64::INFINITY));
-            e.0 = e.0.max(stat.mean);
-            e.1 = e.1.min(stat.mean);
-        }
-    }
+    let best = best_means(agg, &series);
     let bench_of = |bi: usize, xi: usize| member(bi, xi).map(|s| agg.series[s].benchmark.clone());
     let mark = |c: Cell, bench: Option<String>, m: usize, n: usize| match (c, bench) {
         (Cell::Value { stat, of, .. }, Some(b)) => {
@@ -253,7 +209,82 @@ pub(crate) fn build(
             }
         }
     }
-    // Series that lack a group_by key are left out: say which, so no method vanishes silently.
+    let not_shown = not_shown(spec, agg, order, &series);
+    let title = format!(
+        "P[m][n]: return on task m (rows) after training task n (columns), one box per {box_key}; {}{not_shown}",
+        super::aggregate::over_seeds(expected)
+    );
+    let table = Table { title, columns, groups, label_columns, rows };
+    let frame = tidy_frame(agg, &series, expected)?;
+    Ok(PnmTable { table, frame })
+}
+
+/// Fails where a `group_by` key is neither `benchmark`, `method` nor a parameter of any series.
+fn check_group_by(spec: &PnmTableSpec, agg: &Aggregate, index: usize) -> Result<(), ReportError> {
+    let params: BTreeSet<&str> = agg.series.iter().flat_map(|s| s.params.keys().map(String::as_str)).collect();
+    for key in &spec.group_by {
+        if key != "benchmark" && key != "method" && !params.contains(key.as_str()) {
+            let available = list(["benchmark", "method"].into_iter().chain(params.iter().copied()));
+            return Err(ReportError::Unknown { index, kind: "pnm_table", what: "parameter", name: key.clone(), available });
+        }
+    }
+    Ok(())
+}
+
+/// The boxes' values of `box_key` among `series`, in order.
+fn box_values(agg: &Aggregate, order: &Order, series: &[usize], box_key: &str) -> Vec<String> {
+    let mut boxes: Vec<usize> = Vec::new(); // a representative series per box value
+    for &s in series {
+        if !boxes.iter().any(|&b| key_value(&agg.series[b], box_key) == key_value(&agg.series[s], box_key)) {
+            boxes.push(s);
+        }
+    }
+    boxes.sort_by(|&a, &b| cmp_key(order, &agg.series[a], &agg.series[b], box_key));
+    boxes.iter().map(|&s| key_value(&agg.series[s], box_key).unwrap_or_default()).collect()
+}
+
+/// The row blocks of `series` (what they share but the box key, with their members), in
+/// order: by benchmark (unless the boxes are benchmarks), the other group_by keys, then
+/// everything else.
+fn row_blocks(spec: &PnmTableSpec, agg: &Aggregate, order: &Order, series: &[usize], box_key: &str) -> Vec<(SeriesKey, Vec<usize>)> {
+    let mut blocks: Vec<(SeriesKey, Vec<usize>)> = Vec::new();
+    for &s in series {
+        let k = block_key(&agg.series[s], box_key);
+        match blocks.iter_mut().find(|(b, _)| *b == k) {
+            Some((_, members)) => members.push(s),
+            None => blocks.push((k, vec![s])),
+        }
+    }
+    let sort_keys: Vec<&str> = spec.group_by[..spec.group_by.len() - 1].iter().map(String::as_str).collect();
+    blocks.sort_by(|(a, _), (b, _)| {
+        let mut o = Ordering::Equal;
+        if box_key != "benchmark" {
+            o = order.cmp_benchmark(&a.benchmark, &b.benchmark);
+        }
+        for k in &sort_keys {
+            o = o.then_with(|| cmp_key(order, a, b, k));
+        }
+        o.then_with(|| order.cmp_method(&a.method, &b.method)).then_with(|| cmp_params(&a.params, &b.params))
+    });
+    blocks
+}
+
+/// The highest and lowest mean of each (benchmark, m, n) over the cells of `series`.
+fn best_means(agg: &Aggregate, series: &[usize]) -> HashMap<(String, usize, usize), (f64, f64)> {
+    let mut best: HashMap<(String, usize, usize), (f64, f64)> = HashMap::new();
+    for &s in series {
+        for ((cs, m, n), stat) in agg.cells.iter().filter(|((cs, _, _), _)| *cs == s) {
+            let e = best.entry((agg.series[*cs].benchmark.clone(), *m, *n)).or_insert((f64::NEG_INFINITY, f64::INFINITY));
+            e.0 = e.0.max(stat.mean);
+            e.1 = e.1.min(stat.mean);
+        }
+    }
+    best
+}
+
+/// The title's note on the methods left out for lacking a group_by key (empty where none
+/// is), so that no method vanishes silently.
+fn not_shown(spec: &PnmTableSpec, agg: &Aggregate, order: &Order, series: &[usize]) -> String {
     let mut left_out: Vec<(String, Vec<&str>)> = Vec::new();
     for s in (0..agg.series.len()).filter(|s| !series.contains(s)) {
         let missing: Vec<&str> = spec.group_by.iter().map(String::as_str).filter(|k| key_value(&agg.series[s], k).is_none()).collect();
@@ -262,19 +293,11 @@ pub(crate) fn build(
             left_out.push((method, missing));
         }
     }
-    let not_shown = if left_out.is_empty() {
-        String::new()
-    } else {
-        let parts: Vec<String> = left_out.iter().map(|(m, keys)| format!("{} (no {})", order.method_name(m), keys.join(", "))).collect();
-        format!("; not shown, lacking a group_by key: {}", parts.join(", "))
-    };
-    let title = format!(
-        "P[m][n]: return on task m (rows) after training task n (columns), one box per {box_key}; {}{not_shown}",
-        super::aggregate::over_seeds(expected)
-    );
-    let table = Table { title, columns, groups, label_columns, rows };
-    let frame = tidy_frame(agg, &series, expected)?;
-    Ok(PnmTable { table, frame })
+    if left_out.is_empty() {
+        return String::new();
+    }
+    let parts: Vec<String> = left_out.iter().map(|(m, keys)| format!("{} (no {})", order.method_name(m), keys.join(", "))).collect();
+    format!("; not shown, lacking a group_by key: {}", parts.join(", "))
 }
 
 /// The tidy CSV frame of the cells of `series`: benchmark, method, one column per parameter,
