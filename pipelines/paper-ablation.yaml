@@ -31,3 +31,5 @@ reports:
   - {kind: pnm_table, name: table3-ratio, group_by: [benchmark, gen_ratio], methods: [arl-ratio]}
   - {kind: pnm_table, name: table3-gamma, group_by: [benchmark, gamma], methods: [arl-gamma]}
   - {kind: summary_table, metrics: [P, F]}
+  # Table 3 as a figure: P and F against each axis, 95 % t-intervals as error bars.
+  - {kind: ablation_plot, name: table3-plot, interval: {method: t, level: 0.95}}

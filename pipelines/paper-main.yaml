@@ -25,6 +25,8 @@ reports:
   - {kind: pnm_table, name: table1, group_by: [benchmark, method, M], methods: [ddqn-er, ddqn-per]}
   # Table 2: final performance P and forgetting F per benchmark and method.
   - {kind: summary_table, name: table2, metrics: [P, F]}
+  # The same with backward transfer and 95 % t-intervals over the seeds (docs/reports.md).
+  - {kind: summary_table, name: table2-intervals, metrics: [P, F, BWT], interval: {method: t, level: 0.95}}
   # ARL's P[m][n] (first column of Table 3).
   - {kind: pnm_table, name: arl-pnm, group_by: [benchmark, method], methods: [arl]}
   - {kind: curves}

@@ -121,6 +121,22 @@ fn a_report_cycle_or_a_missing_report_input_is_an_error() {
 }
 
 #[test]
+fn an_unknown_metric_or_an_interval_level_outside_0_1_is_an_error_at_its_key() {
+    let methods = "methods:\n  a:\n    kind: toy_sum\n";
+    let (code, msg) = plan_error(&format!("{GOOD_HEAD}{methods}reports:\n  - {{kind: summary_table, metrics: [P, FWT]}}\n"));
+    assert_eq!(code, 2);
+    assert!(msg.starts_with("error: bad.yaml:8:36:") && msg.contains("metric `FWT`") && msg.contains("P, F, BWT"), "{msg}");
+    for level in ["1.5", "0", "-0.2"] {
+        let (code, msg) =
+            plan_error(&format!("{GOOD_HEAD}{methods}reports:\n  - {{kind: pnm_table, interval: {{method: t, level: {level}}}}}\n"));
+        assert_eq!(code, 2);
+        assert!(msg.starts_with("error: bad.yaml:8:33:") && msg.contains(&format!("interval.level = {level}")) && msg.contains("(0, 1)"), "{msg}");
+    }
+    let (_, msg) = plan_error(&format!("{GOOD_HEAD}{methods}reports:\n  - {{kind: summary_table, interval: {{method: normal}}}}\n"));
+    assert!(msg.contains("unknown variant `normal`, expected `t` or `bootstrap`"), "{msg}");
+}
+
+#[test]
 fn a_missing_pipeline_file_or_an_unwritable_cache_is_a_usage_error() {
     let dir = tempfile::tempdir().unwrap();
     let o = arlpipe(&dir.path().join("cache"), &["plan", "/nonexistent/p.yaml"], &[]);
@@ -211,4 +227,12 @@ fn a_run_logging_to_a_file_prints_one_line_per_finished_stage() {
     let last = lines.iter().find(|l| l.contains(&format!("· {TOY_STAGES}/{TOY_STAGES}"))).expect("a line says all are done");
     assert!(last.as_bytes()[2] == b':' && last.as_bytes()[5] == b':', "starts with the time: {last}");
     assert!(lines.iter().all(|l| l.contains(" in ") && l.contains(" s · ")), "{}", o.stderr);
+}
+
+#[test]
+fn an_ablation_plot_against_an_axis_the_grid_lacks_is_an_error_listing_the_axes() {
+    let grid = "methods:\n  a:\n    kind: toy_sum\n    grid: {lr: [0.1, 0.2]}\n";
+    let (code, msg) = plan_error(&format!("{GOOD_HEAD}{grid}reports:\n  - {{kind: ablation_plot, axes: [colour]}}\n"));
+    assert_eq!(code, 2);
+    assert!(msg.starts_with("error: bad.yaml:9:5:") && msg.contains("parameter `colour`") && msg.contains("lr"), "{msg}");
 }

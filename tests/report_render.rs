@@ -664,3 +664,92 @@ fn labels_name_methods_and_benchmarks_in_every_table_and_figure() {
     // File names keep the pipeline's names.
     assert!(out.join("heatmap-po.png").is_file() && out.join("centroids-po-arl-seed1.png").is_file());
 }
+
+/// Intervals over seeds (issue 36): a summary table's CSV carries the hand-computed t-interval
+/// of each measure, BWT is GEM's final minus just-learned, bold needs an interval clear of the
+/// others', and a bootstrap gives the same bytes on every render.
+#[test]
+fn summary_intervals_are_the_hand_computed_t_intervals_and_bootstraps_repeat() {
+    use arlpipe::report::{IntervalMethod, IntervalSpec};
+    let dir = tempfile::tempdir().unwrap();
+    let t = IntervalSpec { method: IntervalMethod::T, level: 0.95, resamples: 4000 };
+    let spec = |name: &str, interval: IntervalSpec| {
+        ReportSpec::SummaryTable(SummaryTableSpec {
+            name: Some(name.into()),
+            metrics: vec!["P".into(), "F".into(), "BWT".into()],
+            interval: Some(interval),
+            ..Default::default()
+        })
+    };
+    let boot = IntervalSpec { method: IntervalMethod::Bootstrap, level: 0.9, resamples: 2000 };
+    render(&[spec("t", t), spec("boot", boot)], &input(), &dir.path().join("a")).unwrap();
+    let csv = read(&dir.path().join("a/t.csv"));
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+    // P of a run is (1/N) Σ_m P[m][N], which grows by 0.5 a seed: seeds 1 and 2 give c + 0.5 and
+    // c + 1, so the interval is the mean ± t(0.975, 1) · s / √2 with s = 0.5 / √2.
+    let half = 12.706205 * (0.5 / 2f64.sqrt()) / 2f64.sqrt();
+    let mut checked = 0;
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |c: &str| f[col(c)].parse::<f64>().unwrap();
+        match f[col("metric")] {
+            "P" => {
+                assert!((num("lower") - (num("mean") - half)).abs() < 1e-4 && (num("upper") - (num("mean") + half)).abs() < 1e-4, "{line}");
+                checked += 1;
+            }
+            // Every task ends 2 lower per task trained after it: BWT = −(4 + 2) / 2 on every
+            // seed, so the interval is that point; F is its mirror here.
+            "BWT" => assert!((num("mean") + 3.0).abs() < 1e-9 && (num("lower") + 3.0).abs() < 1e-9 && (num("upper") + 3.0).abs() < 1e-9, "{line}"),
+            "F" => assert!((num("mean") - 3.0).abs() < 1e-9, "{line}"),
+            other => panic!("metric {other}"),
+        }
+    }
+    assert_eq!(checked, 6, "two benchmarks × three series");
+    // The series' P lie 1.5 apart, well inside intervals of ± 3.18: no value is clearly best.
+    let md = read(&dir.path().join("a/t.md"));
+    assert!(!md.lines().skip(3).any(|l| l.contains("**")), "bold although every interval overlaps:\n{md}");
+    assert!(md.contains("95 % t-interval") && md.contains("overlaps no other's"), "{md}");
+    // The bootstrap is seeded by what it is of: a second render gives the same bytes.
+    render(&[spec("t", t), spec("boot", boot)], &input(), &dir.path().join("b")).unwrap();
+    for f in ["boot.csv", "boot.md", "boot.tex", "t.csv"] {
+        assert_eq!(read(&dir.path().join("a").join(f)), read(&dir.path().join("b").join(f)), "{f}");
+    }
+    assert!(read(&dir.path().join("a/boot.csv")).contains("lower,upper"));
+}
+
+/// `ablation_plot` (issue 36): one figure per benchmark against every grid axis of the
+/// selected series, and a CSV of every point drawn whose means are the summary's.
+#[test]
+fn an_ablation_plot_draws_each_series_of_an_axis_at_its_value_with_the_summarys_means() {
+    use arlpipe::report::AblationPlotSpec;
+    let dir = tempfile::tempdir().unwrap();
+    let specs = [
+        ReportSpec::AblationPlot(AblationPlotSpec::default()),
+        ReportSpec::SummaryTable(SummaryTableSpec::default()),
+    ];
+    let paths = render(&specs, &input(), &dir.path().join("r")).unwrap();
+    let names: Vec<String> = paths.iter().map(|p| p.file_name().unwrap().to_string_lossy().to_string()).collect();
+    for b in BENCHES {
+        for e in ["png", "svg", "pdf"] {
+            assert!(names.contains(&format!("ablation-{b}.{e}")), "ablation-{b}.{e} missing from {names:?}");
+        }
+        let (w, h, _) = png_info(&dir.path().join(format!("r/ablation-{b}.png")));
+        assert!(w > 1000 && h > 1000, "a 300 dpi figure of two panels: {w}×{h}");
+    }
+    // The grid's one axis is M (ddqn-er at 1000 and 5000; arl has no M and is not drawn):
+    // 2 benchmarks × 2 metrics × 2 values.
+    let csv = read(&dir.path().join("r/ablation.csv"));
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 8, "{csv}");
+    assert!(rows.iter().all(|r| r[1] == "M" && (r[2] == "1000" || r[2] == "5000") && r[3] == "ddqn-er"), "{csv}");
+    let summary = read(&dir.path().join("r/summary.csv"));
+    for r in &rows {
+        let (bench, value, metric, mean) = (r[0], r[2], r[4], r[5]);
+        let hit = summary.lines().any(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            f[0] == bench && f[1] == "ddqn-er" && f[2] == value && f[3] == metric && (f[4].parse::<f64>().unwrap() - mean.parse::<f64>().unwrap()).abs() < 1e-12
+        });
+        assert!(hit, "{r:?} is not the summary's mean\n{summary}");
+    }
+}

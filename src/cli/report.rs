@@ -49,16 +49,31 @@ pub struct CompareArgs {
     /// Also write the table as Markdown, CSV and LaTeX (and a PDF) into this folder.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Coverage of the intervals of the differences two pipelines' measures show, in (0, 1).
+    #[arg(long, default_value_t = 0.95)]
+    pub level: f64,
 }
 
 /// Runs `arlpipe compare`: prints the P/F table of the pipelines side by side from the cache
 /// (stages not cached print `missing`) and, with `--out`, keeps its files.
 pub fn compare(global: &Global, args: CompareArgs) -> Result<(), Failure> {
     use arlpipe::pipeline::compare::{COMPARE_STEM, compare_input, render_compare};
+    use arlpipe::pipeline::compare::{differences, differences_markdown, each_input, labels};
+    if !(args.level > 0.0 && args.level < 1.0) {
+        return Err(Failure::usage(anyhow::anyhow!("--level {}: must lie in (0, 1), e.g. 0.95", args.level)));
+    }
     let session = session(global);
     let loaded = args.files.iter().map(|f| session.load(f)).collect::<Result<Vec<_>, _>>().map_err(fail)?;
     let store = session.open_read();
     let input = compare_input(&loaded, &store, &session.fingerprints).map_err(fail)?;
+    // Two pipelines: how sure the comparison is, series by series.
+    let diff_table = if loaded.len() == 2 {
+        let each = each_input(&loaded, &store, &session.fingerprints).map_err(fail)?;
+        let names = labels(&loaded);
+        Some(differences_markdown(&names[0], &names[1], args.level, &differences(&each[0], &each[1], args.level)))
+    } else {
+        None
+    };
     // without --out, a private folder that goes once the table is printed
     let (dir, keep) = match &args.out {
         Some(d) => (d.clone(), true),
@@ -71,6 +86,14 @@ pub fn compare(global: &Global, args: CompareArgs) -> Result<(), Failure> {
     }
     let files = files?;
     print!("{}", table.unwrap_or_default());
+    if let Some(diff) = &diff_table {
+        println!();
+        print!("{diff}");
+        if keep {
+            let p = dir.join(format!("{COMPARE_STEM}-differences.md"));
+            std::fs::write(&p, diff).map_err(|e| Failure::run(anyhow::anyhow!("{}: {e}", p.display())))?;
+        }
+    }
     if keep {
         println!("compare: {} files in {}", files.len(), dir.display());
     }

@@ -687,7 +687,16 @@ fn check_reports(
         let render: crate::report::ReportSpec = serde_json::from_value(Value::Object(entry_json))
             .map_err(|x| e(at, format!("`{kind}`: {x}")))?;
         let index = specs.len();
-        render.check(index).map_err(|x| e(at, x.to_string()))?;
+        // At the key an error names, where the entry writes it (`interval:`, `metrics:`).
+        let key_at = |x: &crate::report::ReportError| {
+            let key = match x {
+                crate::report::ReportError::Field { key, .. } => Some(*key),
+                crate::report::ReportError::Unknown { what: "metric", .. } => Some("metrics"),
+                _ => None,
+            };
+            key.and_then(|k| entry.value.get(k)).map_or(at, Loc::from)
+        };
+        render.check(index).map_err(|x| e(key_at(&x), x.to_string()))?;
         let method_list: Vec<String> = methods.iter().cloned().collect();
         let params_list: Vec<String> = axes.iter().filter(|a| !REPORT_AXES.contains(&a.as_str())).cloned().collect();
         render.check_names(index, benchmarks, &method_list, &params_list).map_err(|x| e(at, x.to_string()))?;

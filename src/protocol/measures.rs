@@ -6,6 +6,9 @@
 //! - Final performance `P = (1/N) Σ_m P[m][N]` over the last column.
 //! - Forgetting `F = 1/(N−1) Σ_{m<N} ( max_{m≤n<N} P[m][n] − P[m][N] )`: how much of its best
 //!   earlier performance each task lost by the end.
+//! - Backward transfer `BWT = 1/(N−1) Σ_{m<N} ( P[m][N] − P[m][m] )` (Lopez-Paz & Ranzato 2017,
+//!   GEM's R[N][i] − R[i][i]): what training the later tasks did to each task against right
+//!   after learning it; negative is forgetting, positive is backward transfer.
 //!
 //! Cells may be missing (an incomplete grid); a measure that needs a missing cell is `None`,
 //! never a silent zero.
@@ -60,6 +63,20 @@ impl PerformanceMatrix {
         }
         let last: Option<Vec<f64>> = (0..n).map(|m| self.get(m, n - 1)).collect();
         last.map(|v| v.iter().sum::<f64>() / n as f64)
+    }
+
+    /// Backward transfer BWT: the mean over tasks m < N of P[m][N] − P[m][m]; `None` for a
+    /// single task or when a needed cell is missing.
+    pub fn backward_transfer(&self) -> Option<f64> {
+        let n = self.n_tasks();
+        if n < 2 {
+            return None;
+        }
+        let mut sum = 0.0;
+        for m in 0..n - 1 {
+            sum += self.get(m, n - 1)? - self.get(m, m)?;
+        }
+        Some(sum / (n - 1) as f64)
     }
 
     /// Forgetting F: the mean over tasks m < N of (best earlier P[m][n], n < N) − P[m][N];
@@ -132,5 +149,22 @@ mod tests {
         assert_eq!(p.final_performance(), Some(1.0));
         assert_eq!(p.forgetting(), None, "P[0][1] and P[1][1] are missing");
         assert_eq!(PerformanceMatrix::new(1).forgetting(), None);
+    }
+
+    /// GEM's backward transfer on a hand-computed matrix: tasks 1 and 2 end 1 below and 2
+    /// above where they were right after learning them, so BWT = (−1 + 2) / 2.
+    #[test]
+    fn backward_transfer_is_gems_final_minus_just_learned() {
+        let p = PerformanceMatrix::from_rows(&[
+            vec![Some(10.0), Some(12.0), Some(9.0)],
+            vec![None, Some(5.0), Some(7.0)],
+            vec![None, None, Some(3.0)],
+        ]);
+        assert_eq!(p.backward_transfer(), Some(0.5));
+        // Forgetting of the same run: task 1 lost 12 − 9 from its best, task 2 gained.
+        assert_eq!(p.forgetting(), Some((3.0 + -2.0) / 2.0));
+        let gap = PerformanceMatrix::from_rows(&[vec![Some(1.0), None], vec![None, Some(2.0)]]);
+        assert_eq!(gap.backward_transfer(), None, "a missing cell is no zero");
+        assert_eq!(PerformanceMatrix::from_rows(&[vec![Some(1.0)]]).backward_transfer(), None);
     }
 }

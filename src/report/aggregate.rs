@@ -11,6 +11,7 @@
 //! later cells as missing rather than posing as a shorter run.
 
 use super::error::list;
+use super::spec::METRICS;
 use super::input::{DeclaredSeries, EvalRecord, Labels, Params, series_label};
 use super::ReportError;
 use crate::protocol::PerformanceMatrix;
@@ -195,6 +196,15 @@ impl Order {
     }
 }
 
+/// The values over seeds behind an [`Aggregate`]'s statistics, each list in seed order.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Values {
+    /// Per (series, m, n), as [`Aggregate::cells`].
+    pub cells: HashMap<(usize, usize, usize), Vec<f64>>,
+    /// Per (series, metric), as [`Aggregate::measures`].
+    pub measures: HashMap<(usize, &'static str), Vec<f64>>,
+}
+
 /// Eval records aggregated over seeds, per series.
 #[derive(Debug, Clone)]
 pub(crate) struct Aggregate {
@@ -210,8 +220,10 @@ pub(crate) struct Aggregate {
     pub cells: HashMap<(usize, usize, usize), Stat>,
     /// The highest task m evaluated in any series (N, or more in a transfer probe).
     pub eval_rows: usize,
-    /// Per (series, metric `P` or `F`): the measure's statistics over the runs that have it.
+    /// Per (series, metric of [`METRICS`]): the measure's statistics over the runs that have it.
     pub measures: HashMap<(usize, &'static str), Stat>,
+    /// The seeds' values behind each cell and each measure, in seed order (for intervals).
+    pub values: Values,
     /// How many seeds a complete cell averages: the pipeline's seeds, or where the input does
     /// not say, the most any series has.
     pub expected_seeds: usize,
@@ -326,12 +338,14 @@ pub(crate) fn aggregate(
     // Long tables: one row per present cell, one per present measure.
     let (mut c_series, mut c_m, mut c_n, mut c_v) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut m_series, mut m_metric, mut m_v) = (Vec::new(), Vec::new(), Vec::new());
+    let mut values = Values::default();
     for (&(s, seed), (matrix, _)) in &runs {
         seeds[s].push(seed);
         let n = matrix.n_tasks();
         for k in 0..n {
             for m in 0..=k {
                 if let Some(v) = matrix.get(m, k) {
+                    values.cells.entry((s, m + 1, k + 1)).or_default().push(v);
                     c_series.push(s as u32);
                     c_m.push(m as u32 + 1);
                     c_n.push(k as u32 + 1);
@@ -340,13 +354,15 @@ pub(crate) fn aggregate(
             }
         }
         for &(us, _, m, n, v) in unseen.iter().filter(|u| u.0 == s && u.1 == seed) {
+            values.cells.entry((us, m, n)).or_default().push(v);
             c_series.push(us as u32);
             c_m.push(m as u32);
             c_n.push(n as u32);
             c_v.push(v);
         }
-        for (code, value) in [(0u32, matrix.final_performance()), (1u32, matrix.forgetting())] {
+        for (code, value) in [(0u32, matrix.final_performance()), (1, matrix.forgetting()), (2, matrix.backward_transfer())] {
             if let Some(v) = value {
+                values.measures.entry((s, METRICS[code as usize])).or_default().push(v);
                 m_series.push(s as u32);
                 m_metric.push(code);
                 m_v.push(v);
@@ -362,12 +378,11 @@ pub(crate) fn aggregate(
     let measure_df = df!("series" => m_series, "metric" => m_metric, "value" => m_v)?;
     let mut measures = HashMap::new();
     for (keys, stat) in group_stats(&measure_df, &["series", "metric"])? {
-        let metric = if keys[1] == 0 { "P" } else { "F" };
-        measures.insert((keys[0] as usize, metric), stat);
+        measures.insert((keys[0] as usize, METRICS[keys[1] as usize]), stat);
     }
     let expected_seeds = seeds.iter().map(Vec::len).max().unwrap_or(0).max(declared_seeds);
     let eval_rows = cells.keys().map(|&(_, m, _)| m).chain(n_tasks.iter().copied()).max().unwrap_or(1);
-    Ok(Aggregate { series, seeds, n_tasks, cells, measures, eval_rows, expected_seeds })
+    Ok(Aggregate { series, seeds, n_tasks, cells, measures, values, eval_rows, expected_seeds })
 }
 
 /// Mean, std (ddof 1) and count of `value` per group of the u32 columns `by`.
@@ -472,8 +487,11 @@ pub(crate) fn select<'a, T: Named>(
         .collect())
 }
 
+/// A column of floats with nulls.
+type Nullable = Vec<Option<f64>>;
+
 /// The tidy CSV frames of the tables (one row per cell): `benchmark`, `method` and one column
-/// per grid parameter first, then the table's own columns, then `mean`, `std`, `seeds` (how
+/// per grid parameter first, then the table's own columns, then `mean`, `std`, `lower` and `upper` where the table shows intervals, `seeds` (how
 /// many seeds contributed) and `of` (how many a complete cell has).
 pub(crate) struct TidyFrame<'a> {
     params: Vec<&'a str>,
@@ -482,6 +500,8 @@ pub(crate) struct TidyFrame<'a> {
     param_cols: Vec<Vec<Option<String>>>,
     mean: Vec<Option<f64>>,
     std: Vec<Option<f64>>,
+    /// The intervals' bounds, where the table shows intervals (`lower`, `upper` columns).
+    bounds: Option<(Nullable, Nullable)>,
     seeds: Vec<u32>,
 }
 
@@ -490,7 +510,23 @@ impl<'a> TidyFrame<'a> {
     pub fn new(params: impl IntoIterator<Item = &'a str>) -> Self {
         let params: Vec<&str> = params.into_iter().collect();
         let param_cols = vec![Vec::new(); params.len()];
-        TidyFrame { params, benchmark: Vec::new(), method: Vec::new(), param_cols, mean: Vec::new(), std: Vec::new(), seeds: Vec::new() }
+        TidyFrame { params, benchmark: Vec::new(), method: Vec::new(), param_cols, mean: Vec::new(), std: Vec::new(), bounds: None, seeds: Vec::new() }
+    }
+
+    /// The same frame with `lower` and `upper` columns, for a table that shows intervals.
+    pub fn with_intervals(mut self) -> Self {
+        self.bounds = Some((Vec::new(), Vec::new()));
+        self
+    }
+
+    /// [`TidyFrame::push`], with the row's interval (`None`: none, for one seed or a missing
+    /// value); ignored by a frame without intervals.
+    pub fn push_with(&mut self, key: &SeriesKey, stat: Option<&Stat>, interval: Option<(f64, f64)>) {
+        self.push(key, stat);
+        if let Some((lower, upper)) = self.bounds.as_mut() {
+            lower.push(interval.map(|i| i.0));
+            upper.push(interval.map(|i| i.1));
+        }
     }
 
     /// Adds the shared columns of one row: the series and its statistic (`None`: missing).
@@ -515,6 +551,10 @@ impl<'a> TidyFrame<'a> {
         cols.extend(own);
         cols.push(Column::new("mean".into(), self.mean));
         cols.push(Column::new("std".into(), self.std));
+        if let Some((lower, upper)) = self.bounds {
+            cols.push(Column::new("lower".into(), lower));
+            cols.push(Column::new("upper".into(), upper));
+        }
         cols.push(Column::new("seeds".into(), self.seeds));
         cols.push(Column::new("of".into(), vec![expected as u32; height]));
         Ok(DataFrame::new(height, cols)?)

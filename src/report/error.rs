@@ -13,6 +13,19 @@ pub enum ReportError {
         /// What is wrong, naming the parameter, its value and the valid range.
         message: String,
     },
+    /// A key of a report entry has an invalid value (checked before anything runs); `key` is
+    /// the entry's key that holds it, so the pipeline's error can point at it.
+    #[error("report entry {index} ({kind}): {message}")]
+    Field {
+        /// Position of the entry in the pipeline's `reports:` list (0-based).
+        index: usize,
+        /// The entry's kind.
+        kind: &'static str,
+        /// The entry's key (`interval`).
+        key: &'static str,
+        /// What is wrong, naming the field, its value and the valid range.
+        message: String,
+    },
     /// A report names something (benchmark, method, parameter, metric, seed) the data lacks.
     #[error("report entry {index} ({kind}) names {what} `{name}`, which the data does not contain; it has: {available}")]
     Unknown {

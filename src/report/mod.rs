@@ -22,6 +22,7 @@
 //! the PDF; an entry that *names* a benchmark, method, parameter, metric or seed the data
 //! lacks is an error listing what exists.
 
+mod ablation;
 mod aggregate;
 mod costs;
 mod task_costs;
@@ -32,6 +33,7 @@ mod formula;
 mod heatmap;
 mod images;
 mod input;
+mod interval;
 mod pdf;
 mod pnm;
 mod spec;
@@ -44,6 +46,7 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
     name: "report",
     sources: &[
         "src/report/mod.rs",
+        "src/report/ablation.rs",
         "src/report/aggregate.rs",
         "src/report/costs.rs",
         "src/report/task_costs.rs",
@@ -54,6 +57,7 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
         "src/report/heatmap.rs",
         "src/report/images.rs",
         "src/report/input.rs",
+        "src/report/interval.rs",
         "src/report/pdf.rs",
         "src/report/pnm.rs",
         "src/report/spec.rs",
@@ -67,8 +71,9 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
 };
 
 pub use error::ReportError;
+pub use interval::{IntervalMethod, IntervalSpec, t_interval};
 pub use input::{DeclaredSeries, EvalRecord, ImageGrid, Labels, Params, ReportInput, StageCost, TaskCost, TrainEpisode, param_text, series_label};
-pub use spec::{slug, CurvesSpec, HeatmapsSpec, ImagesSpec, METRICS, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec, TaskCostsSpec};
+pub use spec::{slug, AblationPlotSpec, CurvesSpec, HeatmapsSpec, ImagesSpec, METRICS, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec, TaskCostsSpec};
 
 use aggregate::{Order, select};
 use error::list;
@@ -246,6 +251,19 @@ fn render_entry(index: usize, spec: &ReportSpec, input: &ReportInput, order: &Or
             };
             let mut built = summary::build(s, &agg, order)?;
             out.table(dir, &name, built.table, &mut built.frame)?;
+        }
+        ReportSpec::AblationPlot(s) => {
+            let Some(agg) = table_aggregate(&s.benchmarks, &s.methods)? else {
+                out.notes.push(skipped("evaluations"));
+                return Ok(());
+            };
+            let metrics: Vec<&'static str> = s.metrics.iter().filter_map(|m| METRICS.iter().copied().find(|x| x == m)).collect();
+            let (written, mut frame) = ablation::render(&agg, &s.axes, &metrics, s.interval.as_ref(), order, dir, &name)?;
+            let p = dir.join(format!("{name}.csv"));
+            let mut file = std::fs::File::create(&p).map_err(|e| ReportError::io(&p, e))?;
+            CsvWriter::new(&mut file).include_header(true).finish(&mut frame)?;
+            out.files.push(format!("{name}.csv"));
+            out.figures(written);
         }
         ReportSpec::Heatmaps(s) => {
             let evals = select(&input.evals, &input.declared, &s.benchmarks, &s.methods, index, kind)?;

@@ -9,11 +9,12 @@
 //! a parameter's values. Where the boxes are methods or benchmarks, a block that has no
 //! series for a box leaves it blank (arl has no `M`, so no ddqn-er box in its block).
 
-use super::aggregate::{Aggregate, Order, SeriesKey, TidyFrame, cmp_params, cmp_value};
+use super::aggregate::{Aggregate, Order, SeriesKey, Stat, TidyFrame, cmp_params, cmp_value};
 use super::error::list;
 use super::input::param_text;
+use super::interval::IntervalSpec;
 use super::spec::{PnmLayout, PnmTableSpec};
-use super::table::{Cell, Row, Table, same};
+use super::table::{Cell, Row, Table, clear_of, same};
 use super::ReportError;
 use polars::prelude::*;
 use std::cmp::Ordering;
@@ -113,11 +114,14 @@ pub(crate) fn build(
     let member = |bi: usize, xi: usize| {
         blocks[bi].1.iter().copied().find(|&s| key_value(&agg.series[s], box_key).as_deref() == Some(&box_values[xi]))
     };
+    // The interval of cell (m, n) of series `s` over its seeds, seeded by what it is of.
+    let interval = |s: usize, m: usize, n: usize| cell_interval(agg, spec.interval.as_ref(), s, m, n);
+    let value = |s: usize, m: usize, n: usize, stat: &Stat| Cell::Value { stat: *stat, bold: false, of: expected, interval: interval(s, m, n) };
     let cell = |bi: usize, xi: usize, m: usize, n: usize| -> Cell {
         if m > n {
             // a transfer probe's task evaluated before training on it, else not part of
             // the protocol
-            return member(bi, xi).and_then(|s| agg.cells.get(&(s, m, n))).map_or(Cell::Dash, |stat| Cell::Value { stat: *stat, bold: false, of: expected });
+            return member(bi, xi).and_then(|s| agg.cells.get(&(s, m, n)).map(|stat| value(s, m, n, stat))).unwrap_or(Cell::Dash);
         }
         // A block without a series for this box: a grid point that has not run (Missing)
         // where the boxes are a parameter's values; where they are methods or benchmarks,
@@ -129,16 +133,27 @@ pub(crate) fn build(
             return Cell::Empty;
         }
         match agg.cells.get(&(s, m, n)) {
-            Some(stat) => Cell::Value { stat: *stat, bold: false, of: expected },
+            Some(stat) => value(s, m, n, stat),
             None => Cell::Missing,
         }
     };
     let best = best_means(agg, &series);
-    let bench_of = |bi: usize, xi: usize| member(bi, xi).map(|s| agg.series[s].benchmark.clone());
-    let mark = |c: Cell, bench: Option<String>, m: usize, n: usize| match (c, bench) {
-        (Cell::Value { stat, of, .. }, Some(b)) => {
-            let bold = best.get(&(b, m, n)).is_some_and(|&(hi, lo)| !same(hi, lo) && same(stat.mean, hi));
-            Cell::Value { stat, bold, of }
+    // Bold: the best mean of (benchmark, m, n) over the table's series; where intervals are
+    // shown, only if its interval is clear of every other series' (`table::clear_of`).
+    let others = |s: usize, m: usize, n: usize| -> Vec<(f64, Option<(f64, f64)>)> {
+        series
+            .iter()
+            .copied()
+            .filter(|&o| o != s && agg.series[o].benchmark == agg.series[s].benchmark)
+            .filter_map(|o| agg.cells.get(&(o, m, n)).map(|st| (st.mean, interval(o, m, n))))
+            .collect()
+    };
+    let mark = |c: Cell, member: Option<usize>, m: usize, n: usize| match (c, member) {
+        (Cell::Value { stat, of, interval, .. }, Some(s)) => {
+            let b = agg.series[s].benchmark.clone();
+            let best_here = best.get(&(b, m, n)).is_some_and(|&(hi, lo)| !same(hi, lo) && same(stat.mean, hi));
+            let bold = best_here && (interval.is_none() || clear_of((stat.mean, interval), &others(s, m, n)));
+            Cell::Value { stat, bold, of, interval }
         }
         (c, _) => c,
     };
@@ -176,7 +191,7 @@ pub(crate) fn build(
                     let mut cells = vec![Cell::Text(if m == 1 { label.clone() } else { String::new() }), Cell::Text(task_label(&key.benchmark, m))];
                     for xi in 0..box_values.len() {
                         for n in 1..=n_max {
-                            cells.push(mark(cell(bi, xi, m, n), bench_of(bi, xi), m, n));
+                            cells.push(mark(cell(bi, xi, m, n), member(bi, xi), m, n));
                         }
                     }
                     rows.push(Row::Cells(cells));
@@ -201,7 +216,7 @@ pub(crate) fn build(
                             Cell::Text(task_label(&key.benchmark, m)),
                         ];
                         for n in 1..=n_max {
-                            cells.push(mark(cell(bi, xi, m, n), bench_of(bi, xi), m, n));
+                            cells.push(mark(cell(bi, xi, m, n), member(bi, xi), m, n));
                         }
                         rows.push(Row::Cells(cells));
                     }
@@ -210,12 +225,13 @@ pub(crate) fn build(
         }
     }
     let not_shown = not_shown(spec, agg, order, &series);
-    let title = format!(
-        "P[m][n]: return on task m (rows) after training task n (columns), one box per {box_key}; {}{not_shown}",
-        super::aggregate::over_seeds(expected)
-    );
+    let spread = match &spec.interval {
+        Some(iv) => format!("{}; bold: the best, where its interval overlaps no other's", iv.caption()),
+        None => super::aggregate::over_seeds(expected),
+    };
+    let title = format!("P[m][n]: return on task m (rows) after training task n (columns), one box per {box_key}; {spread}{not_shown}");
     let table = Table { title, columns, groups, label_columns, rows };
-    let frame = tidy_frame(agg, &series, expected)?;
+    let frame = tidy_frame(agg, &series, expected, spec.interval.as_ref())?;
     Ok(PnmTable { table, frame })
 }
 
@@ -300,16 +316,26 @@ fn not_shown(spec: &PnmTableSpec, agg: &Aggregate, order: &Order, series: &[usiz
     format!("; not shown, lacking a group_by key: {}", parts.join(", "))
 }
 
+/// The interval over seeds of cell (m, n) of series `s`, where `interval` asks for one, seeded
+/// by what it is of (benchmark, series, cell).
+fn cell_interval(agg: &Aggregate, interval: Option<&IntervalSpec>, s: usize, m: usize, n: usize) -> Option<(f64, f64)> {
+    let values = agg.values.cells.get(&(s, m, n))?;
+    interval?.of(values, &format!("{}\n{}\nP[{m}][{n}]", agg.series[s].benchmark, agg.series[s].label()))
+}
+
 /// The tidy CSV frame of the cells of `series`: benchmark, method, one column per parameter,
 /// m, n, mean, std, seeds (how many contributed), of (how many a complete cell has).
-fn tidy_frame(agg: &Aggregate, series: &[usize], expected: usize) -> Result<DataFrame, ReportError> {
+fn tidy_frame(agg: &Aggregate, series: &[usize], expected: usize, interval: Option<&IntervalSpec>) -> Result<DataFrame, ReportError> {
     let params: BTreeSet<&str> = series.iter().flat_map(|&s| agg.series[s].params.keys().map(String::as_str)).collect();
     let mut frame = TidyFrame::new(params);
+    if interval.is_some() {
+        frame = frame.with_intervals();
+    }
     let (mut ms, mut ns) = (Vec::new(), Vec::new());
     for &s in series {
         for n in 1..=agg.n_tasks[s] {
             for m in 1..=n {
-                frame.push(&agg.series[s], agg.cells.get(&(s, m, n)));
+                frame.push_with(&agg.series[s], agg.cells.get(&(s, m, n)), cell_interval(agg, interval, s, m, n));
                 ms.push(m as u32);
                 ns.push(n as u32);
             }

@@ -17,6 +17,7 @@
 //! is an error that lists what exists.
 
 use super::ReportError;
+use super::interval::IntervalSpec;
 
 /// One entry of a pipeline's `reports:` list.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -37,6 +38,34 @@ pub enum ReportSpec {
     /// Time and memory per task against the task index, one line per method (the scale
     /// check of the paper's claim that ARL needs constant time and memory per task).
     TaskCosts(TaskCostsSpec),
+    /// P and F (with intervals) against each grid axis, one panel per axis and metric, one
+    /// figure per benchmark: Table 3 as a figure.
+    AblationPlot(AblationPlotSpec),
+}
+
+/// Measures against grid axes (`ablation_plot`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AblationPlotSpec {
+    /// File stem prefix (default `ablation`; the benchmark is appended).
+    pub name: Option<String>,
+    /// The grid parameters to draw against, one column of panels each (empty: every grid
+    /// parameter of the selected series).
+    pub axes: Vec<String>,
+    /// One row of panels each, among `P`, `F` and `BWT`; default `[P, F]`.
+    pub metrics: Vec<String>,
+    /// Error bars: this interval over seeds (as for `summary_table`); none: ± one std.
+    pub interval: Option<IntervalSpec>,
+    /// Benchmarks to include (empty: all).
+    pub benchmarks: Vec<String>,
+    /// Methods to include (empty: all).
+    pub methods: Vec<String>,
+}
+
+impl Default for AblationPlotSpec {
+    fn default() -> Self {
+        AblationPlotSpec { name: None, axes: Vec::new(), metrics: vec!["P".into(), "F".into()], interval: None, benchmarks: Vec::new(), methods: Vec::new() }
+    }
 }
 
 /// Time per train stage and the agent's memory after it, one figure per benchmark.
@@ -78,6 +107,8 @@ pub struct PnmTableSpec {
     pub benchmarks: Vec<String>,
     /// Methods to include, by their pipeline names (empty: all).
     pub methods: Vec<String>,
+    /// An interval over seeds for every cell (as for `summary_table`); none by default.
+    pub interval: Option<IntervalSpec>,
 }
 
 impl Default for PnmTableSpec {
@@ -88,15 +119,16 @@ impl Default for PnmTableSpec {
             layout: PnmLayout::Paper,
             benchmarks: Vec::new(),
             methods: Vec::new(),
+            interval: None,
         }
     }
 }
 
 /// Every report kind a pipeline may name, as written in YAML.
-pub const REPORT_KINDS: [&str; 7] = ["pnm_table", "summary_table", "curves", "heatmaps", "centroids", "top_td", "task_costs"];
+pub const REPORT_KINDS: [&str; 8] = ["pnm_table", "summary_table", "curves", "heatmaps", "centroids", "top_td", "task_costs", "ablation_plot"];
 
 /// The metrics a summary table can show.
-pub const METRICS: [&str; 2] = ["P", "F"];
+pub const METRICS: [&str; 3] = ["P", "F", "BWT"];
 
 /// A table of final performance P and forgetting F (paper Table 2).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -104,8 +136,12 @@ pub const METRICS: [&str; 2] = ["P", "F"];
 pub struct SummaryTableSpec {
     /// File stem of the outputs (default `summary`).
     pub name: Option<String>,
-    /// Columns per benchmark, among `P` (final performance) and `F` (forgetting).
+    /// Columns per benchmark, among `P` (final performance), `F` (forgetting) and `BWT`
+    /// (backward transfer); default `[P, F]`, the paper's Table 2.
     pub metrics: Vec<String>,
+    /// An interval over seeds for every value (`{method: t | bootstrap, level: 0.95,
+    /// resamples: 4000}`); none by default (mean ± std).
+    pub interval: Option<IntervalSpec>,
     /// Benchmarks to include (empty: all).
     pub benchmarks: Vec<String>,
     /// Methods to include (empty: all).
@@ -116,7 +152,8 @@ impl Default for SummaryTableSpec {
     fn default() -> Self {
         SummaryTableSpec {
             name: None,
-            metrics: METRICS.iter().map(|m| m.to_string()).collect(),
+            metrics: vec!["P".into(), "F".into()],
+            interval: None,
             benchmarks: Vec::new(),
             methods: Vec::new(),
         }
@@ -184,6 +221,7 @@ impl ReportSpec {
             ReportSpec::Centroids(_) => "centroids",
             ReportSpec::TopTd(_) => "top_td",
             ReportSpec::TaskCosts(_) => "task_costs",
+            ReportSpec::AblationPlot(_) => "ablation_plot",
         }
     }
 
@@ -199,6 +237,7 @@ impl ReportSpec {
             ReportSpec::Centroids(s) => (&s.name, "centroids".to_string()),
             ReportSpec::TopTd(s) => (&s.name, "top-td".to_string()),
             ReportSpec::TaskCosts(s) => (&s.name, "task-costs".to_string()),
+            ReportSpec::AblationPlot(s) => (&s.name, "ablation".to_string()),
         };
         name.clone().unwrap_or_else(|| slug(&default))
     }
@@ -221,6 +260,7 @@ impl ReportSpec {
             ReportSpec::Heatmaps(s) => (&s.benchmarks, &s.methods),
             ReportSpec::Centroids(s) | ReportSpec::TopTd(s) => (&s.benchmarks, &s.methods),
             ReportSpec::TaskCosts(s) => (&s.benchmarks, &s.methods),
+            ReportSpec::AblationPlot(s) => (&s.benchmarks, &s.methods),
         };
         let unknown = |what, name: &String, available: String| ReportError::Unknown {
             index,
@@ -242,6 +282,11 @@ impl ReportSpec {
                 return Err(unknown("parameter", k, available));
             }
         }
+        if let ReportSpec::AblationPlot(s) = self
+            && let Some(a) = s.axes.iter().find(|a| !params.contains(a))
+        {
+            return Err(unknown("parameter", a, super::error::list(params)));
+        }
         Ok(())
     }
 
@@ -256,6 +301,7 @@ impl ReportSpec {
             ReportSpec::Heatmaps(s) => &s.name,
             ReportSpec::Centroids(s) | ReportSpec::TopTd(s) => &s.name,
             ReportSpec::TaskCosts(s) => &s.name,
+            ReportSpec::AblationPlot(s) => &s.name,
         };
         if let Some(n) = name {
             let ok = !n.is_empty()
@@ -280,11 +326,11 @@ impl ReportSpec {
                     }
                 }
             }
-            ReportSpec::SummaryTable(s) => {
-                if s.metrics.is_empty() {
+            ReportSpec::SummaryTable(SummaryTableSpec { metrics, .. }) | ReportSpec::AblationPlot(AblationPlotSpec { metrics, .. }) => {
+                if metrics.is_empty() {
                     return Err(err(format!("metrics = []: name at least one of {}", METRICS.join(", "))));
                 }
-                for (i, m) in s.metrics.iter().enumerate() {
+                for (i, m) in metrics.iter().enumerate() {
                     if !METRICS.contains(&m.as_str()) {
                         return Err(ReportError::Unknown {
                             index,
@@ -294,7 +340,7 @@ impl ReportSpec {
                             available: METRICS.join(", "),
                         });
                     }
-                    if s.metrics[..i].contains(m) {
+                    if metrics[..i].contains(m) {
                         return Err(err(format!("metrics names `{m}` twice")));
                     }
                 }
@@ -310,6 +356,15 @@ impl ReportSpec {
                     return Err(err(format!("columns = {}: must be in 0 ..= 1000 (0: square)", s.columns)));
                 }
             }
+        }
+        let interval = match self {
+            ReportSpec::PnmTable(s) => s.interval.as_ref(),
+            ReportSpec::SummaryTable(s) => s.interval.as_ref(),
+            ReportSpec::AblationPlot(s) => s.interval.as_ref(),
+            _ => None,
+        };
+        if let Some(problem) = interval.and_then(IntervalSpec::problem) {
+            return Err(ReportError::Field { index, kind, key: "interval", message: problem });
         }
         Ok(())
     }

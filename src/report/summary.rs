@@ -1,13 +1,15 @@
-//! The summary table of the paper's Table 2: final performance P and forgetting F per
-//! benchmark (column groups) and method with its grid point (rows).
+//! The summary table of the paper's Table 2: final performance P and forgetting F (and, where
+//! asked, backward transfer BWT) per benchmark (column groups) and method with its grid point
+//! (rows).
 //!
-//! Bold: per benchmark, the highest P and the lowest F (least forgetting; negative F is
-//! backward transfer), unless all values tie. A series a benchmark lacks, or a measure no seed of it has (a run
-//! with a missing cell), prints `missing`.
+//! Bold: per benchmark, the highest P and BWT and the lowest F (least forgetting), unless all
+//! values tie; where the entry shows intervals, only a best value whose interval overlaps no
+//! other series' interval (a clear best). A series a benchmark lacks, or a measure no seed of
+//! it has (a run with a missing cell), prints `missing`.
 
 use super::aggregate::{Aggregate, Order, TidyFrame, cmp_params};
-use super::spec::SummaryTableSpec;
-use super::table::{Cell, Row, Table};
+use super::spec::{METRICS, SummaryTableSpec};
+use super::table::{Cell, Interval, Row, Table, clear_of, same};
 use super::ReportError;
 use polars::prelude::*;
 use std::collections::BTreeSet;
@@ -22,8 +24,7 @@ pub(crate) struct SummaryTable {
 
 /// Builds the table of `spec` from the aggregate of its selected records.
 pub(crate) fn build(spec: &SummaryTableSpec, agg: &Aggregate, order: &Order) -> Result<SummaryTable, ReportError> {
-    let metrics: Vec<&'static str> =
-        spec.metrics.iter().map(|m| if m == "P" { "P" } else { "F" }).collect();
+    let metrics: Vec<&'static str> = spec.metrics.iter().filter_map(|m| METRICS.iter().copied().find(|x| x == m)).collect();
     let mut benchmarks: Vec<&str> = Vec::new();
     for s in &agg.series {
         if !benchmarks.contains(&s.benchmark.as_str()) {
@@ -42,22 +43,30 @@ pub(crate) fn build(spec: &SummaryTableSpec, agg: &Aggregate, order: &Order) -> 
     let find = |b: &str, m: &str, p: &super::input::Params| {
         agg.series.iter().position(|s| s.benchmark == b && s.method == m && &s.params == p)
     };
+    // The interval of a measure over its seeds, seeded by what it is of.
+    let interval = |s: usize, metric: &'static str| -> Option<(f64, f64)> {
+        let values = agg.values.measures.get(&(s, metric))?;
+        spec.interval.as_ref()?.of(values, &format!("{}\n{}\n{metric}", agg.series[s].benchmark, agg.series[s].label()))
+    };
 
-    // Best per (benchmark, metric): highest P, lowest F; only where at least two compete.
-    let best = |b: &str, metric: &str| -> Option<f64> {
-        let values: Vec<f64> = agg
-            .series
-            .iter()
-            .enumerate()
-            .filter(|(_, s)| s.benchmark == b)
-            .filter_map(|(i, _)| agg.measures.get(&(i, metric)).map(|st| st.mean))
+    // Whether series `s` holds the best value of (benchmark, metric): the highest P and BWT,
+    // the lowest F; only where at least two values compete and not all tie; with intervals,
+    // only where its interval is clear of every other's.
+    let bold = |s: usize, metric: &'static str| -> bool {
+        let b = &agg.series[s].benchmark;
+        let group: Vec<(usize, f64, Option<Interval>)> = (0..agg.series.len())
+            .filter(|&i| &agg.series[i].benchmark == b)
+            .filter_map(|i| agg.measures.get(&(i, metric)).map(|st| (i, st.mean, interval(i, metric))))
             .collect();
-        let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
-        if values.len() < 2 || super::table::same(hi, lo) {
-            return None;
+        let hi = group.iter().map(|g| g.1).fold(f64::NEG_INFINITY, f64::max);
+        let lo = group.iter().map(|g| g.1).fold(f64::INFINITY, f64::min);
+        if group.len() < 2 || same(hi, lo) {
+            return false;
         }
-        Some(if metric == "P" { hi } else { lo })
+        let best = if metric == "F" { lo } else { hi };
+        let Some(&(_, mean, iv)) = group.iter().find(|g| g.0 == s) else { return false };
+        let others: Vec<(f64, Option<(f64, f64)>)> = group.iter().filter(|g| g.0 != s).map(|g| (g.1, g.2)).collect();
+        same(best, mean) && clear_of((mean, iv), &others)
     };
 
     let mut columns = vec!["method".to_string()];
@@ -70,14 +79,12 @@ pub(crate) fn build(spec: &SummaryTableSpec, agg: &Aggregate, order: &Order) -> 
     for (method, params) in &rows_keys {
         let mut cells = vec![Cell::Text(order.labels().series(method, params))];
         for b in &benchmarks {
-            for metric in &metrics {
+            for &metric in &metrics {
                 let cell = match find(b, method, params) {
                     None => Cell::Missing,
-                    Some(s) => match agg.measures.get(&(s, *metric)) {
+                    Some(s) => match agg.measures.get(&(s, metric)) {
                         None => Cell::Missing,
-                        Some(stat) => {
-                            Cell::Value { stat: *stat, bold: best(b, metric).is_some_and(|v| super::table::same(v, stat.mean)), of: expected }
-                        }
+                        Some(stat) => Cell::Value { stat: *stat, bold: bold(s, metric), of: expected, interval: interval(s, metric) },
                     },
                 };
                 cells.push(cell);
@@ -85,22 +92,45 @@ pub(crate) fn build(spec: &SummaryTableSpec, agg: &Aggregate, order: &Order) -> 
         }
         rows.push(Row::Cells(cells));
     }
-    let title = format!(
-        "Final performance P (higher is better) and forgetting F (lower is better) per benchmark; {}",
-        super::aggregate::over_seeds(expected)
-    );
+    let named: Vec<&str> = metrics
+        .iter()
+        .map(|m| match *m {
+            "P" => "final performance P (higher is better)",
+            "F" => "forgetting F (lower is better)",
+            _ => "backward transfer BWT (higher is better)",
+        })
+        .collect();
+    let spread = match &spec.interval {
+        Some(iv) => format!("{}; bold: the best, where its interval overlaps no other's", iv.caption()),
+        None => super::aggregate::over_seeds(expected),
+    };
+    let listed = match named.split_last() {
+        Some((last, [])) => last.to_string(),
+        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+        None => String::new(),
+    };
+    let title = format!("{} per benchmark; {spread}", capitalised(&listed));
     let table = Table { title, columns, groups, label_columns: 1, rows };
 
     // Tidy frame.
     let params: BTreeSet<&str> = agg.series.iter().flat_map(|s| s.params.keys().map(String::as_str)).collect();
     let mut tidy = TidyFrame::new(params);
+    if spec.interval.is_some() {
+        tidy = tidy.with_intervals();
+    }
     let mut metric_col = Vec::new();
     for (i, s) in agg.series.iter().enumerate() {
-        for metric in &metrics {
-            tidy.push(s, agg.measures.get(&(i, *metric)));
+        for &metric in &metrics {
+            tidy.push_with(s, agg.measures.get(&(i, metric)), interval(i, metric));
             metric_col.push(metric.to_string());
         }
     }
     let frame = tidy.finish(vec![Column::new("metric".into(), metric_col)], expected)?;
     Ok(SummaryTable { table, frame })
+}
+
+/// `s` with its first letter in upper case.
+fn capitalised(s: &str) -> String {
+    let mut c = s.chars();
+    c.next().map(|f| f.to_uppercase().chain(c).collect()).unwrap_or_default()
 }

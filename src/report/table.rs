@@ -21,6 +21,8 @@ pub(crate) enum Cell {
         bold: bool,
         /// Seeds a complete cell would have.
         of: usize,
+        /// Its interval over seeds (lower, upper), where the entry asks for one.
+        interval: Option<(f64, f64)>,
     },
     /// Part of the protocol, but no seed has it.
     Missing,
@@ -61,9 +63,11 @@ impl Cell {
     pub fn plain(&self) -> String {
         match self {
             Cell::Text(s) => s.clone(),
-            Cell::Value { stat, of, .. } => {
+            Cell::Value { stat, of, interval, .. } => {
                 let mut s = format!("{:.2}", stat.mean);
-                if let Some(sd) = stat.std {
+                if let Some((lo, hi)) = interval {
+                    s.push_str(&format!(" [{lo:.2}, {hi:.2}]"));
+                } else if let Some(sd) = stat.std {
                     s.push_str(&format!(" ± {sd:.2}"));
                 }
                 if stat.n < *of {
@@ -88,9 +92,11 @@ impl Cell {
     fn latex(&self) -> String {
         match self {
             Cell::Text(s) => latex_escape(s),
-            Cell::Value { stat, bold, of } => {
+            Cell::Value { stat, bold, of, interval } => {
                 let mut s = format!("{:.2}", stat.mean);
-                if let Some(sd) = stat.std {
+                if let Some((lo, hi)) = interval {
+                    s.push_str(&format!(" [{lo:.2}, {hi:.2}]"));
+                } else if let Some(sd) = stat.std {
                     s.push_str(&format!(" $\\pm$ {sd:.2}"));
                 }
                 if stat.n < *of {
@@ -114,6 +120,21 @@ pub(crate) fn same(a: f64, b: f64) -> bool {
         if s == "-0.00" { "0.00".to_string() } else { s }
     };
     printed(a) == printed(b)
+}
+
+/// An interval (lower, upper) of a mean over seeds.
+pub(crate) type Interval = (f64, f64);
+
+/// Whether value `best` (a mean and its interval, if any) stands clear of every one of
+/// `others`: where intervals are shown, bold means "best, and its interval overlaps no other's"
+/// (a value without an interval counts as the point of its mean). Without intervals it is
+/// best alone, as before.
+pub(crate) fn clear_of(best: (f64, Option<(f64, f64)>), others: &[(f64, Option<(f64, f64)>)]) -> bool {
+    let Some((lo, hi)) = best.1 else { return true };
+    others.iter().all(|&(mean, iv)| {
+        let (olo, ohi) = iv.unwrap_or((mean, mean));
+        ohi < lo || olo > hi
+    })
 }
 
 /// Escapes LaTeX's special characters in text.
@@ -249,14 +270,31 @@ mod tests {
 
     #[test]
     fn cells_print_mean_std_and_partial_seed_counts() {
-        let full = Cell::Value { stat: stat(1.234, Some(0.5), 3), bold: false, of: 3 };
+        let full = Cell::Value { stat: stat(1.234, Some(0.5), 3), bold: false, of: 3, interval: None };
         assert_eq!(full.plain(), "1.23 ± 0.50");
-        let single = Cell::Value { stat: stat(-2.0, None, 1), bold: true, of: 3 };
+        let single = Cell::Value { stat: stat(-2.0, None, 1), bold: true, of: 3, interval: None };
         assert_eq!(single.plain(), "-2.00 (n=1)");
         assert_eq!(single.markdown(), "**-2.00 (n=1)**");
         assert_eq!(single.latex(), "\\textbf{-2.00 ($n=1$)}");
         assert_eq!(Cell::Missing.plain(), "missing");
         assert_eq!(Cell::Dash.latex(), "-");
+    }
+
+    #[test]
+    fn cells_with_an_interval_print_it_instead_of_the_std() {
+        let c = Cell::Value { stat: stat(1.234, Some(0.5), 3), bold: false, of: 3, interval: Some((0.5, 1.96)) };
+        assert_eq!(c.plain(), "1.23 [0.50, 1.96]");
+        assert_eq!(c.latex(), "1.23 [0.50, 1.96]");
+        let partial = Cell::Value { stat: stat(1.0, Some(0.1), 2), bold: true, of: 3, interval: Some((0.1, 1.9)) };
+        assert_eq!(partial.markdown(), "**1.00 [0.10, 1.90] (n=2)**");
+    }
+
+    #[test]
+    fn bold_with_intervals_means_clear_of_every_other_interval() {
+        assert!(clear_of((10.0, Some((9.0, 11.0))), &[(5.0, Some((4.0, 6.0))), (8.5, None)]));
+        assert!(!clear_of((10.0, Some((9.0, 11.0))), &[(8.0, Some((7.0, 9.5)))]), "overlapping intervals");
+        assert!(!clear_of((10.0, Some((9.0, 11.0))), &[(9.5, None)]), "a point inside the interval");
+        assert!(clear_of((10.0, None), &[(9.99, None)]), "no intervals: the best is bold");
     }
 
     #[test]
