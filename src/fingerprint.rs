@@ -87,6 +87,8 @@ pub const UNKEYED: &[(&str, &str)] = &[
     ("src/protocol/error.rs", "error messages"),
     ("src/protocol/mod.rs", "module declarations and re-exports"),
     ("src/protocol/runner.rs", "the StageRunner seam: a trait"),
+    ("src/protocol/paper_stages.rs", "resolves parameters (keyed themselves) and dispatches to the stage kinds' files"),
+    ("src/protocol/stages/mod.rs", "module declarations"),
     ("src/protocol/stage.rs", "the seam's types: stage kinds, parameter maps, inputs, errors"),
     ("src/protocol/stage_params.rs", "the seam's parameter types: their serialised form is keyed as the parameters themselves"),
     ("src/report/fonts/LICENSE-DejaVu.txt", "a licence text"),

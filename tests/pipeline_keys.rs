@@ -220,3 +220,52 @@ fn display_labels_of_methods_and_benchmarks_rekey_no_stage_and_reach_the_report(
     let err = Pipeline::parse("keys.yaml", &bad).unwrap_err().to_string();
     assert!(err.contains("keys.yaml:") && err.contains("methods.sft.label"), "{err}");
 }
+
+#[test]
+fn a_stage_kinds_own_file_rekeys_that_kind_and_what_reads_it_and_a_new_kind_or_the_dispatch_nothing() {
+    // A key holds its inputs' keys, so an edit re-keys that kind's stages and those downstream
+    // of them, never a kind upstream (babble → init → train → eval).
+    let flow = ["babble", "init", "train", "eval"];
+    for (i, kind) in flow.iter().enumerate() {
+        let mut fp = Fingerprints::default();
+        fp.set_file(&format!("src/protocol/stages/{kind}.rs"), "edited");
+        let changed = rekeyed(&fp);
+        let upstream: Vec<_> = changed.iter().filter(|(_, k, _)| flow[..i].contains(&k.as_str())).collect();
+        assert!(upstream.is_empty(), "{kind}.rs re-keyed stages upstream of it: {upstream:?}");
+        let of_kind = keys(&Fingerprints::default()).values().filter(|v| v.0 == *kind).count();
+        assert_eq!(changed.iter().filter(|(_, k, _)| k == kind).count(), of_kind, "{kind}.rs: every {kind} stage");
+    }
+    let mut fp = Fingerprints::default();
+    fp.set_file("src/protocol/stages/eval.rs", "edited");
+    assert!(rekeyed(&fp).iter().all(|(_, k, _)| k == "eval"), "an eval edit re-keys eval stages only");
+    // A new stage kind's file and the runner's dispatch key no existing stage; the shared
+    // stage code keys them all.
+    let mut fp = Fingerprints::default();
+    fp.set_file("src/protocol/stages/baseline.rs", "a-new-kind");
+    fp.set_file("src/protocol/paper_stages.rs", "edited");
+    fp.set_file("src/protocol/stages/mod.rs", "edited");
+    assert_eq!(rekeyed(&fp), vec![]);
+    let mut fp = Fingerprints::default();
+    fp.set_file("src/protocol/stages/files.rs", "edited");
+    assert_eq!(rekeyed(&fp).len(), keys(&Fingerprints::default()).len());
+}
+
+/// `eval_initial` (FWT's column n = 0) adds an eval of the initial agent per task and chain,
+/// and re-keys no stage of the pipeline without it.
+#[test]
+fn evaluating_the_initial_agent_adds_stages_and_rekeys_none() {
+    let build = |text: &str| {
+        let p = Pipeline::parse("keys.yaml", text).unwrap();
+        let g = Graph::build(&p, &default_registry(), &Fingerprints::default()).unwrap();
+        g.stages.iter().map(|s| (s.run_id.clone(), s.key)).collect::<BTreeMap<String, StageKey>>()
+    };
+    let plain = build(PAPER);
+    let with = build(&PAPER.replace("eval_episodes: 2}", "eval_episodes: 2, eval_initial: true}"));
+    for (id, key) in &plain {
+        assert_eq!(with.get(id), Some(key), "{id} re-keyed or gone");
+    }
+    let added: Vec<&String> = with.keys().filter(|id| !plain.contains_key(*id)).collect();
+    // 3 benchmarks × 4 methods × 4 tasks of each benchmark
+    assert_eq!(added.len(), 3 * 4 * 4, "{added:?}");
+    assert!(added.iter().all(|id| id.contains("/init/eval")), "{added:?}");
+}

@@ -753,3 +753,38 @@ fn an_ablation_plot_draws_each_series_of_an_axis_at_its_value_with_the_summarys_
         assert!(hit, "{r:?} is not the summary's mean\n{summary}");
     }
 }
+
+/// FWT (GEM): 1/(N−1) Σ_{m≥2} (P[m][m−1] − b_m) from the evaluations outside the triangle
+/// (`eval_tasks: all`) and of the initial agent (`eval_initial`, n = 0), by hand on one run.
+#[test]
+fn forward_transfer_is_gems_before_training_minus_the_initial_agents_score() {
+    let cell = |m: usize, n: usize, v: f64| EvalRecord {
+        benchmark: "po".into(),
+        method: "arl".into(),
+        params: BTreeMap::new(),
+        seed: 1,
+        trained_task: n,
+        eval_task: m,
+        mean_return: v,
+        episodes: 5,
+        run_id: format!("r{m}{n}{}", "0".repeat(61)),
+    };
+    // b = (1, 2, 3); P[2][1] = 4, P[3][2] = 9: FWT = ((4 − 2) + (9 − 3)) / 2 = 4.
+    let mut evals = vec![cell(1, 0, 1.0), cell(2, 0, 2.0), cell(3, 0, 3.0), cell(2, 1, 4.0), cell(3, 1, 0.0), cell(3, 2, 9.0)];
+    for n in 1..=3 {
+        for m in 1..=n {
+            evals.push(cell(m, n, 10.0));
+        }
+    }
+    let input = ReportInput { evals, seeds: vec![1], pipeline_name: "fwt".into(), ..Default::default() };
+    let spec = ReportSpec::SummaryTable(SummaryTableSpec { metrics: vec!["FWT".into(), "BWT".into()], ..Default::default() });
+    let dir = tempfile::tempdir().unwrap();
+    render(&[spec], &input, &dir.path().join("r")).unwrap();
+    let csv = read(&dir.path().join("r/summary.csv"));
+    let mean_of = |metric: &str| -> f64 {
+        let line = csv.lines().find(|l| l.split(',').nth(2) == Some(metric)).unwrap_or_else(|| panic!("{metric}: {csv}"));
+        line.split(',').nth(3).unwrap().parse().unwrap()
+    };
+    assert_eq!(mean_of("FWT"), 4.0, "{csv}");
+    assert_eq!(mean_of("BWT"), 0.0, "{csv}");
+}

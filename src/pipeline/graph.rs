@@ -62,7 +62,8 @@ pub struct Chain {
     pub grid: ParamMap,
     /// The train stage of task n (1-based) at index n − 1.
     pub trains: Vec<usize>,
-    /// (n, m, stage): the eval of task m after training task n.
+    /// (n, m, stage): the eval of task m after training task n (n = 0: of the initial agent,
+    /// with `eval_initial`).
     pub evals: Vec<(usize, usize, usize)>,
     /// The init stage.
     pub init: usize,
@@ -279,6 +280,23 @@ impl Builder<'_> {
         };
         let train_code = components(StageKind::Train, Some(&mp.kind))?;
         let eval_code = components(StageKind::Eval, Some(&mp.kind))?;
+        // The column n = 0: the initial agent on every task (`eval_initial`).
+        if d.eval_initial {
+            for e_task in 1..=on.n_tasks {
+                let params = StageParams::Eval(EvalParams { place: place.clone(), task: e_task, episodes: d.eval_episodes }).to_map();
+                let e = self.add(NewStage {
+                    kind: StageKind::Eval,
+                    params,
+                    inputs: vec![parent],
+                    components: eval_code.clone(),
+                    path: format!("{chain}/init/eval{e_task}"),
+                    slot: format!("eval/{bench_name}/{seed}/{}/0/{e_task}", mp.method),
+                    runner: ri,
+                    method_kind: mk.clone(),
+                });
+                chain_record.evals.push((0, e_task, e));
+            }
+        }
         for task in 1..=d.tasks {
             let params =
                 StageParams::Train(TrainParams { place: place.clone(), method: method.clone(), task, tasks: on.n_tasks, task_steps: d.task_steps })

@@ -165,6 +165,7 @@ struct RawDefaults {
     eval_episodes: Option<Spanned<u64>>,
     babble_steps: Option<Spanned<u64>>,
     eval_tasks: Option<Spanned<String>>,
+    eval_initial: Option<Spanned<bool>>,
 }
 
 #[derive(Deserialize)]
@@ -202,6 +203,10 @@ pub struct Defaults {
     /// transfer probe: how a policy trained on task n does on tasks it never saw) instead
     /// of only the tasks trained so far (`seen`, the paper's protocol and the default).
     pub eval_all_tasks: bool,
+    /// Also evaluate the initial agent (after init, before any task) on every task: the
+    /// column n = 0 of P[m][n], the untrained scores b_m that forward transfer (FWT) is
+    /// measured against (`eval_initial: true`; default false, which adds no stage).
+    pub eval_initial: bool,
 }
 
 /// What a report reads: the evaluations of a method, or another report's output.
@@ -388,6 +393,25 @@ impl Pipeline {
         }
         let bench_names: Vec<String> = benchmarks.iter().map(|(n, _)| n.clone()).collect();
         let reports = check_reports(file, &raw.reports, &bench_names, &method_names, &axes)?;
+        // FWT compares P[m][m−1] (a task before it is trained) with the initial agent's score
+        // on it: the protocol must evaluate both.
+        for r in &reports {
+            let metrics = match &r.render {
+                crate::report::ReportSpec::SummaryTable(s) => &s.metrics,
+                crate::report::ReportSpec::AblationPlot(s) => &s.metrics,
+                _ => continue,
+            };
+            if metrics.iter().any(|m| m == "FWT") && !(defaults.eval_initial && defaults.eval_all_tasks) {
+                return Err(spec_err(
+                    file,
+                    r.at,
+                    format!(
+                        "report `{}`: metric FWT needs `defaults.eval_initial: true` (the initial agent's score b_m) and `defaults.eval_tasks: all` (P[m][m−1], task m before it is trained)",
+                        r.name
+                    ),
+                ));
+            }
+        }
         let slurm = match &raw.slurm {
             None => SlurmSpec::default(),
             Some(s) => check_slurm(file, s)?,
@@ -502,6 +526,7 @@ fn check_defaults(file: &str, raw: Option<&Spanned<RawDefaults>>) -> Result<Defa
             Some(v) if v.value == "all" => true,
             Some(v) => return Err(spec_err(file, v.into(), format!("`defaults.eval_tasks` = `{}`: valid values are `seen` (default) and `all`", v.value))),
         },
+        eval_initial: d.eval_initial.as_ref().is_some_and(|v| v.value),
     })
 }
 

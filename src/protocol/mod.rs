@@ -14,10 +14,12 @@ pub mod run;
 mod runner;
 mod stage;
 mod stage_params;
+mod stages;
 
 pub use error::ProtocolError;
 pub use measures::PerformanceMatrix;
-pub use paper_stages::{COMPONENT, EvalSummary, MEASURES, PaperStages, TrainSummary, read_images};
+pub use paper_stages::{COMPONENT, MEASURES, PaperStages};
+pub use stages::{EvalSummary, TrainSummary, components as stage_components, read_images};
 pub use runner::StageRunner;
 pub use stage::{ParamMap, StageError, StageInput, StageKind, from_json, to_json};
 pub use stage_params::{BabbleParams, EvalParams, InitParams, Method, Place, StageParams, TrainParams};

@@ -248,10 +248,11 @@ fn series_in_order(evals: &[&EvalRecord], declared: &[&DeclaredSeries], order: &
 /// Fails on a record of task 0 or of a return that is not finite, naming its run.
 fn check_records(evals: &[&EvalRecord]) -> Result<(), ReportError> {
     for r in evals {
-        // m > n: a transfer probe (`eval_tasks: all`) evaluated a task not trained yet
-        if r.eval_task == 0 || r.trained_task == 0 {
+        // m > n: a transfer probe (`eval_tasks: all`) evaluated a task not trained yet; n = 0:
+        // the initial agent (`eval_initial`)
+        if r.eval_task == 0 {
             return Err(ReportError::Input(format!(
-                "{} {} seed {} (run {}): evaluated task m = {} after task n = {}: need m, n ≥ 1",
+                "{} {} seed {} (run {}): evaluated task m = {} after task n = {}: need m ≥ 1",
                 r.benchmark, series_label(&r.method, &r.params), r.seed, r.run_id, r.eval_task, r.trained_task
             )));
         }
@@ -360,7 +361,15 @@ pub(crate) fn aggregate(
             c_n.push(n as u32);
             c_v.push(v);
         }
-        for (code, value) in [(0u32, matrix.final_performance()), (1, matrix.forgetting()), (2, matrix.backward_transfer())] {
+        // FWT (GEM): 1/(N−1) Σ_{m≥2} (P[m][m−1] − b_m), from the cells outside the triangle
+        // (task m before it is trained, and b_m = P[m][0] of the initial agent).
+        let outside: HashMap<(usize, usize), f64> =
+            unseen.iter().filter(|u| u.0 == s && u.1 == seed).map(|&(_, _, m, n, v)| ((m, n), v)).collect();
+        let fwt = (n >= 2)
+            .then(|| (2..=n).map(|m| Some(outside.get(&(m, m - 1))? - outside.get(&(m, 0))?)).sum::<Option<f64>>())
+            .flatten()
+            .map(|sum| sum / (n - 1) as f64);
+        for (code, value) in [(0u32, matrix.final_performance()), (1, matrix.forgetting()), (2, matrix.backward_transfer()), (3, fwt)] {
             if let Some(v) = value {
                 values.measures.entry((s, METRICS[code as usize])).or_default().push(v);
                 m_series.push(s as u32);

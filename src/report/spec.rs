@@ -52,7 +52,7 @@ pub struct AblationPlotSpec {
     /// The grid parameters to draw against, one column of panels each (empty: every grid
     /// parameter of the selected series).
     pub axes: Vec<String>,
-    /// One row of panels each, among `P`, `F` and `BWT`; default `[P, F]`.
+    /// One row of panels each, among `P`, `F`, `BWT` and `FWT`; default `[P, F]`.
     pub metrics: Vec<String>,
     /// Error bars: this interval over seeds (as for `summary_table`); none: ± one std.
     pub interval: Option<IntervalSpec>,
@@ -128,7 +128,7 @@ impl Default for PnmTableSpec {
 pub const REPORT_KINDS: [&str; 8] = ["pnm_table", "summary_table", "curves", "heatmaps", "centroids", "top_td", "task_costs", "ablation_plot"];
 
 /// The metrics a summary table can show.
-pub const METRICS: [&str; 3] = ["P", "F", "BWT"];
+pub const METRICS: [&str; 4] = ["P", "F", "BWT", "FWT"];
 
 /// A table of final performance P and forgetting F (paper Table 2).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -136,8 +136,9 @@ pub const METRICS: [&str; 3] = ["P", "F", "BWT"];
 pub struct SummaryTableSpec {
     /// File stem of the outputs (default `summary`).
     pub name: Option<String>,
-    /// Columns per benchmark, among `P` (final performance), `F` (forgetting) and `BWT`
-    /// (backward transfer); default `[P, F]`, the paper's Table 2.
+    /// Columns per benchmark, among `P` (final performance), `F` (forgetting), `BWT`
+    /// (backward transfer) and `FWT` (forward transfer; it needs `defaults.eval_initial: true`
+    /// and `eval_tasks: all`); default `[P, F]`, the paper's Table 2.
     pub metrics: Vec<String>,
     /// An interval over seeds for every value (`{method: t | bootstrap, level: 0.95,
     /// resamples: 4000}`); none by default (mean ± std).

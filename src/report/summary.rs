@@ -97,7 +97,8 @@ pub(crate) fn build(spec: &SummaryTableSpec, agg: &Aggregate, order: &Order) -> 
         .map(|m| match *m {
             "P" => "final performance P (higher is better)",
             "F" => "forgetting F (lower is better)",
-            _ => "backward transfer BWT (higher is better)",
+            "BWT" => "backward transfer BWT (higher is better)",
+            _ => "forward transfer FWT (higher is better)",
         })
         .collect();
     let spread = match &spec.interval {

@@ -1,0 +1,24 @@
+//! The stage kinds of the paper's runner ([`PaperStages`](super::PaperStages)), one file each,
+//! each keyed by its own file beside what they share (`files.rs`, the episode loops of
+//! `run.rs`, the logs): editing how an eval stage works re-runs eval stages only, and a new
+//! stage kind re-keys none of the others. This file only declares them.
+
+mod babble;
+mod eval;
+mod files;
+mod init;
+mod train;
+
+pub(crate) use babble::babble;
+pub(crate) use eval::eval;
+pub use files::{EvalSummary, TrainSummary, read_images};
+pub(crate) use init::init;
+pub(crate) use train::train;
+
+/// The code of each stage kind alone, by kind.
+pub mod components {
+    pub use super::babble::COMPONENT as BABBLE;
+    pub use super::eval::COMPONENT as EVAL;
+    pub use super::init::COMPONENT as INIT;
+    pub use super::train::COMPONENT as TRAIN;
+}

@@ -1,0 +1,39 @@
+//! The `train` stage of the paper's runner; keyed by this file and the shared stage code.
+
+use super::files::{TrainSummary, bench_of, method_config, save_agent, write_json};
+use crate::bench::env_of;
+use crate::protocol::run::{self, mean_return};
+use crate::protocol::{ProtocolError, StageInput, StageKind, TrainParams, logs};
+use crate::rng::StageRng;
+use std::path::Path;
+
+/// The code of `train` stages alone, beside the shared stage code: a new stage kind, in a file
+/// of its own, re-keys no stage of the others.
+pub const COMPONENT: crate::fingerprint::Component =
+    crate::fingerprint::Component { name: "protocol/train", sources: &[file!()], crates: &[] };
+
+pub(crate) fn train(p: &TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
+    let cfg = bench_of(&p.place)?;
+    let mut env = env_of(&cfg);
+    if p.task == 0 || p.task > env.n_tasks() {
+        return Err(ProtocolError::Params(format!("train: task {} outside 1..={}", p.task, env.n_tasks())));
+    }
+    let method = method_config(&p.method)?;
+    let parent = inputs
+        .iter()
+        .find(|i| matches!(i.kind, StageKind::Init | StageKind::Train))
+        .ok_or_else(|| ProtocolError::MissingInput("train needs its parent agent (init or train)".into()))?;
+    let mut agent = method.resume(&parent.dir.join("agent"))?;
+    let log = run::train_task(env.as_mut(), agent.as_mut(), &method, p.task - 1, p.task_steps, rng)?;
+    logs::write_train_log(&out_dir.join("train_log.parquet"), p.task, &log.steps)?;
+    logs::write_episodes(&out_dir.join("episodes.parquet"), p.task, &log.episodes)?;
+    let summary = TrainSummary {
+        task: p.task,
+        steps: p.task_steps,
+        episodes: log.episodes.len(),
+        mean_return: mean_return(&log.episodes),
+        memory_bytes: agent.memory_bytes(),
+    };
+    write_json(&out_dir.join("summary.json"), &summary)?;
+    save_agent(agent.as_ref(), env.obs_shape(), out_dir, true)
+}
