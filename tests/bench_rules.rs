@@ -51,6 +51,38 @@ fn lf_first_observation_repeats_the_first_slice_three_times() {
     assert_eq!(next[..slice], obs[..slice], "the oldest slice moves up");
 }
 
+/// LF's input as the authors' code fed it (issue 35): 2 middle rows, every 2nd column, 3
+/// frames = 6 × 50 × 3 = 900 values, each frame the camera image's own pixels; the reward is
+/// the paper's either way.
+#[test]
+fn lf_input_of_the_authors_is_2_middle_rows_of_every_2nd_column_3_frames_900_values() {
+    let cfg = BenchConfig { obs_rows: 2, obs_column_stride: 2, ..BenchConfig::default() };
+    let mut env = make_env(BenchmarkId::Lf, &cfg).unwrap();
+    let shape = env.obs_shape();
+    assert_eq!((shape.height, shape.width, shape.channels, shape.len()), (6, 50, 3, 900));
+    let obs = env.reset(&mut rng_from_seed(4));
+    assert_eq!(obs.len(), 900);
+    let (n, _, image) = env.camera_image().unwrap();
+    let frame: Vec<f32> = (n / 2 - 1..n / 2 + 1).flat_map(|r| (0..n).step_by(2).flat_map(move |c| (0..3).map(move |ch| (r, c, ch)))).map(|(r, c, ch)| image[(r * n + c) * 3 + ch]).collect();
+    assert_eq!(obs[..300], frame[..], "the first frame is rows 49-50, even columns, of the camera image");
+    assert_eq!(obs[..300], obs[600..], "the first frame is repeated at the start");
+    // The reward reads the middle 4 rows at full width as with the paper's input.
+    let mut paper = make_env(BenchmarkId::Lf, &BenchConfig::default()).unwrap();
+    paper.reset(&mut rng_from_seed(4));
+    let (a, b) = (env.step(2).unwrap(), paper.step(2).unwrap());
+    assert_eq!((a.reward, a.terminal), (b.reward, b.terminal));
+    // Bad values are errors naming the parameter and its range.
+    for (bad, name) in [
+        (BenchConfig { obs_column_stride: 3, ..BenchConfig::default() }, "obs_column_stride"),
+        (BenchConfig { obs_rows: 0, ..BenchConfig::default() }, "obs_rows"),
+        (BenchConfig { obs_rows: 101, ..BenchConfig::default() }, "obs_rows"),
+        (BenchConfig { obs_frames: 0, ..BenchConfig::default() }, "obs_frames"),
+    ] {
+        let e = make_env(BenchmarkId::Lf, &bad).err().expect("invalid").to_string();
+        assert!(e.contains(&format!("`{name}`")), "{e}");
+    }
+}
+
 #[test]
 fn lf_centred_line_edge_pays_about_1_and_a_lost_line_pays_minus_1_and_ends() {
     // a nearly straight line: the robot straddles its left (inner) edge, heading along it

@@ -2,7 +2,7 @@
 # value: `profile: as-run` in any pipeline turns "as the paper states" into "as its code ran".
 # Each line names the file it comes from (docs/fidelity.md has the table of
 # the authors' values and their files). Applied last, over the pipeline's own params and bench.
-about: the authors' runs where the paper states another value (epsilon 1, gamma 0.1, ratio 3, online babbling, LF order and 30-step episodes, PO and RP terminals)
+about: the authors' runs where the paper states another value (epsilon 1, gamma 0.1, ratio 3, online babbling, LF order, 30-step episodes and 900-value input, PO and RP terminals)
 methods:
   arl:
     # ε ≡ 1 in all training: after the babbling call on task 0 their ε stays at 1.0
@@ -23,6 +23,10 @@ bench:
     # task order red, blue, green, yellow (x-lf.bash, colored-lf.bash); the paper: red, green, blue, yellow
     ground_colors: [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.5, 0.0], [1.0, 1.0, 0.0]]
     max_episode_steps: 30   # training episodes capped at 30 steps, x-lf.bash:140 (paper: 25000)
+    # the input: rows 1-2 of the 4-row image, every 2nd column, 3 frames = 6 x 50 x 3 = 900
+    # (LineFollowing.py:30,72,99; paper: the middle 4 rows of 100, 12 x 100 x 3 = 3600)
+    obs_rows: 2
+    obs_column_stride: 2
   po:
     lost_sight_reward: 0.0  # PushingObjects.py:129-132 (paper: -1)
   rp:

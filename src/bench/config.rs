@@ -93,6 +93,23 @@ pub struct BenchConfig {
     pub black_threshold: f32,
     /// LF: training episodes are truncated after this many steps (the paper's 25000).
     pub max_episode_steps: usize,
+    /// LF: rows of the camera image one frame of the observation holds, centred on the
+    /// image's middle (the paper's 4 middle rows; the authors' code keeps 2, rows 1-2 of its
+    /// 4-row image, LineFollowing.py:72,99). The reward reads the middle 4 rows either way.
+    /// Left out of a stage's parameters at its default, so stages from before it keep their
+    /// meaning (and random streams).
+    #[serde(skip_serializing_if = "is_paper_obs_rows")]
+    pub obs_rows: usize,
+    /// LF: a frame keeps every this-many-th column (1: the paper's whole 100-wide image; the
+    /// authors' `[1:3, ::2, :]`, LineFollowing.py:72,99, keeps every 2nd). Must divide
+    /// `camera_size`. Left out of a stage's parameters at its default.
+    #[serde(skip_serializing_if = "is_one")]
+    pub obs_column_stride: usize,
+    /// LF: the last this-many frames are stacked along the rows, oldest first (the paper's and
+    /// the authors' 3, LineFollowing.py:30); the first is repeated at an episode's start.
+    /// Left out of a stage's parameters at its default.
+    #[serde(skip_serializing_if = "is_paper_obs_frames")]
+    pub obs_frames: usize,
     /// PO/RP: saturation above which a pixel belongs to the object (the authors' 0.3).
     pub saturation_threshold: f32,
     /// PO/RP: fewer object pixels than this means the object is out of sight (the
@@ -194,6 +211,9 @@ impl Default for BenchConfig {
             ground_colors: PURE_GROUNDS.to_vec(),
             spawn_points: 1,
             black_threshold: 0.1,
+            obs_rows: 4,
+            obs_column_stride: 1,
+            obs_frames: 3,
             max_episode_steps: 25_000,
             saturation_threshold: 0.3,
             min_object_pixels: 5,
@@ -291,9 +311,24 @@ const SHARED: &[&str] = &[
     "spawn_tilt_deg",
     "yaw_jitter_deg",
 ];
+/// The paper's LF frame height (its middle 4 rows): left out of a stage's parameters.
+fn is_paper_obs_rows(v: &usize) -> bool {
+    *v == 4
+}
+
+/// The paper's whole image width (every column): left out of a stage's parameters.
+fn is_one(v: &usize) -> bool {
+    *v == 1
+}
+
+/// The paper's 3 stacked frames: left out of a stage's parameters.
+fn is_paper_obs_frames(v: &usize) -> bool {
+    *v == 3
+}
+
 /// LF's own parameters.
 const LF_OWN: &[&str] =
-    &["track_radius", "line_width", "line_gray", "ground_colors", "spawn_points", "black_threshold", "max_episode_steps"];
+    &["track_radius", "line_width", "line_gray", "ground_colors", "spawn_points", "black_threshold", "max_episode_steps", "obs_rows", "obs_column_stride", "obs_frames"];
 /// PO's own parameters.
 const PO_OWN: &[&str] = &[
     "supersample",
@@ -446,6 +481,16 @@ impl BenchConfig {
         count("spawn_points", self.spawn_points, 1, 2)?;
         in_range("black_threshold", self.black_threshold, 0.0, 1.0)?;
         count("max_episode_steps", self.max_episode_steps, 1, usize::MAX)?;
+        count("obs_rows", self.obs_rows, 1, self.camera_size)?;
+        count("obs_frames", self.obs_frames, 1, 16)?;
+        count("obs_column_stride", self.obs_column_stride, 1, self.camera_size)?;
+        if !self.camera_size.is_multiple_of(self.obs_column_stride) {
+            return Err(invalid(
+                "obs_column_stride",
+                self.obs_column_stride,
+                &format!("must divide camera_size = {} (a frame keeps camera_size / obs_column_stride columns)", self.camera_size),
+            ));
+        }
         in_range("saturation_threshold", self.saturation_threshold, 0.0, 1.0)?;
         count("min_object_pixels", self.min_object_pixels, 0, self.obs_size * self.obs_size)?;
         in_range("floor_gray", self.floor_gray, 0.0, 1.0)?;

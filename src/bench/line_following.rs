@@ -7,10 +7,11 @@
 //!   its tangent turned ±`spawn_tilt_deg` (random sign; the authors' ±25°) plus a jitter of
 //!   ±`yaw_jitter_deg`, at angle 0 of the circle (or, with `spawn_points: 2`, at 0 or π
 //!   drawn at random).
-//! - Observation: the middle 4 rows of the `camera_size`² image (by default the authors'
-//!   camera looking straight down with a 3 rad aperture, ≈ 0.37 m of ground across); the
-//!   last 3 such slices stacked along the row axis, oldest first → 12 × W × 3 (the first
-//!   slice of an episode is repeated).
+//! - Observation: the middle `obs_rows` (4) rows of the `camera_size`² image (by default the
+//!   authors' camera looking straight down with a 3 rad aperture, ≈ 0.37 m of ground
+//!   across), every `obs_column_stride`-th (1st) column; the last `obs_frames` (3) such
+//!   frames stacked along the row axis, oldest first → 12 × W × 3 at the paper's values, 6 ×
+//!   W/2 × 3 as the authors' code ran (the first frame of an episode is repeated).
 //! - Reward: d = column of the first black pixel (gray < `black_threshold`) from the left,
 //!   averaged over the 4 rows that show the line; r = 1 − |d − W/2| / (W/2). No black pixel:
 //!   r = −1 and terminal. Episodes are truncated after `max_episode_steps`.
@@ -42,8 +43,8 @@ pub struct LineFollowing {
     task: usize,
     world: World,
     camera: OnboardCamera,
-    /// The last three 4-row slices, oldest first.
-    slices: [Vec<f32>; 3],
+    /// The last `obs_frames` frames of the observation, oldest first.
+    frames: Vec<Vec<f32>>,
     steps: usize,
 }
 
@@ -61,7 +62,7 @@ impl LineFollowing {
             task: 0,
             world: Self::build(cfg, 0, Pose2::new(cfg.track_radius, 0.0, std::f32::consts::FRAC_PI_2)),
             camera: OnboardCamera::new(cfg),
-            slices: Default::default(),
+            frames: Vec::new(),
             steps: 0,
         };
         env.start();
@@ -85,18 +86,40 @@ impl LineFollowing {
 
     fn start(&mut self) -> Vec<f32> {
         self.steps = 0;
-        let s = self.slice();
-        self.slices = [s.clone(), s.clone(), s];
+        let (_, frame) = self.look();
+        self.frames = vec![frame; self.cfg.obs_frames];
         self.obs()
     }
 
-    fn slice(&self) -> Vec<f32> {
+    /// The rows the reward reads (the middle 4) and those a frame holds (the middle
+    /// `obs_rows`), as image row ranges.
+    fn rows(&self) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
+        let (n, k) = (self.cfg.camera_size, self.cfg.obs_rows);
+        let frame_start = (n / 2).saturating_sub(k / 2).min(n - k);
+        (n / 2 - 2..n / 2 + 2, frame_start..frame_start + k)
+    }
+
+    /// One look of the camera: the middle 4 rows the reward reads, and the observation's
+    /// frame (its rows, every `obs_column_stride`-th column), from one render of the rows
+    /// both span.
+    fn look(&self) -> (Vec<f32>, Vec<f32>) {
         let n = self.cfg.camera_size;
-        self.camera.render(&self.world, n, n / 2 - 2..n / 2 + 2, 1)
+        let (reward_rows, frame_rows) = self.rows();
+        let span = reward_rows.start.min(frame_rows.start)..reward_rows.end.max(frame_rows.end);
+        let image = self.camera.render(&self.world, n, span.clone(), 1);
+        let row = |r: usize| &image[(r - span.start) * n * 3..(r - span.start + 1) * n * 3];
+        let slice: Vec<f32> = reward_rows.clone().flat_map(row).copied().collect();
+        let stride = self.cfg.obs_column_stride;
+        let frame: Vec<f32> = if frame_rows == reward_rows && stride == 1 {
+            slice.clone()
+        } else {
+            frame_rows.flat_map(|r| row(r).chunks_exact(3).step_by(stride).flatten().copied().collect::<Vec<f32>>()).collect()
+        };
+        (slice, frame)
     }
 
     fn obs(&self) -> Vec<f32> {
-        self.slices.concat()
+        self.frames.concat()
     }
 
     /// The reward and terminal flag of a 4-row slice.
@@ -127,10 +150,12 @@ impl Env for LineFollowing {
         let k = self.cfg.scale();
         self.world.step(l * k, r * k, CONTROL_DT);
         self.steps += 1;
-        let s = self.slice();
+        let (s, frame) = self.look();
         let (reward, terminal) = self.reward(&s);
-        self.slices.rotate_left(1);
-        self.slices[2] = s;
+        self.frames.rotate_left(1);
+        if let Some(last) = self.frames.last_mut() {
+            *last = frame;
+        }
         let truncated = !terminal && self.steps >= self.cfg.max_episode_steps;
         Ok(Step { obs: self.obs(), reward, terminal, truncated })
     }
@@ -142,7 +167,8 @@ impl Env for LineFollowing {
     }
 
     fn obs_shape(&self) -> ObsShape {
-        ObsShape { height: 12, width: self.cfg.camera_size, channels: 3 }
+        let (cfg, frames) = (&self.cfg, self.cfg.obs_frames);
+        ObsShape { height: cfg.obs_rows * frames, width: cfg.camera_size / cfg.obs_column_stride, channels: 3 }
     }
 
     fn n_actions(&self) -> usize {
