@@ -280,20 +280,22 @@ impl Builder<'_> {
         };
         let train_code = components(StageKind::Train, Some(&mp.kind))?;
         let eval_code = components(StageKind::Eval, Some(&mp.kind))?;
+        // The eval of task `e_task` by the agent of stage `agent` (`after`: the task it was
+        // trained on last, 0 for the initial agent; `at`: its run id's folder).
+        let eval_stage = |e_task: usize, agent: usize, after: usize, at: &str| NewStage {
+            kind: StageKind::Eval,
+            params: StageParams::Eval(EvalParams { place: place.clone(), task: e_task, episodes: d.eval_episodes }).to_map(),
+            inputs: vec![agent],
+            components: eval_code.clone(),
+            path: format!("{chain}/{at}/eval{e_task}"),
+            slot: format!("eval/{bench_name}/{seed}/{}/{after}/{e_task}", mp.method),
+            runner: ri,
+            method_kind: mk.clone(),
+        };
         // The column n = 0: the initial agent on every task (`eval_initial`).
         if d.eval_initial {
             for e_task in 1..=on.n_tasks {
-                let params = StageParams::Eval(EvalParams { place: place.clone(), task: e_task, episodes: d.eval_episodes }).to_map();
-                let e = self.add(NewStage {
-                    kind: StageKind::Eval,
-                    params,
-                    inputs: vec![parent],
-                    components: eval_code.clone(),
-                    path: format!("{chain}/init/eval{e_task}"),
-                    slot: format!("eval/{bench_name}/{seed}/{}/0/{e_task}", mp.method),
-                    runner: ri,
-                    method_kind: mk.clone(),
-                });
+                let e = self.add(eval_stage(e_task, parent, 0, "init"));
                 chain_record.evals.push((0, e_task, e));
             }
         }
@@ -314,17 +316,7 @@ impl Builder<'_> {
             chain_record.trains.push(parent);
             let evaluated = if d.eval_all_tasks { on.n_tasks } else { task };
             for e_task in 1..=evaluated {
-                let params = StageParams::Eval(EvalParams { place: place.clone(), task: e_task, episodes: d.eval_episodes }).to_map();
-                let e = self.add(NewStage {
-                    kind: StageKind::Eval,
-                    params,
-                    inputs: vec![parent],
-                    components: eval_code.clone(),
-                    path: format!("{chain}/train{task}/eval{e_task}"),
-                    slot: format!("eval/{bench_name}/{seed}/{}/{task}/{e_task}", mp.method),
-                    runner: ri,
-                    method_kind: mk.clone(),
-                });
+                let e = self.add(eval_stage(e_task, parent, task, &format!("train{task}")));
                 chain_record.evals.push((task, e_task, e));
             }
         }
