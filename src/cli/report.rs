@@ -70,7 +70,7 @@ pub fn compare(global: &Global, args: CompareArgs) -> Result<(), Failure> {
     let diff_table = if loaded.len() == 2 {
         let each = each_input(&loaded, &store, &session.fingerprints).map_err(fail)?;
         let names = labels(&loaded);
-        Some(differences_markdown(&names[0], &names[1], args.level, &differences(&each[0], &each[1], args.level)))
+        Some(differences_markdown(&names[0], &names[1], args.level, &differences(&each[0], &each[1], args.level).map_err(fail)?))
     } else {
         None
     };

@@ -18,9 +18,7 @@ use super::reports::REPORTED_COMPONENTS;
 use super::run::Loaded;
 use super::store::Store;
 use super::PipelineError;
-use crate::protocol::PerformanceMatrix;
-use crate::report::{METRICS, ReportInput, ReportSpec, SummaryTableSpec, series_label, t_interval};
-use std::collections::BTreeMap;
+use crate::report::{METRICS, ReportInput, ReportSpec, SummaryTableSpec, RunMeasures, measures_by_run, t_interval};
 use std::path::{Path, PathBuf};
 
 /// The file stem of the comparison's table.
@@ -116,45 +114,16 @@ impl Difference {
     }
 }
 
-/// Per seed, the measures (`P`, `F`, `BWT`) a run's matrix has.
-type Runs = BTreeMap<u64, BTreeMap<&'static str, f64>>;
-
-/// Every measure of run (benchmark, series, seed) of `input`: P, F and BWT of its matrix.
-fn run_measures(input: &ReportInput) -> BTreeMap<(String, String), Runs> {
-    let mut matrices: BTreeMap<(String, String), BTreeMap<u64, PerformanceMatrix>> = BTreeMap::new();
-    let tasks = |b: &str, m: &str, p| input.declared.iter().find(|d| d.benchmark == b && d.method == m && &d.params == p).map(|d| d.tasks);
-    for r in input.evals.iter().filter(|r| r.eval_task <= r.trained_task && r.eval_task >= 1) {
-        let n = tasks(&r.benchmark, &r.method, &r.params).unwrap_or_else(|| input.evals.iter().filter(|o| o.benchmark == r.benchmark && o.method == r.method && o.params == r.params).map(|o| o.trained_task).max().unwrap_or(1));
-        if r.trained_task > n {
-            continue;
-        }
-        let key = (r.benchmark.clone(), series_label(&r.method, &r.params));
-        matrices.entry(key).or_default().entry(r.seed).or_insert_with(|| PerformanceMatrix::new(n)).set(r.eval_task - 1, r.trained_task - 1, r.mean_return);
-    }
-    matrices
-        .into_iter()
-        .map(|(k, runs)| {
-            let per_seed = runs
-                .into_iter()
-                .map(|(seed, m)| {
-                    let values = [m.final_performance(), m.forgetting(), m.backward_transfer()];
-                    (seed, METRICS.iter().copied().zip(values).filter_map(|(name, v)| v.map(|v| (name, v))).collect())
-                })
-                .collect();
-            (k, per_seed)
-        })
-        .collect()
-}
-
 /// The paired differences of `second` from `first` for every series and measure both have,
-/// with t-intervals at `level` (in benchmark and series order, metrics as [`METRICS`]).
-pub fn differences(first: &ReportInput, second: &ReportInput, level: f64) -> Vec<Difference> {
-    let (a, b) = (run_measures(first), run_measures(second));
+/// with t-intervals at `level` (in benchmark and series order, metrics as [`METRICS`]); the
+/// measures are the reports' own ([`measures_by_run`]).
+pub fn differences(first: &ReportInput, second: &ReportInput, level: f64) -> Result<Vec<Difference>, PipelineError> {
+    let (a, b) = (measures_by_run(first)?, measures_by_run(second)?);
     let mut out = Vec::new();
     for ((bench, series), runs_a) in &a {
         let Some(runs_b) = b.get(&(bench.clone(), series.clone())) else { continue };
         for metric in METRICS {
-            let mean = |runs: &Runs| {
+            let mean = |runs: &RunMeasures| {
                 let v: Vec<f64> = runs.values().filter_map(|m| m.get(metric).copied()).collect();
                 (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
             };
@@ -171,7 +140,7 @@ pub fn differences(first: &ReportInput, second: &ReportInput, level: f64) -> Vec
             out.push(Difference { benchmark: bench.clone(), series: series.clone(), metric, first: ma, second: mb, delta, interval, seeds: deltas.len() });
         }
     }
-    out
+    Ok(out)
 }
 
 /// The differences as a Markdown table, headed by what was compared and at which level.
@@ -236,7 +205,7 @@ mod tests {
         // seed but seed 3 (3 higher): deltas 1, 1, 3.
         let first = input(&[(1, [6.0, 4.0, 6.0]), (2, [7.0, 5.0, 7.0]), (3, [8.0, 6.0, 8.0])]);
         let second = input(&[(1, [7.0, 5.0, 7.0]), (2, [8.0, 6.0, 8.0]), (3, [11.0, 9.0, 11.0])]);
-        let d = differences(&first, &second, 0.95);
+        let d = differences(&first, &second, 0.95).unwrap();
         let p = d.iter().find(|x| x.metric == "P").unwrap();
         assert_eq!((p.first, p.second, p.seeds), (6.0, 7.0 + 2.0 / 3.0, 3));
         assert!((p.delta - 5.0 / 3.0).abs() < 1e-12);
@@ -250,11 +219,11 @@ mod tests {
         assert_eq!(f.reading(), "the same on every seed");
         // A clear shift: the second 10 higher on each seed.
         let far = input(&[(1, [16.0, 14.0, 16.0]), (2, [17.0, 15.0, 17.0]), (3, [18.1, 16.0, 18.0])]);
-        assert_eq!(differences(&first, &far, 0.95).iter().find(|x| x.metric == "P").unwrap().reading(), "second higher");
+        assert_eq!(differences(&first, &far, 0.95).unwrap().iter().find(|x| x.metric == "P").unwrap().reading(), "second higher");
         // Seeds only one of them ran do not pair.
         let other_seeds = input(&[(7, [1.0, 1.0, 1.0])]);
-        let d = differences(&first, &other_seeds, 0.95);
+        let d = differences(&first, &other_seeds, 0.95).unwrap();
         assert!(d.is_empty(), "{d:?}");
-        assert!(differences_markdown("a", "b", 0.95, &differences(&first, &second, 0.95)).contains("| po | arl | P | 6.00 | 7.67 | +1.67 ["));
+        assert!(differences_markdown("a", "b", 0.95, &differences(&first, &second, 0.95).unwrap()).contains("| po | arl | P | 6.00 | 7.67 | +1.67 ["));
     }
 }

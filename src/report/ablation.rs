@@ -88,6 +88,7 @@ pub(crate) fn render(
         Some(iv) => iv.caption().replace("[lower, upper]: ", "error bars: "),
         None => "error bars: ± one std over seeds".to_string(),
     };
+    let intervals = agg.intervals(interval);
     let mut written = Vec::new();
     let mut csv: Vec<CsvRow> = Vec::new();
     for bench in order.benchmarks() {
@@ -110,9 +111,8 @@ pub(crate) fn render(
                         groups.len() - 1
                     });
                     let x = values.iter().position(|v| *v == &agg.series[s].params[axis]).unwrap_or(0);
-                    let label = format!("{bench}\n{}\n{metric}", agg.series[s].label());
-                    let (lo, hi) = match interval.and_then(|iv| agg.values.measures.get(&(s, metric)).and_then(|v| iv.of(v, &label))) {
-                        Some(b) => b,
+                    let (lo, hi) = match intervals.measures.get(&(s, metric)) {
+                        Some(&b) => b,
                         None if interval.is_some() => (stat.mean, stat.mean),
                         None => {
                             let sd = stat.std.unwrap_or(0.0);

@@ -11,6 +11,7 @@
 //! later cells as missing rather than posing as a shorter run.
 
 use super::error::list;
+use super::interval::{Interval, IntervalSpec};
 use super::spec::METRICS;
 use super::input::{DeclaredSeries, EvalRecord, Labels, Params, series_label};
 use super::ReportError;
@@ -36,6 +37,15 @@ pub(crate) fn over_seeds(n: usize) -> String {
     match n {
         0 | 1 => "one seed".to_string(),
         n => format!("mean ± std over n = {n} seeds"),
+    }
+}
+
+/// What a table's values stand for, for captions: the interval an entry asks for and what
+/// bold means with it, else [`over_seeds`].
+pub(crate) fn table_spread(interval: Option<&IntervalSpec>, n: usize) -> String {
+    match interval {
+        Some(iv) => format!("{}; bold: the best, where its interval overlaps no other's", iv.caption()),
+        None => over_seeds(n),
     }
 }
 
@@ -201,8 +211,18 @@ impl Order {
 pub(crate) struct Values {
     /// Per (series, m, n), as [`Aggregate::cells`].
     pub cells: HashMap<(usize, usize, usize), Vec<f64>>,
-    /// Per (series, metric), as [`Aggregate::measures`].
-    pub measures: HashMap<(usize, &'static str), Vec<f64>>,
+    /// Per (series, metric), as [`Aggregate::measures`]: (seed, value) of each run that has it.
+    pub measures: HashMap<(usize, &'static str), Vec<(u64, f64)>>,
+}
+
+/// The intervals over seeds of an [`Aggregate`]'s cells and measures, each computed once
+/// ([`Aggregate::intervals`]); absent where a value has fewer than two seeds.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Intervals {
+    /// Per (series, m, n).
+    pub cells: HashMap<(usize, usize, usize), Interval>,
+    /// Per (series, metric).
+    pub measures: HashMap<(usize, &'static str), Interval>,
 }
 
 /// Eval records aggregated over seeds, per series.
@@ -371,7 +391,7 @@ pub(crate) fn aggregate(
             .map(|sum| sum / (n - 1) as f64);
         for (code, value) in [(0u32, matrix.final_performance()), (1, matrix.forgetting()), (2, matrix.backward_transfer()), (3, fwt)] {
             if let Some(v) = value {
-                values.measures.entry((s, METRICS[code as usize])).or_default().push(v);
+                values.measures.entry((s, METRICS[code as usize])).or_default().push((seed, v));
                 m_series.push(s as u32);
                 m_metric.push(code);
                 m_v.push(v);
@@ -392,6 +412,53 @@ pub(crate) fn aggregate(
     let expected_seeds = seeds.iter().map(Vec::len).max().unwrap_or(0).max(declared_seeds);
     let eval_rows = cells.keys().map(|&(_, m, _)| m).chain(n_tasks.iter().copied()).max().unwrap_or(1);
     Ok(Aggregate { series, seeds, n_tasks, cells, measures, values, eval_rows, expected_seeds })
+}
+
+/// Per seed, the measures (`P`, `F`, `BWT`, `FWT`) that one run's matrix has.
+pub type RunMeasures = BTreeMap<u64, BTreeMap<&'static str, f64>>;
+
+/// Per series (benchmark and `series_label`) and seed, the measures of that run's matrix that
+/// it has (`P`, `F`, `BWT`, `FWT`), computed as every report computes them: what
+/// `arlpipe compare` pairs seed by seed.
+pub fn measures_by_run(input: &super::ReportInput) -> Result<BTreeMap<(String, String), RunMeasures>, ReportError> {
+    let evals: Vec<&EvalRecord> = input.evals.iter().collect();
+    let declared: Vec<&DeclaredSeries> = input.declared.iter().collect();
+    let order = Order::new(evals.iter().map(|r| (r.benchmark.as_str(), r.method.as_str())));
+    let agg = aggregate(&evals, &declared, &order, input.seeds.len())?;
+    let mut out: BTreeMap<(String, String), RunMeasures> = BTreeMap::new();
+    for (&(s, metric), runs) in &agg.values.measures {
+        let key = (agg.series[s].benchmark.clone(), agg.series[s].label());
+        for &(seed, v) in runs {
+            out.entry(key.clone()).or_default().entry(seed).or_default().insert(metric, v);
+        }
+    }
+    Ok(out)
+}
+
+impl Aggregate {
+    /// The intervals of every cell and measure that `interval` asks for (none without it),
+    /// each seeded by what it is of: the benchmark, the series and the cell (`P[m][n]`) or
+    /// metric, so a value has one interval in every entry that shows it.
+    pub fn intervals(&self, interval: Option<&IntervalSpec>) -> Intervals {
+        let Some(iv) = interval else { return Intervals::default() };
+        let of = |s: usize, what: &str| format!("{}\n{}\n{what}", self.series[s].benchmark, self.series[s].label());
+        let cells = self
+            .values
+            .cells
+            .iter()
+            .filter_map(|(&(s, m, n), v)| Some(((s, m, n), iv.of(v, &of(s, &format!("P[{m}][{n}]")))?)))
+            .collect();
+        let measures = self
+            .values
+            .measures
+            .iter()
+            .filter_map(|(&(s, metric), v)| {
+                let v: Vec<f64> = v.iter().map(|(_, x)| *x).collect();
+                Some(((s, metric), iv.of(&v, &of(s, metric))?))
+            })
+            .collect();
+        Intervals { cells, measures }
+    }
 }
 
 /// Mean, std (ddof 1) and count of `value` per group of the u32 columns `by`.

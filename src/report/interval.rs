@@ -9,6 +9,9 @@
 use crate::rng::rng_from_seed;
 use rand::Rng;
 
+/// An interval (lower, upper) of a mean over seeds.
+pub(crate) type Interval = (f64, f64);
+
 /// How an interval is computed (`interval: {method: …}` of a table entry).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]

@@ -70,6 +70,7 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
     crates: &["polars", "plotters", "krilla", "krilla-svg", "usvg", "resvg", "png", "ab_glyph"],
 };
 
+pub use aggregate::{RunMeasures, measures_by_run};
 pub use error::ReportError;
 pub use interval::{IntervalMethod, IntervalSpec, t_interval};
 pub use input::{DeclaredSeries, EvalRecord, ImageGrid, Labels, Params, ReportInput, StageCost, TaskCost, TrainEpisode, param_text, series_label};

@@ -9,10 +9,9 @@
 //! a parameter's values. Where the boxes are methods or benchmarks, a block that has no
 //! series for a box leaves it blank (arl has no `M`, so no ddqn-er box in its block).
 
-use super::aggregate::{Aggregate, Order, SeriesKey, Stat, TidyFrame, cmp_params, cmp_value};
+use super::aggregate::{Aggregate, Intervals, Order, SeriesKey, Stat, TidyFrame, cmp_params, cmp_value};
 use super::error::list;
 use super::input::param_text;
-use super::interval::IntervalSpec;
 use super::spec::{PnmLayout, PnmTableSpec};
 use super::table::{Cell, Row, Table, clear_of, same};
 use super::ReportError;
@@ -115,7 +114,8 @@ pub(crate) fn build(
         blocks[bi].1.iter().copied().find(|&s| key_value(&agg.series[s], box_key).as_deref() == Some(&box_values[xi]))
     };
     // The interval of cell (m, n) of series `s` over its seeds, seeded by what it is of.
-    let interval = |s: usize, m: usize, n: usize| cell_interval(agg, spec.interval.as_ref(), s, m, n);
+    let intervals = agg.intervals(spec.interval.as_ref());
+    let interval = |s: usize, m: usize, n: usize| intervals.cells.get(&(s, m, n)).copied();
     let value = |s: usize, m: usize, n: usize, stat: &Stat| Cell::Value { stat: *stat, bold: false, of: expected, interval: interval(s, m, n) };
     let cell = |bi: usize, xi: usize, m: usize, n: usize| -> Cell {
         if m > n {
@@ -225,13 +225,10 @@ pub(crate) fn build(
         }
     }
     let not_shown = not_shown(spec, agg, order, &series);
-    let spread = match &spec.interval {
-        Some(iv) => format!("{}; bold: the best, where its interval overlaps no other's", iv.caption()),
-        None => super::aggregate::over_seeds(expected),
-    };
+    let spread = super::aggregate::table_spread(spec.interval.as_ref(), expected);
     let title = format!("P[m][n]: return on task m (rows) after training task n (columns), one box per {box_key}; {spread}{not_shown}");
     let table = Table { title, columns, groups, label_columns, rows };
-    let frame = tidy_frame(agg, &series, expected, spec.interval.as_ref())?;
+    let frame = tidy_frame(agg, &series, expected, spec.interval.is_some().then_some(&intervals))?;
     Ok(PnmTable { table, frame })
 }
 
@@ -316,26 +313,19 @@ fn not_shown(spec: &PnmTableSpec, agg: &Aggregate, order: &Order, series: &[usiz
     format!("; not shown, lacking a group_by key: {}", parts.join(", "))
 }
 
-/// The interval over seeds of cell (m, n) of series `s`, where `interval` asks for one, seeded
-/// by what it is of (benchmark, series, cell).
-fn cell_interval(agg: &Aggregate, interval: Option<&IntervalSpec>, s: usize, m: usize, n: usize) -> Option<(f64, f64)> {
-    let values = agg.values.cells.get(&(s, m, n))?;
-    interval?.of(values, &format!("{}\n{}\nP[{m}][{n}]", agg.series[s].benchmark, agg.series[s].label()))
-}
-
 /// The tidy CSV frame of the cells of `series`: benchmark, method, one column per parameter,
 /// m, n, mean, std, seeds (how many contributed), of (how many a complete cell has).
-fn tidy_frame(agg: &Aggregate, series: &[usize], expected: usize, interval: Option<&IntervalSpec>) -> Result<DataFrame, ReportError> {
+fn tidy_frame(agg: &Aggregate, series: &[usize], expected: usize, intervals: Option<&Intervals>) -> Result<DataFrame, ReportError> {
     let params: BTreeSet<&str> = series.iter().flat_map(|&s| agg.series[s].params.keys().map(String::as_str)).collect();
     let mut frame = TidyFrame::new(params);
-    if interval.is_some() {
+    if intervals.is_some() {
         frame = frame.with_intervals();
     }
     let (mut ms, mut ns) = (Vec::new(), Vec::new());
     for &s in series {
         for n in 1..=agg.n_tasks[s] {
             for m in 1..=n {
-                frame.push_with(&agg.series[s], agg.cells.get(&(s, m, n)), cell_interval(agg, interval, s, m, n));
+                frame.push_with(&agg.series[s], agg.cells.get(&(s, m, n)), intervals.and_then(|i| i.cells.get(&(s, m, n)).copied()));
                 ms.push(m as u32);
                 ns.push(n as u32);
             }

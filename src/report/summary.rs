@@ -9,7 +9,8 @@
 
 use super::aggregate::{Aggregate, Order, TidyFrame, cmp_params};
 use super::spec::{METRICS, SummaryTableSpec};
-use super::table::{Cell, Interval, Row, Table, clear_of, same};
+use super::interval::Interval;
+use super::table::{Cell, Row, Table, clear_of, same};
 use super::ReportError;
 use polars::prelude::*;
 use std::collections::BTreeSet;
@@ -43,11 +44,8 @@ pub(crate) fn build(spec: &SummaryTableSpec, agg: &Aggregate, order: &Order) -> 
     let find = |b: &str, m: &str, p: &super::input::Params| {
         agg.series.iter().position(|s| s.benchmark == b && s.method == m && &s.params == p)
     };
-    // The interval of a measure over its seeds, seeded by what it is of.
-    let interval = |s: usize, metric: &'static str| -> Option<(f64, f64)> {
-        let values = agg.values.measures.get(&(s, metric))?;
-        spec.interval.as_ref()?.of(values, &format!("{}\n{}\n{metric}", agg.series[s].benchmark, agg.series[s].label()))
-    };
+    let intervals = agg.intervals(spec.interval.as_ref());
+    let interval = |s: usize, metric: &'static str| intervals.measures.get(&(s, metric)).copied();
 
     // Whether series `s` holds the best value of (benchmark, metric): the highest P and BWT,
     // the lowest F; only where at least two values compete and not all tie; with intervals,
@@ -101,10 +99,7 @@ pub(crate) fn build(spec: &SummaryTableSpec, agg: &Aggregate, order: &Order) -> 
             _ => "forward transfer FWT (higher is better)",
         })
         .collect();
-    let spread = match &spec.interval {
-        Some(iv) => format!("{}; bold: the best, where its interval overlaps no other's", iv.caption()),
-        None => super::aggregate::over_seeds(expected),
-    };
+    let spread = super::aggregate::table_spread(spec.interval.as_ref(), expected);
     let listed = match named.split_last() {
         Some((last, [])) => last.to_string(),
         Some((last, rest)) => format!("{} and {last}", rest.join(", ")),

@@ -7,6 +7,7 @@
 //! outside the protocol's triangle (m > n) prints `-`.
 
 use super::aggregate::Stat;
+use super::interval::Interval;
 
 /// One cell of a table.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,7 +23,7 @@ pub(crate) enum Cell {
         /// Seeds a complete cell would have.
         of: usize,
         /// Its interval over seeds (lower, upper), where the entry asks for one.
-        interval: Option<(f64, f64)>,
+        interval: Option<Interval>,
     },
     /// Part of the protocol, but no seed has it.
     Missing,
@@ -121,9 +122,6 @@ pub(crate) fn same(a: f64, b: f64) -> bool {
     };
     printed(a) == printed(b)
 }
-
-/// An interval (lower, upper) of a mean over seeds.
-pub(crate) type Interval = (f64, f64);
 
 /// Whether value `best` (a mean and its interval, if any) stands clear of every one of
 /// `others`: where intervals are shown, bold means "best, and its interval overlaps no other's"
