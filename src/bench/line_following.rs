@@ -110,11 +110,7 @@ impl LineFollowing {
         let row = |r: usize| &image[(r - span.start) * n * 3..(r - span.start + 1) * n * 3];
         let slice: Vec<f32> = reward_rows.clone().flat_map(row).copied().collect();
         let stride = self.cfg.obs_column_stride;
-        let frame: Vec<f32> = if frame_rows == reward_rows && stride == 1 {
-            slice.clone()
-        } else {
-            frame_rows.flat_map(|r| row(r).chunks_exact(3).step_by(stride).flatten().copied().collect::<Vec<f32>>()).collect()
-        };
+        let frame: Vec<f32> = frame_rows.flat_map(|r| row(r).chunks_exact(3).step_by(stride).flatten()).copied().collect();
         (slice, frame)
     }
 

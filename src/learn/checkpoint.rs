@@ -151,11 +151,17 @@ pub fn read_meta<T: serde::de::DeserializeOwned>(dir: &Path) -> Result<T, LearnE
     serde_json::from_str(&text).map_err(|e| err(&path, e))
 }
 
-/// Whether the parameters a checkpoint's JSON holds (`written`, as read, untyped) are `typed`:
-/// both as JSON text read back, so that a number compares by the text it was written as (the
-/// f32 0.001, not the f64 it widens to).
-pub fn same_params<T: serde::Serialize>(typed: &T, written: &serde_json::Value) -> bool {
-    serde_json::to_string(typed).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()).is_some_and(|t| &t == written)
+/// Checks that the checkpoint in `dir` is of the stage's method (`same_kind`) and holds its
+/// parameters `typed`: `written`, as read and untyped, compared with `typed` both as JSON text
+/// read back, so that a number compares by the text it was written as (the f32 0.001, not the
+/// f64 it widens to). What a learner's `resume` checks before it restores.
+pub fn check_resumed<T: serde::Serialize>(dir: &Path, same_kind: bool, typed: &T, written: &serde_json::Value) -> Result<(), LearnError> {
+    let same = serde_json::to_string(typed).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()).is_some_and(|t| &t == written);
+    if same_kind && same {
+        Ok(())
+    } else {
+        Err(invalid(dir, "the checkpoint holds another method or other parameters than the stage's"))
+    }
 }
 
 /// A checkpoint error for `path` with `message` (for the agents' consistency checks).

@@ -338,9 +338,7 @@ impl DqnAgent {
     /// `dir`, which must hold a checkpoint of exactly that variant and those parameters.
     pub fn resume(dir: &Path, variant: DqnVariant, cfg: &DqnConfig) -> Result<DqnAgent, LearnError> {
         let meta: Meta<serde_json::Value> = checkpoint::read_meta(dir)?;
-        if meta.kind != variant || !checkpoint::same_params(cfg, &meta.params) {
-            return Err(checkpoint::invalid(dir, "the checkpoint holds another method or other parameters than the stage's"));
-        }
+        checkpoint::check_resumed(dir, meta.kind == variant, cfg, &meta.params)?;
         DqnAgent::restore(dir, variant, cfg, &meta)
     }
 

@@ -507,9 +507,7 @@ impl ArlAgent {
     /// must hold an ARL checkpoint of exactly those parameters.
     pub fn resume(dir: &Path, cfg: &ArlConfig) -> Result<ArlAgent, LearnError> {
         let meta: Meta<serde_json::Value> = checkpoint::read_meta(dir)?;
-        if meta.kind != "arl" || !checkpoint::same_params(cfg, &meta.params) {
-            return Err(checkpoint::invalid(dir, "the checkpoint holds another method or other parameters than the stage's"));
-        }
+        checkpoint::check_resumed(dir, meta.kind == "arl", cfg, &meta.params)?;
         ArlAgent::restore(dir, cfg, &meta)
     }
 

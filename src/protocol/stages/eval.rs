@@ -1,10 +1,10 @@
 //! The `eval` stage of the paper's runner; keyed by this file and the shared stage code.
 
-use super::files::{EvalSummary, bench_of, input, write_json};
+use super::files::{EvalSummary, bench_of, check_task, parent_agent, write_json};
 use crate::bench::env_of;
 use crate::learn;
 use crate::protocol::run::{self, mean_return};
-use crate::protocol::{EvalParams, ProtocolError, StageInput, StageKind, logs};
+use crate::protocol::{EvalParams, ProtocolError, StageInput, logs};
 use crate::rng::StageRng;
 use std::path::Path;
 
@@ -16,15 +16,9 @@ pub const COMPONENT: crate::fingerprint::Component =
 pub(crate) fn eval(p: &EvalParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
     let cfg = bench_of(&p.place)?;
     let mut env = env_of(&cfg);
-    if p.task == 0 || p.task > env.n_tasks() {
-        return Err(ProtocolError::Params(format!("eval: task {} outside 1..={}", p.task, env.n_tasks())));
-    }
+    check_task("eval", p.task, env.n_tasks())?;
     // The agent after a task, or the initial one (the column n = 0 of `eval_initial`).
-    let parent = match input(inputs, StageKind::Train, "eval") {
-        Ok(dir) => dir,
-        Err(_) => input(inputs, StageKind::Init, "eval")?,
-    };
-    let mut agent = learn::load_agent(&parent.join("agent"))?;
+    let mut agent = learn::load_agent(&parent_agent(inputs, "eval")?.join("agent"))?;
     let max_steps = cfg.id().eval_max_steps();
     let episodes = run::evaluate(env.as_mut(), agent.as_mut(), p.task - 1, p.episodes, max_steps, rng)?;
     logs::write_episodes(&out_dir.join("episodes.parquet"), p.task, &episodes)?;

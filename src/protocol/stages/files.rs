@@ -57,6 +57,23 @@ pub(crate) fn method_config(m: &Method) -> Result<MethodConfig, ProtocolError> {
     Ok(MethodConfig::from_parts(&m.method_kind, &object(&m.method, "method")?)?)
 }
 
+/// The agent a stage starts from (its input of kind init or train), as a directory.
+pub(crate) fn parent_agent<'a>(inputs: &'a [StageInput], of: &str) -> Result<&'a Path, ProtocolError> {
+    inputs
+        .iter()
+        .find(|i| matches!(i.kind, StageKind::Init | StageKind::Train))
+        .map(|i| i.dir.as_path())
+        .ok_or_else(|| ProtocolError::MissingInput(format!("{of} needs its parent agent (init or train)")))
+}
+
+/// Fails where 1-based task `task` is not one of the env's `n_tasks`.
+pub(crate) fn check_task(of: &str, task: usize, n_tasks: usize) -> Result<(), ProtocolError> {
+    if task == 0 || task > n_tasks {
+        return Err(ProtocolError::Params(format!("{of}: task {task} outside 1..={n_tasks}")));
+    }
+    Ok(())
+}
+
 pub(crate) fn input<'a>(inputs: &'a [StageInput], kind: StageKind, of: &str) -> Result<&'a Path, ProtocolError> {
     inputs
         .iter()

@@ -1,9 +1,9 @@
 //! The `train` stage of the paper's runner; keyed by this file and the shared stage code.
 
-use super::files::{TrainSummary, bench_of, method_config, save_agent, write_json};
+use super::files::{TrainSummary, bench_of, check_task, method_config, parent_agent, save_agent, write_json};
 use crate::bench::env_of;
 use crate::protocol::run::{self, mean_return};
-use crate::protocol::{ProtocolError, StageInput, StageKind, TrainParams, logs};
+use crate::protocol::{ProtocolError, StageInput, TrainParams, logs};
 use crate::rng::StageRng;
 use std::path::Path;
 
@@ -15,15 +15,9 @@ pub const COMPONENT: crate::fingerprint::Component =
 pub(crate) fn train(p: &TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
     let cfg = bench_of(&p.place)?;
     let mut env = env_of(&cfg);
-    if p.task == 0 || p.task > env.n_tasks() {
-        return Err(ProtocolError::Params(format!("train: task {} outside 1..={}", p.task, env.n_tasks())));
-    }
+    check_task("train", p.task, env.n_tasks())?;
     let method = method_config(&p.method)?;
-    let parent = inputs
-        .iter()
-        .find(|i| matches!(i.kind, StageKind::Init | StageKind::Train))
-        .ok_or_else(|| ProtocolError::MissingInput("train needs its parent agent (init or train)".into()))?;
-    let mut agent = method.resume(&parent.dir.join("agent"))?;
+    let mut agent = method.resume(&parent_agent(inputs, "train")?.join("agent"))?;
     let log = run::train_task(env.as_mut(), agent.as_mut(), &method, p.task - 1, p.task_steps, rng)?;
     logs::write_train_log(&out_dir.join("train_log.parquet"), p.task, &log.steps)?;
     logs::write_episodes(&out_dir.join("episodes.parquet"), p.task, &log.episodes)?;
