@@ -65,10 +65,10 @@ pub fn compare(global: &Global, args: CompareArgs) -> Result<(), Failure> {
     let session = session(global);
     let loaded = args.files.iter().map(|f| session.load(f)).collect::<Result<Vec<_>, _>>().map_err(fail)?;
     let store = session.open_read();
-    let input = compare_input(&loaded, &store, &session.fingerprints).map_err(fail)?;
+    let each = each_input(&loaded, &store, &session.fingerprints).map_err(fail)?;
+    let input = compare_input(&loaded, &each);
     // Two pipelines: how sure the comparison is, series by series.
     let diff_table = if loaded.len() == 2 {
-        let each = each_input(&loaded, &store, &session.fingerprints).map_err(fail)?;
         let names = labels(&loaded);
         Some(differences_markdown(&names[0], &names[1], args.level, &differences(&each[0], &each[1], args.level).map_err(fail)?))
     } else {

@@ -40,14 +40,14 @@ pub fn labels(pipelines: &[Loaded]) -> Vec<String> {
         .collect()
 }
 
-/// The report data of `pipelines` as one: every evaluation and declared series of each,
-/// its method named `LABEL/method` ([`labels`]), the seeds of all.
-pub fn compare_input(pipelines: &[Loaded], store: &Store, fingerprints: &Fingerprints) -> Result<ReportInput, PipelineError> {
-    let quoted: Vec<(String, String)> = REPORTED_COMPONENTS.iter().map(|c| (c.to_string(), fingerprints.get(c))).collect();
+/// The report data of `pipelines` as one, from each one's own (`each`, [`each_input`]): every
+/// evaluation and declared series of each, its method named `LABEL/method` ([`labels`]), the
+/// seeds of all.
+pub fn compare_input(pipelines: &[Loaded], each: &[ReportInput]) -> ReportInput {
     let names = labels(pipelines);
-    let mut all = ReportInput { pipeline_name: format!("compare: {}", names.join(", ")), fingerprints: quoted.clone(), ..Default::default() };
-    for (l, label) in pipelines.iter().zip(&names) {
-        let one = gather(&l.graph, store, l.pipeline.source.quoted(&l.pipeline.file), quoted.clone())?;
+    let fingerprints = each.first().map(|e| e.fingerprints.clone()).unwrap_or_default();
+    let mut all = ReportInput { pipeline_name: format!("compare: {}", names.join(", ")), fingerprints, ..Default::default() };
+    for (one, label) in each.iter().cloned().zip(&names) {
         let renamed = |method: &str| format!("{label}/{method}");
         all.evals.extend(one.evals.into_iter().map(|mut r| {
             r.method = renamed(&r.method);
@@ -68,7 +68,7 @@ pub fn compare_input(pipelines: &[Loaded], store: &Store, fingerprints: &Fingerp
         all.pipeline_text.push_str(&format!("# ---- {label}\n{}\n", one.pipeline_text));
     }
     all.seeds.sort_unstable();
-    Ok(all)
+    all
 }
 
 /// Renders the comparison into `out_dir` (replacing what was there) and returns the files,

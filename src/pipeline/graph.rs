@@ -155,7 +155,7 @@ impl Builder<'_> {
 }
 
 fn spec_err(p: &Pipeline, at: Loc, message: String) -> PipelineError {
-    PipelineError::Spec { file: p.file.clone(), line: at.line, column: at.column, message }
+    super::position::spec_err(&p.file, at, message)
 }
 
 /// One benchmark of a pipeline, resolved by its runner: what every chain on it shares.

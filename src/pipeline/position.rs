@@ -27,7 +27,7 @@ pub(crate) fn spec_err(file: &str, at: Loc, message: impl Into<String>) -> Pipel
 
 /// serde-saphyr's plain message ends with " at line L column C"; the location is printed
 /// in front instead, so the message stays one line.
-pub(crate) fn first_line_without_location(msg: &str) -> String {
+fn first_line_without_location(msg: &str) -> String {
     let line = msg.lines().next().unwrap_or("invalid YAML").trim();
     match line.rfind(" at line ") {
         Some(i) => line[..i].to_string(),

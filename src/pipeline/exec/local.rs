@@ -288,8 +288,7 @@ impl LocalExecutor {
     /// (lending idle cores to the running stages), records its outcome; until every stage is
     /// resolved or the run aborts.
     fn work(&self, run: &RunContext<'_, '_>, shared: &Shared) {
-        let RunContext { job, dependents, cores, jobs, n, log_lines } = run;
-        let (job, jobs, n, log_lines) = (*job, *jobs, *n, *log_lines);
+        let (job, dependents, jobs, n) = (run.job, &run.dependents, run.jobs, run.n);
         loop {
             let i = {
                 let mut s = lock(&shared.0);
@@ -308,7 +307,7 @@ impl LocalExecutor {
             };
             // The stage's own core (waiting, at most for one pass of another
             // stage, for the helpers to give it back), then everyone's share.
-            let claim = StageThreads::start(cores, 1);
+            let claim = StageThreads::start(&run.cores, 1);
             {
                 let mut s = lock(&shared.0);
                 s.claims.push((i, claim.clone()));
@@ -329,7 +328,7 @@ impl LocalExecutor {
                 Attempt::Held => s.waiting.push(i),
                 Attempt::Done(o) => {
                     let failed = matches!(o, Outcome::Failed(_));
-                    let line = log_lines.then(|| (outcome_word(&o), o.clone()));
+                    let line = run.log_lines.then(|| (outcome_word(&o), o.clone()));
                     s.finish(job, dependents, i, o);
                     if let Some((word, o)) = line {
                         let secs = match o {
@@ -356,8 +355,7 @@ impl LocalExecutor {
     /// The main thread of a run: polls stages other processes compute, draws progress (each
     /// computing stage keeps its own lease's heartbeat, `compute_leased`), and handles Ctrl-C.
     fn watch(&self, run: &RunContext<'_, '_>, shared: &Shared, bar: &ProgressBar) {
-        let RunContext { job, dependents, jobs, n, .. } = run;
-        let (job, jobs, n) = (*job, *jobs, *n);
+        let (job, dependents, jobs, n) = (run.job, &run.dependents, run.jobs, run.n);
         let mut last_draw = Instant::now() - Duration::from_secs(1);
         loop {
             let mut s = lock(&shared.0);
