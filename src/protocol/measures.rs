@@ -68,32 +68,28 @@ impl PerformanceMatrix {
     /// Backward transfer BWT: the mean over tasks m < N of P[m][N] − P[m][m]; `None` for a
     /// single task or when a needed cell is missing.
     pub fn backward_transfer(&self) -> Option<f64> {
-        let n = self.n_tasks();
-        if n < 2 {
-            return None;
-        }
-        let mut sum = 0.0;
-        for m in 0..n - 1 {
-            sum += self.get(m, n - 1)? - self.get(m, m)?;
-        }
-        Some(sum / (n - 1) as f64)
+        self.mean_over_earlier_tasks(|m, last| Some(self.get(m, last)? - self.get(m, m)?))
     }
 
     /// Forgetting F: the mean over tasks m < N of (best earlier P[m][n], n < N) − P[m][N];
     /// `None` for a single task or when a needed cell is missing.
     pub fn forgetting(&self) -> Option<f64> {
+        self.mean_over_earlier_tasks(|m, last| {
+            let best = (m..last).map(|k| self.get(m, k)).collect::<Option<Vec<f64>>>()?.into_iter().fold(f64::NEG_INFINITY, f64::max);
+            Some(best - self.get(m, last)?)
+        })
+    }
+
+    /// The mean over tasks m < N of `term(m, N − 1)` (0-based), summed in task order; `None`
+    /// for a single task or where a term is missing (a cell it needs is).
+    fn mean_over_earlier_tasks(&self, term: impl Fn(usize, usize) -> Option<f64>) -> Option<f64> {
         let n = self.n_tasks();
         if n < 2 {
             return None;
         }
         let mut sum = 0.0;
         for m in 0..n - 1 {
-            let best = (m..n - 1)
-                .map(|k| self.get(m, k))
-                .collect::<Option<Vec<f64>>>()?
-                .into_iter()
-                .fold(f64::NEG_INFINITY, f64::max);
-            sum += best - self.get(m, n - 1)?;
+            sum += term(m, n - 1)?;
         }
         Some(sum / (n - 1) as f64)
     }
