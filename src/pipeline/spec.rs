@@ -396,12 +396,7 @@ impl Pipeline {
         // FWT compares P[m][m−1] (a task before it is trained) with the initial agent's score
         // on it: the protocol must evaluate both.
         for r in &reports {
-            let metrics = match &r.render {
-                crate::report::ReportSpec::SummaryTable(s) => &s.metrics,
-                crate::report::ReportSpec::AblationPlot(s) => &s.metrics,
-                _ => continue,
-            };
-            if metrics.iter().any(|m| m == "FWT") && !(defaults.eval_initial && defaults.eval_all_tasks) {
+            if r.render.metrics().iter().any(|m| m == "FWT") && !(defaults.eval_initial && defaults.eval_all_tasks) {
                 return Err(spec_err(
                     file,
                     r.at,

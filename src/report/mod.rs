@@ -258,8 +258,7 @@ fn render_entry(index: usize, spec: &ReportSpec, input: &ReportInput, order: &Or
                 out.notes.push(skipped("evaluations"));
                 return Ok(());
             };
-            let metrics: Vec<&'static str> = s.metrics.iter().filter_map(|m| METRICS.iter().copied().find(|x| x == m)).collect();
-            let (written, mut frame) = ablation::render(&agg, &s.axes, &metrics, s.interval.as_ref(), order, dir, &name)?;
+            let (written, mut frame) = ablation::render(&agg, &s.axes, &spec::known_metrics(&s.metrics), s.interval.as_ref(), order, dir, &name)?;
             let p = dir.join(format!("{name}.csv"));
             let mut file = std::fs::File::create(&p).map_err(|e| ReportError::io(&p, e))?;
             CsvWriter::new(&mut file).include_header(true).finish(&mut frame)?;

@@ -130,6 +130,12 @@ pub const REPORT_KINDS: [&str; 8] = ["pnm_table", "summary_table", "curves", "he
 /// The metrics a summary table can show.
 pub const METRICS: [&str; 4] = ["P", "F", "BWT", "FWT"];
 
+/// `metrics` as the names of [`METRICS`] (the checked ones: an entry's metrics are checked
+/// before anything renders).
+pub(crate) fn known_metrics(metrics: &[String]) -> Vec<&'static str> {
+    metrics.iter().filter_map(|m| METRICS.iter().copied().find(|x| x == m)).collect()
+}
+
 /// A table of final performance P and forgetting F (paper Table 2).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -223,6 +229,26 @@ impl ReportSpec {
             ReportSpec::TopTd(_) => "top_td",
             ReportSpec::TaskCosts(_) => "task_costs",
             ReportSpec::AblationPlot(_) => "ablation_plot",
+        }
+    }
+
+    /// The measures the entry shows (`metrics:` of a summary table or an ablation plot; none
+    /// for the other kinds).
+    pub fn metrics(&self) -> &[String] {
+        match self {
+            ReportSpec::SummaryTable(s) => &s.metrics,
+            ReportSpec::AblationPlot(s) => &s.metrics,
+            _ => &[],
+        }
+    }
+
+    /// The interval over seeds the entry shows, where it has one.
+    pub fn interval(&self) -> Option<&IntervalSpec> {
+        match self {
+            ReportSpec::PnmTable(s) => s.interval.as_ref(),
+            ReportSpec::SummaryTable(s) => s.interval.as_ref(),
+            ReportSpec::AblationPlot(s) => s.interval.as_ref(),
+            _ => None,
         }
     }
 
@@ -327,7 +353,8 @@ impl ReportSpec {
                     }
                 }
             }
-            ReportSpec::SummaryTable(SummaryTableSpec { metrics, .. }) | ReportSpec::AblationPlot(AblationPlotSpec { metrics, .. }) => {
+            ReportSpec::SummaryTable(_) | ReportSpec::AblationPlot(_) => {
+                let metrics = self.metrics();
                 if metrics.is_empty() {
                     return Err(err(format!("metrics = []: name at least one of {}", METRICS.join(", "))));
                 }
@@ -358,13 +385,7 @@ impl ReportSpec {
                 }
             }
         }
-        let interval = match self {
-            ReportSpec::PnmTable(s) => s.interval.as_ref(),
-            ReportSpec::SummaryTable(s) => s.interval.as_ref(),
-            ReportSpec::AblationPlot(s) => s.interval.as_ref(),
-            _ => None,
-        };
-        if let Some(problem) = interval.and_then(IntervalSpec::problem) {
+        if let Some(problem) = self.interval().and_then(IntervalSpec::problem) {
             return Err(ReportError::Field { index, kind, key: "interval", message: problem });
         }
         Ok(())

@@ -8,7 +8,7 @@
 //! it has (a run with a missing cell), prints `missing`.
 
 use super::aggregate::{Aggregate, Order, TidyFrame, cmp_params};
-use super::spec::{METRICS, SummaryTableSpec};
+use super::spec::{SummaryTableSpec, known_metrics};
 use super::interval::Interval;
 use super::table::{Cell, Row, Table, clear_of, same};
 use super::ReportError;
@@ -25,7 +25,7 @@ pub(crate) struct SummaryTable {
 
 /// Builds the table of `spec` from the aggregate of its selected records.
 pub(crate) fn build(spec: &SummaryTableSpec, agg: &Aggregate, order: &Order) -> Result<SummaryTable, ReportError> {
-    let metrics: Vec<&'static str> = spec.metrics.iter().filter_map(|m| METRICS.iter().copied().find(|x| x == m)).collect();
+    let metrics = known_metrics(&spec.metrics);
     let mut benchmarks: Vec<&str> = Vec::new();
     for s in &agg.series {
         if !benchmarks.contains(&s.benchmark.as_str()) {
