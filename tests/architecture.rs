@@ -419,32 +419,14 @@ impl Tree {
         if depth > 8 || path.is_empty() {
             return None;
         }
-        let (mut krate, mut cur, mut rest): (Crate, Vec<String>, &[String]) = (krate, from.to_vec(), path);
-        match path[0].as_str() {
-            "crate" => {
-                cur = vec![];
-                rest = &path[1..];
-            }
-            "arlpipe" => {
-                krate = Crate::Lib;
-                cur = vec![];
-                rest = &path[1..];
-            }
-            "self" => rest = &path[1..],
-            "super" => {
-                let mut k = 0;
-                while path.get(k).is_some_and(|s| s == "super") {
-                    cur.pop();
-                    k += 1;
-                }
-                rest = &path[k..];
-            }
-            first => {
-                let mut child = cur.clone();
-                child.push(first.to_string());
-                if !self.is_module(krate, &child) {
-                    return None;
-                }
+        let (krate, mut cur, rest) = anchor(krate, from, path);
+        if cur == from && rest.len() == path.len() {
+            // A bare first segment: a child module of `from` (`use config::X`), else a path of
+            // another crate (std, serde).
+            let mut child = cur.clone();
+            child.push(path[0].clone());
+            if !self.is_module(krate, &child) {
+                return None;
             }
         }
         for (k, seg) in rest.iter().enumerate() {
@@ -487,7 +469,11 @@ fn arrows(sources: &[Source]) -> BTreeMap<(String, String), BTreeSet<String>> {
         for (inner, code) in inline_modules(&s.code) {
             let mut module = s.module.clone();
             module.extend(inner);
-            let names_a_module = |p: &[String]| tree.is_module(module_krate(s.krate, p), &absolute(&module, p));
+            let names_a_module = |p: &[String]| {
+                let (krate, mut m, rest) = anchor(s.krate, &module, p);
+                m.extend(rest.iter().cloned());
+                tree.is_module(krate, &m)
+            };
             let mut paths: Vec<Vec<String>> = Vec::new();
             let mut module_aliases: Vec<(String, Vec<String>)> = Vec::new();
             for (tree_text, _) in use_statements(&code) {
@@ -532,32 +518,22 @@ fn arrows(sources: &[Source]) -> BTreeMap<(String, String), BTreeSet<String>> {
     out
 }
 
-fn module_krate(krate: Crate, path: &[String]) -> Crate {
-    if path.first().is_some_and(|p| p == "arlpipe") { Crate::Lib } else { krate }
-}
-
-/// `path` as written in module `from`, made absolute (for a path that names a module).
-fn absolute(from: &[String], path: &[String]) -> Vec<String> {
+/// Where `path`, written in module `from` of `krate`, starts: the crate and module its
+/// `crate::`, `arlpipe::`, `self::` or `super::` prefix names (else `from` itself), and the
+/// segments after the prefix.
+fn anchor<'p>(krate: Crate, from: &[String], path: &'p [String]) -> (Crate, Vec<String>, &'p [String]) {
     let mut cur = from.to_vec();
-    let mut rest = path;
     match path.first().map(String::as_str) {
-        Some("crate" | "arlpipe") => {
-            cur.clear();
-            rest = &path[1..];
-        }
-        Some("self") => rest = &path[1..],
+        Some("crate") => (krate, Vec::new(), &path[1..]),
+        Some("arlpipe") => (Crate::Lib, Vec::new(), &path[1..]),
+        Some("self") => (krate, cur, &path[1..]),
         Some("super") => {
-            let mut k = 0;
-            while path.get(k).is_some_and(|s| s == "super") {
-                cur.pop();
-                k += 1;
-            }
-            rest = &path[k..];
+            let supers = path.iter().take_while(|s| *s == "super").count();
+            cur.truncate(cur.len().saturating_sub(supers));
+            (krate, cur, &path[supers..])
         }
-        _ => {}
+        _ => (krate, cur, path),
     }
-    cur.extend(rest.iter().cloned());
-    cur
 }
 
 /// The floor of a file: its top-level module's (`None` for `lib.rs` and `main.rs`, which only
