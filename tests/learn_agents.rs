@@ -111,6 +111,47 @@ fn dqn_and_ddqn_learn_a_chain_to_the_optimal_greedy_return() {
     }
 }
 
+/// The online weights after training `kind` with `extra` parameters on the chain.
+fn chain_weights(kind: &str, extra: Value) -> Vec<f32> {
+    let mut p = params(json!({"hidden": [16], "M": 300, "target_sync": 7}));
+    p.extend(params(extra));
+    let cfg = MethodConfig::from_parts(kind, &p).unwrap();
+    let mut rng = rng_from_seed(31);
+    let mut agent = make_agent(&cfg, 5, 2, &mut rng).unwrap();
+    train_chain(agent.as_mut(), 400, &mut rng).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    agent.save(dir.path()).unwrap();
+    DqnAgent::load(dir.path()).unwrap().online().params.clone()
+}
+
+#[test]
+fn the_bootstrap_rule_is_a_parameter_and_each_rule_computes_its_own_target() {
+    let (double, target, online) = (
+        chain_weights("ddqn", json!({})),
+        chain_weights("ddqn", json!({"bootstrap": "target"})),
+        chain_weights("ddqn", json!({"bootstrap": "online"})),
+    );
+    // `double` is DDQN's own rule, and `online` on a DDQN is exactly kind `dqn`
+    assert_eq!(double, chain_weights("ddqn", json!({"bootstrap": "double"})));
+    assert_eq!(online, chain_weights("dqn", json!({})));
+    assert_ne!(double, target, "max of the target network differs from double DQN's target");
+    assert_ne!(double, online);
+    assert_ne!(target, online);
+    // absent, it stays out of the parameters (stages from before it keep their keys)
+    let p = MethodConfig::from_parts("ddqn", &Map::new()).unwrap().to_params();
+    assert!(!p.contains_key("bootstrap"), "{p:?}");
+    let bad = format!("{}", MethodConfig::from_parts("ddqn", &params(json!({"bootstrap": "triple"}))).unwrap_err());
+    assert!(bad.contains("triple") && bad.contains("double"), "{bad}");
+    // each rule learns the chain
+    for rule in ["target", "online"] {
+        let cfg = MethodConfig::from_parts("ddqn", &params(json!({"hidden": [32], "M": 500, "bootstrap": rule}))).unwrap();
+        let mut rng = rng_from_seed(22);
+        let mut agent = make_agent(&cfg, 5, 2, &mut rng).unwrap();
+        train_chain(agent.as_mut(), 1500, &mut rng).unwrap();
+        assert_eq!(greedy_chain_return(agent.as_mut()), 1.0, "bootstrap {rule}");
+    }
+}
+
 /// Contextual bandit: 4 one-hot contexts, 3 actions, reward 1 when action = context mod 3,
 /// every step terminal. Optimal greedy return: 1.
 #[test]

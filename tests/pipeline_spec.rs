@@ -194,6 +194,70 @@ fn the_as_run_profile_sets_its_values_over_the_pipelines_own_and_nothing_else() 
     assert!(paper.bench_params.get("po").is_none_or(|b| !b.0.contains_key("lost_sight_reward")));
 }
 
+/// The as-run profile's per-benchmark method values, protocol values and RP order reach the
+/// stages: each benchmark's baselines get their script's learning rate and bootstrap, every
+/// evaluation runs 10 episodes, every train and babble stage stores truncation as terminal;
+/// the paper's pipeline has none of these keys.
+#[test]
+fn the_as_run_profile_reaches_each_benchmarks_stages_and_the_paper_pipeline_keeps_its_keys() {
+    use arlpipe::protocol::StageKind;
+    let fp = Fingerprints::default();
+    let load = |f: &str| Pipeline::load(std::path::Path::new(f)).unwrap();
+    let (paper, as_run) = (load("pipelines/fidelity.yaml"), load("pipelines/fidelity-as-run.yaml"));
+    let g = Graph::build(&as_run, &default_registry(), &fp).unwrap();
+    let params = |s: &arlpipe::pipeline::Stage| s.record.params.clone();
+    let mut seen = std::collections::BTreeSet::new();
+    for s in &g.stages {
+        let p = params(s);
+        match s.kind {
+            StageKind::Eval => assert_eq!(p["episodes"], json!(10), "{}", s.run_id),
+            StageKind::Train | StageKind::Babble => assert_eq!(p["truncation"], json!("terminal"), "{}", s.run_id),
+            StageKind::Init => {}
+        }
+        if s.kind != StageKind::Train || p["method_kind"] != json!("ddqn") {
+            continue;
+        }
+        let (bench, m) = (p["benchmark"].as_str().unwrap().to_string(), &p["method"]);
+        let (lr, boot) = (m["lr"].as_f64().unwrap() as f32, m["bootstrap"].as_str().unwrap().to_string());
+        let expected = match bench.as_str() {
+            "lf" => (1e-3, "online"),
+            "po" => (1e-4, "target"),
+            _ => (1e-4, "online"),
+        };
+        assert_eq!((lr, boot.as_str()), expected, "{}", s.run_id);
+        assert_eq!(m["hidden"], json!([128, 64]));
+        if bench == "rp" {
+            let colours = &p["bench"]["runner_colors"];
+            assert_eq!(colours[1], json!([0.1f32 as f64, 0.1f32 as f64, 1.0]), "blue second");
+            assert_eq!(p["bench"]["timeout_steps"], json!(30));
+        }
+        seen.insert(bench);
+    }
+    assert_eq!(seen.len(), 3, "ddqn trains on every benchmark: {seen:?}");
+    let g = Graph::build(&paper, &default_registry(), &fp).unwrap();
+    for s in &g.stages {
+        let p = params(s);
+        assert!(!p.contains_key("truncation"), "{}", s.run_id);
+        assert!(p.get("method").is_none_or(|m| m.get("bootstrap").is_none()), "{}", s.run_id);
+        assert!(p.get("bench").is_none_or(|b| b.get("timeout_steps").is_none()), "{}", s.run_id);
+    }
+}
+
+#[test]
+fn a_profile_with_a_bad_protocol_value_is_an_error_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    for (body, needle) in [("defaults: {truncation: sometimes}", "`defaults.truncation` = `sometimes`"), ("defaults: {eval_episodes: 0}", "`defaults.eval_episodes` = 0")] {
+        std::fs::write(dir.path().join("p.yaml"), format!("about: a test\n{body}\n")).unwrap();
+        let file = dir.path().join("t.yaml");
+        let text = format!("{HEAD}profile: p.yaml\nmethods:\n  s:\n    kind: toy_sum\n");
+        let err = Pipeline::parse(file.to_str().unwrap(), &text).unwrap_err().to_string();
+        assert!(err.contains(":5:10:") && err.contains(needle), "{err}");
+    }
+    let text = "name: t\nbenchmarks: [toy]\nseeds: [1]\ndefaults: {tasks: 2, truncation: never}\nmethods:\n  s:\n    kind: toy_sum\n";
+    let err = Pipeline::parse("t.yaml", text).unwrap_err().to_string();
+    assert!(err.starts_with("t.yaml:4:") && err.contains("`defaults.truncation` = `never`") && err.contains("`terminal`"), "{err}");
+}
+
 #[test]
 fn a_profile_that_would_flatten_a_grid_or_does_not_exist_is_an_error_with_its_line() {
     let text = format!("{HEAD}profile: as-run\nmethods:\n  a:\n    kind: arl\n    grid: {{gamma: [0.1, 0.8]}}\n");

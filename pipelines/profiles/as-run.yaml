@@ -2,7 +2,7 @@
 # value: `profile: as-run` in any pipeline turns "as the paper states" into "as its code ran".
 # Each line names the file it comes from (docs/fidelity.md has the table of
 # the authors' values and their files). Applied last, over the pipeline's own params and bench.
-about: the authors' runs where the paper states another value (epsilon 1, gamma 0.1, ratio 3, online babbling, LF order, 30-step episodes and 900-value input, PO and RP terminals)
+about: the authors' runs where the paper states another value (epsilon 1, gamma 0.1, ratio 3, online babbling, LF and RP order, 30-step episodes, 900-value input, PO and RP terminals, 10 evaluation episodes, truncation as terminal, baselines 128/64 with their learning rates and bootstraps)
 methods:
   arl:
     # ε ≡ 1 in all training: after the babbling call on task 0 their ε stays at 1.0
@@ -15,9 +15,30 @@ methods:
     babble_steps: 15000   # x-*.bash:145-184 (paper: 10000)
     babble_ring: 2500     # one SGD step per env step on 64 of a 2500 ring, XLearner.py:81-104
     l_from_babble: false  # L untrained until the first sleep, XLearner.py:81-104
-  ddqn: {eps_first: 1.0, eps_later: 1.0, eps_end: 1.0}   # DQNLearner.py:111-115,156
-  dqn: {eps_first: 1.0, eps_later: 1.0, eps_end: 1.0}
-  sft: {eps_first: 1.0, eps_later: 1.0, eps_end: 1.0}
+  # The baselines as the authors ran them (po-4-task.bash, colored-lf.bash, colored-cr.bash):
+  # hidden 128 and 64 (DQN.py build_dqn_models; paper: 3 x 256), lr 1e-4 on PO and RP
+  # (paper: 1e-3; LF's 1e-3 below), and no double DQN: `--dqn_target_network no` on LF and
+  # RP, where their target model is the online one (DQNLearner.py:62-71), and `yes` on PO,
+  # max of the target network (DQNLearner.py:182-185). They had no SFT: ours keeps the
+  # paper's rule, the baselines' network at lr / 10.
+  ddqn: {eps_first: 1.0, eps_later: 1.0, eps_end: 1.0, hidden: [128, 64], lr: 0.0001, bootstrap: online}   # DQNLearner.py:111-115,156
+  dqn: {eps_first: 1.0, eps_later: 1.0, eps_end: 1.0, hidden: [128, 64], lr: 0.0001, bootstrap: online}
+  sft: {eps_first: 1.0, eps_later: 1.0, eps_end: 1.0, hidden: [128, 64], lr: 0.00001, bootstrap: online}
+methods_on:
+  lf:   # colored-lf.bash: --dqn_adam_lr 1e-3
+    ddqn: {lr: 0.001}
+    dqn: {lr: 0.001}
+    sft: {lr: 0.0001}
+  po:   # po-4-task.bash: --dqn_target_network yes (update every 200 steps, ours too)
+    ddqn: {bootstrap: target}
+    dqn: {bootstrap: target}
+    sft: {bootstrap: target}
+defaults:
+  # 10 greedy episodes per evaluation (x-lf.bash, x-po.bash, x-cr.bash `--evaluation_duration
+  # 10`; paper: 25), and a step cap stored as terminal for every learner (RLAgent.py:206
+  # stores `terminated or truncated`)
+  eval_episodes: 10
+  truncation: terminal
 bench:
   lf:
     # task order red, blue, green, yellow (x-lf.bash, colored-lf.bash); the paper: red, green, blue, yellow
@@ -36,3 +57,12 @@ bench:
     lost_sight_reward: -10.0
     catch_box: 0.21
     terminal_replaces_a: true
+    # runner order red cube, blue sphere, green capsule, yellow cylinder (x-cr.bash:145; the
+    # paper and colored-cr.bash: red, green, blue, yellow)
+    runner_colors: [[1.0, 0.1, 0.1], [0.1, 0.1, 1.0], [0.1, 1.0, 0.1], [1.0, 1.0, 0.1]]
+    runner_shapes: [{cube: {size: 0.2}}, {sphere: {radius: 0.1}}, {capsule: {radius: 0.1, half_height: 0.1}}, {cylinder: {radius: 0.1, half_height: 0.1}}]
+    # episodes end after 30 actions with the timeout's -10, in training and evaluation
+    # (x-cr.bash:143 `--max_steps_per_episode 30`, CatchingRobot.py:183-186; paper: 80). A
+    # 30-step episode earns at most about 29 + 10: the paper's RP returns of 50 and more
+    # cannot come from this script as it stands.
+    timeout_steps: 30

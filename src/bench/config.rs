@@ -164,8 +164,15 @@ pub struct BenchConfig {
     /// RP: B of the step that leaves the arena (paper: −1; the authors' −10,
     /// CatchingRobot.py:175-178).
     pub leave_reward: f32,
-    /// RP: B of the 80th action without a catch (paper and the authors: −10).
+    /// RP: B of the `timeout_steps`-th action without a catch (paper and the authors: −10).
     pub timeout_reward: f32,
+    /// RP: actions without a catch after which an episode ends with `timeout_reward`, in
+    /// training and evaluation (paper: 80; the authors' RP script ran 30,
+    /// `--max_steps_per_episode 30`, x-cr.bash:143, their timeout, CatchingRobot.py:183-186:
+    /// a 30-step episode earns at most about 29 + 10, so RP returns of 50 cannot come from
+    /// it). Left out of a stage's parameters at its default.
+    #[serde(skip_serializing_if = "is_paper_timeout")]
+    pub timeout_steps: usize,
     /// RP: the catch rule. 0 (default): the robot's body touches the runner (physics
     /// contact). > 0: the robot's and the runner's centres lie within ±this (m) of each
     /// other in x and in y (the authors' 0.21: `runner_collision_thickness` 0.42 / 2,
@@ -233,6 +240,7 @@ impl Default for BenchConfig {
             runner_shapes: RP_SHAPES.to_vec(),
             leave_reward: -1.0,
             timeout_reward: -10.0,
+            timeout_steps: 80,
             catch_box: 0.0,
             terminal_replaces_a: false,
             runner_speed: 0.25,
@@ -321,6 +329,11 @@ fn is_one(v: &usize) -> bool {
     *v == 1
 }
 
+/// The paper's RP timeout of 80 actions: left out of a stage's parameters.
+fn is_paper_timeout(v: &usize) -> bool {
+    *v == 80
+}
+
 /// The paper's 3 stacked frames: left out of a stage's parameters.
 fn is_paper_obs_frames(v: &usize) -> bool {
     *v == 3
@@ -361,6 +374,7 @@ const RP_OWN: &[&str] = &[
     "runner_shapes",
     "leave_reward",
     "timeout_reward",
+    "timeout_steps",
     "catch_box",
     "terminal_replaces_a",
     "runner_speed",
@@ -527,6 +541,7 @@ impl BenchConfig {
         }
         in_range("leave_reward", self.leave_reward, -100.0, 100.0)?;
         in_range("timeout_reward", self.timeout_reward, -100.0, 100.0)?;
+        count("timeout_steps", self.timeout_steps, 1, 1_000_000)?;
         in_range("catch_box", self.catch_box, 0.0, self.arena_half_size)?;
         in_range("runner_speed", self.runner_speed, 0.0, 10.0)?;
         in_range("runner_heading_deg", self.runner_heading_deg, 0.0, 180.0)?;
@@ -600,6 +615,7 @@ mod tests {
             (BenchConfig { runner_shapes: vec![ObjectShape::Sphere { radius: 0.0 }; 4], ..d() }, "runner_shapes"),
             (BenchConfig { runner_shapes: RP_SHAPES[..2].to_vec(), ..d() }, "runner_shapes"),
             (BenchConfig { leave_reward: 1000.0, ..d() }, "leave_reward"),
+            (BenchConfig { timeout_steps: 0, ..d() }, "timeout_steps"),
             (BenchConfig { timeout_reward: f32::INFINITY, ..d() }, "timeout_reward"),
             (BenchConfig { catch_box: -0.1, ..d() }, "catch_box"),
         ];

@@ -15,7 +15,8 @@
 //!   (the robot's body touching the runner, or with `catch_box` > 0 the two centres within
 //!   ±`catch_box` in x and y); the robot's body touching the border line (leaving the arena)
 //!   B = `leave_reward` (paper −1); fewer than `min_object_pixels` object pixels B =
-//!   `lost_sight_reward` (paper −1); 80 actions without a catch B = `timeout_reward` (−10).
+//!   `lost_sight_reward` (paper −1); `timeout_steps` (paper 80) actions without a catch B =
+//!   `timeout_reward` (−10).
 //!   r = A + B, or B alone on a terminal step with `terminal_replaces_a` (the authors').
 
 use super::onboard::{self, OnboardCamera, SceneFacts};
@@ -184,7 +185,7 @@ impl Env for RobotPursuit {
             (self.cfg.leave_reward, true)
         } else if count < self.cfg.min_object_pixels {
             (self.cfg.lost_sight_reward, true)
-        } else if self.steps >= BenchmarkId::Rp.eval_max_steps() {
+        } else if self.steps >= self.cfg.timeout_steps {
             (self.cfg.timeout_reward, true)
         } else {
             (0.0, false)

@@ -5,7 +5,9 @@
 //! evaluates o_t and o_{t+1} in one forward pass of 2·B rows (a taller product runs faster),
 //! and the backward pass uses the first B rows of it. Double DQN: the online network picks
 //! argmax_a' Q(o_{t+1}, a'), the target network (synced every `target_sync` env steps)
-//! evaluates it; plain DQN bootstraps from max_a' of the online network itself.
+//! evaluates it; plain DQN bootstraps from max_a' of the online network itself; `bootstrap:
+//! target` from max_a' of the target network (the authors' PO baselines), where the online
+//! network evaluates o_t alone.
 
 use super::checkpoint::{self, Loaded, TensorSet};
 use super::nn::{Adam, Loss, Mlp, Workspace, argmax};
@@ -31,6 +33,22 @@ pub enum ReplayKind {
     Per,
 }
 
+/// How a DQN-family agent bootstraps the TD target y = r + γ·(1 − done)·boot from o_{t+1}.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Bootstrap {
+    /// Double DQN (paper 2.2; kinds `ddqn` and `sft`): the online network picks
+    /// argmax_a' Q(o_{t+1}, a'), the target network evaluates it.
+    Double,
+    /// DQN with a target network: max_a' of the target network (the authors' PO baselines,
+    /// `--dqn_target_network yes`, po-4-task.bash; DQNLearner.py:182-185 `learn_vanilla`).
+    Target,
+    /// Plain DQN without a target network: max_a' of the online network itself (kind `dqn`;
+    /// the authors' LF and RP baselines, `--dqn_target_network no`, colored-lf.bash,
+    /// colored-cr.bash, where their `target_model` is the online model, DQNLearner.py:62-71).
+    Online,
+}
+
 /// Parameters of the DQN family (kinds `dqn`, `ddqn`, `sft`); defaults and their sources in docs/learners.md.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -41,8 +59,14 @@ pub struct DqnConfig {
     pub batch: usize,
     /// Discount factor γ (paper: 0.8).
     pub gamma: f32,
-    /// Widths of the hidden ReLU layers (paper: three of 256).
+    /// Widths of the hidden ReLU layers (paper: three of 256; the authors' runs: 128, 64,
+    /// DQN.py `build_dqn_models`, x-*.bash `--dqn_fc1_dims 128 --dqn_fc2_dims 64`).
     pub hidden: Vec<usize>,
+    /// The TD target's bootstrap: `double`, `target` or `online` ([`Bootstrap`]). Absent: the
+    /// kind's own rule (`dqn`: online; `ddqn`, `sft`: double, the paper's). Left out of a
+    /// stage's parameters when absent, so stages from before it keep their meaning.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bootstrap: Option<Bootstrap>,
     /// TD loss: `mse` (default: the authors' squared TD error, DQNLearner.py:204-205; the
     /// paper names none) or `huber` (error clipping as in Mnih et al. 2015).
     pub loss: Loss,
@@ -81,6 +105,7 @@ impl Default for DqnConfig {
             batch: 32,
             gamma: 0.8,
             hidden: vec![256, 256, 256],
+            bootstrap: None,
             loss: Loss::Mse,
             target_sync: 200,
             replay: ReplayKind::Er,
@@ -119,6 +144,15 @@ impl DqnConfig {
         DqnConfig { lr: 1e-4, replay: ReplayKind::None, batch: 1, warmup: 1, ..DqnConfig::default() }
     }
 
+    /// The bootstrap rule of this config on `variant`: `bootstrap` where set, else the
+    /// variant's own (DQN: online; DDQN and SFT: double).
+    pub fn bootstrap_for(&self, variant: DqnVariant) -> Bootstrap {
+        self.bootstrap.unwrap_or(match variant {
+            DqnVariant::Dqn => Bootstrap::Online,
+            DqnVariant::Ddqn | DqnVariant::Sft => Bootstrap::Double,
+        })
+    }
+
     /// Rejects every value outside its valid range, naming it.
     pub fn check(&self) -> Result<(), LearnError> {
         let pos = |name, v: f32| if v > 0.0 && v.is_finite() { Ok(()) } else { Err(invalid(name, v, "finite and > 0")) };
@@ -142,6 +176,11 @@ impl DqnConfig {
         unit("eps_end", self.eps_end)?;
         Ok(())
     }
+}
+
+/// The largest value of `q` (the first of equal ones, as `argmax` picks).
+fn max_of(q: &[f32]) -> f32 {
+    q[argmax(q)]
 }
 
 /// The three members of the family.
@@ -192,6 +231,8 @@ struct Meta<P = DqnConfig> {
 pub struct DqnAgent {
     variant: DqnVariant,
     cfg: DqnConfig,
+    /// `cfg.bootstrap_for(variant)`, resolved once.
+    bootstrap: Bootstrap,
     obs_len: usize,
     n_actions: usize,
     online: Mlp,
@@ -221,7 +262,8 @@ impl DqnAgent {
         sizes.extend(&cfg.hidden);
         sizes.push(n_actions);
         let online = Mlp::new(&sizes, rng);
-        let target = (variant != DqnVariant::Dqn).then(|| online.clone());
+        let bootstrap = cfg.bootstrap_for(variant);
+        let target = (bootstrap != Bootstrap::Online).then(|| online.clone());
         let memory = match cfg.replay {
             ReplayKind::None | ReplayKind::Window => Memory::Window(ReplayBuffer::new(cfg.batch, obs_len, Insertion::Fifo)),
             ReplayKind::Er => Memory::Uniform(ReplayBuffer::new(cfg.m, obs_len, cfg.insertion)),
@@ -231,6 +273,7 @@ impl DqnAgent {
         Ok(DqnAgent {
             variant,
             cfg: cfg.clone(),
+            bootstrap,
             obs_len,
             n_actions,
             opt: Adam::new(cfg.lr, n),
@@ -251,11 +294,13 @@ impl DqnAgent {
     }
 
     /// Floating-point operations of one training step, exactly as `compute::flops_done` counts
-    /// them: forward 2B online rows, B target rows for double DQN, backward of B rows.
+    /// them: forward 2B online rows (B with `bootstrap: target`), B target rows where a target
+    /// network is kept, backward of B rows.
     pub fn step_flops(&self) -> u64 {
         let b = self.cfg.batch;
         let target = if self.target.is_some() { self.online.forward_flops(b) } else { 0 };
-        self.online.forward_flops(2 * b) + target + self.online.backward_flops(b)
+        let online_rows = if self.bootstrap == Bootstrap::Target { b } else { 2 * b };
+        self.online.forward_flops(online_rows) + target + self.online.backward_flops(b)
     }
 
     /// The online network (tests, reports).
@@ -292,7 +337,9 @@ impl DqnAgent {
         let b = self.batch.indices.len();
         let (na, n) = (self.n_actions, self.obs_len);
         self.q.clear();
-        self.q.extend_from_slice(self.online.forward(&self.batch.states, 2 * b, &mut self.ws));
+        // o_{t+1}'s online rows serve the double and online rules; `target` needs only o_t's
+        let online_rows = if self.bootstrap == Bootstrap::Target { b } else { 2 * b };
+        self.q.extend_from_slice(self.online.forward(&self.batch.states[..online_rows * n], online_rows, &mut self.ws));
         let qt: Option<&[f32]> = match &self.target {
             Some(t) => Some(t.forward(&self.batch.states[b * n..], b, &mut self.ws_target)),
             None => None,
@@ -301,11 +348,11 @@ impl DqnAgent {
         self.dout.resize(b * na, 0.0);
         let mut loss_sum = 0.0f32;
         for r in 0..b {
-            let next = &self.q[(b + r) * na..(b + r + 1) * na];
-            let a_star = argmax(next);
-            let boot = match qt {
-                Some(qt) => qt[r * na + a_star],
-                None => next[a_star],
+            let boot = match (self.bootstrap, qt) {
+                (Bootstrap::Target, Some(qt)) => max_of(&qt[r * na..(r + 1) * na]),
+                (Bootstrap::Double, Some(qt)) => qt[r * na + argmax(&self.q[(b + r) * na..(b + r + 1) * na])],
+                // online, and no target network (which `new` never leaves for double/target)
+                _ => max_of(&self.q[(b + r) * na..(b + r + 1) * na]),
             };
             let y = self.batch.rewards[r] + self.cfg.gamma * (1.0 - self.batch.terminal[r]) * boot;
             let a = self.batch.actions[r];

@@ -206,9 +206,10 @@ fn resolve_benchmark<'a>(p: &Pipeline, registry: &Registry, name: &'a str, at: L
 /// method.
 fn resolve_method<'p>(p: &'p Pipeline, runner: &dyn StageRunner, on: &OnBenchmark<'_>, mp: &'p MethodPoint) -> Result<ResolvedMethod<'p>, PipelineError> {
     let d = &p.defaults;
-    let resolved = runner.resolve_method(&mp.kind, &mp.params).map_err(|e| {
+    let params = mp.params_on(on.name);
+    let resolved = runner.resolve_method(&mp.kind, &params).map_err(|e| {
         let message = e.to_string();
-        let culprit = mp.params.iter().find(|(k, v)| {
+        let culprit = params.iter().find(|(k, v)| {
             let alone: ParamMap = [((*k).clone(), (*v).clone())].into_iter().collect();
             runner.resolve_method(&mp.kind, &alone).is_err_and(|e| e.to_string() == message)
         });
@@ -216,7 +217,7 @@ fn resolve_method<'p>(p: &'p Pipeline, runner: &dyn StageRunner, on: &OnBenchmar
         spec_err(p, at, format!("method `{}` on benchmark `{}`: {message}", mp.label, on.name))
     })?;
     let mut steps = runner.babble_steps(&mp.kind, &resolved);
-    if steps.is_some() && !mp.params.contains_key("babble_steps") {
+    if steps.is_some() && !params.contains_key("babble_steps") {
         steps = d.babble_steps.or(steps);
     }
     let defaults = runner.resolve_method(&mp.kind, &ParamMap::new()).ok();
@@ -228,6 +229,7 @@ fn resolve_method<'p>(p: &'p Pipeline, runner: &dyn StageRunner, on: &OnBenchmar
         ("babble_steps", if steps == default_steps { None } else { steps.map(|s| Value::from(s as u64)) }),
         ("task_steps", differs(d.task_steps, super::spec::DEFAULT_TASK_STEPS)),
         ("eval_episodes", differs(d.eval_episodes, super::spec::DEFAULT_EVAL_EPISODES)),
+        ("truncation", (!d.truncation.is_default()).then(|| Value::from("terminal"))),
     ]));
     Ok(ResolvedMethod { point: mp, params: Value::Object(crate::protocol::to_json(&resolved)), babble_steps: steps, tag })
 }
@@ -244,7 +246,7 @@ impl Builder<'_> {
         let place = Place { benchmark: bench_name.to_string(), bench: on.bench.clone(), seed };
         let mut inputs = Vec::new();
         if let Some(steps) = m.babble_steps {
-            let params = StageParams::Babble(BabbleParams { place: place.clone(), steps }).to_map();
+            let params = StageParams::Babble(BabbleParams { place: place.clone(), steps, truncation: d.truncation }).to_map();
             inputs.push(self.add(NewStage {
                 kind: StageKind::Babble,
                 params,
@@ -301,8 +303,15 @@ impl Builder<'_> {
         }
         for task in 1..=d.tasks {
             let params =
-                StageParams::Train(TrainParams { place: place.clone(), method: method.clone(), task, tasks: on.n_tasks, task_steps: d.task_steps })
-                    .to_map();
+                StageParams::Train(TrainParams {
+                    place: place.clone(),
+                    method: method.clone(),
+                    task,
+                    tasks: on.n_tasks,
+                    task_steps: d.task_steps,
+                    truncation: d.truncation,
+                })
+                .to_map();
             parent = self.add(NewStage {
                 kind: StageKind::Train,
                 params,

@@ -18,9 +18,24 @@ pub struct MethodPoint {
     pub params: ParamMap,
     /// This point's grid values alone.
     pub grid: ParamMap,
+    /// Parameters set on this point only where it runs on a benchmark (a profile's
+    /// `methods_on`), laid over `params` there.
+    pub on_bench: BTreeMap<String, ParamMap>,
     /// Where the method is defined.
     pub at: Loc,
     /// Where each parameter's value is written (a grid value: its axis), for a runner's
     /// complaint about one of them.
     pub param_at: BTreeMap<String, Loc>,
+}
+
+impl MethodPoint {
+    /// The parameters of this point on benchmark `bench`: `params` with `on_bench[bench]`
+    /// laid over them.
+    pub fn params_on(&self, bench: &str) -> ParamMap {
+        let mut p = self.params.clone();
+        if let Some(over) = self.on_bench.get(bench) {
+            p.extend(over.iter().map(|(k, v)| (k.clone(), v.clone())));
+        }
+        p
+    }
 }

@@ -10,8 +10,11 @@
 //! about: one line saying what the profile is
 //! methods:                 # by method kind: set on every method of that kind
 //!   arl: {gamma: 0.1}
+//! methods_on:              # by benchmark, then kind: set on that kind's methods on that
+//!   lf: {ddqn: {lr: 0.001}} # benchmark only (after `methods:`)
 //! bench:                   # by benchmark: set on that benchmark wherever the pipeline runs it
 //!   po: {lost_sight_reward: 0.0}
+//! defaults: {eval_episodes: 10, truncation: terminal}   # the protocol's, for every stage
 //! ```
 //!
 //! A profile's values are applied last: they replace a pipeline's own `params:` and `bench:`
@@ -38,7 +41,22 @@ struct RawProfile {
     #[serde(default)]
     methods: BTreeMap<String, BTreeMap<String, Value>>,
     #[serde(default)]
+    methods_on: BTreeMap<String, BTreeMap<String, BTreeMap<String, Value>>>,
+    #[serde(default)]
     bench: BTreeMap<String, BTreeMap<String, Value>>,
+    #[serde(default)]
+    defaults: ProfileDefaults,
+}
+
+/// The protocol values a profile may set (the others, tasks and steps, are what a pipeline
+/// is about, not how a paper ran it).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileDefaults {
+    /// Greedy evaluation episodes E.
+    pub eval_episodes: Option<u64>,
+    /// `bootstrap` or `terminal` (see `Defaults::truncation`).
+    pub truncation: Option<String>,
 }
 
 /// A profile, read and checked.
@@ -50,8 +68,12 @@ pub struct Profile {
     pub about: String,
     /// Parameters per method kind.
     pub methods: BTreeMap<String, ParamMap>,
+    /// Parameters per benchmark and method kind, over `methods`.
+    pub methods_on: BTreeMap<String, BTreeMap<String, ParamMap>>,
     /// Parameters per benchmark.
     pub bench: BTreeMap<String, ParamMap>,
+    /// Protocol values.
+    pub defaults: ProfileDefaults,
 }
 
 impl Profile {
@@ -77,11 +99,25 @@ impl Profile {
         let to_map = |m: BTreeMap<String, BTreeMap<String, Value>>| -> BTreeMap<String, ParamMap> {
             m.into_iter().map(|(k, v)| (k, v.into_iter().collect())).collect()
         };
-        Ok(Profile { name: name.to_string(), about: raw.about, methods: to_map(raw.methods), bench: to_map(raw.bench) })
+        if let Some(e) = raw.defaults.eval_episodes.filter(|e| !(1..=1_000_000).contains(e)) {
+            return Err(err(format!("profile `{name}` ({source}): `defaults.eval_episodes` = {e} is out of range (valid: 1..=1000000)")));
+        }
+        if let Some(t) = raw.defaults.truncation.as_ref().filter(|t| super::spec::parse_truncation(t).is_none()) {
+            return Err(err(format!("profile `{name}` ({source}): `defaults.truncation` = `{t}`: {}", super::spec::TRUNCATION_VALUES)));
+        }
+        let methods_on = raw.methods_on.into_iter().map(|(b, kinds)| (b, to_map(kinds))).collect();
+        Ok(Profile {
+            name: name.to_string(),
+            about: raw.about,
+            methods: to_map(raw.methods),
+            methods_on,
+            bench: to_map(raw.bench),
+            defaults: raw.defaults,
+        })
     }
 
-    /// Lays the profile over a pipeline's method points and benchmark parameters (those of
-    /// the benchmarks it runs); `at` is where the pipeline names the profile.
+    /// Lays the profile over a pipeline's method points, benchmark parameters (those of the
+    /// benchmarks it runs) and protocol defaults; `at` is where the pipeline names the profile.
     pub fn apply(
         &self,
         file: &str,
@@ -89,28 +125,44 @@ impl Profile {
         methods: &mut [MethodPoint],
         benchmarks: &[(String, Loc)],
         bench_params: &mut BTreeMap<String, (ParamMap, Loc)>,
+        defaults: &mut super::spec::Defaults,
     ) -> Result<(), PipelineError> {
+        let flattens = |m: &MethodPoint, k: &str| PipelineError::Spec {
+            file: file.to_string(),
+            line: m.at.line,
+            column: m.at.column,
+            message: format!(
+                "method `{}`: its grid varies `{k}`, which profile `{}` sets for every `{}` method; drop the axis or the profile",
+                m.method, self.name, m.kind
+            ),
+        };
         for m in methods.iter_mut() {
-            let Some(params) = self.methods.get(&m.kind) else { continue };
-            for (k, v) in params {
-                if m.grid.contains_key(k) {
-                    return Err(PipelineError::Spec {
-                        file: file.to_string(),
-                        line: m.at.line,
-                        column: m.at.column,
-                        message: format!(
-                            "method `{}`: its grid varies `{k}`, which profile `{}` sets for every `{}` method; drop the axis or the profile",
-                            m.method, self.name, m.kind
-                        ),
-                    });
+            if let Some(params) = self.methods.get(&m.kind) {
+                for (k, v) in params {
+                    if m.grid.contains_key(k) {
+                        return Err(flattens(m, k));
+                    }
+                    m.params.insert(k.clone(), v.clone());
                 }
-                m.params.insert(k.clone(), v.clone());
+            }
+            for (b, _) in benchmarks {
+                let Some(params) = self.methods_on.get(b).and_then(|kinds| kinds.get(&m.kind)) else { continue };
+                if let Some(k) = params.keys().find(|k| m.grid.contains_key(*k)) {
+                    return Err(flattens(m, k));
+                }
+                m.on_bench.entry(b.clone()).or_default().extend(params.iter().map(|(k, v)| (k.clone(), v.clone())));
             }
         }
         for (b, _) in benchmarks {
             let Some(params) = self.bench.get(b) else { continue };
             let entry = bench_params.entry(b.clone()).or_insert_with(|| (ParamMap::new(), at));
             entry.0.extend(params.iter().map(|(k, v)| (k.clone(), v.clone())));
+        }
+        if let Some(e) = self.defaults.eval_episodes {
+            defaults.eval_episodes = e as usize;
+        }
+        if let Some(t) = self.defaults.truncation.as_deref().and_then(super::spec::parse_truncation) {
+            defaults.truncation = t;
         }
         Ok(())
     }

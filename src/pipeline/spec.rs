@@ -166,6 +166,7 @@ struct RawDefaults {
     babble_steps: Option<Spanned<u64>>,
     eval_tasks: Option<Spanned<String>>,
     eval_initial: Option<Spanned<bool>>,
+    truncation: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -207,6 +208,9 @@ pub struct Defaults {
     /// column n = 0 of P[m][n], the untrained scores b_m that forward transfer (FWT) is
     /// measured against (`eval_initial: true`; default false, which adds no stage).
     pub eval_initial: bool,
+    /// What learners store as `done` when a step cap ends a training episode
+    /// (`truncation: bootstrap`, the default, or `terminal`, the authors' runs).
+    pub truncation: crate::protocol::Truncation,
 }
 
 /// What a report reads: the evaluations of a method, or another report's output.
@@ -350,7 +354,7 @@ impl Pipeline {
             }
             seeds.push(s.value);
         }
-        let defaults = check_defaults(file, raw.defaults.as_ref())?;
+        let mut defaults = check_defaults(file, raw.defaults.as_ref())?;
         let mut bench_params = BTreeMap::new();
         let mut labels = crate::report::Labels::default();
         for (b, params) in &raw.bench {
@@ -382,7 +386,7 @@ impl Pipeline {
             None => None,
             Some(p) => {
                 let profile = super::Profile::find(file, p.into(), &p.value)?;
-                profile.apply(file, p.into(), &mut methods, &benchmarks, &mut bench_params)?;
+                profile.apply(file, p.into(), &mut methods, &benchmarks, &mut bench_params, &mut defaults)?;
                 Some(profile)
             }
         };
@@ -522,7 +526,24 @@ fn check_defaults(file: &str, raw: Option<&Spanned<RawDefaults>>) -> Result<Defa
             Some(v) => return Err(spec_err(file, v.into(), format!("`defaults.eval_tasks` = `{}`: valid values are `seen` (default) and `all`", v.value))),
         },
         eval_initial: d.eval_initial.as_ref().is_some_and(|v| v.value),
+        truncation: match &d.truncation {
+            None => crate::protocol::Truncation::default(),
+            Some(v) => parse_truncation(&v.value).ok_or_else(|| spec_err(file, v.into(), format!("`defaults.truncation` = `{}`: {TRUNCATION_VALUES}", v.value)))?,
+        },
     })
+}
+
+/// What `truncation:` may say.
+pub(crate) const TRUNCATION_VALUES: &str =
+    "valid values are `bootstrap` (default: a step cap is not terminal) and `terminal` (the authors' runs: done = terminated or truncated)";
+
+/// The rule a `truncation:` value names.
+pub(crate) fn parse_truncation(v: &str) -> Option<crate::protocol::Truncation> {
+    match v {
+        "bootstrap" => Some(crate::protocol::Truncation::Bootstrap),
+        "terminal" => Some(crate::protocol::Truncation::Terminal),
+        _ => None,
+    }
 }
 
 /// Expands one method's grid: the product of its axes, where each `zip` group of axes
@@ -630,7 +651,7 @@ fn expand_method(file: &str, name: &str, m: &Spanned<RawMethod>) -> Result<Vec<M
                 let parts: Vec<String> = grid.iter().map(|(k, v)| format!("{k}={}", show_value(v))).collect();
                 format!("{name}[{}]", parts.join(","))
             };
-            MethodPoint { method: name.to_string(), label, kind: raw.kind.value.clone(), params, grid, at, param_at }
+            MethodPoint { method: name.to_string(), label, kind: raw.kind.value.clone(), params, grid, on_bench: BTreeMap::new(), at, param_at }
         })
         .collect())
 }

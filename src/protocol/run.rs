@@ -9,6 +9,7 @@ use crate::learn::replay::Store;
 use crate::bench::Env;
 use crate::learn::{Agent, MethodConfig, Transition};
 use crate::rng::StageRng;
+use super::stage_params::Truncation;
 use rand::Rng;
 
 /// One training step as the training log records it (see [`super::logs`] for the file).
@@ -57,28 +58,32 @@ pub struct TrainLog {
 }
 
 /// Runs the uniformly random policy for `steps` steps of the env's current task and records
-/// every transition (the paper's babbling phase).
-pub fn babble(env: &mut dyn Env, steps: usize, rng: &mut StageRng) -> Result<Store, ProtocolError> {
+/// every transition (the paper's babbling phase); a truncated step is stored as `truncation`
+/// says.
+pub fn babble(env: &mut dyn Env, steps: usize, truncation: Truncation, rng: &mut StageRng) -> Result<Store, ProtocolError> {
     let n_actions = env.n_actions();
     let mut log = Store::new(steps, env.obs_shape().len());
     let mut obs = env.reset(rng);
     for _ in 0..steps {
         let action = rng.random_range(0..n_actions);
         let step = env.step(action)?;
-        log.push(&Transition { obs: &obs, action, reward: step.reward, next_obs: &step.obs, terminal: step.terminal });
+        let terminal = truncation.done(step.terminal, step.truncated);
+        log.push(&Transition { obs: &obs, action, reward: step.reward, next_obs: &step.obs, terminal });
         obs = if step.terminal || step.truncated { env.reset(rng) } else { step.obs };
     }
     Ok(log)
 }
 
 /// Trains `agent` for `task_steps` env steps on task `task` (0-based), exploring with the
-/// method's ε schedule, learning online from every transition.
+/// method's ε schedule, learning online from every transition; a truncated step is stored as
+/// `truncation` says.
 pub fn train_task(
     env: &mut dyn Env,
     agent: &mut dyn Agent,
     method: &MethodConfig,
     task: usize,
     task_steps: usize,
+    truncation: Truncation,
     rng: &mut StageRng,
 ) -> Result<TrainLog, ProtocolError> {
     env.set_task(task)?;
@@ -93,10 +98,8 @@ pub fn train_task(
         let epsilon = method.epsilon(task, step_in_task, task_steps);
         let action = agent.act(&obs, epsilon, rng);
         let step = env.step(action)?;
-        let stats = agent.observe(
-            &Transition { obs: &obs, action, reward: step.reward, next_obs: &step.obs, terminal: step.terminal },
-            rng,
-        )?;
+        let terminal = truncation.done(step.terminal, step.truncated);
+        let stats = agent.observe(&Transition { obs: &obs, action, reward: step.reward, next_obs: &step.obs, terminal }, rng)?;
         log.steps.push(StepRecord {
             step: step_in_task,
             epsilon,

@@ -29,6 +29,33 @@ pub struct Method {
     pub method: Value,
 }
 
+/// What a learner stores as a transition's `done` when a step cap (not the benchmark's
+/// terminal rule) ends an episode: LF's `max_episode_steps` in training.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Truncation {
+    /// The transition is not terminal: the target bootstraps from o_{t+1} (the paper is
+    /// silent; the correct rule for a time limit that is not part of the task).
+    #[default]
+    Bootstrap,
+    /// The transition is terminal: no bootstrap (the authors' runs store `terminated or
+    /// truncated` as done for every learner, RLAgent.py:206).
+    Terminal,
+}
+
+impl Truncation {
+    /// True for the default rule (left out of a stage's parameters, so stages from before
+    /// the rule was a parameter keep their keys).
+    pub fn is_default(&self) -> bool {
+        *self == Truncation::Bootstrap
+    }
+
+    /// The `done` a learner stores for a step that ended `terminal` or `truncated`.
+    pub fn done(&self, terminal: bool, truncated: bool) -> bool {
+        terminal || (truncated && *self == Truncation::Terminal)
+    }
+}
+
 /// `babble`: `steps` random-policy transitions.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -38,6 +65,9 @@ pub struct BabbleParams {
     pub place: Place,
     /// Env steps of babbling.
     pub steps: usize,
+    /// The `done` of a truncated step ([`Truncation`]; left out at its default).
+    #[serde(default, skip_serializing_if = "Truncation::is_default")]
+    pub truncation: Truncation,
 }
 
 /// `init`: the agent of a method after babbling (or fresh).
@@ -76,6 +106,9 @@ pub struct TrainParams {
     pub tasks: usize,
     /// Env steps per task.
     pub task_steps: usize,
+    /// The `done` of a truncated step ([`Truncation`]; left out at its default).
+    #[serde(default, skip_serializing_if = "Truncation::is_default")]
+    pub truncation: Truncation,
 }
 
 /// `eval`: greedy episodes on task `task` of the agent its input holds.
@@ -167,9 +200,9 @@ mod tests {
         let place = Place { benchmark: "po".into(), bench: json!({"supersample": 2}), seed: 3 };
         let method = Method { method_kind: "arl".into(), method: json!({"K": 100}) };
         let all = [
-            StageParams::Babble(BabbleParams { place: place.clone(), steps: 10 }),
+            StageParams::Babble(BabbleParams { place: place.clone(), steps: 10, truncation: Truncation::Terminal }),
             StageParams::Init(InitParams { place: place.clone(), method: method.clone() }),
-            StageParams::Train(TrainParams { place: place.clone(), method, task: 2, tasks: 4, task_steps: 5 }),
+            StageParams::Train(TrainParams { place: place.clone(), method, task: 2, tasks: 4, task_steps: 5, truncation: Truncation::default() }),
             StageParams::Eval(EvalParams { place, task: 1, episodes: 25 }),
         ];
         for p in all {
@@ -177,8 +210,19 @@ mod tests {
             assert!(map.contains_key("benchmark") && map.contains_key("seed"), "flat: {map:?}");
             assert_eq!(StageParams::parse(p.kind(), &map).unwrap(), p);
         }
-        let mut map = StageParams::Babble(BabbleParams { place: Place { benchmark: "po".into(), bench: json!({}), seed: 1 }, steps: 1 }).to_map();
+        let mut map = StageParams::Babble(BabbleParams { place: Place { benchmark: "po".into(), bench: json!({}), seed: 1 }, steps: 1, truncation: Truncation::default() }).to_map();
+        assert!(!map.contains_key("truncation"), "the default rule stays out of the key: {map:?}");
         map.insert("colour".into(), json!(1));
         assert!(StageParams::parse(StageKind::Babble, &map).unwrap_err().to_string().contains("colour"));
+    }
+
+    #[test]
+    fn a_truncated_step_is_done_only_under_the_terminal_rule() {
+        assert!(!Truncation::Bootstrap.done(false, true));
+        assert!(Truncation::Terminal.done(false, true));
+        for rule in [Truncation::Bootstrap, Truncation::Terminal] {
+            assert!(rule.done(true, false), "a terminal stays terminal");
+            assert!(!rule.done(false, false));
+        }
     }
 }

@@ -16,7 +16,7 @@ pub(crate) fn babble(p: &BabbleParams, out_dir: &Path, rng: &mut StageRng) -> Re
     let cfg = bench_of(&p.place)?;
     let mut env = env_of(&cfg);
     env.set_task(0)?;
-    let log = run::babble(env.as_mut(), p.steps, rng)?;
+    let log = run::babble(env.as_mut(), p.steps, p.truncation, rng)?;
     log.save(&out_dir.join("transitions.safetensors.zst"), StoreNames::BABBLE)?;
     Ok(())
 }
