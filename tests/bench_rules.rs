@@ -147,7 +147,7 @@ fn po_losing_sight_costs_1_stop_pays_a_tenth_of_a_and_30_actions_end_the_episode
     env.reset_to(Pose2::new(0.0, 0.0, 0.05), 0.6);
     for t in 1..=30 {
         let step = env.step(STOP).unwrap();
-        let (n, mu) = object_pixels(&step.obs, 20, cfg.saturation_threshold);
+        let (n, mu) = object_pixels(&step.obs, 20, cfg.saturation_threshold, cfg.object_column);
         assert!(n >= 5);
         assert!((step.reward - 0.1 * approach_term(n, mu, 20)).abs() < 1e-6, "stop earns 0.1 A");
         assert_eq!(step.terminal, t == 30, "step {t}");
@@ -168,7 +168,7 @@ fn rp_catching_pays_10_leaving_the_arena_costs_1_and_80_actions_cost_10() {
     let y = cfg.arena_half_size - cfg.border_width - 0.0475 - 0.5 * step_len;
     env.reset_to(Pose2::new(0.3, y, FRAC_PI_2), Pose2::new(0.3, y + 0.3, FRAC_PI_2), 1);
     let step = env.step(FORWARD).unwrap();
-    let (n, mu) = object_pixels(&step.obs, 20, cfg.saturation_threshold);
+    let (n, mu) = object_pixels(&step.obs, 20, cfg.saturation_threshold, cfg.object_column);
     assert!(n >= cfg.min_object_pixels, "the runner is in sight ({n} pixels)");
     assert!(step.terminal && (step.reward - (approach_term(n, mu, 20) - 1.0)).abs() < 1e-5, "{}", step.reward);
     // a runner that stands still, watched for 80 actions

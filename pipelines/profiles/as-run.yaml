@@ -50,6 +50,12 @@ bench:
     obs_column_stride: 2
   po:
     lost_sight_reward: 0.0  # PushingObjects.py:129-132 (paper: -1)
+    min_object_pixels: 5    # lost sight below 5 object pixels, PushingObjects.py:127 (paper: none seen)
+    # the camera: 60 degrees (models/po_models/3pi_front_cam_robot/model.sdf:684; paper: 50),
+    # 80 x 80 kept every 4th pixel, i.e. point samples (PushingObjects.py:81,102): one ray per
+    # pixel of the 20 x 20 (their samples sit 1.5 of 80 pixels left and up of ours)
+    fov_deg: 60.0
+    supersample: 1
   rp:
     # leaving and losing sight -10, catch = centres within ±0.21 m, terminal rewards replace A
     # (CatchingRobot.py:153-193; paper: leaving -1, runner lost -1)
@@ -57,6 +63,10 @@ bench:
     lost_sight_reward: -10.0
     catch_box: 0.21
     terminal_replaces_a: true
+    # the camera as PO's: 60 degrees, point samples (models/cr_models/catcher_robot/model.sdf:676-700,
+    # CatchingRobot.py:112,135; paper: 50)
+    fov_deg: 60.0
+    supersample: 1
     # runner order red cube, blue sphere, green capsule, yellow cylinder (x-cr.bash:145; the
     # paper and colored-cr.bash: red, green, blue, yellow)
     runner_colors: [[1.0, 0.1, 0.1], [0.1, 0.1, 1.0], [0.1, 1.0, 0.1], [1.0, 1.0, 0.1]]

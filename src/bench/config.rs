@@ -10,6 +10,7 @@
 //! is what the envs are built from.
 
 use super::palette::{PO_COLORS, PURE_GROUNDS, RP_COLORS, RP_SHAPES};
+use super::vision::ObjectColumn;
 use super::{BenchError, BenchmarkId};
 use crate::sim::{ObjectShape, SUN_LF, SUN_PO_RP, towards_light};
 
@@ -112,9 +113,17 @@ pub struct BenchConfig {
     pub obs_frames: usize,
     /// PO/RP: saturation above which a pixel belongs to the object (the authors' 0.3).
     pub saturation_threshold: f32,
-    /// PO/RP: fewer object pixels than this means the object is out of sight (the
-    /// authors' 5).
+    /// PO/RP: fewer object pixels than this means the object is out of sight. Default 1:
+    /// lost sight is "only background pixels in the image" (paper 2.1.2; the authors' RP
+    /// too, `csum < 1`, CatchingRobot.py:179); the authors' PO used 5 (PushingObjects.py:127),
+    /// this project's default before 2026-12-24.
     pub min_object_pixels: usize,
+    /// PO/RP: each object pixel's column in μx, the mean column of A = 1 − |μx − W/2| / (W/2):
+    /// `index` (0..W−1, the authors', PushingObjects.py:121-125, CatchingRobot.py:165-167; a
+    /// centred object earns A = 0.95) or `centre` (index + 0.5, this project before
+    /// 2026-12-24: A = 1). Left out of a stage's parameters at its default.
+    #[serde(skip_serializing_if = "is_index_column")]
+    pub object_column: ObjectColumn,
     /// PO/RP: gray albedo of the floor (the authors' 0.3, models/po_models/*/model.sdf,
     /// models/cr_models/arena_ground_plane/model.sdf; before 2026-12-17: 0.55).
     pub floor_gray: f32,
@@ -223,7 +232,8 @@ impl Default for BenchConfig {
             obs_frames: 3,
             max_episode_steps: 25_000,
             saturation_threshold: 0.3,
-            min_object_pixels: 5,
+            min_object_pixels: 1,
+            object_column: ObjectColumn::Index,
             floor_gray: 0.3,
             lost_sight_reward: -1.0,
             cube_size: 0.1,
@@ -329,6 +339,11 @@ fn is_one(v: &usize) -> bool {
     *v == 1
 }
 
+/// The authors' index columns (the default): left out of a stage's parameters.
+fn is_index_column(v: &ObjectColumn) -> bool {
+    *v == ObjectColumn::Index
+}
+
 /// The paper's RP timeout of 80 actions: left out of a stage's parameters.
 fn is_paper_timeout(v: &usize) -> bool {
     *v == 80
@@ -348,6 +363,7 @@ const PO_OWN: &[&str] = &[
     "obs_size",
     "saturation_threshold",
     "min_object_pixels",
+    "object_column",
     "floor_gray",
     "lost_sight_reward",
     "cube_size",
@@ -364,6 +380,7 @@ const RP_OWN: &[&str] = &[
     "obs_size",
     "saturation_threshold",
     "min_object_pixels",
+    "object_column",
     "floor_gray",
     "lost_sight_reward",
     "arena_half_size",

@@ -49,6 +49,45 @@ impl ObsShape {
     }
 }
 
+/// Why a step ended its episode: for people, outcome tables and the maps (no learner and no
+/// stage output sees it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Ending {
+    /// RP: the robot caught the runner (+10).
+    Caught,
+    /// PO: the robot touched the cube (+10 light, −10 heavy).
+    Touched,
+    /// RP: the robot's body reached the border line.
+    LeftArena,
+    /// PO/RP: too few object pixels (the object is out of sight).
+    LostSight,
+    /// LF: no black pixel in the reward rows (the line is lost).
+    LostLine,
+    /// PO's 30 and RP's `timeout_steps` actions: the benchmark's own time limit.
+    Timeout,
+    /// LF's `max_episode_steps`: a step cap that is not a terminal rule (truncation).
+    StepCap,
+}
+
+impl Ending {
+    /// Every ending, in table order.
+    pub const ALL: [Ending; 7] =
+        [Ending::Caught, Ending::Touched, Ending::LeftArena, Ending::LostSight, Ending::LostLine, Ending::Timeout, Ending::StepCap];
+
+    /// Its name in tables (`catch`, `left arena`, …).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Ending::Caught => "catch",
+            Ending::Touched => "touch",
+            Ending::LeftArena => "left arena",
+            Ending::LostSight => "lost sight",
+            Ending::LostLine => "line lost",
+            Ending::Timeout => "timeout",
+            Ending::StepCap => "step cap",
+        }
+    }
+}
+
 /// What one env step returns.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Step {
@@ -61,6 +100,8 @@ pub struct Step {
     /// The episode was cut by a step limit that is not part of the task's terminal rules
     /// (e.g. LF's 25000-step training cap): bootstrapping from `obs` stays valid.
     pub truncated: bool,
+    /// Why the episode ended, when it did (`terminal` or `truncated`).
+    pub ending: Option<Ending>,
 }
 
 /// A continual-RL benchmark: a simulated world with a current task.

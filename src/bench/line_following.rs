@@ -19,7 +19,7 @@
 //!   (0.35, 0.05): hard left, left, straight, right, hard right.
 
 use super::onboard::{self, OnboardCamera, SceneFacts};
-use super::{check_action, check_task, vision, BenchConfig, ValidBench, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
+use super::{check_action, check_task, vision, BenchConfig, ValidBench, BenchError, BenchmarkId, Ending, Env, ObsShape, Scene, Step, CONTROL_DT};
 use crate::rng::StageRng;
 use crate::sim::{Ground, Pose2, World};
 use rand::Rng;
@@ -153,7 +153,8 @@ impl Env for LineFollowing {
             *last = frame;
         }
         let truncated = !terminal && self.steps >= self.cfg.max_episode_steps;
-        Ok(Step { obs: self.obs(), reward, terminal, truncated })
+        let ending = if terminal { Some(Ending::LostLine) } else { truncated.then_some(Ending::StepCap) };
+        Ok(Step { obs: self.obs(), reward, terminal, truncated, ending })
     }
 
     fn set_task(&mut self, task: usize) -> Result<(), BenchError> {

@@ -21,7 +21,7 @@ mod scene;
 pub mod vision;
 
 pub use config::{BenchConfig, ValidBench};
-pub use env::{CONTROL_DT, Env, ObsShape, Step};
+pub use env::{CONTROL_DT, Ending, Env, ObsShape, Step};
 pub(crate) use env::{check_action, check_task};
 pub use error::BenchError;
 pub use id::BenchmarkId;

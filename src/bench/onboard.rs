@@ -64,7 +64,7 @@ pub(crate) fn tilted_yaw(cfg: &BenchConfig, rng: &mut StageRng) -> f32 {
 /// term A (0.1·A when the action was the stop action, which would otherwise pay more than
 /// pushing a light cube).
 pub(crate) fn approach(cfg: &BenchConfig, obs: &[f32], stopped: bool) -> (usize, f32) {
-    let (count, mu) = vision::object_pixels(obs, cfg.obs_size, cfg.saturation_threshold);
+    let (count, mu) = vision::object_pixels(obs, cfg.obs_size, cfg.saturation_threshold, cfg.object_column);
     let a = vision::approach_term(count, mu, cfg.obs_size);
     (count, if stopped { 0.1 * a } else { a })
 }

@@ -132,6 +132,8 @@ pub struct Episode {
     pub poses: Vec<Pose2>,
     /// Did the episode end by a terminal state (rather than the step cap)?
     pub terminal: bool,
+    /// Why it ended (None: `max_steps` cut it).
+    pub ending: Option<super::Ending>,
 }
 
 impl Episode {
@@ -168,6 +170,7 @@ pub fn rollout(
         }
         if step.terminal || step.truncated {
             ep.terminal = step.terminal;
+            ep.ending = step.ending;
             break;
         }
     }

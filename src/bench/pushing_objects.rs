@@ -18,7 +18,7 @@
 //!   forward (1.2, 1.2).
 
 use super::onboard::{self, OnboardCamera, SceneFacts};
-use super::{check_action, check_task, BenchConfig, ValidBench, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
+use super::{check_action, check_task, BenchConfig, ValidBench, BenchError, BenchmarkId, Ending, Env, ObsShape, Scene, Step, CONTROL_DT};
 use crate::rng::StageRng;
 use crate::sim::{Ground, ObjectId, ObjectShape, ObjectSpec, Pose2, World};
 use rand::Rng;
@@ -128,16 +128,16 @@ impl Env for PushingObjects {
         self.steps += 1;
         let obs = self.render();
         let (count, a) = onboard::approach(&self.cfg, &obs, action == STOP);
-        let (b, terminal) = if contact.touched[0] {
-            (self.touch_bonus(), true)
+        let (b, ending) = if contact.touched[0] {
+            (self.touch_bonus(), Some(Ending::Touched))
         } else if count < self.cfg.min_object_pixels {
-            (self.cfg.lost_sight_reward, true)
+            (self.cfg.lost_sight_reward, Some(Ending::LostSight))
         } else if self.steps >= BenchmarkId::Po.eval_max_steps() {
-            (0.0, true)
+            (0.0, Some(Ending::Timeout))
         } else {
-            (0.0, false)
+            (0.0, None)
         };
-        Ok(Step { obs, reward: a + b, terminal, truncated: false })
+        Ok(Step { obs, reward: a + b, terminal: ending.is_some(), truncated: false, ending })
     }
 
     fn set_task(&mut self, task: usize) -> Result<(), BenchError> {

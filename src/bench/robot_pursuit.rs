@@ -21,7 +21,7 @@
 
 use super::onboard::{self, OnboardCamera, SceneFacts};
 use super::pushing_objects::{FORWARD, LEFT, PO_ACTIONS, STOP};
-use super::{check_action, check_task, BenchConfig, ValidBench, BenchError, BenchmarkId, Env, ObsShape, Scene, Step, CONTROL_DT};
+use super::{check_action, check_task, BenchConfig, ValidBench, BenchError, BenchmarkId, Ending, Env, ObsShape, Scene, Step, CONTROL_DT};
 use crate::rng::StageRng;
 use crate::sim::{Ground, ObjectId, ObjectShape, ObjectSpec, Pose2, World};
 use rand::Rng;
@@ -179,19 +179,20 @@ impl Env for RobotPursuit {
         self.steps += 1;
         let obs = self.render();
         let (count, a) = onboard::approach(&self.cfg, &obs, action == STOP);
-        let (b, terminal) = if self.caught(contact.touched[0]) {
-            (10.0, true)
+        let (b, ending) = if self.caught(contact.touched[0]) {
+            (10.0, Some(Ending::Caught))
         } else if self.left_arena() {
-            (self.cfg.leave_reward, true)
+            (self.cfg.leave_reward, Some(Ending::LeftArena))
         } else if count < self.cfg.min_object_pixels {
-            (self.cfg.lost_sight_reward, true)
+            (self.cfg.lost_sight_reward, Some(Ending::LostSight))
         } else if self.steps >= self.cfg.timeout_steps {
-            (self.cfg.timeout_reward, true)
+            (self.cfg.timeout_reward, Some(Ending::Timeout))
         } else {
-            (0.0, false)
+            (0.0, None)
         };
+        let terminal = ending.is_some();
         let reward = if terminal && self.cfg.terminal_replaces_a { b } else { a + b };
-        Ok(Step { obs, reward, terminal, truncated: false })
+        Ok(Step { obs, reward, terminal, truncated: false, ending })
     }
 
     fn set_task(&mut self, task: usize) -> Result<(), BenchError> {

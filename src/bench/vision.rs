@@ -8,16 +8,39 @@ pub fn saturation(p: &[f32]) -> f32 {
     if max <= 0.0 { 0.0 } else { (max - min) / max }
 }
 
+/// Where a pixel's column lies when PO/RP average the object's columns into μx.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ObjectColumn {
+    /// Its index 0..W−1 (the authors': `cog_x` of the integer column grid against c = W/2 = 10,
+    /// PushingObjects.py:121-125, CatchingRobot.py:165-167; the paper's "A = 1 − |μx − 10|"
+    /// reads the same way). A centred object has μx = (W − 1)/2, so A = 0.95 on 20 columns.
+    Index,
+    /// Its centre, index + 0.5 (this project before 2026-12-24): a centred object has μx = W/2
+    /// and A = 1.
+    Centre,
+}
+
+impl ObjectColumn {
+    fn offset(self) -> f32 {
+        match self {
+            ObjectColumn::Index => 0.0,
+            ObjectColumn::Centre => 0.5,
+        }
+    }
+}
+
 /// Object pixels of an HWC RGB image: those with saturation above `threshold` (the ground,
-/// sky and lines are unsaturated). Returns their count and mean column (pixel centres,
-/// so a centred object of an image `width` wide has mean `width / 2`).
-pub fn object_pixels(img: &[f32], width: usize, threshold: f32) -> (usize, f32) {
+/// sky and lines are unsaturated). Returns their count and mean column, each pixel's column
+/// taken as `column` says.
+pub fn object_pixels(img: &[f32], width: usize, threshold: f32, column: ObjectColumn) -> (usize, f32) {
     let mut count = 0usize;
     let mut sum = 0.0f32;
+    let offset = column.offset();
     for (k, p) in img.chunks_exact(3).enumerate() {
         if saturation(p) > threshold {
             count += 1;
-            sum += (k % width) as f32 + 0.5;
+            sum += (k % width) as f32 + offset;
         }
     }
     (count, if count > 0 { sum / count as f32 } else { 0.0 })
@@ -79,10 +102,14 @@ mod tests {
     #[test]
     fn object_pixels_are_the_saturated_ones() {
         let img = image(20, 20, |i, j| if i < 5 && (8..12).contains(&j) { [0.8, 0.1, 0.1] } else { [0.5; 3] });
-        let (n, mu) = object_pixels(&img, 20, 0.3);
+        let (n, mu) = object_pixels(&img, 20, 0.3, ObjectColumn::Centre);
         assert_eq!(n, 20);
         assert!((mu - 10.0).abs() < 1e-6);
         assert!((approach_term(n, mu, 20) - 1.0).abs() < 1e-6);
+        // the authors' index columns: the same centred object is half a column left
+        let (n, mu) = object_pixels(&img, 20, 0.3, ObjectColumn::Index);
+        assert_eq!((n, mu), (20, 9.5));
+        assert!((approach_term(n, mu, 20) - 0.95).abs() < 1e-6);
         assert_eq!(approach_term(0, 0.0, 20), 0.0);
     }
 }

@@ -5,11 +5,18 @@
 //! `ep{e}/obs_{t}.png` (the observation the agent gets, upscaled by whole pixels),
 //! `ep{e}.gif` (the camera frames, animated at 15 frames/s), `ep{e}_map.png` (top-down map
 //! with the trajectory), and one `rewards.csv` for all episodes (with `--raw-obs` also
-//! `ep{e}/obs.f32`, the observations as the agent gets them).
+//! `ep{e}/obs.f32`, the observations as the agent gets them); `--no-images` writes the CSV
+//! alone. It ends with a table of the episodes: length, return and how each ended (catch,
+//! timeout, runner lost, left the arena, …), the outcome table of docs/fidelity.md.
+//!
+//! The policy is the scripted controller, the random policy, or `agent:DIR`: the greedy
+//! policy of a checkpoint (a cached init or train stage's output folder, `arlpipe show`).
+//! `--profile as-run` lays a profile's parameters of this benchmark under the `--param`s.
 
 use super::global::{Failure, Global};
 use anyhow::Context as _;
-use arlpipe::bench::{make_env, rollout, top_down_map, BenchConfig, BenchError, BenchmarkId, Env, Policy, RandomPolicy, ScriptedPolicy};
+use arlpipe::bench::{make_env, rollout, top_down_map, BenchConfig, BenchError, BenchmarkId, Ending, Env, Episode, Policy, RandomPolicy, ScriptedPolicy};
+use arlpipe::learn::Agent;
 use arlpipe::rng::rng_from_seed;
 use std::fs;
 use std::io::{BufWriter, Write as _};
@@ -24,9 +31,17 @@ pub struct SimArgs {
     /// Task, 1-based (1..=4).
     #[arg(long, default_value_t = 1)]
     pub task: usize,
-    /// Policy: scripted (the hand-written controller) or random.
+    /// Policy: scripted (the hand-written controller), random, or agent:DIR (the greedy
+    /// policy of the checkpoint in DIR: a cached init or train stage's output folder).
     #[arg(long, default_value = "scripted")]
     pub policy: String,
+    /// A profile (`as-run`, or a path ending in .yaml) whose parameters of this benchmark are
+    /// laid under the `--param`s.
+    #[arg(long)]
+    pub profile: Option<String>,
+    /// Write no images, GIFs or maps: the CSV and the outcome table only.
+    #[arg(long)]
+    pub no_images: bool,
     /// Number of episodes.
     #[arg(long, default_value_t = 1)]
     pub episodes: usize,
@@ -55,8 +70,15 @@ pub struct SimArgs {
 
 /// The config of `--param NAME=VALUE` pairs: each value is read as JSON (numbers, booleans)
 /// or else as a string, and unknown names or bad values are errors.
-fn config_of(params: &[String]) -> anyhow::Result<BenchConfig> {
+fn config_of(id: BenchmarkId, profile: Option<&str>, params: &[String]) -> anyhow::Result<BenchConfig> {
     let mut map = serde_json::Map::new();
+    if let Some(name) = profile {
+        let at = arlpipe::pipeline::Loc { line: 0, column: 0 };
+        let profile = arlpipe::pipeline::Profile::find("--profile", at, name).map_err(|e| anyhow::anyhow!("{e}"))?;
+        if let Some(p) = profile.bench.get(id.name()) {
+            map.extend(arlpipe::protocol::to_json(p));
+        }
+    }
     for p in params {
         let (k, v) = p.split_once('=').with_context(|| format!("--param `{p}` is not NAME=VALUE"))?;
         let value = serde_json::from_str(v).unwrap_or_else(|_| serde_json::Value::String(v.to_string()));
@@ -87,25 +109,68 @@ fn to_bytes(img: &[f32], width: usize, height: usize, k: usize) -> Vec<u8> {
     out
 }
 
-fn policy_of(name: &str, id: BenchmarkId, n_actions: usize) -> anyhow::Result<Box<dyn Policy>> {
+/// The greedy policy of a learned agent.
+struct GreedyAgent(Box<dyn Agent>);
+
+impl Policy for GreedyAgent {
+    fn act(&mut self, _env: &dyn Env, obs: &[f32], _rng: &mut arlpipe::rng::StageRng) -> usize {
+        self.0.greedy(obs)
+    }
+}
+
+fn policy_of(name: &str, id: BenchmarkId, env: &dyn Env) -> anyhow::Result<Box<dyn Policy>> {
+    if let Some(dir) = name.strip_prefix("agent:") {
+        let agent = arlpipe::learn::load_agent(Path::new(dir)).with_context(|| format!("--policy {name}"))?;
+        let (want_obs, want_actions) = (env.obs_shape().len(), env.n_actions());
+        if let Some((obs_len, n_actions)) = agent.shape().filter(|s| *s != (want_obs, want_actions)) {
+            anyhow::bail!(
+                "--policy {name}: the agent takes {obs_len} inputs and {n_actions} actions, this benchmark gives {want_obs} and {want_actions} (pass the --param values it was trained with)"
+            );
+        }
+        return Ok(Box::new(GreedyAgent(agent)));
+    }
     match name {
         "scripted" => Ok(Box::new(ScriptedPolicy::new(id))),
-        "random" => Ok(Box::new(RandomPolicy::new(n_actions))),
-        _ => anyhow::bail!("unknown policy `{name}` (valid: scripted, random)"),
+        "random" => Ok(Box::new(RandomPolicy::new(env.n_actions()))),
+        _ => anyhow::bail!("unknown policy `{name}` (valid: scripted, random, agent:DIR)"),
     }
+}
+
+/// The outcome table of `episodes`: how many ended each way, with their mean length and
+/// return, then all of them.
+fn outcome_table(episodes: &[Episode]) -> String {
+    let mean = |v: &[f64]| if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 };
+    let row = |name: &str, eps: Vec<&Episode>| {
+        let lengths: Vec<f64> = eps.iter().map(|e| e.rewards.len() as f64).collect();
+        let returns: Vec<f64> = eps.iter().map(|e| e.total() as f64).collect();
+        format!("| {name} | {} | {:.1} | {:.2} |\n", eps.len(), mean(&lengths), mean(&returns))
+    };
+    let mut out = String::from("| ending | episodes | mean length | mean return |\n|---|--:|--:|--:|\n");
+    for ending in Ending::ALL {
+        let eps: Vec<&Episode> = episodes.iter().filter(|e| e.ending == Some(ending)).collect();
+        if !eps.is_empty() {
+            out += &row(ending.name(), eps);
+        }
+    }
+    let cut: Vec<&Episode> = episodes.iter().filter(|e| e.ending.is_none()).collect();
+    if !cut.is_empty() {
+        out += &row("--max-steps", cut);
+    }
+    out += &row("all", episodes.iter().collect());
+    out
 }
 
 /// Runs `arlpipe sim`.
 pub fn sim(_global: &Global, args: SimArgs) -> Result<(), Failure> {
     let id: BenchmarkId = args.benchmark.parse().map_err(Failure::usage)?;
-    let cfg = config_of(&args.params).map_err(Failure::usage)?;
+    let cfg = config_of(id, args.profile.as_deref(), &args.params).map_err(Failure::usage)?;
     let mut env = make_env(id, &cfg).map_err(Failure::usage)?;
     let n_tasks = env.n_tasks();
     if args.task == 0 || args.task > n_tasks {
         return Err(Failure::usage(BenchError::TaskOutOfRange { benchmark: id.name(), task: args.task, n_tasks }));
     }
     env.set_task(args.task - 1).map_err(Failure::usage)?;
-    let mut policy = policy_of(&args.policy, id, env.n_actions()).map_err(Failure::usage)?;
+    let mut policy = policy_of(&args.policy, id, env.as_ref()).map_err(Failure::usage)?;
     if args.episodes == 0 {
         return Err(Failure::usage(anyhow::anyhow!("--episodes must be at least 1")));
     }
@@ -121,9 +186,13 @@ fn run(env: &mut dyn Env, policy: &mut dyn Policy, id: BenchmarkId, args: &SimAr
     let k = 96usize.div_ceil(shape.height).max(1);
     let mut rng = rng_from_seed(args.seed);
     let max_steps = args.max_steps.unwrap_or(id.eval_max_steps());
+    let images = !args.no_images;
+    let mut episodes = Vec::with_capacity(args.episodes);
     for e in 1..=args.episodes {
         let dir = out.join(format!("ep{e}"));
-        fs::create_dir_all(&dir)?;
+        if images || args.raw_obs {
+            fs::create_dir_all(&dir)?;
+        }
         let mut frames: Vec<(usize, usize, Vec<u8>)> = Vec::new();
         let mut t = 0usize;
         let mut io: anyhow::Result<()> = Ok(());
@@ -132,7 +201,7 @@ fn run(env: &mut dyn Env, policy: &mut dyn Policy, id: BenchmarkId, args: &SimAr
             if args.raw_obs {
                 raw.extend(obs.iter().flat_map(|v| v.to_le_bytes()));
             }
-            if io.is_err() {
+            if io.is_err() || !images {
                 return;
             }
             if let Some((w, h, img)) = env.camera_image() {
@@ -156,7 +225,7 @@ fn run(env: &mut dyn Env, policy: &mut dyn Policy, id: BenchmarkId, args: &SimAr
             let last = s + 1 == ep.rewards.len() && ep.terminal;
             writeln!(csv, "{e},{},{a},{r},{total},{},{:.4},{:.4},{:.4}", s + 1, last as u8, p.x, p.y, p.yaw)?;
         }
-        if let Some((w, h, _)) = frames.first() {
+        if let Some((w, h, _)) = frames.first().filter(|_| images) {
             let file = fs::File::create(out.join(format!("ep{e}.gif")))?;
             let mut enc = gif::Encoder::new(BufWriter::new(file), *w as u16, *h as u16, &[])?;
             enc.set_repeat(gif::Repeat::Infinite)?;
@@ -166,13 +235,16 @@ fn run(env: &mut dyn Env, policy: &mut dyn Policy, id: BenchmarkId, args: &SimAr
                 enc.write_frame(&frame)?;
             }
         }
-        if let Some(scene) = env.scene() {
+        if let Some(scene) = env.scene().filter(|_| images) {
             let n = args.map_size;
             write_png(&out.join(format!("ep{e}_map.png")), n, n, &top_down_map(&scene, &ep.poses, n))?;
         }
-        println!("episode {e}: {} steps, return {:.3}{}", ep.rewards.len(), ep.total(), if ep.terminal { ", terminal" } else { "" });
+        let ending = ep.ending.map_or("--max-steps", |e| e.name());
+        println!("episode {e}: {} steps, return {:.3}, {ending}", ep.rewards.len(), ep.total());
+        episodes.push(ep);
     }
     csv.flush()?;
+    print!("{}", outcome_table(&episodes));
     println!("wrote {}", out.display());
     Ok(())
 }

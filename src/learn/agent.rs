@@ -26,6 +26,11 @@ pub trait Agent: Send {
     fn set_task_length(&mut self, _task_steps: usize) {}
     /// The greedy action (no exploration) for `obs`.
     fn greedy(&mut self, obs: &[f32]) -> usize;
+    /// The observation length and number of actions it was built for, where it knows them
+    /// (a checkpoint used on another env must fail with a message, not a panic).
+    fn shape(&self) -> Option<(usize, usize)> {
+        None
+    }
     /// Writes everything needed to continue bit-exactly into directory `dir`.
     fn save(&self, dir: &Path) -> Result<(), LearnError>;
     /// Bytes of memory the agent holds (weights, optimiser state, buffers).

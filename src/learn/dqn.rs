@@ -64,7 +64,7 @@ pub struct DqnConfig {
     pub hidden: Vec<usize>,
     /// The TD target's bootstrap: `double`, `target` or `online` ([`Bootstrap`]). Absent: the
     /// kind's own rule (`dqn`: online; `ddqn`, `sft`: double, the paper's). Left out of a
-    /// stage's parameters when absent, so stages from before it keep their meaning.
+    /// stage's parameters at its default (absent), so stages from before it keep their meaning.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bootstrap: Option<Bootstrap>,
     /// TD loss: `mse` (default: the authors' squared TD error, DQNLearner.py:204-205; the
@@ -462,6 +462,10 @@ impl Agent for DqnAgent {
 
     fn on_task_start(&mut self, _task: usize) {
         self.steps_since_onset = 0;
+    }
+
+    fn shape(&self) -> Option<(usize, usize)> {
+        Some((self.obs_len, self.n_actions))
     }
 
     fn greedy(&mut self, obs: &[f32]) -> usize {

@@ -25,7 +25,7 @@
 use super::PipelineError;
 use super::method_point::MethodPoint;
 use super::position::Loc;
-use crate::protocol::ParamMap;
+use crate::protocol::{ParamMap, Truncation};
 use serde::Deserialize;
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -56,7 +56,14 @@ pub struct ProfileDefaults {
     /// Greedy evaluation episodes E.
     pub eval_episodes: Option<u64>,
     /// `bootstrap` or `terminal` (see `Defaults::truncation`).
-    pub truncation: Option<String>,
+    #[serde(default, deserialize_with = "truncation_of")]
+    pub truncation: Option<Truncation>,
+}
+
+/// A profile's `truncation:`, named as a pipeline names it.
+fn truncation_of<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Truncation>, D::Error> {
+    let v: Option<String> = Option::deserialize(d)?;
+    v.map(|v| Truncation::parse(&v).ok_or_else(|| serde::de::Error::custom(format!("`defaults.truncation` = `{v}`: {}", Truncation::VALUES)))).transpose()
 }
 
 /// A profile, read and checked.
@@ -102,9 +109,6 @@ impl Profile {
         if let Some(e) = raw.defaults.eval_episodes.filter(|e| !(1..=1_000_000).contains(e)) {
             return Err(err(format!("profile `{name}` ({source}): `defaults.eval_episodes` = {e} is out of range (valid: 1..=1000000)")));
         }
-        if let Some(t) = raw.defaults.truncation.as_ref().filter(|t| super::spec::parse_truncation(t).is_none()) {
-            return Err(err(format!("profile `{name}` ({source}): `defaults.truncation` = `{t}`: {}", super::spec::TRUNCATION_VALUES)));
-        }
         let methods_on = raw.methods_on.into_iter().map(|(b, kinds)| (b, to_map(kinds))).collect();
         Ok(Profile {
             name: name.to_string(),
@@ -116,8 +120,9 @@ impl Profile {
         })
     }
 
-    /// Lays the profile over a pipeline's method points, benchmark parameters (those of the
-    /// benchmarks it runs) and protocol defaults; `at` is where the pipeline names the profile.
+    /// Lays the profile over a pipeline's method points and benchmark parameters (those of the
+    /// benchmarks it runs); `at` is where the pipeline names the profile. The pipeline lays
+    /// `defaults` over its own.
     pub fn apply(
         &self,
         file: &str,
@@ -125,7 +130,6 @@ impl Profile {
         methods: &mut [MethodPoint],
         benchmarks: &[(String, Loc)],
         bench_params: &mut BTreeMap<String, (ParamMap, Loc)>,
-        defaults: &mut super::spec::Defaults,
     ) -> Result<(), PipelineError> {
         let flattens = |m: &MethodPoint, k: &str| PipelineError::Spec {
             file: file.to_string(),
@@ -157,12 +161,6 @@ impl Profile {
             let Some(params) = self.bench.get(b) else { continue };
             let entry = bench_params.entry(b.clone()).or_insert_with(|| (ParamMap::new(), at));
             entry.0.extend(params.iter().map(|(k, v)| (k.clone(), v.clone())));
-        }
-        if let Some(e) = self.defaults.eval_episodes {
-            defaults.eval_episodes = e as usize;
-        }
-        if let Some(t) = self.defaults.truncation.as_deref().and_then(super::spec::parse_truncation) {
-            defaults.truncation = t;
         }
         Ok(())
     }

@@ -386,7 +386,14 @@ impl Pipeline {
             None => None,
             Some(p) => {
                 let profile = super::Profile::find(file, p.into(), &p.value)?;
-                profile.apply(file, p.into(), &mut methods, &benchmarks, &mut bench_params, &mut defaults)?;
+                profile.apply(file, p.into(), &mut methods, &benchmarks, &mut bench_params)?;
+                // the profile's protocol values, applied last like the rest of it
+                if let Some(e) = profile.defaults.eval_episodes {
+                    defaults.eval_episodes = e as usize;
+                }
+                if let Some(t) = profile.defaults.truncation {
+                    defaults.truncation = t;
+                }
                 Some(profile)
             }
         };
@@ -528,22 +535,11 @@ fn check_defaults(file: &str, raw: Option<&Spanned<RawDefaults>>) -> Result<Defa
         eval_initial: d.eval_initial.as_ref().is_some_and(|v| v.value),
         truncation: match &d.truncation {
             None => crate::protocol::Truncation::default(),
-            Some(v) => parse_truncation(&v.value).ok_or_else(|| spec_err(file, v.into(), format!("`defaults.truncation` = `{}`: {TRUNCATION_VALUES}", v.value)))?,
+            Some(v) => crate::protocol::Truncation::parse(&v.value).ok_or_else(|| {
+                spec_err(file, v.into(), format!("`defaults.truncation` = `{}`: {}", v.value, crate::protocol::Truncation::VALUES))
+            })?,
         },
     })
-}
-
-/// What `truncation:` may say.
-pub(crate) const TRUNCATION_VALUES: &str =
-    "valid values are `bootstrap` (default: a step cap is not terminal) and `terminal` (the authors' runs: done = terminated or truncated)";
-
-/// The rule a `truncation:` value names.
-pub(crate) fn parse_truncation(v: &str) -> Option<crate::protocol::Truncation> {
-    match v {
-        "bootstrap" => Some(crate::protocol::Truncation::Bootstrap),
-        "terminal" => Some(crate::protocol::Truncation::Terminal),
-        _ => None,
-    }
 }
 
 /// Expands one method's grid: the product of its axes, where each `zip` group of axes

@@ -50,6 +50,19 @@ impl Truncation {
         *self == Truncation::Bootstrap
     }
 
+    /// What a `truncation:` value may say.
+    pub const VALUES: &'static str =
+        "valid values are `bootstrap` (default: a step cap is not terminal) and `terminal` (the authors' runs: done = terminated or truncated)";
+
+    /// The rule a `truncation:` value names.
+    pub fn parse(v: &str) -> Option<Truncation> {
+        match v {
+            "bootstrap" => Some(Truncation::Bootstrap),
+            "terminal" => Some(Truncation::Terminal),
+            _ => None,
+        }
+    }
+
     /// The `done` a learner stores for a step that ended `terminal` or `truncated`.
     pub fn done(&self, terminal: bool, truncated: bool) -> bool {
         terminal || (truncated && *self == Truncation::Terminal)

@@ -650,6 +650,10 @@ impl Agent for ArlAgent {
         self.task_steps = Some(task_steps);
     }
 
+    fn shape(&self) -> Option<(usize, usize)> {
+        Some((self.obs_len, self.n_actions))
+    }
+
     fn greedy(&mut self, obs: &[f32]) -> usize {
         self.s_q_one(obs);
         argmax(&self.w.one.1)
