@@ -42,6 +42,10 @@ pub struct SimArgs {
     /// Write no images, GIFs or maps: the CSV and the outcome table only.
     #[arg(long)]
     pub no_images: bool,
+    /// Make every K-th action the stop action (0), whatever the policy says: a slower
+    /// pursuit, to see what a late catch earns (every step pays A, a catch only 10).
+    #[arg(long, value_name = "K")]
+    pub stop_every: Option<usize>,
     /// Number of episodes.
     #[arg(long, default_value_t = 1)]
     pub episodes: usize,
@@ -136,6 +140,21 @@ fn policy_of(name: &str, id: BenchmarkId, env: &dyn Env) -> anyhow::Result<Box<d
     }
 }
 
+/// A policy whose every `k`-th action (counted over the run) is the stop action.
+struct StopEvery {
+    inner: Box<dyn Policy>,
+    k: usize,
+    t: usize,
+}
+
+impl Policy for StopEvery {
+    fn act(&mut self, env: &dyn Env, obs: &[f32], rng: &mut arlpipe::rng::StageRng) -> usize {
+        let a = self.inner.act(env, obs, rng);
+        self.t += 1;
+        if self.t.is_multiple_of(self.k) { 0 } else { a }
+    }
+}
+
 /// The outcome table of `episodes`: how many ended each way, with their mean length and
 /// return, then all of them.
 fn outcome_table(episodes: &[Episode]) -> String {
@@ -171,6 +190,12 @@ pub fn sim(_global: &Global, args: SimArgs) -> Result<(), Failure> {
     }
     env.set_task(args.task - 1).map_err(Failure::usage)?;
     let mut policy = policy_of(&args.policy, id, env.as_ref()).map_err(Failure::usage)?;
+    if let Some(k) = args.stop_every {
+        if k < 2 {
+            return Err(Failure::usage(anyhow::anyhow!("--stop-every {k}: must be at least 2 (every action a stop never moves)")));
+        }
+        policy = Box::new(StopEvery { inner: policy, k, t: 0 });
+    }
     if args.episodes == 0 {
         return Err(Failure::usage(anyhow::anyhow!("--episodes must be at least 1")));
     }
