@@ -27,6 +27,11 @@ reports:
   - {kind: summary_table, name: table2, metrics: [P, F]}
   # The same with backward transfer and 95 % t-intervals over the seeds (docs/reports.md).
   - {kind: summary_table, name: table2-intervals, metrics: [P, F, BWT], interval: {method: t, level: 0.95}}
+  # Final returns normalised per task (random policy 0, scripted controller 1, `score` stages):
+  # mean and IQM over tasks x seeds with stratified-bootstrap intervals, and the performance
+  # profiles (rliable; docs/reports.md)
+  - {kind: aggregate_scores, name: normalised}
+  - {kind: performance_profile}
   # ARL's P[m][n] (first column of Table 3).
   - {kind: pnm_table, name: arl-pnm, group_by: [benchmark, method], methods: [arl]}
   - {kind: curves}

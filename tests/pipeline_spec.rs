@@ -212,7 +212,7 @@ fn the_as_run_profile_reaches_each_benchmarks_stages_and_the_paper_pipeline_keep
         match s.kind {
             StageKind::Eval => assert_eq!(p["episodes"], json!(10), "{}", s.run_id),
             StageKind::Train | StageKind::Babble => assert_eq!(p["truncation"], json!("terminal"), "{}", s.run_id),
-            StageKind::Init => {}
+            StageKind::Init | StageKind::Score => {}
         }
         if s.kind != StageKind::Train || p["method_kind"] != json!("ddqn") {
             continue;
@@ -265,4 +265,44 @@ fn a_profile_that_would_flatten_a_grid_or_does_not_exist_is_an_error_with_its_li
     assert!(err.starts_with("t.yaml:8:5:") && err.contains("`gamma`") && err.contains("as-run"), "{err}");
     let err = Pipeline::parse("t.yaml", &format!("{HEAD}profile: as-ran\nmethods:\n  s:\n    kind: toy_sum\n")).unwrap_err().to_string();
     assert!(err.starts_with("t.yaml:5:10:") && err.contains("unknown profile `as-ran`") && err.contains("as-run"), "{err}");
+}
+
+/// A report that normalises by reference scores adds one `score` stage per benchmark, seed,
+/// task and reference policy, and changes no other stage's key; without one there are none.
+#[test]
+fn normalised_reports_add_reference_score_stages_and_re_key_nothing() {
+    use arlpipe::protocol::StageKind;
+    let head = "name: t\nbenchmarks: [po]\nseeds: [1, 2]\ndefaults: {tasks: 2, task_steps: 50, eval_episodes: 2}\nmethods:\n  d:\n    kind: ddqn\n";
+    let fp = Fingerprints::default();
+    let plain = Graph::build(&Pipeline::parse("t.yaml", &format!("{head}reports:\n  - {{kind: summary_table}}\n")).unwrap(), &default_registry(), &fp).unwrap();
+    let scored = Graph::build(
+        &Pipeline::parse("t.yaml", &format!("{head}reports:\n  - {{kind: summary_table}}\n  - {{kind: aggregate_scores}}\n  - {{kind: performance_profile}}\n")).unwrap(),
+        &default_registry(),
+        &fp,
+    )
+    .unwrap();
+    assert!(plain.scores.is_empty() && plain.stages.iter().all(|s| s.kind != StageKind::Score));
+    // 2 seeds × 2 tasks × 2 policies, once however many reports need them
+    assert_eq!(scored.scores.len(), 8);
+    assert_eq!(scored.stages.len(), plain.stages.len() + 8);
+    for s in &plain.stages {
+        assert!(scored.index_of(&s.key).is_some(), "{} keeps its key", s.run_id);
+    }
+    let policies: std::collections::BTreeSet<&str> = scored.scores.iter().map(|s| s.policy.name()).collect();
+    assert_eq!(policies.into_iter().collect::<Vec<_>>(), ["random", "scripted"]);
+    assert!(scored.stages[scored.scores[0].stage].run_id.starts_with("po/seed1/reference/random/score1@"));
+}
+
+#[test]
+fn a_normalised_report_with_one_seed_a_t_interval_or_no_reference_policies_is_an_error_with_its_line() {
+    let text = |bench: &str, seeds: &str, report: &str| {
+        format!("name: t\nbenchmarks: [{bench}]\nseeds: [{seeds}]\nmethods:\n  d:\n    kind: {}\nreports:\n  - {report}\n", if bench == "toy" { "toy_sum" } else { "ddqn" })
+    };
+    let err = Pipeline::parse("t.yaml", &text("po", "1", "{kind: performance_profile}")).unwrap_err().to_string();
+    assert!(err.starts_with("t.yaml:8:5:") && err.contains("at least 2 seeds"), "{err}");
+    let err = Pipeline::parse("t.yaml", &text("po", "1, 2", "{kind: aggregate_scores, interval: {method: t}}")).unwrap_err().to_string();
+    assert!(err.starts_with("t.yaml:8:") && err.contains("stratified bootstrap"), "{err}");
+    let p = Pipeline::parse("t.yaml", &text("toy", "1, 2", "{kind: aggregate_scores}")).unwrap();
+    let err = Graph::build(&p, &default_registry(), &Fingerprints::default()).unwrap_err().to_string();
+    assert!(err.starts_with("t.yaml:8:5:") && err.contains("benchmark `toy`"), "{err}");
 }

@@ -104,6 +104,19 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
         }
     }
     input.stage_versions.sort();
+    for s in &graph.scores {
+        let Some(dir) = cached_dir(graph, store, s.stage) else { continue };
+        let path = dir.join("returns.json");
+        let bytes = std::fs::read(&path).map_err(|err| gather_err(&path, err))?;
+        let summary: EvalSummary = serde_json::from_slice(&bytes).map_err(|err| gather_err(&path, err))?;
+        input.reference_scores.push(crate::report::ReferenceScore {
+            benchmark: s.benchmark.clone(),
+            seed: s.seed,
+            task: s.task,
+            policy: s.policy.name().to_string(),
+            mean_return: summary.mean_return,
+        });
+    }
     for chain in &graph.chains {
         for &(n, m, e) in &chain.evals {
             let Some(dir) = cached_dir(graph, store, e) else { continue };

@@ -19,7 +19,7 @@ use crate::fingerprint::Component;
 use super::registry::Registry;
 use super::spec::{Loc, MethodPoint, Pipeline};
 use super::PipelineError;
-use crate::protocol::{BabbleParams, EvalParams, InitParams, Method, ParamMap, Place, StageKind, StageParams, StageRunner, TrainParams};
+use crate::protocol::{BabbleParams, EvalParams, InitParams, Method, ParamMap, Place, ReferencePolicy, ScoreParams, StageKind, StageParams, StageRunner, TrainParams};
 use serde_json::Value;
 use std::collections::HashMap;
 
@@ -69,6 +69,21 @@ pub struct Chain {
     pub init: usize,
 }
 
+/// A reference policy's score of one task (a `score` stage), for normalised scores.
+#[derive(Debug, Clone)]
+pub struct ScoreRef {
+    /// Benchmark name.
+    pub benchmark: String,
+    /// Seed.
+    pub seed: u64,
+    /// The task scored (1-based).
+    pub task: usize,
+    /// The policy.
+    pub policy: ReferencePolicy,
+    /// The stage.
+    pub stage: usize,
+}
+
 /// A pipeline expanded into stages, inputs before the stages that read them.
 #[derive(Debug, Clone)]
 pub struct Graph {
@@ -78,6 +93,9 @@ pub struct Graph {
     pub stages: Vec<Stage>,
     /// Every protocol run of the pipeline, in benchmark, seed, method order.
     pub chains: Vec<Chain>,
+    /// The reference scores a report normalises by (none unless a report needs them), in
+    /// benchmark, seed, task, policy order.
+    pub scores: Vec<ScoreRef>,
     by_key: HashMap<StageKey, usize>,
 }
 
@@ -334,11 +352,43 @@ impl Builder<'_> {
     }
 }
 
+impl Builder<'_> {
+    /// Adds the reference scores of benchmark `on` with `seed`: the random policy and the
+    /// scripted controller on every task the pipeline trains, as many episodes as an
+    /// evaluation (report `r` needs them; its place is where a benchmark without reference
+    /// policies is named as the problem).
+    fn add_scores(&mut self, p: &Pipeline, runner: &dyn StageRunner, on: &OnBenchmark<'_>, seed: u64, r: &super::spec::ReportSpec) -> Result<(), PipelineError> {
+        let code = runner.components(StageKind::Score, on.name, None).map_err(|e| {
+            spec_err(p, r.at, format!("report `{}` normalises by reference scores, which benchmark `{}` cannot give: {e}", r.name, on.name))
+        })?;
+        let place = Place { benchmark: on.name.to_string(), bench: on.bench.clone(), seed };
+        for task in 1..=p.defaults.tasks {
+            for policy in ReferencePolicy::ALL {
+                let params = StageParams::Score(ScoreParams { place: place.clone(), policy, task, episodes: p.defaults.eval_episodes }).to_map();
+                let stage = self.add(NewStage {
+                    kind: StageKind::Score,
+                    params,
+                    inputs: vec![],
+                    components: code.clone(),
+                    path: format!("{}/seed{seed}/reference{}/{}/score{task}", on.name, on.babble_tag, policy.name()),
+                    slot: format!("score/{}/{seed}/{}/{task}", on.name, policy.name()),
+                    runner: on.runner,
+                    method_kind: None,
+                });
+                self.graph.scores.push(ScoreRef { benchmark: on.name.to_string(), seed, task, policy, stage });
+            }
+        }
+        Ok(())
+    }
+}
+
 impl Graph {
     /// Expands `p` into its stages, resolving every benchmark and method through the
     /// registry's runners (errors point at the pipeline line that names them).
     pub fn build(p: &Pipeline, registry: &Registry, fp: &Fingerprints) -> Result<Graph, PipelineError> {
-        let mut b = Builder { fp, graph: Graph { name: p.name.clone(), stages: Vec::new(), chains: Vec::new(), by_key: HashMap::new() } };
+        let graph = Graph { name: p.name.clone(), stages: Vec::new(), chains: Vec::new(), scores: Vec::new(), by_key: HashMap::new() };
+        let mut b = Builder { fp, graph };
+        let scored = p.reports.iter().find(|r| r.render.needs_reference_scores());
         for (bench_name, bench_at) in &p.benchmarks {
             let on = resolve_benchmark(p, registry, bench_name, *bench_at)?;
             let runner = registry.get(on.runner);
@@ -346,6 +396,9 @@ impl Graph {
             for &seed in &p.seeds {
                 for m in &methods {
                     b.add_chain(p, runner, &on, seed, m)?;
+                }
+                if let Some(r) = scored {
+                    b.add_scores(p, runner, &on, seed, r)?;
                 }
             }
         }

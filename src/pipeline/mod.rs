@@ -37,7 +37,7 @@ mod yaml_errors;
 pub use error::PipelineError;
 pub use gather::gather;
 pub use gc::{GcEntry, GcPlan, apply_gc, plan_gc};
-pub use graph::{Chain, Graph, Stage, config_tag, matches_run_id, matches_stage, plain_run_id};
+pub use graph::{Chain, Graph, ScoreRef, Stage, config_tag, matches_run_id, matches_stage, plain_run_id};
 pub use status::{Status, StatusCounts, status};
 pub use key::{FINGERPRINT_OVERRIDE_ENV, Fingerprints, InputRef, KEY_FORMAT, KeyRecord, StageKey, StaleReason, StreamKey, compare};
 pub use overrides::{Edited, Override, parse_overrides};

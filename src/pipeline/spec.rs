@@ -155,7 +155,7 @@ impl SlurmSpec {
 }
 
 /// Stage kinds a `slurm.kinds` entry may name.
-pub const SLURM_KINDS: &[&str] = &["babble", "init", "train", "eval"];
+pub const SLURM_KINDS: &[&str] = &["babble", "init", "train", "eval", "score"];
 
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
@@ -417,6 +417,16 @@ impl Pipeline {
                     ),
                 ));
             }
+        }
+        // A stratified bootstrap over seeds, and a profile's band, need two seeds at least.
+        if seeds.len() < 2
+            && let Some(r) = reports.iter().find(|r| r.render.needs_reference_scores())
+        {
+            return Err(spec_err(
+                file,
+                r.at,
+                format!("report `{}` ({}): its intervals resample the seeds within each task, so it needs at least 2 seeds (the pipeline has 1)", r.name, r.kind),
+            ));
         }
         let slurm = match &raw.slurm {
             None => SlurmSpec::default(),

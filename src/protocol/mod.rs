@@ -22,4 +22,4 @@ pub use paper_stages::{COMPONENT, MEASURES, PaperStages};
 pub use stages::{EvalSummary, TrainSummary, components as stage_components, read_images};
 pub use runner::StageRunner;
 pub use stage::{ParamMap, StageError, StageInput, StageKind, from_json, to_json};
-pub use stage_params::{BabbleParams, EvalParams, InitParams, Method, Place, StageParams, TrainParams, Truncation};
+pub use stage_params::{BabbleParams, EvalParams, InitParams, Method, Place, ReferencePolicy, ScoreParams, StageParams, TrainParams, Truncation};

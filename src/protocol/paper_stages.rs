@@ -12,9 +12,10 @@
 //! | init   | `agent/` (the agent's checkpoint), `centroids.safetensors` (ARL; f32 `images` [K, h, w, c]) |
 //! | train  | `agent/`, `train_log.parquet`, `episodes.parquet` (see [`logs`](super::logs)), `summary.json`, `centroids.safetensors` and `top_td.safetensors` (ARL) |
 //! | eval   | `returns.json` ([`EvalSummary`]), `episodes.parquet` |
+//! | score  | `returns.json` ([`EvalSummary`]), `episodes.parquet`: a reference policy's |
 
 use super::stages::{self, components};
-use super::{from_json, to_json, BabbleParams, EvalParams, InitParams, ParamMap, StageError, StageInput, StageKind, StageRunner, TrainParams};
+use super::{from_json, to_json, BabbleParams, EvalParams, InitParams, ParamMap, ScoreParams, StageError, StageInput, StageKind, StageRunner, TrainParams};
 use crate::bench::{BenchConfig, BenchmarkId};
 use crate::fingerprint::Component;
 use crate::learn::{self, MethodConfig, MethodKind};
@@ -58,9 +59,11 @@ impl StageRunner for PaperStages {
             StageKind::Init => &components::INIT,
             StageKind::Train => &components::TRAIN,
             StageKind::Eval => &components::EVAL,
+            StageKind::Score => &components::SCORE,
         };
         let mut parts = vec![&crate::fingerprint::RNG, &crate::sim::COMPONENT, &crate::bench::COMPONENT, bench.component(), &COMPONENT, own];
-        if kind != StageKind::Babble {
+        // babbling and reference scores belong to no method: the world's code alone keys them
+        if !matches!(kind, StageKind::Babble | StageKind::Score) {
             let method: MethodKind = method_kind.ok_or("a stage of a method's chain without its method kind")?.parse()?;
             parts.extend([&crate::compute::COMPONENT, &learn::COMPONENT, method.component()]);
         }
@@ -81,6 +84,10 @@ impl StageRunner for PaperStages {
 
     fn eval(&self, p: &EvalParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
         Ok(stages::eval(p, inputs, out_dir, rng)?)
+    }
+
+    fn score(&self, p: &ScoreParams, _inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        Ok(stages::score(p, out_dir, rng)?)
     }
 }
 

@@ -1,7 +1,7 @@
 //! The seam between the engine and what computes its stages: the [`StageRunner`] trait.
 
 use super::stage::{ParamMap, StageError, StageInput, StageKind};
-use super::stage_params::{BabbleParams, EvalParams, InitParams, StageParams, TrainParams};
+use super::stage_params::{BabbleParams, EvalParams, InitParams, ScoreParams, StageParams, TrainParams};
 use crate::fingerprint::Component;
 use crate::rng::StageRng;
 use std::path::Path;
@@ -34,6 +34,11 @@ pub trait StageRunner: Sync {
     fn train(&self, p: &TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError>;
     /// Greedy episodes of a trained agent on one task (stage kind `eval`).
     fn eval(&self, p: &EvalParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError>;
+    /// Episodes of a reference policy on one task (stage kind `score`). Default: the runner
+    /// has no reference policies (its `components` refuses the kind too).
+    fn score(&self, p: &ScoreParams, _inputs: &[StageInput], _out_dir: &Path, _rng: &mut StageRng) -> Result<(), StageError> {
+        Err(format!("benchmark `{}` has no reference policies to score", p.place.benchmark).into())
+    }
 
     /// Computes one stage: reads `inputs`, writes its outputs into `out_dir` (an empty
     /// temporary directory the engine publishes afterwards), drawing randomness from `rng`.
@@ -49,6 +54,7 @@ pub trait StageRunner: Sync {
             StageParams::Init(p) => self.init(p, inputs, out_dir, rng),
             StageParams::Train(p) => self.train(p, inputs, out_dir, rng),
             StageParams::Eval(p) => self.eval(p, inputs, out_dir, rng),
+            StageParams::Score(p) => self.score(p, inputs, out_dir, rng),
         }
     }
 }

@@ -32,6 +32,9 @@ pub enum StageKind {
     Train,
     /// Per-episode returns of the greedy policy of a trained agent on one task.
     Eval,
+    /// Per-episode returns of a reference policy (random or scripted) on one task: the 0
+    /// and 1 of normalised scores.
+    Score,
 }
 
 impl StageKind {
@@ -42,6 +45,7 @@ impl StageKind {
             StageKind::Init => "init",
             StageKind::Train => "train",
             StageKind::Eval => "eval",
+            StageKind::Score => "score",
         }
     }
 }

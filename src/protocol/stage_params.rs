@@ -137,6 +137,44 @@ pub struct EvalParams {
     pub episodes: usize,
 }
 
+/// A policy that scores a task for reference, without learning.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ReferencePolicy {
+    /// Uniformly random actions: a normalised score of 0.
+    Random,
+    /// The benchmark's scripted controller (privileged scene): a normalised score of 1.
+    Scripted,
+}
+
+impl ReferencePolicy {
+    /// Both, in the order they are listed.
+    pub const ALL: [ReferencePolicy; 2] = [ReferencePolicy::Random, ReferencePolicy::Scripted];
+
+    /// `random` or `scripted`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ReferencePolicy::Random => "random",
+            ReferencePolicy::Scripted => "scripted",
+        }
+    }
+}
+
+/// `score`: episodes of a reference policy on task `task`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScoreParams {
+    /// Where.
+    #[serde(flatten)]
+    pub place: Place,
+    /// The policy.
+    pub policy: ReferencePolicy,
+    /// The task scored (1-based).
+    pub task: usize,
+    /// Episodes.
+    pub episodes: usize,
+}
+
 /// The parameters of one stage, by kind.
 #[derive(Debug, Clone, PartialEq)]
 pub enum StageParams {
@@ -148,6 +186,8 @@ pub enum StageParams {
     Train(TrainParams),
     /// See [`EvalParams`].
     Eval(EvalParams),
+    /// See [`ScoreParams`].
+    Score(ScoreParams),
 }
 
 fn to_map<T: Serialize>(v: &T) -> ParamMap {
@@ -169,6 +209,7 @@ impl StageParams {
             StageParams::Init(_) => StageKind::Init,
             StageParams::Train(_) => StageKind::Train,
             StageParams::Eval(_) => StageKind::Eval,
+            StageParams::Score(_) => StageKind::Score,
         }
     }
 
@@ -179,6 +220,7 @@ impl StageParams {
             StageParams::Init(p) => to_map(p),
             StageParams::Train(p) => to_map(p),
             StageParams::Eval(p) => to_map(p),
+            StageParams::Score(p) => to_map(p),
         }
     }
 
@@ -189,6 +231,7 @@ impl StageParams {
             StageKind::Init => StageParams::Init(from_map(kind, params)?),
             StageKind::Train => StageParams::Train(from_map(kind, params)?),
             StageKind::Eval => StageParams::Eval(from_map(kind, params)?),
+            StageKind::Score => StageParams::Score(from_map(kind, params)?),
         })
     }
 
@@ -199,6 +242,7 @@ impl StageParams {
             StageParams::Init(p) => &p.place,
             StageParams::Train(p) => &p.place,
             StageParams::Eval(p) => &p.place,
+            StageParams::Score(p) => &p.place,
         }
     }
 }
@@ -216,7 +260,8 @@ mod tests {
             StageParams::Babble(BabbleParams { place: place.clone(), steps: 10, truncation: Truncation::Terminal }),
             StageParams::Init(InitParams { place: place.clone(), method: method.clone() }),
             StageParams::Train(TrainParams { place: place.clone(), method, task: 2, tasks: 4, task_steps: 5, truncation: Truncation::default() }),
-            StageParams::Eval(EvalParams { place, task: 1, episodes: 25 }),
+            StageParams::Eval(EvalParams { place: place.clone(), task: 1, episodes: 25 }),
+            StageParams::Score(ScoreParams { place, policy: ReferencePolicy::Scripted, task: 2, episodes: 25 }),
         ];
         for p in all {
             let map = p.to_map();

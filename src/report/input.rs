@@ -168,6 +168,25 @@ pub struct ReportInput {
     /// distinct, in sorted order.
     #[serde(default)]
     pub stage_versions: Vec<String>,
+    /// Reference scores (the random policy and the scripted controller per task and seed),
+    /// where a report normalises by them.
+    #[serde(default)]
+    pub reference_scores: Vec<ReferenceScore>,
+}
+
+/// The mean return of a reference policy on one task of one seed (a `score` stage).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ReferenceScore {
+    /// Benchmark name.
+    pub benchmark: String,
+    /// Seed.
+    pub seed: u64,
+    /// Task (1-based).
+    pub task: usize,
+    /// `random` (a normalised 0) or `scripted` (a normalised 1).
+    pub policy: String,
+    /// Mean undiscounted return over its episodes.
+    pub mean_return: f64,
 }
 
 /// Display names for tables and figures, by the name in the pipeline (`arl` → `ARL (ours)`).

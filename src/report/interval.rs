@@ -111,8 +111,42 @@ pub fn bootstrap_interval(v: &[f64], level: f64, resamples: usize, label: &str) 
     (quantile_sorted(&means, alpha), quantile_sorted(&means, 1.0 - alpha))
 }
 
+/// The generator of a bootstrap of what `label` names, at `level` and `resamples`: seeded by
+/// blake3 over the three, so the same report draws the same resamples on every render.
+fn bootstrap_rng(kind: &str, label: &str, level: f64, resamples: usize) -> crate::rng::StageRng {
+    let seed_text = format!("report interval {kind}\n{label}\nlevel {level:?}\nresamples {resamples}");
+    let hash = blake3::hash(seed_text.as_bytes());
+    rng_from_seed(u64::from_le_bytes(hash.as_bytes()[..8].try_into().unwrap_or([0; 8])))
+}
+
+/// `f` of each of `resamples` stratified resamples of `strata` (rliable's stratified
+/// bootstrap: every stratum, a task, keeps its size and is resampled with replacement from
+/// its own values, the seeds' runs), the strata concatenated in order; seeded by `label`.
+pub(crate) fn stratified_resamples<T>(strata: &[Vec<f64>], level: f64, resamples: usize, label: &str, mut f: impl FnMut(&[f64]) -> T) -> Vec<T> {
+    let mut rng = bootstrap_rng("stratified bootstrap", label, level, resamples);
+    let mut draw = Vec::with_capacity(strata.iter().map(Vec::len).sum());
+    (0..resamples)
+        .map(|_| {
+            draw.clear();
+            for s in strata.iter().filter(|s| !s.is_empty()) {
+                draw.extend((0..s.len()).map(|_| s[rng.random_range(0..s.len())]));
+            }
+            f(&draw)
+        })
+        .collect()
+}
+
+/// The percentile interval at `level` of `stat` over the stratified bootstrap of `strata`
+/// (see [`stratified_resamples`]).
+pub(crate) fn stratified_interval(strata: &[Vec<f64>], stat: impl Fn(&[f64]) -> f64, level: f64, resamples: usize, label: &str) -> Interval {
+    let mut values = stratified_resamples(strata, level, resamples, label, stat);
+    values.sort_by(f64::total_cmp);
+    let alpha = (1.0 - level) / 2.0;
+    (quantile_sorted(&values, alpha), quantile_sorted(&values, 1.0 - alpha))
+}
+
 /// The `q` quantile of sorted `v` (linear between order statistics; R's type 7).
-fn quantile_sorted(v: &[f64], q: f64) -> f64 {
+pub(crate) fn quantile_sorted(v: &[f64], q: f64) -> f64 {
     let h = (v.len() - 1) as f64 * q.clamp(0.0, 1.0);
     let (lo, frac) = (h.floor() as usize, h - h.floor());
     if lo + 1 < v.len() { v[lo] + frac * (v[lo + 1] - v[lo]) } else { v[lo] }

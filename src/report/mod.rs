@@ -15,6 +15,8 @@
 //! | `heatmaps` | `heatmap-<benchmark>.png`, `.svg` |
 //! | `centroids` | `centroids-<benchmark>-<series>-seed<s>.png`, `.svg` (Fig. 6) |
 //! | `top_td` | `top-td-<benchmark>-<series>-seed<s>.png`, `.svg` (Fig. 7) |
+//! | `aggregate_scores` | `aggregate-scores.md`, `.csv`, `.tex` (normalised mean and IQM) |
+//! | `performance_profile` | `profile-<benchmark>.png`, `.svg`, `profile.csv` |
 //!
 //! Means and stds are over seeds (aggregated with polars); missing cells print as
 //! `missing`, never as 0. An entry whose data is absent altogether (say, centroids of a
@@ -34,6 +36,7 @@ mod heatmap;
 mod images;
 mod input;
 mod interval;
+mod normalised;
 mod pdf;
 mod pnm;
 mod spec;
@@ -58,6 +61,7 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
         "src/report/images.rs",
         "src/report/input.rs",
         "src/report/interval.rs",
+        "src/report/normalised.rs",
         "src/report/pdf.rs",
         "src/report/pnm.rs",
         "src/report/spec.rs",
@@ -73,8 +77,8 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
 pub use aggregate::{RunMeasures, measures_by_run};
 pub use error::ReportError;
 pub use interval::{IntervalMethod, IntervalSpec, t_interval};
-pub use input::{DeclaredSeries, EvalRecord, ImageGrid, Labels, Params, ReportInput, StageCost, TaskCost, TrainEpisode, param_text, series_label};
-pub use spec::{slug, AblationPlotSpec, CurvesSpec, HeatmapsSpec, ImagesSpec, METRICS, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec, TaskCostsSpec};
+pub use input::{DeclaredSeries, EvalRecord, ImageGrid, Labels, Params, ReferenceScore, ReportInput, StageCost, TaskCost, TrainEpisode, param_text, series_label};
+pub use spec::{slug, AblationPlotSpec, CurvesSpec, HeatmapsSpec, ImagesSpec, METRICS, NormalisedSpec, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec, TaskCostsSpec};
 
 use aggregate::{Order, select};
 use error::list;
@@ -264,6 +268,26 @@ fn render_entry(index: usize, spec: &ReportSpec, input: &ReportInput, order: &Or
             CsvWriter::new(&mut file).include_header(true).finish(&mut frame)?;
             out.files.push(format!("{name}.csv"));
             out.figures(written);
+        }
+        ReportSpec::AggregateScores(s) | ReportSpec::PerformanceProfile(s) => {
+            let evals = select(&input.evals, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
+            let scores = normalised::scores(&evals, &input.reference_scores, order);
+            out.notes.extend(scores.notes.iter().map(|n| format!("entry {index} ({kind}): {n}")));
+            if scores.series.is_empty() {
+                out.notes.push(skipped("normalised final scores (evaluations after the last task and reference scores)"));
+                return Ok(());
+            }
+            if let ReportSpec::AggregateScores(_) = spec {
+                let mut built = normalised::table(&scores, &s.interval, order, &name)?;
+                out.table(dir, &name, built.table, &mut built.frame)?;
+            } else {
+                let (written, mut frame) = normalised::profile(&scores, &s.interval, order, dir, &name)?;
+                let p = dir.join(format!("{name}.csv"));
+                let mut file = std::fs::File::create(&p).map_err(|e| ReportError::io(&p, e))?;
+                CsvWriter::new(&mut file).include_header(true).finish(&mut frame)?;
+                out.files.push(format!("{name}.csv"));
+                out.figures(written);
+            }
         }
         ReportSpec::Heatmaps(s) => {
             let evals = select(&input.evals, &input.declared, &s.benchmarks, &s.methods, index, kind)?;

@@ -41,6 +41,38 @@ pub enum ReportSpec {
     /// P and F (with intervals) against each grid axis, one panel per axis and metric, one
     /// figure per benchmark: Table 3 as a figure.
     AblationPlot(AblationPlotSpec),
+    /// Final returns normalised per task (random policy 0, scripted controller 1): their mean
+    /// and interquartile mean over tasks × seeds, with stratified-bootstrap intervals.
+    AggregateScores(NormalisedSpec),
+    /// The fraction of runs (task × seed) whose normalised final return exceeds τ, against τ,
+    /// one line per method with a stratified-bootstrap band (rliable's performance profile).
+    PerformanceProfile(NormalisedSpec),
+}
+
+/// Normalised final scores (`aggregate_scores`, `performance_profile`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NormalisedSpec {
+    /// File stem (default `aggregate-scores`, or `profile` with the benchmark appended).
+    pub name: Option<String>,
+    /// The intervals: a stratified bootstrap (seeds resampled within each task), `method:
+    /// bootstrap` only; default level 0.95 and 4000 resamples.
+    pub interval: IntervalSpec,
+    /// Benchmarks to include (empty: all).
+    pub benchmarks: Vec<String>,
+    /// Methods to include (empty: all).
+    pub methods: Vec<String>,
+}
+
+impl Default for NormalisedSpec {
+    fn default() -> Self {
+        NormalisedSpec {
+            name: None,
+            interval: IntervalSpec { method: super::interval::IntervalMethod::Bootstrap, ..IntervalSpec::default() },
+            benchmarks: Vec::new(),
+            methods: Vec::new(),
+        }
+    }
 }
 
 /// Measures against grid axes (`ablation_plot`).
@@ -125,7 +157,18 @@ impl Default for PnmTableSpec {
 }
 
 /// Every report kind a pipeline may name, as written in YAML.
-pub const REPORT_KINDS: [&str; 8] = ["pnm_table", "summary_table", "curves", "heatmaps", "centroids", "top_td", "task_costs", "ablation_plot"];
+pub const REPORT_KINDS: [&str; 10] = [
+    "pnm_table",
+    "summary_table",
+    "curves",
+    "heatmaps",
+    "centroids",
+    "top_td",
+    "task_costs",
+    "ablation_plot",
+    "aggregate_scores",
+    "performance_profile",
+];
 
 /// The metrics a summary table can show.
 pub const METRICS: [&str; 4] = ["P", "F", "BWT", "FWT"];
@@ -229,7 +272,15 @@ impl ReportSpec {
             ReportSpec::TopTd(_) => "top_td",
             ReportSpec::TaskCosts(_) => "task_costs",
             ReportSpec::AblationPlot(_) => "ablation_plot",
+            ReportSpec::AggregateScores(_) => "aggregate_scores",
+            ReportSpec::PerformanceProfile(_) => "performance_profile",
         }
+    }
+
+    /// Whether the entry normalises by reference scores (the pipeline then runs `score`
+    /// stages of the random policy and the scripted controller).
+    pub fn needs_reference_scores(&self) -> bool {
+        matches!(self, ReportSpec::AggregateScores(_) | ReportSpec::PerformanceProfile(_))
     }
 
     /// The measures the entry shows (`metrics:` of a summary table or an ablation plot; none
@@ -248,6 +299,7 @@ impl ReportSpec {
             ReportSpec::PnmTable(s) => s.interval.as_ref(),
             ReportSpec::SummaryTable(s) => s.interval.as_ref(),
             ReportSpec::AblationPlot(s) => s.interval.as_ref(),
+            ReportSpec::AggregateScores(s) | ReportSpec::PerformanceProfile(s) => Some(&s.interval),
             _ => None,
         }
     }
@@ -265,6 +317,8 @@ impl ReportSpec {
             ReportSpec::TopTd(s) => (&s.name, "top-td".to_string()),
             ReportSpec::TaskCosts(s) => (&s.name, "task-costs".to_string()),
             ReportSpec::AblationPlot(s) => (&s.name, "ablation".to_string()),
+            ReportSpec::AggregateScores(s) => (&s.name, "aggregate-scores".to_string()),
+            ReportSpec::PerformanceProfile(s) => (&s.name, "profile".to_string()),
         };
         name.clone().unwrap_or_else(|| slug(&default))
     }
@@ -288,6 +342,7 @@ impl ReportSpec {
             ReportSpec::Centroids(s) | ReportSpec::TopTd(s) => (&s.benchmarks, &s.methods),
             ReportSpec::TaskCosts(s) => (&s.benchmarks, &s.methods),
             ReportSpec::AblationPlot(s) => (&s.benchmarks, &s.methods),
+            ReportSpec::AggregateScores(s) | ReportSpec::PerformanceProfile(s) => (&s.benchmarks, &s.methods),
         };
         let unknown = |what, name: &String, available: String| ReportError::Unknown {
             index,
@@ -329,6 +384,7 @@ impl ReportSpec {
             ReportSpec::Centroids(s) | ReportSpec::TopTd(s) => &s.name,
             ReportSpec::TaskCosts(s) => &s.name,
             ReportSpec::AblationPlot(s) => &s.name,
+            ReportSpec::AggregateScores(s) | ReportSpec::PerformanceProfile(s) => &s.name,
         };
         if let Some(n) = name {
             let ok = !n.is_empty()
@@ -379,6 +435,16 @@ impl ReportSpec {
                 }
             }
             ReportSpec::Heatmaps(_) | ReportSpec::TaskCosts(_) => {}
+            ReportSpec::AggregateScores(s) | ReportSpec::PerformanceProfile(s) => {
+                if s.interval.method != super::interval::IntervalMethod::Bootstrap {
+                    return Err(ReportError::Field {
+                        index,
+                        kind,
+                        key: "interval",
+                        message: "interval.method = t: normalised scores take a stratified bootstrap over seeds within each task (method: bootstrap)".into(),
+                    });
+                }
+            }
             ReportSpec::Centroids(s) | ReportSpec::TopTd(s) => {
                 if s.columns > 1000 {
                     return Err(err(format!("columns = {}: must be in 0 ..= 1000 (0: square)", s.columns)));

@@ -6,7 +6,7 @@
 //! | stage | work |
 //! |---|---|
 //! | `babble` | env steps (`steps`) |
-//! | `eval` | env steps at most: `episodes` × the benchmark's episode cap (LF, PO 30; RP 80) |
+//! | `eval`, `score` | env steps at most: `episodes` × the benchmark's episode cap (LF, PO 30; RP 80) |
 //! | `init` of `arl` | K · D · (babbling SGD steps · batch + babbled steps): the GMM's products |
 //! | `init` of the DQN kinds | 1 (a fixed stage) |
 //! | `train` of `arl` | K · D · (4 · task_steps + sleeps · sleep_max_steps · batch · (1 + gen_ratio)) |
@@ -236,7 +236,7 @@ pub fn work(record: &KeyRecord) -> f64 {
     let Some(d) = d else { return generic() };
     match (record.kind.as_str(), kind) {
         ("babble", _) => num(p.get("steps")).unwrap_or(1.0),
-        ("eval", _) => {
+        ("eval" | "score", _) => {
             let cap = p.get("benchmark").and_then(Value::as_str).and_then(|b| b.parse::<crate::bench::BenchmarkId>().ok()).map_or(30, |b| b.eval_max_steps());
             num(p.get("episodes")).unwrap_or(1.0) * cap as f64
         }

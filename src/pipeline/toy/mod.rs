@@ -148,6 +148,7 @@ impl StageRunner for ToyRunner {
         let mut parts = vec![&crate::fingerprint::RNG, &COMPONENT];
         match (kind, method_kind) {
             (StageKind::Babble, _) => {}
+            (StageKind::Score, _) => return Err("the toy benchmark has no reference policies (random or scripted) to score".into()),
             (_, Some("toy_sum")) => parts.push(&sum::COMPONENT),
             (_, Some("toy_max")) => parts.push(&max::COMPONENT),
             (_, other) => return Err(format!("unknown toy method kind {other:?} (valid: {})", METHODS.join(", ")).into()),

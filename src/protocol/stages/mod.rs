@@ -7,12 +7,14 @@ mod babble;
 mod eval;
 mod files;
 mod init;
+mod score;
 mod train;
 
 pub(crate) use babble::babble;
 pub(crate) use eval::eval;
 pub use files::{EvalSummary, TrainSummary, read_images};
 pub(crate) use init::init;
+pub(crate) use score::score;
 pub(crate) use train::train;
 
 /// The code of each stage kind alone, by kind.
@@ -20,5 +22,6 @@ pub mod components {
     pub use super::babble::COMPONENT as BABBLE;
     pub use super::eval::COMPONENT as EVAL;
     pub use super::init::COMPONENT as INIT;
+    pub use super::score::COMPONENT as SCORE;
     pub use super::train::COMPONENT as TRAIN;
 }
