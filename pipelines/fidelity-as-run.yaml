@@ -28,4 +28,6 @@ reports:
   # (random policy 0, scripted controller 1): mean and IQM with stratified-bootstrap intervals
   - {kind: summary_table, name: pf-intervals, metrics: [P, F], interval: {method: t, level: 0.95}}
   - {kind: aggregate_scores}
+  # every method's P and F minus the large buffer's, paired seed by seed (claims (b) and (d))
+  - {kind: differences, against: {method: ddqn-er, params: {M: 50000}}}
   - {kind: curves}

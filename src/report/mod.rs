@@ -15,6 +15,7 @@
 //! | `heatmaps` | `heatmap-<benchmark>.png`, `.svg` |
 //! | `centroids` | `centroids-<benchmark>-<series>-seed<s>.png`, `.svg` (Fig. 6) |
 //! | `top_td` | `top-td-<benchmark>-<series>-seed<s>.png`, `.svg` (Fig. 7) |
+//! | `differences` | `differences.md`, `.csv`, `.tex` (paired against one series) |
 //! | `aggregate_scores` | `aggregate-scores.md`, `.csv`, `.tex` (normalised mean and IQM) |
 //! | `performance_profile` | `profile-<benchmark>.png`, `.svg`, `profile.csv` |
 //!
@@ -27,6 +28,7 @@
 mod ablation;
 mod aggregate;
 mod costs;
+mod differences;
 mod task_costs;
 mod curves;
 mod error;
@@ -52,6 +54,7 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
         "src/report/ablation.rs",
         "src/report/aggregate.rs",
         "src/report/costs.rs",
+        "src/report/differences.rs",
         "src/report/task_costs.rs",
         "src/report/curves.rs",
         "src/report/error.rs",
@@ -78,7 +81,8 @@ pub use aggregate::{RunMeasures, measures_by_run};
 pub use error::ReportError;
 pub use interval::{IntervalMethod, IntervalSpec, t_interval};
 pub use input::{DeclaredSeries, EvalRecord, ImageGrid, Labels, Params, ReferenceScore, ReportInput, StageCost, TaskCost, TrainEpisode, param_text, series_label};
-pub use spec::{slug, AblationPlotSpec, CurvesSpec, HeatmapsSpec, ImagesSpec, METRICS, NormalisedSpec, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec, TaskCostsSpec};
+pub use differences::SeriesRef;
+pub use spec::{slug, AblationPlotSpec, CurvesSpec, DifferencesSpec, HeatmapsSpec, ImagesSpec, METRICS, NormalisedSpec, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec, TaskCostsSpec};
 
 use aggregate::{Order, select};
 use error::list;
@@ -256,6 +260,25 @@ fn render_entry(index: usize, spec: &ReportSpec, input: &ReportInput, order: &Or
             };
             let mut built = summary::build(s, &agg, order)?;
             out.table(dir, &name, built.table, &mut built.frame)?;
+        }
+        ReportSpec::Differences(s) => {
+            // the reference is in the selection whatever `methods` says
+            let mut methods = s.methods.clone();
+            if !methods.is_empty() && !methods.contains(&s.against.method) {
+                methods.push(s.against.method.clone());
+            }
+            let Some(agg) = table_aggregate(&s.benchmarks, &methods)? else {
+                out.notes.push(skipped("evaluations"));
+                return Ok(());
+            };
+            let (diffs, notes) = differences::paired(&agg, &s.against, &differences::metrics_of(&s.metrics), s.level, order);
+            out.notes.extend(notes.into_iter().map(|n| format!("entry {index} ({kind}): {n}")));
+            if diffs.is_empty() {
+                out.notes.push(skipped("series to pair with the reference"));
+                return Ok(());
+            }
+            let (table, mut frame) = differences::build(&diffs, &s.against, s.level, order)?;
+            out.table(dir, &name, table, &mut frame)?;
         }
         ReportSpec::AblationPlot(s) => {
             let Some(agg) = table_aggregate(&s.benchmarks, &s.methods)? else {

@@ -47,6 +47,40 @@ pub enum ReportSpec {
     /// The fraction of runs (task × seed) whose normalised final return exceeds τ, against τ,
     /// one line per method with a stratified-bootstrap band (rliable's performance profile).
     PerformanceProfile(NormalisedSpec),
+    /// Every series' measures minus a reference series', paired seed by seed, with
+    /// t-intervals and a reading (`inside the noise`).
+    Differences(DifferencesSpec),
+}
+
+/// Paired differences against one series (`differences`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DifferencesSpec {
+    /// File stem (default `differences`).
+    pub name: Option<String>,
+    /// The reference series: `{method: ddqn-er, params: {M: 50000}}`.
+    pub against: super::differences::SeriesRef,
+    /// Among `P`, `F`, `BWT`, `FWT`; default `[P, F]`.
+    pub metrics: Vec<String>,
+    /// Coverage of the t-intervals, in (0, 1); default 0.95.
+    pub level: f64,
+    /// Benchmarks to include (empty: all).
+    pub benchmarks: Vec<String>,
+    /// Methods to include besides the reference's (empty: all).
+    pub methods: Vec<String>,
+}
+
+impl Default for DifferencesSpec {
+    fn default() -> Self {
+        DifferencesSpec {
+            name: None,
+            against: Default::default(),
+            metrics: vec!["P".into(), "F".into()],
+            level: 0.95,
+            benchmarks: Vec::new(),
+            methods: Vec::new(),
+        }
+    }
 }
 
 /// Normalised final scores (`aggregate_scores`, `performance_profile`).
@@ -157,7 +191,7 @@ impl Default for PnmTableSpec {
 }
 
 /// Every report kind a pipeline may name, as written in YAML.
-pub const REPORT_KINDS: [&str; 10] = [
+pub const REPORT_KINDS: [&str; 11] = [
     "pnm_table",
     "summary_table",
     "curves",
@@ -168,6 +202,7 @@ pub const REPORT_KINDS: [&str; 10] = [
     "ablation_plot",
     "aggregate_scores",
     "performance_profile",
+    "differences",
 ];
 
 /// The metrics a summary table can show.
@@ -274,6 +309,7 @@ impl ReportSpec {
             ReportSpec::AblationPlot(_) => "ablation_plot",
             ReportSpec::AggregateScores(_) => "aggregate_scores",
             ReportSpec::PerformanceProfile(_) => "performance_profile",
+            ReportSpec::Differences(_) => "differences",
         }
     }
 
@@ -289,6 +325,7 @@ impl ReportSpec {
         match self {
             ReportSpec::SummaryTable(s) => &s.metrics,
             ReportSpec::AblationPlot(s) => &s.metrics,
+            ReportSpec::Differences(s) => &s.metrics,
             _ => &[],
         }
     }
@@ -319,6 +356,7 @@ impl ReportSpec {
             ReportSpec::AblationPlot(s) => (&s.name, "ablation".to_string()),
             ReportSpec::AggregateScores(s) => (&s.name, "aggregate-scores".to_string()),
             ReportSpec::PerformanceProfile(s) => (&s.name, "profile".to_string()),
+            ReportSpec::Differences(s) => (&s.name, "differences".to_string()),
         };
         name.clone().unwrap_or_else(|| slug(&default))
     }
@@ -343,6 +381,7 @@ impl ReportSpec {
             ReportSpec::TaskCosts(s) => (&s.benchmarks, &s.methods),
             ReportSpec::AblationPlot(s) => (&s.benchmarks, &s.methods),
             ReportSpec::AggregateScores(s) | ReportSpec::PerformanceProfile(s) => (&s.benchmarks, &s.methods),
+            ReportSpec::Differences(s) => (&s.benchmarks, &s.methods),
         };
         let unknown = |what, name: &String, available: String| ReportError::Unknown {
             index,
@@ -356,6 +395,14 @@ impl ReportSpec {
         }
         if let Some(m) = ms.iter().find(|m| !methods.contains(m)) {
             return Err(unknown("method", m, super::error::list(methods)));
+        }
+        if let ReportSpec::Differences(s) = self {
+            if !methods.contains(&s.against.method) {
+                return Err(unknown("method", &s.against.method, super::error::list(methods)));
+            }
+            if let Some(k) = s.against.params.keys().find(|k| !params.contains(k)) {
+                return Err(unknown("parameter", k, super::error::list(params)));
+            }
         }
         if let ReportSpec::PnmTable(s) = self {
             let known = |k: &String| k == "benchmark" || k == "method" || params.contains(k);
@@ -385,6 +432,7 @@ impl ReportSpec {
             ReportSpec::TaskCosts(s) => &s.name,
             ReportSpec::AblationPlot(s) => &s.name,
             ReportSpec::AggregateScores(s) | ReportSpec::PerformanceProfile(s) => &s.name,
+            ReportSpec::Differences(s) => &s.name,
         };
         if let Some(n) = name {
             let ok = !n.is_empty()
@@ -409,7 +457,13 @@ impl ReportSpec {
                     }
                 }
             }
-            ReportSpec::SummaryTable(_) | ReportSpec::AblationPlot(_) => {
+            ReportSpec::Differences(s) if s.against.method.is_empty() => {
+                return Err(err("against: name the reference series, e.g. {method: ddqn-er, params: {M: 50000}}".into()));
+            }
+            ReportSpec::Differences(s) if !(s.level > 0.0 && s.level < 1.0) => {
+                return Err(ReportError::Field { index, kind, key: "level", message: format!("level = {}: must lie in (0, 1), e.g. 0.95", s.level) });
+            }
+            ReportSpec::SummaryTable(_) | ReportSpec::AblationPlot(_) | ReportSpec::Differences(_) => {
                 let metrics = self.metrics();
                 if metrics.is_empty() {
                     return Err(err(format!("metrics = []: name at least one of {}", METRICS.join(", "))));
