@@ -18,8 +18,8 @@ methods:
   # The baselines as the authors ran them (po-4-task.bash, colored-lf.bash, colored-cr.bash):
   # hidden 128 and 64 (DQN.py build_dqn_models; paper: 3 x 256), lr 1e-4 on PO and RP
   # (paper: 1e-3; LF's 1e-3 below), and no double DQN: `--dqn_target_network no` on LF and
-  # RP, where their target model is the online one (DQNLearner.py:62-71), and `yes` on PO,
-  # max of the target network (DQNLearner.py:182-185). They had no SFT: ours keeps the
+  # RP, where their target model is the online one (DQNLearner.py:66-75), and `yes` on PO,
+  # max of the target network (DQNLearner.py:193-210, 244-248). They had no SFT: ours keeps the
   # paper's rule, the baselines' network at lr / 10.
   ddqn: {eps_first: 1.0, eps_later: 1.0, eps_end: 1.0, hidden: [128, 64], lr: 0.0001, bootstrap: online}   # DQNLearner.py:111-115,156
   dqn: {eps_first: 1.0, eps_later: 1.0, eps_end: 1.0, hidden: [128, 64], lr: 0.0001, bootstrap: online}
