@@ -97,3 +97,47 @@ fn tiny_paper_pipeline_evaluates_every_cell_and_is_byte_identical_across_caches(
     assert!(oa["po/seed3/arl/init"].iter().any(|(p, _)| p == "centroids.safetensors"));
     assert!(oa["po/seed3/arl/train2"].iter().any(|(p, _)| p == "top_td.safetensors"));
 }
+
+/// `eval_every` adds a curve stage per train stage that replays the training with the train
+/// stage's random stream: the replayed agent is the train stage's to the byte (for DDQN and
+/// for ARL), its evaluations come every K steps and at the task's end, the last point on the
+/// task just trained is an evaluation of exactly that agent, and no other stage is re-keyed.
+#[test]
+fn curve_stages_replay_their_train_stage_byte_for_byte_and_re_key_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let curved = TINY.replace("eval_episodes: 3}", "eval_episodes: 3, eval_every: 50}").replace("  - {kind: centroids}\n", "  - {kind: task_curves}\n");
+    let (plain_file, curved_file) = (write(dir.path(), "tiny.yaml", TINY), write(dir.path(), "curved.yaml", &curved));
+    let cache = dir.path().join("cache");
+    let reports = dir.path().join("reports");
+    let plain_plan = plan_json(&cache, &plain_file, &[]);
+    let run = arlpipe(&cache, &["run", &curved_file, "--reports", reports.to_str().unwrap()], &[]);
+    assert_eq!(run.code, 0, "stdout: {}\nstderr: {}", run.stdout, run.stderr);
+    assert!(reports.join("tiny").join("task-curves-po.png").is_file(), "the task curves are drawn");
+    assert!(reports.join("tiny").join("task-curves.csv").is_file());
+    // the plain pipeline's stages are all cached by the curved one's run: nothing re-keyed
+    let rerun = arlpipe(&cache, &["run", &plain_file, "--reports", reports.to_str().unwrap()], &[]);
+    assert!(rerun.stdout.contains(&format!("{} cached, 0 to run", plain_plan.len())), "{}", rerun.stdout);
+    let out = outputs(&cache);
+    for method in ["ddqn-er", "arl"] {
+        for n in 1..=2 {
+            let curve = &out[&format!("po/seed3/{method}/train{n}/curve50")];
+            let train = &out[&format!("po/seed3/{method}/train{n}")];
+            let mut agent: Vec<(String, Vec<u8>)> =
+                train.iter().filter(|(f, _)| f.starts_with("agent/")).map(|(f, b)| (f.trim_start_matches("agent/").to_string(), b.clone())).collect();
+            agent.sort();
+            let scratch = dir.path().join(format!("agent-{method}-{n}"));
+            std::fs::create_dir_all(&scratch).unwrap();
+            for (f, b) in &agent {
+                std::fs::write(scratch.join(f), b).unwrap();
+            }
+            let digest = arlpipe::protocol::agent_digest(&scratch).unwrap();
+            let (_, replayed) = curve.iter().find(|(f, _)| f == "agent.blake3").expect("agent.blake3");
+            assert_eq!(String::from_utf8_lossy(replayed).trim(), digest, "{method} task {n}: the replay computed the train stage's agent");
+            let (_, json) = curve.iter().find(|(f, _)| f == "curve.json").unwrap();
+            let points: arlpipe::protocol::CurvePoints = serde_json::from_slice(json).unwrap();
+            let steps: Vec<usize> = points.points.iter().filter(|p| p.task == n).map(|p| p.step).collect();
+            assert_eq!(steps, vec![50, 100, 120], "{method} task {n}: every 50 steps and at the task's end");
+            assert!(points.points.iter().all(|p| p.task <= n && p.mean_return.is_finite() && p.episodes == 3));
+        }
+    }
+}

@@ -168,6 +168,25 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
                     });
                 }
             }
+            if let Some(&(_, c)) = chain.curves.iter().find(|(n, _)| *n == task)
+                && let Some(dir) = cached_dir(graph, store, c)
+            {
+                let path = dir.join("curve.json");
+                let bytes = std::fs::read(&path).map_err(|err| gather_err(&path, err))?;
+                let curve: crate::protocol::CurvePoints = serde_json::from_slice(&bytes).map_err(|err| gather_err(&path, err))?;
+                for p in curve.points {
+                    input.curve_points.push(crate::report::CurveRecord {
+                        benchmark: chain.benchmark.clone(),
+                        method: chain.method.clone(),
+                        params: chain.grid.clone(),
+                        seed: chain.seed,
+                        trained: task,
+                        step: offset + p.step as u64,
+                        task: p.task,
+                        mean_return: p.mean_return,
+                    });
+                }
+            }
             offset += task_steps;
         }
     }

@@ -19,7 +19,7 @@ use crate::fingerprint::Component;
 use super::registry::Registry;
 use super::spec::{Loc, MethodPoint, Pipeline};
 use super::PipelineError;
-use crate::protocol::{BabbleParams, EvalParams, InitParams, Method, ParamMap, Place, ReferencePolicy, ScoreParams, StageKind, StageParams, StageRunner, TrainParams};
+use crate::protocol::{BabbleParams, CurveParams, EvalParams, InitParams, Method, ParamMap, Place, ReferencePolicy, ScoreParams, StageKind, StageParams, StageRunner, TrainParams};
 use serde_json::Value;
 use std::collections::HashMap;
 
@@ -45,6 +45,9 @@ pub struct Stage {
     pub runner: usize,
     /// The method kind of its chain (`None` for babble).
     pub method_kind: Option<String>,
+    /// What its generator is seeded from: its `stream`, except for a `curve` stage, which
+    /// replays its train stage's training and so draws the train stage's stream.
+    pub rng_seed: StreamKey,
 }
 
 /// One run of the protocol: a benchmark × seed × method grid point and its stages, for
@@ -67,6 +70,8 @@ pub struct Chain {
     pub evals: Vec<(usize, usize, usize)>,
     /// The init stage.
     pub init: usize,
+    /// (n, stage): the curve of task n (`eval_every`), replaying the train stage of task n.
+    pub curves: Vec<(usize, usize)>,
 }
 
 /// A reference policy's score of one task (a `score` stage), for normalised scores.
@@ -115,6 +120,8 @@ struct NewStage {
     slot: String,
     runner: usize,
     method_kind: Option<String>,
+    /// The stage whose random stream this one draws (a curve: its train stage).
+    replays: Option<usize>,
 }
 
 impl Stage {
@@ -155,6 +162,7 @@ impl Builder<'_> {
         let input_streams: Vec<StreamKey> = s.inputs.iter().map(|&i| self.graph.stages[i].stream).collect();
         let stream = record.stream(&input_streams);
         let run_id = format!("{}@{}", s.path, key.short());
+        let rng_seed = s.replays.map_or(stream, |j| self.graph.stages[j].stream);
         let i = self.graph.stages.len();
         self.graph.stages.push(Stage {
             kind: s.kind,
@@ -166,6 +174,7 @@ impl Builder<'_> {
             inputs: s.inputs,
             runner: s.runner,
             method_kind: s.method_kind,
+            rng_seed,
         });
         self.graph.by_key.insert(key, i);
         i
@@ -274,6 +283,7 @@ impl Builder<'_> {
                 slot: format!("babble/{bench_name}/{seed}"),
                 runner: ri,
                 method_kind: None,
+                replays: None,
             }));
         }
         let mk = Some(mp.kind.clone());
@@ -288,6 +298,7 @@ impl Builder<'_> {
             slot: format!("init/{bench_name}/{seed}/{}", mp.method),
             runner: ri,
             method_kind: mk.clone(),
+            replays: None,
         });
         let mut chain_record = Chain {
             benchmark: bench_name.to_string(),
@@ -297,6 +308,7 @@ impl Builder<'_> {
             trains: Vec::new(),
             evals: Vec::new(),
             init: parent,
+            curves: Vec::new(),
         };
         let train_code = components(StageKind::Train, Some(&mp.kind))?;
         let eval_code = components(StageKind::Eval, Some(&mp.kind))?;
@@ -311,6 +323,7 @@ impl Builder<'_> {
             slot: format!("eval/{bench_name}/{seed}/{}/{after}/{e_task}", mp.method),
             runner: ri,
             method_kind: mk.clone(),
+            replays: None,
         };
         // The column n = 0: the initial agent on every task (`eval_initial`).
         if d.eval_initial {
@@ -330,6 +343,7 @@ impl Builder<'_> {
                     truncation: d.truncation,
                 })
                 .to_map();
+            let before = parent;
             parent = self.add(NewStage {
                 kind: StageKind::Train,
                 params,
@@ -339,8 +353,34 @@ impl Builder<'_> {
                 slot: format!("train/{bench_name}/{seed}/{}/{task}", mp.method),
                 runner: ri,
                 method_kind: mk.clone(),
+                replays: None,
             });
             chain_record.trains.push(parent);
+            if let Some(every) = d.eval_every {
+                let curve = CurveParams {
+                    place: place.clone(),
+                    method: method.clone(),
+                    task,
+                    tasks: on.n_tasks,
+                    task_steps: d.task_steps,
+                    truncation: d.truncation,
+                    every,
+                    episodes: d.eval_episodes,
+                    evaluated: if d.eval_all_tasks { on.n_tasks } else { task },
+                };
+                let c = self.add(NewStage {
+                    kind: StageKind::Curve,
+                    params: StageParams::Curve(curve).to_map(),
+                    inputs: vec![before],
+                    components: components(StageKind::Curve, Some(&mp.kind))?,
+                    path: format!("{chain}/train{task}/curve{every}"),
+                    slot: format!("curve/{bench_name}/{seed}/{}/{task}", mp.method),
+                    runner: ri,
+                    method_kind: mk.clone(),
+                    replays: Some(parent),
+                });
+                chain_record.curves.push((task, c));
+            }
             let evaluated = if d.eval_all_tasks { on.n_tasks } else { task };
             for e_task in 1..=evaluated {
                 let e = self.add(eval_stage(e_task, parent, task, &format!("train{task}")));
@@ -374,6 +414,7 @@ impl Builder<'_> {
                     slot: format!("score/{}/{seed}/{}/{task}", on.name, policy.name()),
                     runner: on.runner,
                     method_kind: None,
+                    replays: None,
                 });
                 self.graph.scores.push(ScoreRef { benchmark: on.name.to_string(), seed, task, policy, stage });
             }

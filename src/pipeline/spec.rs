@@ -167,6 +167,7 @@ struct RawDefaults {
     eval_tasks: Option<Spanned<String>>,
     eval_initial: Option<Spanned<bool>>,
     truncation: Option<Spanned<String>>,
+    eval_every: Option<Spanned<u64>>,
 }
 
 #[derive(Deserialize)]
@@ -211,6 +212,10 @@ pub struct Defaults {
     /// What learners store as `done` when a step cap ends a training episode
     /// (`truncation: bootstrap`, the default, or `terminal`, the authors' runs).
     pub truncation: crate::protocol::Truncation,
+    /// Evaluate the greedy policy on every seen task every this many training steps (and at
+    /// each task's end): `curve` stages that replay each train stage, adding stages and
+    /// re-keying none (`eval_every: K`; default none).
+    pub eval_every: Option<usize>,
 }
 
 /// What a report reads: the evaluations of a method, or another report's output.
@@ -418,6 +423,16 @@ impl Pipeline {
                 ));
             }
         }
+        // Task curves are drawn from the evaluations `eval_every` adds.
+        if defaults.eval_every.is_none()
+            && let Some(r) = reports.iter().find(|r| r.kind == "task_curves")
+        {
+            return Err(spec_err(
+                file,
+                r.at,
+                format!("report `{}` draws the evaluations during training: set `defaults.eval_every: K` (steps between evaluations)", r.name),
+            ));
+        }
         // A stratified bootstrap over seeds, and a profile's band, need two seeds at least.
         if seeds.len() < 2
             && let Some(r) = reports.iter().find(|r| r.render.needs_reference_scores())
@@ -524,6 +539,16 @@ fn check_defaults(file: &str, raw: Option<&Spanned<RawDefaults>>) -> Result<Defa
             format!("`defaults.{name}` = {} is out of range (valid: {min}..={max})", v.value),
         )),
     };
+    if let Some(k) = &d.eval_every {
+        let steps = d.task_steps.as_ref().map_or(DEFAULT_TASK_STEPS as u64, |t| t.value);
+        if k.value == 0 || k.value > steps {
+            return Err(spec_err(
+                file,
+                k.into(),
+                format!("`defaults.eval_every` = {}: must be a whole number in 1..={steps} (at most a task's `task_steps`)", k.value),
+            ));
+        }
+    }
     if let Some(t) = d.tasks.as_ref().filter(|t| t.value == 0) {
         return Err(spec_err(file, t.into(), "`defaults.tasks` = 0: a run needs at least 1 task (at most the benchmark's number of tasks, 4 for lf, po and rp)".to_string()));
     }
@@ -549,6 +574,7 @@ fn check_defaults(file: &str, raw: Option<&Spanned<RawDefaults>>) -> Result<Defa
                 spec_err(file, v.into(), format!("`defaults.truncation` = `{}`: {}", v.value, crate::protocol::Truncation::VALUES))
             })?,
         },
+        eval_every: d.eval_every.as_ref().map(|k| k.value as usize),
     })
 }
 

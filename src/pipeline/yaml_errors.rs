@@ -13,6 +13,7 @@ const KEYS: &[(&str, &str, &str, &str)] = &[
     ("task_steps", "a whole number ≥ 1 such as 5000", "", ""),
     ("eval_episodes", "a whole number ≥ 1 such as 25", "", ""),
     ("babble_steps", "a whole number ≥ 1 such as 10000", "", ""),
+    ("eval_every", "a whole number ≥ 1 such as 1000", "", ""),
     ("seeds", "a whole number ≥ 0 such as 1 (each seed)", "[1, 2]", ""),
     ("cpus", "a whole number ≥ 1 such as 4", "", ""),
     ("retries", "a whole number ≥ 0 such as 1", "", ""),

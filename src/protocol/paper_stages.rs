@@ -13,9 +13,10 @@
 //! | train  | `agent/`, `train_log.parquet`, `episodes.parquet` (see [`logs`](super::logs)), `summary.json`, `centroids.safetensors` and `top_td.safetensors` (ARL) |
 //! | eval   | `returns.json` ([`EvalSummary`]), `episodes.parquet` |
 //! | score  | `returns.json` ([`EvalSummary`]), `episodes.parquet`: a reference policy's |
+//! | curve  | `curve.json` ([`CurvePoints`](super::stages::CurvePoints)): the replayed training's evaluations every K steps |
 
 use super::stages::{self, components};
-use super::{from_json, to_json, BabbleParams, EvalParams, InitParams, ParamMap, ScoreParams, StageError, StageInput, StageKind, StageRunner, TrainParams};
+use super::{from_json, to_json, BabbleParams, CurveParams, EvalParams, InitParams, ParamMap, ScoreParams, StageError, StageInput, StageKind, StageRunner, TrainParams};
 use crate::bench::{BenchConfig, BenchmarkId};
 use crate::fingerprint::Component;
 use crate::learn::{self, MethodConfig, MethodKind};
@@ -60,12 +61,17 @@ impl StageRunner for PaperStages {
             StageKind::Train => &components::TRAIN,
             StageKind::Eval => &components::EVAL,
             StageKind::Score => &components::SCORE,
+            StageKind::Curve => &components::CURVE,
         };
         let mut parts = vec![&crate::fingerprint::RNG, &crate::sim::COMPONENT, &crate::bench::COMPONENT, bench.component(), &COMPONENT, own];
         // babbling and reference scores belong to no method: the world's code alone keys them
         if !matches!(kind, StageKind::Babble | StageKind::Score) {
             let method: MethodKind = method_kind.ok_or("a stage of a method's chain without its method kind")?.parse()?;
             parts.extend([&crate::compute::COMPONENT, &learn::COMPONENT, method.component()]);
+        }
+        // a curve replays what a train stage computes: its code keys the curve too
+        if kind == StageKind::Curve {
+            parts.push(&components::TRAIN);
         }
         Ok(parts)
     }
@@ -84,6 +90,10 @@ impl StageRunner for PaperStages {
 
     fn eval(&self, p: &EvalParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
         Ok(stages::eval(p, inputs, out_dir, rng)?)
+    }
+
+    fn curve(&self, p: &CurveParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        Ok(stages::curve(p, inputs, out_dir, rng)?)
     }
 
     fn score(&self, p: &ScoreParams, _inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {

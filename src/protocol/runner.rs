@@ -1,7 +1,7 @@
 //! The seam between the engine and what computes its stages: the [`StageRunner`] trait.
 
 use super::stage::{ParamMap, StageError, StageInput, StageKind};
-use super::stage_params::{BabbleParams, EvalParams, InitParams, ScoreParams, StageParams, TrainParams};
+use super::stage_params::{BabbleParams, CurveParams, EvalParams, InitParams, ScoreParams, StageParams, TrainParams};
 use crate::fingerprint::Component;
 use crate::rng::StageRng;
 use std::path::Path;
@@ -39,6 +39,11 @@ pub trait StageRunner: Sync {
     fn score(&self, p: &ScoreParams, _inputs: &[StageInput], _out_dir: &Path, _rng: &mut StageRng) -> Result<(), StageError> {
         Err(format!("benchmark `{}` has no reference policies to score", p.place.benchmark).into())
     }
+    /// A train stage replayed with evaluations every K steps (stage kind `curve`). Default:
+    /// the runner draws no evaluation curves.
+    fn curve(&self, p: &CurveParams, _inputs: &[StageInput], _out_dir: &Path, _rng: &mut StageRng) -> Result<(), StageError> {
+        Err(format!("benchmark `{}` draws no evaluation curves (`eval_every`)", p.place.benchmark).into())
+    }
 
     /// Computes one stage: reads `inputs`, writes its outputs into `out_dir` (an empty
     /// temporary directory the engine publishes afterwards), drawing randomness from `rng`.
@@ -55,6 +60,7 @@ pub trait StageRunner: Sync {
             StageParams::Train(p) => self.train(p, inputs, out_dir, rng),
             StageParams::Eval(p) => self.eval(p, inputs, out_dir, rng),
             StageParams::Score(p) => self.score(p, inputs, out_dir, rng),
+            StageParams::Curve(p) => self.curve(p, inputs, out_dir, rng),
         }
     }
 }

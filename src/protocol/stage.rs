@@ -35,6 +35,9 @@ pub enum StageKind {
     /// Per-episode returns of a reference policy (random or scripted) on one task: the 0
     /// and 1 of normalised scores.
     Score,
+    /// The training of one task replayed (its train stage's random stream), with the greedy
+    /// policy evaluated every K steps: the points of an evaluation curve (`eval_every`).
+    Curve,
 }
 
 impl StageKind {
@@ -46,6 +49,7 @@ impl StageKind {
             StageKind::Train => "train",
             StageKind::Eval => "eval",
             StageKind::Score => "score",
+            StageKind::Curve => "curve",
         }
     }
 }

@@ -175,6 +175,49 @@ pub struct ScoreParams {
     pub episodes: usize,
 }
 
+/// `curve`: the training of task `task` replayed from the same parent with the train stage's
+/// random stream, evaluating the greedy policy on tasks 1..=`evaluated` every `every` steps.
+/// The first seven fields are the train stage's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CurveParams {
+    /// Where.
+    #[serde(flatten)]
+    pub place: Place,
+    /// Which method.
+    #[serde(flatten)]
+    pub method: Method,
+    /// The task trained (1-based).
+    pub task: usize,
+    /// The benchmark's number of tasks (as the train stage's).
+    pub tasks: usize,
+    /// Env steps per task.
+    pub task_steps: usize,
+    /// The `done` of a truncated step (as the train stage's; left out at its default).
+    #[serde(default, skip_serializing_if = "Truncation::is_default")]
+    pub truncation: Truncation,
+    /// Env steps between evaluations (`defaults.eval_every`); the last is at `task_steps`.
+    pub every: usize,
+    /// Greedy episodes of each evaluation.
+    pub episodes: usize,
+    /// Tasks 1..=this are evaluated (the task trained, or every task with `eval_tasks: all`).
+    pub evaluated: usize,
+}
+
+impl CurveParams {
+    /// The train stage this curve replays.
+    pub fn train(&self) -> TrainParams {
+        TrainParams {
+            place: self.place.clone(),
+            method: self.method.clone(),
+            task: self.task,
+            tasks: self.tasks,
+            task_steps: self.task_steps,
+            truncation: self.truncation,
+        }
+    }
+}
+
 /// The parameters of one stage, by kind.
 #[derive(Debug, Clone, PartialEq)]
 pub enum StageParams {
@@ -188,6 +231,8 @@ pub enum StageParams {
     Eval(EvalParams),
     /// See [`ScoreParams`].
     Score(ScoreParams),
+    /// See [`CurveParams`].
+    Curve(CurveParams),
 }
 
 fn to_map<T: Serialize>(v: &T) -> ParamMap {
@@ -210,6 +255,7 @@ impl StageParams {
             StageParams::Train(_) => StageKind::Train,
             StageParams::Eval(_) => StageKind::Eval,
             StageParams::Score(_) => StageKind::Score,
+            StageParams::Curve(_) => StageKind::Curve,
         }
     }
 
@@ -221,6 +267,7 @@ impl StageParams {
             StageParams::Train(p) => to_map(p),
             StageParams::Eval(p) => to_map(p),
             StageParams::Score(p) => to_map(p),
+            StageParams::Curve(p) => to_map(p),
         }
     }
 
@@ -232,6 +279,7 @@ impl StageParams {
             StageKind::Train => StageParams::Train(from_map(kind, params)?),
             StageKind::Eval => StageParams::Eval(from_map(kind, params)?),
             StageKind::Score => StageParams::Score(from_map(kind, params)?),
+            StageKind::Curve => StageParams::Curve(from_map(kind, params)?),
         })
     }
 
@@ -243,6 +291,7 @@ impl StageParams {
             StageParams::Train(p) => &p.place,
             StageParams::Eval(p) => &p.place,
             StageParams::Score(p) => &p.place,
+            StageParams::Curve(p) => &p.place,
         }
     }
 }

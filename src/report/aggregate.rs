@@ -519,6 +519,12 @@ impl Named for super::input::DeclaredSeries {
     }
 }
 
+impl Named for super::input::CurveRecord {
+    fn names(&self) -> (&str, &str) {
+        (&self.benchmark, &self.method)
+    }
+}
+
 impl Named for super::input::TaskCost {
     fn names(&self) -> (&str, &str) {
         (&self.benchmark, &self.method)

@@ -172,6 +172,31 @@ pub struct ReportInput {
     /// where a report normalises by them.
     #[serde(default)]
     pub reference_scores: Vec<ReferenceScore>,
+    /// Evaluations during training (`eval_every`'s curve stages), for `task_curves`.
+    #[serde(default)]
+    pub curve_points: Vec<CurveRecord>,
+}
+
+/// One evaluation during training: after `step` env steps of the whole sequence (task
+/// `trained` being trained), the greedy policy's mean return on task `task`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CurveRecord {
+    /// Benchmark name.
+    pub benchmark: String,
+    /// The method's name in the pipeline.
+    pub method: String,
+    /// The grid values of this point.
+    pub params: Params,
+    /// The run's seed.
+    pub seed: u64,
+    /// The task being trained (1-based).
+    pub trained: usize,
+    /// Env steps since the first task's start.
+    pub step: u64,
+    /// The task evaluated (1-based).
+    pub task: usize,
+    /// Mean undiscounted return of the evaluation's episodes.
+    pub mean_return: f64,
 }
 
 /// The mean return of a reference policy on one task of one seed (a `score` stage).

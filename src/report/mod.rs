@@ -16,6 +16,7 @@
 //! | `centroids` | `centroids-<benchmark>-<series>-seed<s>.png`, `.svg` (Fig. 6) |
 //! | `top_td` | `top-td-<benchmark>-<series>-seed<s>.png`, `.svg` (Fig. 7) |
 //! | `differences` | `differences.md`, `.csv`, `.tex` (paired against one series) |
+//! | `task_curves` | `task-curves-<benchmark>.png`, `.svg`, `task-curves.csv` (`eval_every`) |
 //! | `aggregate_scores` | `aggregate-scores.md`, `.csv`, `.tex` (normalised mean and IQM) |
 //! | `performance_profile` | `profile-<benchmark>.png`, `.svg`, `profile.csv` |
 //!
@@ -30,6 +31,7 @@ mod aggregate;
 mod costs;
 mod differences;
 mod task_costs;
+mod task_curves;
 mod curves;
 mod error;
 mod figure;
@@ -56,6 +58,7 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
         "src/report/costs.rs",
         "src/report/differences.rs",
         "src/report/task_costs.rs",
+        "src/report/task_curves.rs",
         "src/report/curves.rs",
         "src/report/error.rs",
         "src/report/figure.rs",
@@ -80,9 +83,9 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
 pub use aggregate::{RunMeasures, measures_by_run};
 pub use error::ReportError;
 pub use interval::{IntervalMethod, IntervalSpec, t_interval};
-pub use input::{DeclaredSeries, EvalRecord, ImageGrid, Labels, Params, ReferenceScore, ReportInput, StageCost, TaskCost, TrainEpisode, param_text, series_label};
+pub use input::{CurveRecord, DeclaredSeries, EvalRecord, ImageGrid, Labels, Params, ReferenceScore, ReportInput, StageCost, TaskCost, TrainEpisode, param_text, series_label};
 pub use differences::SeriesRef;
-pub use spec::{slug, AblationPlotSpec, CurvesSpec, DifferencesSpec, HeatmapsSpec, ImagesSpec, METRICS, NormalisedSpec, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec, TaskCostsSpec};
+pub use spec::{slug, AblationPlotSpec, CurvesSpec, DifferencesSpec, HeatmapsSpec, ImagesSpec, METRICS, NormalisedSpec, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec, TaskCostsSpec, TaskCurvesSpec};
 
 use aggregate::{Order, select};
 use error::list;
@@ -328,6 +331,19 @@ fn render_entry(index: usize, spec: &ReportSpec, input: &ReportInput, order: &Or
                 return Ok(());
             }
             out.figures(curves::render(&eps, s.bins, order, dir, &name)?);
+        }
+        ReportSpec::TaskCurves(s) => {
+            let points = select(&input.curve_points, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
+            if points.is_empty() {
+                out.notes.push(skipped("evaluations during training (`defaults.eval_every`)"));
+                return Ok(());
+            }
+            let (written, mut frame) = task_curves::render(&points, s.interval.as_ref(), order, &input.task_names, dir, &name)?;
+            let p = dir.join(format!("{name}.csv"));
+            let mut file = std::fs::File::create(&p).map_err(|e| ReportError::io(&p, e))?;
+            CsvWriter::new(&mut file).include_header(true).finish(&mut frame)?;
+            out.files.push(format!("{name}.csv"));
+            out.figures(written);
         }
         ReportSpec::TaskCosts(s) => {
             let points = select(&input.task_costs, &input.declared, &s.benchmarks, &s.methods, index, kind)?;

@@ -50,6 +50,23 @@ pub enum ReportSpec {
     /// Every series' measures minus a reference series', paired seed by seed, with
     /// t-intervals and a reading (`inside the noise`).
     Differences(DifferencesSpec),
+    /// Each task's greedy return over the whole sequence (`defaults.eval_every`), one panel
+    /// per method, task boundaries dashed, bands over seeds.
+    TaskCurves(TaskCurvesSpec),
+}
+
+/// Task curves (`task_curves`), one figure per benchmark.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TaskCurvesSpec {
+    /// File stem prefix (default `task-curves`; the benchmark is appended).
+    pub name: Option<String>,
+    /// Bands: this interval over seeds (as for `summary_table`); none: ± one std.
+    pub interval: Option<IntervalSpec>,
+    /// Benchmarks to include (empty: all).
+    pub benchmarks: Vec<String>,
+    /// Methods to include (empty: all).
+    pub methods: Vec<String>,
 }
 
 /// Paired differences against one series (`differences`).
@@ -191,7 +208,7 @@ impl Default for PnmTableSpec {
 }
 
 /// Every report kind a pipeline may name, as written in YAML.
-pub const REPORT_KINDS: [&str; 11] = [
+pub const REPORT_KINDS: [&str; 12] = [
     "pnm_table",
     "summary_table",
     "curves",
@@ -203,6 +220,7 @@ pub const REPORT_KINDS: [&str; 11] = [
     "aggregate_scores",
     "performance_profile",
     "differences",
+    "task_curves",
 ];
 
 /// The metrics a summary table can show.
@@ -310,6 +328,7 @@ impl ReportSpec {
             ReportSpec::AggregateScores(_) => "aggregate_scores",
             ReportSpec::PerformanceProfile(_) => "performance_profile",
             ReportSpec::Differences(_) => "differences",
+            ReportSpec::TaskCurves(_) => "task_curves",
         }
     }
 
@@ -337,6 +356,7 @@ impl ReportSpec {
             ReportSpec::SummaryTable(s) => s.interval.as_ref(),
             ReportSpec::AblationPlot(s) => s.interval.as_ref(),
             ReportSpec::AggregateScores(s) | ReportSpec::PerformanceProfile(s) => Some(&s.interval),
+            ReportSpec::TaskCurves(s) => s.interval.as_ref(),
             _ => None,
         }
     }
@@ -357,6 +377,7 @@ impl ReportSpec {
             ReportSpec::AggregateScores(s) => (&s.name, "aggregate-scores".to_string()),
             ReportSpec::PerformanceProfile(s) => (&s.name, "profile".to_string()),
             ReportSpec::Differences(s) => (&s.name, "differences".to_string()),
+            ReportSpec::TaskCurves(s) => (&s.name, "task-curves".to_string()),
         };
         name.clone().unwrap_or_else(|| slug(&default))
     }
@@ -382,6 +403,7 @@ impl ReportSpec {
             ReportSpec::AblationPlot(s) => (&s.benchmarks, &s.methods),
             ReportSpec::AggregateScores(s) | ReportSpec::PerformanceProfile(s) => (&s.benchmarks, &s.methods),
             ReportSpec::Differences(s) => (&s.benchmarks, &s.methods),
+            ReportSpec::TaskCurves(s) => (&s.benchmarks, &s.methods),
         };
         let unknown = |what, name: &String, available: String| ReportError::Unknown {
             index,
@@ -433,6 +455,7 @@ impl ReportSpec {
             ReportSpec::AblationPlot(s) => &s.name,
             ReportSpec::AggregateScores(s) | ReportSpec::PerformanceProfile(s) => &s.name,
             ReportSpec::Differences(s) => &s.name,
+            ReportSpec::TaskCurves(s) => &s.name,
         };
         if let Some(n) = name {
             let ok = !n.is_empty()
@@ -488,7 +511,7 @@ impl ReportSpec {
                     return Err(err(format!("bins = {}: must be in 2 ..= 10000", s.bins)));
                 }
             }
-            ReportSpec::Heatmaps(_) | ReportSpec::TaskCosts(_) => {}
+            ReportSpec::Heatmaps(_) | ReportSpec::TaskCosts(_) | ReportSpec::TaskCurves(_) => {}
             ReportSpec::AggregateScores(s) | ReportSpec::PerformanceProfile(s) => {
                 if s.interval.method != super::interval::IntervalMethod::Bootstrap {
                     return Err(ReportError::Field {

@@ -95,7 +95,8 @@ pub fn run_stage(
     let helped_before = helped();
     // Seeded by what the stage means, never by its key: a pure refactor re-keys the stage
     // and must still reproduce its bytes (key.rs, "Random streams").
-    let mut rng = crate::rng::rng_from_key(&stage.stream.0);
+    // (a curve stage replays its train stage's training, so it draws that stage's stream)
+    let mut rng = crate::rng::rng_from_key(&stage.rng_seed.0);
     let runner = registry.get(stage.runner);
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         let params = StageParams::parse(kind, &stage.record.params)?;

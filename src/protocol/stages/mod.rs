@@ -4,6 +4,7 @@
 //! stage kind re-keys none of the others. This file only declares them.
 
 mod babble;
+mod curve;
 mod eval;
 mod files;
 mod init;
@@ -11,6 +12,8 @@ mod score;
 mod train;
 
 pub(crate) use babble::babble;
+pub use curve::{CurvePoint, CurvePoints, agent_digest, eval_seed as curve_eval_seed};
+pub(crate) use curve::curve;
 pub(crate) use eval::eval;
 pub use files::{EvalSummary, TrainSummary, read_images};
 pub(crate) use init::init;
@@ -20,6 +23,7 @@ pub(crate) use train::train;
 /// The code of each stage kind alone, by kind.
 pub mod components {
     pub use super::babble::COMPONENT as BABBLE;
+    pub use super::curve::COMPONENT as CURVE;
     pub use super::eval::COMPONENT as EVAL;
     pub use super::init::COMPONENT as INIT;
     pub use super::score::COMPONENT as SCORE;
