@@ -11,6 +11,7 @@
 //! | `init` of the DQN kinds | 1 (a fixed stage) |
 //! | `train` of `arl` | K · D · (4 · task_steps + sleeps · sleep_max_steps · batch · (1 + gen_ratio)) |
 //! | `train` of `dqn`, `ddqn`, `sft` | task_steps · P · (rows + 1): P the network's weights (D → hidden → actions), rows the minibatch (1 for `replay: none`) |
+//! | `curve` | until a curve of its class is measured: its train stage's estimate plus ⌈task_steps / every⌉ · evaluated eval stages' |
 //! | anything else (`toy`) | `task_steps`, `steps` or `episodes`, else 1 |
 //!
 //! D is the length of an observation (PO, RP: obs_size² · 3; LF: 12 · camera_size · 3). The
@@ -174,6 +175,9 @@ impl Model {
 
     /// What a stage of `record` is expected to take on one idle core.
     pub fn estimate(&self, record: &KeyRecord) -> Estimate {
+        if record.kind == "curve" && !self.by.contains_key(&class_of(record)) {
+            return self.curve_estimate(record);
+        }
         let [class, any_bench, kind] = groups(record);
         let w = work(record);
         if let Some(s) = self.by.get(&class) {
@@ -195,6 +199,25 @@ impl Model {
             }
         };
         Estimate { seconds, basis: Basis::Unmeasured }
+    }
+
+    /// A curve stage no curve of its class has been measured for: the train stage it replays
+    /// plus its evaluations (one eval stage's worth per task evaluated, every `every` steps and
+    /// at the end), each as measured.
+    fn curve_estimate(&self, record: &KeyRecord) -> Estimate {
+        let num = |k: &str| record.params.get(k).and_then(Value::as_u64).unwrap_or(1).max(1);
+        let (every, steps, evaluated) = (num("every"), num("task_steps"), num("evaluated"));
+        let mut train = record.clone();
+        train.kind = "train".into();
+        for k in ["every", "episodes", "evaluated"] {
+            train.params.remove(k);
+        }
+        let mut eval = record.clone();
+        eval.kind = "eval".into();
+        eval.params.retain(|k, _| matches!(k.as_str(), "benchmark" | "bench" | "seed" | "task" | "episodes"));
+        let points = steps.div_ceil(every) * evaluated;
+        let t = self.estimate(&train);
+        Estimate { seconds: t.seconds + points as f64 * self.estimate(&eval).seconds, basis: t.basis }
     }
 
     /// [`Model::estimate`] of stage `i` of `graph`.
