@@ -8,23 +8,11 @@
 //! way.
 
 use super::aggregate::{Aggregate, Order};
-use super::input::Params;
 use super::interval::t_interval;
-use super::spec::known_metrics;
+use super::spec::{SeriesRef, known_metrics};
 use super::table::{Cell, Row, Table};
 use super::ReportError;
 use polars::prelude::*;
-
-/// The series every other is compared against.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SeriesRef {
-    /// Its method's name in the pipeline.
-    pub method: String,
-    /// Its grid values (empty for a method without a grid).
-    #[serde(default)]
-    pub params: Params,
-}
 
 /// One difference: `series − reference` for one measure on one benchmark.
 #[derive(Debug, Clone, PartialEq)]
@@ -144,7 +132,7 @@ pub(crate) fn metrics_of(names: &[String]) -> Vec<&'static str> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::report::EvalRecord;
+    use crate::report::{EvalRecord, Params};
 
     fn record(method: &str, m: serde_json::Value, seed: u64, n: usize, task: usize, ret: f64) -> EvalRecord {
         let params: Params = m.as_object().map(|o| o.clone().into_iter().collect()).unwrap_or_default();

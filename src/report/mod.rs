@@ -84,8 +84,7 @@ pub use aggregate::{RunMeasures, measures_by_run};
 pub use error::ReportError;
 pub use interval::{IntervalMethod, IntervalSpec, t_interval};
 pub use input::{CurveRecord, DeclaredSeries, EvalRecord, ImageGrid, Labels, Params, ReferenceScore, ReportInput, StageCost, TaskCost, TrainEpisode, param_text, series_label};
-pub use differences::SeriesRef;
-pub use spec::{slug, AblationPlotSpec, CurvesSpec, DifferencesSpec, HeatmapsSpec, ImagesSpec, METRICS, NormalisedSpec, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec, TaskCostsSpec, TaskCurvesSpec};
+pub use spec::{slug, SeriesRef, AblationPlotSpec, CurvesSpec, DifferencesSpec, HeatmapsSpec, ImagesSpec, METRICS, NormalisedSpec, PnmLayout, PnmTableSpec, REPORT_KINDS, ReportSpec, SummaryTableSpec, TaskCostsSpec, TaskCurvesSpec};
 
 use aggregate::{Order, select};
 use error::list;

@@ -69,6 +69,17 @@ pub struct TaskCurvesSpec {
     pub methods: Vec<String>,
 }
 
+/// The series every other is compared against (`against:` of `differences`).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeriesRef {
+    /// Its method's name in the pipeline.
+    pub method: String,
+    /// Its grid values (empty for a method without a grid).
+    #[serde(default)]
+    pub params: super::input::Params,
+}
+
 /// Paired differences against one series (`differences`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -76,7 +87,7 @@ pub struct DifferencesSpec {
     /// File stem (default `differences`).
     pub name: Option<String>,
     /// The reference series: `{method: ddqn-er, params: {M: 50000}}`.
-    pub against: super::differences::SeriesRef,
+    pub against: SeriesRef,
     /// Among `P`, `F`, `BWT`, `FWT`; default `[P, F]`.
     pub metrics: Vec<String>,
     /// Coverage of the t-intervals, in (0, 1); default 0.95.
