@@ -50,6 +50,9 @@ impl SeriesScores {
     }
 }
 
+/// (seed, value) pairs.
+type SeedValues = Vec<(u64, f64)>;
+
 /// Every series' scores, and what could not be normalised.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Scores {
@@ -63,7 +66,7 @@ pub(crate) struct Scores {
 /// trained task, task by task.
 pub(crate) fn scores(evals: &[&EvalRecord], refs: &[ReferenceScore], order: &Order) -> Scores {
     // (benchmark, task) → (random returns, scripted returns) over seeds, in seed order
-    let mut by_task: BTreeMap<(&str, usize), (Vec<(u64, f64)>, Vec<(u64, f64)>)> = BTreeMap::new();
+    let mut by_task: BTreeMap<(&str, usize), (SeedValues, SeedValues)> = BTreeMap::new();
     for r in refs {
         let entry = by_task.entry((r.benchmark.as_str(), r.task)).or_default();
         match r.policy.as_str() {
@@ -132,8 +135,14 @@ pub(crate) fn iqm(v: &[f64]) -> f64 {
     mean(&s[cut..s.len() - cut])
 }
 
+/// A statistic of a set of scores.
+type Statistic = fn(&[f64]) -> f64;
+
 /// The two statistics, by name.
-const STATISTICS: [(&str, fn(&[f64]) -> f64); 2] = [("mean", mean), ("IQM", iqm)];
+const STATISTICS: [(&str, Statistic); 2] = [("mean", mean), ("IQM", iqm)];
+
+/// A statistic's value, its interval and the runs behind it.
+type Valued = (f64, (f64, f64), usize);
 
 /// A built `aggregate_scores` table and its tidy frame.
 pub(crate) struct ScoresTable {
@@ -148,7 +157,7 @@ pub(crate) struct ScoresTable {
 pub(crate) fn table(scores: &Scores, interval: &IntervalSpec, order: &Order, entry: &str) -> Result<ScoresTable, ReportError> {
     let benchmarks: Vec<&String> = order.benchmarks().iter().filter(|b| scores.series.iter().any(|s| &&s.key.benchmark == b)).collect();
     // (series index, statistic) → (value, interval, runs)
-    let mut values: BTreeMap<(usize, &str), (f64, (f64, f64), usize)> = BTreeMap::new();
+    let mut values: BTreeMap<(usize, &str), Valued> = BTreeMap::new();
     for (i, s) in scores.series.iter().enumerate() {
         let (all, strata) = (s.all(), s.strata());
         for (name, stat) in STATISTICS {

@@ -89,11 +89,11 @@ impl Agent for Evaluated<'_> {
     fn observe(&mut self, t: &Transition<'_>, rng: &mut StageRng) -> Result<LearnStats, LearnError> {
         let stats = self.inner.observe(t, rng)?;
         self.learnt += 1;
-        if self.learnt.is_multiple_of(self.p.every) || self.learnt == self.p.task_steps {
-            if let Err(e) = self.evaluate() {
-                self.failed = Some(e);
-                return Err(LearnError::Params { kind: "curve".into(), message: "an evaluation failed".into() });
-            }
+        if (self.learnt.is_multiple_of(self.p.every) || self.learnt == self.p.task_steps)
+            && let Err(e) = self.evaluate()
+        {
+            self.failed = Some(e);
+            return Err(LearnError::Params { kind: "curve".into(), message: "an evaluation failed".into() });
         }
         Ok(stats)
     }
