@@ -75,6 +75,8 @@ pub fn all_components() -> Vec<&'static Component> {
         &crate::protocol::stage_components::INIT,
         &crate::protocol::stage_components::TRAIN,
         &crate::protocol::stage_components::EVAL,
+        &crate::protocol::stage_components::SCORE,
+        &crate::protocol::stage_components::CURVE,
         &crate::learn::COMPONENT,
         &crate::report::COMPONENT,
         &super::toy::COMPONENT,
