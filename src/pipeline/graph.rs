@@ -333,16 +333,9 @@ impl Builder<'_> {
             }
         }
         for task in 1..=d.tasks {
-            let params =
-                StageParams::Train(TrainParams {
-                    place: place.clone(),
-                    method: method.clone(),
-                    task,
-                    tasks: on.n_tasks,
-                    task_steps: d.task_steps,
-                    truncation: d.truncation,
-                })
-                .to_map();
+            let train =
+                TrainParams { place: place.clone(), method: method.clone(), task, tasks: on.n_tasks, task_steps: d.task_steps, truncation: d.truncation };
+            let params = StageParams::Train(train.clone()).to_map();
             let before = parent;
             parent = self.add(NewStage {
                 kind: StageKind::Train,
@@ -357,17 +350,7 @@ impl Builder<'_> {
             });
             chain_record.trains.push(parent);
             if let Some(every) = d.eval_every {
-                let curve = CurveParams {
-                    place: place.clone(),
-                    method: method.clone(),
-                    task,
-                    tasks: on.n_tasks,
-                    task_steps: d.task_steps,
-                    truncation: d.truncation,
-                    every,
-                    episodes: d.eval_episodes,
-                    evaluated: if d.eval_all_tasks { on.n_tasks } else { task },
-                };
+                let curve = CurveParams::of(train, every, d.eval_episodes, if d.eval_all_tasks { on.n_tasks } else { task });
                 let c = self.add(NewStage {
                     kind: StageKind::Curve,
                     params: StageParams::Curve(curve).to_map(),

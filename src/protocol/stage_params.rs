@@ -177,7 +177,8 @@ pub struct ScoreParams {
 
 /// `curve`: the training of task `task` replayed from the same parent with the train stage's
 /// random stream, evaluating the greedy policy on tasks 1..=`evaluated` every `every` steps.
-/// The first seven fields are the train stage's.
+/// The first six fields are the train stage's, spelt out rather than a flattened
+/// [`TrainParams`]: that one denies unknown fields, which would refuse the last three.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CurveParams {
@@ -205,15 +206,19 @@ pub struct CurveParams {
 }
 
 impl CurveParams {
-    /// The train stage this curve replays.
-    pub fn train(&self) -> TrainParams {
-        TrainParams {
-            place: self.place.clone(),
-            method: self.method.clone(),
-            task: self.task,
-            tasks: self.tasks,
-            task_steps: self.task_steps,
-            truncation: self.truncation,
+    /// The curve of train stage `t`: every `every` steps, `episodes` episodes on tasks
+    /// 1..=`evaluated`.
+    pub fn of(t: TrainParams, every: usize, episodes: usize, evaluated: usize) -> CurveParams {
+        CurveParams {
+            place: t.place,
+            method: t.method,
+            task: t.task,
+            tasks: t.tasks,
+            task_steps: t.task_steps,
+            truncation: t.truncation,
+            every,
+            episodes,
+            evaluated,
         }
     }
 }
