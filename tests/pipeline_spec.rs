@@ -212,7 +212,7 @@ fn the_as_run_profile_reaches_each_benchmarks_stages_and_the_paper_pipeline_keep
         match s.kind {
             StageKind::Eval => assert_eq!(p["episodes"], json!(10), "{}", s.run_id),
             StageKind::Train | StageKind::Babble => assert_eq!(p["truncation"], json!("terminal"), "{}", s.run_id),
-            StageKind::Init | StageKind::Score | StageKind::Curve => {}
+            StageKind::Init | StageKind::Score | StageKind::Curve | StageKind::Reference => {}
         }
         if s.kind != StageKind::Train || p["method_kind"] != json!("ddqn") {
             continue;

@@ -141,3 +141,33 @@ fn curve_stages_replay_their_train_stage_byte_for_byte_and_re_key_nothing() {
         }
     }
 }
+
+/// A report asking for INT adds a reference stage per chain and task 2..=N (the task trained
+/// alone from the chain's init, then evaluated), re-keys nothing, and gives a finite INT.
+#[test]
+fn int_adds_reference_runs_of_each_later_task_and_re_keys_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let with_int = TINY.replace("metrics: [P, F]}", "metrics: [P, F, INT]}");
+    let (plain_file, int_file) = (write(dir.path(), "tiny.yaml", TINY), write(dir.path(), "int.yaml", &with_int));
+    let cache = dir.path().join("cache");
+    let reports = dir.path().join("reports");
+    let plain_plan = plan_json(&cache, &plain_file, &[]);
+    let int_plan = plan_json(&cache, &int_file, &[]);
+    // one reference per chain (two methods) for task 2 of 2
+    assert_eq!(int_plan.len(), plain_plan.len() + 2);
+    let run = arlpipe(&cache, &["run", &int_file, "--reports", reports.to_str().unwrap()], &[]);
+    assert_eq!(run.code, 0, "stdout: {}\nstderr: {}", run.stdout, run.stderr);
+    let rerun = arlpipe(&cache, &["plan", &plain_file], &[]);
+    assert!(rerun.stdout.contains(&format!("{} cached", plain_plan.len())), "{}", rerun.stdout);
+    let out = outputs(&cache);
+    for method in ["ddqn-er", "arl"] {
+        let r = &out[&format!("po/seed3/{method}/reference2")];
+        let (_, json) = r.iter().find(|(f, _)| f == "returns.json").expect("returns.json");
+        let v: serde_json::Value = serde_json::from_slice(json).unwrap();
+        assert_eq!((v["task"].as_u64(), v["episodes"].as_array().map(Vec::len)), (Some(2), Some(3)));
+    }
+    let csv = std::fs::read_to_string(reports.join("tiny").join("summary.csv")).unwrap();
+    let int_rows: Vec<&str> = csv.lines().filter(|l| l.contains(",INT,")).collect();
+    assert_eq!(int_rows.len(), 2, "{csv}");
+    assert!(int_rows.iter().all(|l| l.split(',').nth(3).is_some_and(|v| v.parse::<f64>().is_ok_and(f64::is_finite))), "{csv}");
+}

@@ -43,6 +43,7 @@ fn input() -> ReportInput {
                             mean_return: value(b, s, seed, m, n),
                             episodes: 25,
                             run_id: format!("{bench}{s}{seed}{m}{n}{}", "0".repeat(59)),
+                            reference: false,
                         });
                     }
                     for e in 0..10u64 {
@@ -460,6 +461,7 @@ fn paper_sized_report_timing() {
                             mean_return: value(b, s, seed, m, t),
                             episodes: 25,
                             run_id: format!("{:064x}", inp.evals.len()),
+                            reference: false,
                         });
                     }
                     for e in 0..200u64 {
@@ -768,6 +770,7 @@ fn forward_transfer_is_gems_before_training_minus_the_initial_agents_score() {
         mean_return: v,
         episodes: 5,
         run_id: format!("r{m}{n}{}", "0".repeat(61)),
+        reference: false,
     };
     // b = (1, 2, 3); P[2][1] = 4, P[3][2] = 9: FWT = ((4 − 2) + (9 − 3)) / 2 = 4.
     let mut evals = vec![cell(1, 0, 1.0), cell(2, 0, 2.0), cell(3, 0, 3.0), cell(2, 1, 4.0), cell(3, 1, 0.0), cell(3, 2, 9.0)];
@@ -787,4 +790,43 @@ fn forward_transfer_is_gems_before_training_minus_the_initial_agents_score() {
     };
     assert_eq!(mean_of("FWT"), 4.0, "{csv}");
     assert_eq!(mean_of("BWT"), 0.0, "{csv}");
+}
+
+/// INT (Chaudhry et al. 2018): 1/(N−1) Σ_{m≥2} (P_alone[m] − P[m][m]), against reference
+/// runs of each task alone, by hand on one run; a reference evaluation is no cell of the
+/// matrix (P and the P[m][n] table do not see it).
+#[test]
+fn intransigence_is_the_reference_runs_return_minus_what_the_sequence_leaves_a_task() {
+    let cell = |m: usize, n: usize, v: f64, reference: bool| EvalRecord {
+        benchmark: "po".into(),
+        method: "arl".into(),
+        params: BTreeMap::new(),
+        seed: 1,
+        trained_task: n,
+        eval_task: m,
+        mean_return: v,
+        episodes: 5,
+        run_id: format!("r{m}{n}{reference}{}", "0".repeat(56)),
+        reference,
+    };
+    // P[2][2] = 5, alone 8; P[3][3] = 4, alone 6: INT = ((8 − 5) + (6 − 4)) / 2 = 2.5
+    let mut evals = Vec::new();
+    for n in 1..=3 {
+        for m in 1..=n {
+            evals.push(cell(m, n, if m == n { [10.0, 5.0, 4.0][m - 1] } else { 1.0 }, false));
+        }
+    }
+    evals.extend([cell(2, 2, 8.0, true), cell(3, 3, 6.0, true)]);
+    let input = ReportInput { evals, seeds: vec![1], pipeline_name: "int".into(), ..Default::default() };
+    let spec = ReportSpec::SummaryTable(SummaryTableSpec { metrics: vec!["P".into(), "INT".into()], ..Default::default() });
+    let dir = tempfile::tempdir().unwrap();
+    render(&[spec], &input, &dir.path().join("r")).unwrap();
+    let csv = read(&dir.path().join("r/summary.csv"));
+    let mean_of = |metric: &str| -> f64 {
+        let line = csv.lines().find(|l| l.split(',').nth(2) == Some(metric)).unwrap_or_else(|| panic!("{metric}: {csv}"));
+        line.split(',').nth(3).unwrap().parse().unwrap()
+    };
+    assert_eq!(mean_of("INT"), 2.5, "{csv}");
+    // P = (1 + 1 + 4) / 3: the references are not the run's final evaluations
+    assert_eq!(mean_of("P"), 2.0, "{csv}");
 }

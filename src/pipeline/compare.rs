@@ -193,6 +193,7 @@ mod tests {
                     mean_return: v,
                     episodes: 3,
                     run_id: format!("{seed}{m}{n}"),
+                    reference: false,
                 });
             }
         }

@@ -136,6 +136,25 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
                 mean_return: summary.mean_return,
                 episodes: summary.episodes.len(),
                 run_id: graph.stages[e].run_id.clone(),
+                reference: false,
+            });
+        }
+        for &(m, r) in &chain.references {
+            let Some(dir) = cached_dir(graph, store, r) else { continue };
+            let path = dir.join("returns.json");
+            let bytes = std::fs::read(&path).map_err(|err| gather_err(&path, err))?;
+            let summary: EvalSummary = serde_json::from_slice(&bytes).map_err(|err| gather_err(&path, err))?;
+            input.evals.push(EvalRecord {
+                benchmark: chain.benchmark.clone(),
+                method: chain.method.clone(),
+                params: chain.grid.clone(),
+                seed: chain.seed,
+                trained_task: m,
+                eval_task: m,
+                mean_return: summary.mean_return,
+                episodes: summary.episodes.len(),
+                run_id: graph.stages[r].run_id.clone(),
+                reference: true,
             });
         }
         if let Some(dir) = cached_dir(graph, store, chain.init) {

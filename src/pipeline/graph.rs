@@ -19,7 +19,7 @@ use crate::fingerprint::Component;
 use super::registry::Registry;
 use super::spec::{Loc, MethodPoint, Pipeline};
 use super::PipelineError;
-use crate::protocol::{BabbleParams, CurveParams, EvalParams, InitParams, Method, ParamMap, Place, ReferencePolicy, ScoreParams, StageKind, StageParams, StageRunner, TrainParams};
+use crate::protocol::{BabbleParams, CurveParams, EvalParams, ReferenceParams, InitParams, Method, ParamMap, Place, ReferencePolicy, ScoreParams, StageKind, StageParams, StageRunner, TrainParams};
 use serde_json::Value;
 use std::collections::HashMap;
 
@@ -72,6 +72,8 @@ pub struct Chain {
     pub init: usize,
     /// (n, stage): the curve of task n (`eval_every`), replaying the train stage of task n.
     pub curves: Vec<(usize, usize)>,
+    /// (m, stage): task m ≥ 2 trained alone from the init (a report's metric INT).
+    pub references: Vec<(usize, usize)>,
 }
 
 /// A reference policy's score of one task (a `score` stage), for normalised scores.
@@ -309,7 +311,35 @@ impl Builder<'_> {
             evals: Vec::new(),
             init: parent,
             curves: Vec::new(),
+            references: Vec::new(),
         };
+        // Reference runs: tasks 2..=N alone from the init (task 1 alone is the chain's own).
+        if p.reports.iter().any(|r| r.render.metrics().iter().any(|m| m == "INT")) {
+            let code = components(StageKind::Reference, Some(&mp.kind))?;
+            for task in 2..=d.tasks {
+                let params = StageParams::Reference(ReferenceParams {
+                    place: place.clone(),
+                    method: method.clone(),
+                    task,
+                    task_steps: d.task_steps,
+                    truncation: d.truncation,
+                    episodes: d.eval_episodes,
+                })
+                .to_map();
+                let r = self.add(NewStage {
+                    kind: StageKind::Reference,
+                    params,
+                    inputs: vec![parent],
+                    components: code.clone(),
+                    path: format!("{chain}/reference{task}"),
+                    slot: format!("reference/{bench_name}/{seed}/{}/{task}", mp.method),
+                    runner: ri,
+                    method_kind: mk.clone(),
+                    replays: None,
+                });
+                chain_record.references.push((task, r));
+            }
+        }
         let train_code = components(StageKind::Train, Some(&mp.kind))?;
         let eval_code = components(StageKind::Eval, Some(&mp.kind))?;
         // The eval of task `e_task` by the agent of stage `agent` (`after`: the task it was

@@ -77,6 +77,7 @@ pub fn all_components() -> Vec<&'static Component> {
         &crate::protocol::stage_components::EVAL,
         &crate::protocol::stage_components::SCORE,
         &crate::protocol::stage_components::CURVE,
+        &crate::protocol::stage_components::REFERENCE,
         &crate::learn::COMPONENT,
         &crate::report::COMPONENT,
         &super::toy::COMPONENT,

@@ -155,7 +155,7 @@ impl SlurmSpec {
 }
 
 /// Stage kinds a `slurm.kinds` entry may name.
-pub const SLURM_KINDS: &[&str] = &["babble", "init", "train", "eval", "score", "curve"];
+pub const SLURM_KINDS: &[&str] = &["babble", "init", "train", "eval", "score", "curve", "reference"];
 
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]

@@ -22,4 +22,4 @@ pub use paper_stages::{COMPONENT, MEASURES, PaperStages};
 pub use stages::{CurvePoint, CurvePoints, agent_digest, curve_eval_seed, EvalSummary, TrainSummary, components as stage_components, read_images};
 pub use runner::StageRunner;
 pub use stage::{ParamMap, StageError, StageInput, StageKind, from_json, to_json};
-pub use stage_params::{BabbleParams, CurveParams, EvalParams, InitParams, Method, Place, ReferencePolicy, ScoreParams, StageParams, TrainParams, Truncation};
+pub use stage_params::{BabbleParams, CurveParams, EvalParams, InitParams, Method, Place, ReferenceParams, ReferencePolicy, ScoreParams, StageParams, TrainParams, Truncation};

@@ -13,10 +13,11 @@
 //! | train  | `agent/`, `train_log.parquet`, `episodes.parquet` (see [`logs`](super::logs)), `summary.json`, `centroids.safetensors` and `top_td.safetensors` (ARL) |
 //! | eval   | `returns.json` ([`EvalSummary`]), `episodes.parquet` |
 //! | score  | `returns.json` ([`EvalSummary`]), `episodes.parquet`: a reference policy's |
+//! | reference | `episodes.parquet` (its training), `returns.json` ([`EvalSummary`]) of its task |
 //! | curve  | `curve.json` ([`CurvePoints`](super::stages::CurvePoints)): the replayed training's evaluations every K steps |
 
 use super::stages::{self, components};
-use super::{from_json, to_json, BabbleParams, CurveParams, EvalParams, InitParams, ParamMap, ScoreParams, StageError, StageInput, StageKind, StageRunner, TrainParams};
+use super::{from_json, to_json, BabbleParams, CurveParams, EvalParams, ReferenceParams, InitParams, ParamMap, ScoreParams, StageError, StageInput, StageKind, StageRunner, TrainParams};
 use crate::bench::{BenchConfig, BenchmarkId};
 use crate::fingerprint::Component;
 use crate::learn::{self, MethodConfig, MethodKind};
@@ -62,6 +63,7 @@ impl StageRunner for PaperStages {
             StageKind::Eval => &components::EVAL,
             StageKind::Score => &components::SCORE,
             StageKind::Curve => &components::CURVE,
+            StageKind::Reference => &components::REFERENCE,
         };
         let mut parts = vec![&crate::fingerprint::RNG, &crate::sim::COMPONENT, &crate::bench::COMPONENT, bench.component(), &COMPONENT, own];
         // babbling and reference scores belong to no method: the world's code alone keys them
@@ -94,6 +96,10 @@ impl StageRunner for PaperStages {
 
     fn curve(&self, p: &CurveParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
         Ok(stages::curve(p, inputs, out_dir, rng)?)
+    }
+
+    fn reference(&self, p: &ReferenceParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {
+        Ok(stages::reference(p, inputs, out_dir, rng)?)
     }
 
     fn score(&self, p: &ScoreParams, _inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), StageError> {

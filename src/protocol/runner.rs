@@ -1,7 +1,7 @@
 //! The seam between the engine and what computes its stages: the [`StageRunner`] trait.
 
 use super::stage::{ParamMap, StageError, StageInput, StageKind};
-use super::stage_params::{BabbleParams, CurveParams, EvalParams, InitParams, ScoreParams, StageParams, TrainParams};
+use super::stage_params::{BabbleParams, CurveParams, EvalParams, InitParams, ReferenceParams, ScoreParams, StageParams, TrainParams};
 use crate::fingerprint::Component;
 use crate::rng::StageRng;
 use std::path::Path;
@@ -44,6 +44,11 @@ pub trait StageRunner: Sync {
     fn curve(&self, p: &CurveParams, _inputs: &[StageInput], _out_dir: &Path, _rng: &mut StageRng) -> Result<(), StageError> {
         Err(format!("benchmark `{}` draws no evaluation curves (`eval_every`)", p.place.benchmark).into())
     }
+    /// One task trained alone from the initial agent and evaluated (stage kind `reference`).
+    /// Default: the runner has no reference runs.
+    fn reference(&self, p: &ReferenceParams, _inputs: &[StageInput], _out_dir: &Path, _rng: &mut StageRng) -> Result<(), StageError> {
+        Err(format!("benchmark `{}` has no reference runs (the metric INT)", p.place.benchmark).into())
+    }
 
     /// Computes one stage: reads `inputs`, writes its outputs into `out_dir` (an empty
     /// temporary directory the engine publishes afterwards), drawing randomness from `rng`.
@@ -61,6 +66,7 @@ pub trait StageRunner: Sync {
             StageParams::Eval(p) => self.eval(p, inputs, out_dir, rng),
             StageParams::Score(p) => self.score(p, inputs, out_dir, rng),
             StageParams::Curve(p) => self.curve(p, inputs, out_dir, rng),
+            StageParams::Reference(p) => self.reference(p, inputs, out_dir, rng),
         }
     }
 }

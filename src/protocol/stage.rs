@@ -38,6 +38,9 @@ pub enum StageKind {
     /// The training of one task replayed (its train stage's random stream), with the greedy
     /// policy evaluated every K steps: the points of an evaluation curve (`eval_every`).
     Curve,
+    /// One task trained alone from the method's initial agent, then evaluated on it: the
+    /// reference run that intransigence is measured against.
+    Reference,
 }
 
 impl StageKind {
@@ -50,6 +53,7 @@ impl StageKind {
             StageKind::Eval => "eval",
             StageKind::Score => "score",
             StageKind::Curve => "curve",
+            StageKind::Reference => "reference",
         }
     }
 }

@@ -223,6 +223,28 @@ impl CurveParams {
     }
 }
 
+/// `reference`: task `task` trained alone, as the first task of the initial agent its input
+/// holds (ε from `eps_first`, no earlier task), then `episodes` greedy episodes on it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceParams {
+    /// Where.
+    #[serde(flatten)]
+    pub place: Place,
+    /// Which method.
+    #[serde(flatten)]
+    pub method: Method,
+    /// The task trained and evaluated (1-based).
+    pub task: usize,
+    /// Env steps of its training (the pipeline's `task_steps`).
+    pub task_steps: usize,
+    /// The `done` of a truncated step (left out at its default).
+    #[serde(default, skip_serializing_if = "Truncation::is_default")]
+    pub truncation: Truncation,
+    /// Greedy episodes of its evaluation.
+    pub episodes: usize,
+}
+
 /// The parameters of one stage, by kind.
 #[derive(Debug, Clone, PartialEq)]
 pub enum StageParams {
@@ -238,6 +260,8 @@ pub enum StageParams {
     Score(ScoreParams),
     /// See [`CurveParams`].
     Curve(CurveParams),
+    /// See [`ReferenceParams`].
+    Reference(ReferenceParams),
 }
 
 fn to_map<T: Serialize>(v: &T) -> ParamMap {
@@ -261,6 +285,7 @@ impl StageParams {
             StageParams::Eval(_) => StageKind::Eval,
             StageParams::Score(_) => StageKind::Score,
             StageParams::Curve(_) => StageKind::Curve,
+            StageParams::Reference(_) => StageKind::Reference,
         }
     }
 
@@ -273,6 +298,7 @@ impl StageParams {
             StageParams::Eval(p) => to_map(p),
             StageParams::Score(p) => to_map(p),
             StageParams::Curve(p) => to_map(p),
+            StageParams::Reference(p) => to_map(p),
         }
     }
 
@@ -285,6 +311,7 @@ impl StageParams {
             StageKind::Eval => StageParams::Eval(from_map(kind, params)?),
             StageKind::Score => StageParams::Score(from_map(kind, params)?),
             StageKind::Curve => StageParams::Curve(from_map(kind, params)?),
+            StageKind::Reference => StageParams::Reference(from_map(kind, params)?),
         })
     }
 
@@ -297,6 +324,7 @@ impl StageParams {
             StageParams::Eval(p) => &p.place,
             StageParams::Score(p) => &p.place,
             StageParams::Curve(p) => &p.place,
+            StageParams::Reference(p) => &p.place,
         }
     }
 }

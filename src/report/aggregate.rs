@@ -332,8 +332,14 @@ pub(crate) fn aggregate(
     let mut runs: BTreeMap<(usize, u64), Run> = BTreeMap::new();
     // (series, seed, m, n, value) of the cells with m > n
     let mut unseen: Vec<(usize, u64, usize, usize, f64)> = Vec::new();
+    // (series, seed, m) → a reference run's return on task m (task m trained alone)
+    let mut alone: HashMap<(usize, u64, usize), f64> = HashMap::new();
     for r in evals {
         let s = index_of(r).ok_or_else(|| ReportError::Input("series lookup failed".into()))?;
+        if r.reference {
+            alone.insert((s, r.seed, r.eval_task), r.mean_return);
+            continue;
+        }
         let n = n_tasks[s];
         if r.trained_task > n {
             return Err(ReportError::Input(format!(
@@ -389,7 +395,14 @@ pub(crate) fn aggregate(
             .then(|| (2..=n).map(|m| Some(outside.get(&(m, m - 1))? - outside.get(&(m, 0))?)).sum::<Option<f64>>())
             .flatten()
             .map(|sum| sum / (n - 1) as f64);
-        for (code, value) in [(0u32, matrix.final_performance()), (1, matrix.forgetting()), (2, matrix.backward_transfer()), (3, fwt)] {
+        // INT (Chaudhry et al. 2018): 1/(N−1) Σ_{m≥2} (P_alone[m] − P[m][m]), how much less
+        // well the sequence lets task m be learnt than training it alone from the init (task 1
+        // alone is the run's own first task, so its term is 0 and left out).
+        let int = (n >= 2)
+            .then(|| (2..=n).map(|m| Some(alone.get(&(s, seed, m))? - matrix.get(m - 1, m - 1)?)).sum::<Option<f64>>())
+            .flatten()
+            .map(|sum| sum / (n - 1) as f64);
+        for (code, value) in [(0u32, matrix.final_performance()), (1, matrix.forgetting()), (2, matrix.backward_transfer()), (3, fwt), (4, int)] {
             if let Some(v) = value {
                 values.measures.entry((s, METRICS[code as usize])).or_default().push((seed, v));
                 m_series.push(s as u32);

@@ -136,7 +136,7 @@ mod tests {
 
     fn record(method: &str, m: serde_json::Value, seed: u64, n: usize, task: usize, ret: f64) -> EvalRecord {
         let params: Params = m.as_object().map(|o| o.clone().into_iter().collect()).unwrap_or_default();
-        EvalRecord { benchmark: "po".into(), method: method.into(), params, seed, trained_task: n, eval_task: task, mean_return: ret, episodes: 1, run_id: String::new() }
+        EvalRecord { benchmark: "po".into(), method: method.into(), params, seed, trained_task: n, eval_task: task, mean_return: ret, episodes: 1, run_id: String::new(), reference: false }
     }
 
     #[test]

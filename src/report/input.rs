@@ -64,6 +64,10 @@ pub struct EvalRecord {
     pub episodes: usize,
     /// The id (stage key) of the eval stage that produced this record.
     pub run_id: String,
+    /// A reference run's evaluation (`trained_task` = `eval_task` = m: task m trained alone
+    /// from the method's init), not a cell of the run's matrix: intransigence reads it.
+    #[serde(default)]
+    pub reference: bool,
 }
 
 /// One training episode, for learning curves.

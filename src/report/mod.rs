@@ -172,7 +172,7 @@ fn missing_note(input: &ReportInput) -> Option<String> {
     let have = input
         .evals
         .iter()
-        .filter(|r| input.declared.iter().any(|d| d.benchmark == r.benchmark && d.method == r.method && d.params == r.params))
+        .filter(|r| !r.reference && input.declared.iter().any(|d| d.benchmark == r.benchmark && d.method == r.method && d.params == r.params))
         .count();
     (expected > have).then(|| {
         format!(
@@ -463,10 +463,8 @@ fn run_lines(input: &ReportInput, order: &Order) -> Vec<String> {
     let width = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
     let mut lines = vec![format!("{:<width$}  seed  P[m][n]  run id", "series")];
     for (r, label) in recs.iter().zip(&labels) {
-        lines.push(format!(
-            "{label:<width$}  {:>4}  P[{}][{}]  {}",
-            r.seed, r.eval_task, r.trained_task, r.run_id
-        ));
+        let cell = if r.reference { format!("alone[{}]", r.eval_task) } else { format!("P[{}][{}]", r.eval_task, r.trained_task) };
+        lines.push(format!("{label:<width$}  {:>4}  {cell}  {}", r.seed, r.run_id));
     }
     if recs.is_empty() {
         lines.push("(no evaluations)".into());

@@ -89,6 +89,8 @@ pub(crate) fn scores(evals: &[&EvalRecord], refs: &[ReferenceScore], order: &Ord
             _ => {}
         }
     }
+    // the sequence's own evaluations (a reference run's is of one task trained alone)
+    let evals: Vec<&EvalRecord> = evals.iter().copied().filter(|r| !r.reference).collect();
     let keys = order.series(evals.iter().map(|r| (r.benchmark.as_str(), r.method.as_str(), &r.params)));
     for key in keys {
         let own: Vec<&&EvalRecord> = evals.iter().filter(|r| r.benchmark == key.benchmark && r.method == key.method && r.params == key.params).collect();
@@ -383,6 +385,7 @@ mod tests {
             mean_return: ret,
             episodes: 1,
             run_id: String::new(),
+            reference: false,
         }
     }
 

@@ -234,8 +234,13 @@ pub const REPORT_KINDS: [&str; 12] = [
     "task_curves",
 ];
 
-/// The metrics a summary table can show.
-pub const METRICS: [&str; 4] = ["P", "F", "BWT", "FWT"];
+/// The metrics a summary table can show (`INT`: intransigence against reference runs).
+pub const METRICS: [&str; 5] = ["P", "F", "BWT", "FWT", "INT"];
+
+/// Whether a lower value of `metric` is the better one (forgetting, intransigence).
+pub(crate) fn lower_is_better(metric: &str) -> bool {
+    matches!(metric, "F" | "INT")
+}
 
 /// `metrics` as the names of [`METRICS`] (the checked ones: an entry's metrics are checked
 /// before anything renders).

@@ -61,7 +61,7 @@ pub(crate) fn build(spec: &SummaryTableSpec, agg: &Aggregate, order: &Order) -> 
         if group.len() < 2 || same(hi, lo) {
             return false;
         }
-        let best = if metric == "F" { lo } else { hi };
+        let best = if super::spec::lower_is_better(metric) { lo } else { hi };
         let Some(&(_, mean, iv)) = group.iter().find(|g| g.0 == s) else { return false };
         let others: Vec<(f64, Option<(f64, f64)>)> = group.iter().filter(|g| g.0 != s).map(|g| (g.1, g.2)).collect();
         same(best, mean) && clear_of((mean, iv), &others)
@@ -95,6 +95,7 @@ pub(crate) fn build(spec: &SummaryTableSpec, agg: &Aggregate, order: &Order) -> 
         .map(|m| match *m {
             "P" => "final performance P (higher is better)",
             "F" => "forgetting F (lower is better)",
+            "INT" => "intransigence INT (lower is better)",
             "BWT" => "backward transfer BWT (higher is better)",
             _ => "forward transfer FWT (higher is better)",
         })

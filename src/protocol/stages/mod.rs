@@ -8,6 +8,7 @@ mod curve;
 mod eval;
 mod files;
 mod init;
+mod reference;
 mod score;
 mod train;
 
@@ -17,6 +18,7 @@ pub(crate) use curve::curve;
 pub(crate) use eval::eval;
 pub use files::{EvalSummary, TrainSummary, read_images};
 pub(crate) use init::init;
+pub(crate) use reference::reference;
 pub(crate) use score::score;
 pub(crate) use train::train;
 
@@ -26,6 +28,7 @@ pub mod components {
     pub use super::curve::COMPONENT as CURVE;
     pub use super::eval::COMPONENT as EVAL;
     pub use super::init::COMPONENT as INIT;
+    pub use super::reference::COMPONENT as REFERENCE;
     pub use super::score::COMPONENT as SCORE;
     pub use super::train::COMPONENT as TRAIN;
 }

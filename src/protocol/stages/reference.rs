@@ -1,0 +1,74 @@
+//! The `reference` stage of the paper's runner: one task trained alone, as the first task of
+//! the method's initial agent (its chain's init stage: for ARL after babbling), then its greedy
+//! policy evaluated on that task. Intransigence (Chaudhry et al. 2018) compares what the
+//! sequence leaves a task, P[m][m], with this. The agent sees task m as its task 0 (ε from
+//! `eps_first`, one onset), through an env that maps its task 0 to task m, so the episode
+//! loops are the train stage's own.
+
+use super::files::{EvalSummary, bench_of, check_task, method_config, parent_agent, write_json};
+use crate::bench::{BenchError, Env, ObsShape, Scene, Step, env_of};
+use crate::protocol::run::{self, mean_return};
+use crate::protocol::{ProtocolError, ReferenceParams, StageInput, StageParams, logs};
+use crate::rng::StageRng;
+use std::path::Path;
+
+/// The code of `reference` stages alone, beside the shared stage code.
+pub const COMPONENT: crate::fingerprint::Component =
+    crate::fingerprint::Component { name: "protocol/reference", sources: &[file!()], crates: &[] };
+
+/// An env whose task t is the inner env's task t + `offset`.
+struct Shifted {
+    inner: Box<dyn Env>,
+    offset: usize,
+}
+
+impl Env for Shifted {
+    fn reset(&mut self, rng: &mut StageRng) -> Vec<f32> {
+        self.inner.reset(rng)
+    }
+    fn step(&mut self, action: usize) -> Result<Step, BenchError> {
+        self.inner.step(action)
+    }
+    fn set_task(&mut self, task: usize) -> Result<(), BenchError> {
+        self.inner.set_task(task + self.offset)
+    }
+    fn obs_shape(&self) -> ObsShape {
+        self.inner.obs_shape()
+    }
+    fn n_actions(&self) -> usize {
+        self.inner.n_actions()
+    }
+    fn n_tasks(&self) -> usize {
+        self.inner.n_tasks() - self.offset
+    }
+    fn scene(&self) -> Option<Scene> {
+        self.inner.scene()
+    }
+    fn camera_image(&self) -> Option<(usize, usize, Vec<f32>)> {
+        self.inner.camera_image()
+    }
+}
+
+/// The seed of a reference run's evaluation: blake3 over its parameters.
+fn eval_seed(p: &ReferenceParams) -> u64 {
+    let mut h = blake3::Hasher::new();
+    h.update(b"arlpipe reference evaluation\0");
+    h.update(serde_json::to_string(&StageParams::Reference(p.clone()).to_map()).unwrap_or_default().as_bytes());
+    u64::from_le_bytes(h.finalize().as_bytes()[..8].try_into().unwrap_or([0; 8]))
+}
+
+pub(crate) fn reference(p: &ReferenceParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
+    let cfg = bench_of(&p.place)?;
+    let mut env = env_of(&cfg);
+    check_task("reference", p.task, env.n_tasks())?;
+    let method = method_config(&p.method)?;
+    let mut agent = method.resume(&parent_agent(inputs, "reference")?.join("agent"))?;
+    let mut alone = Shifted { inner: env_of(&cfg), offset: p.task - 1 };
+    let log = run::train_task(&mut alone, agent.as_mut(), &method, 0, p.task_steps, p.truncation, rng)?;
+    logs::write_episodes(&out_dir.join("episodes.parquet"), p.task, &log.episodes)?;
+    let mut eval_rng = crate::rng::rng_from_seed(eval_seed(p));
+    let episodes = run::evaluate(env.as_mut(), agent.as_mut(), p.task - 1, p.episodes, cfg.id().eval_max_steps(), &mut eval_rng)?;
+    let summary = EvalSummary { task: p.task, mean_return: mean_return(&episodes).unwrap_or(f64::NAN), episodes };
+    // the agent itself is not kept: nothing reads it, and a buffer of 50000 would double the cache
+    write_json(&out_dir.join("returns.json"), &summary)
+}
