@@ -179,7 +179,7 @@ fn slurm_section_errors_point_at_the_line() {
     let file = write(dir.path(), "p.yaml", &toy("slurm-spec", 0, "slurm:\n  retries: 2\n  kinds:\n    trian: {time: \"01:00:00\"}\n"));
     let out = arlpipe(&dir.path().join("cache"), &["plan", &file], &[]);
     assert_eq!(out.code, 2, "{}", out.stderr);
-    assert!(out.stderr.contains("p.yaml:11:") && out.stderr.contains("`slurm.kinds.trian` is not a stage kind (valid: babble, init, train, eval, score, curve)"), "{}", out.stderr);
+    assert!(out.stderr.contains("p.yaml:11:") && out.stderr.contains("`slurm.kinds.trian` is not a stage kind (valid: babble, init, train, eval, score, curve, reference)"), "{}", out.stderr);
     let file = write(dir.path(), "q.yaml", &toy("slurm-spec", 0, "slurm: {mem: lots}\n"));
     let out = arlpipe(&dir.path().join("cache"), &["plan", &file], &[]);
     assert_eq!(out.code, 2, "{}", out.stderr);
