@@ -756,11 +756,10 @@ fn an_ablation_plot_draws_each_series_of_an_axis_at_its_value_with_the_summarys_
     }
 }
 
-/// FWT (GEM): 1/(N−1) Σ_{m≥2} (P[m][m−1] − b_m) from the evaluations outside the triangle
-/// (`eval_tasks: all`) and of the initial agent (`eval_initial`, n = 0), by hand on one run.
-#[test]
-fn forward_transfer_is_gems_before_training_minus_the_initial_agents_score() {
-    let cell = |m: usize, n: usize, v: f64| EvalRecord {
+/// P[m][n] = `v` of one run of `arl` on po, seed 1 (`reference`: a reference run's return on
+/// task m, trained alone), for the measures' hand computations.
+fn one_run_cell(m: usize, n: usize, v: f64, reference: bool) -> EvalRecord {
+    EvalRecord {
         benchmark: "po".into(),
         method: "arl".into(),
         params: BTreeMap::new(),
@@ -769,9 +768,16 @@ fn forward_transfer_is_gems_before_training_minus_the_initial_agents_score() {
         eval_task: m,
         mean_return: v,
         episodes: 5,
-        run_id: format!("r{m}{n}{}", "0".repeat(61)),
-        reference: false,
-    };
+        run_id: format!("r{m}{n}{reference}{}", "0".repeat(56)),
+        reference,
+    }
+}
+
+/// FWT (GEM): 1/(N−1) Σ_{m≥2} (P[m][m−1] − b_m) from the evaluations outside the triangle
+/// (`eval_tasks: all`) and of the initial agent (`eval_initial`, n = 0), by hand on one run.
+#[test]
+fn forward_transfer_is_gems_before_training_minus_the_initial_agents_score() {
+    let cell = |m: usize, n: usize, v: f64| one_run_cell(m, n, v, false);
     // b = (1, 2, 3); P[2][1] = 4, P[3][2] = 9: FWT = ((4 − 2) + (9 − 3)) / 2 = 4.
     let mut evals = vec![cell(1, 0, 1.0), cell(2, 0, 2.0), cell(3, 0, 3.0), cell(2, 1, 4.0), cell(3, 1, 0.0), cell(3, 2, 9.0)];
     for n in 1..=3 {
@@ -797,18 +803,7 @@ fn forward_transfer_is_gems_before_training_minus_the_initial_agents_score() {
 /// matrix (P and the P[m][n] table do not see it).
 #[test]
 fn intransigence_is_the_reference_runs_return_minus_what_the_sequence_leaves_a_task() {
-    let cell = |m: usize, n: usize, v: f64, reference: bool| EvalRecord {
-        benchmark: "po".into(),
-        method: "arl".into(),
-        params: BTreeMap::new(),
-        seed: 1,
-        trained_task: n,
-        eval_task: m,
-        mean_return: v,
-        episodes: 5,
-        run_id: format!("r{m}{n}{reference}{}", "0".repeat(56)),
-        reference,
-    };
+    let cell = one_run_cell;
     // P[2][2] = 5, alone 8; P[3][3] = 4, alone 6: INT = ((8 − 5) + (6 − 4)) / 2 = 2.5
     let mut evals = Vec::new();
     for n in 1..=3 {

@@ -17,6 +17,12 @@ fn gather_err(path: &Path, cause: impl std::fmt::Display) -> PipelineError {
     PipelineError::Output { path: path.to_path_buf(), cause: cause.to_string() }
 }
 
+/// The JSON file at `path`, read into `T`; a missing or unreadable file is an error naming it.
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, PipelineError> {
+    let bytes = std::fs::read(path).map_err(|err| gather_err(path, err))?;
+    serde_json::from_slice(&bytes).map_err(|err| gather_err(path, err))
+}
+
 /// The published output directory of stage `i`, if it is cached.
 fn cached_dir(graph: &Graph, store: &Store, i: usize) -> Option<std::path::PathBuf> {
     let key = &graph.stages[i].key;
@@ -107,8 +113,7 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
     for s in &graph.scores {
         let Some(dir) = cached_dir(graph, store, s.stage) else { continue };
         let path = dir.join("returns.json");
-        let bytes = std::fs::read(&path).map_err(|err| gather_err(&path, err))?;
-        let summary: EvalSummary = serde_json::from_slice(&bytes).map_err(|err| gather_err(&path, err))?;
+        let summary: EvalSummary = read_json(&path)?;
         input.reference_scores.push(crate::report::ReferenceScore {
             benchmark: s.benchmark.clone(),
             seed: s.seed,
@@ -124,8 +129,7 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
             if !path.is_file() {
                 continue; // a runner without returns (the toy benchmark)
             }
-            let bytes = std::fs::read(&path).map_err(|err| gather_err(&path, err))?;
-            let summary: EvalSummary = serde_json::from_slice(&bytes).map_err(|err| gather_err(&path, err))?;
+            let summary: EvalSummary = read_json(&path)?;
             input.evals.push(EvalRecord {
                 benchmark: chain.benchmark.clone(),
                 method: chain.method.clone(),
@@ -142,8 +146,7 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
         for &(m, r) in &chain.references {
             let Some(dir) = cached_dir(graph, store, r) else { continue };
             let path = dir.join("returns.json");
-            let bytes = std::fs::read(&path).map_err(|err| gather_err(&path, err))?;
-            let summary: EvalSummary = serde_json::from_slice(&bytes).map_err(|err| gather_err(&path, err))?;
+            let summary: EvalSummary = read_json(&path)?;
             input.evals.push(EvalRecord {
                 benchmark: chain.benchmark.clone(),
                 method: chain.method.clone(),
@@ -173,8 +176,7 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
                 input.top_td.extend(images(chain, &dir.join("top_td.safetensors"), format!("first wake phase of task {task}"))?);
                 let summary = dir.join("summary.json");
                 if let (true, Ok(Some(m))) = (summary.is_file(), store.manifest(&graph.stages[i].key)) {
-                    let bytes = std::fs::read(&summary).map_err(|err| gather_err(&summary, err))?;
-                    let s: TrainSummary = serde_json::from_slice(&bytes).map_err(|err| gather_err(&summary, err))?;
+                    let s: TrainSummary = read_json(&summary)?;
                     input.task_costs.push(TaskCost {
                         benchmark: chain.benchmark.clone(),
                         method: chain.method.clone(),
@@ -191,8 +193,7 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
                 && let Some(dir) = cached_dir(graph, store, c)
             {
                 let path = dir.join("curve.json");
-                let bytes = std::fs::read(&path).map_err(|err| gather_err(&path, err))?;
-                let curve: crate::protocol::CurvePoints = serde_json::from_slice(&bytes).map_err(|err| gather_err(&path, err))?;
+                let curve: crate::protocol::CurvePoints = read_json(&path)?;
                 for p in curve.points {
                     input.curve_points.push(crate::report::CurveRecord {
                         benchmark: chain.benchmark.clone(),
