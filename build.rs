@@ -248,7 +248,7 @@ fn main() {
     writeln!(code, "pub const DIRECT_DEPENDENCIES: &[usize] = &{direct:?};").unwrap();
     let mut docs = String::from("/// The documented parameters of each config: (config, parameter, doc comment).\n");
     docs.push_str("pub const PARAM_DOCS: &[(&str, &str, &str)] = &[\n");
-    for (file, name) in [("src/learn/dqn.rs", "DqnConfig"), ("src/learn/arl/config.rs", "ArlConfig"), ("src/bench/config.rs", "BenchConfig")] {
+    for (file, name) in [("src/learn/dqn.rs", "DqnConfig"), ("src/learn/arl/config.rs", "ArlConfig"), ("src/bench/config.rs", "BenchConfig"), ("src/learn/python/config.rs", "PythonConfig")] {
         let source = std::fs::read_to_string(root.join(file)).unwrap_or_default();
         for (field, doc) in field_docs(&source, name) {
             writeln!(docs, "    ({name:?}, {field:?}, {doc:?}),").unwrap();

@@ -124,14 +124,14 @@ struct FixedPolicy<F> {
 }
 
 impl<F: FnMut(&[f32]) -> usize + Send> Agent for FixedPolicy<F> {
-    fn act(&mut self, obs: &[f32], _epsilon: f32, _rng: &mut StageRng) -> usize {
-        (self.policy)(obs)
+    fn act(&mut self, obs: &[f32], _epsilon: f32, _rng: &mut StageRng) -> Result<usize, LearnError> {
+        Ok((self.policy)(obs))
     }
     fn observe(&mut self, _t: &Transition<'_>, _rng: &mut StageRng) -> Result<LearnStats, LearnError> {
         Ok(LearnStats::default())
     }
-    fn greedy(&mut self, obs: &[f32]) -> usize {
-        (self.policy)(obs)
+    fn greedy(&mut self, obs: &[f32]) -> Result<usize, LearnError> {
+        Ok((self.policy)(obs))
     }
     fn save(&self, _dir: &Path) -> Result<(), LearnError> {
         Ok(())

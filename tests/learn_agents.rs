@@ -73,7 +73,7 @@ fn chain_step(s: usize, a: usize) -> (usize, f32, bool) {
 fn greedy_chain_return(agent: &mut dyn Agent) -> f32 {
     let mut s = 0;
     for _ in 0..12 {
-        let (n, r, done) = chain_step(s, agent.greedy(&one_hot(s, 5)));
+        let (n, r, done) = chain_step(s, agent.greedy(&one_hot(s, 5)).unwrap());
         if done {
             return r;
         }
@@ -88,7 +88,7 @@ fn train_chain(agent: &mut dyn Agent, steps: usize, rng: &mut StageRng) -> Resul
     for i in 0..steps {
         let eps = 1.0 - 0.8 * i as f32 / steps as f32;
         let obs = one_hot(s, 5);
-        let a = agent.act(&obs, eps, rng);
+        let a = agent.act(&obs, eps, rng).unwrap();
         let (n, r, done) = chain_step(s, a);
         let next = one_hot(n, 5);
         agent.observe(&Transition { obs: &obs, action: a, reward: r, next_obs: &next, terminal: done }, rng)?;
@@ -171,13 +171,13 @@ fn arl_learns_a_contextual_bandit_to_near_optimal_greedy_return() {
         .iter()
         .map(|&(c, a)| Transition { obs: &ctx[c], action: a, reward: reward(c, a), next_obs: &ctx[c], terminal: true })
         .collect();
-    let greedy_return = |agent: &mut Box<dyn Agent>| (0..4).map(|c| reward(c, agent.greedy(&ctx[c]))).sum::<f32>() / 4.0;
+    let greedy_return = |agent: &mut Box<dyn Agent>| (0..4).map(|c| reward(c, agent.greedy(&ctx[c]).unwrap())).sum::<f32>() / 4.0;
     assert!(greedy_return(&mut agent) < 1.0, "the untrained agent is not already optimal");
     agent.babble(&arlpipe::learn::replay::Store::from_transitions(&babble), &mut rng).unwrap();
     agent.set_task_length(1000);
     for step in 0..1000 {
         let c = rng.random_range(0..4);
-        let a = agent.act(&ctx[c], cfg.epsilon(0, step, 1000), &mut rng);
+        let a = agent.act(&ctx[c], cfg.epsilon(0, step, 1000), &mut rng).unwrap();
         let t = Transition { obs: &ctx[c], action: a, reward: reward(c, a), next_obs: &ctx[c], terminal: true };
         agent.observe(&t, &mut rng).unwrap();
     }
@@ -205,7 +205,7 @@ fn arl_keeps_the_top_td_samples_of_its_first_sleep_since_made_loaded_or_saved() 
             let c = rng.random_range(0..4);
             let mut obs = one_hot(c, 4);
             obs.iter_mut().for_each(|v| *v = (*v * 0.8 + rng.random_range(0.0..0.2f32)).clamp(0.0, 1.0));
-            let a = agent.act(&obs, 0.5, rng);
+            let a = agent.act(&obs, 0.5, rng).unwrap();
             let t = Transition { obs: &obs, action: a, reward: if a == c % 3 { 1.0 } else { 0.0 }, next_obs: &obs, terminal: true };
             agent.observe(&t, rng).unwrap();
         }
@@ -370,7 +370,7 @@ fn arl_learns_new_contexts_after_an_unannounced_task_switch() {
     let ctx: Vec<Vec<f32>> = (0..8).map(|c| one_hot(c, 8)).collect();
     let reward = |c: usize, a: usize| if a == c % 3 { 1.0 } else { 0.0 };
     let greedy_return = |agent: &mut ArlAgent, first: usize| {
-        (first..first + 4).map(|c| reward(c, agent.greedy(&ctx[c]))).sum::<f32>() / 4.0
+        (first..first + 4).map(|c| reward(c, agent.greedy(&ctx[c]).unwrap())).sum::<f32>() / 4.0
     };
     let data: Vec<(usize, usize)> = (0..300).map(|_| (rng.random_range(0..4), rng.random_range(0..3))).collect();
     let babble: Vec<Transition<'_>> = data
@@ -383,7 +383,7 @@ fn arl_learns_new_contexts_after_an_unannounced_task_switch() {
     for (task, slot) in after.iter_mut().enumerate() {
         for step in 0..1000 {
             let c = 4 * task + rng.random_range(0..4);
-            let a = agent.act(&ctx[c], cfg.epsilon(task, step, 1000), &mut rng);
+            let a = agent.act(&ctx[c], cfg.epsilon(task, step, 1000), &mut rng).unwrap();
             let t = Transition { obs: &ctx[c], action: a, reward: reward(c, a), next_obs: &ctx[c], terminal: true };
             agent.observe(&t, &mut rng).unwrap();
             if task == 1 && step == 0 {

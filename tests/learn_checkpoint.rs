@@ -16,7 +16,7 @@ fn run(agent: &mut dyn Agent, steps: usize, env: &mut StageRng, rng: &mut StageR
     agent.set_task_length(60);
     let mut obs: Vec<f32> = (0..OBS).map(|_| env.random_range(0..=255u8) as f32 / 255.0).collect();
     for i in 0..steps {
-        let a = agent.act(&obs, 0.3, rng);
+        let a = agent.act(&obs, 0.3, rng).unwrap();
         let next: Vec<f32> = (0..OBS).map(|_| env.random_range(0..=255u8) as f32 / 255.0).collect();
         let r = if a == 0 { obs[0] } else { 0.5 - obs[0] };
         let t = Transition { obs: &obs, action: a, reward: r, next_obs: &next, terminal: i % 7 == 6 };

@@ -306,3 +306,22 @@ fn a_normalised_report_with_one_seed_a_t_interval_or_no_reference_policies_is_an
     let err = Graph::build(&p, &default_registry(), &Fingerprints::default()).unwrap_err().to_string();
     assert!(err.starts_with("t.yaml:8:5:") && err.contains("benchmark `toy`"), "{err}");
 }
+
+#[test]
+fn a_python_methods_entry_is_checked_where_it_is_written() {
+    let err = |methods: &str| Pipeline::parse("t.yaml", &format!("{HEAD}methods:\n{methods}")).unwrap_err().to_string();
+    assert_eq!(
+        err("  q:\n    kind: python\n"),
+        "t.yaml:7:11: method `q`: a method of kind python names its agent with `entry: FILE.py:Name` (a file beside the pipeline) or `entry: package.module:Name`"
+    );
+    assert_eq!(err("  q:\n    kind: toy_sum\n    entry: a.py:Agent\n"), "t.yaml:8:12: method `q`: `entry` is for methods of kind python; kind `toy_sum` is arlpipe's own");
+    assert_eq!(err("  q:\n    kind: python\n    entry: a.py\n"), "t.yaml:8:12: method `q`: entry `a.py` is not `FILE.py:Name` or `package.module:Name`");
+    assert!(
+        err("  q:\n    kind: python\n    entry: a.py:A\n    params: {python: 3}\n").starts_with("t.yaml:9:22: method `q`: parameter `python` is the engine's own"),
+        "a parameter may not take the engine's names"
+    );
+    assert!(err("  q:\n    kind: python\n    entry: a.py:A\n    grid: {entry: [1, 2]}\n").contains("grid axis `entry` is the engine's own"));
+    let p = parse("  q:\n    kind: python\n    entry: agents/q.py:Agent\n    grid: {lr: [0.1, 0.2]}\n");
+    assert!(p.methods.iter().all(|m| m.entry.as_ref().is_some_and(|(e, at)| e == "agents/q.py:Agent" && at.line == 8)));
+    assert_eq!(p.python, None, "no `python:`: the interpreter is looked for only when the graph is built");
+}

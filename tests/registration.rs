@@ -19,6 +19,10 @@ fn every_method_kind_parses_builds_saves_loads_and_is_served_on_every_paper_benc
     for kind in MethodKind::ALL {
         let name = kind.name();
         assert_eq!(name.parse::<MethodKind>().unwrap(), kind);
+        if kind == MethodKind::Python {
+            python_kind_is_registered(&registry);
+            continue;
+        }
         let cfg = MethodConfig::from_parts(name, &Default::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(cfg.kind(), name);
         let agent = make_agent(&cfg, 12, 3, &mut rng_from_seed(1)).unwrap();
@@ -35,6 +39,29 @@ fn every_method_kind_parses_builds_saves_loads_and_is_served_on_every_paper_benc
         }
     }
     assert!("ppo".parse::<MethodKind>().is_err());
+}
+
+/// A Python method parses only with its entry and the probe's record (the engine adds both
+/// at plan time), resolves on every benchmark and keys its stages by its bridge's code. Its
+/// agent needs an interpreter: python/tests/test_python_method.py builds, saves, loads and
+/// runs one through whole pipelines.
+fn python_kind_is_registered(registry: &arlpipe::pipeline::Registry) {
+    let err = MethodConfig::from_parts("python", &Default::default()).unwrap_err().to_string();
+    assert!(err.contains("`entry` is missing"), "{err}");
+    let record = serde_json::json!({
+        "protocol": arlpipe::learn::python::PROTOCOL, "interpreter": "cpython 3.11.7", "sources": {"a.py": "00"},
+        "worker": "00", "distributions": {"arlpipe": "0.1.0"}, "deterministic": true,
+    });
+    let params: ParamMap = [("entry".to_string(), serde_json::json!("a.py:Agent")), ("python".to_string(), record), ("lr".to_string(), serde_json::json!(0.1))].into_iter().collect();
+    for bench in BenchmarkId::ALL {
+        let runner = registry.get(registry.lookup(bench.name()).unwrap());
+        let resolved = runner.resolve_method("python", &params).unwrap_or_else(|e| panic!("{bench}: python: {e}"));
+        assert_eq!(resolved["lr"], serde_json::json!(0.1), "the agent's own parameters pass through as written");
+        assert_eq!(resolved["eps_end"], serde_json::json!(0.2f32), "the engine's ε schedule is filled in");
+        let code = runner.components(StageKind::Train, bench.name(), Some("python")).unwrap();
+        assert!(code.contains(&MethodKind::Python.component()), "{bench}/python: its train stages are not keyed by its code");
+    }
+    assert!(arlpipe::pipeline::all_components().contains(&MethodKind::Python.component()));
 }
 
 #[test]

@@ -54,6 +54,7 @@ fn method_line(kind: MethodKind) -> &'static str {
         MethodKind::Ddqn => "double DQN with uniform (er) or prioritized (per) replay of M transitions (paper 2.2)",
         MethodKind::Sft => "sequential fine-tuning: double DQN without any buffer, lr / 10 (paper 2.2)",
         MethodKind::Arl => "adiabatic RL: SGD-trained GMM generator + linear readout, wake/sleep, no buffer across tasks (paper 2.3)",
+        MethodKind::Python => "your own agent in Python (`entry: FILE.py:Name`; python/arlpipe/agent.py has the protocol); every parameter but these is the agent's",
     }
 }
 
@@ -119,9 +120,14 @@ pub fn list(a: ListArgs) -> Result<(), Failure> {
     }
     let mut header = Some("Methods (pipeline `methods: {NAME: {kind: KIND, params: {...}, grid: {...}}}`)");
     for kind in MethodKind::ALL {
-        let cfg = MethodConfig::from_parts(kind.name(), &Default::default()).map_err(Failure::run)?;
-        let values = serde_json::Value::Object(cfg.to_params());
-        let docs = params_of(if kind == MethodKind::Arl { "ArlConfig" } else { "DqnConfig" });
+        let (values, docs) = match kind {
+            // a Python method's own defaults are the ε schedule; its entry has none
+            MethodKind::Python => (serde_json::Value::Object(arlpipe::learn::python::PythonConfig::schedule_defaults()), params_of("PythonConfig")),
+            _ => {
+                let cfg = MethodConfig::from_parts(kind.name(), &Default::default()).map_err(Failure::run)?;
+                (serde_json::Value::Object(cfg.to_params()), params_of(if kind == MethodKind::Arl { "ArlConfig" } else { "DqnConfig" }))
+            }
+        };
         let rows: Vec<(String, String, String)> = docs
             .iter()
             .map(|(p, d)| (p.to_string(), values.get(*p).map(show_value).unwrap_or_default(), d.to_string()))

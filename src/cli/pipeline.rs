@@ -152,6 +152,14 @@ pub struct WorkerArgs {
     /// Slurm executor passes the job's `--cpus-per-task`. Threads change no output byte.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: u32,
+    /// The folder a Python method's `FILE.py:Name` entry is found against, where the file is a
+    /// copy (the Slurm executor passes the original pipeline's folder).
+    #[arg(long)]
+    pub root: Option<PathBuf>,
+    /// The interpreter of the pipeline's Python methods, over its `python:` (the Slurm
+    /// executor passes the one the plan probed).
+    #[arg(long)]
+    pub python: Option<String>,
 }
 /// Arguments of `arlpipe accept`.
 #[derive(Debug, clap::Args)]
@@ -654,7 +662,18 @@ pub fn gc(g: &Global, a: GcArgs) -> Result<(), Failure> {
 /// Runs `arlpipe worker`: computes one stage whose inputs are cached (what a cluster job runs).
 pub fn worker(g: &Global, a: WorkerArgs) -> Result<(), Failure> {
     let registry = default_registry();
-    let graph = load(&a.file, &[], &registry)?;
+    let graph = if a.root.is_some() || a.python.is_some() {
+        let mut pipeline = arlpipe::pipeline::Pipeline::load(&a.file).map_err(fail)?;
+        if let Some(root) = &a.root {
+            pipeline.root = root.clone();
+        }
+        if let Some(python) = &a.python {
+            pipeline.python = Some((python.clone(), Default::default()));
+        }
+        arlpipe::pipeline::Loaded::from_pipeline(pipeline, &registry, &arlpipe::pipeline::Fingerprints::from_env()).map_err(fail)?.graph
+    } else {
+        load(&a.file, &[], &registry)?
+    };
     // A worker must find the cache its run planned against; creating an empty one here (on a
     // node that does not share the file system) would compute into a directory nobody reads.
     if !g.cache.join("objects").is_dir() {

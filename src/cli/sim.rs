@@ -118,7 +118,9 @@ struct GreedyAgent(Box<dyn Agent>);
 
 impl Policy for GreedyAgent {
     fn act(&mut self, _env: &dyn Env, obs: &[f32], _rng: &mut arlpipe::rng::StageRng) -> usize {
-        self.0.greedy(obs)
+        // a native agent's greedy cannot fail; a Python agent cannot load here (no pipeline
+        // gives it an interpreter), so `policy_of` has refused it already
+        self.0.greedy(obs).unwrap_or(0)
     }
 }
 

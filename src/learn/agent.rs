@@ -10,7 +10,8 @@ use std::path::Path;
 /// A learning agent: acts, learns online from each transition, saves and loads itself.
 pub trait Agent: Send {
     /// Chooses an action for `obs`: uniformly random with probability `epsilon`, else greedy.
-    fn act(&mut self, obs: &[f32], epsilon: f32, rng: &mut StageRng) -> usize;
+    /// Native learners never fail here; a Python agent's worker may (its traceback).
+    fn act(&mut self, obs: &[f32], epsilon: f32, rng: &mut StageRng) -> Result<usize, LearnError>;
     /// Learns from one transition (the agent decides what to store and when to update).
     fn observe(&mut self, t: &Transition<'_>, rng: &mut StageRng) -> Result<LearnStats, LearnError>;
     /// Initialises the agent from the babbling phase's random-policy transitions (ARL: the
@@ -25,7 +26,7 @@ pub trait Agent: Send {
     /// as the authors' `cycles_per_task` does).
     fn set_task_length(&mut self, _task_steps: usize) {}
     /// The greedy action (no exploration) for `obs`.
-    fn greedy(&mut self, obs: &[f32]) -> usize;
+    fn greedy(&mut self, obs: &[f32]) -> Result<usize, LearnError>;
     /// The observation length and number of actions it was built for, where it knows them
     /// (a checkpoint used on another env must fail with a message, not a panic).
     fn shape(&self) -> Option<(usize, usize)> {

@@ -3,6 +3,7 @@
 
 use super::arl::{ArlAgent, ArlConfig};
 use super::dqn::{DqnAgent, DqnConfig, DqnVariant, ReplayKind};
+use super::python::{PythonAgent, PythonConfig};
 use super::{Agent, LearnError, invalid};
 use crate::rng::StageRng;
 use serde_json::{Map, Value};
@@ -19,6 +20,8 @@ pub enum MethodConfig {
     Sft(DqnConfig),
     /// Adiabatic reinforcement learning (kind `arl`).
     Arl(ArlConfig),
+    /// A user's Python agent (kind `python`).
+    Python(PythonConfig),
 }
 
 fn parse<T: serde::de::DeserializeOwned + serde::Serialize>(kind: &str, defaults: &T, params: &Map<String, Value>) -> Result<T, LearnError> {
@@ -41,6 +44,7 @@ impl MethodConfig {
             MethodKind::Ddqn => MethodConfig::Ddqn(parse(kind, &DqnConfig::default(), params)?),
             MethodKind::Sft => MethodConfig::Sft(parse(kind, &DqnConfig::sft_default(), params)?),
             MethodKind::Arl => MethodConfig::Arl(parse(kind, &ArlConfig::default(), params)?),
+            MethodKind::Python => MethodConfig::Python(PythonConfig::from_params(params)?),
         };
         cfg.check()?;
         Ok(cfg)
@@ -51,6 +55,7 @@ impl MethodConfig {
         let v = match self {
             MethodConfig::Dqn(c) | MethodConfig::Ddqn(c) | MethodConfig::Sft(c) => serde_json::to_value(c),
             MethodConfig::Arl(c) => serde_json::to_value(c),
+            MethodConfig::Python(c) => serde_json::to_value(c),
         };
         match v {
             Ok(Value::Object(m)) => m,
@@ -65,6 +70,7 @@ impl MethodConfig {
             MethodConfig::Ddqn(_) => MethodKind::Ddqn,
             MethodConfig::Sft(_) => MethodKind::Sft,
             MethodConfig::Arl(_) => MethodKind::Arl,
+            MethodConfig::Python(_) => MethodKind::Python,
         };
         kind.name()
     }
@@ -81,6 +87,7 @@ impl MethodConfig {
                 Ok(())
             }
             MethodConfig::Arl(c) => c.check(),
+            MethodConfig::Python(c) => c.check(),
         }
     }
 
@@ -98,6 +105,7 @@ impl MethodConfig {
         match self {
             MethodConfig::Dqn(_) | MethodConfig::Ddqn(_) | MethodConfig::Sft(_) => super::dqn::INFORMED_OF_TASK_ONSETS,
             MethodConfig::Arl(_) => super::arl::INFORMED_OF_TASK_ONSETS,
+            MethodConfig::Python(_) => super::python::INFORMED_OF_TASK_ONSETS,
         }
     }
 
@@ -107,6 +115,7 @@ impl MethodConfig {
         match self {
             MethodConfig::Dqn(c) | MethodConfig::Ddqn(c) | MethodConfig::Sft(c) => c.epsilon(task, step_in_task, task_steps),
             MethodConfig::Arl(c) => c.epsilon(task, step_in_task, task_steps),
+            MethodConfig::Python(c) => c.epsilon(task, step_in_task, task_steps),
         }
     }
 }
@@ -123,19 +132,22 @@ pub enum MethodKind {
     Sft,
     /// Adiabatic reinforcement learning.
     Arl,
+    /// A user's Python agent.
+    Python,
 }
 
 impl MethodKind {
     /// Every kind.
-    pub const ALL: [MethodKind; 4] = [MethodKind::Dqn, MethodKind::Ddqn, MethodKind::Sft, MethodKind::Arl];
+    pub const ALL: [MethodKind; 5] = [MethodKind::Dqn, MethodKind::Ddqn, MethodKind::Sft, MethodKind::Arl, MethodKind::Python];
 
-    /// The pipeline name (`dqn`, `ddqn`, `sft`, `arl`).
+    /// The pipeline name (`dqn`, `ddqn`, `sft`, `arl`, `python`).
     pub fn name(&self) -> &'static str {
         match self {
             MethodKind::Dqn => "dqn",
             MethodKind::Ddqn => "ddqn",
             MethodKind::Sft => "sft",
             MethodKind::Arl => "arl",
+            MethodKind::Python => "python",
         }
     }
 
@@ -144,6 +156,7 @@ impl MethodKind {
         match self {
             MethodKind::Dqn | MethodKind::Ddqn | MethodKind::Sft => &super::dqn::COMPONENT,
             MethodKind::Arl => &super::arl::COMPONENT,
+            MethodKind::Python => &super::python::COMPONENT,
         }
     }
 }
@@ -164,19 +177,22 @@ pub fn make_agent(cfg: &MethodConfig, obs_len: usize, n_actions: usize, rng: &mu
         MethodConfig::Ddqn(c) => Box::new(DqnAgent::new(DqnVariant::Ddqn, c, obs_len, n_actions, rng)?),
         MethodConfig::Sft(c) => Box::new(DqnAgent::new(DqnVariant::Sft, c, obs_len, n_actions, rng)?),
         MethodConfig::Arl(c) => Box::new(ArlAgent::new(c, obs_len, n_actions, rng)?),
+        MethodConfig::Python(c) => Box::new(PythonAgent::new(c, obs_len, n_actions, rng)?),
     })
 }
 
 impl MethodConfig {
     /// The agent this config describes, restored from the checkpoint in `dir` (a train
     /// stage's parent): the parameters are this config's, parsed once by the stage; the
-    /// checkpoint must hold the same ones.
-    pub fn resume(&self, dir: &Path) -> Result<Box<dyn Agent>, LearnError> {
+    /// checkpoint must hold the same ones. Only a Python agent draws from `rng` (its seed:
+    /// the native learners' checkpoints hold their generators' states).
+    pub fn resume(&self, dir: &Path, rng: &mut StageRng) -> Result<Box<dyn Agent>, LearnError> {
         Ok(match self {
             MethodConfig::Dqn(c) => Box::new(DqnAgent::resume(dir, DqnVariant::Dqn, c)?),
             MethodConfig::Ddqn(c) => Box::new(DqnAgent::resume(dir, DqnVariant::Ddqn, c)?),
             MethodConfig::Sft(c) => Box::new(DqnAgent::resume(dir, DqnVariant::Sft, c)?),
             MethodConfig::Arl(c) => Box::new(ArlAgent::resume(dir, c)?),
+            MethodConfig::Python(c) => Box::new(PythonAgent::resume(dir, c, rng)?),
         })
     }
 }
@@ -193,6 +209,7 @@ pub fn load_agent(dir: &Path) -> Result<Box<dyn Agent>, LearnError> {
     match meta.kind.as_str() {
         "dqn" | "ddqn" | "sft" => Ok(Box::new(DqnAgent::load(dir)?)),
         "arl" => Ok(Box::new(ArlAgent::load(dir)?)),
+        "python" => Ok(Box::new(PythonAgent::load(dir)?)),
         other => Err(super::checkpoint::invalid(dir, format!("unknown agent kind `{other}`"))),
     }
 }

@@ -20,7 +20,7 @@ pub enum LearnError {
         expected: String,
     },
     /// A method kind that does not exist.
-    #[error("unknown method kind `{kind}`; valid kinds: dqn, ddqn, sft, arl")]
+    #[error("unknown method kind `{kind}`; valid kinds: dqn, ddqn, sft, arl, python")]
     UnknownKind {
         /// The kind given.
         kind: String,
@@ -42,6 +42,15 @@ pub enum LearnError {
         what: &'static str,
         /// The value (NaN or inf).
         value: f32,
+    },
+    /// A Python method's worker failed: its agent raised (the message holds the traceback),
+    /// or the process could not start or died.
+    #[error("python agent `{entry}`: {message}")]
+    Python {
+        /// The method's entry (`agents/linear_q.py:Agent`).
+        entry: String,
+        /// What happened, with the traceback and the tail of the worker's stderr.
+        message: String,
     },
     /// A checkpoint could not be read or written.
     #[error("checkpoint {path}: {message}")]

@@ -13,6 +13,7 @@ mod error;
 pub mod explore;
 mod gmm;
 pub mod nn;
+pub mod python;
 pub mod replay;
 mod transition;
 

@@ -39,10 +39,13 @@ pub struct Candidate {
 /// that are not published under their key, for which the store holds an entry with the same
 /// stream key and key format (the most recently computed one when there are several) that
 /// verifies when `verify` is set (`accept` sets it; `plan` only looks, without reading every
-/// output of the cache). `only`, when given, restricts the answer to those stages.
+/// output of the cache). `only`, when given, restricts the answer to those stages. A stage
+/// of a Python agent that does not claim determinism is never a candidate: a re-run of it
+/// proves nothing, so `run` recomputes it instead.
 pub fn candidates(graph: &Graph, store: &Store, only: Option<&BTreeSet<usize>>, verify: bool) -> Vec<Candidate> {
     let missing: Vec<usize> = (0..graph.stages.len())
         .filter(|i| only.is_none_or(|o| o.contains(i)))
+        .filter(|&i| !graph.stages[i].nondeterministic)
         .filter(|&i| store.presence(&graph.stages[i].key) == Presence::Missing)
         .collect();
     if missing.is_empty() {
@@ -269,6 +272,7 @@ pub fn accept(
             host: c.from.host.clone(),
             pid: c.from.pid,
             version: c.from.version.clone(),
+            nondeterministic: s.nondeterministic,
         };
         store.publish(&s.key, &staging, manifest, false)?;
         report.accepted += 1;

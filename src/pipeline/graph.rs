@@ -20,8 +20,9 @@ use super::registry::Registry;
 use super::spec::{Loc, MethodPoint, Pipeline};
 use super::PipelineError;
 use crate::protocol::{BabbleParams, CurveParams, EvalParams, ReferenceParams, InitParams, Method, ParamMap, Place, ReferencePolicy, ScoreParams, StageKind, StageParams, StageRunner, TrainParams};
+use crate::learn::python::{ProbeError, PythonRecord, PythonRuntime};
 use serde_json::Value;
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 
 /// One node of the DAG.
 #[derive(Debug, Clone)]
@@ -48,6 +49,9 @@ pub struct Stage {
     /// What its generator is seeded from: its `stream`, except for a `curve` stage, which
     /// replays its train stage's training and so draws the train stage's stream.
     pub rng_seed: StreamKey,
+    /// Its outputs may differ between two runs of its key: a Python method's agent that does
+    /// not claim `deterministic` computed it or one of its inputs.
+    pub nondeterministic: bool,
 }
 
 /// One run of the protocol: a benchmark × seed × method grid point and its stages, for
@@ -103,6 +107,9 @@ pub struct Graph {
     /// The reference scores a report normalises by (none unless a report needs them), in
     /// benchmark, seed, task, policy order.
     pub scores: Vec<ScoreRef>,
+    /// The interpreter and folder of its Python methods (none without them): what the
+    /// executors hand each stage beside its parameters (`learn::python::with_runtime`).
+    pub python: Option<PythonRuntime>,
     by_key: HashMap<StageKey, usize>,
 }
 
@@ -165,6 +172,8 @@ impl Builder<'_> {
         let stream = record.stream(&input_streams);
         let run_id = format!("{}@{}", s.path, key.short());
         let rng_seed = s.replays.map_or(stream, |j| self.graph.stages[j].stream);
+        let claims_none = record.params.get("method").and_then(|m| m.get("python")).and_then(|p| p.get("deterministic")) == Some(&Value::Bool(false));
+        let nondeterministic = claims_none || s.inputs.iter().any(|&j| self.graph.stages[j].nondeterministic);
         let i = self.graph.stages.len();
         self.graph.stages.push(Stage {
             kind: s.kind,
@@ -177,6 +186,7 @@ impl Builder<'_> {
             runner: s.runner,
             method_kind: s.method_kind,
             rng_seed,
+            nondeterministic,
         });
         self.graph.by_key.insert(key, i);
         i
@@ -233,9 +243,18 @@ fn resolve_benchmark<'a>(p: &Pipeline, registry: &Registry, name: &'a str, at: L
 /// Resolves grid point `mp` of `p` on benchmark `on` through its runner: errors point at
 /// the parameter the runner refuses, when it refuses that one alone the same way, else at the
 /// method.
-fn resolve_method<'p>(p: &'p Pipeline, runner: &dyn StageRunner, on: &OnBenchmark<'_>, mp: &'p MethodPoint) -> Result<ResolvedMethod<'p>, PipelineError> {
+fn resolve_method<'p>(p: &'p Pipeline, runner: &dyn StageRunner, on: &OnBenchmark<'_>, mp: &'p MethodPoint, probed: &BTreeMap<String, PythonRecord>) -> Result<ResolvedMethod<'p>, PipelineError> {
     let d = &p.defaults;
-    let params = mp.params_on(on.name);
+    let mut params = mp.params_on(on.name);
+    // a Python method's entry and the probe's record of what it runs are parameters: the key
+    // holds them, and its defaults (for the run id's tag) are the method without the agent's
+    // own parameters
+    let mut engine_own = ParamMap::new();
+    if let (Some((entry, _)), Some(record)) = (&mp.entry, probed.get(&mp.method)) {
+        engine_own.insert("entry".into(), Value::from(entry.clone()));
+        engine_own.insert("python".into(), serde_json::to_value(record).map_err(|e| spec_err(p, mp.at, e.to_string()))?);
+        params.extend(engine_own.clone());
+    }
     let resolved = runner.resolve_method(&mp.kind, &params).map_err(|e| {
         let message = e.to_string();
         let culprit = params.iter().find(|(k, v)| {
@@ -249,7 +268,7 @@ fn resolve_method<'p>(p: &'p Pipeline, runner: &dyn StageRunner, on: &OnBenchmar
     if steps.is_some() && !params.contains_key("babble_steps") {
         steps = d.babble_steps.or(steps);
     }
-    let defaults = runner.resolve_method(&mp.kind, &ParamMap::new()).ok();
+    let defaults = runner.resolve_method(&mp.kind, &engine_own).ok();
     let default_steps = defaults.as_ref().and_then(|m| runner.babble_steps(&mp.kind, m));
     let differs = |v: usize, default: usize| (v != default).then(|| Value::from(v as u64));
     let tag = config_tag(&config(&[
@@ -436,17 +455,41 @@ impl Builder<'_> {
     }
 }
 
+/// The interpreter of `p`'s Python methods and, per method, the probe's record of what its
+/// stages run (one probe per method, shared by its grid points and benchmarks). A missing
+/// interpreter is an error at `python:` (or at the first Python method), a wrong entry one at
+/// its `entry:`. None and empty for a pipeline without Python methods: no interpreter is
+/// looked for.
+fn probe_python_methods(p: &Pipeline) -> Result<(Option<PythonRuntime>, BTreeMap<String, PythonRecord>), PipelineError> {
+    let mut probed = BTreeMap::new();
+    let Some(first) = p.methods.iter().find(|m| m.entry.is_some()) else { return Ok((None, probed)) };
+    let (rt, source) = PythonRuntime::find(p.python.as_ref().map(|(s, _)| s.as_str()), &p.root);
+    for mp in &p.methods {
+        let Some((entry, entry_at)) = &mp.entry else { continue };
+        if probed.contains_key(&mp.method) {
+            continue;
+        }
+        let record = crate::learn::python::probe(&rt, &source, entry).map_err(|e| match e {
+            ProbeError::Interpreter(m) => spec_err(p, p.python.as_ref().map(|(_, at)| *at).unwrap_or(first.at), format!("method `{}`: {m}", mp.method)),
+            ProbeError::Entry(m) => spec_err(p, *entry_at, format!("method `{}`: {m}", mp.method)),
+        })?;
+        probed.insert(mp.method.clone(), record);
+    }
+    Ok((Some(rt), probed))
+}
+
 impl Graph {
     /// Expands `p` into its stages, resolving every benchmark and method through the
     /// registry's runners (errors point at the pipeline line that names them).
     pub fn build(p: &Pipeline, registry: &Registry, fp: &Fingerprints) -> Result<Graph, PipelineError> {
-        let graph = Graph { name: p.name.clone(), stages: Vec::new(), chains: Vec::new(), scores: Vec::new(), by_key: HashMap::new() };
+        let (python, probed) = probe_python_methods(p)?;
+        let graph = Graph { name: p.name.clone(), stages: Vec::new(), chains: Vec::new(), scores: Vec::new(), python, by_key: HashMap::new() };
         let mut b = Builder { fp, graph };
         let scored = p.reports.iter().find(|r| r.render.needs_reference_scores());
         for (bench_name, bench_at) in &p.benchmarks {
             let on = resolve_benchmark(p, registry, bench_name, *bench_at)?;
             let runner = registry.get(on.runner);
-            let methods = p.methods.iter().map(|mp| resolve_method(p, runner, &on, mp)).collect::<Result<Vec<_>, _>>()?;
+            let methods = p.methods.iter().map(|mp| resolve_method(p, runner, &on, mp, &probed)).collect::<Result<Vec<_>, _>>()?;
             for &seed in &p.seeds {
                 for m in &methods {
                     b.add_chain(p, runner, &on, seed, m)?;

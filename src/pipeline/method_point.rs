@@ -12,8 +12,10 @@ pub struct MethodPoint {
     pub method: String,
     /// The name with the grid values of this point (`arl[chi=0.2]`), for run ids.
     pub label: String,
-    /// The method kind the runner knows (`arl`, `ddqn`, `toy_sum`).
+    /// The method kind the runner knows (`arl`, `ddqn`, `toy_sum`, `python`).
     pub kind: String,
+    /// A Python method's agent (`agents/linear_q.py:Agent`) and where it is written.
+    pub entry: Option<(String, Loc)>,
     /// `params` merged with this point's grid values.
     pub params: ParamMap,
     /// This point's grid values alone.

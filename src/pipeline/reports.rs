@@ -20,6 +20,9 @@ pub fn report_dir(pipeline: &Pipeline, reports_root: &Path) -> PathBuf {
     reports_root.join(crate::report::slug(&pipeline.name))
 }
 
+/// What the label of a method whose agent does not claim determinism ends with.
+pub const NONDETERMINISTIC_MARK: &str = " (non-deterministic)";
+
 /// Renders every report of `pipeline` (none: nothing is written) and returns the paths
 /// written, `report.pdf` last.
 pub fn render_reports(
@@ -36,6 +39,16 @@ pub fn render_reports(
     let quoted = REPORTED_COMPONENTS.iter().map(|c| (c.to_string(), fingerprints.get(c))).collect();
     let mut input = gather(graph, store, text, quoted)?;
     input.labels = pipeline.labels.clone();
+    // a method whose agent does not claim determinism says so wherever it is named: its
+    // numbers may not come back from a re-run of the same keys
+    for chain in &graph.chains {
+        if chain.trains.iter().any(|&t| graph.stages[t].nondeterministic) {
+            let label = input.labels.method(&chain.method).to_string();
+            if !label.ends_with(NONDETERMINISTIC_MARK) {
+                input.labels.methods.insert(chain.method.clone(), format!("{label}{NONDETERMINISTIC_MARK}"));
+            }
+        }
+    }
     let specs: Vec<crate::report::ReportSpec> = pipeline.reports.iter().map(|r| r.render.clone()).collect();
     Ok(crate::report::render(&specs, &input, &report_dir(pipeline, reports_root))?)
 }

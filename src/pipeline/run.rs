@@ -37,7 +37,12 @@ impl Loaded {
     /// Reads the pipeline file, applies the command-line `overrides` and expands it into
     /// stages with `registry`'s runners, keyed by `fingerprints`.
     pub fn read(file: &Path, overrides: &[String], registry: &Registry, fingerprints: &Fingerprints) -> Result<Loaded, PipelineError> {
-        let pipeline = Pipeline::load_with(file, overrides)?;
+        Loaded::from_pipeline(Pipeline::load_with(file, overrides)?, registry, fingerprints)
+    }
+
+    /// Expands a pipeline already read (a cluster worker's, whose Python methods' folder and
+    /// interpreter it was told) into stages.
+    pub fn from_pipeline(pipeline: Pipeline, registry: &Registry, fingerprints: &Fingerprints) -> Result<Loaded, PipelineError> {
         let graph = Graph::build(&pipeline, registry, fingerprints).map_err(|e| pipeline.source.relocate(e))?;
         Ok(Loaded { pipeline, graph })
     }

@@ -59,6 +59,8 @@ struct RawPipeline {
     slurm: Option<Spanned<RawSlurm>>,
     #[serde(default)]
     profile: Option<Spanned<String>>,
+    #[serde(default)]
+    python: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -174,6 +176,9 @@ struct RawDefaults {
 #[serde(deny_unknown_fields)]
 struct RawMethod {
     kind: Spanned<String>,
+    /// A Python method's agent (`FILE.py:Name` or `module:Name`).
+    #[serde(default)]
+    entry: Option<Spanned<String>>,
     /// Display name in reports; presentation only, in no stage key.
     #[serde(default)]
     label: Option<Spanned<String>>,
@@ -275,6 +280,13 @@ pub struct Pipeline {
     /// The text it was parsed from, with the command-line overrides applied (what a report
     /// quotes and a cluster job reads), and how to move an error back to where it was written.
     pub source: Edited,
+    /// The interpreter of its Python methods (`python:`; relative to the pipeline's folder
+    /// where it has a `/`), with where it is written; none: ARLPIPE_PYTHON, the active
+    /// virtual environment or `python3` (`learn::python::PythonRuntime::find`).
+    pub python: Option<(String, Loc)>,
+    /// The folder a Python method's `FILE.py:Name` entry is written against: the pipeline
+    /// file's (a cluster job, which reads a copy of the file, is told the original's).
+    pub root: std::path::PathBuf,
 }
 
 /// Compact JSON of a value for labels and messages (`0.2`, `"fifo"`, `[1,2]`).
@@ -448,7 +460,16 @@ impl Pipeline {
             Some(s) => check_slurm(file, s)?,
         };
         let source = Edited::plain(text);
-        Ok(Pipeline { file: file.to_string(), name, benchmarks, seeds, defaults, bench_params, methods, reports, slurm, profile, labels, source })
+        let python = raw.python.as_ref().map(|s| (s.value.clone(), Loc::from(s)));
+        if let Some((s, at)) = &python
+            && s.trim().is_empty()
+        {
+            return Err(err(*at, "`python` must name an interpreter (a path, or a name on PATH)".into()));
+        }
+        let root = Path::new(file).parent().map(Path::to_path_buf).unwrap_or_default();
+        let root = if root.as_os_str().is_empty() { std::path::PathBuf::from(".") } else { root };
+        let root = std::fs::canonicalize(&root).unwrap_or(root);
+        Ok(Pipeline { file: file.to_string(), name, benchmarks, seeds, defaults, bench_params, methods, reports, slurm, profile, labels, source, python, root })
     }
 }
 
@@ -587,6 +608,7 @@ fn expand_method(file: &str, name: &str, m: &Spanned<RawMethod>) -> Result<Vec<M
     if raw.kind.value.trim().is_empty() {
         return Err(err((&raw.kind).into(), "`kind` must not be empty".into()));
     }
+    let entry = check_entry(raw).map_err(|(at, msg)| err(at, msg))?;
     for (axis, values) in &raw.grid {
         if values.value.is_empty() {
             return Err(err(values.into(), format!("grid axis `{axis}` is empty (give at least one value)")));
@@ -683,9 +705,37 @@ fn expand_method(file: &str, name: &str, m: &Spanned<RawMethod>) -> Result<Vec<M
                 let parts: Vec<String> = grid.iter().map(|(k, v)| format!("{k}={}", show_value(v))).collect();
                 format!("{name}[{}]", parts.join(","))
             };
-            MethodPoint { method: name.to_string(), label, kind: raw.kind.value.clone(), params, grid, on_bench: BTreeMap::new(), at, param_at }
+            MethodPoint { method: name.to_string(), label, kind: raw.kind.value.clone(), entry: entry.clone(), params, grid, on_bench: BTreeMap::new(), at, param_at }
         })
         .collect())
+}
+
+/// A method's `entry:`: required for kind `python` (and its parameters may not use the
+/// engine's names for it), refused for every other kind.
+fn check_entry(raw: &RawMethod) -> Result<Option<(String, Loc)>, (Loc, String)> {
+    let python = raw.kind.value == "python";
+    match &raw.entry {
+        None if python => Err((
+            (&raw.kind).into(),
+            "a method of kind python names its agent with `entry: FILE.py:Name` (a file beside the pipeline) or `entry: package.module:Name`".into(),
+        )),
+        None => Ok(None),
+        Some(e) if !python => Err((e.into(), format!("`entry` is for methods of kind python; kind `{}` is arlpipe's own", raw.kind.value))),
+        Some(e) => {
+            let (where_, name) = e.value.rsplit_once(':').unwrap_or(("", ""));
+            if where_.trim().is_empty() || name.trim().is_empty() {
+                return Err((e.into(), format!("entry `{}` is not `FILE.py:Name` or `package.module:Name`", e.value)));
+            }
+            let reserved = |k: &str| ["entry", "python"].contains(&k);
+            if let Some((k, v)) = raw.params.iter().find(|(k, _)| reserved(k)) {
+                return Err((v.into(), format!("parameter `{k}` is the engine's own for a Python method (its entry and what it runs); name the agent's parameter otherwise")));
+            }
+            if let Some((k, v)) = raw.grid.iter().find(|(k, _)| reserved(k)) {
+                return Err((v.into(), format!("grid axis `{k}` is the engine's own for a Python method; name the agent's parameter otherwise")));
+            }
+            Ok(Some((e.value.clone(), e.into())))
+        }
+    }
 }
 
 fn check_reports(

@@ -129,6 +129,10 @@ pub struct Manifest {
     pub pid: u32,
     /// arlpipe version that computed it.
     pub version: String,
+    /// Set where its outputs may differ between two runs of its key: a Python agent that
+    /// does not claim `deterministic` computed it or one of its inputs.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub nondeterministic: bool,
 }
 
 /// How an entry came to be under its key without being computed there (`arlpipe accept`).

@@ -96,7 +96,7 @@ pub fn train_task(
     let (mut ret, mut len) = (0.0f64, 0usize);
     for step_in_task in 0..task_steps {
         let epsilon = method.epsilon(task, step_in_task, task_steps);
-        let action = agent.act(&obs, epsilon, rng);
+        let action = agent.act(&obs, epsilon, rng)?;
         let step = env.step(action)?;
         let terminal = truncation.done(step.terminal, step.truncated);
         let stats = agent.observe(&Transition { obs: &obs, action, reward: step.reward, next_obs: &step.obs, terminal }, rng)?;
@@ -144,7 +144,7 @@ pub fn evaluate(
         let mut obs = env.reset(rng);
         let (mut ret, mut length, mut terminal) = (0.0f64, 0usize, false);
         while length < max_steps {
-            let step = env.step(agent.greedy(&obs))?;
+            let step = env.step(agent.greedy(&obs)?)?;
             ret += step.reward as f64;
             length += 1;
             if step.terminal || step.truncated {

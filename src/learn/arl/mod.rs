@@ -563,10 +563,18 @@ impl ArlAgent {
     }
 }
 
+impl ArlAgent {
+    /// The action of highest Q for `obs` (ε-greedy's greedy half, and `greedy`).
+    fn greedy_action(&mut self, obs: &[f32]) -> usize {
+        self.s_q_one(obs);
+        argmax(&self.w.one.1)
+    }
+}
+
 impl Agent for ArlAgent {
-    fn act(&mut self, obs: &[f32], epsilon: f32, rng: &mut StageRng) -> usize {
+    fn act(&mut self, obs: &[f32], epsilon: f32, rng: &mut StageRng) -> Result<usize, LearnError> {
         let n_actions = self.n_actions;
-        explore::epsilon_greedy(epsilon, n_actions, rng, || self.greedy(obs))
+        Ok(explore::epsilon_greedy(epsilon, n_actions, rng, || self.greedy_action(obs)))
     }
 
     fn observe(&mut self, t: &Transition<'_>, rng: &mut StageRng) -> Result<LearnStats, LearnError> {
@@ -654,9 +662,8 @@ impl Agent for ArlAgent {
         Some((self.obs_len, self.n_actions))
     }
 
-    fn greedy(&mut self, obs: &[f32]) -> usize {
-        self.s_q_one(obs);
-        argmax(&self.w.one.1)
+    fn greedy(&mut self, obs: &[f32]) -> Result<usize, LearnError> {
+        Ok(self.greedy_action(obs))
     }
 
     fn save(&self, dir: &Path) -> Result<(), LearnError> {

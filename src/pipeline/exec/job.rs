@@ -100,7 +100,8 @@ pub fn run_stage(
     let runner = registry.get(stage.runner);
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         let params = StageParams::parse(kind, &stage.record.params)?;
-        runner.run(&params, &inputs, out_dir, &mut rng)
+        // a Python method's interpreter and folder travel beside the parameters (no key holds them)
+        crate::learn::python::with_runtime(graph.python.as_ref(), || runner.run(&params, &inputs, out_dir, &mut rng))
     }))
     .unwrap_or_else(|payload| {
         let what = payload
@@ -178,6 +179,7 @@ pub fn compute_stage(job: &Job<'_>, i: usize, replace: bool) -> Result<f64, Pipe
         host: host_name(),
         pid: std::process::id(),
         version: env!("CARGO_PKG_VERSION").to_string(),
+        nondeterministic: stage.nondeterministic,
     };
     job.store.publish(&stage.key, &staging, manifest, replace)?;
     Ok(spent.seconds)

@@ -82,7 +82,7 @@ impl Evaluated<'_> {
 }
 
 impl Agent for Evaluated<'_> {
-    fn act(&mut self, obs: &[f32], epsilon: f32, rng: &mut StageRng) -> usize {
+    fn act(&mut self, obs: &[f32], epsilon: f32, rng: &mut StageRng) -> Result<usize, LearnError> {
         self.inner.act(obs, epsilon, rng)
     }
 
@@ -110,7 +110,7 @@ impl Agent for Evaluated<'_> {
         self.inner.set_task_length(task_steps)
     }
 
-    fn greedy(&mut self, obs: &[f32]) -> usize {
+    fn greedy(&mut self, obs: &[f32]) -> Result<usize, LearnError> {
         self.inner.greedy(obs)
     }
 
@@ -136,7 +136,8 @@ impl Agent for Evaluated<'_> {
 }
 
 pub(crate) fn curve(p: &CurveParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
-    // what the train stage does before its training, in its order (nothing draws from `rng`)
+    // what the train stage does before its training, in its order (only a Python agent's
+    // resume draws from `rng`, its seed, as the train stage's does)
     let cfg = bench_of(&p.place)?;
     let mut env = env_of(&cfg);
     check_task("curve", p.task, env.n_tasks())?;
@@ -145,7 +146,7 @@ pub(crate) fn curve(p: &CurveParams, inputs: &[StageInput], out_dir: &Path, rng:
         return Err(ProtocolError::Params(format!("curve: every = {}: must lie in 1..={} (the task's steps)", p.every, p.task_steps)));
     }
     let method = method_config(&p.method)?;
-    let inner = method.resume(&parent_agent(inputs, "curve")?.join("agent"))?;
+    let inner = method.resume(&parent_agent(inputs, "curve")?.join("agent"), rng)?;
     let mut agent = Evaluated { inner, p, env: env_of(&cfg), max_steps: cfg.id().eval_max_steps(), learnt: 0, points: Vec::new(), failed: None };
     let trained = run::train_task(env.as_mut(), &mut agent, &method, p.task - 1, p.task_steps, p.truncation, rng);
     if let Some(e) = agent.failed.take() {

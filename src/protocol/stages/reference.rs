@@ -62,7 +62,7 @@ pub(crate) fn reference(p: &ReferenceParams, inputs: &[StageInput], out_dir: &Pa
     let mut env = env_of(&cfg);
     check_task("reference", p.task, env.n_tasks())?;
     let method = method_config(&p.method)?;
-    let mut agent = method.resume(&parent_agent(inputs, "reference")?.join("agent"))?;
+    let mut agent = method.resume(&parent_agent(inputs, "reference")?.join("agent"), rng)?;
     let mut alone = Shifted { inner: env_of(&cfg), offset: p.task - 1 };
     let log = run::train_task(&mut alone, agent.as_mut(), &method, 0, p.task_steps, p.truncation, rng)?;
     logs::write_episodes(&out_dir.join("episodes.parquet"), p.task, &log.episodes)?;

@@ -17,7 +17,7 @@ pub(crate) fn train(p: &TrainParams, inputs: &[StageInput], out_dir: &Path, rng:
     let mut env = env_of(&cfg);
     check_task("train", p.task, env.n_tasks())?;
     let method = method_config(&p.method)?;
-    let mut agent = method.resume(&parent_agent(inputs, "train")?.join("agent"))?;
+    let mut agent = method.resume(&parent_agent(inputs, "train")?.join("agent"), rng)?;
     let log = run::train_task(env.as_mut(), agent.as_mut(), &method, p.task - 1, p.task_steps, p.truncation, rng)?;
     logs::write_train_log(&out_dir.join("train_log.parquet"), p.task, &log.steps)?;
     logs::write_episodes(&out_dir.join("episodes.parquet"), p.task, &log.episodes)?;

@@ -252,12 +252,18 @@ impl<'a> Run<'a> {
                exit 3\n\
              fi\n\
              key=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" {keys})\n\
-             exec {bin} --cache \"$cache\" worker {snap} --stage \"$key\" --threads \"${{SLURM_CPUS_PER_TASK:-1}}\"\n",
+             exec {bin} --cache \"$cache\" worker {snap} --stage \"$key\" --threads \"${{SLURM_CPUS_PER_TASK:-1}}\"{python}\n",
             cache = q(&self.cache),
             bin = q(&self.exec.binary),
             bin_msg = self.exec.binary.display(),
             keys = q(keys_file),
             snap = q(snapshot),
+            // the copy of the pipeline lies in the cache: a Python method's entry is found
+            // against the original's folder, with the interpreter the plan probed
+            python = match &self.job.graph.python {
+                Some(rt) => format!(" --root {} --python {}", q(&rt.root), q(&rt.interpreter)),
+                None => String::new(),
+            },
         )
     }
 

@@ -1,0 +1,166 @@
+//! The worker process that hosts a Python agent (`python -m arlpipe.worker`) and the frames
+//! exchanged with it over its stdin and stdout (python/arlpipe/worker.py is the other half).
+//!
+//! A request is `op: u8, length: u32 LE, payload`; a reply `status: u8 (0 ok, 1 the agent
+//! raised), length: u32 LE, payload`. Observations travel as raw little-endian f32, so a
+//! step costs two small writes and two reads on each side. The worker's stderr (the agent's
+//! prints, Python's warnings) is drained by a thread into a bounded tail that every error
+//! message carries.
+
+use super::runtime::PythonRuntime;
+use crate::learn::LearnError;
+use std::collections::VecDeque;
+use std::io::{BufRead, BufReader, BufWriter, Read, Write};
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::sync::{Arc, Mutex};
+
+/// The version of the frames and calls (python/arlpipe/worker.py `PROTOCOL`); the probe
+/// refuses a worker of another.
+pub const PROTOCOL: u32 = 1;
+
+/// The operations of protocol 1 (python/arlpipe/worker.py `OP_*`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Op {
+    /// Construct the agent: JSON {root, entry, obs_size, n_actions, params, seed}.
+    Init = 1,
+    /// Restore the agent from a folder (UTF-8 path).
+    Load = 2,
+    /// ε (f32) and an observation → the action (u32).
+    Act = 3,
+    /// action (u32), reward (f32), terminal (u8, 3 bytes padding), obs, next_obs → flags (u8: bit 0 a loss, bit 1
+    /// a |TD|), loss, |TD| (f32).
+    Observe = 4,
+    /// A task onset (u32, 1-based).
+    Task = 5,
+    /// Save the agent into a folder (UTF-8 path).
+    Save = 6,
+    /// The agent's memory in bytes (u64).
+    Memory = 7,
+    /// End the worker.
+    Close = 8,
+}
+
+/// Lines of the worker's stderr kept for error messages.
+const STDERR_TAIL_LINES: usize = 60;
+
+/// A running worker and its pipes.
+pub struct Worker {
+    child: Child,
+    input: BufWriter<ChildStdin>,
+    output: BufReader<ChildStdout>,
+    stderr_tail: Arc<Mutex<VecDeque<String>>>,
+    request: Vec<u8>,
+    reply: Vec<u8>,
+    /// The entry it hosts, for messages.
+    entry: String,
+}
+
+impl std::fmt::Debug for Worker {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Worker").field("pid", &self.child.id()).field("entry", &self.entry).finish()
+    }
+}
+
+fn bridge_err(entry: &str, message: impl std::fmt::Display) -> LearnError {
+    LearnError::Python { entry: entry.to_string(), message: message.to_string() }
+}
+
+impl Worker {
+    /// Starts `python -m arlpipe.worker` under `rt`'s interpreter for agent `entry`.
+    pub fn start(rt: &PythonRuntime, entry: &str) -> Result<Worker, LearnError> {
+        let mut child = Command::new(&rt.interpreter)
+            .args(["-u", "-m", "arlpipe.worker"])
+            .current_dir(&rt.root)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .map_err(|e| bridge_err(entry, format!("cannot start {} -m arlpipe.worker: {e}", rt.interpreter.display())))?;
+        let (Some(stdin), Some(stdout), Some(stderr)) = (child.stdin.take(), child.stdout.take(), child.stderr.take()) else {
+            return Err(bridge_err(entry, "the worker's pipes were not opened"));
+        };
+        let stderr_tail = Arc::new(Mutex::new(VecDeque::new()));
+        let tail = Arc::clone(&stderr_tail);
+        std::thread::spawn(move || {
+            for line in BufReader::new(stderr).lines() {
+                let Ok(line) = line else { break };
+                let mut t = tail.lock().unwrap_or_else(|p| p.into_inner());
+                if t.len() == STDERR_TAIL_LINES {
+                    t.pop_front();
+                }
+                t.push_back(line);
+            }
+        });
+        Ok(Worker {
+            child,
+            input: BufWriter::with_capacity(1 << 16, stdin),
+            output: BufReader::with_capacity(1 << 16, stdout),
+            stderr_tail,
+            request: Vec::new(),
+            reply: Vec::new(),
+            entry: entry.to_string(),
+        })
+    }
+
+    /// The worker's stderr so far (its last lines), for an error message.
+    fn stderr_text(&self) -> String {
+        // the drain thread may still be reading the lines of a worker that just died
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        let t = self.stderr_tail.lock().unwrap_or_else(|p| p.into_inner());
+        t.iter().cloned().collect::<Vec<_>>().join("\n")
+    }
+
+    fn died(&mut self, what: &str, e: std::io::Error) -> LearnError {
+        let status = self.child.try_wait().ok().flatten().map(|s| format!(" ({s})")).unwrap_or_default();
+        let tail = self.stderr_text();
+        let tail = if tail.is_empty() { String::new() } else { format!("\nits stderr:\n{tail}") };
+        bridge_err(&self.entry, format!("the worker died{status} while {what}: {e}{tail}"))
+    }
+
+    /// Sends `op` with the payload `fill` writes, and returns the reply's payload (valid until
+    /// the next call). A reply with status 1 (the agent raised) is an error with its traceback.
+    pub fn call(&mut self, op: Op, fill: impl FnOnce(&mut Vec<u8>)) -> Result<&[u8], LearnError> {
+        self.request.clear();
+        self.request.extend_from_slice(&[op as u8, 0, 0, 0, 0]);
+        fill(&mut self.request);
+        let n = u32::try_from(self.request.len() - 5).map_err(|_| bridge_err(&self.entry, "a request over 4 GiB"))?;
+        self.request[1..5].copy_from_slice(&n.to_le_bytes());
+        let sent = self.input.write_all(&self.request).and_then(|_| self.input.flush());
+        if let Err(e) = sent {
+            return Err(self.died(&format!("taking request {op:?}"), e));
+        }
+        let mut head = [0u8; 5];
+        if let Err(e) = self.output.read_exact(&mut head) {
+            return Err(self.died(&format!("answering request {op:?}"), e));
+        }
+        let len = u32::from_le_bytes([head[1], head[2], head[3], head[4]]) as usize;
+        self.reply.resize(len, 0);
+        if let Err(e) = self.output.read_exact(&mut self.reply) {
+            return Err(self.died(&format!("answering request {op:?}"), e));
+        }
+        if head[0] != 0 {
+            let text = String::from_utf8_lossy(&self.reply).into_owned();
+            let tail = self.stderr_text();
+            let tail = if tail.is_empty() { String::new() } else { format!("\nits stderr:\n{tail}") };
+            return Err(bridge_err(&self.entry, format!("{op:?} raised:\n{}{tail}", text.trim_end())));
+        }
+        Ok(&self.reply)
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        // A polite close, then a kill for a worker that hangs in its agent's code.
+        let _ = self.input.write_all(&[Op::Close as u8, 0, 0, 0, 0]).and_then(|_| self.input.flush());
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(5);
+        while std::time::Instant::now() < deadline {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
