@@ -17,6 +17,7 @@ pub mod host;
 pub mod learn;
 pub mod pipeline;
 pub mod protocol;
+pub mod pybridge;
 pub mod report;
 pub mod rng;
 pub mod sim;

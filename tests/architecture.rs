@@ -25,6 +25,7 @@ const FLOORS: &[(&str, u32)] = &[
     ("fingerprint", 1),
     ("compute", 1),
     ("host", 1),
+    ("pybridge", 1),
     ("sim", 2),
     ("bench", 3),
     ("learn", 3),

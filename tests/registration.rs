@@ -49,7 +49,7 @@ fn python_kind_is_registered(registry: &arlpipe::pipeline::Registry) {
     let err = MethodConfig::from_parts("python", &Default::default()).unwrap_err().to_string();
     assert!(err.contains("`entry` is missing"), "{err}");
     let record = serde_json::json!({
-        "protocol": arlpipe::learn::python::PROTOCOL, "interpreter": "cpython 3.11.7", "sources": {"a.py": "00"},
+        "protocol": arlpipe::pybridge::PROTOCOL, "interpreter": "cpython 3.11.7", "sources": {"a.py": "00"},
         "worker": "00", "distributions": {"arlpipe": "0.1.0"}, "deterministic": true,
     });
     let params: ParamMap = [("entry".to_string(), serde_json::json!("a.py:Agent")), ("python".to_string(), record), ("lr".to_string(), serde_json::json!(0.1))].into_iter().collect();

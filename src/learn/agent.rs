@@ -14,6 +14,15 @@ pub trait Agent: Send {
     fn act(&mut self, obs: &[f32], epsilon: f32, rng: &mut StageRng) -> Result<usize, LearnError>;
     /// Learns from one transition (the agent decides what to store and when to update).
     fn observe(&mut self, t: &Transition<'_>, rng: &mut StageRng) -> Result<LearnStats, LearnError>;
+    /// Learns from `t`, then acts on its `next_obs` with `next_epsilon`: what the protocol
+    /// calls for a step whose episode goes on. The default is those two calls, in that order
+    /// (so a native learner draws from `rng` exactly as before); a Python agent makes them one
+    /// round trip to its worker.
+    fn observe_and_act(&mut self, t: &Transition<'_>, next_epsilon: f32, rng: &mut StageRng) -> Result<(LearnStats, usize), LearnError> {
+        let stats = self.observe(t, rng)?;
+        let action = self.act(t.next_obs, next_epsilon, rng)?;
+        Ok((stats, action))
+    }
     /// Initialises the agent from the babbling phase's random-policy transitions (ARL: the
     /// generator and solver); methods without babbling ignore them.
     fn babble(&mut self, _data: &replay::Store, _rng: &mut StageRng) -> Result<(), LearnError> {

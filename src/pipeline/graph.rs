@@ -20,7 +20,7 @@ use super::registry::Registry;
 use super::spec::{Loc, MethodPoint, Pipeline};
 use super::PipelineError;
 use crate::protocol::{BabbleParams, CurveParams, EvalParams, ReferenceParams, InitParams, Method, ParamMap, Place, ReferencePolicy, ScoreParams, StageKind, StageParams, StageRunner, TrainParams};
-use crate::learn::python::{ProbeError, PythonRecord, PythonRuntime};
+use crate::pybridge::{ProbeError, PythonRecord, PythonRuntime};
 use serde_json::Value;
 use std::collections::{BTreeMap, HashMap};
 
@@ -108,7 +108,7 @@ pub struct Graph {
     /// benchmark, seed, task, policy order.
     pub scores: Vec<ScoreRef>,
     /// The interpreter and folder of its Python methods (none without them): what the
-    /// executors hand each stage beside its parameters (`learn::python::with_runtime`).
+    /// executors hand each stage beside its parameters (`pybridge::with_runtime`).
     pub python: Option<PythonRuntime>,
     by_key: HashMap<StageKey, usize>,
 }
@@ -463,16 +463,17 @@ impl Builder<'_> {
 fn probe_python_methods(p: &Pipeline) -> Result<(Option<PythonRuntime>, BTreeMap<String, PythonRecord>), PipelineError> {
     let mut probed = BTreeMap::new();
     let Some(first) = p.methods.iter().find(|m| m.entry.is_some()) else { return Ok((None, probed)) };
-    let (rt, source) = PythonRuntime::find(p.python.as_ref().map(|(s, _)| s.as_str()), &p.root);
+    let (mut rt, source) = PythonRuntime::find(p.python.as_ref().map(|(s, _)| s.as_str()), &p.root);
     for mp in &p.methods {
         let Some((entry, entry_at)) = &mp.entry else { continue };
         if probed.contains_key(&mp.method) {
             continue;
         }
-        let record = crate::learn::python::probe(&rt, &source, entry).map_err(|e| match e {
+        let (record, worker) = crate::pybridge::probe(&rt, &source, entry).map_err(|e| match e {
             ProbeError::Interpreter(m) => spec_err(p, p.python.as_ref().map(|(_, at)| *at).unwrap_or(first.at), format!("method `{}`: {m}", mp.method)),
             ProbeError::Entry(m) => spec_err(p, *entry_at, format!("method `{}`: {m}", mp.method)),
         })?;
+        rt.worker = Some(worker);
         probed.insert(mp.method.clone(), record);
     }
     Ok((Some(rt), probed))

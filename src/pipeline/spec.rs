@@ -282,7 +282,7 @@ pub struct Pipeline {
     pub source: Edited,
     /// The interpreter of its Python methods (`python:`; relative to the pipeline's folder
     /// where it has a `/`), with where it is written; none: ARLPIPE_PYTHON, the active
-    /// virtual environment or `python3` (`learn::python::PythonRuntime::find`).
+    /// virtual environment or `python3` (`pybridge::PythonRuntime::find`).
     pub python: Option<(String, Loc)>,
     /// The folder a Python method's `FILE.py:Name` entry is written against: the pipeline
     /// file's (a cluster job, which reads a copy of the file, is told the original's).

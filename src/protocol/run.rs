@@ -94,12 +94,27 @@ pub fn train_task(
     let mut log = TrainLog { steps: Vec::with_capacity(task_steps), episodes: Vec::new() };
     let mut obs = env.reset(rng);
     let (mut ret, mut len) = (0.0f64, 0usize);
+    // the action of a step whose observation the previous step's `observe_and_act` saw
+    let mut next_action = None;
     for step_in_task in 0..task_steps {
         let epsilon = method.epsilon(task, step_in_task, task_steps);
-        let action = agent.act(&obs, epsilon, rng)?;
+        let action = match next_action.take() {
+            Some(a) => a,
+            None => agent.act(&obs, epsilon, rng)?,
+        };
         let step = env.step(action)?;
         let terminal = truncation.done(step.terminal, step.truncated);
-        let stats = agent.observe(&Transition { obs: &obs, action, reward: step.reward, next_obs: &step.obs, terminal }, rng)?;
+        let t = Transition { obs: &obs, action, reward: step.reward, next_obs: &step.obs, terminal };
+        // where the episode and the task go on, the next action is on this step's next
+        // observation: learning and acting in one call (the same calls, in the same order)
+        let goes_on = !(step.terminal || step.truncated) && step_in_task + 1 < task_steps;
+        let stats = if goes_on {
+            let (stats, a) = agent.observe_and_act(&t, method.epsilon(task, step_in_task + 1, task_steps), rng)?;
+            next_action = Some(a);
+            stats
+        } else {
+            agent.observe(&t, rng)?
+        };
         log.steps.push(StepRecord {
             step: step_in_task,
             epsilon,

@@ -6,9 +6,8 @@
 //! parameters with the probe's record) and `python/`, the folder the agent's own `save`
 //! writes. A train stage resumes its parent's checkpoint only with the same parameters.
 
-use super::bridge::{Op, Worker};
 use super::config::PythonConfig;
-use super::runtime::current_runtime;
+use crate::pybridge::{BridgeError, Op, Worker, current_runtime};
 use crate::learn::checkpoint::{self, META_FILE};
 use crate::learn::{Agent, LearnError, LearnStats, Transition, check_transition};
 use crate::rng::StageRng;
@@ -39,6 +38,15 @@ pub struct PythonAgent {
     pub deterministic: bool,
     /// An error of a call that cannot return one (`on_task_start`), returned by the next call.
     pending: Option<LearnError>,
+    /// The next observation of the last `observe_and_act` (the worker keeps it: the next
+    /// step's observation, where equal, is not sent again); empty after any other call.
+    last_next_obs: Mutex<Vec<f32>>,
+}
+
+impl From<BridgeError> for LearnError {
+    fn from(e: BridgeError) -> LearnError {
+        LearnError::Python { entry: e.what, message: e.message }
+    }
 }
 
 fn push_f32s(b: &mut Vec<u8>, xs: &[f32]) {
@@ -76,7 +84,7 @@ impl PythonAgent {
         }
         let claims: Claims = serde_json::from_slice(reply)
             .map_err(|e| LearnError::Python { entry: cfg.entry.clone(), message: format!("the worker's answer to Init: {e}") })?;
-        Ok(PythonAgent { worker: Mutex::new(worker), cfg: cfg.clone(), obs_len, n_actions, deterministic: claims.deterministic, pending: None })
+        Ok(PythonAgent { worker: Mutex::new(worker), cfg: cfg.clone(), obs_len, n_actions, deterministic: claims.deterministic, pending: None, last_next_obs: Mutex::new(Vec::new()) })
     }
 
     /// The agent of `cfg` restored from the checkpoint in `dir` (a train stage's parent),
@@ -106,9 +114,16 @@ impl PythonAgent {
         self.call(Op::Load, |b| b.extend_from_slice(path.to_string_lossy().as_bytes())).map(|_| ())
     }
 
+    /// The next observation the worker keeps, if any (emptied by every call but
+    /// `observe_and_act`: the worker forgets it then too).
+    fn kept(&self) -> std::sync::MutexGuard<'_, Vec<f32>> {
+        self.last_next_obs.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
     fn call(&self, op: Op, fill: impl FnOnce(&mut Vec<u8>)) -> Result<Vec<u8>, LearnError> {
+        self.kept().clear();
         let mut w = self.worker.lock().unwrap_or_else(|p| p.into_inner());
-        w.call(op, fill).map(|r| r.to_vec())
+        Ok(w.call(op, fill).map(|r| r.to_vec())?)
     }
 
     fn action(&mut self, obs: &[f32], epsilon: f32) -> Result<usize, LearnError> {
@@ -118,6 +133,7 @@ impl PythonAgent {
         if obs.len() != self.obs_len {
             return Err(crate::learn::invalid("obs", obs.len(), format!("observations of {} values", self.obs_len)));
         }
+        self.kept().clear();
         let mut w = self.worker.lock().unwrap_or_else(|p| p.into_inner());
         let reply = w.call(Op::Act, |b| {
             b.extend_from_slice(&epsilon.to_le_bytes());
@@ -138,6 +154,7 @@ impl Agent for PythonAgent {
             return Err(e);
         }
         check_transition(t, self.obs_len, self.n_actions)?;
+        self.kept().clear();
         let mut w = self.worker.lock().unwrap_or_else(|p| p.into_inner());
         let reply = w.call(Op::Observe, |b| {
             b.extend_from_slice(&(t.action as u32).to_le_bytes());
@@ -153,6 +170,36 @@ impl Agent for PythonAgent {
         let f = |i: usize| f32::from_le_bytes([reply[i], reply[i + 1], reply[i + 2], reply[i + 3]]);
         let (flags, loss, td) = (reply[0], f(1), f(5));
         Ok(LearnStats { loss: (flags & 1 != 0).then_some(loss), td_abs: (flags & 2 != 0).then_some(td), sigma: None })
+    }
+
+    fn observe_and_act(&mut self, t: &Transition<'_>, next_epsilon: f32, _rng: &mut StageRng) -> Result<(LearnStats, usize), LearnError> {
+        if let Some(e) = self.pending.take() {
+            return Err(e);
+        }
+        check_transition(t, self.obs_len, self.n_actions)?;
+        let mut kept = self.last_next_obs.lock().unwrap_or_else(|p| p.into_inner());
+        let resent = kept.as_slice() != t.obs;
+        kept.clear();
+        let mut w = self.worker.lock().unwrap_or_else(|p| p.into_inner());
+        let reply = w.call(Op::ObserveAct, |b| {
+            b.extend_from_slice(&(t.action as u32).to_le_bytes());
+            b.extend_from_slice(&t.reward.to_le_bytes());
+            b.extend_from_slice(&[u8::from(t.terminal) | if resent { 0 } else { 2 }, 0, 0, 0]);
+            b.extend_from_slice(&next_epsilon.to_le_bytes());
+            if resent {
+                push_f32s(b, t.obs);
+            }
+            push_f32s(b, t.next_obs);
+        });
+        let reply = reply?;
+        if reply.len() < 16 {
+            return Err(LearnError::Python { entry: self.cfg.entry.clone(), message: "a short answer to ObserveAct".into() });
+        }
+        let f = |i: usize| [reply[i], reply[i + 1], reply[i + 2], reply[i + 3]];
+        let (flags, loss, td) = (reply[0], f32::from_le_bytes(f(4)), f32::from_le_bytes(f(8)));
+        let action = u32::from_le_bytes(f(12)) as usize;
+        kept.extend_from_slice(t.next_obs);
+        Ok((LearnStats { loss: (flags & 1 != 0).then_some(loss), td_abs: (flags & 2 != 0).then_some(td), sigma: None }, action))
     }
 
     fn on_task_start(&mut self, task: usize) {

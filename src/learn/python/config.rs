@@ -2,7 +2,7 @@
 //! record of what it runs, the protocol's ε schedule, and the agent's own parameters, which
 //! the engine passes through as the pipeline wrote them.
 
-use super::probe::PythonRecord;
+use crate::pybridge::PythonRecord;
 use crate::learn::{LearnError, explore, invalid};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};

@@ -101,7 +101,7 @@ pub fn run_stage(
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         let params = StageParams::parse(kind, &stage.record.params)?;
         // a Python method's interpreter and folder travel beside the parameters (no key holds them)
-        crate::learn::python::with_runtime(graph.python.as_ref(), || runner.run(&params, &inputs, out_dir, &mut rng))
+        crate::pybridge::with_runtime(graph.python.as_ref(), || runner.run(&params, &inputs, out_dir, &mut rng))
     }))
     .unwrap_or_else(|payload| {
         let what = payload

@@ -1,5 +1,6 @@
-//! The worker process that hosts a Python agent (`python -m arlpipe.worker`) and the frames
-//! exchanged with it over its stdin and stdout (python/arlpipe/worker.py is the other half).
+//! The worker process that hosts a Python agent or a Gymnasium task sequence (`python -m
+//! arlpipe.worker`) and the frames exchanged with it over its stdin and stdout
+//! (python/arlpipe/worker.py is the other half).
 //!
 //! A request is `op: u8, length: u32 LE, payload`; a reply `status: u8 (0 ok, 1 the agent
 //! raised), length: u32 LE, payload`. Observations travel as raw little-endian f32, so a
@@ -8,7 +9,6 @@
 //! message carries.
 
 use super::runtime::PythonRuntime;
-use crate::learn::LearnError;
 use std::collections::VecDeque;
 use std::io::{BufRead, BufReader, BufWriter, Read, Write};
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
@@ -39,6 +39,80 @@ pub enum Op {
     Memory = 7,
     /// End the worker.
     Close = 8,
+    /// Make a Gymnasium task sequence: JSON {root, tasks} → JSON {obs_size, n_actions}.
+    EnvMake = 9,
+    /// Switch to a task (u32, 0-based).
+    EnvTask = 10,
+    /// Reset with a seed (u64) → the observation (f32).
+    EnvReset = 11,
+    /// An action (u32) → flags (u8: bit 0 terminated, bit 1 truncated, 3 bytes padding),
+    /// reward (f32), the observation (f32).
+    EnvStep = 12,
+    /// An `Observe` whose header also carries the next step's ε (16 bytes), then an `Act` on
+    /// its `next_obs` → flags (u8, 3 bytes padding), loss, |TD| (f32), the action (u32).
+    ObserveAct = 13,
+}
+
+/// What went wrong with a worker: its agent or env raised (the message holds the traceback),
+/// or the process could not start or died (with its exit status and the tail of its stderr).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{message}")]
+pub struct BridgeError {
+    /// What the worker hosts (an agent's entry, a benchmark's name), for messages.
+    pub what: String,
+    /// What happened.
+    pub message: String,
+}
+
+/// A stage and its worker take turns (the stage steps the env, the worker acts), so they
+/// share one CPU: a pipe's wake-up on the same CPU costs a few µs, across two CPUs of this
+/// VM about 28 (a ping-pong of one byte: 8.6 µs a round trip on one CPU, 56 on two).
+/// `ARLPIPE_PYTHON_PIN=0` leaves both where the scheduler puts them (for an agent that
+/// runs threads of its own, such as PyTorch's). No byte depends on it.
+struct CpuPin {
+    /// The stage thread's affinity before, restored at drop on that thread.
+    before: libc::cpu_set_t,
+    thread: libc::pid_t,
+}
+
+impl CpuPin {
+    /// Pins the calling thread and process `child` to the CPU the thread runs on now.
+    fn share_current_cpu(child: u32) -> Option<CpuPin> {
+        if std::env::var("ARLPIPE_PYTHON_PIN").is_ok_and(|v| v == "0") {
+            return None;
+        }
+        let size = std::mem::size_of::<libc::cpu_set_t>();
+        // SAFETY: sched_getcpu and gettid take no arguments; cpu_set_t is plain data, valid
+        // zeroed, and sched_{get,set}affinity read or write exactly `size` bytes of it.
+        unsafe {
+            let cpu = libc::sched_getcpu();
+            if cpu < 0 {
+                return None;
+            }
+            let mut before: libc::cpu_set_t = std::mem::zeroed();
+            if libc::sched_getaffinity(0, size, &mut before) != 0 {
+                return None;
+            }
+            let mut one: libc::cpu_set_t = std::mem::zeroed();
+            libc::CPU_SET(cpu as usize, &mut one);
+            if libc::sched_setaffinity(child as libc::pid_t, size, &one) != 0 || libc::sched_setaffinity(0, size, &one) != 0 {
+                libc::sched_setaffinity(0, size, &before);
+                return None;
+            }
+            Some(CpuPin { before, thread: libc::gettid() })
+        }
+    }
+}
+
+impl Drop for CpuPin {
+    fn drop(&mut self) {
+        // SAFETY: as above; only the thread that was pinned gets its mask back.
+        unsafe {
+            if libc::gettid() == self.thread {
+                libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &self.before);
+            }
+        }
+    }
 }
 
 /// Lines of the worker's stderr kept for error messages.
@@ -52,33 +126,40 @@ pub struct Worker {
     stderr_tail: Arc<Mutex<VecDeque<String>>>,
     request: Vec<u8>,
     reply: Vec<u8>,
-    /// The entry it hosts, for messages.
-    entry: String,
+    /// What it hosts, for messages.
+    what: String,
+    /// The CPU it shares with the stage's thread (dropped after the child is gone).
+    _pin: Option<CpuPin>,
 }
 
 impl std::fmt::Debug for Worker {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Worker").field("pid", &self.child.id()).field("entry", &self.entry).finish()
+        f.debug_struct("Worker").field("pid", &self.child.id()).field("hosts", &self.what).finish()
     }
 }
 
-fn bridge_err(entry: &str, message: impl std::fmt::Display) -> LearnError {
-    LearnError::Python { entry: entry.to_string(), message: message.to_string() }
+fn bridge_err(what: &str, message: impl std::fmt::Display) -> BridgeError {
+    BridgeError { what: what.to_string(), message: message.to_string() }
 }
 
 impl Worker {
-    /// Starts `python -m arlpipe.worker` under `rt`'s interpreter for agent `entry`.
-    pub fn start(rt: &PythonRuntime, entry: &str) -> Result<Worker, LearnError> {
-        let mut child = Command::new(&rt.interpreter)
-            .args(["-u", "-m", "arlpipe.worker"])
+    /// Starts `python -m arlpipe.worker` under `rt`'s interpreter, to host `what` (an agent's
+    /// entry, a benchmark's name: for messages).
+    pub fn start(rt: &PythonRuntime, what: &str) -> Result<Worker, BridgeError> {
+        let mut command = Command::new(&rt.interpreter);
+        match &rt.worker {
+            Some(script) => command.arg("-u").arg(script),
+            None => command.args(["-u", "-m", "arlpipe.worker"]),
+        };
+        let mut child = command
             .current_dir(&rt.root)
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
-            .map_err(|e| bridge_err(entry, format!("cannot start {} -m arlpipe.worker: {e}", rt.interpreter.display())))?;
+            .map_err(|e| bridge_err(what, format!("cannot start {} -m arlpipe.worker: {e}", rt.interpreter.display())))?;
         let (Some(stdin), Some(stdout), Some(stderr)) = (child.stdin.take(), child.stdout.take(), child.stderr.take()) else {
-            return Err(bridge_err(entry, "the worker's pipes were not opened"));
+            return Err(bridge_err(what, "the worker's pipes were not opened"));
         };
         let stderr_tail = Arc::new(Mutex::new(VecDeque::new()));
         let tail = Arc::clone(&stderr_tail);
@@ -92,14 +173,16 @@ impl Worker {
                 t.push_back(line);
             }
         });
+        let pin = CpuPin::share_current_cpu(child.id());
         Ok(Worker {
+            _pin: pin,
             child,
             input: BufWriter::with_capacity(1 << 16, stdin),
             output: BufReader::with_capacity(1 << 16, stdout),
             stderr_tail,
             request: Vec::new(),
             reply: Vec::new(),
-            entry: entry.to_string(),
+            what: what.to_string(),
         })
     }
 
@@ -111,20 +194,20 @@ impl Worker {
         t.iter().cloned().collect::<Vec<_>>().join("\n")
     }
 
-    fn died(&mut self, what: &str, e: std::io::Error) -> LearnError {
+    fn died(&mut self, doing: &str, e: std::io::Error) -> BridgeError {
         let status = self.child.try_wait().ok().flatten().map(|s| format!(" ({s})")).unwrap_or_default();
         let tail = self.stderr_text();
         let tail = if tail.is_empty() { String::new() } else { format!("\nits stderr:\n{tail}") };
-        bridge_err(&self.entry, format!("the worker died{status} while {what}: {e}{tail}"))
+        bridge_err(&self.what, format!("the worker died{status} while {doing}: {e}{tail}"))
     }
 
     /// Sends `op` with the payload `fill` writes, and returns the reply's payload (valid until
     /// the next call). A reply with status 1 (the agent raised) is an error with its traceback.
-    pub fn call(&mut self, op: Op, fill: impl FnOnce(&mut Vec<u8>)) -> Result<&[u8], LearnError> {
+    pub fn call(&mut self, op: Op, fill: impl FnOnce(&mut Vec<u8>)) -> Result<&[u8], BridgeError> {
         self.request.clear();
         self.request.extend_from_slice(&[op as u8, 0, 0, 0, 0]);
         fill(&mut self.request);
-        let n = u32::try_from(self.request.len() - 5).map_err(|_| bridge_err(&self.entry, "a request over 4 GiB"))?;
+        let n = u32::try_from(self.request.len() - 5).map_err(|_| bridge_err(&self.what, "a request over 4 GiB"))?;
         self.request[1..5].copy_from_slice(&n.to_le_bytes());
         let sent = self.input.write_all(&self.request).and_then(|_| self.input.flush());
         if let Err(e) = sent {
@@ -143,7 +226,7 @@ impl Worker {
             let text = String::from_utf8_lossy(&self.reply).into_owned();
             let tail = self.stderr_text();
             let tail = if tail.is_empty() { String::new() } else { format!("\nits stderr:\n{tail}") };
-            return Err(bridge_err(&self.entry, format!("{op:?} raised:\n{}{tail}", text.trim_end())));
+            return Err(bridge_err(&self.what, format!("{op:?} raised:\n{}{tail}", text.trim_end())));
         }
         Ok(&self.reply)
     }

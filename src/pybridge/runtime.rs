@@ -13,6 +13,10 @@ pub struct PythonRuntime {
     pub interpreter: PathBuf,
     /// The pipeline file's folder.
     pub root: PathBuf,
+    /// The installed `arlpipe/worker.py`, as the probe found it: run as a script, it starts
+    /// in 0.08 s where `-m arlpipe.worker` (which imports the whole package, gymnasium
+    /// with it) takes 0.27 s. None: `-m arlpipe.worker`.
+    pub worker: Option<PathBuf>,
 }
 
 /// Where an interpreter came from, for the messages that name it.
@@ -58,7 +62,7 @@ impl PythonRuntime {
         } else {
             (PathBuf::from("python3"), InterpreterSource::Path)
         };
-        (PythonRuntime { interpreter, root: root.to_path_buf() }, source)
+        (PythonRuntime { interpreter, root: root.to_path_buf(), worker: None }, source)
     }
 }
 
