@@ -67,9 +67,14 @@ fn python_kind_is_registered(registry: &arlpipe::pipeline::Registry) {
 #[test]
 fn every_benchmark_is_served_built_keyed_and_owns_its_parameters() {
     let registry = default_registry();
-    let served: Vec<&str> = registry.benchmarks().into_iter().filter(|b| *b != "toy").collect();
+    let served: Vec<&str> = registry.benchmarks().into_iter().filter(|b| !["toy", arlpipe::protocol::GYMNASIUM].contains(b)).collect();
     let names: Vec<&str> = BenchmarkId::ALL.iter().map(|b| b.name()).collect();
-    assert_eq!(served, names, "the engine serves exactly the benchmarks bench::BenchmarkId lists");
+    assert_eq!(served, names, "the engine serves exactly the benchmarks bench::BenchmarkId lists, and Gymnasium sequences");
+    assert!(registry.lookup(arlpipe::protocol::GYMNASIUM).is_ok(), "a benchmark of kind gymnasium is served");
+    let runner = registry.get(registry.lookup(arlpipe::protocol::GYMNASIUM).unwrap());
+    let code = runner.components(StageKind::Train, arlpipe::protocol::GYMNASIUM, Some("ddqn")).unwrap();
+    assert!(code.contains(&&arlpipe::bench::gymnasium::COMPONENT), "a Gymnasium sequence's stages are keyed by its bridge's code");
+    assert!(!code.contains(&&arlpipe::sim::COMPONENT), "and not by the simulator, which it does not run");
     for id in BenchmarkId::ALL {
         assert_eq!(id.name().parse::<BenchmarkId>().unwrap(), id);
         let env = make_env(id, &BenchConfig::default()).unwrap();

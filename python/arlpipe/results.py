@@ -2,6 +2,7 @@
 
 import json
 import os
+import sys
 from dataclasses import dataclass, field
 
 from . import _arlpipe
@@ -94,7 +95,12 @@ def run(pipeline_file, *overrides, jobs=None, cache="cache", reports="reports", 
     ``jobs`` local cores (default: all), outputs in ``cache``, reports in ``reports``;
     ``overrides`` are the command line's ``path.to.key=value`` (``"seeds=[1,2]"``).
     Returns ``{"computed", "cached", "seconds"}``; a failed stage raises ``RuntimeError``,
-    a bad file or override ``ValueError``."""
+    a bad file or override ``ValueError``.
+
+    A pipeline's Python methods and Gymnasium benchmarks run in worker processes of this
+    interpreter (``sys.executable``) unless the pipeline's ``python:`` or ARLPIPE_PYTHON
+    names another."""
+    os.environ.setdefault("ARLPIPE_PYTHON", sys.executable)
     computed, cached, seconds = _arlpipe.run(
         os.fspath(pipeline_file), [str(o) for o in overrides], os.fspath(cache), os.fspath(reports), int(jobs or os.cpu_count() or 1),
         list(force), list(only), bool(keep_going),

@@ -67,27 +67,34 @@ def is_file_entry(where: str) -> bool:
     return where.endswith(".py") or "/" in where or os.sep in where
 
 
+def import_file(root: str, where: str):
+    """The module of file ``where`` (relative to ``root``), imported under its stem with its
+    folder on sys.path (so its sibling modules import), and the file's path."""
+    path = os.path.normpath(os.path.join(root, where))
+    if not os.path.isfile(path):
+        raise EntryError("missing_file", f"no file `{where}` beside the pipeline (looked for {path})")
+    folder = os.path.dirname(path)
+    if folder not in sys.path:
+        sys.path.insert(0, folder)
+    module_name = os.path.splitext(os.path.basename(path))[0]
+    spec = importlib.util.spec_from_file_location(module_name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[module_name] = module
+    try:
+        spec.loader.exec_module(module)
+    except Exception:
+        raise EntryError("import", f"importing `{where}` raised:\n{traceback.format_exc()}")
+    return module, path
+
+
 def load_entry(root: str, entry: str):
     """The callable ``entry`` names and the folder whose modules are the agent's own code
     (the file's folder, or the top-level package's parent) and the base its paths are
     written against (the pipeline's folder, or that parent)."""
     where, name = split_entry(entry)
     if is_file_entry(where):
-        path = os.path.normpath(os.path.join(root, where))
-        if not os.path.isfile(path):
-            raise EntryError("missing_file", f"no file `{where}` beside the pipeline (looked for {path})")
-        folder = os.path.dirname(path)
-        if folder not in sys.path:
-            sys.path.insert(0, folder)
-        module_name = os.path.splitext(os.path.basename(path))[0]
-        spec = importlib.util.spec_from_file_location(module_name, path)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[module_name] = module
-        try:
-            spec.loader.exec_module(module)
-        except Exception:
-            raise EntryError("import", f"importing `{where}` raised:\n{traceback.format_exc()}")
-        own, base = folder, os.path.normpath(root)
+        module, path = import_file(root, where)
+        own, base = os.path.dirname(path), os.path.normpath(root)
     else:
         try:
             module = importlib.import_module(where)
@@ -146,15 +153,22 @@ def probe(root: str, entry: str) -> dict:
             sources.add(os.path.relpath(os.path.realpath(f), os.path.realpath(base)).replace(os.sep, "/"))
             own_names.add(name.split(".")[0])
             tops |= imported_tops(f)
+    return record(sources, base, tops - own_names, bool(getattr(target, "deterministic", False)))
+
+
+def record(sources: set, base: str, tops: set, deterministic: bool) -> dict:
+    """What a probe reports: the user's source files (relative to ``base``), the
+    distributions of the top-level modules ``tops`` (the standard library left out, and
+    arlpipe's own always in: the worker's frames and calls are what runs), the interpreter
+    and the worker."""
     by_top = importlib.metadata.packages_distributions()
     distributions = {}
-    for top in sorted(tops - set(sys.stdlib_module_names) - own_names):
+    for top in sorted(tops - set(sys.stdlib_module_names)):
         for dist in by_top.get(top, []):
             try:
                 distributions[dist] = importlib.metadata.version(dist)
             except importlib.metadata.PackageNotFoundError:
                 pass
-    # the worker's own package keys every Python stage: its frames and calls are what runs
     distributions["arlpipe"] = importlib.metadata.version("arlpipe")
     return {
         "protocol": PROTOCOL,
@@ -165,7 +179,7 @@ def probe(root: str, entry: str) -> dict:
         "sources": sorted(sources),
         "base": os.path.realpath(base),
         "distributions": distributions,
-        "deterministic": bool(getattr(target, "deterministic", False)),
+        "deterministic": deterministic,
     }
 
 
@@ -173,20 +187,7 @@ def load_callable(root: str, entry: str):
     """A wrapper class (or any callable) named like an agent's entry, without the protocol
     check."""
     where, name = split_entry(entry)
-    if is_file_entry(where):
-        path = os.path.normpath(os.path.join(root, where))
-        if not os.path.isfile(path):
-            raise EntryError("missing_file", f"no file `{where}` beside the pipeline (looked for {path})")
-        folder = os.path.dirname(path)
-        if folder not in sys.path:
-            sys.path.insert(0, folder)
-        module_name = os.path.splitext(os.path.basename(path))[0]
-        spec = importlib.util.spec_from_file_location(module_name, path)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[module_name] = module
-        spec.loader.exec_module(module)
-    else:
-        module = importlib.import_module(where)
+    module = import_file(root, where)[0] if is_file_entry(where) else importlib.import_module(where)
     target = getattr(module, name, None)
     if not callable(target):
         raise EntryError("missing_attr", f"`{entry}` names no class or function")
@@ -299,29 +300,9 @@ def probe_env(root: str, tasks: list) -> dict:
                 tops |= imported_tops(path)
             else:
                 tops.add(where.split(".")[0])
-    by_top = importlib.metadata.packages_distributions()
-    distributions = {}
-    for top in sorted(tops - set(sys.stdlib_module_names)):
-        for dist in by_top.get(top, []):
-            try:
-                distributions[dist] = importlib.metadata.version(dist)
-            except importlib.metadata.PackageNotFoundError:
-                pass
-    distributions["arlpipe"] = importlib.metadata.version("arlpipe")
-    return {
-        "protocol": PROTOCOL,
-        "python": "{}.{}.{}".format(*sys.version_info[:3]),
-        "implementation": sys.implementation.name,
-        "executable": sys.executable,
-        "worker": os.path.realpath(__file__),
-        "sources": sorted(sources),
-        "base": os.path.realpath(root),
-        "distributions": distributions,
-        "deterministic": True,
-        "obs_size": seq.obs_size,
-        "n_actions": seq.n_actions,
-        "caps": caps,
-    }
+    report = record(sources, root, tops, True)
+    report.update(obs_size=seq.obs_size, n_actions=seq.n_actions, caps=caps)
+    return report
 
 
 class Worker:

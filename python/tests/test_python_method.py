@@ -3,7 +3,6 @@ interpreter (the test venv, which has the arlpipe package): cached like a native
 re-run where its source changes, failing with its traceback, refused at plan time with the
 place in the file where its entry or interpreter is wrong."""
 
-import json
 import os
 import re
 import shutil
@@ -12,6 +11,8 @@ import sys
 from pathlib import Path
 
 import pytest
+
+from helpers import arlpipe, manifests
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "examples" / "python-method"
@@ -41,33 +42,6 @@ def write_pipeline(folder: Path, entry="agents/linear_q.py:Agent", agent_source=
     path = folder / "pipeline.yaml"
     path.write_text(PIPELINE.format(entry=entry))
     return path
-
-
-def arlpipe(binary, cache: Path, *args, python=sys.executable, cwd=None):
-    env = dict(os.environ)
-    env.pop("VIRTUAL_ENV", None)
-    if python is None:
-        env.pop("ARLPIPE_PYTHON", None)
-    else:
-        env["ARLPIPE_PYTHON"] = python
-    return subprocess.run([binary, "--cache", str(cache), "--reports", str(cache.parent / "reports"), *args],
-                          capture_output=True, text=True, env=env, cwd=cwd, timeout=600)
-
-
-def manifests(cache: Path) -> dict:
-    """run id (without its @hash) → the manifest of every published stage."""
-    out = {}
-    for m in (cache / "objects").glob("*/*/manifest.json"):
-        manifest = json.loads(m.read_text())
-        out[manifest["run_id"].split("@")[0]] = manifest
-    return out
-
-
-def planned(binary, cache, pipeline):
-    """run id → state (`cached`, `run`, …) as `arlpipe plan` prints it."""
-    r = arlpipe(binary, cache, "plan", str(pipeline))
-    assert r.returncode == 0, r.stderr
-    return r.stdout
 
 
 @pytest.fixture(scope="module")
@@ -232,3 +206,29 @@ def test_an_agent_that_does_not_claim_determinism_is_marked_in_manifests_and_rep
                for m in py.values() if "method" in m["record"]["params"])
     summary = (tmp_path / "reports" / "py-method" / "summary.md").read_text()
     assert "linear-q (non-deterministic)" in summary, summary
+
+
+def test_accept_carries_a_pure_refactor_of_a_deterministic_agent_after_rerunning_a_sample(arlpipe_bin, first_run, tmp_path):
+    folder, _, cache, _ = first_run
+    copy = tmp_path / "refactored"
+    shutil.copytree(folder, copy, ignore=shutil.ignore_patterns("cache", "reports"))
+    shutil.copytree(cache, tmp_path / "cache")
+    cache = tmp_path / "cache"
+    agent = copy / "agents" / "linear_q.py"
+    agent.write_text(agent.read_text().replace("    def q(self, obs):\n", "    def q(self, obs):\n        # Q of every action (a refactor: a comment)\n"))
+    pipeline = copy / "pipeline.yaml"
+    r = arlpipe(arlpipe_bin, cache, "accept", str(pipeline))
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert re.search(r"accepted 12 stages", r.stdout), r.stdout
+    r = arlpipe(arlpipe_bin, cache, "run", str(pipeline))
+    assert r.returncode == 0 and re.search(r"\b0 to run\b", r.stdout + r.stderr), r.stdout + r.stderr
+
+
+def test_arlpipe_run_from_python_runs_a_python_method_with_this_interpreter(first_run, tmp_path, monkeypatch):
+    import arlpipe
+
+    _, pipeline, _, _ = first_run
+    monkeypatch.delenv("ARLPIPE_PYTHON", raising=False)
+    monkeypatch.delenv("VIRTUAL_ENV", raising=False)
+    out = arlpipe.run(pipeline, cache=tmp_path / "cache", reports=tmp_path / "reports", only=["po/seed1/linear-q[lr=0.1]*"], jobs=1)
+    assert out["computed"] == 6, out

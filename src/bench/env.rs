@@ -65,14 +65,17 @@ pub enum Ending {
     LostLine,
     /// PO's 30 and RP's `timeout_steps` actions: the benchmark's own time limit.
     Timeout,
-    /// LF's `max_episode_steps`: a step cap that is not a terminal rule (truncation).
+    /// LF's `max_episode_steps`: a step cap that is not a terminal rule (truncation); a
+    /// Gymnasium env's truncation.
     StepCap,
+    /// A Gymnasium env's own terminal rule (`terminated`).
+    Terminated,
 }
 
 impl Ending {
     /// Every ending, in table order.
-    pub const ALL: [Ending; 7] =
-        [Ending::Caught, Ending::Touched, Ending::LeftArena, Ending::LostSight, Ending::LostLine, Ending::Timeout, Ending::StepCap];
+    pub const ALL: [Ending; 8] =
+        [Ending::Caught, Ending::Touched, Ending::LeftArena, Ending::LostSight, Ending::LostLine, Ending::Timeout, Ending::StepCap, Ending::Terminated];
 
     /// Its name in tables (`catch`, `left arena`, …).
     pub fn name(&self) -> &'static str {
@@ -84,6 +87,7 @@ impl Ending {
             Ending::LostLine => "line lost",
             Ending::Timeout => "timeout",
             Ending::StepCap => "step cap",
+            Ending::Terminated => "terminated",
         }
     }
 }

@@ -9,6 +9,7 @@
 mod config;
 mod env;
 mod error;
+pub mod gymnasium;
 mod id;
 mod line_following;
 mod map;
@@ -45,6 +46,41 @@ pub const COMPONENT: Component = Component {
     sources: &["src/bench/mod.rs", "src/bench/config.rs", "src/bench/env.rs", "src/bench/id.rs", "src/bench/onboard.rs", "src/bench/palette.rs", "src/bench/scene.rs", "src/bench/vision.rs"],
     crates: &[],
 };
+
+/// A stage's benchmark: one of the paper's, checked, or a Gymnasium task sequence.
+#[derive(Debug, Clone)]
+pub enum BenchSpec {
+    /// LF, PO or RP (boxed: its config is twice a Gymnasium sequence's).
+    Paper(Box<ValidBench>),
+    /// A benchmark of kind `gymnasium`.
+    Gymnasium(gymnasium::GymConfig),
+}
+
+impl BenchSpec {
+    /// Its env (a Gymnasium sequence starts its worker under the stage's Python runtime).
+    pub fn env(&self) -> Result<Box<dyn Env>, BenchError> {
+        Ok(match self {
+            BenchSpec::Paper(cfg) => env_of(cfg),
+            BenchSpec::Gymnasium(cfg) => Box::new(gymnasium::GymEnv::new(cfg)?),
+        })
+    }
+
+    /// The step cap of an evaluation episode.
+    pub fn eval_max_steps(&self) -> usize {
+        match self {
+            BenchSpec::Paper(cfg) => cfg.id().eval_max_steps(),
+            BenchSpec::Gymnasium(cfg) => cfg.eval_max_steps,
+        }
+    }
+
+    /// The paper's benchmark it is, if one.
+    pub fn paper(&self) -> Option<&ValidBench> {
+        match self {
+            BenchSpec::Paper(cfg) => Some(cfg.as_ref()),
+            BenchSpec::Gymnasium(_) => None,
+        }
+    }
+}
 
 /// Builds the env of benchmark `id` with parameters `cfg` (benchmark defaults filled in by
 /// [`BenchConfig::resolved`], then checked).

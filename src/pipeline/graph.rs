@@ -20,7 +20,7 @@ use super::registry::Registry;
 use super::spec::{Loc, MethodPoint, Pipeline};
 use super::PipelineError;
 use crate::protocol::{BabbleParams, CurveParams, EvalParams, ReferenceParams, InitParams, Method, ParamMap, Place, ReferencePolicy, ScoreParams, StageKind, StageParams, StageRunner, TrainParams};
-use crate::pybridge::{ProbeError, PythonRecord, PythonRuntime};
+use crate::pybridge::{InterpreterSource, ProbeError, PythonRecord, PythonRuntime};
 use serde_json::Value;
 use std::collections::{BTreeMap, HashMap};
 
@@ -200,6 +200,9 @@ fn spec_err(p: &Pipeline, at: Loc, message: String) -> PipelineError {
 /// One benchmark of a pipeline, resolved by its runner: what every chain on it shares.
 struct OnBenchmark<'a> {
     name: &'a str,
+    /// The name its runner serves it under and keys its code by: `name`, or `gymnasium` for a
+    /// benchmark of that kind.
+    served: &'a str,
     /// Where the pipeline names it (errors of its runner point here).
     at: Loc,
     /// Its runner's index in the registry.
@@ -225,19 +228,38 @@ struct ResolvedMethod<'p> {
 
 /// Resolves benchmark `name` of `p` (written at `at`) through its runner, and checks that it
 /// has the tasks the pipeline asks for.
-fn resolve_benchmark<'a>(p: &Pipeline, registry: &Registry, name: &'a str, at: Loc) -> Result<OnBenchmark<'a>, PipelineError> {
-    let ri = registry.lookup(name).map_err(|m| spec_err(p, at, m))?;
+fn resolve_benchmark<'a>(p: &Pipeline, registry: &Registry, name: &'a str, at: Loc, python: Option<&mut (PythonRuntime, InterpreterSource)>) -> Result<OnBenchmark<'a>, PipelineError> {
+    let (mut raw_bench, params_at) = p.bench_params.get(name).cloned().unwrap_or((ParamMap::new(), at));
+    let gym = crate::protocol::is_gymnasium(&raw_bench);
+    let served: &'a str = if gym { crate::protocol::GYMNASIUM } else { name };
+    let ri = registry.lookup(served).map_err(|m| spec_err(p, at, m))?;
     let runner = registry.get(ri);
-    let (raw_bench, params_at) = p.bench_params.get(name).cloned().unwrap_or((ParamMap::new(), at));
-    let bench = runner.resolve_benchmark(name, &raw_bench).map_err(|e| spec_err(p, params_at, format!("benchmark `{name}`: {e}")))?;
-    let n_tasks = runner.n_tasks(name, &bench).map_err(|e| spec_err(p, at, format!("benchmark `{name}`: {e}")))?;
+    if gym {
+        // the probe makes every task once: its record and shape are parameters
+        let Some((rt, source)) = python else { return Err(spec_err(p, params_at, "no Python runtime for a gymnasium benchmark".into())) };
+        let tasks = raw_bench.get("tasks").cloned().unwrap_or(Value::Null);
+        if !tasks.is_array() {
+            return Err(spec_err(p, params_at, format!("benchmark `{name}`: a benchmark of kind gymnasium lists its `tasks` ({{id, kwargs, wrappers}} each)")));
+        }
+        let probed = crate::pybridge::probe_env(rt, source, &tasks).map_err(|e| match e {
+            ProbeError::Interpreter(m) => spec_err(p, p.python.as_ref().map(|(_, at)| *at).unwrap_or(params_at), format!("benchmark `{name}`: {m}")),
+            ProbeError::Entry(m) => spec_err(p, params_at, format!("benchmark `{name}`: {m}")),
+        })?;
+        rt.worker = Some(probed.worker.clone());
+        raw_bench.insert("python".into(), serde_json::to_value(&probed.record).map_err(|e| spec_err(p, params_at, e.to_string()))?);
+        raw_bench.insert("obs_size".into(), Value::from(probed.obs_size));
+        raw_bench.insert("n_actions".into(), Value::from(probed.n_actions));
+        raw_bench.insert("caps".into(), Value::from(probed.caps.clone()));
+    }
+    let bench = runner.resolve_benchmark(served, &raw_bench).map_err(|e| spec_err(p, params_at, format!("benchmark `{name}`: {e}")))?;
+    let n_tasks = runner.n_tasks(served, &bench).map_err(|e| spec_err(p, at, format!("benchmark `{name}`: {e}")))?;
     let d = &p.defaults;
     if d.tasks > n_tasks {
         return Err(spec_err(p, d.tasks_at, format!("`defaults.tasks` = {}, but benchmark `{name}` has tasks 1..={n_tasks}", d.tasks)));
     }
-    let bench_dev = deviations(&bench, runner.resolve_benchmark(name, &ParamMap::new()).ok().as_ref(), &ParamMap::new());
+    let bench_dev = deviations(&bench, runner.resolve_benchmark(served, &ParamMap::new()).ok().as_ref(), &ParamMap::new());
     let babble_tag = config_tag(&config(&[("bench", object(bench_dev.clone()))]));
-    Ok(OnBenchmark { name, at, runner: ri, bench: Value::Object(crate::protocol::to_json(&bench)), n_tasks, babble_tag, bench_dev })
+    Ok(OnBenchmark { name, served, at, runner: ri, bench: Value::Object(crate::protocol::to_json(&bench)), n_tasks, babble_tag, bench_dev })
 }
 
 /// Resolves grid point `mp` of `p` on benchmark `on` through its runner: errors point at
@@ -288,7 +310,7 @@ impl Builder<'_> {
     fn add_chain(&mut self, p: &Pipeline, runner: &dyn StageRunner, on: &OnBenchmark<'_>, seed: u64, m: &ResolvedMethod<'_>) -> Result<(), PipelineError> {
         let (d, mp, bench_name, ri) = (&p.defaults, m.point, on.name, on.runner);
         let components = |kind: StageKind, method_kind: Option<&str>| {
-            runner.components(kind, bench_name, method_kind).map_err(|e| spec_err(p, on.at, format!("benchmark `{bench_name}`: {e}")))
+            runner.components(kind, on.served, method_kind).map_err(|e| spec_err(p, on.at, format!("benchmark `{bench_name}`: {e}")))
         };
         let base = format!("{bench_name}/seed{seed}");
         let place = Place { benchmark: bench_name.to_string(), bench: on.bench.clone(), seed };
@@ -430,7 +452,7 @@ impl Builder<'_> {
     /// evaluation (report `r` needs them; its place is where a benchmark without reference
     /// policies is named as the problem).
     fn add_scores(&mut self, p: &Pipeline, runner: &dyn StageRunner, on: &OnBenchmark<'_>, seed: u64, r: &super::spec::ReportSpec) -> Result<(), PipelineError> {
-        let code = runner.components(StageKind::Score, on.name, None).map_err(|e| {
+        let code = runner.components(StageKind::Score, on.served, None).map_err(|e| {
             spec_err(p, r.at, format!("report `{}` normalises by reference scores, which benchmark `{}` cannot give: {e}", r.name, on.name))
         })?;
         let place = Place { benchmark: on.name.to_string(), bench: on.bench.clone(), seed };
@@ -460,43 +482,49 @@ impl Builder<'_> {
 /// interpreter is an error at `python:` (or at the first Python method), a wrong entry one at
 /// its `entry:`. None and empty for a pipeline without Python methods: no interpreter is
 /// looked for.
-fn probe_python_methods(p: &Pipeline) -> Result<(Option<PythonRuntime>, BTreeMap<String, PythonRecord>), PipelineError> {
+fn probe_python_methods(p: &Pipeline, python: Option<&mut (PythonRuntime, InterpreterSource)>) -> Result<BTreeMap<String, PythonRecord>, PipelineError> {
     let mut probed = BTreeMap::new();
-    let Some(first) = p.methods.iter().find(|m| m.entry.is_some()) else { return Ok((None, probed)) };
-    let (mut rt, source) = PythonRuntime::find(p.python.as_ref().map(|(s, _)| s.as_str()), &p.root);
+    let Some(first) = p.methods.iter().find(|m| m.entry.is_some()) else { return Ok(probed) };
+    let Some((rt, source)) = python else { return Err(spec_err(p, first.at, "no Python runtime for a Python method".into())) };
     for mp in &p.methods {
         let Some((entry, entry_at)) = &mp.entry else { continue };
         if probed.contains_key(&mp.method) {
             continue;
         }
-        let (record, worker) = crate::pybridge::probe(&rt, &source, entry).map_err(|e| match e {
+        let (record, worker) = crate::pybridge::probe(rt, source, entry).map_err(|e| match e {
             ProbeError::Interpreter(m) => spec_err(p, p.python.as_ref().map(|(_, at)| *at).unwrap_or(first.at), format!("method `{}`: {m}", mp.method)),
             ProbeError::Entry(m) => spec_err(p, *entry_at, format!("method `{}`: {m}", mp.method)),
         })?;
         rt.worker = Some(worker);
         probed.insert(mp.method.clone(), record);
     }
-    Ok((Some(rt), probed))
+    Ok(probed)
 }
 
 impl Graph {
     /// Expands `p` into its stages, resolving every benchmark and method through the
     /// registry's runners (errors point at the pipeline line that names them).
     pub fn build(p: &Pipeline, registry: &Registry, fp: &Fingerprints) -> Result<Graph, PipelineError> {
-        let (python, probed) = probe_python_methods(p)?;
-        let graph = Graph { name: p.name.clone(), stages: Vec::new(), chains: Vec::new(), scores: Vec::new(), python, by_key: HashMap::new() };
+        // an interpreter is looked for only where something runs in Python
+        let needs_python = p.methods.iter().any(|m| m.entry.is_some()) || p.bench_params.values().any(|(b, _)| crate::protocol::is_gymnasium(b));
+        let mut python = needs_python.then(|| PythonRuntime::find(p.python.as_ref().map(|(s, _)| s.as_str()), &p.root));
+        let probed = probe_python_methods(p, python.as_mut())?;
+        let mut benchmarks = Vec::new();
+        for (bench_name, bench_at) in &p.benchmarks {
+            benchmarks.push(resolve_benchmark(p, registry, bench_name, *bench_at, python.as_mut())?);
+        }
+        let graph = Graph { name: p.name.clone(), stages: Vec::new(), chains: Vec::new(), scores: Vec::new(), python: python.map(|(rt, _)| rt), by_key: HashMap::new() };
         let mut b = Builder { fp, graph };
         let scored = p.reports.iter().find(|r| r.render.needs_reference_scores());
-        for (bench_name, bench_at) in &p.benchmarks {
-            let on = resolve_benchmark(p, registry, bench_name, *bench_at)?;
+        for on in &benchmarks {
             let runner = registry.get(on.runner);
-            let methods = p.methods.iter().map(|mp| resolve_method(p, runner, &on, mp, &probed)).collect::<Result<Vec<_>, _>>()?;
+            let methods = p.methods.iter().map(|mp| resolve_method(p, runner, on, mp, &probed)).collect::<Result<Vec<_>, _>>()?;
             for &seed in &p.seeds {
                 for m in &methods {
-                    b.add_chain(p, runner, &on, seed, m)?;
+                    b.add_chain(p, runner, on, seed, m)?;
                 }
                 if let Some(r) = scored {
-                    b.add_scores(p, runner, &on, seed, r)?;
+                    b.add_scores(p, runner, on, seed, r)?;
                 }
             }
         }

@@ -134,13 +134,32 @@ impl KeyRecord {
         let mut h = blake3::Hasher::new();
         h.update(b"arlpipe-stream\0");
         put_str(&mut h, &self.kind);
-        put_map(&mut h, &self.params);
+        put_map(&mut h, &meaning_of(&self.params));
         h.update(&(input_streams.len() as u64).to_le_bytes());
         for s in input_streams {
             h.update(&s.0);
         }
         StreamKey(*h.finalize().as_bytes())
     }
+}
+
+/// The parameters that say what a stage means: all of them but the probe's records of what
+/// runs in Python (`method.python`, `bench.python`: source digests and versions), which are
+/// code like the fingerprints, so an edit of an agent's file re-keys its stages without
+/// reseeding them, and `accept` can carry a refactor of it. A native stage's parameters hold
+/// no such record: its stream is what it was.
+fn meaning_of(params: &ParamMap) -> std::borrow::Cow<'_, ParamMap> {
+    let has_record = |k: &str| params.get(k).and_then(|v| v.get("python")).is_some();
+    if !has_record("method") && !has_record("bench") {
+        return std::borrow::Cow::Borrowed(params);
+    }
+    let mut meaning = params.clone();
+    for k in ["method", "bench"] {
+        if let Some(serde_json::Value::Object(m)) = meaning.get_mut(k) {
+            m.remove("python");
+        }
+    }
+    std::borrow::Cow::Owned(meaning)
 }
 
 /// What a stage means (kind, resolved parameters, and what its inputs mean), as 32 bytes:

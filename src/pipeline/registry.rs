@@ -53,10 +53,13 @@ impl Registry {
     }
 }
 
-/// The runners of the `arlpipe` binary: the paper's benchmarks (lf, po, rp) computed by
-/// [`PaperStages`], and `toy`, the engine's own cheap test benchmark.
+/// The runners of the `arlpipe` binary: the paper's benchmarks (lf, po, rp) and Gymnasium
+/// task sequences (`gymnasium`) computed by [`PaperStages`], and `toy`, the engine's own cheap
+/// test benchmark.
 pub fn default_registry() -> Registry {
-    let paper: Vec<&'static str> = crate::bench::BenchmarkId::ALL.iter().map(|b| b.name()).collect();
+    let mut paper: Vec<&'static str> = crate::bench::BenchmarkId::ALL.iter().map(|b| b.name()).collect();
+    // a benchmark of kind gymnasium, whatever the pipeline names it (`bench.<name>.kind`)
+    paper.push(crate::protocol::GYMNASIUM);
     Registry::new().with(&paper, Box::new(PaperStages)).with(&["toy"], Box::new(ToyRunner))
 }
 
@@ -79,6 +82,7 @@ pub fn all_components() -> Vec<&'static Component> {
         &crate::protocol::stage_components::CURVE,
         &crate::protocol::stage_components::REFERENCE,
         &crate::learn::COMPONENT,
+        &crate::bench::gymnasium::COMPONENT,
         &crate::report::COMPONENT,
         &super::toy::COMPONENT,
     ];

@@ -18,7 +18,7 @@ mod stages;
 
 pub use error::ProtocolError;
 pub use measures::PerformanceMatrix;
-pub use paper_stages::{COMPONENT, MEASURES, PaperStages};
+pub use paper_stages::{COMPONENT, GYMNASIUM, MEASURES, PaperStages, is_gymnasium};
 pub use stages::{CurvePoint, CurvePoints, agent_digest, curve_eval_seed, EvalSummary, TrainSummary, components as stage_components, read_images};
 pub use runner::StageRunner;
 pub use stage::{ParamMap, StageError, StageInput, StageKind, from_json, to_json};

@@ -18,12 +18,22 @@
 
 use super::stages::{self, components};
 use super::{from_json, to_json, BabbleParams, CurveParams, EvalParams, ReferenceParams, InitParams, ParamMap, ScoreParams, StageError, StageInput, StageKind, StageRunner, TrainParams};
+use crate::bench::gymnasium::GymConfig;
 use crate::bench::{BenchConfig, BenchmarkId};
 use crate::fingerprint::Component;
 use crate::learn::{self, MethodConfig, MethodKind};
 use crate::rng::StageRng;
 use serde_json::Value;
 use std::path::Path;
+
+/// The name a benchmark of kind gymnasium is served under (the registry's, and the one its
+/// stages' code is looked up by).
+pub const GYMNASIUM: &str = "gymnasium";
+
+/// Whether a benchmark's parameters make it a Gymnasium task sequence (`kind: gymnasium`).
+pub fn is_gymnasium(params: &ParamMap) -> bool {
+    params.get("kind").and_then(Value::as_str) == Some(GYMNASIUM)
+}
 
 /// The runner of the paper's benchmarks and methods.
 #[derive(Debug, Clone, Copy, Default)]
@@ -35,6 +45,13 @@ impl StageRunner for PaperStages {
     }
 
     fn resolve_benchmark(&self, name: &str, params: &ParamMap) -> Result<ParamMap, StageError> {
+        if is_gymnasium(params) {
+            let cfg = GymConfig::resolve(&to_json(params))?;
+            return match serde_json::to_value(&cfg)? {
+                Value::Object(m) => Ok(from_json(m)),
+                _ => Err("benchmark config did not serialize to a mapping".into()),
+            };
+        }
         let id: BenchmarkId = name.parse()?;
         let cfg = BenchConfig::from_params(id, &to_json(params))?;
         match serde_json::to_value(&*cfg)? {
@@ -44,6 +61,9 @@ impl StageRunner for PaperStages {
     }
 
     fn n_tasks(&self, name: &str, bench: &ParamMap) -> Result<usize, StageError> {
+        if is_gymnasium(bench) {
+            return Ok(bench.get("tasks").and_then(Value::as_array).map_or(0, Vec::len));
+        }
         let id: BenchmarkId = name.parse()?;
         // `bench` is resolved (`resolve_benchmark`): every parameter, checked already.
         let cfg: BenchConfig = serde_json::from_value(Value::Object(to_json(bench)))?;
@@ -55,7 +75,15 @@ impl StageRunner for PaperStages {
     }
 
     fn components(&self, kind: StageKind, benchmark: &str, method_kind: Option<&str>) -> Result<Vec<&'static Component>, StageError> {
-        let bench: BenchmarkId = benchmark.parse()?;
+        // a Gymnasium sequence is served under the name `gymnasium`, whatever its pipeline calls it
+        let bench_code = if benchmark == GYMNASIUM {
+            if kind == StageKind::Score {
+                return Err("a gymnasium benchmark has no scripted controller to normalise by".into());
+            }
+            &crate::bench::gymnasium::COMPONENT
+        } else {
+            benchmark.parse::<BenchmarkId>()?.component()
+        };
         let own = match kind {
             StageKind::Babble => &components::BABBLE,
             StageKind::Init => &components::INIT,
@@ -65,7 +93,12 @@ impl StageRunner for PaperStages {
             StageKind::Curve => &components::CURVE,
             StageKind::Reference => &components::REFERENCE,
         };
-        let mut parts = vec![&crate::fingerprint::RNG, &crate::sim::COMPONENT, &crate::bench::COMPONENT, bench.component(), &COMPONENT, own];
+        let mut parts = vec![&crate::fingerprint::RNG];
+        // a Gymnasium sequence simulates nothing of arlpipe's own world
+        if benchmark != GYMNASIUM {
+            parts.push(&crate::sim::COMPONENT);
+        }
+        parts.extend([&crate::bench::COMPONENT, bench_code, &COMPONENT, own]);
         // babbling and reference scores belong to no method: the world's code alone keys them
         if !matches!(kind, StageKind::Babble | StageKind::Score) {
             let method: MethodKind = method_kind.ok_or("a stage of a method's chain without its method kind")?.parse()?;

@@ -3,7 +3,7 @@
 //! learner; only `act`, `observe`, the task onsets and the checkpoint cross to Python.
 //!
 //! Checkpoint: `agent.json` (kind `python`, the observation length and actions, the resolved
-//! parameters with the probe's record) and `python/`, the folder the agent's own `save`
+//! parameters without the probe's record) and `python/`, the folder the agent's own `save`
 //! writes. A train stage resumes its parent's checkpoint only with the same parameters.
 
 use super::config::PythonConfig;
@@ -91,7 +91,7 @@ impl PythonAgent {
     /// which must hold the same parameters; seeded anew from the stage's stream.
     pub fn resume(dir: &Path, cfg: &PythonConfig, rng: &mut StageRng) -> Result<PythonAgent, LearnError> {
         let meta: Meta<serde_json::Value> = checkpoint::read_meta(dir)?;
-        checkpoint::check_resumed(dir, meta.kind == "python", cfg, &meta.params)?;
+        checkpoint::check_resumed(dir, meta.kind == "python", &cfg.as_written(), &meta.params)?;
         let seed: u64 = rng.random();
         let agent = PythonAgent::start(cfg, meta.obs_len, meta.n_actions, seed)?;
         agent.load_folder(dir)?;
@@ -102,7 +102,7 @@ impl PythonAgent {
     /// seed 0 (it acts greedily).
     pub fn load(dir: &Path) -> Result<PythonAgent, LearnError> {
         let meta: Meta<serde_json::Map<String, serde_json::Value>> = checkpoint::read_meta(dir)?;
-        let cfg = PythonConfig::from_params(&meta.params)?;
+        let cfg = PythonConfig::from_checkpoint(&meta.params)?;
         let agent = PythonAgent::start(&cfg, meta.obs_len, meta.n_actions, 0)?;
         agent.load_folder(dir)?;
         Ok(agent)
@@ -218,7 +218,7 @@ impl Agent for PythonAgent {
     }
 
     fn save(&self, dir: &Path) -> Result<(), LearnError> {
-        let meta = Meta { kind: "python".to_string(), obs_len: self.obs_len, n_actions: self.n_actions, params: &self.cfg };
+        let meta = Meta { kind: "python".to_string(), obs_len: self.obs_len, n_actions: self.n_actions, params: self.cfg.as_written() };
         checkpoint::write_meta(dir, &meta)?;
         let folder = dir.join(AGENT_FOLDER);
         std::fs::create_dir_all(&folder).map_err(|e| checkpoint::invalid(&folder, e))?;

@@ -16,8 +16,11 @@ pub const ENGINE_PARAMS: [&str; 5] = ["entry", "python", "eps_first", "eps_later
 pub struct PythonConfig {
     /// `FILE.py:Name` (beside the pipeline) or `package.module:Name`.
     pub entry: String,
-    /// What its stages run (filled in by the engine's probe at plan time).
-    pub python: PythonRecord,
+    /// What its stages run (filled in by the engine's probe at plan time; a checkpoint leaves
+    /// it out, as a native one holds no code fingerprint, so a pure refactor of the agent
+    /// keeps its bytes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub python: Option<PythonRecord>,
     /// ε at the start of the first task (the baselines' schedule, paper 2.2: 1.0).
     #[serde(default = "eps_first")]
     pub eps_first: f32,
@@ -50,10 +53,20 @@ impl PythonConfig {
                 return Err(LearnError::Params { kind: "python".into(), message: format!("`{needed}` is missing (a method of kind python names its agent with `entry: FILE.py:Name`)") });
             }
         }
+        PythonConfig::from_checkpoint(params)
+    }
+
+    /// Parses the parameters a checkpoint holds (no `python` record).
+    pub fn from_checkpoint(params: &Map<String, Value>) -> Result<PythonConfig, LearnError> {
         let cfg: PythonConfig = serde_json::from_value(Value::Object(params.clone()))
             .map_err(|e| LearnError::Params { kind: "python".into(), message: e.to_string() })?;
         cfg.check()?;
         Ok(cfg)
+    }
+
+    /// This config as a checkpoint holds it: without the probe's record.
+    pub fn as_written(&self) -> PythonConfig {
+        PythonConfig { python: None, ..self.clone() }
     }
 
     /// The engine's own parameters at their defaults (the ε schedule), for `arlpipe list`.

@@ -1,7 +1,6 @@
 //! The `babble` stage of the paper's runner; keyed by this file and the shared stage code.
 
 use super::files::bench_of;
-use crate::bench::env_of;
 use crate::learn::replay::StoreNames;
 use crate::protocol::{BabbleParams, ProtocolError, run};
 use crate::rng::StageRng;
@@ -14,7 +13,7 @@ pub const COMPONENT: crate::fingerprint::Component =
 
 pub(crate) fn babble(p: &BabbleParams, out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
     let cfg = bench_of(&p.place)?;
-    let mut env = env_of(&cfg);
+    let mut env = cfg.env()?;
     env.set_task(0)?;
     let log = run::babble(env.as_mut(), p.steps, p.truncation, rng)?;
     log.save(&out_dir.join("transitions.safetensors.zst"), StoreNames::BABBLE)?;

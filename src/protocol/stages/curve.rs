@@ -10,7 +10,6 @@
 //! training's stream.
 
 use super::files::{bench_of, check_task, method_config, parent_agent, write_json};
-use crate::bench::env_of;
 use crate::learn::{Agent, LearnError, LearnStats, Transition};
 use crate::protocol::run::{self, mean_return};
 use crate::protocol::{CurveParams, ProtocolError, StageInput, StageParams};
@@ -139,7 +138,7 @@ pub(crate) fn curve(p: &CurveParams, inputs: &[StageInput], out_dir: &Path, rng:
     // what the train stage does before its training, in its order (only a Python agent's
     // resume draws from `rng`, its seed, as the train stage's does)
     let cfg = bench_of(&p.place)?;
-    let mut env = env_of(&cfg);
+    let mut env = cfg.env()?;
     check_task("curve", p.task, env.n_tasks())?;
     check_task("curve", p.evaluated, env.n_tasks())?;
     if p.every == 0 || p.every > p.task_steps {
@@ -147,7 +146,7 @@ pub(crate) fn curve(p: &CurveParams, inputs: &[StageInput], out_dir: &Path, rng:
     }
     let method = method_config(&p.method)?;
     let inner = method.resume(&parent_agent(inputs, "curve")?.join("agent"), rng)?;
-    let mut agent = Evaluated { inner, p, env: env_of(&cfg), max_steps: cfg.id().eval_max_steps(), learnt: 0, points: Vec::new(), failed: None };
+    let mut agent = Evaluated { inner, p, env: cfg.env()?, max_steps: cfg.eval_max_steps(), learnt: 0, points: Vec::new(), failed: None };
     let trained = run::train_task(env.as_mut(), &mut agent, &method, p.task - 1, p.task_steps, p.truncation, rng);
     if let Some(e) = agent.failed.take() {
         return Err(e);

@@ -2,7 +2,8 @@
 //! and the files it writes (JSON summaries, image tensors, an agent's checkpoint). Keyed
 //! with every stage of the paper's runner ([`COMPONENT`](crate::protocol::COMPONENT)).
 
-use crate::bench::{BenchConfig, BenchmarkId, ObsShape, ValidBench};
+use crate::bench::gymnasium::GymConfig;
+use crate::bench::{BenchConfig, BenchSpec, BenchmarkId, ObsShape, ValidBench};
 use crate::learn::{Agent, MethodConfig};
 use crate::protocol::run::EpisodeRecord;
 use crate::protocol::{Method, Place, ProtocolError, StageInput, StageKind};
@@ -46,7 +47,17 @@ pub(crate) fn object(v: &Value, what: &str) -> Result<serde_json::Map<String, Va
 
 /// The benchmark's config, checked once for the stage (the engine resolved it already; it
 /// is checked again because the stage may run from a record another build wrote).
-pub(crate) fn bench_of(place: &Place) -> Result<ValidBench, ProtocolError> {
+/// The benchmark of a stage's place: a Gymnasium sequence where its parameters say `kind:
+/// gymnasium`, else the paper's benchmark its name names.
+pub(crate) fn bench_of(place: &Place) -> Result<BenchSpec, ProtocolError> {
+    if place.bench.get("kind").and_then(Value::as_str) == Some("gymnasium") {
+        let cfg: GymConfig = serde_json::from_value(place.bench.clone()).map_err(|e| ProtocolError::Params(format!("bench: {e}")))?;
+        return Ok(BenchSpec::Gymnasium(cfg));
+    }
+    Ok(BenchSpec::Paper(Box::new(paper_bench_of(place)?)))
+}
+
+fn paper_bench_of(place: &Place) -> Result<ValidBench, ProtocolError> {
     let id: BenchmarkId = place.benchmark.parse()?;
     let cfg: BenchConfig = serde_json::from_value(Value::Object(object(&place.bench, "bench")?))
         .map_err(|e| ProtocolError::Params(format!("bench: {e}")))?;

@@ -1,7 +1,6 @@
 //! The `init` stage of the paper's runner; keyed by this file and the shared stage code.
 
 use super::files::{bench_of, input, method_config, save_agent};
-use crate::bench::env_of;
 use crate::learn::{self, replay::{Store, StoreNames}};
 use crate::protocol::{InitParams, ProtocolError, StageInput, StageKind};
 use crate::rng::StageRng;
@@ -14,7 +13,7 @@ pub const COMPONENT: crate::fingerprint::Component =
 
 pub(crate) fn init(p: &InitParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
     let cfg = bench_of(&p.place)?;
-    let env = env_of(&cfg);
+    let env = cfg.env()?;
     let method = method_config(&p.method)?;
     let mut agent = learn::make_agent(&method, env.obs_shape().len(), env.n_actions(), rng)?;
     if method.babble_steps().is_some() {

@@ -6,7 +6,7 @@
 //! loops are the train stage's own.
 
 use super::files::{EvalSummary, bench_of, check_task, method_config, parent_agent, write_json};
-use crate::bench::{BenchError, Env, ObsShape, Scene, Step, env_of};
+use crate::bench::{BenchError, Env, ObsShape, Scene, Step};
 use crate::protocol::run::{self, mean_return};
 use crate::protocol::{ProtocolError, ReferenceParams, StageInput, StageParams, logs};
 use crate::rng::StageRng;
@@ -59,15 +59,15 @@ fn eval_seed(p: &ReferenceParams) -> u64 {
 
 pub(crate) fn reference(p: &ReferenceParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
     let cfg = bench_of(&p.place)?;
-    let mut env = env_of(&cfg);
+    let mut env = cfg.env()?;
     check_task("reference", p.task, env.n_tasks())?;
     let method = method_config(&p.method)?;
     let mut agent = method.resume(&parent_agent(inputs, "reference")?.join("agent"), rng)?;
-    let mut alone = Shifted { inner: env_of(&cfg), offset: p.task - 1 };
+    let mut alone = Shifted { inner: cfg.env()?, offset: p.task - 1 };
     let log = run::train_task(&mut alone, agent.as_mut(), &method, 0, p.task_steps, p.truncation, rng)?;
     logs::write_episodes(&out_dir.join("episodes.parquet"), p.task, &log.episodes)?;
     let mut eval_rng = crate::rng::rng_from_seed(eval_seed(p));
-    let episodes = run::evaluate(env.as_mut(), agent.as_mut(), p.task - 1, p.episodes, cfg.id().eval_max_steps(), &mut eval_rng)?;
+    let episodes = run::evaluate(env.as_mut(), agent.as_mut(), p.task - 1, p.episodes, cfg.eval_max_steps(), &mut eval_rng)?;
     let summary = EvalSummary { task: p.task, mean_return: mean_return(&episodes).unwrap_or(f64::NAN), episodes };
     // the agent itself is not kept: nothing reads it, and a buffer of 50000 would double the cache
     write_json(&out_dir.join("returns.json"), &summary)

@@ -4,7 +4,7 @@
 //! scores of `report::normalised`). Keyed by this file, the shared stage code and the world's.
 
 use super::files::{EvalSummary, bench_of, check_task, write_json};
-use crate::bench::{RandomPolicy, ScriptedPolicy, env_of, rollout};
+use crate::bench::{RandomPolicy, ScriptedPolicy, rollout};
 use crate::protocol::run::{EpisodeRecord, mean_return};
 use crate::protocol::{ProtocolError, ReferencePolicy, ScoreParams, logs};
 use crate::rng::StageRng;
@@ -16,15 +16,18 @@ pub const COMPONENT: crate::fingerprint::Component =
 
 pub(crate) fn score(p: &ScoreParams, out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
     let cfg = bench_of(&p.place)?;
-    let mut env = env_of(&cfg);
+    let mut env = cfg.env()?;
     check_task("score", p.task, env.n_tasks())?;
     env.set_task(p.task - 1)?;
     let mut policy: Box<dyn crate::bench::Policy> = match p.policy {
         ReferencePolicy::Random => Box::new(RandomPolicy::new(env.n_actions())),
-        ReferencePolicy::Scripted => Box::new(ScriptedPolicy::new(cfg.id())),
+        ReferencePolicy::Scripted => match cfg.paper() {
+            Some(paper) => Box::new(ScriptedPolicy::new(paper.id())),
+            None => return Err(ProtocolError::Params(format!("benchmark `{}` has no scripted controller to score", p.place.benchmark))),
+        },
     };
     // the evaluation's cap: a reference is scored exactly as an agent is
-    let max_steps = cfg.id().eval_max_steps();
+    let max_steps = cfg.eval_max_steps();
     let mut episodes = Vec::with_capacity(p.episodes);
     for episode in 0..p.episodes {
         let ep = rollout(env.as_mut(), policy.as_mut(), rng, max_steps, |_, _, _| {})?;

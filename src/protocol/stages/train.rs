@@ -1,7 +1,6 @@
 //! The `train` stage of the paper's runner; keyed by this file and the shared stage code.
 
 use super::files::{TrainSummary, bench_of, check_task, method_config, parent_agent, save_agent, write_json};
-use crate::bench::env_of;
 use crate::protocol::run::{self, mean_return};
 use crate::protocol::{ProtocolError, StageInput, TrainParams, logs};
 use crate::rng::StageRng;
@@ -14,7 +13,7 @@ pub const COMPONENT: crate::fingerprint::Component =
 
 pub(crate) fn train(p: &TrainParams, inputs: &[StageInput], out_dir: &Path, rng: &mut StageRng) -> Result<(), ProtocolError> {
     let cfg = bench_of(&p.place)?;
-    let mut env = env_of(&cfg);
+    let mut env = cfg.env()?;
     check_task("train", p.task, env.n_tasks())?;
     let method = method_config(&p.method)?;
     let mut agent = method.resume(&parent_agent(inputs, "train")?.join("agent"), rng)?;
