@@ -7,9 +7,13 @@ Parameters (the paper's values as defaults): ``lr`` 1e-3, ``gamma`` 0.8, ``batch
 ``hidden`` [256, 256, 256], ``M`` 5000 (the replay buffer), ``target_sync`` 200 (steps
 between copies of the online network into the target network), ``warmup`` 32.
 
-Determinism: one torch thread, the initial weights drawn under the stage's seed, exploration
-and the buffer's samples from a numpy generator seeded by it and saved with the weights, so
-the same stage gives the same bytes on one machine; the class claims it.
+Determinism: the initial weights are drawn under the stage's seed, exploration and the
+buffer's samples come from a numpy generator seeded by it and saved with the weights, and
+torch runs one thread. Still the same stage twice gave other bytes (measured): `torch.save`
+writes a fresh serialization id into every file, and training itself drifted (the same
+init's first task ended in other episodes), as CPU kernels may round differently with the
+alignment of their operands. So the class does not claim determinism, and arlpipe marks its
+stages and reports so.
 """
 
 import json
@@ -20,7 +24,7 @@ import torch
 
 
 class Agent:
-    deterministic = True
+    deterministic = False
 
     def __init__(self, obs_size, n_actions, params, seed):
         torch.set_num_threads(1)
