@@ -41,11 +41,12 @@ pub enum Bootstrap {
     /// argmax_a' Q(o_{t+1}, a'), the target network evaluates it.
     Double,
     /// DQN with a target network: max_a' of the target network (the authors' PO baselines,
-    /// `--dqn_target_network yes`, po-4-task.bash; DQNLearner.py:182-185 `learn_vanilla`).
+    /// `--dqn_target_network yes`, po-4-task.bash; DQNLearner.py:193-210 `learn_vanilla`, 244-248
+    /// `bellman`).
     Target,
     /// Plain DQN without a target network: max_a' of the online network itself (kind `dqn`;
     /// the authors' LF and RP baselines, `--dqn_target_network no`, colored-lf.bash,
-    /// colored-cr.bash, where their `target_model` is the online model, DQNLearner.py:62-71).
+    /// colored-cr.bash, where their `target_model` is the online model, DQNLearner.py:66-75).
     Online,
 }
 
