@@ -69,49 +69,80 @@ pub struct BridgeError {
 /// VM about 28 (a ping-pong of one byte: 8.6 µs a round trip on one CPU, 56 on two).
 /// `ARLPIPE_PYTHON_PIN=0` leaves both where the scheduler puts them (for an agent that
 /// runs threads of its own, such as PyTorch's). No byte depends on it.
+///
+/// A stage may hold several workers at once (a curve stage: its agent and two envs). The
+/// first pins the thread and keeps its affinity from before; the others pin only their
+/// process, to the same CPU; the last one dropped gives the thread its affinity back, in
+/// whatever order they go.
 struct CpuPin {
-    /// The stage thread's affinity before, restored at drop on that thread.
-    before: libc::cpu_set_t,
     thread: libc::pid_t,
 }
 
+thread_local! {
+    /// The pins this thread holds and its affinity before the first.
+    static PINS: std::cell::RefCell<(usize, Option<libc::cpu_set_t>)> = const { std::cell::RefCell::new((0, None)) };
+}
+
 impl CpuPin {
-    /// Pins the calling thread and process `child` to the CPU the thread runs on now.
+    /// Pins process `child`, and the calling thread unless it is pinned already, to the CPU
+    /// the thread runs on now.
     fn share_current_cpu(child: u32) -> Option<CpuPin> {
         if std::env::var("ARLPIPE_PYTHON_PIN").is_ok_and(|v| v == "0") {
             return None;
         }
         let size = std::mem::size_of::<libc::cpu_set_t>();
-        // SAFETY: sched_getcpu and gettid take no arguments; cpu_set_t is plain data, valid
-        // zeroed, and sched_{get,set}affinity read or write exactly `size` bytes of it.
-        unsafe {
-            let cpu = libc::sched_getcpu();
-            if cpu < 0 {
-                return None;
+        PINS.with(|pins| {
+            let mut pins = pins.borrow_mut();
+            // SAFETY: sched_getcpu and gettid take no arguments; cpu_set_t is plain data,
+            // valid zeroed, and sched_{get,set}affinity read or write exactly `size` bytes.
+            unsafe {
+                let cpu = libc::sched_getcpu();
+                if cpu < 0 {
+                    return None;
+                }
+                let mut one: libc::cpu_set_t = std::mem::zeroed();
+                libc::CPU_SET(cpu as usize, &mut one);
+                if pins.0 == 0 {
+                    let mut before: libc::cpu_set_t = std::mem::zeroed();
+                    if libc::sched_getaffinity(0, size, &mut before) != 0 || libc::sched_setaffinity(0, size, &one) != 0 {
+                        return None;
+                    }
+                    pins.1 = Some(before);
+                }
+                if libc::sched_setaffinity(child as libc::pid_t, size, &one) != 0 && pins.0 == 0 {
+                    if let Some(before) = pins.1.take() {
+                        libc::sched_setaffinity(0, size, &before);
+                    }
+                    return None;
+                }
+                pins.0 += 1;
+                Some(CpuPin { thread: libc::gettid() })
             }
-            let mut before: libc::cpu_set_t = std::mem::zeroed();
-            if libc::sched_getaffinity(0, size, &mut before) != 0 {
-                return None;
-            }
-            let mut one: libc::cpu_set_t = std::mem::zeroed();
-            libc::CPU_SET(cpu as usize, &mut one);
-            if libc::sched_setaffinity(child as libc::pid_t, size, &one) != 0 || libc::sched_setaffinity(0, size, &one) != 0 {
-                libc::sched_setaffinity(0, size, &before);
-                return None;
-            }
-            Some(CpuPin { before, thread: libc::gettid() })
-        }
+        })
     }
 }
 
 impl Drop for CpuPin {
     fn drop(&mut self) {
-        // SAFETY: as above; only the thread that was pinned gets its mask back.
+        // SAFETY: as above. A pin dropped on another thread (never, in the stages) leaves
+        // that thread's affinity alone.
         unsafe {
-            if libc::gettid() == self.thread {
-                libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &self.before);
+            if libc::gettid() != self.thread {
+                return;
             }
         }
+        PINS.with(|pins| {
+            let mut pins = pins.borrow_mut();
+            pins.0 = pins.0.saturating_sub(1);
+            if pins.0 == 0
+                && let Some(before) = pins.1.take()
+            {
+                // SAFETY: as above.
+                unsafe {
+                    libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &before);
+                }
+            }
+        });
     }
 }
 
@@ -245,5 +276,43 @@ impl Drop for Worker {
         }
         let _ = self.child.kill();
         let _ = self.child.wait();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn affinity() -> Vec<usize> {
+        // SAFETY: as in `CpuPin`: plain data of the size the calls take.
+        unsafe {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            assert_eq!(libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set), 0);
+            (0..libc::CPU_SETSIZE as usize).filter(|&c| libc::CPU_ISSET(c, &set)).collect()
+        }
+    }
+
+    #[test]
+    fn nested_pins_share_one_cpu_and_the_last_dropped_restores_the_thread_in_any_order() {
+        std::thread::spawn(|| {
+            let before = affinity();
+            let mut a = Command::new("sleep").arg("5").spawn().unwrap();
+            let mut b = Command::new("sleep").arg("5").spawn().unwrap();
+            let first = CpuPin::share_current_cpu(a.id()).expect("a pin");
+            let pinned = affinity();
+            assert_eq!(pinned.len(), 1, "the thread shares one CPU with its worker");
+            let second = CpuPin::share_current_cpu(b.id()).expect("a second pin");
+            assert_eq!(affinity(), pinned, "a second worker joins the same CPU");
+            drop(first);
+            assert_eq!(affinity(), pinned, "the thread stays pinned while a worker is left");
+            drop(second);
+            assert_eq!(affinity(), before, "the last pin dropped gives the thread its affinity back");
+            for c in [&mut a, &mut b] {
+                let _ = c.kill();
+                let _ = c.wait();
+            }
+        })
+        .join()
+        .unwrap();
     }
 }
