@@ -123,9 +123,9 @@ fn a_report_cycle_or_a_missing_report_input_is_an_error() {
 #[test]
 fn an_unknown_metric_or_an_interval_level_outside_0_1_is_an_error_at_its_key() {
     let methods = "methods:\n  a:\n    kind: toy_sum\n";
-    let (code, msg) = plan_error(&format!("{GOOD_HEAD}{methods}reports:\n  - {{kind: summary_table, metrics: [P, AUC]}}\n"));
+    let (code, msg) = plan_error(&format!("{GOOD_HEAD}{methods}reports:\n  - {{kind: summary_table, metrics: [P, ROC]}}\n"));
     assert_eq!(code, 2);
-    assert!(msg.starts_with("error: bad.yaml:8:36:") && msg.contains("metric `AUC`") && msg.contains("P, F, BWT, FWT"), "{msg}");
+    assert!(msg.starts_with("error: bad.yaml:8:36:") && msg.contains("metric `ROC`") && msg.contains("P, F, BWT, FWT, INT, FT, AUC"), "{msg}");
     // FWT needs the protocol to evaluate tasks before training them and the initial agent.
     let (code, msg) = plan_error(&format!("{GOOD_HEAD}{methods}reports:\n  - {{kind: summary_table, metrics: [P, FWT]}}\n"));
     assert_eq!(code, 2);

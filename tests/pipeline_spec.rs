@@ -307,6 +307,26 @@ fn a_normalised_report_with_one_seed_a_t_interval_or_no_reference_policies_is_an
     assert!(err.starts_with("t.yaml:8:5:") && err.contains("benchmark `toy`"), "{err}");
 }
 
+/// FT and AUC are areas under the evaluations during training: without `defaults.eval_every`
+/// they are an error at the report's line, before anything runs; an unknown metric lists the
+/// ones there are.
+#[test]
+fn ft_and_auc_without_eval_every_and_an_unknown_metric_are_errors_with_their_line() {
+    let text = |defaults: &str, metrics: &str| {
+        format!("name: t\nbenchmarks: [po]\nseeds: [1, 2]\n{defaults}methods:\n  d:\n    kind: ddqn\nreports:\n  - {{kind: summary_table, metrics: [{metrics}]}}\n")
+    };
+    let err = Pipeline::parse("t.yaml", &text("", "P, FT")).unwrap_err().to_string();
+    assert_eq!(err, "t.yaml:8:5: report `summary_table`: metric FT is an area under the evaluations during training: set `defaults.eval_every: K` (steps between evaluations)");
+    let err = Pipeline::parse("t.yaml", &text("", "AUC")).unwrap_err().to_string();
+    assert!(err.starts_with("t.yaml:8:5:") && err.contains("metric AUC is an area"), "{err}");
+    let err = Pipeline::parse("t.yaml", &text("", "P, FTT")).unwrap_err().to_string();
+    assert!(err.starts_with("t.yaml:8:") && err.contains("FTT") && err.contains("P, F, BWT, FWT, INT, FT, AUC"), "{err}");
+    let err = Pipeline::parse("t.yaml", &text("defaults: {task_steps: 100, eval_every: 101}\n", "FT")).unwrap_err().to_string();
+    assert!(err.starts_with("t.yaml:4:") && err.contains("must be a whole number in 1..=100"), "{err}");
+    let p = Pipeline::parse("t.yaml", &text("defaults: {task_steps: 100, eval_every: 50}\n", "P, FT, AUC")).unwrap();
+    assert_eq!(p.defaults.eval_every, Some(50));
+}
+
 #[test]
 fn a_python_methods_entry_is_checked_where_it_is_written() {
     let err = |methods: &str| Pipeline::parse("t.yaml", &format!("{HEAD}methods:\n{methods}")).unwrap_err().to_string();

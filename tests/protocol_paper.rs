@@ -171,3 +171,56 @@ fn int_adds_reference_runs_of_each_later_task_and_re_keys_nothing() {
     assert_eq!(int_rows.len(), 2, "{csv}");
     assert!(int_rows.iter().all(|l| l.split(',').nth(3).is_some_and(|v| v.parse::<f64>().is_ok_and(f64::is_finite))), "{csv}");
 }
+
+/// A report asking for FT and AUC adds reference runs that evaluate during their training,
+/// score stages and curve stages, re-keys no stage of the plain pipeline, trains and ends
+/// each reference exactly as INT's reference (its episodes and final returns to the byte:
+/// the evaluations draw nothing from the training), and gives finite FT and AUC.
+#[test]
+fn ft_and_auc_add_reference_curves_that_train_as_int_references_do_and_re_key_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = TINY.replace("seeds: [3]", "seeds: [3, 4]").replace("  - {kind: centroids}\n", "");
+    let ft = base.replace("eval_episodes: 3}", "eval_episodes: 3, eval_every: 50}").replace("metrics: [P, F]}", "metrics: [P, F, FT, AUC]}");
+    let int = base.replace("metrics: [P, F]}", "metrics: [P, F, INT]}");
+    let (plain_file, ft_file, int_file) =
+        (write(dir.path(), "tiny.yaml", &base), write(dir.path(), "ft.yaml", &ft), write(dir.path(), "int.yaml", &int));
+    let cache = dir.path().join("cache");
+    let reports = dir.path().join("reports");
+    let keys = |file: &str| -> std::collections::BTreeMap<String, String> {
+        plan_json(&cache, file, &[]).iter().map(|s| (s["run_id"].as_str().unwrap().to_string(), s["key"].as_str().unwrap().to_string())).collect()
+    };
+    let (plain_plan, ft_plan) = (keys(&plain_file), keys(&ft_file));
+    // per seed and chain: a reference of task 2 and two curves; per seed: 2 tasks × 2 policies of scores
+    assert_eq!(ft_plan.len(), plain_plan.len() + 2 * 2 * 3 + 2 * 4, "{:?}", ft_plan.keys());
+    for (id, key) in &plain_plan {
+        assert_eq!(ft_plan.get(id), Some(key), "{id} re-keyed");
+    }
+    for file in [&int_file, &ft_file] {
+        let run = arlpipe(&cache, &["run", file, "--reports", reports.to_str().unwrap()], &[]);
+        assert_eq!(run.code, 0, "stdout: {}\nstderr: {}", run.stdout, run.stderr);
+    }
+    let out = outputs(&cache);
+    for seed in [3, 4] {
+        for method in ["ddqn-er", "arl"] {
+            let refs: Vec<&String> = out.keys().filter(|id| id.starts_with(&format!("po/seed{seed}/{method}/reference2"))).collect();
+            assert_eq!(refs.len(), 2, "an FT reference and an INT one: {refs:?}");
+            let with_curve: Vec<&&String> = refs.iter().filter(|id| out[**id].iter().any(|(f, _)| f == "curve.json")).collect();
+            assert_eq!(with_curve.len(), 1, "{refs:?}");
+            let file = |id: &str, name: &str| out[id].iter().find(|(f, _)| f == name).map(|(_, b)| b.clone()).expect(name);
+            for name in ["episodes.parquet", "returns.json"] {
+                assert!(file(refs[0], name) == file(refs[1], name), "{method} seed {seed}: evaluating during the reference's training changed its {name}");
+            }
+            let (_, json) = out[*with_curve[0]].iter().find(|(f, _)| f == "curve.json").unwrap();
+            let points: arlpipe::protocol::CurvePoints = serde_json::from_slice(json).unwrap();
+            assert_eq!(points.points.iter().map(|p| (p.step, p.task)).collect::<Vec<_>>(), vec![(50, 2), (100, 2), (120, 2)]);
+        }
+    }
+    let csv = std::fs::read_to_string(reports.join("tiny").join("summary.csv")).unwrap();
+    for metric in ["FT", "AUC"] {
+        let rows: Vec<&str> = csv.lines().filter(|l| l.contains(&format!(",{metric},"))).collect();
+        assert_eq!(rows.len(), 2, "{metric}: one row per method: {csv}");
+        assert!(rows.iter().all(|l| l.split(',').nth(3).is_some_and(|v| v.parse::<f64>().is_ok_and(f64::is_finite))), "{csv}");
+    }
+    let auc: Vec<f64> = csv.lines().filter(|l| l.contains(",AUC,")).map(|l| l.split(',').nth(3).unwrap().parse().unwrap()).collect();
+    assert!(auc.iter().all(|a| (0.0..=1.0).contains(a)), "an area of clipped scores lies in [0, 1]: {auc:?}");
+}

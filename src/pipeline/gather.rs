@@ -159,6 +159,25 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
                 run_id: graph.stages[r].run_id.clone(),
                 reference: true,
             });
+            // its evaluations during training, where it has them (FT)
+            let path = dir.join("curve.json");
+            if path.is_file() {
+                let curve: crate::protocol::CurvePoints = read_json(&path)?;
+                for p in curve.points {
+                    input.curve_points.push(crate::report::CurveRecord {
+                        benchmark: chain.benchmark.clone(),
+                        method: chain.method.clone(),
+                        params: chain.grid.clone(),
+                        seed: chain.seed,
+                        trained: m,
+                        step: p.step as u64,
+                        task: p.task,
+                        mean_return: p.mean_return,
+                        in_task: p.step as u64,
+                        reference: true,
+                    });
+                }
+            }
         }
         if let Some(dir) = cached_dir(graph, store, chain.init) {
             input.centroids.extend(images(chain, &dir.join("centroids.safetensors"), "after babbling".into())?);
@@ -204,6 +223,8 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
                         step: offset + p.step as u64,
                         task: p.task,
                         mean_return: p.mean_return,
+                        in_task: p.step as u64,
+                        reference: false,
                     });
                 }
             }

@@ -47,7 +47,9 @@ pub struct Stage {
     /// The method kind of its chain (`None` for babble).
     pub method_kind: Option<String>,
     /// What its generator is seeded from: its `stream`, except for a `curve` stage, which
-    /// replays its train stage's training and so draws the train stage's stream.
+    /// replays its train stage's training and so draws the train stage's stream, and a
+    /// reference run with evaluations during its training, which draws the stream of the
+    /// same reference without them.
     pub rng_seed: StreamKey,
     /// Its outputs may differ between two runs of its key: a Python method's agent that does
     /// not claim `deterministic` computed it or one of its inputs.
@@ -131,6 +133,10 @@ struct NewStage {
     method_kind: Option<String>,
     /// The stage whose random stream this one draws (a curve: its train stage).
     replays: Option<usize>,
+    /// Draw the stream of the stage these parameters (kind and inputs as this one's) would
+    /// make: a reference run that evaluates during its training (FT) trains as the reference
+    /// without those evaluations (INT) does.
+    seed_as: Option<ParamMap>,
 }
 
 impl Stage {
@@ -171,7 +177,11 @@ impl Builder<'_> {
         let input_streams: Vec<StreamKey> = s.inputs.iter().map(|&i| self.graph.stages[i].stream).collect();
         let stream = record.stream(&input_streams);
         let run_id = format!("{}@{}", s.path, key.short());
-        let rng_seed = s.replays.map_or(stream, |j| self.graph.stages[j].stream);
+        let rng_seed = match (s.replays, s.seed_as) {
+            (Some(j), _) => self.graph.stages[j].stream,
+            (None, Some(params)) => KeyRecord { params, ..record.clone() }.stream(&input_streams),
+            (None, None) => stream,
+        };
         let claims_none = record.params.get("method").and_then(|m| m.get("python")).and_then(|p| p.get("deterministic")) == Some(&Value::Bool(false));
         let nondeterministic = claims_none || s.inputs.iter().any(|&j| self.graph.stages[j].nondeterministic);
         let i = self.graph.stages.len();
@@ -327,6 +337,7 @@ impl Builder<'_> {
                 runner: ri,
                 method_kind: None,
                 replays: None,
+                seed_as: None,
             }));
         }
         let mk = Some(mp.kind.clone());
@@ -342,6 +353,7 @@ impl Builder<'_> {
             runner: ri,
             method_kind: mk.clone(),
             replays: None,
+            seed_as: None,
         });
         let mut chain_record = Chain {
             benchmark: bench_name.to_string(),
@@ -355,28 +367,37 @@ impl Builder<'_> {
             references: Vec::new(),
         };
         // Reference runs: tasks 2..=N alone from the init (task 1 alone is the chain's own).
-        if p.reports.iter().any(|r| r.render.metrics().iter().any(|m| m == "INT")) {
+        if p.reports.iter().any(|r| r.render.needs_reference_runs()) {
             let code = components(StageKind::Reference, Some(&mp.kind))?;
+            // FT's areas need the reference's own curve; INT alone keeps the references' keys
+            let every = p.reports.iter().any(|r| r.render.metrics().iter().any(|m| m == "FT")).then_some(d.eval_every).flatten();
             for task in 2..=d.tasks {
-                let params = StageParams::Reference(ReferenceParams {
+                let reference = ReferenceParams {
                     place: place.clone(),
                     method: method.clone(),
                     task,
                     task_steps: d.task_steps,
                     truncation: d.truncation,
                     episodes: d.eval_episodes,
-                })
-                .to_map();
+                    every,
+                };
+                // with evaluations during its training, it trains as the one without them
+                let seed_as = every.map(|_| StageParams::Reference(ReferenceParams { every: None, ..reference.clone() }).to_map());
+                let params = StageParams::Reference(reference).to_map();
                 let r = self.add(NewStage {
                     kind: StageKind::Reference,
                     params,
                     inputs: vec![parent],
                     components: code.clone(),
-                    path: format!("{chain}/reference{task}"),
+                    path: match every {
+                        None => format!("{chain}/reference{task}"),
+                        Some(k) => format!("{chain}/reference{task}/curve{k}"),
+                    },
                     slot: format!("reference/{bench_name}/{seed}/{}/{task}", mp.method),
                     runner: ri,
                     method_kind: mk.clone(),
                     replays: None,
+                    seed_as,
                 });
                 chain_record.references.push((task, r));
             }
@@ -395,6 +416,7 @@ impl Builder<'_> {
             runner: ri,
             method_kind: mk.clone(),
             replays: None,
+            seed_as: None,
         };
         // The column n = 0: the initial agent on every task (`eval_initial`).
         if d.eval_initial {
@@ -418,6 +440,7 @@ impl Builder<'_> {
                 runner: ri,
                 method_kind: mk.clone(),
                 replays: None,
+                seed_as: None,
             });
             chain_record.trains.push(parent);
             if let Some(every) = d.eval_every {
@@ -432,6 +455,7 @@ impl Builder<'_> {
                     runner: ri,
                     method_kind: mk.clone(),
                     replays: Some(parent),
+                    seed_as: None,
                 });
                 chain_record.curves.push((task, c));
             }
@@ -469,6 +493,7 @@ impl Builder<'_> {
                     runner: on.runner,
                     method_kind: None,
                     replays: None,
+                    seed_as: None,
                 });
                 self.graph.scores.push(ScoreRef { benchmark: on.name.to_string(), seed, task, policy, stage });
             }

@@ -435,19 +435,22 @@ impl Pipeline {
                 ));
             }
         }
-        // Task curves are drawn from the evaluations `eval_every` adds.
+        // Task curves, and the areas under them (AUC, FT), are drawn from the evaluations
+        // `eval_every` adds.
         if defaults.eval_every.is_none()
-            && let Some(r) = reports.iter().find(|r| r.kind == "task_curves")
+            && let Some(r) = reports.iter().find(|r| r.render.needs_curves())
         {
-            return Err(spec_err(
-                file,
-                r.at,
-                format!("report `{}` draws the evaluations during training: set `defaults.eval_every: K` (steps between evaluations)", r.name),
-            ));
+            let what = if r.kind == "task_curves" {
+                " draws the evaluations during training".to_string()
+            } else {
+                let named: Vec<&str> = r.render.metrics().iter().map(String::as_str).filter(|m| matches!(*m, "FT" | "AUC")).collect();
+                format!(": metric {} is an area under the evaluations during training", named.join(" and "))
+            };
+            return Err(spec_err(file, r.at, format!("report `{}`{what}: set `defaults.eval_every: K` (steps between evaluations)", r.name)));
         }
         // A stratified bootstrap over seeds, and a profile's band, need two seeds at least.
         if seeds.len() < 2
-            && let Some(r) = reports.iter().find(|r| r.render.needs_reference_scores())
+            && let Some(r) = reports.iter().find(|r| r.render.resamples_within_tasks())
         {
             return Err(spec_err(
                 file,

@@ -108,6 +108,10 @@ impl StageRunner for PaperStages {
         if kind == StageKind::Curve {
             parts.push(&components::TRAIN);
         }
+        // a reference evaluates during its training through the curve stage's wrapper
+        if kind == StageKind::Reference {
+            parts.push(&components::CURVE);
+        }
         Ok(parts)
     }
 

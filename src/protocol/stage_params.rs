@@ -224,7 +224,8 @@ impl CurveParams {
 }
 
 /// `reference`: task `task` trained alone, as the first task of the initial agent its input
-/// holds (ε from `eps_first`, no earlier task), then `episodes` greedy episodes on it.
+/// holds (ε from `eps_first`, no earlier task), then `episodes` greedy episodes on it; with
+/// `every`, also evaluated every `every` steps of that training.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReferenceParams {
@@ -241,8 +242,13 @@ pub struct ReferenceParams {
     /// The `done` of a truncated step (left out at its default).
     #[serde(default, skip_serializing_if = "Truncation::is_default")]
     pub truncation: Truncation,
-    /// Greedy episodes of its evaluation.
+    /// Greedy episodes of its evaluation (and of each evaluation during its training).
     pub episodes: usize,
+    /// Evaluate task `task` greedily every this many env steps of its training and at its
+    /// end (`curve.json`, Continual World's reference curve for FT); left out where no report
+    /// asks for forward transfer, so a reference for INT alone keeps its key.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub every: Option<usize>,
 }
 
 /// The parameters of one stage, by kind.

@@ -63,6 +63,24 @@ pub(crate) fn distinct_seeds(seeds: impl IntoIterator<Item = u64>) -> usize {
     seeds.into_iter().collect::<std::collections::BTreeSet<u64>>().len()
 }
 
+/// One measure of one run computed outside its matrix P[m][n] (`FT`, `AUC`: from the curves
+/// during training, `transfer.rs`), handed to [`aggregate`] beside the eval records.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct RunMeasure {
+    /// Benchmark name.
+    pub benchmark: String,
+    /// The method's name in the pipeline.
+    pub method: String,
+    /// The grid values of the series.
+    pub params: Params,
+    /// The run's seed.
+    pub seed: u64,
+    /// A name of [`METRICS`].
+    pub metric: &'static str,
+    /// Its value.
+    pub value: f64,
+}
+
 /// One point of the grid: what tells series apart.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct SeriesKey {
@@ -315,6 +333,7 @@ fn tasks_of_series(series: &[SeriesKey], evals: &[&EvalRecord], declared: &[&Dec
 pub(crate) fn aggregate(
     evals: &[&EvalRecord],
     declared: &[&DeclaredSeries],
+    run_measures: &[&RunMeasure],
     order: &Order,
     declared_seeds: usize,
 ) -> Result<Aggregate, ReportError> {
@@ -361,6 +380,16 @@ pub(crate) fn aggregate(
         }
     }
 
+    // (series, seed) → the measures computed outside the matrix (FT, AUC), in METRICS order
+    let mut outside_matrix: HashMap<(usize, u64), Vec<(u32, f64)>> = HashMap::new();
+    for r in run_measures {
+        let Some(s) = series.iter().position(|s| s.benchmark == r.benchmark && s.method == r.method && s.params == r.params) else { continue };
+        let Some(code) = METRICS.iter().position(|m| *m == r.metric) else { continue };
+        outside_matrix.entry((s, r.seed)).or_default().push((code as u32, r.value));
+    }
+    for v in outside_matrix.values_mut() {
+        v.sort_by_key(|p| p.0);
+    }
     let mut seeds = vec![Vec::new(); series.len()];
     // Long tables: one row per present cell, one per present measure.
     let (mut c_series, mut c_m, mut c_n, mut c_v) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -402,7 +431,9 @@ pub(crate) fn aggregate(
             .then(|| (2..=n).map(|m| Some(alone.get(&(s, seed, m))? - matrix.get(m - 1, m - 1)?)).sum::<Option<f64>>())
             .flatten()
             .map(|sum| sum / (n - 1) as f64);
-        for (code, value) in [(0u32, matrix.final_performance()), (1, matrix.forgetting()), (2, matrix.backward_transfer()), (3, fwt), (4, int)] {
+        let of_matrix = [(0u32, matrix.final_performance()), (1, matrix.forgetting()), (2, matrix.backward_transfer()), (3, fwt), (4, int)];
+        let outside = outside_matrix.get(&(s, seed)).into_iter().flatten().map(|&(code, v)| (code, Some(v)));
+        for (code, value) in of_matrix.into_iter().chain(outside) {
             if let Some(v) = value {
                 values.measures.entry((s, METRICS[code as usize])).or_default().push((seed, v));
                 m_series.push(s as u32);
@@ -425,27 +456,6 @@ pub(crate) fn aggregate(
     let expected_seeds = seeds.iter().map(Vec::len).max().unwrap_or(0).max(declared_seeds);
     let eval_rows = cells.keys().map(|&(_, m, _)| m).chain(n_tasks.iter().copied()).max().unwrap_or(1);
     Ok(Aggregate { series, seeds, n_tasks, cells, measures, values, eval_rows, expected_seeds })
-}
-
-/// Per seed, the measures (`P`, `F`, `BWT`, `FWT`) that one run's matrix has.
-pub type RunMeasures = BTreeMap<u64, BTreeMap<&'static str, f64>>;
-
-/// Per series (benchmark and `series_label`) and seed, the measures of that run's matrix that
-/// it has (`P`, `F`, `BWT`, `FWT`), computed as every report computes them: what
-/// `arlpipe compare` pairs seed by seed.
-pub fn measures_by_run(input: &super::ReportInput) -> Result<BTreeMap<(String, String), RunMeasures>, ReportError> {
-    let evals: Vec<&EvalRecord> = input.evals.iter().collect();
-    let declared: Vec<&DeclaredSeries> = input.declared.iter().collect();
-    let order = Order::new(evals.iter().map(|r| (r.benchmark.as_str(), r.method.as_str())));
-    let agg = aggregate(&evals, &declared, &order, input.seeds.len())?;
-    let mut out: BTreeMap<(String, String), RunMeasures> = BTreeMap::new();
-    for (&(s, metric), runs) in &agg.values.measures {
-        let key = (agg.series[s].benchmark.clone(), agg.series[s].label());
-        for &(seed, v) in runs {
-            out.entry(key.clone()).or_default().entry(seed).or_default().insert(metric, v);
-        }
-    }
-    Ok(out)
 }
 
 impl Aggregate {
@@ -527,6 +537,12 @@ impl Named for super::input::TrainEpisode {
 }
 
 impl Named for super::input::DeclaredSeries {
+    fn names(&self) -> (&str, &str) {
+        (&self.benchmark, &self.method)
+    }
+}
+
+impl Named for RunMeasure {
     fn names(&self) -> (&str, &str) {
         (&self.benchmark, &self.method)
     }

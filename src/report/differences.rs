@@ -7,7 +7,10 @@
 //! pairing removes what the seed does to both; `arlpipe compare` pairs two pipelines the same
 //! way.
 
-use super::aggregate::{Aggregate, Order};
+use super::aggregate::{Aggregate, Order, RunMeasure, aggregate};
+use super::input::{DeclaredSeries, EvalRecord, ReportInput};
+use super::transfer::transfer;
+use std::collections::BTreeMap;
 use super::interval::t_interval;
 use super::spec::{SeriesRef, known_metrics};
 use super::table::{Cell, Row, Table};
@@ -129,6 +132,29 @@ pub(crate) fn metrics_of(names: &[String]) -> Vec<&'static str> {
     known_metrics(names)
 }
 
+/// Per seed, the measures (`P`, `F`, `BWT`, `FWT`, `INT`, `FT`, `AUC`) that one run has.
+pub type RunMeasures = BTreeMap<u64, BTreeMap<&'static str, f64>>;
+
+/// Per series (benchmark and `series_label`) and seed, the measures that run has (those of
+/// its matrix, and FT and AUC where it has curves), computed as every report computes them:
+/// what `arlpipe compare` pairs seed by seed.
+pub fn measures_by_run(input: &ReportInput) -> Result<BTreeMap<(String, String), RunMeasures>, ReportError> {
+    let evals: Vec<&EvalRecord> = input.evals.iter().collect();
+    let declared: Vec<&DeclaredSeries> = input.declared.iter().collect();
+    let order = Order::new(evals.iter().map(|r| (r.benchmark.as_str(), r.method.as_str())));
+    let transfer = transfer(&input.curve_points, &input.reference_scores, &input.declared);
+    let measures: Vec<&RunMeasure> = transfer.measures.iter().collect();
+    let agg = aggregate(&evals, &declared, &measures, &order, input.seeds.len())?;
+    let mut out: BTreeMap<(String, String), RunMeasures> = BTreeMap::new();
+    for (&(s, metric), runs) in &agg.values.measures {
+        let key = (agg.series[s].benchmark.clone(), agg.series[s].label());
+        for &(seed, v) in runs {
+            out.entry(key.clone()).or_default().entry(seed).or_default().insert(metric, v);
+        }
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -151,7 +177,7 @@ mod tests {
         }
         let picked: Vec<&EvalRecord> = evals.iter().collect();
         let order = Order::new([("po", "a"), ("po", "r")]);
-        let agg = crate::report::aggregate::aggregate(&picked, &[], &order, 3).unwrap();
+        let agg = crate::report::aggregate::aggregate(&picked, &[], &[], &order, 3).unwrap();
         let against = SeriesRef { method: "r".into(), params: [("M".to_string(), json!(5))].into_iter().collect() };
         let (diffs, notes) = paired(&agg, &against, &["P", "F"], 0.95, &order);
         assert!(notes.is_empty(), "{notes:?}");

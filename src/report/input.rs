@@ -182,7 +182,8 @@ pub struct ReportInput {
 }
 
 /// One evaluation during training: after `step` env steps of the whole sequence (task
-/// `trained` being trained), the greedy policy's mean return on task `task`.
+/// `trained` being trained), the greedy policy's mean return on task `task`; or one of a
+/// reference run's (`reference`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CurveRecord {
     /// Benchmark name.
@@ -201,6 +202,13 @@ pub struct CurveRecord {
     pub task: usize,
     /// Mean undiscounted return of the evaluation's episodes.
     pub mean_return: f64,
+    /// Env steps since the trained task's start (`step` counts from the first task's).
+    #[serde(default)]
+    pub in_task: u64,
+    /// A reference run's evaluation (task `trained` trained alone from the method's init; its
+    /// `step` counts from that training's start), not a point of the sequence: FT reads it.
+    #[serde(default)]
+    pub reference: bool,
 }
 
 /// The mean return of a reference policy on one task of one seed (a `score` stage).

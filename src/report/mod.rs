@@ -46,6 +46,7 @@ mod pnm;
 mod spec;
 mod summary;
 mod table;
+mod transfer;
 
 /// The report code (every file of this folder, the bundled fonts) and the crates that
 /// shape the rendered bytes.
@@ -73,6 +74,7 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
         "src/report/spec.rs",
         "src/report/summary.rs",
         "src/report/table.rs",
+        "src/report/transfer.rs",
         "src/report/fonts/DejaVuSans.ttf",
         "src/report/fonts/DejaVuSansMono.ttf",
         "src/report/fonts/DejaVuSans-Bold.ttf",
@@ -80,7 +82,7 @@ pub const COMPONENT: crate::fingerprint::Component = crate::fingerprint::Compone
     crates: &["polars", "plotters", "krilla", "krilla-svg", "usvg", "resvg", "png", "ab_glyph"],
 };
 
-pub use aggregate::{RunMeasures, measures_by_run};
+pub use differences::{RunMeasures, measures_by_run};
 pub use error::ReportError;
 pub use interval::{IntervalMethod, IntervalSpec, t_interval};
 pub use input::{CurveRecord, DeclaredSeries, EvalRecord, ImageGrid, Labels, Params, ReferenceScore, ReportInput, StageCost, TaskCost, TrainEpisode, param_text, series_label};
@@ -236,6 +238,13 @@ fn render_entry(index: usize, spec: &ReportSpec, input: &ReportInput, order: &Or
     let kind = spec.kind();
     let name = spec.name();
     let skipped = |what: &str| format!("entry {index} ({kind}): the data has no {what}; nothing rendered");
+    // FT and AUC come from the curves, not the matrix: only where the entry shows them
+    let transfer = if spec.metrics().iter().any(|m| m == "FT" || m == "AUC") {
+        transfer::transfer(&input.curve_points, &input.reference_scores, &input.declared)
+    } else {
+        transfer::Transfer::default()
+    };
+    out.notes.extend(transfer.notes.iter().map(|n| format!("entry {index} ({kind}): {n}")));
     // The statistics over seeds of the evaluations a table entry selects, with its declared
     // (possibly not yet run) series; None where it selects nothing.
     let table_aggregate = |benchmarks: &[String], methods: &[String]| -> Result<Option<aggregate::Aggregate>, ReportError> {
@@ -244,7 +253,10 @@ fn render_entry(index: usize, spec: &ReportSpec, input: &ReportInput, order: &Or
         if evals.is_empty() && declared.is_empty() {
             return Ok(None);
         }
-        Ok(Some(aggregate::aggregate(&evals, &declared, order, input.seeds.len())?))
+        let picked = |list: &[String], name: &str| list.is_empty() || list.iter().any(|x| x == name);
+        let measures: Vec<&aggregate::RunMeasure> =
+            transfer.measures.iter().filter(|r| picked(benchmarks, &r.benchmark) && picked(methods, &r.method)).collect();
+        Ok(Some(aggregate::aggregate(&evals, &declared, &measures, order, input.seeds.len())?))
     };
     match spec {
         ReportSpec::PnmTable(s) => {
@@ -320,7 +332,7 @@ fn render_entry(index: usize, spec: &ReportSpec, input: &ReportInput, order: &Or
                 out.notes.push(skipped("evaluations"));
                 return Ok(());
             }
-            let agg = aggregate::aggregate(&evals, &[], order, input.seeds.len())?;
+            let agg = aggregate::aggregate(&evals, &[], &[], order, input.seeds.len())?;
             out.figures(heatmap::render(&agg, order, &input.task_names, dir, &name)?);
         }
         ReportSpec::Curves(s) => {
@@ -332,7 +344,9 @@ fn render_entry(index: usize, spec: &ReportSpec, input: &ReportInput, order: &Or
             out.figures(curves::render(&eps, s.bins, order, dir, &name)?);
         }
         ReportSpec::TaskCurves(s) => {
-            let points = select(&input.curve_points, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
+            let mut points = select(&input.curve_points, &input.declared, &s.benchmarks, &s.methods, index, kind)?;
+            // a reference run's curve is of one task alone, no point of the sequence
+            points.retain(|p| !p.reference);
             if points.is_empty() {
                 out.notes.push(skipped("evaluations during training (`defaults.eval_every`)"));
                 return Ok(());

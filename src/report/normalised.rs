@@ -62,10 +62,15 @@ pub(crate) struct Scores {
     pub notes: Vec<String>,
 }
 
-/// The normalised final scores of `evals` by `refs`: each series' evaluations after its last
-/// trained task, task by task.
-pub(crate) fn scores(evals: &[&EvalRecord], refs: &[ReferenceScore], order: &Order) -> Scores {
-    // (benchmark, task) → (random returns, scripted returns) over seeds, in seed order
+/// Per (benchmark, task): (R_m, S_m), the random policy's and the scripted controller's means.
+pub(crate) type Normalisers = BTreeMap<(String, usize), (f64, f64)>;
+
+/// The reference scale of every task that has one: per (benchmark, task), the random
+/// policy's and the scripted controller's mean returns (R_m, S_m) over the seeds that have
+/// them, summed in seed order; and a note for each task whose two print alike (it is not
+/// normalised).
+pub(crate) fn normalisers(refs: &[ReferenceScore]) -> (Normalisers, Vec<String>) {
+    // (benchmark, task) → (random returns, scripted returns) over seeds
     let mut by_task: BTreeMap<(&str, usize), (SeedValues, SeedValues)> = BTreeMap::new();
     for r in refs {
         let entry = by_task.entry((r.benchmark.as_str(), r.task)).or_default();
@@ -78,17 +83,25 @@ pub(crate) fn scores(evals: &[&EvalRecord], refs: &[ReferenceScore], order: &Ord
         v.sort_by_key(|p| p.0);
         (!v.is_empty()).then(|| v.iter().map(|p| p.1).sum::<f64>() / v.len() as f64)
     };
-    let mut normaliser: BTreeMap<(&str, usize), (f64, f64)> = BTreeMap::new();
-    let mut out = Scores::default();
+    let mut normaliser = BTreeMap::new();
+    let mut notes = Vec::new();
     for ((b, t), (random, scripted)) in &mut by_task {
         match (mean(random), mean(scripted)) {
             (Some(lo), Some(hi)) if !same(lo, hi) => {
-                normaliser.insert((b, *t), (lo, hi));
+                normaliser.insert((b.to_string(), *t), (lo, hi));
             }
-            (Some(lo), Some(_)) => out.notes.push(format!("{b} task {t}: the random policy and the scripted controller score alike ({lo:.2}), so it is not normalised")),
+            (Some(lo), Some(_)) => notes.push(format!("{b} task {t}: the random policy and the scripted controller score alike ({lo:.2}), so it is not normalised")),
             _ => {}
         }
     }
+    (normaliser, notes)
+}
+
+/// The normalised final scores of `evals` by `refs`: each series' evaluations after its last
+/// trained task, task by task.
+pub(crate) fn scores(evals: &[&EvalRecord], refs: &[ReferenceScore], order: &Order) -> Scores {
+    let (normaliser, notes) = normalisers(refs);
+    let mut out = Scores { notes, ..Scores::default() };
     // the sequence's own evaluations (a reference run's is of one task trained alone)
     let evals: Vec<&EvalRecord> = evals.iter().copied().filter(|r| !r.reference).collect();
     let keys = order.series(evals.iter().map(|r| (r.benchmark.as_str(), r.method.as_str(), &r.params)));
@@ -101,7 +114,7 @@ pub(crate) fn scores(evals: &[&EvalRecord], refs: &[ReferenceScore], order: &Ord
             if runs.is_empty() {
                 continue;
             }
-            let Some(&(lo, hi)) = normaliser.get(&(key.benchmark.as_str(), task)) else {
+            let Some(&(lo, hi)) = normaliser.get(&(key.benchmark.clone(), task)) else {
                 let note = format!("{} task {task}: no reference scores computed yet, left out", key.benchmark);
                 if !out.notes.contains(&note) {
                     out.notes.push(note);

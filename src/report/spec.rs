@@ -234,8 +234,9 @@ pub const REPORT_KINDS: [&str; 12] = [
     "task_curves",
 ];
 
-/// The metrics a summary table can show (`INT`: intransigence against reference runs).
-pub const METRICS: [&str; 5] = ["P", "F", "BWT", "FWT", "INT"];
+/// The metrics a summary table can show (`INT`: intransigence against reference runs; `FT`
+/// and `AUC`: Continual World's forward transfer and the area under the normalised curves).
+pub const METRICS: [&str; 7] = ["P", "F", "BWT", "FWT", "INT", "FT", "AUC"];
 
 /// Whether a lower value of `metric` is the better one (forgetting, intransigence).
 pub(crate) fn lower_is_better(metric: &str) -> bool {
@@ -255,8 +256,10 @@ pub struct SummaryTableSpec {
     /// File stem of the outputs (default `summary`).
     pub name: Option<String>,
     /// Columns per benchmark, among `P` (final performance), `F` (forgetting), `BWT`
-    /// (backward transfer) and `FWT` (forward transfer; it needs `defaults.eval_initial: true`
-    /// and `eval_tasks: all`); default `[P, F]`, the paper's Table 2.
+    /// (backward transfer), `FWT` (forward transfer; it needs `defaults.eval_initial: true`
+    /// and `eval_tasks: all`), `INT` (intransigence), `FT` and `AUC` (Continual World's
+    /// forward transfer and area under the curve; they need `defaults.eval_every`); default
+    /// `[P, F]`, the paper's Table 2.
     pub metrics: Vec<String>,
     /// An interval over seeds for every value (`{method: t | bootstrap, level: 0.95,
     /// resamples: 4000}`); none by default (mean ± std).
@@ -351,7 +354,25 @@ impl ReportSpec {
     /// Whether the entry normalises by reference scores (the pipeline then runs `score`
     /// stages of the random policy and the scripted controller).
     pub fn needs_reference_scores(&self) -> bool {
+        self.resamples_within_tasks() || self.metrics().iter().any(|m| m == "FT" || m == "AUC")
+    }
+
+    /// Whether the entry's intervals resample the seeds within each task (normalised scores
+    /// and profiles: two seeds at least).
+    pub fn resamples_within_tasks(&self) -> bool {
         matches!(self, ReportSpec::AggregateScores(_) | ReportSpec::PerformanceProfile(_))
+    }
+
+    /// Whether the entry reads the evaluations during training (`defaults.eval_every`): the
+    /// task curves, and the areas under them (`AUC`, `FT`).
+    pub fn needs_curves(&self) -> bool {
+        matches!(self, ReportSpec::TaskCurves(_)) || self.metrics().iter().any(|m| m == "FT" || m == "AUC")
+    }
+
+    /// Whether the entry compares tasks with reference runs of each task alone: `INT`, and
+    /// `FT` (whose runs also evaluate during their training).
+    pub fn needs_reference_runs(&self) -> bool {
+        self.metrics().iter().any(|m| m == "INT" || m == "FT")
     }
 
     /// The measures the entry shows (`metrics:` of a summary table or an ablation plot; none

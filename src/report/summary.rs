@@ -97,6 +97,8 @@ pub(crate) fn build(spec: &SummaryTableSpec, agg: &Aggregate, order: &Order) -> 
             "F" => "forgetting F (lower is better)",
             "INT" => "intransigence INT (lower is better)",
             "BWT" => "backward transfer BWT (higher is better)",
+            "FT" => "forward transfer FT against each task alone (Continual World; higher is better)",
+            "AUC" => "area under the normalised curves during training AUC (higher is better)",
             _ => "forward transfer FWT (higher is better)",
         })
         .collect();

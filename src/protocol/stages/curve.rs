@@ -56,23 +56,35 @@ pub fn eval_seed(p: &CurveParams, step: usize, task: usize) -> u64 {
     u64::from_le_bytes(h.finalize().as_bytes()[..8].try_into().unwrap_or([0; 8]))
 }
 
-/// The agent in training, evaluated after every `every`-th transition it learns.
-struct Evaluated<'a> {
-    inner: Box<dyn Agent>,
-    p: &'a CurveParams,
-    env: Box<dyn crate::bench::Env>,
-    max_steps: usize,
-    learnt: usize,
-    points: Vec<CurvePoint>,
+/// The agent in training, evaluated on `tasks` after every `every`-th transition it learns
+/// and after the last (`task_steps`); the curve stage's, and a reference run's with `every`.
+pub(super) struct Evaluated<'a> {
+    pub inner: Box<dyn Agent>,
+    /// Env steps between evaluations.
+    pub every: usize,
+    /// Env steps of the task trained: the last evaluation comes after them.
+    pub task_steps: usize,
+    /// Greedy episodes of each evaluation.
+    pub episodes: usize,
+    /// The tasks of `env` evaluated (1-based), in this order.
+    pub tasks: Vec<usize>,
+    /// The seed of the evaluation of a task (second argument) after a step count (first).
+    pub seed: &'a (dyn Fn(usize, usize) -> u64 + Sync),
+    /// The evaluations' own env: they touch nothing of the training's.
+    pub env: Box<dyn crate::bench::Env>,
+    pub max_steps: usize,
+    /// Transitions learnt so far.
+    pub learnt: usize,
+    pub points: Vec<CurvePoint>,
     /// An evaluation that failed: training stops, and the stage fails with it.
-    failed: Option<ProtocolError>,
+    pub failed: Option<ProtocolError>,
 }
 
 impl Evaluated<'_> {
     fn evaluate(&mut self) -> Result<(), ProtocolError> {
-        for task in 1..=self.p.evaluated {
-            let mut rng = crate::rng::rng_from_seed(eval_seed(self.p, self.learnt, task));
-            let episodes = run::evaluate(self.env.as_mut(), self.inner.as_mut(), task - 1, self.p.episodes, self.max_steps, &mut rng)?;
+        for &task in &self.tasks {
+            let mut rng = crate::rng::rng_from_seed((self.seed)(self.learnt, task));
+            let episodes = run::evaluate(self.env.as_mut(), self.inner.as_mut(), task - 1, self.episodes, self.max_steps, &mut rng)?;
             let mean = mean_return(&episodes).unwrap_or(f64::NAN);
             self.points.push(CurvePoint { step: self.learnt, task, mean_return: mean, episodes: episodes.len() });
         }
@@ -88,7 +100,7 @@ impl Agent for Evaluated<'_> {
     fn observe(&mut self, t: &Transition<'_>, rng: &mut StageRng) -> Result<LearnStats, LearnError> {
         let stats = self.inner.observe(t, rng)?;
         self.learnt += 1;
-        if (self.learnt.is_multiple_of(self.p.every) || self.learnt == self.p.task_steps)
+        if (self.learnt.is_multiple_of(self.every) || self.learnt == self.task_steps)
             && let Err(e) = self.evaluate()
         {
             self.failed = Some(e);
@@ -146,7 +158,20 @@ pub(crate) fn curve(p: &CurveParams, inputs: &[StageInput], out_dir: &Path, rng:
     }
     let method = method_config(&p.method)?;
     let inner = method.resume(&parent_agent(inputs, "curve")?.join("agent"), rng)?;
-    let mut agent = Evaluated { inner, p, env: cfg.env()?, max_steps: cfg.eval_max_steps(), learnt: 0, points: Vec::new(), failed: None };
+    let seed = |step: usize, task: usize| eval_seed(p, step, task);
+    let mut agent = Evaluated {
+        inner,
+        every: p.every,
+        task_steps: p.task_steps,
+        episodes: p.episodes,
+        tasks: (1..=p.evaluated).collect(),
+        seed: &seed,
+        env: cfg.env()?,
+        max_steps: cfg.eval_max_steps(),
+        learnt: 0,
+        points: Vec::new(),
+        failed: None,
+    };
     let trained = run::train_task(env.as_mut(), &mut agent, &method, p.task - 1, p.task_steps, p.truncation, rng);
     if let Some(e) = agent.failed.take() {
         return Err(e);

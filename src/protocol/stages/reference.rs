@@ -4,7 +4,13 @@
 //! sequence leaves a task, P[m][m], with this. The agent sees task m as its task 0 (ε from
 //! `eps_first`, one onset), through an env that maps its task 0 to task m, so the episode
 //! loops are the train stage's own.
+//!
+//! With `every` (a report asks for Continual World's forward transfer FT), the training is
+//! also evaluated on task m every `every` steps and at its end, through the curve stage's
+//! wrapper, on an env of its own and from generators seeded by what each evaluation is: the
+//! training draws nothing else and is the same to the byte (`tests/protocol_paper.rs`).
 
+use super::curve::{CurvePoints, Evaluated};
 use super::files::{EvalSummary, bench_of, check_task, method_config, parent_agent, write_json};
 use crate::bench::{BenchError, Env, ObsShape, Scene, Step};
 use crate::protocol::run::{self, mean_return};
@@ -49,11 +55,24 @@ impl Env for Shifted {
     }
 }
 
-/// The seed of a reference run's evaluation: blake3 over its parameters.
+/// The seed of a reference run's evaluation: blake3 over its parameters but `every` (the
+/// engine seeds its training so too), so a reference that evaluates during its training
+/// ends as the one that does not, to the byte.
 fn eval_seed(p: &ReferenceParams) -> u64 {
     let mut h = blake3::Hasher::new();
     h.update(b"arlpipe reference evaluation\0");
+    let without = ReferenceParams { every: None, ..p.clone() };
+    h.update(serde_json::to_string(&StageParams::Reference(without).to_map()).unwrap_or_default().as_bytes());
+    u64::from_le_bytes(h.finalize().as_bytes()[..8].try_into().unwrap_or([0; 8]))
+}
+
+/// The seed of the evaluation during training after `step` steps (`every`): blake3 over the
+/// stage's parameters and the step.
+fn curve_seed(p: &ReferenceParams, step: usize) -> u64 {
+    let mut h = blake3::Hasher::new();
+    h.update(b"arlpipe reference curve evaluation\0");
     h.update(serde_json::to_string(&StageParams::Reference(p.clone()).to_map()).unwrap_or_default().as_bytes());
+    h.update(&(step as u64).to_le_bytes());
     u64::from_le_bytes(h.finalize().as_bytes()[..8].try_into().unwrap_or([0; 8]))
 }
 
@@ -64,7 +83,36 @@ pub(crate) fn reference(p: &ReferenceParams, inputs: &[StageInput], out_dir: &Pa
     let method = method_config(&p.method)?;
     let mut agent = method.resume(&parent_agent(inputs, "reference")?.join("agent"), rng)?;
     let mut alone = Shifted { inner: cfg.env()?, offset: p.task - 1 };
-    let log = run::train_task(&mut alone, agent.as_mut(), &method, 0, p.task_steps, p.truncation, rng)?;
+    let log = match p.every {
+        None => run::train_task(&mut alone, agent.as_mut(), &method, 0, p.task_steps, p.truncation, rng)?,
+        Some(every) => {
+            if every == 0 || every > p.task_steps {
+                return Err(ProtocolError::Params(format!("reference: every = {every}: must lie in 1..={} (the task's steps)", p.task_steps)));
+            }
+            let seed = |step: usize, _task: usize| curve_seed(p, step);
+            let mut evaluated = Evaluated {
+                inner: agent,
+                every,
+                task_steps: p.task_steps,
+                episodes: p.episodes,
+                tasks: vec![p.task],
+                seed: &seed,
+                env: cfg.env()?,
+                max_steps: cfg.eval_max_steps(),
+                learnt: 0,
+                points: Vec::new(),
+                failed: None,
+            };
+            let trained = run::train_task(&mut alone, &mut evaluated, &method, 0, p.task_steps, p.truncation, rng);
+            if let Some(e) = evaluated.failed.take() {
+                return Err(e);
+            }
+            let log = trained?;
+            write_json(&out_dir.join("curve.json"), &CurvePoints { trained: p.task, every, points: std::mem::take(&mut evaluated.points) })?;
+            agent = evaluated.inner;
+            log
+        }
+    };
     logs::write_episodes(&out_dir.join("episodes.parquet"), p.task, &log.episodes)?;
     let mut eval_rng = crate::rng::rng_from_seed(eval_seed(p));
     let episodes = run::evaluate(env.as_mut(), agent.as_mut(), p.task - 1, p.episodes, cfg.eval_max_steps(), &mut eval_rng)?;
