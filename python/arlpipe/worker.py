@@ -41,7 +41,8 @@ _ACTION = struct.Struct("<I")
 _MEMORY = struct.Struct("<Q")
 _SEED = struct.Struct("<Q")
 _OBSERVE_ACT_HEAD = struct.Struct("<IfB3xf")  # action, reward, flags (bit 0 terminal, bit 1 obs not resent), the next step's ε
-_STATS_ACTION = struct.Struct("<B3xffI")  # flags, loss, |TD|, the next action
+_STATS = struct.Struct("<B3xff")  # flags (bit 0 a loss, bit 1 a |TD|), loss, |TD|
+_STATS_ACTION = struct.Struct("<B3xffI")  # the same, then the next action
 _STEP_HEAD = struct.Struct("<B3xf")  # flags (bit 0 terminated, bit 1 truncated), reward
 
 REQUIRED = ("act", "observe", "save", "load")
@@ -305,6 +306,19 @@ def probe_env(root: str, tasks: list) -> dict:
     return report
 
 
+def _stats(stats) -> tuple[int, float, float]:
+    """What `observe` returned (a dict with `loss` and `td_abs`, either absent, or None) as the
+    answer's flags (bit 0 a loss, bit 1 a |TD|), loss and |TD|, both rounded to f32 (a diverged
+    loss is inf, not an error of the bridge)."""
+    import numpy as np
+
+    stats = stats or {}
+    loss, td = stats.get("loss"), stats.get("td_abs")
+    flags = int(loss is not None) | (int(td is not None) << 1)
+    f32s = np.array([math.nan if loss is None else loss, math.nan if td is None else td], "<f4")
+    return flags, float(f32s[0]), float(f32s[1])
+
+
 class Worker:
     def __init__(self, inp, out):
         self.inp = inp
@@ -373,12 +387,8 @@ class Worker:
                         obs = np.frombuffer(payload, f32, self.obs_size, o)
                         next_obs = np.frombuffer(payload, f32, self.obs_size, o + 4 * self.obs_size)
                     self.last_next_obs = next_obs
-                    stats = self.agent.observe(obs, action, reward, next_obs, bool(flags_in & 1)) or {}
-                    loss, td = stats.get("loss"), stats.get("td_abs")
-                    flags = (loss is not None) | ((td is not None) << 1)
-                    a = self.action(self.agent.act(next_obs, eps))
-                    f32s = np.array([math.nan if loss is None else loss, math.nan if td is None else td], "<f4")
-                    self.reply(_STATS_ACTION.pack(flags, float(f32s[0]), float(f32s[1]), a))
+                    stats = _stats(self.agent.observe(obs, action, reward, next_obs, bool(flags_in & 1)))
+                    self.reply(_STATS_ACTION.pack(*stats, self.action(self.agent.act(next_obs, eps))))
                 elif op == OP_ACT:
                     (eps,) = _EPSILON.unpack_from(payload)
                     obs = np.frombuffer(payload, f32, self.obs_size, _EPSILON.size)
@@ -388,12 +398,7 @@ class Worker:
                     o = _OBSERVE_HEAD.size
                     obs = np.frombuffer(payload, f32, self.obs_size, o)
                     next_obs = np.frombuffer(payload, f32, self.obs_size, o + 4 * self.obs_size)
-                    stats = self.agent.observe(obs, action, reward, next_obs, bool(terminal)) or {}
-                    loss, td = stats.get("loss"), stats.get("td_abs")
-                    flags = (loss is not None) | ((td is not None) << 1)
-                    # as f32 (a diverged loss is inf, not an error of the bridge)
-                    f32s = np.array([math.nan if loss is None else loss, math.nan if td is None else td], "<f4")
-                    self.reply(bytes([flags]) + f32s.tobytes())
+                    self.reply(_STATS.pack(*_stats(self.agent.observe(obs, action, reward, next_obs, bool(terminal)))))
                 elif op == OP_ENV_STEP:
                     env, codec, start = self.env
                     obs, reward, terminated, truncated, _ = env.step(_ACTION.unpack(payload)[0] + start)

@@ -162,21 +162,7 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
             // its evaluations during training, where it has them (FT)
             let path = dir.join("curve.json");
             if path.is_file() {
-                let curve: crate::protocol::CurvePoints = read_json(&path)?;
-                for p in curve.points {
-                    input.curve_points.push(crate::report::CurveRecord {
-                        benchmark: chain.benchmark.clone(),
-                        method: chain.method.clone(),
-                        params: chain.grid.clone(),
-                        seed: chain.seed,
-                        trained: m,
-                        step: p.step as u64,
-                        task: p.task,
-                        mean_return: p.mean_return,
-                        in_task: p.step as u64,
-                        reference: true,
-                    });
-                }
+                curve_points(chain, m, 0, true, &path, &mut input.curve_points)?;
             }
         }
         if let Some(dir) = cached_dir(graph, store, chain.init) {
@@ -211,25 +197,32 @@ pub fn gather(graph: &Graph, store: &Store, pipeline_text: String, fingerprints:
             if let Some(&(_, c)) = chain.curves.iter().find(|(n, _)| *n == task)
                 && let Some(dir) = cached_dir(graph, store, c)
             {
-                let path = dir.join("curve.json");
-                let curve: crate::protocol::CurvePoints = read_json(&path)?;
-                for p in curve.points {
-                    input.curve_points.push(crate::report::CurveRecord {
-                        benchmark: chain.benchmark.clone(),
-                        method: chain.method.clone(),
-                        params: chain.grid.clone(),
-                        seed: chain.seed,
-                        trained: task,
-                        step: offset + p.step as u64,
-                        task: p.task,
-                        mean_return: p.mean_return,
-                        in_task: p.step as u64,
-                        reference: false,
-                    });
-                }
+                curve_points(chain, task, offset, false, &dir.join("curve.json"), &mut input.curve_points)?;
             }
             offset += task_steps;
         }
     }
     Ok(input)
+}
+
+/// The evaluations during the training of task `trained` that `path` (a `curve.json`) holds,
+/// as report records: steps counted from `offset` (where the task starts in the sequence; 0
+/// for a reference run, which trains its task alone).
+fn curve_points(chain: &Chain, trained: usize, offset: u64, reference: bool, path: &Path, out: &mut Vec<crate::report::CurveRecord>) -> Result<(), PipelineError> {
+    let curve: crate::protocol::CurvePoints = read_json(path)?;
+    for p in curve.points {
+        out.push(crate::report::CurveRecord {
+            benchmark: chain.benchmark.clone(),
+            method: chain.method.clone(),
+            params: chain.grid.clone(),
+            seed: chain.seed,
+            trained,
+            step: offset + p.step as u64,
+            task: p.task,
+            mean_return: p.mean_return,
+            in_task: p.step as u64,
+            reference,
+        });
+    }
+    Ok(())
 }

@@ -29,7 +29,7 @@ pub enum Op {
     /// ε (f32) and an observation → the action (u32).
     Act = 3,
     /// action (u32), reward (f32), terminal (u8, 3 bytes padding), obs, next_obs → flags (u8: bit 0 a loss, bit 1
-    /// a |TD|), loss, |TD| (f32).
+    /// a |TD|, 3 bytes padding), loss, |TD| (f32).
     Observe = 4,
     /// A task onset (u32, 1-based).
     Task = 5,

@@ -108,15 +108,7 @@ pub(crate) fn render(
             }
             panels.push(Panel { title: order.label(key), lines });
         }
-        // a task starts after the last point of the task before it
-        let mut boundaries = Vec::new();
-        for k in 2..=n_tasks {
-            let end_prev = pts.iter().filter(|p| p.trained == k - 1).map(|p| p.step).max();
-            let first = pts.iter().filter(|p| p.trained == k).map(|p| p.step).min();
-            if let (Some(a), Some(b)) = (end_prev, first) {
-                boundaries.push((k, a as f64 + (b - a) as f64 / 2.0));
-            }
-        }
+        let boundaries = task_starts(&pts, n_tasks);
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for p in panels.iter().flat_map(|p| p.lines.iter().flat_map(|(_, l)| l.iter())) {
             lo = lo.min(p.lo);
@@ -196,5 +188,55 @@ impl Figure for TaskCurvesFigure {
             }
         }
         draw_legend(&legend, self.tasks.iter().map(String::as_str))
+    }
+}
+
+/// Where each task k ≥ 2 starts on the sequence's step axis: `in_task` steps before any
+/// point of its training (an input without `in_task`, written before it was recorded:
+/// halfway between the last point of task k − 1 and the first of task k).
+fn task_starts(pts: &[&CurveRecord], n_tasks: usize) -> Vec<(usize, f64)> {
+    let mut starts = Vec::new();
+    for k in 2..=n_tasks {
+        let first = pts.iter().filter(|p| p.trained == k).min_by_key(|p| p.step);
+        let end_prev = pts.iter().filter(|p| p.trained == k - 1).map(|p| p.step).max();
+        match (first, end_prev) {
+            (Some(p), _) if p.in_task > 0 && p.in_task <= p.step => starts.push((k, (p.step - p.in_task) as f64)),
+            (Some(p), Some(a)) => starts.push((k, a as f64 + (p.step - a) as f64 / 2.0)),
+            _ => {}
+        }
+    }
+    starts
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(trained: usize, step: u64, in_task: u64) -> CurveRecord {
+        CurveRecord {
+            benchmark: "lf".into(),
+            method: "arl".into(),
+            params: Default::default(),
+            seed: 1,
+            trained,
+            step,
+            task: 1,
+            mean_return: 0.0,
+            in_task,
+            reference: false,
+        }
+    }
+
+    /// Evaluations every 1000 steps of 5000-step tasks: task 2 starts at step 5000, where
+    /// task 1's last evaluation is, not halfway to task 2's first (5500).
+    #[test]
+    fn a_task_starts_where_its_training_does() {
+        let pts: Vec<CurveRecord> = (1..=2).flat_map(|t| (1..=5).map(move |i| point(t, (t as u64 - 1) * 5000 + i * 1000, i * 1000))).collect();
+        let refs: Vec<&CurveRecord> = pts.iter().collect();
+        assert_eq!(task_starts(&refs, 2), vec![(2, 5000.0)]);
+        // without `in_task` (an old input): halfway
+        let old: Vec<CurveRecord> = pts.iter().map(|p| CurveRecord { in_task: 0, ..p.clone() }).collect();
+        let refs: Vec<&CurveRecord> = old.iter().collect();
+        assert_eq!(task_starts(&refs, 2), vec![(2, 5500.0)]);
     }
 }

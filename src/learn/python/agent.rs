@@ -56,6 +56,22 @@ fn push_f32s(b: &mut Vec<u8>, xs: &[f32]) {
     }
 }
 
+/// The head of a transition's frame: action (u32), reward (f32), then a flags byte (bit 0
+/// terminal, and `more` bits) and three bytes of padding, so the observations start 4-aligned.
+fn push_transition_head(b: &mut Vec<u8>, t: &Transition<'_>, more: u8) {
+    b.extend_from_slice(&(t.action as u32).to_le_bytes());
+    b.extend_from_slice(&t.reward.to_le_bytes());
+    b.extend_from_slice(&[u8::from(t.terminal) | more, 0, 0, 0]);
+}
+
+/// The learning statistics that open an `Observe` or `ObserveAct` answer: flags (u8: bit 0 a
+/// loss, bit 1 a |TD|, 3 bytes padding), loss, |TD| (f32); `None` for a short answer.
+fn stats_of(reply: &[u8]) -> Option<LearnStats> {
+    let f = |i: usize| Some(f32::from_le_bytes(reply.get(i..i + 4)?.try_into().ok()?));
+    let (flags, loss, td) = (*reply.first()?, f(4)?, f(8)?);
+    Some(LearnStats { loss: (flags & 1 != 0).then_some(loss), td_abs: (flags & 2 != 0).then_some(td), sigma: None })
+}
+
 impl PythonAgent {
     /// A fresh agent of `cfg`, seeded with a 64-bit seed drawn from the stage's stream.
     pub fn new(cfg: &PythonConfig, obs_len: usize, n_actions: usize, rng: &mut StageRng) -> Result<PythonAgent, LearnError> {
@@ -157,19 +173,11 @@ impl Agent for PythonAgent {
         self.kept().clear();
         let mut w = self.worker.lock().unwrap_or_else(|p| p.into_inner());
         let reply = w.call(Op::Observe, |b| {
-            b.extend_from_slice(&(t.action as u32).to_le_bytes());
-            b.extend_from_slice(&t.reward.to_le_bytes());
-            // three bytes of padding: the observations start 4-aligned
-            b.extend_from_slice(&[u8::from(t.terminal), 0, 0, 0]);
+            push_transition_head(b, t, 0);
             push_f32s(b, t.obs);
             push_f32s(b, t.next_obs);
         })?;
-        if reply.len() < 9 {
-            return Err(LearnError::Python { entry: self.cfg.entry.clone(), message: "a short answer to Observe".into() });
-        }
-        let f = |i: usize| f32::from_le_bytes([reply[i], reply[i + 1], reply[i + 2], reply[i + 3]]);
-        let (flags, loss, td) = (reply[0], f(1), f(5));
-        Ok(LearnStats { loss: (flags & 1 != 0).then_some(loss), td_abs: (flags & 2 != 0).then_some(td), sigma: None })
+        stats_of(reply).ok_or_else(|| LearnError::Python { entry: self.cfg.entry.clone(), message: "a short answer to Observe".into() })
     }
 
     fn observe_and_act(&mut self, t: &Transition<'_>, next_epsilon: f32, _rng: &mut StageRng) -> Result<(LearnStats, usize), LearnError> {
@@ -182,24 +190,19 @@ impl Agent for PythonAgent {
         kept.clear();
         let mut w = self.worker.lock().unwrap_or_else(|p| p.into_inner());
         let reply = w.call(Op::ObserveAct, |b| {
-            b.extend_from_slice(&(t.action as u32).to_le_bytes());
-            b.extend_from_slice(&t.reward.to_le_bytes());
-            b.extend_from_slice(&[u8::from(t.terminal) | if resent { 0 } else { 2 }, 0, 0, 0]);
+            // bit 1: the observation is the last answer's next one, which the worker holds
+            push_transition_head(b, t, if resent { 0 } else { 2 });
             b.extend_from_slice(&next_epsilon.to_le_bytes());
             if resent {
                 push_f32s(b, t.obs);
             }
             push_f32s(b, t.next_obs);
-        });
-        let reply = reply?;
-        if reply.len() < 16 {
-            return Err(LearnError::Python { entry: self.cfg.entry.clone(), message: "a short answer to ObserveAct".into() });
-        }
-        let f = |i: usize| [reply[i], reply[i + 1], reply[i + 2], reply[i + 3]];
-        let (flags, loss, td) = (reply[0], f32::from_le_bytes(f(4)), f32::from_le_bytes(f(8)));
-        let action = u32::from_le_bytes(f(12)) as usize;
+        })?;
+        let short = || LearnError::Python { entry: self.cfg.entry.clone(), message: "a short answer to ObserveAct".into() };
+        let stats = stats_of(reply).ok_or_else(short)?;
+        let action = u32::from_le_bytes(reply.get(12..16).and_then(|a| a.try_into().ok()).ok_or_else(short)?) as usize;
         kept.extend_from_slice(t.next_obs);
-        Ok((LearnStats { loss: (flags & 1 != 0).then_some(loss), td_abs: (flags & 2 != 0).then_some(td), sigma: None }, action))
+        Ok((stats, action))
     }
 
     fn on_task_start(&mut self, task: usize) {

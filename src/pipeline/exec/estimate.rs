@@ -12,6 +12,7 @@
 //! | `train` of `arl` | K · D · (4 · task_steps + sleeps · sleep_max_steps · batch · (1 + gen_ratio)) |
 //! | `train` of `dqn`, `ddqn`, `sft` | task_steps · P · (rows + 1): P the network's weights (D → hidden → actions), rows the minibatch (1 for `replay: none`) |
 //! | `curve` | until a curve of its class is measured: its train stage's estimate plus ⌈task_steps / every⌉ · evaluated eval stages' |
+//! | `reference` | until one of its class is measured: a train stage's estimate of its task plus its evaluations (⌈task_steps / every⌉ + 1 with `every`, else 1) |
 //! | anything else (`toy`) | `task_steps`, `steps` or `episodes`, else 1 |
 //!
 //! D is the length of an observation (PO, RP: obs_size² · 3; LF: 12 · camera_size · 3). The
@@ -27,7 +28,10 @@
 //! - [`Basis::Measured`]: its class has stages of its own size;
 //! - [`Basis::Scaled`]: its class was measured at other sizes: extrapolated;
 //! - [`Basis::OtherBenchmark`]: only the same kind and method kind on another benchmark were
-//!   measured (their rate per unit of work, pooled);
+//!   measured (their rate per unit of work, pooled), or its class only at sizes more than 8×
+//!   from its own while another benchmark has a stage within 8× of it: then the fit over
+//!   every size of the kind and method kind (a small stage's fixed part, read as rate by a
+//!   one-size fit, made `paper-main`'s LF stages 3× too long from `refactor-check`'s);
 //! - [`Basis::Unmeasured`]: nothing of its kind and method kind ran: its kind's mean, or
 //!   any stage's, or 1 s: a guess, and `plan` says so.
 //!
@@ -175,7 +179,7 @@ impl Model {
 
     /// What a stage of `record` is expected to take on one idle core.
     pub fn estimate(&self, record: &KeyRecord) -> Estimate {
-        if record.kind == "curve" && !self.by.contains_key(&class_of(record)) {
+        if matches!(record.kind.as_str(), "curve" | "reference") && !self.by.contains_key(&class_of(record)) {
             return self.curve_estimate(record);
         }
         let [class, any_bench, kind] = groups(record);
@@ -185,7 +189,15 @@ impl Model {
                 let same: Vec<f64> = s.points.iter().filter(|p| (p.0 - w).abs() <= 1e-6 * w.abs().max(1.0)).map(|p| p.1).collect();
                 return Estimate { seconds: same.iter().sum::<f64>() / same.len() as f64, basis: Basis::Measured };
             }
-            return Estimate { seconds: s.predict(w), basis: Basis::Scaled { ratio: w / s.mean_work().max(f64::MIN_POSITIVE) } };
+            let ratio = w / s.mean_work().max(f64::MIN_POSITIVE);
+            // A class measured only far from this size (the quickstart's or a test's small
+            // stages, whose fixed part a one-size fit reads as rate) extrapolates worse than
+            // the same kind and method kind measured near it on another benchmark: their fit
+            // over every size, which holds this class's points too.
+            if let Some(near) = self.by.get(&any_bench).filter(|g| far(ratio) && g.points.iter().any(|p| !far(w / p.0.max(f64::MIN_POSITIVE)))) {
+                return Estimate { seconds: near.predict(w), basis: Basis::OtherBenchmark };
+            }
+            return Estimate { seconds: s.predict(w), basis: Basis::Scaled { ratio } };
         }
         if let Some(s) = self.by.get(&any_bench) {
             return Estimate { seconds: s.predict(w), basis: Basis::OtherBenchmark };
@@ -201,12 +213,16 @@ impl Model {
         Estimate { seconds, basis: Basis::Unmeasured }
     }
 
-    /// A curve stage no curve of its class has been measured for: the train stage it replays
-    /// plus its evaluations (one eval stage's worth per task evaluated, every `every` steps and
-    /// at the end), each as measured.
+    /// A curve or reference stage none of its class has been measured for: the training of
+    /// one task it runs, as a train stage's, plus its evaluations (one eval stage's worth per
+    /// task evaluated, every `every` steps and at the end; a reference evaluates its one task,
+    /// and once more after training), each as measured.
     fn curve_estimate(&self, record: &KeyRecord) -> Estimate {
         let num = |k: &str| record.params.get(k).and_then(Value::as_u64).unwrap_or(1).max(1);
-        let (every, steps, evaluated) = (num("every"), num("task_steps"), num("evaluated"));
+        let steps = num("task_steps");
+        // a reference without `every` evaluates once, at the end
+        let every = record.params.get("every").and_then(Value::as_u64).unwrap_or(steps).max(1);
+        let evaluated = num("evaluated");
         let mut train = record.clone();
         train.kind = "train".into();
         for k in ["every", "episodes", "evaluated"] {
@@ -215,7 +231,7 @@ impl Model {
         let mut eval = record.clone();
         eval.kind = "eval".into();
         eval.params.retain(|k, _| matches!(k.as_str(), "benchmark" | "bench" | "seed" | "task" | "episodes"));
-        let points = steps.div_ceil(every) * evaluated;
+        let points = steps.div_ceil(every) * evaluated + u64::from(record.kind == "reference" && record.params.contains_key("every"));
         let t = self.estimate(&train);
         Estimate { seconds: t.seconds + points as f64 * self.estimate(&eval).seconds, basis: t.basis }
     }
@@ -224,6 +240,11 @@ impl Model {
     pub fn estimate_stage(&self, graph: &Graph, i: usize) -> Estimate {
         self.estimate(&graph.stages[i].record)
     }
+}
+
+/// Whether a work ratio is too far from 1 for a fit to carry (8× either way).
+fn far(ratio: f64) -> bool {
+    !(1.0 / 8.0..=8.0).contains(&ratio)
 }
 
 fn num(v: Option<&Value>) -> Option<f64> {
@@ -362,6 +383,50 @@ mod tests {
         let lf = m.estimate(&arl_train(5000, 324, "lf"));
         assert_eq!(lf.basis, Basis::OtherBenchmark);
         assert!((lf.seconds - 10.0 * 3.0 * 3.24).abs() < 1e-6, "{lf:?}");
+    }
+
+    /// A class measured only at a small size (a fixed second that a one-size fit reads as
+    /// rate) is estimated from another benchmark's stages near its size instead.
+    #[test]
+    fn a_class_measured_far_from_this_size_takes_another_benchmarks_near_one() {
+        let mut m = Model::default();
+        // every stage 1 s fixed + 10 s per full PO stage's work (K 324, T 5000): LF measured
+        // tiny only, PO at full size
+        let full = work(&arl_train(5000, 324, "po"));
+        let tiny = work(&arl_train(50, 10, "lf"));
+        m.add(&arl_train(50, 10, "lf"), 1.0 + 10.0 * tiny / full, None);
+        m.add(&arl_train(5000, 324, "po"), 11.0, None);
+        let lf = m.estimate(&arl_train(5000, 324, "lf"));
+        assert_eq!(lf.basis, Basis::OtherBenchmark);
+        // the fit through both sizes: 1 s + 3 × 10 s (LF's observations are 3× PO's), where
+        // the tiny class alone, through the origin, says twice that
+        assert!((lf.seconds - 31.0).abs() < 1e-6, "{lf:?}");
+        let alone = Samples { points: vec![(tiny, 1.0 + 10.0 * tiny / full)] }.predict(work(&arl_train(5000, 324, "lf")));
+        assert!(alone > 60.0, "{alone}");
+        // near its own size the class is extrapolated as before
+        assert!(matches!(m.estimate(&arl_train(100, 10, "lf")).basis, Basis::Scaled { .. }));
+    }
+
+    /// A reference run none of its class has run is its task's training, as a train stage
+    /// of its class would take, plus its evaluations.
+    #[test]
+    fn an_unmeasured_reference_is_a_train_stage_and_its_evaluations() {
+        let mut m = Model::default();
+        m.add(&ddqn_train(1000), 5.0, None);
+        let eval = record("eval", json!({"benchmark": "po", "bench": {"obs_size": 20}, "seed": 1, "task": 2, "episodes": 10}));
+        m.add(&eval, 0.5, None);
+        let reference = |every: Option<u64>| {
+            let mut r = ddqn_train(1000);
+            r.kind = "reference".into();
+            r.params.insert("episodes".into(), json!(10));
+            if let Some(k) = every {
+                r.params.insert("every".into(), json!(k));
+            }
+            m.estimate(&r).seconds
+        };
+        assert!((reference(None) - 5.5).abs() < 1e-9);
+        // every 250 of 1000 steps: 4 evaluations during training and 1 after
+        assert!((reference(Some(250)) - 7.5).abs() < 1e-9);
     }
 
     #[test]
