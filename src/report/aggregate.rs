@@ -542,12 +542,6 @@ impl Named for super::input::DeclaredSeries {
     }
 }
 
-impl Named for RunMeasure {
-    fn names(&self) -> (&str, &str) {
-        (&self.benchmark, &self.method)
-    }
-}
-
 impl Named for super::input::CurveRecord {
     fn names(&self) -> (&str, &str) {
         (&self.benchmark, &self.method)
